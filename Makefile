@@ -1,0 +1,41 @@
+# vswt: one-command setup, tests, demo and benchmarks. See docs/install.md.
+ROOT := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
+VENV ?= $(ROOT)/.venv
+PY := $(VENV)/bin/python
+PYTEST_ARGS ?=
+
+# Every recipe: discovery on loopback only, an isolated domain, Fast DDS, ament index in the venv.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+ROS_DOMAIN_ID ?= 42
+export ROS_DOMAIN_ID
+export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
+export AMENT_PREFIX_PATH := $(VENV)
+export PYTHONUNBUFFERED := 1
+export VENV
+
+.PHONY: setup test demo bench clean distclean
+
+setup:
+	@bash $(ROOT)/tools/setup_workspace.sh
+
+# pytest exit 5 (no test collected) fails this target like any other failure.
+test: setup
+	@cd $(ROOT) && $(PY) -m pytest -q tests $(PYTEST_ARGS); rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
+
+demo: setup
+	cd $(ROOT) && $(VENV)/bin/vswt run --scenario config/scenarios/region2.yaml --out runs/demo
+
+bench: setup
+	@cd $(ROOT) && if [ -f bench/run.py ]; then $(PY) bench/run.py; \
+	else echo "bench/run.py not found: nothing to run"; fi
+
+# Build trees, setup stamps and build leftovers in src/; the venv's packages are kept,
+# but the next `make setup` reinstalls everything from src/ and re-checks requirements.
+clean:
+	rm -rf $(ROOT)/build $(VENV)/.vswt-stamps
+	rm -rf $(ROOT)/src/*/build $(ROOT)/src/*/*.egg-info
+
+# clean, and also the venv (the next setup starts from nothing).
+distclean: clean
+	rm -rf $(VENV)

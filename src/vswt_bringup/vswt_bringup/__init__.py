@@ -1,0 +1,1 @@
+"""Simulation clock (lockstep), rosbag2-compatible MCAP recorder and the `vswt` launcher and analysis command line."""

@@ -1,0 +1,379 @@
+"""The launcher behind ``vswt run``: one scenario, one node graph, one bag.
+
+The launcher checks every parameter of every node against its schema before anything
+starts, reserves a ROS domain for the run (so parallel runs never cross-talk), keeps DDS
+discovery on this machine's loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), starts
+the nodes, waits for the clock to finish the horizon, stops every process and computes the
+summary from the recorded bag.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import yaml
+
+from vswt_common import schemas, topics
+from vswt_common.config import ConfigError, ParamsFile, load_params_file, \
+    params_from_data, validate_node_parameters, WILDCARD_SECTIONS
+from vswt_common.lockstep import NodeSetup
+
+#: Console script of each node.
+PROGRAMS = {'clock': 'vswt-clock', 'recorder': 'vswt-recorder', 'wind': 'vswt-wind',
+            'plant': 'vswt-plant', **{c: f'vswt-{c}' for c in schemas.CONTROLLERS}}
+
+#: Topics every run records (and the recorder waits for before step 0).
+RECORDED_TOPICS = [topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
+                   topics.PLANT_STATE, topics.STEP_ACK]
+
+DOMAIN_RANGE = range(1, 101)
+
+
+def ros_environment(domain_id: int, base=None) -> dict:
+    """The environment every vswt process runs with: loopback discovery, its own domain."""
+    env = dict(os.environ if base is None else base)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+class DomainReservation:
+    """An exclusive ROS_DOMAIN_ID for the lifetime of a run (a lock file per domain)."""
+
+    def __init__(self, preferred: int | None = None):
+        lock_dir = os.path.join(tempfile.gettempdir(), 'vswt-domains')
+        os.makedirs(lock_dir, exist_ok=True)
+        if preferred is not None:
+            if not 0 <= preferred <= 232:
+                raise ConfigError(f'--domain-id {preferred} is out of range; use 0..232')
+            candidates = [preferred]
+        else:
+            start = os.getpid() % len(DOMAIN_RANGE)
+            candidates = list(DOMAIN_RANGE)[start:] + list(DOMAIN_RANGE)[:start]
+        for domain in candidates:
+            handle = open(os.path.join(lock_dir, f'{domain}.lock'), 'w')
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                handle.close()
+                continue
+            self.domain_id = domain
+            self._handle = handle
+            return
+        raise ConfigError(f'no free ROS domain among {candidates[0]}..{candidates[-1]} '
+                          f'(other vswt runs hold them); wait, or pass --domain-id')
+
+    def release(self):
+        if self._handle is not None:
+            self._handle.close()
+            self._handle = None
+
+
+def find_config(relative: str) -> str:
+    """A file of the repository's config/ (from the working dir) or of the installed share."""
+    here = os.path.join(os.getcwd(), 'config', relative)
+    if os.path.exists(here):
+        return here
+    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]
+    for prefix in prefixes:
+        path = os.path.join(prefix, 'share', 'vswt_common', 'config', relative)
+        if prefix and os.path.exists(path):
+            return path
+    raise ConfigError(f'config/{relative} not found (looked in ./config and the installed '
+                      f'share); run from the repository root or pass the file explicitly')
+
+
+@dataclass
+class RunOptions:
+    scenario: str | None = None
+    controller: str | None = None
+    out: str | None = None
+    composed: bool = False
+    turbine: str | None = None
+    horizon: float | None = None
+    domain_id: int | None = None
+    only: list | None = None
+    progress: bool = True
+    extra_params: dict = field(default_factory=dict)   # section -> {name: value}
+
+
+@dataclass
+class RunResult:
+    exit_code: int
+    summary: dict
+
+    def summary_text(self) -> str:
+        s = self.summary
+        lines = [f"vswt run: {s['scenario']} with {s['controller']}: {s['status']}"]
+        m = s.get('metrics')
+        if m:
+            tr = m['transient_s']
+            lines += [
+                f"  simulated {m['horizon_s']:.2f} s in {m['steps']} steps of "
+                f"{s['control_period']:g} s (region {m['region']})",
+                f"  RMS(omega_r - omega_ref)  whole run {m['rms_tracking_error']:.4f} rad/s"
+                f"   t > {tr:g} s {m['rms_tracking_error_after_transient']:.4f} rad/s",
+                f"  mean electrical power     whole run {m['mean_electrical_power'] / 1e6:.4f} MW"
+                f"   t > {tr:g} s {m['mean_electrical_power_after_transient'] / 1e6:.4f} MW",
+                f"  time at limits            torque {m['time_at_torque_limit_s']:.2f} s"
+                f"   pitch max {m['time_at_max_pitch_s']:.2f} s"
+                f"   pitch min {m['time_at_min_pitch_s']:.2f} s",
+            ]
+        if s.get('steps_per_second'):
+            rtf = s['steps_per_second'] * s['control_period']
+            lines.append(f"  wall time {s['wall_time_s']:.2f} s (stepping "
+                         f"{s['stepping_time_s']:.2f} s): {s['steps_per_second']:.0f} steps/s,"
+                         f" real-time factor {rtf:.1f}, {s['mode']}, "
+                         f"ROS_DOMAIN_ID {s['domain_id']}")
+        if s.get('bag'):
+            lines.append(f"  bag {s['bag']}   logs {s['logs']}")
+        return '\n'.join(lines)
+
+
+class Graph:
+    """The nodes of one run and their validated parameters."""
+
+    def __init__(self, options: RunOptions):
+        self.turbine_file = options.turbine or find_config('turbine.yaml')
+        self.scenario_file = options.scenario or find_config('scenarios/region2.yaml')
+        sources = [load_params_file(self.turbine_file), load_params_file(self.scenario_file)]
+        overrides: dict[str, dict] = {k: dict(v) for k, v in options.extra_params.items()}
+        if options.horizon is not None:
+            overrides.setdefault('clock', {})['horizon'] = options.horizon
+        self.overrides = overrides
+        self.sources = sources
+        self._check_sections()
+        self.launcher = validate_node_parameters(
+            'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
+            known_elsewhere=schemas.all_parameter_names(), prefixes_elsewhere=('turbine.',))
+        controller = options.controller or self.launcher['controller']
+        if controller not in schemas.CONTROLLERS:
+            raise ConfigError(f'unknown controller {controller!r}; choose one of '
+                              f'{", ".join(schemas.CONTROLLERS)}')
+        self.controller = controller
+        self.control_nodes = ['wind', 'plant', controller]
+        self.name = os.path.splitext(os.path.basename(self.scenario_file))[0]
+
+    def _check_sections(self):
+        known = set(schemas.NODE_SCHEMAS) | {'vswt'}
+        for source in self.sources:
+            for section in source.sections:
+                if section in WILDCARD_SECTIONS or section.lstrip('/') in known:
+                    continue
+                raise ConfigError(f'{source.path}: unknown node section {section!r}; known: '
+                                  f'/**, {", ".join(sorted(known))}')
+
+    def launch_params(self, bag_dir: str, progress: bool, stats_file: str) -> dict:
+        """The parameters the launcher adds: graph wiring and command-line overrides."""
+        sections = {name: {'ros__parameters': dict(values)}
+                    for name, values in self.overrides.items()}
+        sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
+            expected_nodes=self.control_nodes, recorder='recorder', progress=progress,
+            stats_file=stats_file)
+        sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
+            bag_dir=bag_dir, topics=RECORDED_TOPICS, expected_nodes=self.control_nodes)
+        return sections
+
+    def setups(self, launch: ParamsFile) -> dict[str, NodeSetup]:
+        sources = self.sources + [launch]
+        return {name: NodeSetup(name, sources)
+                for name in self.control_nodes + ['recorder', 'clock']}
+
+    def param_args(self, launch_file: str) -> list[str]:
+        args = ['--ros-args']
+        for path in [self.turbine_file, self.scenario_file, launch_file]:
+            args += ['--params-file', path]
+        return args
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    """rcl's parameter-file parser rejects YAML anchors and aliases."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
+def _default_out(name: str) -> str:
+    return os.path.join('runs', f'{name}-{time.strftime("%Y%m%d-%H%M%S")}')
+
+
+def _prepare_out(out: str) -> None:
+    if os.path.exists(out) and os.listdir(out):
+        raise ConfigError(f'run directory {out} exists and is not empty; choose another --out '
+                          f'or remove it')
+    os.makedirs(os.path.join(out, 'logs'), exist_ok=True)
+
+
+def _program(name: str) -> str:
+    script = PROGRAMS[name]
+    bindir = os.path.dirname(sys.executable)
+    path = shutil.which(script, path=bindir + os.pathsep + os.environ.get('PATH', ''))
+    if path is None:
+        raise ConfigError(f'{script} not found; install the workspace with `make setup`')
+    return path
+
+
+def _last_line(path: str) -> str:
+    try:
+        with open(path, encoding='utf-8', errors='replace') as f:
+            lines = [ln.strip() for ln in f if ln.strip()]
+        return lines[-1] if lines else ''
+    except OSError:
+        return ''
+
+
+def _stop(procs: dict, grace: float = 10.0) -> None:
+    """SIGINT every live process, then SIGTERM, then SIGKILL the stubborn ones."""
+    for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+        live = [p for p in procs.values() if p.poll() is None]
+        if not live:
+            return
+        for p in live:
+            try:
+                p.send_signal(sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.monotonic() + wait
+        while time.monotonic() < deadline and any(p.poll() is None for p in live):
+            time.sleep(0.05)
+
+
+def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
+                     only: list | None) -> tuple[int, str]:
+    names = graph.control_nodes + ['recorder', 'clock']
+    if only:
+        unknown = [n for n in only if n not in names]
+        if unknown:
+            raise ConfigError(f'--only: unknown node(s) {", ".join(unknown)}; the graph has '
+                              f'{", ".join(names)}')
+        names = [n for n in names if n in only]
+    args = graph.param_args(launch_file)
+    procs: dict[str, subprocess.Popen] = {}
+    logs = {}
+    try:
+        for name in names:
+            log_path = os.path.join(out, 'logs', f'{name}.log')
+            logs[name] = log_path
+            log = open(log_path, 'w', encoding='utf-8')
+            stderr = None if name == 'clock' else subprocess.STDOUT
+            procs[name] = subprocess.Popen([_program(name)] + args, stdout=log, stderr=stderr,
+                                           stdin=subprocess.DEVNULL, env=env)
+            log.close()
+        lead = 'clock' if 'clock' in procs else names[0]
+        message = ''
+        while True:
+            code = procs[lead].poll()
+            if code is not None:
+                break
+            for name, p in procs.items():
+                rc = p.poll()
+                if name != lead and rc == 2:   # a parameter error: no point in waiting
+                    message = f'node {name!r} exited: {_last_line(logs[name])}'
+                    _stop(procs)
+                    return 2, message
+            time.sleep(0.05)
+        if code != 0:
+            message = f'clock exited with code {code}'
+        return code, message
+    finally:
+        _stop(procs)
+
+
+def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, dict]:
+    os.environ.update(env)
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from vswt_common.lockstep import make_executor, spin_until_finished
+    from .clock_node import ClockNode
+    from .recorder_node import RecorderNode
+    from vswt_wind.wind_node import WindNode
+    from vswt_plant.plant_node import PlantNode
+    from vswt_controller.swtc_node import SwtcNode
+    factories = {'wind': WindNode, 'plant': PlantNode, 'swtc': SwtcNode,
+                 'recorder': RecorderNode, 'clock': ClockNode}
+    setups = graph.setups(load_params_file(launch_file))
+    rclpy.init(args=['vswt'] + graph.param_args(launch_file))
+    nodes = []
+    try:
+        for name in ['recorder'] + graph.control_nodes + ['clock']:
+            nodes.append(factories[name](setups[name]))
+        clock = nodes[-1]
+        executor = make_executor(nodes)
+        try:
+            spin_until_finished(executor, [clock])
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return 130, 'interrupted', clock.stats()
+        return clock.exit_code, clock.message, clock.stats()
+    finally:
+        for node in reversed(nodes):
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def run_scenario(options: RunOptions) -> RunResult:
+    """Run one scenario end to end and return its summary (computed from the bag)."""
+    graph = Graph(options)
+    out = options.out or _default_out(graph.name)
+    bag_dir = os.path.join(out, 'bag')
+    stats_file = os.path.join(out, 'clock_stats.json')
+    launch_file = os.path.join(out, 'launch.yaml')
+    launch = graph.launch_params(bag_dir, options.progress, stats_file)
+    setups = graph.setups(params_from_data(launch, launch_file))   # all checked before start
+    _prepare_out(out)
+    with open(launch_file, 'w', encoding='utf-8') as f:
+        yaml.dump(launch, f, Dumper=_NoAliasDumper, sort_keys=False)
+    reservation = DomainReservation(options.domain_id)
+    env = ros_environment(reservation.domain_id)
+    t0 = time.monotonic()
+    try:
+        if options.composed:
+            code, message, stats = _run_composed(graph, launch_file, env)
+        else:
+            code, message = _run_distributed(graph, launch_file, out, env, options.only)
+            stats = {}
+            if os.path.exists(stats_file):
+                with open(stats_file, encoding='utf-8') as f:
+                    stats = json.load(f)
+    finally:
+        reservation.release()
+    wall = time.monotonic() - t0
+    summary = {
+        'scenario': graph.name, 'scenario_file': graph.scenario_file,
+        'controller': graph.controller, 'mode': 'composed' if options.composed else 'distributed',
+        'domain_id': reservation.domain_id, 'exit_code': code,
+        'status': 'completed' if code == 0 else f'FAILED ({message or f"exit code {code}"})',
+        'control_period': setups['clock'].values['control_period'],
+        'wall_time_s': wall, 'stepping_time_s': stats.get('wall_time', 0.0),
+        'steps_per_second': stats.get('steps_per_second', 0.0),
+        'bag': bag_dir, 'logs': os.path.join(out, 'logs'),
+    }
+    if options.only and 'recorder' not in options.only:
+        summary['bag'] = ''
+    elif os.path.isdir(bag_dir):
+        try:
+            from .analysis import load_series, tracking_metrics
+            series = load_series(bag_dir)
+            summary['metrics'] = tracking_metrics(series, setups['plant'].turbine,
+                                                  setups['plant'].values['region'])
+        except Exception as exc:  # a truncated or empty bag still gets a summary line
+            summary['status'] += f'; bag not analysed: {exc}'
+    with open(os.path.join(out, 'summary.json'), 'w', encoding='utf-8') as f:
+        json.dump(summary, f, indent=2)
+    return RunResult(code, summary)

@@ -1,0 +1,223 @@
+"""Recorder: writes every topic of the graph, as serialized CDR, into a rosbag2 MCAP bag.
+
+Like ``ros2 bag record -a``: it discovers topics (polling the graph), subscribes to each
+with the QoS its publishers offer (``raw=True``: bytes are stored as they arrived) and
+stores the offered QoS profiles and the full message definitions in the bag (see
+:mod:`vswt_bringup.bag`). Log times are simulation times: the header stamp for types
+that begin with one (every vswt message, ``/clock``, ``/rosout``), else the last clock.
+
+In lockstep it also proves completeness: every node lists, in its step acknowledgement,
+how many messages it published on which topic; the recorder acknowledges step ``k`` on
+``/vswt/recorder_ack`` only once it holds all of them, and the clock never lets it fall
+more than ``recorder_window`` steps behind. The bag is closed cleanly on SIGINT/SIGTERM,
+and its chunks are flushed every simulated second so a killed recorder loses at most that.
+"""
+
+import os
+import struct
+import sys
+import time
+
+from rclpy.clock import Clock as RclClock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+
+from vswt_common import topics
+from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, run_standalone
+from vswt_interfaces.msg import StepAck
+
+from . import bag
+
+#: Types whose CDR payload starts with a builtin_interfaces/Time (possibly in a Header).
+STAMPED_PREFIXES = ('vswt_interfaces/', 'rosgraph_msgs/msg/Clock', 'rcl_interfaces/msg/Log',
+                    'rcl_interfaces/msg/ParameterEvent', 'std_msgs/msg/Header')
+
+FLUSH_EVERY_NS = 1_000_000_000
+
+
+def leading_stamp_ns(data: bytes):
+    """Sim time at the start of a CDR payload (encapsulation, then int32 sec, uint32 ns)."""
+    if len(data) < 12:
+        return None
+    little = data[1] in (1, 3)
+    sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+class RecorderNode(Node):
+    """Raw subscriptions to every topic, written with :class:`vswt_bringup.bag.BagWriter`."""
+
+    def __init__(self, setup: NodeSetup, name: str = 'recorder'):
+        super().__init__(name)
+        v = setup.values
+        self.params = v
+        for pname, value in v.items():
+            self.declare_parameter(pname, value, ignore_override=True)
+        self.period_ns = period_to_ns(v['control_period'])
+        self.required = list(dict.fromkeys(v['topics']))
+        self.exclude = set(v['exclude']) | {topics.RECORDER_ACK}
+        self.expected = list(dict.fromkeys(v['expected_nodes']))
+        self.finished = False
+        self.exit_code = 0
+        self.writer = bag.BagWriter(v['bag_dir'], compression=v['compression'])
+        self._search = [p for p in os.environ.get('AMENT_PREFIX_PATH', sys.prefix).split(os.pathsep) if p]
+        self._subs = {}            # topic -> (subscription, channel)
+        self._received = {}        # topic -> messages received
+        self._clock_ns = 0
+        # completeness bookkeeping
+        self._acks = {}            # step -> set(nodes)
+        self._declared = {}        # step -> {topic: count}
+        self._cumulative = {}      # topic -> declared through self._recorded
+        self._recorded = -1
+        self._last_flush_ns = 0
+        self._started = False
+        self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.step_qos())
+        self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
+        steady = RclClock(clock_type=ClockType.STEADY_TIME)
+        self._discover()
+        self.create_timer(0.1, self._discover, clock=steady)
+        self._ready_timer = self.create_timer(0.2, self._announce_ready, clock=steady)
+
+    # -- discovery ------------------------------------------------------------------------
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subs or topic in self.exclude:
+                continue
+            if not self.params['all_topics'] and topic not in self.required:
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            self._subscribe(topic, types[0], infos)
+
+    def _subscribe(self, topic, type_name, infos) -> None:
+        offered = [i.qos_profile for i in infos]
+        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable
+                         else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient
+                         else DurabilityPolicy.VOLATILE)
+        msg_type = _import_type(type_name)
+        definition = bag.message_definition(type_name, self._search)
+        type_hash = ''
+        try:
+            type_hash = str(infos[0].topic_type_hash)
+            if not type_hash.startswith('RIHS'):
+                type_hash = ''
+        except AttributeError:
+            pass
+        channel = self.writer.add_topic(topic, type_name, definition,
+                                        bag.qos_profiles_yaml([bag.qos_profile_from_rclpy(q) for q in offered]),
+                                        type_description_hash=type_hash)
+        stamped = type_name.startswith(STAMPED_PREFIXES)
+        is_ack = topic == topics.STEP_ACK
+        is_clock = topic == topics.CLOCK
+        self._received[topic] = 0
+
+        def on_message(data: bytes) -> None:
+            stamp = leading_stamp_ns(data) if stamped else None
+            if is_clock and stamp is not None:
+                self._clock_ns = stamp
+            log_ns = self._clock_ns if stamp is None else stamp
+            try:
+                self.writer.write(channel, log_ns, data, publish_time_ns=log_ns)
+            except Exception as exc:  # disk full, closed file: stop the run, say why
+                self._fail(f'recorder: cannot write {topic}: {exc}')
+                return
+            self._received[topic] += 1
+            if is_ack:
+                self._on_ack(deserialize_message(data, StepAck))
+            elif is_clock:
+                self._check_complete()
+
+        sub = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
+        self._subs[topic] = (sub, channel)
+
+    # -- readiness and completeness -------------------------------------------------------
+    def _announce_ready(self) -> None:
+        if self._started:
+            self._ready_timer.cancel()
+            return
+        if all(t in self._subs and self._subs[t][0].get_publisher_count() > 0
+               for t in self.required):
+            msg = StepAck()
+            msg.kind = StepAck.READY
+            msg.node = self.get_name()
+            self._ready_pub.publish(msg)
+
+    def _on_ack(self, ack) -> None:
+        if ack.kind != StepAck.STEP_DONE:
+            return
+        self._started = True
+        step = int(ack.step)
+        self._acks.setdefault(step, set()).add(ack.node)
+        declared = self._declared.setdefault(step, {})
+        for topic, count in zip(ack.topics, ack.counts):
+            if topic not in self.exclude:
+                declared[topic] = declared.get(topic, 0) + int(count)
+        self._check_complete()
+
+    def _check_complete(self) -> None:
+        progressed = False
+        while True:
+            step = self._recorded + 1
+            acks = self._acks.get(step)
+            if acks is None or any(n not in acks for n in self.expected):
+                break
+            if self._received.get(topics.CLOCK, 0) < step + 1:
+                break
+            cumulative = dict(self._cumulative)
+            for topic, count in self._declared.get(step, {}).items():
+                cumulative[topic] = cumulative.get(topic, 0) + count
+            if any(self._received.get(t, 0) < c for t, c in cumulative.items()):
+                break
+            self._cumulative = cumulative
+            self._acks.pop(step, None)
+            self._declared.pop(step, None)
+            self._recorded = step
+            progressed = True
+        if progressed:
+            stamp_ns = self._recorded * self.period_ns
+            if stamp_ns - self._last_flush_ns >= FLUSH_EVERY_NS:
+                self.writer.flush()
+                self._last_flush_ns = stamp_ns
+            msg = StepAck()
+            msg.kind = StepAck.STEP_DONE
+            msg.step = self._recorded
+            ns_to_stamp(stamp_ns, msg.header.stamp)
+            msg.node = self.get_name()
+            self._ack_pub.publish(msg)
+
+    def _fail(self, reason: str) -> None:
+        if self.finished:
+            return
+        print(f'vswt-recorder: {reason}', file=sys.stderr, flush=True)
+        msg = StepAck()
+        msg.kind = StepAck.FAULT
+        msg.node = self.get_name()
+        msg.error = reason
+        self._ack_pub.publish(msg)
+        self.exit_code = 6
+
+    def close(self) -> None:
+        """Finish the MCAP file and write metadata.yaml (idempotent)."""
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+
+
+def _import_type(type_name: str):
+    pkg, kind, name = type_name.split('/')
+    module = __import__(f'{pkg}.{kind}', fromlist=[name])
+    return getattr(module, name)
+
+
+def main(argv=None):
+    raise SystemExit(run_standalone('vswt-recorder', 'recorder', RecorderNode, argv))
+
+
+if __name__ == '__main__':
+    main()

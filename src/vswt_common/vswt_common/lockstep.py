@@ -1,0 +1,292 @@
+"""The lockstep handshake every vswt node takes part in, and the node runner.
+
+One simulation step ``k`` (time ``t_k = k * control_period``) goes like this:
+
+1. the clock publishes ``/clock`` = ``t_k``;
+2. each node, once it has every input it needs for step ``k`` (matched by header stamp,
+   never by arrival time), computes, publishes its outputs stamped ``t_k`` and then a
+   :class:`StepAck` ``STEP_DONE`` on ``/vswt/step_ack`` that lists how many messages it
+   published on which topic;
+3. the clock starts step ``k + 1`` only when every expected node has acknowledged ``k``
+   (and the recorder has caught up to within its window).
+
+Work is driven by messages, never by sim-time timers, so a run's results do not depend on
+machine load, scheduling or where the processes run. Before step 0 each node announces
+itself on ``/vswt/ready`` (a wall-clock timer, as sim time does not move yet) once each of
+its subscriptions is matched to a publisher; the clock waits for all of them.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from typing import Any, Callable, Iterable, Sequence
+
+import yaml
+
+from . import topics
+from .config import ConfigError, ParamsFile, load_params_file, merged_parameters, \
+    validate_node_parameters, sub_mapping
+from . import schemas
+
+NS_PER_S = 1_000_000_000
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int, stamp=None):
+    """Integer nanoseconds -> builtin_interfaces/Time (filled in place if given)."""
+    if stamp is None:
+        from builtin_interfaces.msg import Time
+        stamp = Time()
+    stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
+    return stamp
+
+
+def period_to_ns(period_s: float) -> int:
+    """Control period in integer nanoseconds (the step grid is exact in ns)."""
+    ns = int(round(period_s * NS_PER_S))
+    if ns <= 0:
+        raise ConfigError(f'control_period = {period_s!r} s is below 1 ns; use a positive period')
+    return ns
+
+
+def parse_ros_args(argv: Sequence[str]) -> tuple[list[str], list[tuple[str, str]]]:
+    """Find ``--params-file F`` and ``-p name:=value`` among the ``--ros-args`` of argv."""
+    files: list[str] = []
+    overrides: list[tuple[str, str]] = []
+    in_ros = False
+    args = list(argv)
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        if arg == '--ros-args':
+            in_ros = True
+        elif arg == '--':
+            in_ros = False
+        elif in_ros and arg == '--params-file' and i + 1 < len(args):
+            files.append(args[i + 1])
+            i += 1
+        elif in_ros and arg in ('-p', '--param') and i + 1 < len(args):
+            name, sep, value = args[i + 1].partition(':=')
+            if not sep:
+                raise ConfigError(f'bad parameter override {args[i + 1]!r}; write -p name:=value')
+            overrides.append((name, value))
+            i += 1
+        i += 1
+    return files, overrides
+
+
+def load_parameter_sources(argv: Sequence[str]) -> list[ParamsFile]:
+    """The parameter files of argv, and its ``-p`` overrides as a last pseudo-file."""
+    files, overrides = parse_ros_args(argv)
+    sources = [load_params_file(f) for f in files]
+    if overrides:
+        sources.append(ParamsFile('-p', {'/**': {n: yaml.safe_load(v) for n, v in overrides}}))
+    return sources
+
+
+class NodeSetup:
+    """Validated parameters of one node, computed before the rclpy node exists."""
+
+    def __init__(self, node_name: str, sources: Sequence[ParamsFile]):
+        self.node_name = node_name
+        self.values = validate_node_parameters(
+            node_name, sources, schemas.schema_for(node_name),
+            known_elsewhere=schemas.all_parameter_names(), prefixes_elsewhere=('turbine.',))
+        self.turbine = None
+        if node_name in schemas.USES_TURBINE:
+            from .turbine import TurbineParameters
+            merged, _ = merged_parameters(sources, node_name)
+            mapping = sub_mapping(merged, 'turbine')
+            if not mapping:
+                raise ConfigError(f'node {node_name!r}: no turbine parameters; pass '
+                                  f'--params-file config/turbine.yaml')
+            try:
+                self.turbine = TurbineParameters.from_mapping(mapping)
+            except ValueError as exc:
+                raise ConfigError(str(exc)) from None
+
+
+class LockstepMixin:
+    """Step bookkeeping for an rclpy Node: counted publishing, acks, readiness, faults."""
+
+    def init_lockstep(self, setup: NodeSetup):
+        from rclpy.clock import Clock, ClockType
+        from vswt_interfaces.msg import StepAck
+        self.setup = setup
+        self.params = setup.values
+        self.period_ns = period_to_ns(self.params['control_period'])
+        self._step_ack_type = StepAck
+        self._ack_pub = self.create_publisher(StepAck, topics.STEP_ACK, topics.step_qos())
+        self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
+        self._counts: dict[str, int] = {}
+        self._required_subs: list = []
+        self._started = False
+        self.finished = False
+        self.exit_code = 0
+        for name, value in self.params.items():
+            self.declare_parameter(name, value, ignore_override=True)
+        self._ready_timer = self.create_timer(0.2, self._announce_ready,
+                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # -- inputs ---------------------------------------------------------------------
+    def step_subscription(self, msg_type, topic: str, callback: Callable):
+        """A lockstep input: reliable, transient-local, and waited for before step 0."""
+        sub = self.create_subscription(msg_type, topic, callback, topics.step_qos())
+        self._required_subs.append(sub)
+        return sub
+
+    def step_publisher(self, msg_type, topic: str):
+        return self.create_publisher(msg_type, topic, topics.step_qos())
+
+    def step_index(self, stamp_ns: int) -> int:
+        return stamp_ns // self.period_ns
+
+    # -- outputs --------------------------------------------------------------------
+    def publish_counted(self, publisher, msg) -> None:
+        publisher.publish(msg)
+        name = publisher.topic_name
+        self._counts[name] = self._counts.get(name, 0) + 1
+
+    def _ack(self, kind: int, stamp_ns: int, error: str = '', publisher=None):
+        msg = self._step_ack_type()
+        ns_to_stamp(stamp_ns, msg.header.stamp)
+        msg.kind = kind
+        msg.step = max(0, stamp_ns // self.period_ns)
+        msg.node = self.get_name()
+        msg.topics = list(self._counts)
+        msg.counts = list(self._counts.values())
+        msg.error = error
+        (publisher or self._ack_pub).publish(msg)
+
+    def step_done(self, stamp_ns: int) -> None:
+        """Acknowledge step ``stamp_ns`` with the counts published during it."""
+        self._started = True
+        self._ack(self._step_ack_type.STEP_DONE, stamp_ns)
+        self._counts.clear()
+
+    def fault(self, stamp_ns: int, reason: str) -> None:
+        """Stop the run: publish a FAULT naming ``reason`` and log it."""
+        self.get_logger().error(reason)
+        self._ack(self._step_ack_type.FAULT, stamp_ns, reason)
+        self._counts.clear()
+
+    def mark_started(self):
+        self._started = True
+
+    def inputs_matched(self) -> bool:
+        return all(sub.get_publisher_count() > 0 for sub in self._required_subs)
+
+    def _announce_ready(self):
+        if self._started:
+            self._ready_timer.cancel()
+            return
+        if self.inputs_matched():
+            self._ack(self._step_ack_type.READY, 0, publisher=self._ready_pub)
+
+
+def sim_time_overrides():
+    """Node kwargs that put a node on the simulation clock (``use_sim_time``)."""
+    from rclpy.parameter import Parameter
+    return {'parameter_overrides': [Parameter('use_sim_time', Parameter.Type.BOOL, True)]}
+
+
+def make_executor(nodes: Iterable, kind: str | None = None):
+    """The executor vswt spins with: rclpy's EventsExecutor unless VSWT_EXECUTOR=single."""
+    kind = kind or os.environ.get('VSWT_EXECUTOR', 'events')
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    elif kind == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor()
+    else:
+        raise ConfigError(f'VSWT_EXECUTOR={kind!r} is unknown; use "events" or "single"')
+    for node in nodes:
+        executor.add_node(node)
+    return executor
+
+
+def spin_until_finished(executor, nodes: Sequence, timeout_sec: float = 0.1) -> None:
+    """spin_once loop (EventsExecutor's spin() is unreliable here) until a node finishes."""
+    import rclpy
+    while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):
+        executor.spin_once(timeout_sec=timeout_sec)
+
+
+def run_standalone(program: str, node_name: str, factory: Callable[[NodeSetup], Any],
+                   argv: Sequence[str] | None = None) -> int:
+    """Entry point of a ``vswt-*`` console script: one node in its own process.
+
+    Parameter problems end the process with one line on stderr and exit code 2; SIGINT
+    and SIGTERM end it cleanly (nodes release resources in ``close()``).
+    """
+    argv = list(sys.argv if argv is None else argv)
+    try:
+        setup = NodeSetup(node_name, load_parameter_sources(argv))
+    except ConfigError as exc:
+        print(f'{program}: {exc}', file=sys.stderr)
+        return 2
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:   # rcl's own argument/params-file errors
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f'{program}: cannot start: {reason}', file=sys.stderr)
+        return 2
+    node = None
+    code = 0
+    try:
+        node = factory(setup)
+        executor = make_executor([node])
+        spin_until_finished(executor, [node])
+        code = getattr(node, 'exit_code', 0)
+    except ConfigError as exc:
+        print(f'{program}: {exc}', file=sys.stderr)
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = getattr(node, 'exit_code', 0) if node is not None else 130
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+class StampedInputs:
+    """Messages of several inputs, grouped by header stamp (ns), taken when complete."""
+
+    def __init__(self, names: Iterable[str]):
+        self.names = tuple(names)
+        self._pending: dict[int, dict[str, Any]] = {}
+
+    def put(self, name: str, stamp_ns: int, msg) -> None:
+        self._pending.setdefault(stamp_ns, {})[name] = msg
+
+    def take(self, stamp_ns: int, names: Iterable[str] | None = None):
+        """Remove and return ``{name: msg}`` of ``stamp_ns`` if all ``names`` are there."""
+        names = self.names if names is None else tuple(names)
+        got = self._pending.get(stamp_ns)
+        if got is None or any(n not in got for n in names):
+            return None
+        taken = {n: got.pop(n) for n in names}
+        if not got:
+            del self._pending[stamp_ns]
+        return taken
+
+    def get(self, stamp_ns: int, name: str):
+        return self._pending.get(stamp_ns, {}).get(name)
+
+    def drop_before(self, stamp_ns: int) -> None:
+        for k in [k for k in self._pending if k < stamp_ns]:
+            del self._pending[k]

@@ -1,0 +1,133 @@
+"""The declared parameters of every vswt node, in one place.
+
+Nodes declare their ROS parameters from these lists and the launcher checks scenario
+files against them before it starts a process, so a parameter is described, typed and
+range-checked exactly once. Turbine numbers (``turbine.*``, Table A1) are checked by
+:class:`vswt_common.turbine.TurbineParameters`.
+"""
+
+from __future__ import annotations
+
+from .config import Param
+
+CONTROLLERS = ('swtc',)
+"""Controller nodes the launcher knows, by node name (= console script ``vswt-<name>``)."""
+
+WIND_PROFILES = ('constant', 'step', 'ramp', 'sinusoid', 'csv')
+
+#: Parameters every node may read; they sit in the scenario's ``/**`` section.
+COMMON = [
+    Param('control_period', 'float', 0.01, 'control (and lockstep) period; commands are held '
+          'over it (zero-order hold)', 's', minimum=0.0, exclusive_minimum=True, maximum=1.0),
+    Param('uncertainty', 'bool', False, 'friction (19) and disturbance d(t) act on the plant'),
+    Param('region', 'int', 2, 'operating region: 2 torque control, 3 pitch control',
+          minimum=2, maximum=3),
+]
+
+#: Launcher-only settings, in the scenario's ``vswt`` section (no node has that name).
+LAUNCHER = [
+    Param('controller', 'str', 'swtc', 'controller node of the run', choices=CONTROLLERS),
+    Param('description', 'str', '', 'one line shown in the run summary'),
+]
+
+CLOCK = [
+    Param('horizon', 'float', 100.0, 'simulated time of the run', 's',
+          minimum=0.0, exclusive_minimum=True),
+    Param('step_timeout', 'float', 10.0, 'wall time a node may take for one step before '
+          'the run is aborted', 's', minimum=0.0, exclusive_minimum=True),
+    Param('discovery_timeout', 'float', 60.0, 'wall time to wait for every node to be '
+          'ready before step 0', 's', minimum=0.0, exclusive_minimum=True),
+    Param('expected_nodes', 'str_list', [], 'nodes that must acknowledge every step'),
+    Param('recorder', 'str', '', 'node name of the recorder, empty for none'),
+    Param('recorder_window', 'int', 10, 'steps the recorder may lag behind the graph',
+          minimum=1, maximum=50),
+    Param('progress', 'bool', True, 'print a progress bar on stderr'),
+    Param('stats_file', 'str', '', 'JSON file the clock writes its step count and wall time '
+          'to when it stops (empty: none)'),
+]
+
+RECORDER = [
+    Param('bag_dir', 'str', None, 'directory of the rosbag2 bag to write (must not exist)'),
+    Param('topics', 'str_list', [], 'topics that must be recorded (waited for before step 0)'),
+    Param('all_topics', 'bool', True, 'also record every other topic that appears'),
+    Param('exclude', 'str_list', ['/vswt/recorder_ack'], 'topics never recorded'),
+    Param('compression', 'str', 'zstd', 'MCAP chunk compression', choices=('zstd', 'lz4', 'none')),
+    Param('expected_nodes', 'str_list', [], 'nodes whose step acknowledgements the '
+          'recorder checks its message counts against'),
+]
+
+WIND = [
+    Param('profile', 'str', 'sinusoid', 'wind profile', choices=WIND_PROFILES),
+    Param('constant.speed', 'float', 7.0, 'constant wind speed', 'm/s', minimum=0.0),
+    Param('step.initial_speed', 'float', 7.0, 'wind speed before the step', 'm/s', minimum=0.0),
+    Param('step.final_speed', 'float', 9.0, 'wind speed after the step', 'm/s', minimum=0.0),
+    Param('step.step_time', 'float', 10.0, 'time of the step', 's', minimum=0.0),
+    Param('ramp.start_speed', 'float', 5.0, 'wind speed before the ramp', 'm/s', minimum=0.0),
+    Param('ramp.end_speed', 'float', 11.0, 'wind speed after the ramp', 'm/s', minimum=0.0),
+    Param('ramp.start_time', 'float', 10.0, 'start of the ramp', 's', minimum=0.0),
+    Param('ramp.end_time', 'float', 60.0, 'end of the ramp', 's', minimum=0.0),
+    Param('sinusoid.mean', 'float', 7.0, 'mean of mean + amplitude sin(frequency t + phase)',
+          'm/s', minimum=0.0),
+    Param('sinusoid.amplitude', 'float', 4.0, 'amplitude of the sinusoid', 'm/s', minimum=0.0),
+    Param('sinusoid.frequency', 'float', 0.1, 'angular frequency of the sinusoid', 'rad/s',
+          minimum=0.0),
+    Param('sinusoid.phase', 'float', 0.0, 'phase of the sinusoid', 'rad'),
+    Param('csv.file', 'str', '', 'CSV file with header "time,wind_speed" (s, m/s)'),
+]
+
+PLANT = [
+    Param('initial_state', 'float_list', [1.26, 122.22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+          'x(0) of eq. (22): omega_r [rad/s], omega_g [rad/s], delta [rad], xi [m], '
+          'xi_dot [m/s], theta [deg], theta_dot [deg/s], T_g [N m]', length=8),
+    Param('substeps', 'int', 4, 'RK4 steps per control period', minimum=1, maximum=1000),
+    Param('friction.coulomb', 'float', 0.001, 'F_c of eq. (19)', 'N m', minimum=0.0),
+    Param('friction.stiction', 'float', 0.001, 'F_s of eq. (19)', 'N m', minimum=0.0),
+    Param('friction.viscous', 'float', 0.001, 'F_v of eq. (19)', 'N m s/rad', minimum=0.0),
+    Param('friction.stiction_velocity', 'float', 0.001, 'v_s of eq. (19)', 'rad/s',
+          minimum=0.0, exclusive_minimum=True),
+    Param('disturbance.amplitude', 'float', 0.1, 'amplitude of d(t) = a sin(w t)',
+          'state-derivative units', minimum=0.0),
+    Param('disturbance.frequency', 'float', 0.5, 'w of d(t) = a sin(w t)', 'rad/s', minimum=0.0),
+    Param('disturbance.gains', 'float_list', [1.0] * 8, 'how d(t) enters each of the 8 state '
+          'derivatives (the paper: all ones)', length=8),
+]
+
+SWTC = [
+    Param('efficiency', 'float', 1.0, 'eta_g of eq. (84); the model is lossless (eq. 16)',
+          minimum=0.0, exclusive_minimum=True, maximum=1.0),
+    Param('drivetrain_damping', 'float', 0.0, 'D_t of eq. (84): equivalent rotor-side viscous '
+          'damping of the drive train (not the tower damping of Table A1)', 'N m s/rad',
+          minimum=0.0),
+    Param('torque_side', 'str', 'generator', 'side K_opt omega_r^2 is applied on: "generator" '
+          'divides by N_g (physics of eqs 7-9), "rotor" takes (84) literally',
+          choices=('generator', 'rotor')),
+]
+
+#: Node name -> declared parameters (besides COMMON and, where used, turbine.*).
+NODE_SCHEMAS: dict[str, list[Param]] = {
+    'clock': CLOCK,
+    'recorder': RECORDER,
+    'wind': WIND,
+    'plant': PLANT,
+    'swtc': SWTC,
+}
+
+#: Nodes that read the turbine parameters ``turbine.*``.
+USES_TURBINE = {'plant', 'swtc'}
+
+
+def schema_for(node_name: str) -> list[Param]:
+    """Every parameter node ``node_name`` declares, common ones included."""
+    try:
+        own = NODE_SCHEMAS[node_name]
+    except KeyError:
+        raise KeyError(f'no parameter schema for node {node_name!r}') from None
+    return COMMON + own
+
+
+def all_parameter_names() -> set[str]:
+    """Names any node declares (for checking wildcard sections)."""
+    names = {p.name for p in COMMON}
+    for params in NODE_SCHEMAS.values():
+        names.update(p.name for p in params)
+    return names

@@ -1,0 +1,28 @@
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'vswt_controller'
+
+data_files = [
+    ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+    ('share/' + package_name, ['package.xml']),
+]
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=data_files,
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='vswt',
+    maintainer_email='vswt@example.org',
+    description='Controllers of vswt, one node each on the same topics: SWTC (eq. 84) and, with the controller set, SMC, QSMC, PI and QFT.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'vswt-swtc = vswt_controller.swtc_node:main',
+        ],
+    },
+)

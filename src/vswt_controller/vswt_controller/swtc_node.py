@@ -1,0 +1,33 @@
+"""SWTC node: the standard wind turbine controller of eq. (84), Region II.
+
+Reads only the measured rotor speed; pitch stays at 0 deg (torque control region).
+"""
+
+from vswt_common.lockstep import NodeSetup, run_standalone
+
+from .controller_node import ControllerNode
+from .swtc import SwtcParameters, swtc_torque
+
+
+class SwtcNode(ControllerNode):
+    """T_g,ref = (K_opt omega_r^2 - D_t omega_r) / eta_g, eq. (84), on the generator side."""
+
+    inputs = ('rotor_speed',)
+
+    def __init__(self, setup: NodeSetup, name: str = 'swtc'):
+        super().__init__(setup, name)
+        v = self.params
+        self.law = SwtcParameters(efficiency=v['efficiency'],
+                                  drivetrain_damping=v['drivetrain_damping'],
+                                  torque_side=v['torque_side'])
+
+    def compute(self, time_s, inputs):
+        return 0.0, swtc_torque(inputs['rotor_speed'].rotor_speed, self.turbine, self.law)
+
+
+def main(argv=None):
+    raise SystemExit(run_standalone('vswt-swtc', 'swtc', SwtcNode, argv))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,1 @@
+"""Observers of vswt: sliding mode observer (eqs 25-39) and nonlinear friction and disturbance observer (eqs 41-52)."""
