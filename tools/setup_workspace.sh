@@ -74,6 +74,10 @@ if [ ${#missing_cmds[@]} -gt 0 ]; then
     run_logged "$LOGS/apt.log" "apt-get install ${missing_pkgs[*]}" \
       env DEBIAN_FRONTEND=noninteractive sh -c \
       "apt-get update && apt-get install -y --no-install-recommends ${missing_pkgs[*]}"
+    for c in "${missing_cmds[@]}"; do
+      command -v "$c" >/dev/null 2>&1 \
+        || die "$c still not found after apt-get install ${missing_pkgs[*]}; fix: put it on PATH"
+    done
   else
     die "${missing_cmds[*]} not found; fix: sudo apt-get install ${missing_pkgs[*]}"
   fi

@@ -23,6 +23,11 @@ setup(
     entry_points={
         'console_scripts': [
             'vswt-swtc = vswt_controller.swtc_node:main',
+            'vswt-qsmc = vswt_controller.qsmc_node:main',
+            'vswt-smc = vswt_controller.smc_node:main',
+            'vswt-pi = vswt_controller.pi_node:main',
+            'vswt-qft = vswt_controller.qft_node:main',
+            'vswt-openloop = vswt_controller.openloop_node:main',
         ],
     },
 )

@@ -22,6 +22,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'vswt-smo = vswt_observers.smo_node:main',
+            'vswt-nfdo = vswt_observers.nfdo_node:main',
         ],
     },
 )

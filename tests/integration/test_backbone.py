@@ -115,6 +115,18 @@ def test_summary_is_printed_and_written(distributed_run):
     assert summary['exit_code'] == 0
 
 
+def _same_cdr(x: bytes, y: bytes) -> bool:
+    """Equal bytes, allowing only the up-to-3 zero bytes of trailing alignment padding.
+
+    Across processes Fast DDS pads a sample to a multiple of 4 bytes; delivered inside
+    one process the same sample comes without that padding. The content bytes must agree
+    exactly either way.
+    """
+    short, long_ = sorted((x, y), key=len)
+    tail = long_[len(short):]
+    return long_.startswith(short) and len(tail) <= 3 and not any(tail)
+
+
 def test_runs_are_bit_identical(distributed_run):
     """Two distributed runs and one composed run: the same payloads, message by message."""
     tmp, scenario, out_a, _ = distributed_run
@@ -124,6 +136,20 @@ def test_runs_are_bit_identical(distributed_run):
     for topic in STEP_TOPICS:
         assert len(a[topic]) == N_STEPS
         assert a[topic] == b[topic], f'{topic}: distributed runs differ'
-        assert a[topic] == c[topic], f'{topic}: composed run differs from distributed'
+        assert len(c[topic]) == N_STEPS
+        assert all(_same_cdr(x, y) for x, y in zip(a[topic], c[topic])), \
+            f'{topic}: composed run differs from distributed'
     # acknowledgements come from three publishers, so only their order may differ
-    assert sorted(a['/vswt/step_ack']) == sorted(b['/vswt/step_ack']) == sorted(c['/vswt/step_ack'])
+    acks_a, acks_b = sorted(a['/vswt/step_ack']), sorted(b['/vswt/step_ack'])
+    assert acks_a == acks_b
+    assert _decoded_acks(acks_a) == _decoded_acks(c['/vswt/step_ack'])
+
+
+def _decoded_acks(payloads):
+    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    store = get_typestore(Stores.ROS2_JAZZY)
+    text = (ROOT / 'src' / 'vswt_interfaces' / 'msg' / 'StepAck.msg').read_text()
+    store.register(get_types_from_msg(text, 'vswt_interfaces/msg/StepAck'))
+    acks = [store.deserialize_cdr(p, 'vswt_interfaces/msg/StepAck') for p in payloads]
+    return sorted((a.step, a.node, a.kind, tuple(a.topics), tuple(a.counts.tolist()), a.error,
+                   a.header.stamp.sec, a.header.stamp.nanosec) for a in acks)

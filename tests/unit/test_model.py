@@ -89,7 +89,8 @@ def test_equation_18_written_out(model, params):
     Ng = p.gear_ratio
     expected = [
         tr / p.rotor_inertia - p.shaft_damping / p.rotor_inertia * x[0]
-        + p.shaft_damping / (p.rotor_inertia * Ng) * x[1] - p.shaft_stiffness / p.rotor_inertia * x[2],
+        + p.shaft_damping / (p.rotor_inertia * Ng) * x[1]
+        - p.shaft_stiffness / p.rotor_inertia * x[2],
         p.shaft_damping / (p.generator_inertia * Ng) * x[0]
         - p.shaft_damping / (p.generator_inertia * Ng ** 2) * x[1]
         + p.shaft_stiffness / (p.generator_inertia * Ng) * x[2] - x[7] / p.generator_inertia,

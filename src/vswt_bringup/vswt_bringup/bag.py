@@ -30,9 +30,10 @@ that may go idle should call ``flush()`` from a timer). A machine crash can lose
 
 A killed writer leaves an MCAP file without its data end, summary and footer, possibly ending
 in a partial chunk, and no metadata.yaml (unless :meth:`BagWriter.write_metadata` was
-called). Indexed readers (``ros2 bag``, rosbags, mcap's seeking reader) reject such a file;
-:func:`read_bag_summary` and :func:`iter_messages` here fall back to a sequential scan and
-give every message of every complete chunk, with ``truncated=True``.
+called). Readers that need the footer reject such a file (rosbags: "File end magic is
+invalid"; mcap's seeking reader: a record-length error); :func:`read_bag_summary`,
+:func:`iter_messages` and :func:`iter_decoded` here fall back to a sequential scan and give
+every message of every complete chunk (``truncated=True`` in the summary).
 
 ``write_metadata()`` (flush, then rewrite metadata.yaml atomically with the counts so far) is
 provided for recorders that want a metadata.yaml that is at most one refresh old.
@@ -47,6 +48,7 @@ import io
 import os
 import re
 import struct
+import sys
 import threading
 import time
 from pathlib import Path
@@ -61,36 +63,36 @@ from mcap.stream_reader import breakup_chunk
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
 __all__ = [
-    "BagError",
-    "BagSummary",
-    "BagWriter",
-    "DURATION_INFINITE_NS",
-    "QosProfile",
-    "TopicSummary",
-    "iter_decoded",
-    "iter_messages",
-    "message_definition",
-    "parse_qos_profiles_yaml",
-    "qos_profile_from_rclpy",
-    "qos_profiles_yaml",
-    "read_bag_summary",
+    'BagError',
+    'BagSummary',
+    'BagWriter',
+    'DURATION_INFINITE_NS',
+    'QosProfile',
+    'TopicSummary',
+    'iter_decoded',
+    'iter_messages',
+    'message_definition',
+    'parse_qos_profiles_yaml',
+    'qos_profile_from_rclpy',
+    'qos_profiles_yaml',
+    'read_bag_summary',
 ]
 
-METADATA_FILENAME = "metadata.yaml"
+METADATA_FILENAME = 'metadata.yaml'
 METADATA_VERSION = 9
-STORAGE_ID = "mcap"
-ROS_DISTRO = "jazzy"
-SCHEMA_ENCODING = "ros2msg"
-MESSAGE_ENCODING = "cdr"
-PROFILE = "ros2"
-LIBRARY = f"vswt_bringup.bag; {LIBRARY_IDENTIFIER}"
+STORAGE_ID = 'mcap'
+ROS_DISTRO = 'jazzy'
+SCHEMA_ENCODING = 'ros2msg'
+MESSAGE_ENCODING = 'cdr'
+PROFILE = 'ros2'
+LIBRARY = f'vswt_bringup.bag; {LIBRARY_IDENTIFIER}'
 DEFAULT_CHUNK_SIZE = 256 * 1024
 DEFAULT_FLUSH_INTERVAL_S = 1.0
 
 #: RMW_DURATION_INFINITE ({sec: 9223372036, nsec: 854775807}) in nanoseconds (INT64_MAX).
 DURATION_INFINITE_NS = 2**63 - 1
 _TIME_MAX_NS = 2**63 - 1  # rosbag2's starting_time of a bag without messages
-_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 class BagError(Exception):
@@ -103,30 +105,43 @@ class BagError(Exception):
 
 # Same patterns as rosbag2_cpp/src/rosbag2_cpp/message_definitions/
 # local_message_definition_source.cpp (Jazzy).
-_PACKAGE_TYPENAME_RE = re.compile(r"^([a-zA-Z0-9_]+)/(?:msg/)?([a-zA-Z0-9_]+)$")
-_MSG_FIELD_TYPE_RE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+", re.ASCII)
+_PACKAGE_TYPENAME_RE = re.compile(r'^([a-zA-Z0-9_]+)/(?:msg/)?([a-zA-Z0-9_]+)$')
+_MSG_FIELD_TYPE_RE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+', re.ASCII)
 # rosbag2's list plus "wstring" (rosbag2 would look for a package-local "wstring" message and
 # give up on the .msg form); bounded strings "string<=N" never match the field-type pattern.
 _PRIMITIVE_TYPES = frozenset(
     {
-        "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
-        "int32", "uint32", "int64", "uint64", "string", "wstring",
+        'bool',
+        'byte',
+        'char',
+        'float32',
+        'float64',
+        'int8',
+        'uint8',
+        'int16',
+        'uint16',
+        'int32',
+        'uint32',
+        'int64',
+        'uint64',
+        'string',
+        'wstring',
     }
 )
-_DELIMITER = "=" * 80 + "\n"
+_DELIMITER = '=' * 80 + '\n'
 _MAX_RECURSION_DEPTH = 50
 
 
 def _default_search_dirs() -> list[str]:
-    dirs = [d for d in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if d]
-    import sys
-
+    dirs = [d for d in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if d]
     if sys.prefix not in dirs:
         dirs.append(sys.prefix)
     return dirs
 
 
-def _normalize_search_dirs(search_dirs: str | os.PathLike | Iterable[str | os.PathLike] | None) -> list[Path]:
+def _normalize_search_dirs(
+    search_dirs: str | os.PathLike | Iterable[str | os.PathLike] | None,
+) -> list[Path]:
     if search_dirs is None:
         return [Path(d) for d in _default_search_dirs()]
     if isinstance(search_dirs, (str, os.PathLike)):
@@ -157,7 +172,7 @@ def message_definition(
 
     def find_file(pkg: str, typ: str) -> Path | None:
         for d in dirs:
-            p = d / "share" / pkg / "msg" / f"{typ}.msg"
+            p = d / 'share' / pkg / 'msg' / f'{typ}.msg'
             if p.is_file():
                 return p
         return None
@@ -166,7 +181,7 @@ def message_definition(
         m = _PACKAGE_TYPENAME_RE.match(name)
         if not m:
             raise BagError(
-                f"message type name {name!r} is not of the form pkg/msg/Type; pass e.g. "
+                f'message type name {name!r} is not of the form pkg/msg/Type; pass e.g. '
                 "'std_msgs/msg/String'"
             )
         return m.group(1), m.group(2)
@@ -177,27 +192,27 @@ def message_definition(
         pkg, typ = split(name)
         path = find_file(pkg, typ)
         if path is None:
-            where = ", ".join(str(d) for d in dirs) or "(no directories)"
+            where = ', '.join(str(d) for d in dirs) or '(no directories)'
             raise BagError(
-                f"no definition for {name}: share/{pkg}/msg/{typ}.msg is under none of {where}; "
-                f"install the package that provides {pkg} or add its prefix to the search dirs "
-                "(AMENT_PREFIX_PATH)"
+                f'no definition for {name}: share/{pkg}/msg/{typ}.msg is under none of {where}; '
+                f'install the package that provides {pkg} or add its prefix to the search dirs '
+                '(AMENT_PREFIX_PATH)'
             )
-        text = path.read_bytes().decode("utf-8")
+        text = path.read_bytes().decode('utf-8')
         deps: set[str] = set()
         for m in _MSG_FIELD_TYPE_RE.finditer(text):
             ftype = m.group(1)
             if ftype in _PRIMITIVE_TYPES:
                 continue
-            if "/" not in ftype:
-                if ftype == "Header" and find_file(pkg, "Header") is None:
-                    ftype = "std_msgs/Header"
+            if '/' not in ftype:
+                if ftype == 'Header' and find_file(pkg, 'Header') is None:
+                    ftype = 'std_msgs/Header'
                 else:
-                    ftype = f"{pkg}/{ftype}"
+                    ftype = f'{pkg}/{ftype}'
             else:
                 dm = _PACKAGE_TYPENAME_RE.match(ftype)
                 if dm:  # "pkg/msg/Type" -> "pkg/Type" (the form rosbag2 names in MSG: lines)
-                    ftype = f"{dm.group(1)}/{dm.group(2)}"
+                    ftype = f'{dm.group(1)}/{dm.group(2)}'
             deps.add(ftype)
         specs[name] = (text, sorted(deps))
         return specs[name]
@@ -207,17 +222,17 @@ def message_definition(
     def append_recursive(name: str, depth: int) -> str:
         if depth <= 0:
             raise BagError(
-                f"reached the maximum recursion depth resolving {type_name}; check its .msg "
-                "files for a dependency cycle"
+                f'reached the maximum recursion depth resolving {type_name}; check its .msg '
+                'files for a dependency cycle'
             )
         text, deps = load(name)
         parts = [text]
         for dep in deps:
             if dep not in seen:
                 seen.add(dep)
-                parts.append("\n" + _DELIMITER + f"MSG: {dep}\n")
+                parts.append('\n' + _DELIMITER + f'MSG: {dep}\n')
                 parts.append(append_recursive(dep, depth - 1))
-        return "".join(parts)
+        return ''.join(parts)
 
     split(type_name)
     return append_recursive(type_name, _MAX_RECURSION_DEPTH)
@@ -229,13 +244,38 @@ def message_definition(
 
 # rmw enum values (rmw/types.h, Jazzy) -> strings of rmw/qos_string_conversions.c; rosbag2
 # writes "unknown" for the UNKNOWN values. rclpy's policy enums carry the same integer values.
-_HISTORY = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
-_RELIABILITY = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"}
-_DURABILITY = {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown", 4: "best_available"}
-_LIVELINESS = {0: "system_default", 1: "automatic", 3: "manual_by_topic", 4: "unknown", 5: "best_available"}
+_HISTORY = {0: 'system_default', 1: 'keep_last', 2: 'keep_all', 3: 'unknown'}
+_RELIABILITY = {
+    0: 'system_default',
+    1: 'reliable',
+    2: 'best_effort',
+    3: 'unknown',
+    4: 'best_available',
+}
+_DURABILITY = {
+    0: 'system_default',
+    1: 'transient_local',
+    2: 'volatile',
+    3: 'unknown',
+    4: 'best_available',
+}
+_LIVELINESS = {
+    0: 'system_default',
+    1: 'automatic',
+    3: 'manual_by_topic',
+    4: 'unknown',
+    5: 'best_available',
+}
 _QOS_KEYS = (
-    "history", "depth", "reliability", "durability", "deadline", "lifespan", "liveliness",
-    "liveliness_lease_duration", "avoid_ros_namespace_conventions",
+    'history',
+    'depth',
+    'reliability',
+    'durability',
+    'deadline',
+    'lifespan',
+    'liveliness',
+    'liveliness_lease_duration',
+    'avoid_ros_namespace_conventions',
 )
 
 
@@ -251,35 +291,39 @@ def _policy(value: Any, table: Mapping[int, str], field: str) -> str:
         if value in table:
             return table[value]
     else:
-        v = getattr(value, "value", None)
+        v = getattr(value, 'value', None)
         if isinstance(v, int) and not isinstance(v, bool) and v in table:
             return table[v]
-        name = getattr(value, "name", None)
+        name = getattr(value, 'name', None)
         if isinstance(name, str) and name.lower() in names:
             return name.lower()
-    raise ValueError(f"QoS {field} {value!r} is not one of {sorted(names)} (or their rmw integer values)")
+    raise ValueError(
+        f'QoS {field} {value!r} is not one of {sorted(names)} (or their rmw integer values)'
+    )
 
 
 def _duration_ns(value: Any, field: str) -> int:
     if isinstance(value, bool):
-        raise ValueError(f"QoS {field} {value!r} is not a duration")
+        raise ValueError(f'QoS {field} {value!r} is not a duration')
     if isinstance(value, int):
         ns = value
     elif isinstance(value, Mapping):
         try:
-            ns = int(value["sec"]) * 10**9 + int(value["nsec"])
+            ns = int(value['sec']) * 10**9 + int(value['nsec'])
         except (KeyError, TypeError, ValueError):
-            raise ValueError(f"QoS {field} {value!r} is not a {{sec, nsec}} mapping") from None
+            raise ValueError(f'QoS {field} {value!r} is not a {{sec, nsec}} mapping') from None
     elif isinstance(value, datetime.timedelta):
         ns = (value.days * 86400 + value.seconds) * 10**9 + value.microseconds * 1000
-    elif isinstance(getattr(value, "nanoseconds", None), int):  # rclpy.duration.Duration
+    elif isinstance(getattr(value, 'nanoseconds', None), int):  # rclpy.duration.Duration
         ns = value.nanoseconds
-    elif hasattr(value, "sec") and hasattr(value, "nsec"):  # rmw_time_t-like
+    elif hasattr(value, 'sec') and hasattr(value, 'nsec'):  # rmw_time_t-like
         ns = int(value.sec) * 10**9 + int(value.nsec)
     else:
-        raise ValueError(f"QoS {field} {value!r} is not a duration (int ns, {{sec, nsec}}, .nanoseconds)")
+        raise ValueError(
+            f'QoS {field} {value!r} is not a duration (int ns, {{sec, nsec}}, .nanoseconds)'
+        )
     if ns < 0:
-        raise ValueError(f"QoS {field} {value!r} is negative")
+        raise ValueError(f'QoS {field} {value!r} is negative')
     return ns
 
 
@@ -292,32 +336,35 @@ class QosProfile:
     infinite). The defaults are rclpy's ``QoSProfile(depth=10)``.
     """
 
-    history: str = "keep_last"
+    history: str = 'keep_last'
     depth: int = 10
-    reliability: str = "reliable"
-    durability: str = "volatile"
+    reliability: str = 'reliable'
+    durability: str = 'volatile'
     deadline: int = 0
     lifespan: int = 0
-    liveliness: str = "system_default"
+    liveliness: str = 'system_default'
     liveliness_lease_duration: int = 0
     avoid_ros_namespace_conventions: bool = False
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "history", _policy(self.history, _HISTORY, "history"))
-        object.__setattr__(self, "reliability", _policy(self.reliability, _RELIABILITY, "reliability"))
-        object.__setattr__(self, "durability", _policy(self.durability, _DURABILITY, "durability"))
-        object.__setattr__(self, "liveliness", _policy(self.liveliness, _LIVELINESS, "liveliness"))
-        for f in ("deadline", "lifespan", "liveliness_lease_duration"):
+        object.__setattr__(self, 'history', _policy(self.history, _HISTORY, 'history'))
+        object.__setattr__(
+            self, 'reliability', _policy(self.reliability, _RELIABILITY, 'reliability')
+        )
+        object.__setattr__(self, 'durability', _policy(self.durability, _DURABILITY, 'durability'))
+        object.__setattr__(self, 'liveliness', _policy(self.liveliness, _LIVELINESS, 'liveliness'))
+        for f in ('deadline', 'lifespan', 'liveliness_lease_duration'):
             object.__setattr__(self, f, _duration_ns(getattr(self, f), f))
         if isinstance(self.depth, bool) or not isinstance(self.depth, int) or self.depth < 0:
-            raise ValueError(f"QoS depth {self.depth!r} is not a non-negative integer")
+            raise ValueError(f'QoS depth {self.depth!r} is not a non-negative integer')
         if not isinstance(self.avoid_ros_namespace_conventions, bool):
             raise ValueError(
-                f"QoS avoid_ros_namespace_conventions {self.avoid_ros_namespace_conventions!r} is not a bool"
+                f'QoS avoid_ros_namespace_conventions {self.avoid_ros_namespace_conventions!r} is '
+                'not a bool'
             )
 
     @classmethod
-    def from_any(cls, obj: Any) -> "QosProfile":
+    def from_any(cls, obj: Any) -> 'QosProfile':
         """Build from a QosProfile, a mapping with (a subset of) the nine keys, or an
         rclpy-QoSProfile-like object (see :func:`qos_profile_from_rclpy`)."""
         if isinstance(obj, QosProfile):
@@ -325,7 +372,7 @@ class QosProfile:
         if isinstance(obj, Mapping):
             unknown = set(obj) - set(_QOS_KEYS)
             if unknown:
-                raise ValueError(f"unknown QoS keys {sorted(unknown)}; known: {list(_QOS_KEYS)}")
+                raise ValueError(f'unknown QoS keys {sorted(unknown)}; known: {list(_QOS_KEYS)}')
             return cls(**dict(obj))
         return qos_profile_from_rclpy(obj)
 
@@ -333,18 +380,18 @@ class QosProfile:
         """The rosbag2 version 9 mapping (policies as strings, durations as {sec, nsec})."""
 
         def dur(ns: int) -> dict[str, int]:
-            return {"sec": ns // 10**9, "nsec": ns % 10**9}
+            return {'sec': ns // 10**9, 'nsec': ns % 10**9}
 
         return {
-            "history": self.history,
-            "depth": self.depth,
-            "reliability": self.reliability,
-            "durability": self.durability,
-            "deadline": dur(self.deadline),
-            "lifespan": dur(self.lifespan),
-            "liveliness": self.liveliness,
-            "liveliness_lease_duration": dur(self.liveliness_lease_duration),
-            "avoid_ros_namespace_conventions": self.avoid_ros_namespace_conventions,
+            'history': self.history,
+            'depth': self.depth,
+            'reliability': self.reliability,
+            'durability': self.durability,
+            'deadline': dur(self.deadline),
+            'lifespan': dur(self.lifespan),
+            'liveliness': self.liveliness,
+            'liveliness_lease_duration': dur(self.liveliness_lease_duration),
+            'avoid_ros_namespace_conventions': self.avoid_ros_namespace_conventions,
         }
 
 
@@ -355,9 +402,9 @@ def qos_profile_from_rclpy(qos: Any) -> QosProfile:
     try:
         values = {k: getattr(qos, k) for k in _QOS_KEYS}
     except AttributeError as exc:
-        raise ValueError(f"{qos!r} is not QoSProfile-like: {exc}") from None
-    values["depth"] = int(values["depth"])
-    values["avoid_ros_namespace_conventions"] = bool(values["avoid_ros_namespace_conventions"])
+        raise ValueError(f'{qos!r} is not QoSProfile-like: {exc}') from None
+    values['depth'] = int(values['depth'])
+    values['avoid_ros_namespace_conventions'] = bool(values['avoid_ros_namespace_conventions'])
     return QosProfile(**values)
 
 
@@ -372,23 +419,23 @@ def qos_profiles_yaml(profiles: Iterable[Any]) -> str:
     """
     items = [QosProfile.from_any(p).to_dict() for p in profiles]
     if not items:
-        return "[]"
+        return '[]'
     lines: list[str] = []
     for d in items:
         first = True
         for key in _QOS_KEYS:
-            lead = "- " if first else "  "
+            lead = '- ' if first else '  '
             first = False
             value = d[key]
             if isinstance(value, dict):
-                lines.append(f"{lead}{key}:")
-                lines.append(f"    sec: {value['sec']}")
-                lines.append(f"    nsec: {value['nsec']}")
+                lines.append(f'{lead}{key}:')
+                lines.append(f'    sec: {value["sec"]}')
+                lines.append(f'    nsec: {value["nsec"]}')
             elif isinstance(value, bool):
-                lines.append(f"{lead}{key}: {'true' if value else 'false'}")
+                lines.append(f'{lead}{key}: {"true" if value else "false"}')
             else:
-                lines.append(f"{lead}{key}: {value}")
-    return "\n".join(lines)
+                lines.append(f'{lead}{key}: {value}')
+    return '\n'.join(lines)
 
 
 def parse_qos_profiles_yaml(text: str | Sequence[Any]) -> list[QosProfile]:
@@ -400,13 +447,13 @@ def parse_qos_profiles_yaml(text: str | Sequence[Any]) -> list[QosProfile]:
         try:
             data = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            raise ValueError(f"offered_qos_profiles is not valid YAML: {exc}") from None
+            raise ValueError(f'offered_qos_profiles is not valid YAML: {exc}') from None
     else:
         data = text
     if data is None:
         return []
     if not isinstance(data, list):
-        raise ValueError(f"offered_qos_profiles is not a YAML sequence: {data!r}")
+        raise ValueError(f'offered_qos_profiles is not a YAML sequence: {data!r}')
     return [QosProfile.from_any(item) for item in data]
 
 
@@ -421,13 +468,13 @@ class _MetadataDumper(yaml.SafeDumper):
 
 
 def _represent_str(dumper: yaml.SafeDumper, data: str) -> yaml.ScalarNode:
-    if data == "":
-        return dumper.represent_scalar("tag:yaml.org,2002:str", "", style='"')
-    return dumper.represent_scalar("tag:yaml.org,2002:str", data)
+    if data == '':
+        return dumper.represent_scalar('tag:yaml.org,2002:str', '', style='"')
+    return dumper.represent_scalar('tag:yaml.org,2002:str', data)
 
 
 def _represent_none(dumper: yaml.SafeDumper, data: None) -> yaml.ScalarNode:
-    return dumper.represent_scalar("tag:yaml.org,2002:null", "~")
+    return dumper.represent_scalar('tag:yaml.org,2002:null', '~')
 
 
 _MetadataDumper.add_representer(str, _represent_str)
@@ -436,8 +483,12 @@ _MetadataDumper.add_representer(type(None), _represent_none)
 
 def _dump_yaml(data: Any) -> str:
     return yaml.dump(
-        data, Dumper=_MetadataDumper, sort_keys=False, default_flow_style=False,
-        allow_unicode=True, width=2**31 - 1,
+        data,
+        Dumper=_MetadataDumper,
+        sort_keys=False,
+        default_flow_style=False,
+        allow_unicode=True,
+        width=2**31 - 1,
     )
 
 
@@ -491,12 +542,25 @@ class _Topic:
     next_sequence: int = 1
 
 
-_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE, "": CompressionType.NONE}
-_TYPE_NAME_RE = re.compile(r"^[A-Za-z0-9_]+/msg/[A-Za-z0-9_]+$")
+_COMPRESSION = {
+    'zstd': CompressionType.ZSTD,
+    'lz4': CompressionType.LZ4,
+    'none': CompressionType.NONE,
+    '': CompressionType.NONE,
+}
+_TYPE_NAME_RE = re.compile(r'^[A-Za-z0-9_]+/msg/[A-Za-z0-9_]+$')
 _STORAGE_CONFIG_BOOL_KEYS = {
-    "noChunking", "noChunkCRC", "enableDataCRC", "noRepeatedSchemas", "noRepeatedChannels",
-    "noStatistics", "noSummaryOffsets", "noMessageIndex", "noChunkIndex", "noMetadataIndex",
-    "noAttachmentIndex",
+    'noChunking',
+    'noChunkCRC',
+    'enableDataCRC',
+    'noRepeatedSchemas',
+    'noRepeatedChannels',
+    'noStatistics',
+    'noSummaryOffsets',
+    'noMessageIndex',
+    'noChunkIndex',
+    'noMetadataIndex',
+    'noAttachmentIndex',
 }
 
 
@@ -518,7 +582,7 @@ class BagWriter:
         self,
         bag_dir: str | os.PathLike,
         *,
-        compression: str = "zstd",
+        compression: str = 'zstd',
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         flush_interval_s: float | None = DEFAULT_FLUSH_INTERVAL_S,
         storage_config: Mapping[str, Any] | str | os.PathLike | None = None,
@@ -529,21 +593,26 @@ class BagWriter:
         self.bag_dir = Path(bag_dir).absolute()
         if self.bag_dir.exists():
             if not self.bag_dir.is_dir():
-                raise BagError(f"bag path {self.bag_dir} exists and is not a directory; choose another path")
+                raise BagError(
+                    f'bag path {self.bag_dir} exists and is not a directory; choose another path'
+                )
             if any(self.bag_dir.iterdir()):
                 raise BagError(
-                    f"bag directory {self.bag_dir} already exists and is not empty; "
-                    "choose a new directory or remove the old bag"
+                    f'bag directory {self.bag_dir} already exists and is not empty; '
+                    'choose a new directory or remove the old bag'
                 )
         else:
             try:
                 self.bag_dir.mkdir(parents=True)
             except OSError as exc:
-                raise BagError(f"cannot create bag directory {self.bag_dir}: {exc.strerror}; check the path and permissions") from None
-        self.file_name = f"{self.bag_dir.name}_0.mcap"
+                raise BagError(
+                    f'cannot create bag directory {self.bag_dir}: {exc.strerror}; '
+                    'check the path and permissions'
+                ) from None
+        self.file_name = f'{self.bag_dir.name}_0.mcap'
         self.mcap_path = self.bag_dir / self.file_name
         self.metadata_path = self.bag_dir / METADATA_FILENAME
-        self.compression = options["compression_name"]
+        self.compression = options['compression_name']
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
         self._flush_interval_s = flush_interval_s
         self._fsync = fsync
@@ -558,16 +627,16 @@ class BagWriter:
         self._out = _DirectFile(self.mcap_path)
         self._writer = Writer(
             self._out,
-            chunk_size=options["chunk_size"],
-            compression=options["compression"],
-            index_types=options["index_types"],
-            repeat_channels=options["repeat_channels"],
-            repeat_schemas=options["repeat_schemas"],
-            use_chunking=options["use_chunking"],
-            use_statistics=options["use_statistics"],
-            use_summary_offsets=options["use_summary_offsets"],
-            enable_crcs=options["enable_crcs"],
-            enable_data_crcs=options["enable_data_crcs"],
+            chunk_size=options['chunk_size'],
+            compression=options['compression'],
+            index_types=options['index_types'],
+            repeat_channels=options['repeat_channels'],
+            repeat_schemas=options['repeat_schemas'],
+            use_chunking=options['use_chunking'],
+            use_statistics=options['use_statistics'],
+            use_summary_offsets=options['use_summary_offsets'],
+            enable_crcs=options['enable_crcs'],
+            enable_data_crcs=options['enable_data_crcs'],
         )
         self._writer.start(profile=PROFILE, library=LIBRARY)
         self._last_flush = time.monotonic()
@@ -582,45 +651,56 @@ class BagWriter:
                 try:
                     loaded = yaml.safe_load(Path(storage_config).read_text())
                 except (OSError, yaml.YAMLError) as exc:
-                    raise BagError(f"cannot read storage config {storage_config}: {exc}; pass a readable YAML mapping") from None
+                    raise BagError(
+                        f'cannot read storage config {storage_config}: {exc}; '
+                        'pass a readable YAML mapping'
+                    ) from None
                 if loaded is None:
                     loaded = {}
                 if not isinstance(loaded, dict):
-                    raise BagError(f"storage config {storage_config} is not a YAML mapping; write key: value lines")
+                    raise BagError(
+                        f'storage config {storage_config} is not a YAML mapping; '
+                        'write key: value lines'
+                    )
                 cfg = loaded
-        unknown = set(cfg) - _STORAGE_CONFIG_BOOL_KEYS - {"compression", "chunkSize"}
+        unknown = set(cfg) - _STORAGE_CONFIG_BOOL_KEYS - {'compression', 'chunkSize'}
         if unknown:
             raise BagError(
-                f"storage config keys {sorted(unknown)} are not supported by this writer; supported: "
-                f"compression, chunkSize, {', '.join(sorted(_STORAGE_CONFIG_BOOL_KEYS))}"
+                f'storage config keys {sorted(unknown)} are not supported by this writer; '
+                'supported: '
+                f'compression, chunkSize, {", ".join(sorted(_STORAGE_CONFIG_BOOL_KEYS))}'
             )
-        if "compression" in cfg:
-            compression = str(cfg["compression"])
-        if "chunkSize" in cfg:
-            chunk_size = cfg["chunkSize"]
+        if 'compression' in cfg:
+            compression = str(cfg['compression'])
+        if 'chunkSize' in cfg:
+            chunk_size = cfg['chunkSize']
         name = compression.strip().lower()
         if name not in _COMPRESSION:
-            raise BagError(f"compression {compression!r} is not one of zstd, lz4, none")
+            raise BagError(f'compression {compression!r} is not one of zstd, lz4, none')
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size <= 0:
-            raise BagError(f"chunk size {chunk_size!r} is not a positive integer number of bytes")
+            raise BagError(f'chunk size {chunk_size!r} is not a positive integer number of bytes')
         flag = {k: bool(cfg.get(k, False)) for k in _STORAGE_CONFIG_BOOL_KEYS}
         index_types = IndexType.ALL
-        for key, it in (("noMessageIndex", IndexType.MESSAGE), ("noChunkIndex", IndexType.CHUNK),
-                        ("noMetadataIndex", IndexType.METADATA), ("noAttachmentIndex", IndexType.ATTACHMENT)):
+        for key, it in (
+            ('noMessageIndex', IndexType.MESSAGE),
+            ('noChunkIndex', IndexType.CHUNK),
+            ('noMetadataIndex', IndexType.METADATA),
+            ('noAttachmentIndex', IndexType.ATTACHMENT),
+        ):
             if flag[key]:
                 index_types &= ~it
         return {
-            "compression_name": "none" if name in ("", "none") else name,
-            "compression": _COMPRESSION[name],
-            "chunk_size": chunk_size,
-            "index_types": index_types,
-            "repeat_channels": not flag["noRepeatedChannels"],
-            "repeat_schemas": not flag["noRepeatedSchemas"],
-            "use_chunking": not flag["noChunking"],
-            "use_statistics": not flag["noStatistics"],
-            "use_summary_offsets": not flag["noSummaryOffsets"],
-            "enable_crcs": not flag["noChunkCRC"],
-            "enable_data_crcs": flag["enableDataCRC"],
+            'compression_name': 'none' if name in ('', 'none') else name,
+            'compression': _COMPRESSION[name],
+            'chunk_size': chunk_size,
+            'index_types': index_types,
+            'repeat_channels': not flag['noRepeatedChannels'],
+            'repeat_schemas': not flag['noRepeatedSchemas'],
+            'use_chunking': not flag['noChunking'],
+            'use_statistics': not flag['noStatistics'],
+            'use_summary_offsets': not flag['noSummaryOffsets'],
+            'enable_crcs': not flag['noChunkCRC'],
+            'enable_data_crcs': flag['enableDataCRC'],
         }
 
     # -- topics and messages ------------------------------------------------------------------
@@ -631,7 +711,7 @@ class BagWriter:
         type_name: str,
         message_definition_text: str,
         offered_qos_profiles_yaml: str | Sequence[Any],
-        type_description_hash: str = "",
+        type_description_hash: str = '',
     ) -> int:
         """Register a topic and return its channel id.
 
@@ -644,40 +724,62 @@ class BagWriter:
         """
         if not isinstance(name, str) or not name:
             raise BagError(f"topic name {name!r} is empty or not a string; pass e.g. '/wind'")
-        if not _TYPE_NAME_RE.match(type_name or ""):
-            raise BagError(f"message type {type_name!r} is not of the form pkg/msg/Type; pass e.g. 'std_msgs/msg/String'")
+        if not _TYPE_NAME_RE.match(type_name or ''):
+            raise BagError(
+                f'message type {type_name!r} is not of the form pkg/msg/Type; '
+                "pass e.g. 'std_msgs/msg/String'"
+            )
         if not message_definition_text:
-            raise BagError(f"empty message definition for {type_name}; pass message_definition({type_name!r}, search_dirs)")
+            raise BagError(
+                f'empty message definition for {type_name}; '
+                f'pass message_definition({type_name!r}, search_dirs)'
+            )
         try:
             profiles = parse_qos_profiles_yaml(offered_qos_profiles_yaml)
         except ValueError as exc:
-            raise BagError(f"offered QoS profiles for {name} are invalid ({exc}); build them with qos_profiles_yaml()") from None
+            raise BagError(
+                f'offered QoS profiles for {name} are invalid ({exc}); '
+                'build them with qos_profiles_yaml()'
+            ) from None
         qos_yaml = qos_profiles_yaml(profiles)
-        type_description_hash = type_description_hash or ""
+        type_description_hash = type_description_hash or ''
         with self._lock:
             self._check_open()
             existing = self._topics.get(name)
             if existing is not None:
                 if (existing.type_name, existing.qos_yaml, existing.type_description_hash) == (
-                    type_name, qos_yaml, type_description_hash
+                    type_name,
+                    qos_yaml,
+                    type_description_hash,
                 ) and self._schemas[type_name][1] == message_definition_text:
                     return existing.channel_id
-                raise BagError(f"topic {name} is already registered with another type, QoS or hash; use one registration per topic")
+                raise BagError(
+                    f'topic {name} is already registered with another type, QoS or hash; '
+                    'use one registration per topic'
+                )
             schema = self._schemas.get(type_name)
             if schema is None:
                 schema_id = self._writer.register_schema(
-                    name=type_name, encoding=SCHEMA_ENCODING, data=message_definition_text.encode("utf-8")
+                    name=type_name,
+                    encoding=SCHEMA_ENCODING,
+                    data=message_definition_text.encode('utf-8'),
                 )
                 self._schemas[type_name] = (schema_id, message_definition_text)
             else:
                 schema_id, text = schema
                 if text != message_definition_text:
-                    raise BagError(f"type {type_name} was registered with another definition text; use one definition per type")
-            metadata = {"offered_qos_profiles": qos_yaml}
+                    raise BagError(
+                        f'type {type_name} was registered with another definition text; '
+                        'use one definition per type'
+                    )
+            metadata = {'offered_qos_profiles': qos_yaml}
             if type_description_hash:
-                metadata["topic_type_hash"] = type_description_hash
+                metadata['topic_type_hash'] = type_description_hash
             channel_id = self._writer.register_channel(
-                topic=name, message_encoding=MESSAGE_ENCODING, schema_id=schema_id, metadata=metadata
+                topic=name,
+                message_encoding=MESSAGE_ENCODING,
+                schema_id=schema_id,
+                metadata=metadata,
             )
             topic = _Topic(name, type_name, channel_id, qos_yaml, profiles, type_description_hash)
             self._topics[name] = topic
@@ -701,12 +803,17 @@ class BagWriter:
                 else self._by_channel.get(channel_or_topic)
             )
             if topic is None:
-                raise BagError(f"unknown topic or channel {channel_or_topic!r}; call add_topic() before write()")
+                raise BagError(
+                    f'unknown topic or channel {channel_or_topic!r}; '
+                    'call add_topic() before write()'
+                )
             if publish_time_ns is None:
                 publish_time_ns = log_time_ns
-            for label, t in (("log time", log_time_ns), ("publish time", publish_time_ns)):
+            for label, t in (('log time', log_time_ns), ('publish time', publish_time_ns)):
                 if isinstance(t, bool) or not isinstance(t, int) or not 0 <= t < 2**64:
-                    raise BagError(f"{label} {t!r} on {topic.name} is not a uint64 nanosecond count")
+                    raise BagError(
+                        f'{label} {t!r} on {topic.name} is not a uint64 nanosecond count'
+                    )
             self._writer.add_message(
                 channel_id=topic.channel_id,
                 log_time=log_time_ns,
@@ -721,7 +828,10 @@ class BagWriter:
                 self._start_ns = log_time_ns
             if self._end_ns is None or log_time_ns > self._end_ns:
                 self._end_ns = log_time_ns
-            if self._flush_interval_s is not None and time.monotonic() - self._last_flush >= self._flush_interval_s:
+            if (
+                self._flush_interval_s is not None
+                and time.monotonic() - self._last_flush >= self._flush_interval_s
+            ):
                 self._flush_locked()
 
     def flush(self) -> None:
@@ -752,14 +862,16 @@ class BagWriter:
             self._closed = True
             try:
                 self._writer.flush()
-                self._writer.add_metadata("rosbag2", {"serialized_metadata": _dump_yaml(self.metadata())})
+                self._writer.add_metadata(
+                    'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
+                )
                 self._writer.finish()
                 self._out.fsync()
             finally:
                 self._out.close()
             self._write_metadata_file()
 
-    def __enter__(self) -> "BagWriter":
+    def __enter__(self) -> 'BagWriter':
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -775,7 +887,9 @@ class BagWriter:
 
     def _check_open(self) -> None:
         if self._closed:
-            raise BagError(f"bag {self.bag_dir} is closed; open a new BagWriter on a new directory")
+            raise BagError(
+                f'bag {self.bag_dir} is closed; open a new BagWriter on a new directory'
+            )
 
     # -- metadata -------------------------------------------------------------------------------
 
@@ -787,43 +901,43 @@ class BagWriter:
             duration = (self._end_ns - self._start_ns) if count else 0
             topics = [
                 {
-                    "topic_metadata": {
-                        "name": t.name,
-                        "type": t.type_name,
-                        "serialization_format": MESSAGE_ENCODING,
-                        "offered_qos_profiles": [p.to_dict() for p in t.qos_profiles],
-                        "type_description_hash": t.type_description_hash,
+                    'topic_metadata': {
+                        'name': t.name,
+                        'type': t.type_name,
+                        'serialization_format': MESSAGE_ENCODING,
+                        'offered_qos_profiles': [p.to_dict() for p in t.qos_profiles],
+                        'type_description_hash': t.type_description_hash,
                     },
-                    "message_count": t.message_count,
+                    'message_count': t.message_count,
                 }
                 for t in self._topics.values()
             ]
             return {
-                "version": METADATA_VERSION,
-                "storage_identifier": STORAGE_ID,
-                "duration": {"nanoseconds": duration},
-                "starting_time": {"nanoseconds_since_epoch": start},
-                "message_count": count,
-                "topics_with_message_count": topics,
-                "compression_format": "",
-                "compression_mode": "",
-                "relative_file_paths": [self.file_name],
-                "files": [
+                'version': METADATA_VERSION,
+                'storage_identifier': STORAGE_ID,
+                'duration': {'nanoseconds': duration},
+                'starting_time': {'nanoseconds_since_epoch': start},
+                'message_count': count,
+                'topics_with_message_count': topics,
+                'compression_format': '',
+                'compression_mode': '',
+                'relative_file_paths': [self.file_name],
+                'files': [
                     {
-                        "path": self.file_name,
-                        "starting_time": {"nanoseconds_since_epoch": start},
-                        "duration": {"nanoseconds": duration},
-                        "message_count": count,
+                        'path': self.file_name,
+                        'starting_time': {'nanoseconds_since_epoch': start},
+                        'duration': {'nanoseconds': duration},
+                        'message_count': count,
                     }
                 ],
-                "custom_data": dict(self.custom_data) if self.custom_data else None,
-                "ros_distro": ROS_DISTRO,
+                'custom_data': dict(self.custom_data) if self.custom_data else None,
+                'ros_distro': ROS_DISTRO,
             }
 
     def _write_metadata_file(self) -> None:
-        text = _dump_yaml({"rosbag2_bagfile_information": self.metadata()})
-        tmp = self.metadata_path.with_name(METADATA_FILENAME + ".tmp")
-        with open(tmp, "w", encoding="utf-8") as f:
+        text = _dump_yaml({'rosbag2_bagfile_information': self.metadata()})
+        tmp = self.metadata_path.with_name(METADATA_FILENAME + '.tmp')
+        with open(tmp, 'w', encoding='utf-8') as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
@@ -841,8 +955,8 @@ class TopicSummary:
     type: str
     message_count: int
     serialization_format: str = MESSAGE_ENCODING
-    offered_qos_profiles: str = ""
-    type_description_hash: str = ""
+    offered_qos_profiles: str = ''
+    type_description_hash: str = ''
 
 
 @dataclasses.dataclass
@@ -875,30 +989,33 @@ class _Scan:
         self.channels: dict[int, Channel] = {}
         self.compressions: set[str] = set()
         self.truncated = False
-        self.stop_reason = ""
+        self.stop_reason = ''
 
     def messages(self) -> Iterator[tuple[Schema | None, Channel, Message]]:
-        with open(self.path, "rb") as f:
+        with open(self.path, 'rb') as f:
             size = os.fstat(f.fileno()).st_size
             if f.read(8) != _MCAP_MAGIC:
-                raise BagError(f"{self.path} is not an MCAP file (bad magic); remove it from the bag or point at another bag")
+                raise BagError(
+                    f'{self.path} is not an MCAP file (bad magic); '
+                    'remove it from the bag or point at another bag'
+                )
             while True:
                 head = f.read(9)
                 if len(head) < 9:
-                    self._stop(f"file ends at byte {f.tell()} without an MCAP footer")
+                    self._stop(f'file ends at byte {f.tell()} without an MCAP footer')
                     return
-                opcode, length = struct.unpack("<BQ", head)
+                opcode, length = struct.unpack('<BQ', head)
                 if length > size - f.tell():
-                    self._stop(f"record at byte {f.tell() - 9} is cut off")
+                    self._stop(f'record at byte {f.tell() - 9} is cut off')
                     return
                 body = f.read(length)
                 if len(body) < length:
-                    self._stop(f"record at byte {f.tell() - 9 - len(body)} is cut off")
+                    self._stop(f'record at byte {f.tell() - 9 - len(body)} is cut off')
                     return
                 try:
                     records = self._parse(opcode, body)
                 except Exception as exc:  # corrupt record: keep what came before
-                    self._stop(f"unreadable record at byte {f.tell() - 9 - length}: {exc}")
+                    self._stop(f'unreadable record at byte {f.tell() - 9 - length}: {exc}')
                     return
                 if records is None:  # footer
                     return
@@ -936,42 +1053,67 @@ class _Scan:
 def _resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str, Any] | None]:
     root = Path(bag_dir)
     if not root.exists():
-        raise BagError(f"bag {root} does not exist; pass a bag directory (metadata.yaml and *.mcap) or an .mcap file")
+        raise BagError(
+            f'bag {root} does not exist; '
+            'pass a bag directory (metadata.yaml and *.mcap) or an .mcap file'
+        )
     if root.is_file():
         return root, [root], None
     info: dict[str, Any] | None = None
     md_path = root / METADATA_FILENAME
     if md_path.is_file():
         try:
-            loaded = yaml.safe_load(md_path.read_text(encoding="utf-8"))
+            loaded = yaml.safe_load(md_path.read_text(encoding='utf-8'))
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise BagError(f"{md_path} is not readable YAML ({exc}); restore it or delete it to read the .mcap files alone") from None
-        info = loaded.get("rosbag2_bagfile_information") if isinstance(loaded, dict) else None
+            raise BagError(
+                f'{md_path} is not readable YAML ({exc}); '
+                'restore it or delete it to read the .mcap files alone'
+            ) from None
+        info = loaded.get('rosbag2_bagfile_information') if isinstance(loaded, dict) else None
         if not isinstance(info, dict):
-            raise BagError(f"{md_path} has no rosbag2_bagfile_information mapping; restore it or delete it to read the .mcap files alone")
-        storage = info.get("storage_identifier", STORAGE_ID)
+            raise BagError(
+                f'{md_path} has no rosbag2_bagfile_information mapping; '
+                'restore it or delete it to read the .mcap files alone'
+            )
+        storage = info.get('storage_identifier', STORAGE_ID)
         if storage != STORAGE_ID:
-            raise BagError(f"{root} uses storage {storage!r}; only mcap bags are supported (convert it with ros2 bag convert)")
+            raise BagError(
+                f'{root} uses storage {storage!r}; '
+                'only mcap bags are supported (convert it with ros2 bag convert)'
+            )
     files: list[Path] = []
-    if info is not None and info.get("relative_file_paths"):
-        for rel in info["relative_file_paths"]:
+    if info is not None and info.get('relative_file_paths'):
+        for rel in info['relative_file_paths']:
             p = root / Path(str(rel)).name
             if not p.is_file():
-                raise BagError(f"{md_path} lists {p.name}, which is missing from {root}; restore the file or delete metadata.yaml")
+                raise BagError(
+                    f'{md_path} lists {p.name}, which is missing from {root}; '
+                    'restore the file or delete metadata.yaml'
+                )
             files.append(p)
     else:
-        files = sorted(root.glob("*.mcap"))
+        files = sorted(root.glob('*.mcap'))
     if not files:
-        raise BagError(f"{root} holds neither metadata.yaml nor any .mcap file; point at a bag directory")
+        if info is None:
+            raise BagError(
+                f'{root} holds neither metadata.yaml nor any .mcap file; point at a bag directory'
+            )
+        raise BagError(
+            f'{md_path} lists no files and {root} holds no .mcap file; '
+            'restore the .mcap file of this bag'
+        )
     return root, files, info
 
 
 def _summary_of(path: Path) -> Any | None:
     """The MCAP summary with statistics and chunk indexes, or None if the file has none."""
     try:
-        with open(path, "rb") as f:
+        with open(path, 'rb') as f:
             if f.read(8) != _MCAP_MAGIC:
-                raise BagError(f"{path} is not an MCAP file (bad magic); remove it from the bag or point at another bag")
+                raise BagError(
+                    f'{path} is not an MCAP file (bad magic); '
+                    'remove it from the bag or point at another bag'
+                )
             f.seek(-8, io.SEEK_END)
             if f.read(8) != _MCAP_MAGIC:
                 return None
@@ -1004,11 +1146,11 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
         if t is None:
             t = TopicSummary(
                 name=channel.topic,
-                type=schema.name if schema is not None else "",
+                type=schema.name if schema is not None else '',
                 message_count=0,
                 serialization_format=channel.message_encoding,
-                offered_qos_profiles=channel.metadata.get("offered_qos_profiles", ""),
-                type_description_hash=channel.metadata.get("topic_type_hash", ""),
+                offered_qos_profiles=channel.metadata.get('offered_qos_profiles', ''),
+                type_description_hash=channel.metadata.get('topic_type_hash', ''),
             )
             topics[channel.topic] = t
         return t
@@ -1023,7 +1165,11 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
             compressions.update(ci.compression for ci in summary.chunk_indexes)
             total += stats.message_count
             if stats.message_count:
-                start = stats.message_start_time if start is None else min(start, stats.message_start_time)
+                start = (
+                    stats.message_start_time
+                    if start is None
+                    else min(start, stats.message_start_time)
+                )
                 end = stats.message_end_time if end is None else max(end, stats.message_end_time)
             continue
         scan = _Scan(path)
@@ -1037,44 +1183,58 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
         compressions.update(scan.compressions)
         if scan.truncated:
             truncated = True
-            notes.append(f"{path.name}: {scan.stop_reason}; counted the messages of every complete chunk")
+            notes.append(
+                f'{path.name}: {scan.stop_reason}; counted the messages of every complete chunk'
+            )
         else:
-            notes.append(f"{path.name}: no summary; counted by a full scan")
+            notes.append(f'{path.name}: no summary; counted by a full scan')
 
     ros_distro = None
     if info is not None:
-        ros_distro = info.get("ros_distro")
-        for entry in info.get("topics_with_message_count") or []:
+        ros_distro = info.get('ros_distro')
+        for entry in info.get('topics_with_message_count') or []:
             try:
-                md = entry["topic_metadata"]
-                name, typ, count = md["name"], md["type"], int(entry.get("message_count", 0))
+                md = entry['topic_metadata']
+                name, typ, count = md['name'], md['type'], int(entry.get('message_count', 0))
             except (KeyError, TypeError, ValueError):
-                notes.append("metadata.yaml has a malformed topics_with_message_count entry")
+                notes.append('metadata.yaml has a malformed topics_with_message_count entry')
                 continue
             t = topics.get(name)
             if t is None:
-                topics[name] = TopicSummary(name=name, type=typ, message_count=0,
-                                            serialization_format=md.get("serialization_format", MESSAGE_ENCODING),
-                                            type_description_hash=md.get("type_description_hash", "") or "")
+                topics[name] = TopicSummary(
+                    name=name,
+                    type=typ,
+                    message_count=0,
+                    serialization_format=md.get('serialization_format', MESSAGE_ENCODING),
+                    type_description_hash=md.get('type_description_hash', '') or '',
+                )
                 if count:
-                    notes.append(f"metadata.yaml counts {count} messages on {name}; the .mcap files hold none")
+                    notes.append(
+                        f'metadata.yaml counts {count} messages on {name}; '
+                        'the .mcap files hold none'
+                    )
             elif t.message_count != count:
-                notes.append(f"metadata.yaml counts {count} messages on {name}; the .mcap files hold {t.message_count}")
-        md_count = info.get("message_count")
+                notes.append(
+                    f'metadata.yaml counts {count} messages on {name}; '
+                    f'the .mcap files hold {t.message_count}'
+                )
+        md_count = info.get('message_count')
         if isinstance(md_count, int) and md_count != total:
-            notes.append(f"metadata.yaml counts {md_count} messages in all; the .mcap files hold {total}")
+            notes.append(
+                f'metadata.yaml counts {md_count} messages in all; the .mcap files hold {total}'
+            )
 
     names = sorted(c for c in compressions if c)
     return BagSummary(
         path=root,
-        storage_identifier=(info or {}).get("storage_identifier", STORAGE_ID),
+        storage_identifier=(info or {}).get('storage_identifier', STORAGE_ID),
         files=files,
         message_count=total,
         start_ns=start,
         end_ns=end,
         duration_ns=(end - start) if start is not None and end is not None else 0,
         topics=topics,
-        compression=",".join(names) if names else "none",
+        compression=','.join(names) if names else 'none',
         truncated=truncated,
         has_metadata_yaml=info is not None,
         ros_distro=ros_distro,
@@ -1090,11 +1250,13 @@ def _topic_filter(topics: str | Iterable[str] | None) -> set[str] | None:
     return set(topics)
 
 
-def _file_records(path: Path, wanted: set[str] | None) -> Iterator[tuple[int, Schema | None, Channel, Message]]:
+def _file_records(
+    path: Path, wanted: set[str] | None
+) -> Iterator[tuple[int, Schema | None, Channel, Message]]:
     """(log_time, schema, channel, message) of one file in log-time order."""
     summary = _summary_of(path)
     if summary is not None and summary.chunk_indexes:
-        with open(path, "rb") as f:
+        with open(path, 'rb') as f:
             reader = make_reader(f)
             for schema, channel, message in reader.iter_messages(
                 topics=sorted(wanted) if wanted is not None else None, log_time_order=True
@@ -1112,7 +1274,9 @@ def _file_records(path: Path, wanted: set[str] | None) -> Iterator[tuple[int, Sc
     yield from records
 
 
-def _iter_records(bag_dir: str | os.PathLike, topics: str | Iterable[str] | None) -> Iterator[tuple[int, int, Schema | None, Channel, Message]]:
+def _iter_records(
+    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None
+) -> Iterator[tuple[int, int, Schema | None, Channel, Message]]:
     _, files, _ = _resolve_bag(bag_dir)
     wanted = _topic_filter(topics)
     streams = [
@@ -1131,7 +1295,7 @@ def iter_messages(
     """Yield ``(topic, type_name, log_time_ns, cdr_bytes)`` in log-time order (ROS-free).
     A truncated file yields the messages of its complete chunks."""
     for log_time, _, schema, channel, message in _iter_records(bag_dir, topics):
-        yield channel.topic, (schema.name if schema is not None else ""), log_time, message.data
+        yield channel.topic, (schema.name if schema is not None else ''), log_time, message.data
 
 
 def iter_decoded(
@@ -1142,7 +1306,9 @@ def iter_decoded(
     try:
         from mcap_ros2.decoder import DecoderFactory
     except ImportError:
-        raise BagError("iter_decoded needs the mcap-ros2-support package; install it in this environment") from None
+        raise BagError(
+            'iter_decoded needs the mcap-ros2-support package; install it in this environment'
+        ) from None
     factories: dict[int, Any] = {}
     decoders: dict[tuple[int, int], Any] = {}
     for log_time, file_index, schema, channel, message in _iter_records(bag_dir, topics):
@@ -1152,10 +1318,11 @@ def iter_decoded(
             factory = factories.setdefault(file_index, DecoderFactory())
             decoder = factory.decoder_for(channel.message_encoding, schema)
             if decoder is None:
-                enc = schema.encoding if schema is not None else "(no schema)"
+                enc = schema.encoding if schema is not None else '(no schema)'
                 raise BagError(
-                    f"cannot decode topic {channel.topic}: message encoding {channel.message_encoding!r}, "
-                    f"schema encoding {enc!r}; only cdr with ros2msg schemas is supported"
+                    f'cannot decode topic {channel.topic}: message encoding '
+                    f'{channel.message_encoding!r}, '
+                    f'schema encoding {enc!r}; only cdr with ros2msg schemas is supported'
                 )
             decoders[key] = decoder
         yield channel.topic, log_time, decoder(message.data)

@@ -56,11 +56,25 @@ def _cmd_run(args) -> int:
     return result.exit_code
 
 
+#: Modules that add a subcommand: each has ``register(subparsers)`` which adds its parser
+#: and sets ``func`` (taking the parsed args, returning the exit code).
+SUBCOMMAND_MODULES = ('table1', 'compare', 'info', 'report', 'replay')
+
+
 def build_parser() -> argparse.ArgumentParser:
+    import importlib
     parser = argparse.ArgumentParser(prog='vswt', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
     _add_run_parser(sub)
+    for name in SUBCOMMAND_MODULES:
+        try:
+            module = importlib.import_module(f'{__package__}.{name}')
+        except ModuleNotFoundError as exc:
+            if exc.name != f'{__package__}.{name}':
+                raise
+            continue
+        module.register(sub)
     return parser
 
 

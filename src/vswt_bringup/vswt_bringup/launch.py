@@ -27,9 +27,28 @@ from vswt_common.config import ConfigError, ParamsFile, load_params_file, \
     params_from_data, validate_node_parameters, WILDCARD_SECTIONS
 from vswt_common.lockstep import NodeSetup
 
-#: Console script of each node.
-PROGRAMS = {'clock': 'vswt-clock', 'recorder': 'vswt-recorder', 'wind': 'vswt-wind',
-            'plant': 'vswt-plant', **{c: f'vswt-{c}' for c in schemas.CONTROLLERS}}
+#: Node name -> "module:Class" of its node (console script: ``vswt-<name>``).
+NODE_CLASSES = {
+    'clock': 'vswt_bringup.clock_node:ClockNode',
+    'recorder': 'vswt_bringup.recorder_node:RecorderNode',
+    'wind': 'vswt_wind.wind_node:WindNode',
+    'plant': 'vswt_plant.plant_node:PlantNode',
+    'swtc': 'vswt_controller.swtc_node:SwtcNode',
+    'qsmc': 'vswt_controller.qsmc_node:QsmcNode',
+    'smc': 'vswt_controller.smc_node:SmcNode',
+    'pi': 'vswt_controller.pi_node:PiNode',
+    'qft': 'vswt_controller.qft_node:QftNode',
+    'openloop': 'vswt_controller.openloop_node:OpenLoopNode',
+    'smo': 'vswt_observers.smo_node:SmoNode',
+    'nfdo': 'vswt_observers.nfdo_node:NfdoNode',
+}
+
+
+def node_class(name: str):
+    """Import the node class of ``name`` (for composed runs)."""
+    import importlib
+    module, _, cls = NODE_CLASSES[name].partition(':')
+    return getattr(importlib.import_module(module), cls)
 
 #: Topics every run records (and the recorder waits for before step 0).
 RECORDED_TOPICS = [topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
@@ -164,7 +183,12 @@ class Graph:
             raise ConfigError(f'unknown controller {controller!r}; choose one of '
                               f'{", ".join(schemas.CONTROLLERS)}')
         self.controller = controller
-        self.control_nodes = ['wind', 'plant', controller]
+        from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+        self.observers = list(self.launcher['observers'])
+        for name in REQUIRED_OBSERVERS.get(controller, ()):
+            if name not in self.observers:
+                self.observers.append(name)
+        self.control_nodes = ['wind', 'plant'] + self.observers + [controller]
         self.name = os.path.splitext(os.path.basename(self.scenario_file))[0]
 
     def _check_sections(self):
@@ -218,7 +242,7 @@ def _prepare_out(out: str) -> None:
 
 
 def _program(name: str) -> str:
-    script = PROGRAMS[name]
+    script = f'vswt-{name}'
     bindir = os.path.dirname(sys.executable)
     path = shutil.which(script, path=bindir + os.pathsep + os.environ.get('PATH', ''))
     if path is None:
@@ -297,19 +321,12 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from vswt_common.lockstep import make_executor, spin_until_finished
-    from .clock_node import ClockNode
-    from .recorder_node import RecorderNode
-    from vswt_wind.wind_node import WindNode
-    from vswt_plant.plant_node import PlantNode
-    from vswt_controller.swtc_node import SwtcNode
-    factories = {'wind': WindNode, 'plant': PlantNode, 'swtc': SwtcNode,
-                 'recorder': RecorderNode, 'clock': ClockNode}
     setups = graph.setups(load_params_file(launch_file))
     rclpy.init(args=['vswt'] + graph.param_args(launch_file))
     nodes = []
     try:
         for name in ['recorder'] + graph.control_nodes + ['clock']:
-            nodes.append(factories[name](setups[name]))
+            nodes.append(node_class(name)(setups[name]))
         clock = nodes[-1]
         executor = make_executor(nodes)
         try:

@@ -9,9 +9,14 @@ range-checked exactly once. Turbine numbers (``turbine.*``, Table A1) are checke
 from __future__ import annotations
 
 from .config import Param
+from .schemas_controllers import CONTROLLER_SCHEMAS
+from .schemas_observers import OBSERVER_SCHEMAS
 
-CONTROLLERS = ('swtc',)
+CONTROLLERS = ('swtc',) + tuple(CONTROLLER_SCHEMAS)
 """Controller nodes the launcher knows, by node name (= console script ``vswt-<name>``)."""
+
+OBSERVERS = tuple(OBSERVER_SCHEMAS)
+"""Observer nodes a scenario may add (``vswt.observers``), in pipeline order."""
 
 WIND_PROFILES = ('constant', 'step', 'ramp', 'sinusoid', 'csv')
 
@@ -27,6 +32,8 @@ COMMON = [
 #: Launcher-only settings, in the scenario's ``vswt`` section (no node has that name).
 LAUNCHER = [
     Param('controller', 'str', 'swtc', 'controller node of the run', choices=CONTROLLERS),
+    Param('observers', 'str_list', [], 'observer nodes of the run, in pipeline order '
+          '(smo, nfdo)', choices=OBSERVERS),
     Param('description', 'str', '', 'one line shown in the run summary'),
 ]
 
@@ -110,10 +117,12 @@ NODE_SCHEMAS: dict[str, list[Param]] = {
     'wind': WIND,
     'plant': PLANT,
     'swtc': SWTC,
+    **CONTROLLER_SCHEMAS,
+    **OBSERVER_SCHEMAS,
 }
 
 #: Nodes that read the turbine parameters ``turbine.*``.
-USES_TURBINE = {'plant', 'swtc'}
+USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS)
 
 
 def schema_for(node_name: str) -> list[Param]:

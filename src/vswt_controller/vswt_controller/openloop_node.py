@@ -1,0 +1,33 @@
+"""Open-loop node: publishes the sinusoidal inputs of the paper's SMO test every step.
+
+It reads ``/rotor_speed`` only to stay in lockstep (the command of step k is published
+once the plant has reached step k); the command does not depend on it.
+"""
+
+from vswt_common.config import sub_mapping
+from vswt_common.lockstep import NodeSetup, run_standalone
+
+from .controller_node import ControllerNode
+from .openloop import Sinusoid
+
+
+class OpenLoopNode(ControllerNode):
+    """u1 = pitch(t), u2 = torque(t): sinusoids, independent of the measurement."""
+
+    inputs = ('rotor_speed',)
+
+    def __init__(self, setup: NodeSetup, name: str = 'openloop'):
+        super().__init__(setup, name)
+        self.pitch = Sinusoid(**sub_mapping(self.params, 'pitch'))
+        self.torque = Sinusoid(**sub_mapping(self.params, 'torque'))
+
+    def compute(self, time_s, inputs):
+        return self.pitch(time_s), self.torque(time_s)
+
+
+def main(argv=None):
+    raise SystemExit(run_standalone('vswt-openloop', 'openloop', OpenLoopNode, argv))
+
+
+if __name__ == '__main__':
+    main()
