@@ -23,7 +23,10 @@ test: setup
 	@cd $(ROOT) && $(PY) -m pytest -q tests $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
 
+# An earlier runs/demo is kept, renamed with its time, never overwritten.
 demo: setup
+	@cd $(ROOT) && if [ -e runs/demo ]; then old=runs/demo-$$(date -r runs/demo +%Y%m%d-%H%M%S); \
+	mv runs/demo $$old && echo "earlier demo run kept in $$old"; fi
 	cd $(ROOT) && $(VENV)/bin/vswt run --scenario config/scenarios/region2.yaml --out runs/demo
 
 bench: setup

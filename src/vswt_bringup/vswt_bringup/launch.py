@@ -259,6 +259,15 @@ def _last_line(path: str) -> str:
         return ''
 
 
+def _exit_text(returncode: int) -> str:
+    if returncode < 0:
+        try:
+            return f'died (killed by {signal.Signals(-returncode).name})'
+        except ValueError:
+            return f'died (signal {-returncode})'
+    return f'exited with code {returncode} during the run'
+
+
 def _stop(procs: dict, grace: float = 10.0) -> None:
     """SIGINT every live process, then SIGTERM, then SIGKILL the stubborn ones."""
     for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
@@ -296,21 +305,26 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
             procs[name] = subprocess.Popen([_program(name)] + args, stdout=log, stderr=stderr,
                                            stdin=subprocess.DEVNULL, env=env)
             log.close()
+        with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
+            json.dump({name: p.pid for name, p in procs.items()}, f)
         lead = 'clock' if 'clock' in procs else names[0]
-        message = ''
+        dead: dict[str, int] = {}
         while True:
             code = procs[lead].poll()
             if code is not None:
                 break
             for name, p in procs.items():
                 rc = p.poll()
-                if name != lead and rc == 2:   # a parameter error: no point in waiting
-                    message = f'node {name!r} exited: {_last_line(logs[name])}'
+                if name == lead or rc is None or name in dead:
+                    continue
+                dead[name] = rc
+                if rc == 2:   # a parameter error: no point in waiting for the clock
                     _stop(procs)
-                    return 2, message
+                    return 2, f'node {name!r} exited: {_last_line(logs[name])}'
             time.sleep(0.05)
-        if code != 0:
-            message = f'clock exited with code {code}'
+        message = '' if code == 0 else f'clock exited with code {code}'
+        if dead:
+            message = '; '.join(f'node {n!r} {_exit_text(rc)}' for n, rc in dead.items())
         return code, message
     finally:
         _stop(procs)
@@ -371,6 +385,14 @@ def run_scenario(options: RunOptions) -> RunResult:
     finally:
         reservation.release()
     wall = time.monotonic() - t0
+    if code != 0:
+        steps = stats.get('steps')
+        if steps is not None:
+            message += (f'; the run stopped after step {steps - 1} '
+                        f'(t = {(steps - 1) * setups["clock"].values["control_period"]:.3f} s)')
+        elif stats.get('message'):
+            message += f'; {stats["message"]}'
+        print(f'vswt run: {message}', file=sys.stderr, flush=True)
     summary = {
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
         'controller': graph.controller, 'mode': 'composed' if options.composed else 'distributed',

@@ -1,0 +1,164 @@
+"""Proportional-integral pitch controller of Region III, eq. (85).
+
+.. math::
+
+    u_1 = \\theta_{ref} = K_p e_1 + K_i \\int_0^t e_1\\,dt,
+    \\qquad e_1 = \\omega_r - \\omega_{rated},
+    \\qquad K_p = -1.024,\\; K_i = -1.01
+
+while the generator torque demand is held at its rated value
+P_e,nom / omega_g,nom = 40680.17 N m (section "Pitch Control Region").
+
+Open points and how they are settled (evidence in ``docs/controllers_linear.md``)
+------------------------------------------------------------------------------
+* **Sign of e1.** In the C_p fit of eq. (3), more pitch means less aerodynamic torque
+  throughout Region III, so a rotor that runs too fast needs *more* pitch. With the printed
+  e1 = omega_r - omega_rated and negative gains an overspeed *lowers* the pitch demand:
+  positive feedback. ``error='reference_minus_measured'`` (e1 = omega_rated - omega_r)
+  with the printed negative gains is the negative-feedback law.
+* **Pitch unit.** The gains are read as degrees of pitch per rad/s of error
+  (``output_units='deg'``, the unit of the paper's pitch limits and of eq. 3) or as
+  radians (``'rad'``: multiplied by 180/pi before the command, which is in degrees).
+
+Discretisation and anti-windup
+------------------------------
+The integral is updated once per control period with the error held over the period,
+I_{k+1} = I_k + T e_k, which is the exact (zero-order-hold) discretisation of K_i/s; the
+command is theta_k = K_p e_k + K_i I_k. The command is clipped to the pitch limits
+[min_pitch_deg, max_pitch_deg] of ``config/turbine.yaml`` (0-25 deg). Anti-windup is
+conditional integration (``anti_windup='clamp'``): in a period whose unclipped command
+is beyond a limit, the integral is not updated if the update would push the command
+further beyond it. ``'none'`` integrates regardless.
+
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from .qft import ANTI_WINDUP, ERROR_CONVENTIONS, PITCH_UNITS, speed_error
+
+__all__ = ['PiParameters', 'PiController', 'KP_PAPER', 'KI_PAPER']
+
+#: Gains of eq. (85) as printed.
+KP_PAPER = -1.024
+KI_PAPER = -1.01
+
+
+@dataclass(frozen=True)
+class PiParameters:
+    """Settings of the PI law eq. (85).
+
+    Attributes
+    ----------
+    kp : float
+        K_p [pitch unit per rad/s]; the paper: -1.024.
+    ki : float
+        K_i [pitch unit per rad]; the paper: -1.01.
+    error : {'measured_minus_reference', 'reference_minus_measured'}
+        e1 = omega_r - omega_rated as printed, or its negative.
+    output_units : {'deg', 'rad'}
+        Unit of K_p e1 + K_i int e1 (the command is sent in degrees).
+    anti_windup : {'clamp', 'none'}
+        Conditional integration at the pitch limits, or none.
+    initial_integral : float
+        int e1 dt at t = 0 [rad].
+
+    """
+
+    kp: float = KP_PAPER
+    ki: float = KI_PAPER
+    error: str = 'measured_minus_reference'
+    output_units: str = 'deg'
+    anti_windup: str = 'clamp'
+    initial_integral: float = 0.0
+
+    def __post_init__(self):
+        for key in ('kp', 'ki', 'initial_integral'):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value):
+                raise ValueError(f'pi.{key} = {value!r} is invalid: must be a finite number')
+            object.__setattr__(self, key, float(value))
+        for key, allowed in (('error', ERROR_CONVENTIONS), ('output_units', PITCH_UNITS),
+                             ('anti_windup', ANTI_WINDUP)):
+            if getattr(self, key) not in allowed:
+                raise ValueError(f'pi.{key} = {getattr(self, key)!r} is invalid: must be '
+                                 f'one of {", ".join(allowed)}')
+
+    @classmethod
+    def from_mapping(cls, mapping):
+        """Build from a mapping of (a subset of) the field names."""
+        known = tuple(f.name for f in fields(cls))
+        unknown = sorted(str(k) for k in mapping if k not in known)
+        if unknown:
+            raise ValueError(f"unknown pi parameter(s) {', '.join(unknown)}; "
+                             f"known parameters are: {', '.join(known)}")
+        return cls(**dict(mapping))
+
+
+class PiController:
+    """The PI pitch law (85) as a sampled controller with clamped integral.
+
+    Parameters
+    ----------
+    params : TurbineParameters
+        Supplies omega_rated, the pitch limits and the rated generator torque.
+    period : float
+        Control period T [s].
+    pi : PiParameters, optional
+
+    Attributes
+    ----------
+    integral : float
+        int e1 dt [rad] so far.
+    saturated : bool
+        Whether the last command was clipped.
+
+    """
+
+    def __init__(self, params, period, pi=None):
+        if not period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0 [s]')
+        self.params = params
+        self.pi = PiParameters() if pi is None else pi
+        self.period = float(period)
+        self.scale = 180.0 / math.pi if self.pi.output_units == 'rad' else 1.0
+        self.integral = self.pi.initial_integral
+        self.saturated = False
+        self.last_unsaturated_deg = 0.0
+
+    def reset(self):
+        """Set the integral back to its initial value."""
+        self.integral = self.pi.initial_integral
+
+    def error(self, rotor_speed):
+        """e1 [rad/s] for the measured rotor speed."""
+        return speed_error(rotor_speed, self.params.rated_rotor_speed, self.pi.error)
+
+    def pitch_demand(self, rotor_speed):
+        """theta_ref [deg] of this period, clipped; advances the integral."""
+        e = self.error(rotor_speed)
+        if not math.isfinite(e):
+            raise ValueError(f'rotor speed {rotor_speed!r} must be finite')
+        p = self.params
+        u = self.scale * (self.pi.kp * e + self.pi.ki * self.integral)
+        u_sat = min(max(u, p.min_pitch_deg), p.max_pitch_deg)
+        step = self.period * e
+        hold = (self.pi.anti_windup == 'clamp' and u_sat != u
+                and (self.scale * self.pi.ki * step) * (u - u_sat) > 0.0)
+        if not hold:
+            self.integral += step
+        self.saturated = u_sat != u
+        self.last_unsaturated_deg = u
+        return u_sat
+
+    def step(self, rotor_speed):
+        """Command ``(theta_ref [deg], T_g,ref [N m])`` of one control period."""
+        return self.pitch_demand(rotor_speed), float(self.params.rated_generator_torque)
+
+    def __call__(self, t, x):
+        """``controller(t, x) -> u`` for :func:`vswt_plant.integrate.simulate` (uses x[0])."""
+        import numpy as np
+        return np.array(self.step(x[0]))

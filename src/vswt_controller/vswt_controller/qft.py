@@ -1,0 +1,396 @@
+"""Quantitative-feedback-theory (QFT) comparators of eqs (86a) and (86b).
+
+The paper prints two loop controllers as transfer functions of the rotor-speed error
+
+.. math::
+
+    \\text{(86a), Region II:}\\quad u_2 = T_{g,ref} =
+        \\frac{-9598 s^2 - 4.804\\times10^5 s - 250.2}{s^2 + 1.468 s}\\, e
+
+    \\text{(86b), Region III:}\\quad u_1 = \\theta_{ref} =
+        \\frac{-2.497\\times10^5 s^2 - 2.971\\times10^6 s - 7855}{s^2 + 1.118 s}\\, e
+
+and leaves open which error ``e`` they filter and in which unit (86b) gives the pitch.
+
+Realisation and discretisation
+------------------------------
+:class:`LtiFilter` realises a proper transfer function with
+:func:`scipy.signal.tf2ss`, brings it to modal (diagonal) form when its poles are real
+and distinct (a similarity transform: the transfer function is unchanged), scales each
+mode so that its input gain is 1, and discretises it at the control period with
+:func:`scipy.signal.cont2discrete` (``'zoh'`` by default: the error is sampled and held
+over the period, and the discrete filter is step invariant, i.e. its response to a
+sampled step equals the continuous step response at the sampling instants; ``'bilinear'``
+(Tustin) is available). Both QFT filters have one pole at 0 (an integrator) and one real
+pole (a first-order lag), so in modal form they read
+
+.. math::
+
+    G(s) = D + \\frac{r_0}{s} + \\frac{r_1}{s + p},
+
+(86a): D = -9598, r_0 = -170.44, r_1 = -4.6614e5, p = 1.468 (low-frequency gain of the
+lag r_1/p = -3.175e5); (86b): D = -2.497e5, r_0 = -7026.0, r_1 = -2.6848e6, p = 1.118
+(r_1/p = -2.401e6). The modal states are the integral of the error and the lagged error,
+in rad and rad/s.
+
+Anti-windup
+-----------
+Every command is clipped to the actuator limits (``lower``, ``upper``). With
+``anti_windup='clamp'`` (conditional integration) the integrator modes (continuous pole
+at 0) are not updated in a step whose unclipped output lies beyond a limit when the
+update would push it further beyond; stable modes always evolve. This is the textbook
+clamping scheme of a PI controller applied to the filter's integrator only. With
+``'none'`` the filter runs linearly and only its output is clipped.
+
+Sign convention of the error
+----------------------------
+Both filters have negative gains. With ``e = omega_ref - omega_r`` (``error =
+'reference_minus_measured'``, the usual u = G(s)(r - y) of loop shaping) an overspeed
+raises the generator torque in Region II and the pitch in Region III, both of which slow
+the rotor: negative feedback. With the paper's other error convention ``e = omega_r -
+omega_ref`` (eqs 59, 85, Figs 21-22: ``'measured_minus_reference'``) the same gains give
+positive feedback. ``docs/controllers_linear.md`` has the measured evidence.
+
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+from scipy import signal
+
+__all__ = ['LtiFilter', 'QftParameters', 'QftController', 'REGION2_NUMERATOR',
+           'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
+           'ERROR_CONVENTIONS', 'PITCH_UNITS', 'speed_error']
+
+#: Eq. (86a): T_g,ref(s) / e(s), Region II [N m per rad/s].
+REGION2_NUMERATOR = (-9598.0, -4.804e5, -250.2)
+REGION2_DENOMINATOR = (1.0, 1.468, 0.0)
+#: Eq. (86b): theta_ref(s) / e(s), Region III [pitch unit per rad/s].
+REGION3_NUMERATOR = (-2.497e5, -2.971e6, -7855.0)
+REGION3_DENOMINATOR = (1.0, 1.118, 0.0)
+
+#: Which speed error the linear comparators filter.
+ERROR_CONVENTIONS = ('measured_minus_reference', 'reference_minus_measured')
+#: Unit the linear comparators' pitch output is read in.
+PITCH_UNITS = ('deg', 'rad')
+DISCRETIZATIONS = ('zoh', 'bilinear')
+ANTI_WINDUP = ('clamp', 'none')
+
+
+def speed_error(rotor_speed, reference, convention):
+    """The rotor-speed error a linear comparator filters [rad/s].
+
+    Parameters
+    ----------
+    rotor_speed : float
+        Measured omega_r [rad/s].
+    reference : float
+        omega_ref [rad/s] (omega_r,opt of eq. 24 or the rated speed).
+    convention : {'measured_minus_reference', 'reference_minus_measured'}
+        ``e = omega_r - omega_ref`` (as printed with eq. 85) or
+        ``e = omega_ref - omega_r``.
+
+    Returns
+    -------
+    float
+
+    """
+    if convention == 'measured_minus_reference':
+        return float(rotor_speed) - float(reference)
+    if convention == 'reference_minus_measured':
+        return float(reference) - float(rotor_speed)
+    raise ValueError(f'error convention {convention!r} is invalid: must be one of '
+                     f'{", ".join(ERROR_CONVENTIONS)}')
+
+
+def _modal_form(A, B, C, rtol=1e-9):
+    """Diagonalise (A, B, C) when A has real distinct eigenvalues.
+
+    Each mode is scaled to unit input gain. Returns ``(A, B, C, modal)``; when A is not
+    diagonalisable with real eigenvalues the input is returned unchanged with
+    ``modal=False``.
+    """
+    n = A.shape[0]
+    if n == 0:
+        return A, B, C, False
+    eigvals, V = np.linalg.eig(A)
+    if np.any(np.abs(eigvals.imag) > 0.0):
+        return A, B, C, False
+    eigvals = eigvals.real
+    V = V.real
+    scale = max(1.0, float(np.max(np.abs(eigvals))))
+    gaps = np.abs(eigvals[:, None] - eigvals[None, :]) + np.eye(n) * scale
+    if np.min(gaps) <= rtol * scale or np.linalg.cond(V) > 1e8:
+        return A, B, C, False
+    b = np.linalg.solve(V, B).reshape(-1)
+    if np.any(np.abs(b) <= rtol * np.max(np.abs(b))):
+        return A, B, C, False        # an uncontrollable mode: keep the canonical form
+    T = V * b                          # columns scaled so that T^-1 B = 1
+    Tinv = np.linalg.inv(T)
+    Am = Tinv @ A @ T
+    Am = np.diag(np.diag(Am))          # exactly diagonal (rounding off the off-diagonals)
+    return Am, Tinv @ B, C @ T, True
+
+
+class LtiFilter:
+    """A proper SISO transfer function, discretised, with saturated output.
+
+    Parameters
+    ----------
+    numerator, denominator : sequence of float
+        Coefficients in descending powers of s, ``len(numerator) <= len(denominator)``.
+    period : float
+        Sampling (control) period T [s], > 0.
+    method : {'zoh', 'bilinear'}, optional
+        :func:`scipy.signal.cont2discrete` method.
+    lower, upper : float, optional
+        Output limits (``-inf``/``inf`` for none).
+    anti_windup : {'clamp', 'none'}, optional
+        Conditional integration of the integrator modes (see the module notes).
+
+    Attributes
+    ----------
+    continuous : tuple of ndarray
+        (A, B, C, D) of the continuous realisation (modal when possible).
+    discrete : tuple of ndarray
+        (Ad, Bd, Cd, Dd) at `period`.
+    integrator_modes : ndarray of bool
+        States whose continuous pole is 0 (held by the anti-windup).
+    state : ndarray
+        Current state.
+
+    """
+
+    def __init__(self, numerator, denominator, period, method='zoh', lower=-math.inf,
+                 upper=math.inf, anti_windup='clamp'):
+        num = np.atleast_1d(np.asarray(numerator, dtype=float))
+        den = np.atleast_1d(np.asarray(denominator, dtype=float))
+        if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+            raise ValueError('transfer function coefficients must be finite')
+        den = np.trim_zeros(den, 'f')
+        num = np.trim_zeros(num, 'f') if np.any(num) else np.zeros(1)
+        if den.size == 0:
+            raise ValueError('the denominator must not be zero')
+        if num.size > den.size:
+            raise ValueError(f'the transfer function must be proper: numerator degree '
+                             f'{num.size - 1} > denominator degree {den.size - 1}')
+        if not period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0 [s]')
+        if method not in DISCRETIZATIONS:
+            raise ValueError(f'method {method!r} is invalid: must be one of '
+                             f'{", ".join(DISCRETIZATIONS)}')
+        if anti_windup not in ANTI_WINDUP:
+            raise ValueError(f'anti_windup {anti_windup!r} is invalid: must be one of '
+                             f'{", ".join(ANTI_WINDUP)}')
+        if not lower <= upper:
+            raise ValueError(f'lower = {lower} must be <= upper = {upper}')
+        self.numerator, self.denominator = num, den
+        self.period = float(period)
+        self.method = method
+        self.lower, self.upper = float(lower), float(upper)
+        self.anti_windup = anti_windup
+        A, B, C, D = signal.tf2ss(num, den)
+        A, B, C, self.modal = _modal_form(A, B, C)
+        self.continuous = (A, B, C, D)
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), self.period, method=method)
+        self.discrete = (Ad, Bd.reshape(-1), Cd.reshape(-1), float(Dd.reshape(-1)[0]))
+        poles = np.linalg.eigvals(A) if A.size else np.zeros(0)
+        scale = max(1.0, float(np.max(np.abs(poles)))) if poles.size else 1.0
+        if self.modal:
+            self.integrator_modes = np.abs(np.diag(A)) <= 1e-12 * scale
+        else:   # canonical form: every state carries the integrator, hold them all
+            self.integrator_modes = np.full(A.shape[0], bool(np.any(np.abs(poles) <= 1e-12 * scale)))
+        self.state = np.zeros(A.shape[0])
+        self.last_unsaturated = 0.0
+        self.saturated = False
+
+    # ------------------------------------------------------------------
+    def reset(self, state=None):
+        """Zero the state (or set it)."""
+        self.state = np.zeros_like(self.state) if state is None else \
+            np.asarray(state, dtype=float).reshape(self.state.shape).copy()
+
+    def output(self, error):
+        """Unsaturated output ``C x + D e`` for the current state (no update)."""
+        _, _, Cd, Dd = self.discrete
+        return float(Cd @ self.state + Dd * float(error))
+
+    def step(self, error):
+        """One sample: return the saturated output and advance the state.
+
+        Parameters
+        ----------
+        error : float
+            Filter input e_k (held over the period for ``'zoh'``).
+
+        Returns
+        -------
+        float
+            ``clip(C x_k + D e_k, lower, upper)``.
+
+        """
+        e = float(error)
+        if not math.isfinite(e):
+            raise ValueError(f'filter input {error!r} must be finite')
+        Ad, Bd, Cd, Dd = self.discrete
+        u = float(Cd @ self.state + Dd * e)
+        u_sat = min(max(u, self.lower), self.upper)
+        new = Ad @ self.state + Bd * e
+        if self.anti_windup == 'clamp' and u_sat != u and np.any(self.integrator_modes):
+            push = float(Cd[self.integrator_modes] @
+                         (new[self.integrator_modes] - self.state[self.integrator_modes]))
+            if push * (u - u_sat) > 0.0:      # the integrator would wind further out
+                new[self.integrator_modes] = self.state[self.integrator_modes]
+        self.state = new
+        self.last_unsaturated = u
+        self.saturated = u_sat != u
+        return u_sat
+
+    # ------------------------------------------------------------------
+    def frequency_response(self, omega, discrete=True):
+        """Complex response at angular frequencies ``omega`` [rad/s] (linear, no limits).
+
+        ``discrete=True`` evaluates the discretised filter at ``z = exp(j omega T)``;
+        ``False`` the continuous realisation at ``s = j omega``.
+        """
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        if discrete:
+            Ad, Bd, Cd, Dd = self.discrete
+            z = np.exp(1j * omega * self.period)
+            mats = [(zz * np.eye(Ad.shape[0]) - Ad) for zz in z]
+            return np.array([Cd @ np.linalg.solve(m, Bd) + Dd for m in mats])
+        A, B, C, D = self.continuous
+        B = B.reshape(-1)
+        C = C.reshape(-1)
+        return np.array([C @ np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B)
+                         + float(D.reshape(-1)[0]) for w in omega])
+
+
+@dataclass(frozen=True)
+class QftParameters:
+    """Settings of the QFT comparators, eqs (86a) and (86b).
+
+    Attributes
+    ----------
+    region2_numerator, region2_denominator : tuple of float
+        Eq. (86a), T_g,ref [N m] per rotor-speed error [rad/s].
+    region3_numerator, region3_denominator : tuple of float
+        Eq. (86b), theta_ref [`pitch_units`] per rotor-speed error [rad/s].
+    error : {'measured_minus_reference', 'reference_minus_measured'}
+        The filtered error; the paper's printed convention (eqs 59, 85) is
+        ``omega_r - omega_ref``.
+    pitch_units : {'deg', 'rad'}
+        Unit of the (86b) output (the command is always sent in degrees).
+    discretization : {'zoh', 'bilinear'}
+        :func:`scipy.signal.cont2discrete` method.
+    anti_windup : {'clamp', 'none'}
+        See :class:`LtiFilter`.
+
+    """
+
+    region2_numerator: tuple = REGION2_NUMERATOR
+    region2_denominator: tuple = REGION2_DENOMINATOR
+    region3_numerator: tuple = REGION3_NUMERATOR
+    region3_denominator: tuple = REGION3_DENOMINATOR
+    error: str = 'measured_minus_reference'
+    pitch_units: str = 'deg'
+    discretization: str = 'zoh'
+    anti_windup: str = 'clamp'
+
+    def __post_init__(self):
+        for key in ('region2_numerator', 'region2_denominator', 'region3_numerator',
+                    'region3_denominator'):
+            value = tuple(float(v) for v in getattr(self, key))
+            if not value or not all(math.isfinite(v) for v in value):
+                raise ValueError(f'qft.{key} = {value!r} is invalid: must be finite numbers')
+            object.__setattr__(self, key, value)
+        for key, allowed in (('error', ERROR_CONVENTIONS), ('pitch_units', PITCH_UNITS),
+                             ('discretization', DISCRETIZATIONS),
+                             ('anti_windup', ANTI_WINDUP)):
+            if getattr(self, key) not in allowed:
+                raise ValueError(f'qft.{key} = {getattr(self, key)!r} is invalid: must be '
+                                 f'one of {", ".join(allowed)}')
+
+    @classmethod
+    def from_mapping(cls, mapping):
+        """Build from node parameters (dotted ``region2.numerator`` names accepted)."""
+        known = {f.name for f in fields(cls)}
+        kwargs = {}
+        for key, value in mapping.items():
+            name = key.replace('.', '_')
+            if name not in known:
+                raise ValueError(f'unknown qft parameter {key!r}; known: '
+                                 f'{", ".join(sorted(known))}')
+            kwargs[name] = value
+        return cls(**kwargs)
+
+
+class QftController:
+    """QFT law of one region as a sampled controller.
+
+    Region II: T_g,ref = clip(G_86a(z) e, -T_max, T_max), theta_ref = min pitch, the
+    reference is omega_r,opt = lambda_opt v_w / R (eq. 24) from the wind measurement.
+    Region III: theta_ref = clip(G_86b(z) e) in degrees, T_g,ref = P_e,nom/omega_g,nom
+    (40680.17 N m), reference the rated rotor speed.
+
+    Parameters
+    ----------
+    params : TurbineParameters
+    region : {2, 3}
+    period : float
+        Control period [s].
+    qft : QftParameters, optional
+
+    """
+
+    def __init__(self, params, region, period, qft=None):
+        self.params = params
+        self.qft = QftParameters() if qft is None else qft
+        if region not in (2, 3):
+            raise ValueError(f'region = {region!r} is invalid: must be 2 or 3')
+        self.region = int(region)
+        q = self.qft
+        if self.region == 2:
+            num, den = q.region2_numerator, q.region2_denominator
+            self.scale = 1.0
+            lower, upper = -params.max_generator_torque, params.max_generator_torque
+        else:
+            num, den = q.region3_numerator, q.region3_denominator
+            self.scale = 180.0 / math.pi if q.pitch_units == 'rad' else 1.0
+            lower, upper = params.min_pitch_deg / self.scale, params.max_pitch_deg / self.scale
+        self.filter = LtiFilter(num, den, period, method=q.discretization, lower=lower,
+                                upper=upper, anti_windup=q.anti_windup)
+
+    def reference(self, wind_speed):
+        """omega_ref [rad/s]: eq. (24) in Region II, the rated speed in Region III."""
+        p = self.params
+        if self.region == 2:
+            return p.optimal_tip_speed_ratio * float(wind_speed) / p.rotor_radius
+        return float(p.rated_rotor_speed)
+
+    def step(self, rotor_speed, wind_speed=None):
+        """Command ``(theta_ref [deg], T_g,ref [N m])`` of one control period.
+
+        Parameters
+        ----------
+        rotor_speed : float
+            Measured omega_r [rad/s].
+        wind_speed : float, optional
+            Measured v_w [m/s]; required in Region II.
+
+        """
+        p = self.params
+        if self.region == 2:
+            if wind_speed is None:
+                raise ValueError('QFT in Region II needs the wind speed (eq. 24 reference)')
+            e = speed_error(rotor_speed, self.reference(wind_speed), self.qft.error)
+            return float(p.min_pitch_deg), self.filter.step(e)
+        e = speed_error(rotor_speed, self.reference(None), self.qft.error)
+        return self.filter.step(e) * self.scale, float(p.rated_generator_torque)
+
+    def __call__(self, t, x, wind_speed=None):
+        """``controller(t, x) -> u`` for :func:`vswt_plant.integrate.simulate` (uses x[0])."""
+        return np.array(self.step(x[0], wind_speed))
