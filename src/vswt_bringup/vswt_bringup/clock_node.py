@@ -53,6 +53,8 @@ class ClockNode(Node):
         self._last_progress = 0.0
         self._tty = sys.stderr.isatty()
         self._pub = self.create_publisher(Clock, topics.CLOCK, topics.step_qos())
+        self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.step_qos())
+        self._fault = None           # (time, message) of a fault waiting to be recorded
         self._msg = Clock()
         self.create_subscription(StepAck, topics.STEP_ACK, self._on_ack, topics.step_qos())
         self.create_subscription(StepAck, topics.READY, self._on_ready, topics.ready_qos())
@@ -79,8 +81,12 @@ class ClockNode(Node):
         if self.finished:
             return
         if msg.kind == StepAck.FAULT:
-            self._stop(EXIT_FAULT, f'run stopped at step {msg.step} (t = '
-                       f'{msg.step * self.period_ns * 1e-9:.3f} s) by {msg.node}: {msg.error}')
+            text = (f'run stopped at step {msg.step} (t = '
+                    f'{msg.step * self.period_ns * 1e-9:.3f} s) by {msg.node}: {msg.error}')
+            if self.recorder and self._fault is None:
+                self._fault = (time.monotonic(), text)   # stop once the bag holds it
+            elif not self.recorder:
+                self._stop(EXIT_FAULT, text)
             return
         if msg.kind != StepAck.STEP_DONE:
             return
@@ -89,14 +95,17 @@ class ClockNode(Node):
 
     def _on_recorder(self, msg: StepAck) -> None:
         if msg.kind == StepAck.FAULT:
-            self._stop(EXIT_FAULT, f'recorder failed at step {msg.step}: {msg.error}')
+            if msg.node != self.recorder and self._fault is not None:
+                self._stop(EXIT_FAULT, self._fault[1])      # the fault is in the bag
+            elif msg.node == self.recorder:
+                self._stop(EXIT_FAULT, f'recorder failed at step {msg.step}: {msg.error}')
             return
         self._recorded = max(self._recorded, int(msg.step))
         self._try_advance()
 
     def _try_advance(self) -> None:
         k = self._step
-        if k < 0 or self.finished:
+        if k < 0 or self.finished or self._fault is not None:
             return
         if self._graph_done < k:
             got = self._acked.get(k, set())
@@ -124,6 +133,11 @@ class ClockNode(Node):
         if self.finished:
             return
         now = time.monotonic()
+        if self._fault is not None:
+            if now - self._fault[0] > 2.0:
+                self._stop(EXIT_FAULT, self._fault[1] + ' (the recorder did not confirm it '
+                           'recorded the fault)')
+            return
         if self._step < 0:
             if now - self._t_discovery > self.params['discovery_timeout']:
                 missing = ', '.join(repr(n) for n in self._waiting_for())
@@ -152,6 +166,12 @@ class ClockNode(Node):
         self.finished = True
         self.exit_code = code
         self.message = message
+        end = StepAck()
+        end.kind = StepAck.RUN_END
+        end.node = self.get_name()
+        end.step = max(self._graph_done, 0)
+        end.error = message
+        self._end_pub.publish(end)
         if message:
             if self._tty and self.params['progress']:
                 sys.stderr.write('\n')
@@ -185,7 +205,12 @@ class ClockNode(Node):
                 'steps_per_second': (self._graph_done + 1) / wall if wall > 0 else 0.0}
 
     def close(self) -> None:
-        """Write the stats file, if one was asked for."""
+        """Let the run end reach every node, and write the stats file if one was asked for."""
+        from rclpy.duration import Duration
+        try:
+            self._end_pub.wait_for_all_acked(Duration(seconds=2.0))
+        except Exception:  # context already shut down (Ctrl-C): nothing more to deliver
+            pass
         path = self.params['stats_file']
         if path:
             with open(path, 'w', encoding='utf-8') as f:

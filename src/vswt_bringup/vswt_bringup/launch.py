@@ -307,15 +307,22 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
             log.close()
         with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
             json.dump({name: p.pid for name, p in procs.items()}, f)
-        lead = 'clock' if 'clock' in procs else names[0]
+        # without the clock here (it runs elsewhere), the nodes end with the run
+        lead = 'clock' if 'clock' in procs else None
         dead: dict[str, int] = {}
         while True:
-            code = procs[lead].poll()
-            if code is not None:
-                break
+            if lead is None:
+                codes = [p.poll() for p in procs.values()]
+                if all(c is not None for c in codes):
+                    code = max(codes, key=abs)
+                    break
+            else:
+                code = procs[lead].poll()
+                if code is not None:
+                    break
             for name, p in procs.items():
                 rc = p.poll()
-                if name == lead or rc is None or name in dead:
+                if name == lead or not rc or name in dead:   # 0: ended with the run
                     continue
                 dead[name] = rc
                 if rc == 2:   # a parameter error: no point in waiting for the clock

@@ -24,7 +24,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 
 from vswt_common import topics
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, run_standalone
+from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, run_standalone, \
+    watch_run_end
 from vswt_interfaces.msg import StepAck
 
 from . import bag
@@ -74,6 +75,7 @@ class RecorderNode(Node):
         self._started = False
         self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.step_qos())
         self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
+        watch_run_end(self)
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
         self._discover()
         self.create_timer(0.1, self._discover, clock=steady)
@@ -149,6 +151,15 @@ class RecorderNode(Node):
             self._ready_pub.publish(msg)
 
     def _on_ack(self, ack) -> None:
+        if ack.kind == StepAck.FAULT:
+            # the fault is in the bag now: tell the clock it may stop the run
+            confirm = StepAck()
+            confirm.kind = StepAck.FAULT
+            confirm.node = ack.node
+            confirm.step = ack.step
+            confirm.error = 'recorded'
+            self._ack_pub.publish(confirm)
+            return
         if ack.kind != StepAck.STEP_DONE:
             return
         self._started = True

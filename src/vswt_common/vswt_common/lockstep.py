@@ -131,6 +131,7 @@ class LockstepMixin:
         self.exit_code = 0
         for name, value in self.params.items():
             self.declare_parameter(name, value, ignore_override=True)
+        watch_run_end(self)
         self._ready_timer = self.create_timer(0.2, self._announce_ready,
                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -188,6 +189,16 @@ class LockstepMixin:
             return
         if self.inputs_matched():
             self._ack(self._step_ack_type.READY, 0, publisher=self._ready_pub)
+
+
+def watch_run_end(node) -> None:
+    """Make ``node`` finish (exit its process cleanly) when the clock ends the run."""
+    from vswt_interfaces.msg import StepAck
+
+    def on_run_end(msg) -> None:
+        node.finished = True
+
+    node.create_subscription(StepAck, topics.RUN_END, on_run_end, topics.step_qos())
 
 
 def sim_time_overrides():

@@ -16,6 +16,7 @@ PLANT_STATE = '/truth/plant_state'
 STEP_ACK = '/vswt/step_ack'
 READY = '/vswt/ready'
 RECORDER_ACK = '/vswt/recorder_ack'
+RUN_END = '/vswt/run_end'
 
 #: Topics only the evaluation side may read.
 GROUND_TRUTH_PREFIX = '/truth/'

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from .qft import ANTI_WINDUP, ERROR_CONVENTIONS, PITCH_UNITS, speed_error
+from .qft import ANTI_WINDUP, ERROR_CONVENTIONS, ERROR_SIDES, PITCH_UNITS, speed_error
 
 __all__ = ['PiParameters', 'PiController', 'KP_PAPER', 'KI_PAPER']
 
@@ -58,6 +58,8 @@ class PiParameters:
         K_i [pitch unit per rad]; the paper: -1.01.
     error : {'measured_minus_reference', 'reference_minus_measured'}
         e1 = omega_r - omega_rated as printed, or its negative.
+    error_side : {'rotor', 'generator'}
+        The rotor-shaft error, or the same error times N_g (generator shaft).
     output_units : {'deg', 'rad'}
         Unit of K_p e1 + K_i int e1 (the command is sent in degrees).
     anti_windup : {'clamp', 'none'}
@@ -70,6 +72,7 @@ class PiParameters:
     kp: float = KP_PAPER
     ki: float = KI_PAPER
     error: str = 'measured_minus_reference'
+    error_side: str = 'rotor'
     output_units: str = 'deg'
     anti_windup: str = 'clamp'
     initial_integral: float = 0.0
@@ -81,7 +84,8 @@ class PiParameters:
                     or not math.isfinite(value):
                 raise ValueError(f'pi.{key} = {value!r} is invalid: must be a finite number')
             object.__setattr__(self, key, float(value))
-        for key, allowed in (('error', ERROR_CONVENTIONS), ('output_units', PITCH_UNITS),
+        for key, allowed in (('error', ERROR_CONVENTIONS), ('error_side', ERROR_SIDES),
+                             ('output_units', PITCH_UNITS),
                              ('anti_windup', ANTI_WINDUP)):
             if getattr(self, key) not in allowed:
                 raise ValueError(f'pi.{key} = {getattr(self, key)!r} is invalid: must be '
@@ -135,7 +139,8 @@ class PiController:
 
     def error(self, rotor_speed):
         """e1 [rad/s] for the measured rotor speed."""
-        return speed_error(rotor_speed, self.params.rated_rotor_speed, self.pi.error)
+        return speed_error(rotor_speed, self.params.rated_rotor_speed, self.pi.error,
+                           self.pi.error_side, self.params.gear_ratio)
 
     def pitch_demand(self, rotor_speed):
         """theta_ref [deg] of this period, clipped; advances the integral."""

@@ -63,7 +63,7 @@ from scipy import signal
 
 __all__ = ['LtiFilter', 'QftParameters', 'QftController', 'REGION2_NUMERATOR',
            'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
-           'ERROR_CONVENTIONS', 'PITCH_UNITS', 'speed_error']
+           'ERROR_CONVENTIONS', 'ERROR_SIDES', 'PITCH_UNITS', 'speed_error']
 
 #: Eq. (86a): T_g,ref(s) / e(s), Region II [N m per rad/s].
 REGION2_NUMERATOR = (-9598.0, -4.804e5, -250.2)
@@ -74,14 +74,18 @@ REGION3_DENOMINATOR = (1.0, 1.118, 0.0)
 
 #: Which speed error the linear comparators filter.
 ERROR_CONVENTIONS = ('measured_minus_reference', 'reference_minus_measured')
+#: Which side of the gearbox the speed error is expressed on: ``'rotor'`` is omega_r -
+#: omega_ref itself, ``'generator'`` the same error referred to the generator shaft,
+#: N_g (omega_r - omega_ref) (what a generator-speed loop sees in steady state).
+ERROR_SIDES = ('rotor', 'generator')
 #: Unit the linear comparators' pitch output is read in.
 PITCH_UNITS = ('deg', 'rad')
 DISCRETIZATIONS = ('zoh', 'bilinear')
 ANTI_WINDUP = ('clamp', 'none')
 
 
-def speed_error(rotor_speed, reference, convention):
-    """The rotor-speed error a linear comparator filters [rad/s].
+def speed_error(rotor_speed, reference, convention, side='rotor', gear_ratio=1.0):
+    """The speed error a linear comparator filters [rad/s].
 
     Parameters
     ----------
@@ -92,6 +96,11 @@ def speed_error(rotor_speed, reference, convention):
     convention : {'measured_minus_reference', 'reference_minus_measured'}
         ``e = omega_r - omega_ref`` (as printed with eq. 85) or
         ``e = omega_ref - omega_r``.
+    side : {'rotor', 'generator'}, optional
+        ``'generator'`` multiplies the error by `gear_ratio` (the error of the
+        generator-shaft speed N_g omega_r against N_g omega_ref).
+    gear_ratio : float, optional
+        N_g, used with ``side='generator'``.
 
     Returns
     -------
@@ -99,11 +108,17 @@ def speed_error(rotor_speed, reference, convention):
 
     """
     if convention == 'measured_minus_reference':
-        return float(rotor_speed) - float(reference)
-    if convention == 'reference_minus_measured':
-        return float(reference) - float(rotor_speed)
-    raise ValueError(f'error convention {convention!r} is invalid: must be one of '
-                     f'{", ".join(ERROR_CONVENTIONS)}')
+        e = float(rotor_speed) - float(reference)
+    elif convention == 'reference_minus_measured':
+        e = float(reference) - float(rotor_speed)
+    else:
+        raise ValueError(f'error convention {convention!r} is invalid: must be one of '
+                         f'{", ".join(ERROR_CONVENTIONS)}')
+    if side == 'rotor':
+        return e
+    if side == 'generator':
+        return float(gear_ratio) * e
+    raise ValueError(f'error side {side!r} is invalid: must be one of {", ".join(ERROR_SIDES)}')
 
 
 def _modal_form(A, B, C, rtol=1e-9):
@@ -282,6 +297,8 @@ class QftParameters:
     error : {'measured_minus_reference', 'reference_minus_measured'}
         The filtered error; the paper's printed convention (eqs 59, 85) is
         ``omega_r - omega_ref``.
+    error_side : {'rotor', 'generator'}
+        Rotor-shaft error, or the same error times N_g (generator shaft).
     pitch_units : {'deg', 'rad'}
         Unit of the (86b) output (the command is always sent in degrees).
     discretization : {'zoh', 'bilinear'}
@@ -296,6 +313,7 @@ class QftParameters:
     region3_numerator: tuple = REGION3_NUMERATOR
     region3_denominator: tuple = REGION3_DENOMINATOR
     error: str = 'measured_minus_reference'
+    error_side: str = 'rotor'
     pitch_units: str = 'deg'
     discretization: str = 'zoh'
     anti_windup: str = 'clamp'
@@ -307,7 +325,8 @@ class QftParameters:
             if not value or not all(math.isfinite(v) for v in value):
                 raise ValueError(f'qft.{key} = {value!r} is invalid: must be finite numbers')
             object.__setattr__(self, key, value)
-        for key, allowed in (('error', ERROR_CONVENTIONS), ('pitch_units', PITCH_UNITS),
+        for key, allowed in (('error', ERROR_CONVENTIONS), ('error_side', ERROR_SIDES),
+                             ('pitch_units', PITCH_UNITS),
                              ('discretization', DISCRETIZATIONS),
                              ('anti_windup', ANTI_WINDUP)):
             if getattr(self, key) not in allowed:
@@ -371,6 +390,11 @@ class QftController:
             return p.optimal_tip_speed_ratio * float(wind_speed) / p.rotor_radius
         return float(p.rated_rotor_speed)
 
+    def error(self, rotor_speed, wind_speed=None):
+        """The filter input e [rad/s] for a measured rotor speed (and wind in Region II)."""
+        return speed_error(rotor_speed, self.reference(wind_speed), self.qft.error,
+                           self.qft.error_side, self.params.gear_ratio)
+
     def step(self, rotor_speed, wind_speed=None):
         """Command ``(theta_ref [deg], T_g,ref [N m])`` of one control period.
 
@@ -386,9 +410,9 @@ class QftController:
         if self.region == 2:
             if wind_speed is None:
                 raise ValueError('QFT in Region II needs the wind speed (eq. 24 reference)')
-            e = speed_error(rotor_speed, self.reference(wind_speed), self.qft.error)
+            e = self.error(rotor_speed, wind_speed)
             return float(p.min_pitch_deg), self.filter.step(e)
-        e = speed_error(rotor_speed, self.reference(None), self.qft.error)
+        e = self.error(rotor_speed)
         return self.filter.step(e) * self.scale, float(p.rated_generator_torque)
 
     def __call__(self, t, x, wind_speed=None):

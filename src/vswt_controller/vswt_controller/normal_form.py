@@ -1,0 +1,317 @@
+"""Normal form of the turbine model for output y = omega_r, eqs (53)-(58).
+
+The output ``h(x) = x1`` has relative degree 3 with respect to both inputs
+(theta_ref in Region III, T_g,ref in Region II): with the vector field
+
+.. math::
+
+    F(x) = f(x, v_w^r) + d, \\qquad \\dot x = F(x) + g_1 u_1 + g_2 u_2,
+
+where ``f`` is eq. (22) and ``d`` a disturbance held constant over one
+evaluation (the NFDO estimate of T_Fd, eq. 41, or zero),
+
+.. math::
+
+    Z_1 = h, \\quad Z_2 = L_F h, \\quad Z_3 = L_F^2 h, \\quad
+    \\dot Z_3 = L_F^3 h + (L_{g_1} L_F^2 h)\\, u_1 + (L_{g_2} L_F^2 h)\\, u_2 ,
+
+and ``L_g L_F h = 0`` for both inputs.  In the notation of eq. (53), with the
+control input ``u_c`` of the region and the other input ``u_o`` held at its
+fixed value (theta_ref = 0 in Region II, T_g,ref = 40680.17 N m in Region III),
+
+.. math::
+
+    \\bar a(Z) = L_{g_c} L_F^2 h, \\qquad
+    \\bar b(Z) = L_F^3 h + (L_{g_o} L_F^2 h)\\, u_o ,
+
+and the term QSMC needs (eq. 67) is
+
+.. math::
+
+    \\Upsilon_c = \\dot\\Upsilon_b + \\dot\\Upsilon_a u_c
+               = \\nabla(\\bar b + \\bar a u_c) \\cdot (F + g u)\\big|_{u\\ \\mathrm{frozen}},
+
+the fourth time derivative of the output with the inputs held (region
+independent, since ``b̄ + ā u_c`` is ``Ż3`` in both regions).
+
+How it is derived
+-----------------
+Everything is derived with sympy from the model of :mod:`vswt_plant.model`:
+the aerodynamic torque T_r(x1, x5, x6; v) = 0.5 rho pi R^2 (v_w^r)^3
+C_p(lambda, theta) / omega_r with C_p of eq. (3) (theta in **degrees**), the
+relative wind v_w^r = v - x5 of eq. (14) and lambda = x1 R / v_w^r of eq. (4);
+fbar_1 = T_r / J_r and fbar_5 = F_t / M_t = T_r / (R M_t) (eqs 5-6 make
+F_t = T_r / R).  The Lie derivatives are first built with T_r as an abstract
+function of (x1, x5, x6), which keeps them short; its partial derivatives (up to
+third order, 20 of them) are then differentiated from the explicit formula.
+Both are lambdified once per process (about a second) into plain-float
+functions taking the turbine parameters as arguments.
+
+Differences from the printed formulas (see ``docs/controllers_sliding.md``)
+--------------------------------------------------------------------------
+* the relative wind adds ``(∂fbar_1/∂x5) f_5`` to ``L_f^2 h`` and x5 partials
+  everywhere below it (the paper differentiates with the free wind v_w);
+* b̄ of eq. (53) multiplies ``∂²fbar_1/∂x1²`` by ``fbar_1 + A11 x1`` instead of
+  the whole ``f_1``, and omits every mixed partial ``∂²fbar_1/∂x1∂x6`` (in the
+  terms ``2 (∂²fbar_1/∂x1∂x6) f_1 x7``) and ``(A11 + ∂fbar_1/∂x1) (∂fbar_1/∂x6) x7``;
+* in Region III b̄ omits ``A12 A28 g8 T_g,ref``, the fixed torque's share of
+  ``Ż3`` (-11.8 rad/s^3 at the rated torque, the same size as ``A12 A28 A88 x8``
+  it should cancel);
+* eq. (55) should read ``∂²(C_p/x1)/∂x1² = C_p''/x1 - 2 C_p'/x1^2 + 2 C_p/x1^3``
+  (printed: ``C_p''/x1 + C_p/x1^3``);
+* eq. (57): ``∂²C_p/∂θ²`` has ``0.18 π (λ+0.1)/b^3`` where ``0.09`` is printed
+  and ``-2 (0.0167) (0.3 π (λ+0.1)/b^2) cos ψ`` where two terms that nearly
+  cancel are printed.
+
+Eqs (54) and (56) and the two ā of eq. (53) agree with the derivation (with
+v_w^r for v_w).  The normal form is valid where the model's aerodynamics are
+smooth: v_w^r > 0 and omega_r above ``min_rotor_speed_for_aero``; below the
+guard the rotor speed is clamped to it, at v_w^r <= 0 the aerodynamic terms
+are zero, as in the model.
+
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = ['NormalForm', 'NormalFormTerms', 'PARAMETER_NAMES', 'region_input_index']
+
+#: Turbine parameters the symbolic model takes, in argument order.
+PARAMETER_NAMES = ('air_density', 'rotor_radius', 'rotor_inertia', 'generator_inertia',
+                   'gear_ratio', 'shaft_damping', 'shaft_stiffness', 'tower_mass',
+                   'tower_stiffness', 'tower_damping', 'pitch_natural_frequency',
+                   'pitch_damping_ratio', 'generator_time_constant')
+
+_LOCK = threading.Lock()
+
+
+def region_input_index(region: int) -> int:
+    """Index in ``u = [theta_ref, T_g,ref]`` of the control input of a region.
+
+    Region II (torque control) controls ``u2 = T_g,ref`` (index 1); Region III
+    (pitch control) controls ``u1 = theta_ref`` (index 0).
+    """
+    if region == 2:
+        return 1
+    if region == 3:
+        return 0
+    raise ValueError(f'region = {region!r} is invalid: must be 2 or 3')
+
+
+@lru_cache(maxsize=1)
+def _build():
+    """Derive and lambdify the normal form (once per process)."""
+    import sympy as sp
+
+    x = sp.symbols('x1:9')
+    v = sp.Symbol('v')
+    u = sp.symbols('u1:3')
+    d = sp.symbols('d1:9')
+    rho, R, Jr, Jg, Ng, Ds, Ks, Mt, Kt, Dt, wn, zeta, tau = prm = sp.symbols(
+        'rho R Jr Jg Ng Ds Ks Mt Kt Dt wn zeta tau')
+    x1, x2, x3, x4, x5, x6, x7, x8 = x
+
+    # --- model of eq. (22), aerodynamic torque abstract ------------------------
+    T = sp.Function('T')(x1, x5, x6)
+    A11, A12, A13 = -Ds / Jr, Ds / (Jr * Ng), -Ks / Jr
+    A21, A22, A23, A28 = Ds / (Jg * Ng), -Ds / (Jg * Ng ** 2), Ks / (Jg * Ng), -1 / Jg
+    A32, A54, A55 = -1 / Ng, -Kt / Mt, -Dt / Mt
+    A76, A77, A88 = -wn ** 2, -2 * zeta * wn, -1 / tau
+    f = [T / Jr + A11 * x1 + A12 * x2 + A13 * x3,
+         A21 * x1 + A22 * x2 + A23 * x3 + A28 * x8,
+         x1 + A32 * x2,
+         x5,
+         A54 * x4 + A55 * x5 + T / (R * Mt),
+         x7,
+         A76 * x6 + A77 * x7,
+         A88 * x8]
+    F = [fi + di for fi, di in zip(f, d)]
+    g1 = [0] * 6 + [wn ** 2, 0]
+    g2 = [0] * 7 + [1 / tau]
+
+    def lie(expr, field):
+        return sum(sp.diff(expr, xi) * fi for xi, fi in zip(x, field) if fi != 0)
+
+    Z2 = lie(x1, F)
+    Z3 = lie(Z2, F)
+    L3 = lie(Z3, F)
+    a1 = lie(Z3, g1)        # L_g1 L_F^2 h (pitch, per deg)
+    a2 = lie(Z3, g2)        # L_g2 L_F^2 h (torque, per N m)
+    E3 = L3 + a1 * u[0] + a2 * u[1]      # Z3-dot with the inputs held
+    Y4 = lie(E3, [Fi + u[0] * gi + u[1] * gj for Fi, gi, gj in zip(F, g1, g2)])
+    # relative degree 3: L_g L_F h = 0 for both inputs (checked here, once)
+    assert lie(Z2, g1) == 0 and lie(Z2, g2) == 0 and lie(x1, g1) == 0 and lie(x1, g2) == 0
+
+    # --- replace T and its partials by plain symbols ------------------------------
+    exprs = [Z2, Z3, L3, a1, a2, Y4]
+    derivs = set()
+    for e in exprs:
+        derivs |= e.atoms(sp.Derivative)
+    orders = {}
+    for der in derivs:
+        count = {x1: 0, x5: 0, x6: 0}
+        for var, n in der.variable_count:
+            count[var] += n
+        orders[der] = (count[x1], count[x5], count[x6])
+    index = sorted(set(orders.values()) | {(0, 0, 0)}, key=lambda o: (sum(o), o))
+    gsym = {o: sp.Symbol(f'T_{o[0]}{o[1]}{o[2]}') for o in index}
+    subs = {der: gsym[o] for der, o in orders.items()}
+    subs[T] = gsym[(0, 0, 0)]
+    exprs = [e.xreplace(subs) for e in exprs]
+
+    # --- the explicit aerodynamic torque and its partials -------------------------
+    vr = v - x5
+    lam = x1 * R / vr
+    dth = x6 - 2
+    cp = ((sp.Rational(1, 2) - sp.Float('0.0167') * dth)
+          * sp.sin(sp.pi * (lam + sp.Float('0.1')) / (18 - sp.Float('0.3') * dth))
+          - sp.Float('0.00184') * (lam - 3) * dth)
+    torque = sp.Rational(1, 2) * rho * sp.pi * R ** 2 * vr ** 3 * cp / x1
+    table = {(0, 0, 0): torque}
+
+    def partial(o):  # one variable at a time, memoised (sympy's n-th derivative is slow)
+        if o not in table:
+            k = next(i for i in (2, 1, 0) if o[i])
+            lower = tuple(n - (i == k) for i, n in enumerate(o))
+            table[o] = sp.diff(partial(lower), (x1, x5, x6)[k])
+        return table[o]
+
+    partials = [partial(o) for o in index]
+    aero = sp.lambdify((x1, x5, x6, v, rho, R), partials, modules='math', cse=True)
+    args = list(x) + list(u) + list(d) + list(prm) + [gsym[o] for o in index]
+    lie_fn = sp.lambdify(args, exprs[:5], modules='math', cse=True)
+    y4_fn = sp.lambdify(args, exprs[5], modules='math', cse=True)
+    return aero, lie_fn, y4_fn, tuple(index)
+
+
+@dataclass(frozen=True)
+class NormalFormTerms:
+    """The normal-form quantities of one state, eq. (53).
+
+    Attributes
+    ----------
+    z : ndarray, shape (3,)
+        ``[Z1, Z2, Z3] = [h, L_F h, L_F^2 h]``: omega_r [rad/s], its first and
+        second time derivatives along F [rad/s^2, rad/s^3].
+    lf3h : float
+        ``L_F^3 h`` [rad/s^4], the third derivative with both inputs zero.
+    a : ndarray, shape (2,)
+        ``[L_g1 L_F^2 h, L_g2 L_F^2 h]``: ā of Region III [rad/s^4 per deg] and
+        of Region II [rad/s^4 per N m] (the constant A12 A28 g8).
+    u : ndarray, shape (2,)
+        The input ``[theta_ref, T_g,ref]`` the terms were evaluated with.
+    upsilon_c : float or None
+        ``Υ_c = d/dt (b̄ + ā u_c)`` with u frozen [rad/s^5] (None unless asked).
+    """
+
+    z: np.ndarray
+    lf3h: float
+    a: np.ndarray
+    u: np.ndarray
+    upsilon_c: float | None = None
+
+    def a_bar(self, region: int) -> float:
+        """ā(Z) of eq. (53) for `region`: L_g L_F^2 h of its control input."""
+        return float(self.a[region_input_index(region)])
+
+    def b_bar(self, region: int) -> float:
+        """b̄(Z) of eq. (53) for `region`, the other input held at its value in ``u``."""
+        other = 1 - region_input_index(region)
+        return float(self.lf3h + self.a[other] * self.u[other])
+
+    def z3_dot(self) -> float:
+        """``Ż3 = b̄ + ā u_c`` (the same in both regions)."""
+        return float(self.lf3h + self.a[0] * self.u[0] + self.a[1] * self.u[1])
+
+
+class NormalForm:
+    """Normal-form map of the turbine model, eqs (53) and (58).
+
+    Parameters
+    ----------
+    params : TurbineParameters
+        Turbine numbers (Table A1); ``min_rotor_speed_for_aero`` is the lowest
+        rotor speed the aerodynamic partials are evaluated at.
+
+    Notes
+    -----
+    The first instance in a process derives the expressions (about 1 s);
+    later ones reuse them.  Evaluation is plain-float Python (about 40 µs for
+    all terms with Υ_c).
+    """
+
+    def __init__(self, params):
+        with _LOCK:
+            self._aero, self._lie, self._y4, self.partial_orders = _build()
+        self.params = params
+        self._prm = tuple(float(getattr(params, n)) for n in PARAMETER_NAMES)
+        self._rho = float(params.air_density)
+        self._R = float(params.rotor_radius)
+        self._guard = float(params.min_rotor_speed_for_aero)
+
+    def aero_partials(self, x, wind_speed):
+        """T_r and its partials in (x1, x5, x6) up to third order, at a state.
+
+        Returns
+        -------
+        tuple of float
+            In the order of :attr:`partial_orders` (``(i, j, k)``: i-th in x1,
+            j-th in x5, k-th in x6); all zero where v_w^r <= 0.
+        """
+        x1 = max(float(x[0]), self._guard)
+        x5, x6, v = float(x[4]), float(x[5]), float(wind_speed)
+        if v - x5 <= 0.0:
+            return (0.0,) * len(self.partial_orders)
+        return tuple(self._aero(x1, x5, x6, v, self._rho, self._R))
+
+    def evaluate(self, x, wind_speed, u=(0.0, 0.0), disturbance=None, upsilon_c=True):
+        """All normal-form terms at one state.
+
+        Parameters
+        ----------
+        x : array_like, shape (8,)
+            State (true or estimated, units of :data:`vswt_plant.model.STATE_UNITS`:
+            pitch in deg).
+        wind_speed : float
+            Free-stream wind v_w [m/s].
+        u : array_like, shape (2,)
+            ``[theta_ref (deg), T_g,ref (N m)]`` applied now (b̄ needs the fixed
+            input, Υ_c both).
+        disturbance : array_like, shape (8,), optional
+            Additive term d of the vector field (e.g. the NFDO estimate of T_Fd,
+            eq. 41) in state-derivative units; zero if omitted.
+        upsilon_c : bool, optional
+            Also compute Υ_c (the most expensive term).
+
+        Returns
+        -------
+        NormalFormTerms
+        """
+        xs = [float(v) for v in x]
+        if xs[0] < self._guard:
+            xs[0] = self._guard
+        us = (float(u[0]), float(u[1]))
+        ds = (0.0,) * 8 if disturbance is None else tuple(float(v) for v in disturbance)
+        g = self.aero_partials(xs, wind_speed)
+        args = (*xs, *us, *ds, *self._prm, *g)
+        z2, z3, l3, a1, a2 = self._lie(*args)
+        y4 = float(self._y4(*args)) if upsilon_c else None
+        return NormalFormTerms(np.array([xs[0], z2, z3]), float(l3),
+                               np.array([float(a1), float(a2)]), np.array(us), y4)
+
+    def __call__(self, *args, **kwargs):
+        return self.evaluate(*args, **kwargs)
+
+
+def _relative_degree_text() -> str:  # pragma: no cover - documentation helper
+    return 'relative degree {3, 3}: L_g h = L_g L_f h = 0, L_g L_f^2 h != 0'
+
+
+# Silence "unused" for math (kept for lambdified code that may reference it).
+_ = math

@@ -1,0 +1,252 @@
+"""Nonlinear friction and disturbance observer (NFDO) of the turbine, eqs (40)-(52).
+
+For the plant x_dot = f(x, v_w^r) + g u + T_Fd(x, t) (eq. 40) the NFDO of eqs (41)-(42)
+estimates the lumped friction and disturbance T_Fd:
+
+.. math::
+
+    \\hat T_{Fd} = X + \\Gamma(x), \\qquad
+    \\dot X = -D_f \\,[X + \\Gamma(x) + f(x, v_w^r) + g u], \\qquad
+    D_f = \\partial\\Gamma / \\partial x ,
+
+with the simulation section's Gamma(x) = 2 x + 0.5 (every component), so D_f = 2 I.
+Here Gamma(x) = c x + b with c = ``gamma_gain`` and b = ``gamma_offset``: D_f = c I is
+constant, so (eq. 44) d/dt T_hat = D_f (x_dot - f - g u - T_hat) and, along the true
+state, the error obeys eq. (46), T~_dot = T_Fd_dot - D_f T~: a first-order filter of
+bandwidth c (2 rad/s) on T_Fd. The offset b cancels out of T_hat altogether (it only
+shifts the internal state X); it is kept for fidelity to the paper.
+
+What the NFDO sees: x_hat, not x
+--------------------------------
+Eq. (42) needs x, and d/dt Gamma(x) = D_f x_dot is where the unknown T_Fd enters. The
+plant exposes only y = omega_r, so the NFDO runs on the SMO's estimate x_hat. Along
+x_hat the SMO's eq. (25) gives x_hat_dot - f(x_hat) - g u = alpha sigma_1 + K sgn(sigma_1),
+so the NFDO estimate becomes
+
+.. math::
+
+    \\dot{\\hat T}_{Fd} = D_f\\,[\\alpha\\sigma_1 + K\\,\\mathrm{sgn}(\\sigma_1)
+                                - \\hat T_{Fd}] ,
+
+a low-pass filter (bandwidth c) of the SMO's output injection: the classic
+equivalent-output-injection estimate. In sliding (sigma_1 = 0, eq. 31) the injection in
+channel 1 equals A12 sigma_2 + A13 sigma_3 + f~_1 + T_Fd1, i.e. T_Fd1 plus the other
+estimation errors, and channel i carries K_i / K_1 times it. With the paper's equal gains
+all eight components of T_hat are therefore the same filtered signal; this matches the
+paper's test, whose d(t) is the same on all channels, but it is not an estimate of an
+arbitrary T_Fd (a disturbance on a channel other than omega_r is seen only through its
+effect on omega_r). When x_hat has the SMO's own f (same ``wind_input``), the NFDO model
+term cancels the SMO's model term exactly (up to discretisation).
+
+Sampled implementation
+----------------------
+The NFDO receives x_hat only at the samples t_k. :meth:`FrictionDisturbanceObserver.advance`
+integrates X from t_{k-1} to t_k with ``substeps`` RK4 steps, x_hat interpolated linearly
+between x_hat(t_{k-1}) and x_hat(t_k), u and v held (the values the plant held), and
+then sets T_hat(t_k) = X(t_k) + Gamma(x_hat(t_k)). The D_f x_hat_dot part is therefore
+captured exactly, as D_f (x_hat(t_k) - x_hat(t_{k-1})); only f(x_hat(t)) is approximated.
+
+Initial value: X(0) = T_hat_0 - Gamma(x_hat(0)) with T_hat_0 = ``initial_estimate``
+(default 0: no prior knowledge). X(0) = 0, the other natural reading, would start the
+estimate at Gamma(x_hat(0)) = 2 x_hat(0) + 0.5, a meaningless value.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ['FrictionDisturbanceObserver', 'theorem1_bound', 'theorem1_sup_bound']
+
+NSTATES = 8
+
+
+def _theorem1_constants(gamma_gain: float, beta: float):
+    kappa = 2.0 * gamma_gain - 1.0          # K of eq. (50): 2 lambda_min(D_f) - 1
+    if not kappa > 0.0:
+        raise ValueError(f'Theorem 1 needs 2 lambda_min(D_f) - 1 > 0, i.e. gamma_gain > 0.5 '
+                         f'(got {gamma_gain})')
+    return kappa, 0.5 * beta * beta        # M of eq. (51): beta^2 / 2
+
+
+def theorem1_bound(t, gamma_gain: float, beta: float, initial_error: float):
+    """Time-varying bound on ||T~_Fd(t)|| from eqs (50)-(51).
+
+    With V = 1/2 ||T~||^2 (eq. 47), ||T_Fd_dot|| <= beta and D_f = gamma_gain I, eq. (50)
+    reads V_dot <= -kappa V + M, kappa = 2 gamma_gain - 1, M = beta^2 / 2, so
+    V(t) <= M/kappa + (V(0) - M/kappa) e^{-kappa t} (eq. 51) and ||T~(t)|| <= sqrt(2 V(t)).
+
+    Parameters
+    ----------
+    t : float or ndarray
+        Time since the start [s], >= 0.
+    gamma_gain : float
+        c of Gamma(x) = c x + b (D_f = c I); must be > 0.5.
+    beta : float
+        Bound on ||dT_Fd/dt|| [state-derivative units per s].
+    initial_error : float
+        ||T~_Fd(0)||.
+
+    Returns
+    -------
+    float or ndarray
+    """
+    kappa, m = _theorem1_constants(gamma_gain, beta)
+    v0 = 0.5 * initial_error ** 2
+    v = m / kappa + (v0 - m / kappa) * np.exp(-kappa * np.asarray(t, dtype=float))
+    return np.sqrt(2.0 * np.maximum(v, 0.0))
+
+
+def theorem1_sup_bound(gamma_gain: float, beta: float, initial_error: float) -> float:
+    """The uniform bound of eq. (52): sqrt(2 (M/kappa + |V(0) - M/kappa|))."""
+    kappa, m = _theorem1_constants(gamma_gain, beta)
+    v0 = 0.5 * initial_error ** 2
+    return math.sqrt(2.0 * (m / kappa + abs(v0 - m / kappa)))
+
+
+class FrictionDisturbanceObserver:
+    """The NFDO of eqs (41)-(42) on a sampled state, advanced one control period at a time.
+
+    Parameters
+    ----------
+    model : vswt_plant.model.TurbineModel
+        Supplies the nominal f(x, v) + g u (no friction, no disturbance).
+    gamma_gain : float, optional
+        c of Gamma(x) = c x + b; D_f = c I (the paper: 2). Theorem 1 needs c > 0.5; any
+        c > 0 gives a stable filter.
+    gamma_offset : float, optional
+        b of Gamma (the paper: 0.5); it does not affect T_hat.
+    initial_estimate : array_like, shape (8,), optional
+        T_hat(0); zeros by default.
+    substeps : int, optional
+        RK4 steps per period.
+    wind_input : {'relative', 'free'}, optional
+        Wind of f's aerodynamics: v_w - x5 (eq. 14) or the free-stream v_w. Use the
+        SMO's choice so that the model terms cancel.
+
+    Attributes
+    ----------
+    time : float
+        Time of :attr:`estimate` [s].
+    """
+
+    def __init__(self, model, gamma_gain=2.0, gamma_offset=0.5, initial_estimate=None,
+                 substeps=4, wind_input='relative'):
+        if not (math.isfinite(gamma_gain) and gamma_gain > 0.0):
+            raise ValueError(f'gamma_gain = {gamma_gain!r} must be > 0')
+        if not math.isfinite(gamma_offset):
+            raise ValueError(f'gamma_offset = {gamma_offset!r} must be finite')
+        if int(substeps) != substeps or substeps < 1:
+            raise ValueError(f'substeps = {substeps!r} must be a positive integer')
+        if wind_input not in ('relative', 'free'):
+            raise ValueError(f"wind_input = {wind_input!r} is unknown; use 'relative' or 'free'")
+        t0 = np.zeros(NSTATES) if initial_estimate is None else \
+            np.asarray(initial_estimate, dtype=float).reshape(-1)
+        if t0.shape != (NSTATES,) or not np.all(np.isfinite(t0)):
+            raise ValueError(f'initial_estimate must be 8 finite numbers, got {t0.tolist()}')
+        self.model = model
+        self.gamma_gain = float(gamma_gain)
+        self.gamma_offset = float(gamma_offset)
+        self.initial_estimate = t0
+        self.substeps = int(substeps)
+        self.wind_input = wind_input
+        self._rhs = model._scalar_rhs(None)
+        self._X = None
+        self._x = None
+        self.time = 0.0
+
+    # -- the design function of eq. (41) ---------------------------------------------------
+    def gamma(self, x) -> np.ndarray:
+        """Gamma(x) = c x + b, componentwise (the paper: 2 x + 0.5)."""
+        return self.gamma_gain * np.asarray(x, dtype=float) + self.gamma_offset
+
+    @property
+    def gain_matrix(self) -> np.ndarray:
+        """D_f = dGamma/dx = c I, shape (8, 8)."""
+        return self.gamma_gain * np.eye(NSTATES)
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def internal_state(self) -> np.ndarray:
+        """X of eq. (42)."""
+        self._require_started()
+        return np.array(self._X)
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """T_hat_Fd = X + Gamma(x) at :attr:`time`, shape (8,) (eq. 41)."""
+        self._require_started()
+        c, b = self.gamma_gain, self.gamma_offset
+        return np.array([X + c * x + b for X, x in zip(self._X, self._x)])
+
+    def _require_started(self):
+        if self._X is None:
+            raise RuntimeError('call start(x0) with the first state sample first')
+
+    def start(self, x0, t0: float = 0.0) -> np.ndarray:
+        """Take the first state sample: X(0) = T_hat_0 - Gamma(x0). Returns T_hat(0)."""
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (NSTATES,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f'x0 must be 8 finite numbers, got {x0.tolist()}')
+        self._x = [float(v) for v in x0]
+        self._X = [float(v) for v in self.initial_estimate - self.gamma(x0)]
+        self.time = float(t0)
+        return self.estimate
+
+    def advance(self, x_next, u, wind_speed, period) -> np.ndarray:
+        """Integrate eq. (42) over one period and take the sample x(t + T).
+
+        Parameters
+        ----------
+        x_next : array_like, shape (8,)
+            State (estimate) at the end of the period.
+        u : array_like, shape (2,)
+            Command held over the period.
+        wind_speed : float
+            Free-stream wind v_w [m/s] held over the period.
+        period : float
+            T [s], > 0.
+
+        Returns
+        -------
+        ndarray, shape (8,)
+            T_hat_Fd(t + T).
+        """
+        self._require_started()
+        period = float(period)
+        if not period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0')
+        x1 = [float(v) for v in np.asarray(x_next, dtype=float).reshape(-1)]
+        if len(x1) != NSTATES or not all(math.isfinite(v) for v in x1):
+            raise ValueError(f'x_next must be 8 finite numbers, got {x1}')
+        x0 = self._x
+        dx = [b - a for a, b in zip(x0, x1)]
+        rhs = self._rhs
+        u0, u1 = float(u[0]), float(u[1])
+        v = float(wind_speed)
+        free = self.wind_input == 'free'
+        c, b = self.gamma_gain, self.gamma_offset
+
+        def f(tau, X):
+            r = tau / period
+            x = [a + r * d for a, d in zip(x0, dx)]
+            fx = rhs(tau, x, u0, u1, v + x[4] if free else v)
+            return [-c * (Xi + c * xi + b + fi) for Xi, xi, fi in zip(X, x, fx)]
+
+        n = self.substeps
+        h = period / n
+        hh, h6 = 0.5 * h, h / 6.0
+        X = self._X
+        for i in range(n):
+            tau = i * h
+            k1 = f(tau, X)
+            k2 = f(tau + hh, [a + hh * q for a, q in zip(X, k1)])
+            k3 = f(tau + hh, [a + hh * q for a, q in zip(X, k2)])
+            k4 = f(tau + h, [a + h * q for a, q in zip(X, k3)])
+            X = [a + h6 * (q1 + 2.0 * (q2 + q3) + q4)
+                 for a, q1, q2, q3, q4 in zip(X, k1, k2, k3, k4)]
+        self._X = X
+        self._x = x1
+        self.time += period
+        return self.estimate

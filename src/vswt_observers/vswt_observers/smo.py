@@ -1,0 +1,424 @@
+"""Sliding mode observer (SMO) of the turbine, eqs (25)-(39).
+
+The observer of eq. (25) runs the *nominal* model of the plant (eq. 22 without T_Fd)
+and corrects it with the only measurement, y = omega_r = x1:
+
+.. math::
+
+    \\dot{\\hat x} = \\hat f(\\hat x, v_w^r) + g u + \\alpha \\sigma_1
+                   + K \\,\\mathrm{sgn}(\\sigma_1), \\qquad
+    \\sigma_1 = y - \\hat x_1 ,
+
+with one gain per state in each of alpha and K (the paper's test: all 0.1).
+
+Sampled implementation
+----------------------
+The plant is sampled every control period T (y_k = omega_r(t_k)); the command u_{k-1}
+and the wind v_{k-1} are held over [t_{k-1}, t_k) as in the plant. One call of
+:meth:`SlidingModeObserver.advance` integrates x_hat from t_{k-1} to t_k with
+``substeps`` classic RK4 steps. How sigma_1 enters over the period is the ``injection``
+choice (the paper, a continuous-time design, does not say):
+
+``'held'`` (default)
+    sigma_1 = y_{k-1} - x_hat1(t_{k-1}) and the switching term K s(sigma_1) are held
+    over the period (sample and hold, like the command). The right-hand side is then
+    smooth over the period, so RK4 is accurate for it. This is what a causal discrete
+    implementation does: x_hat(t_k) is a prediction that uses the samples up to t_{k-1}.
+    With ``switching='sign'`` it gives a discrete *quasi*-sliding mode: once reached,
+    |sigma_1(t_k)| stays below (K_1 + rho) T, rho being the bound on the rest of
+    sigma_1's derivative (see :func:`quasi_sliding_band`).
+``'interpolated'``
+    y is interpolated linearly between the samples y_{k-1} and y_k, and sigma_1 and
+    s(sigma_1) are re-evaluated at every RK4 stage from it and the stage's x_hat1. This
+    approaches the continuous-time observer as ``substeps`` grows (the chattering band
+    shrinks with the sub-step, not the period), at the price of using y_k for x_hat(t_k)
+    and of a discontinuous right-hand side inside the RK4 step.
+
+Switching function s (``switching``): ``'sign'`` is the paper's sgn (sgn(0) = 0);
+``'saturation'`` is sat(sigma_1 / phi) with a boundary layer phi (``boundary_layer``),
+a linear gain K/phi inside the layer (discrete-time stable only if K_1 T / phi < 2,
+checked).
+
+Wind seen by the observer (``wind_input``): ``'relative'`` (default) evaluates the
+aerodynamics of f_hat at v_w - x_hat5, the observer's own relative wind (eq. 14, and
+what the plant does with x5); ``'free'`` at the free-stream v_w (the v_w printed in
+eqs 2 and 5), i.e. without the tower-velocity feedback on the estimate.
+
+Optional disturbance feedback (``disturbance``): adding an estimate T_hat_Fd (from the
+NFDO, eqs 41-42) to f_hat turns the NFDO into an integral action on the injection; the
+paper does not do this (eq. 25 has no such term), so it is off by default.
+
+Error analysis
+--------------
+With sigma = x - x_hat, subtracting (25) from (22) gives eq. (26)/(27),
+sigma_dot = A0 sigma + f~~(x, x_hat) - K sgn(sigma_1) with A0 = A - alpha e1^T
+(:func:`error_matrix_a0`). On the sliding surface sigma_1 = 0 the equivalent injection
+(eq. 31) reduces the other seven errors to sigma_bar_dot = A_bar sigma_bar + delta_bar
+(eq. 32), A_bar given by :func:`reduced_error_matrix`; it depends on the gains only
+through the ratios K_i / K_1 (all 1 in the paper). For Table A1 and K_i = K_1 its
+eigenvalues are -10, -1.496 +- 13.550j (drive train), -0.792 +- 0.384j (pitch) and
+-0.00239 +- 1.978j (tower): Hurwitz, but the tower error is only structurally damped
+(time constant 418 s), because the measurement does not see the tower.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import linalg
+
+__all__ = ['SWITCHING_FUNCTIONS', 'INJECTION_MODES', 'WIND_INPUTS', 'switching_function',
+           'error_matrix_a0', 'reduced_error_matrix', 'lyapunov_certificate',
+           'quasi_sliding_band', 'SlidingModeObserver']
+
+#: Forms of the switching function s(sigma_1) replacing sgn in eq. (25).
+SWITCHING_FUNCTIONS = ('sign', 'saturation')
+#: How sigma_1 enters over one control period (see the module docstring).
+INJECTION_MODES = ('held', 'interpolated')
+#: Which wind the observer's aerodynamics see.
+WIND_INPUTS = ('relative', 'free')
+
+NSTATES = 8
+
+
+def switching_function(sigma1: float, kind: str = 'sign', boundary_layer: float = 0.0) -> float:
+    """The switching term s(sigma_1) of eq. (25).
+
+    Parameters
+    ----------
+    sigma1 : float
+        Rotor-speed innovation y - x_hat1 [rad/s].
+    kind : {'sign', 'saturation'}
+        ``'sign'``: sgn(sigma_1) with sgn(0) = 0 (the paper). ``'saturation'``:
+        sigma_1 / phi clipped to [-1, 1].
+    boundary_layer : float
+        phi [rad/s] of the saturation (> 0); unused by ``'sign'``.
+
+    Returns
+    -------
+    float
+        In [-1, 1].
+    """
+    if kind == 'sign':
+        return (sigma1 > 0.0) - (sigma1 < 0.0)
+    if kind == 'saturation':
+        z = sigma1 / boundary_layer
+        return 1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)
+    raise ValueError(f'switching = {kind!r} is unknown; use one of {SWITCHING_FUNCTIONS}')
+
+
+def _gain_vector(value, name: str) -> np.ndarray:
+    vec = np.broadcast_to(np.asarray(value, dtype=float), (NSTATES,)).copy()
+    if not np.all(np.isfinite(vec)):
+        raise ValueError(f'{name} must be 8 finite numbers, got {vec.tolist()}')
+    return vec
+
+
+def error_matrix_a0(model, alpha) -> np.ndarray:
+    """Matrix A0 of eq. (27): the linear part of the error dynamics off the surface.
+
+    Parameters
+    ----------
+    model : vswt_plant.model.TurbineModel
+        Supplies the constant matrix A of eq. (26) (``model.state_matrix``).
+    alpha : array_like, shape (8,) or scalar
+        Linear innovation gains alpha_1..alpha_8.
+
+    Returns
+    -------
+    ndarray, shape (8, 8)
+        ``A - alpha e1^T`` (alpha subtracted from the first column).
+    """
+    a0 = np.array(model.state_matrix, dtype=float)
+    a0[:, 0] -= _gain_vector(alpha, 'alpha')
+    return a0
+
+
+def reduced_error_matrix(model, k) -> np.ndarray:
+    """Matrix A_bar of eq. (32): the dynamics of sigma_2..sigma_8 while sigma_1 = 0.
+
+    Substituting the equivalent injection sgn_eq = K_1^-1 (A12 sigma_2 + A13 sigma_3 +
+    f~_1) (eq. 31) into rows 2..8 of eq. (27) gives, for i, j = 2..8,
+    ``A_bar[i, j] = A[i, j] - (K_i / K_1) A[1, j]`` (only j = 2, 3 are non-zero in row 1
+    of A, as eq. 32 prints).
+
+    Parameters
+    ----------
+    model : vswt_plant.model.TurbineModel
+    k : array_like, shape (8,) or scalar
+        Switching gains K_1..K_8; K_1 must not be 0.
+
+    Returns
+    -------
+    ndarray, shape (7, 7)
+    """
+    k = _gain_vector(k, 'K')
+    if k[0] == 0.0:
+        raise ValueError('K_1 = 0: the equivalent injection of eq. (31) needs K_1 != 0')
+    a = np.array(model.state_matrix, dtype=float)
+    ratio = k[1:] / k[0]
+    return a[1:, 1:] - np.outer(ratio, a[0, 1:])
+
+
+def lyapunov_certificate(a_bar, q=None):
+    """P_bar of eq. (34), A_bar^T P + P A_bar = -Q, and the rate of eq. (39).
+
+    Parameters
+    ----------
+    a_bar : ndarray, shape (n, n)
+        A Hurwitz matrix (e.g. :func:`reduced_error_matrix`).
+    q : ndarray, shape (n, n), optional
+        Symmetric positive definite Q_bar; identity by default.
+
+    Returns
+    -------
+    p : ndarray, shape (n, n)
+        Symmetric P_bar (positive definite iff ``a_bar`` is Hurwitz).
+    gamma_max : float
+        Largest gamma of the assumption ||delta_bar|| <= gamma ||sigma_bar|| for which
+        eq. (38) still gives V_dot < 0: lambda_min(Q) / (2 lambda_max(P)).
+    """
+    a_bar = np.asarray(a_bar, dtype=float)
+    q = np.eye(a_bar.shape[0]) if q is None else np.asarray(q, dtype=float)
+    p = linalg.solve_continuous_lyapunov(a_bar.T, -q)
+    p = 0.5 * (p + p.T)
+    gamma_max = float(np.min(np.linalg.eigvalsh(q)) / (2.0 * np.max(np.linalg.eigvalsh(p))))
+    return p, gamma_max
+
+
+def quasi_sliding_band(k1: float, drift_bound: float, period: float) -> float:
+    """Bound on |sigma_1(t_k)| of the sampled SMO with held sign injection, once reached.
+
+    Write sigma_1_dot = phi(t) - K_1 sgn(sigma_1(t_{k-1})) over each period, phi holding
+    everything else of eq. (28) (A11 - alpha_1) sigma_1 + A12 sigma_2 + A13 sigma_3 + f~_1
+    + T_Fd1. If |phi| <= rho < K_1, then over one period sigma_1 moves by at most
+    (K_1 + rho) T and, while |sigma_1| > (K_1 + rho) T, towards zero by at least
+    (K_1 - rho) T. So |sigma_1(t_0)| reaches the band [-(K_1 + rho) T, (K_1 + rho) T]
+    within |sigma_1(t_0)| / ((K_1 - rho) T) periods and never leaves it.
+
+    Parameters
+    ----------
+    k1 : float
+        K_1 [rad/s^2].
+    drift_bound : float
+        rho [rad/s^2], must be < K_1.
+    period : float
+        T [s].
+
+    Returns
+    -------
+    float
+        (K_1 + rho) T [rad/s].
+    """
+    if not 0.0 <= drift_bound < k1:
+        raise ValueError(f'the band exists only for 0 <= rho < K_1 (rho = {drift_bound}, '
+                         f'K_1 = {k1})')
+    return (k1 + drift_bound) * period
+
+
+class SlidingModeObserver:
+    """The SMO of eq. (25), advanced one control period at a time.
+
+    Parameters
+    ----------
+    model : vswt_plant.model.TurbineModel
+        The nominal model f_hat, g (its constants A11..A88, g7, g8; never the plant's
+        friction or disturbance).
+    x0 : array_like, shape (8,)
+        x_hat(0) in the units of the plant state (pitch in deg).
+    alpha : array_like, shape (8,) or scalar
+        Linear innovation gains alpha of eq. (25).
+    k : array_like, shape (8,) or scalar
+        Switching gains K of eq. (25).
+    switching : {'sign', 'saturation'}, optional
+    boundary_layer : float, optional
+        phi [rad/s] of ``switching='saturation'``.
+    injection : {'held', 'interpolated'}, optional
+        How sigma_1 enters over a period (module docstring).
+    substeps : int, optional
+        RK4 steps per period.
+    wind_input : {'relative', 'free'}, optional
+        Wind of f_hat's aerodynamics: v_w - x_hat5 or v_w.
+
+    Attributes
+    ----------
+    time : float
+        Time of :attr:`state` [s].
+    innovation : float
+        sigma_1 = y(time) - x_hat1(time) [rad/s] (NaN before :meth:`start`).
+
+    Examples
+    --------
+    >>> obs = SlidingModeObserver(model, [0.06, 0.01, 0, 0, 0, 0, 0, 0], 0.1, 0.1)
+    >>> obs.start(y0)                                  # t_0: sigma_1 = y0 - 0.06
+    >>> x_hat = obs.advance(u_prev, v_prev, y_k, 0.01)  # t_{k-1} -> t_k
+    """
+
+    def __init__(self, model, x0, alpha, k, switching='sign', boundary_layer=0.01,
+                 injection='held', substeps=4, wind_input='relative'):
+        if switching not in SWITCHING_FUNCTIONS:
+            raise ValueError(f'switching = {switching!r} is unknown; use one of '
+                             f'{SWITCHING_FUNCTIONS}')
+        if injection not in INJECTION_MODES:
+            raise ValueError(f'injection = {injection!r} is unknown; use one of '
+                             f'{INJECTION_MODES}')
+        if wind_input not in WIND_INPUTS:
+            raise ValueError(f'wind_input = {wind_input!r} is unknown; use one of '
+                             f'{WIND_INPUTS}')
+        if int(substeps) != substeps or substeps < 1:
+            raise ValueError(f'substeps = {substeps!r} must be a positive integer')
+        if switching == 'saturation' and not boundary_layer > 0.0:
+            raise ValueError(f'boundary_layer = {boundary_layer!r} must be > 0 [rad/s]')
+        x0 = np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (NSTATES,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f'x0 must be 8 finite numbers, got {x0.tolist()}')
+        self.model = model
+        self.alpha = _gain_vector(alpha, 'alpha')
+        self.k = _gain_vector(k, 'K')
+        self.switching = switching
+        self.boundary_layer = float(boundary_layer)
+        self.injection = injection
+        self.substeps = int(substeps)
+        self.wind_input = wind_input
+        self._rhs = model._scalar_rhs(None)     # nominal f + g u, pure floats
+        self._x = [float(v) for v in x0]
+        self._alpha = [float(v) for v in self.alpha]
+        self._k = [float(v) for v in self.k]
+        self._y = math.nan
+        self.time = 0.0
+        self.innovation = math.nan
+
+    # -- state ----------------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """x_hat at :attr:`time`, a new array of shape (8,)."""
+        return np.array(self._x)
+
+    def check_period(self, period: float) -> None:
+        """Raise ValueError if the saturation layer is discrete-time unstable at ``period``.
+
+        Inside the layer the innovation loop is sigma_1 <- (1 - (alpha_1 + K_1/phi) T)
+        sigma_1 (plus drift), stable for (alpha_1 + K_1 / phi) T < 2.
+        """
+        if self.switching == 'saturation':
+            gain = (self._alpha[0] + self._k[0] / self.boundary_layer) * period
+            if gain >= 2.0:
+                raise ValueError(
+                    f'boundary_layer = {self.boundary_layer:g} rad/s is too thin for the '
+                    f'period {period:g} s: (alpha_1 + K_1/phi) T = {gain:.3g} >= 2 makes the '
+                    f'layer unstable; use phi > {self._k[0] * period / (2.0 - self._alpha[0] * period):.3g}')
+
+    def start(self, y0: float, t0: float = 0.0) -> np.ndarray:
+        """Take the first sample y(t_0): sets sigma_1 = y0 - x_hat1(t_0); x_hat is unchanged."""
+        self._y = float(y0)
+        self.time = float(t0)
+        self.innovation = self._y - self._x[0]
+        return self.state
+
+    # -- dynamics -------------------------------------------------------------------------
+    def injection_term(self, sigma1: float) -> np.ndarray:
+        """alpha sigma_1 + K s(sigma_1), the correction of eq. (25), shape (8,)."""
+        s = switching_function(sigma1, self.switching, self.boundary_layer)
+        return self.alpha * sigma1 + self.k * s
+
+    def dynamics(self, t, x_hat, u, wind_speed, y, disturbance=None) -> np.ndarray:
+        """Right-hand side of eq. (25) for a measurement y (continuous-time form).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (the nominal model does not depend on it).
+        x_hat : array_like, shape (8,)
+        u : array_like, shape (2,)
+            ``[theta_ref (deg), T_g,ref (N m)]``.
+        wind_speed : float
+            Free-stream wind v_w [m/s].
+        y : float
+            Measured omega_r [rad/s].
+        disturbance : array_like, shape (8,), optional
+            An estimate of T_Fd added to f_hat (the NFDO feedback option).
+
+        Returns
+        -------
+        ndarray, shape (8,)
+        """
+        x_hat = [float(v) for v in np.asarray(x_hat, dtype=float)]
+        v = float(wind_speed) + (x_hat[4] if self.wind_input == 'free' else 0.0)
+        dx = np.array(self._rhs(t, x_hat, float(u[0]), float(u[1]), v))
+        dx += self.injection_term(float(y) - x_hat[0])
+        if disturbance is not None:
+            dx += np.asarray(disturbance, dtype=float)
+        return dx
+
+    def advance(self, u, wind_speed, y_next, period, disturbance=None) -> np.ndarray:
+        """Integrate x_hat over one period [t, t + T] and take the sample y(t + T).
+
+        Parameters
+        ----------
+        u : array_like, shape (2,)
+            Command held over the period (the one the plant applied).
+        wind_speed : float
+            Free-stream wind v_w [m/s] held over the period.
+        y_next : float
+            Measurement at the end of the period, y(t + T) [rad/s]. ``'held'`` uses it
+            only for the innovation it returns; ``'interpolated'`` also for y(t) inside.
+        period : float
+            T [s], > 0.
+        disturbance : array_like, shape (8,), optional
+            T_hat_Fd held over the period, added to f_hat (off in the paper).
+
+        Returns
+        -------
+        ndarray, shape (8,)
+            x_hat(t + T). :attr:`innovation` becomes y(t + T) - x_hat1(t + T).
+        """
+        if math.isnan(self._y):
+            raise RuntimeError('call start(y0) with the first measurement before advance()')
+        period = float(period)
+        if not period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0')
+        rhs = self._rhs
+        u0, u1 = float(u[0]), float(u[1])
+        v = float(wind_speed)
+        free = self.wind_input == 'free'
+        y0, y1 = self._y, float(y_next)
+        alpha, k = self._alpha, self._k
+        kind, phi = self.switching, self.boundary_layer
+        dist = None if disturbance is None else [float(d) for d in disturbance]
+        held = self.injection == 'held'
+        if held:
+            sigma = y0 - self._x[0]
+            s = switching_function(sigma, kind, phi)
+            inj = [a * sigma + kk * s for a, kk in zip(alpha, k)]
+            if dist is not None:
+                inj = [a + b for a, b in zip(inj, dist)]
+
+        def f(tau, x):
+            d = rhs(tau, x, u0, u1, v + x[4] if free else v)
+            if held:
+                return [a + b for a, b in zip(d, inj)]
+            sigma_t = y0 + (y1 - y0) * (tau / period) - x[0]
+            s_t = switching_function(sigma_t, kind, phi)
+            out = [a + al * sigma_t + kk * s_t for a, al, kk in zip(d, alpha, k)]
+            if dist is not None:
+                out = [a + b for a, b in zip(out, dist)]
+            return out
+
+        n = self.substeps
+        h = period / n
+        hh, h6 = 0.5 * h, h / 6.0
+        x = self._x
+        for i in range(n):
+            tau = i * h          # time since the start of the period
+            k1 = f(tau, x)
+            k2 = f(tau + hh, [a + hh * b for a, b in zip(x, k1)])
+            k3 = f(tau + hh, [a + hh * b for a, b in zip(x, k2)])
+            k4 = f(tau + h, [a + h * b for a, b in zip(x, k3)])
+            x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
+                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+        self._x = x
+        self._y = y1
+        self.time += period
+        self.innovation = y1 - x[0]
+        return np.array(x)
