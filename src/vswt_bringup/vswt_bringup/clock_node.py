@@ -56,24 +56,37 @@ class ClockNode(Node):
         self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.step_qos())
         self._fault = None           # (time, message) of a fault waiting to be recorded
         self._msg = Clock()
-        self.create_subscription(StepAck, topics.STEP_ACK, self._on_ack, topics.step_qos())
+        self._ack_sub = self.create_subscription(StepAck, topics.STEP_ACK, self._on_ack,
+                                                 topics.step_qos())
         self.create_subscription(StepAck, topics.READY, self._on_ready, topics.ready_qos())
+        self._recorder_sub = None
         if self.recorder:
-            self.create_subscription(StepAck, topics.RECORDER_ACK, self._on_recorder,
-                                     topics.step_qos())
+            self._recorder_sub = self.create_subscription(
+                StepAck, topics.RECORDER_ACK, self._on_recorder, topics.step_qos())
         self._t_discovery = time.monotonic()
         self.create_timer(0.05, self._watchdog, clock=RclClock(clock_type=ClockType.STEADY_TIME))
 
     # -- handshake ------------------------------------------------------------------------
     def _waiting_for(self):
         needed = self.expected + ([self.recorder] if self.recorder else [])
-        return [n for n in needed if n not in self._ready]
+        waiting = [n for n in needed if n not in self._ready]
+        # the clock's own inputs must be matched too: every node's acknowledgements ...
+        if not waiting and self._ack_sub.get_publisher_count() < len(self.expected):
+            waiting.append(f'{topics.STEP_ACK} publishers')
+        # ... and the recorder's
+        if not waiting and self._recorder_sub is not None and \
+                self._recorder_sub.get_publisher_count() < 1:
+            waiting.append(f'{topics.RECORDER_ACK} publisher')
+        return waiting
 
     def _on_ready(self, msg: StepAck) -> None:
         if self._step >= 0 or self.finished:
             return
         self._ready.add(msg.node)
-        if not self._waiting_for():
+        self._maybe_start()
+
+    def _maybe_start(self) -> None:
+        if self._step < 0 and not self.finished and not self._waiting_for():
             self._t_start = time.monotonic()
             self._publish(0)
 
@@ -139,6 +152,9 @@ class ClockNode(Node):
                            'recorded the fault)')
             return
         if self._step < 0:
+            self._maybe_start()
+            if self._step >= 0:
+                return
             if now - self._t_discovery > self.params['discovery_timeout']:
                 missing = ', '.join(repr(n) for n in self._waiting_for())
                 self._stop(EXIT_DISCOVERY_TIMEOUT,

@@ -127,6 +127,7 @@ class RunOptions:
     only: list | None = None
     progress: bool = True
     extra_params: dict = field(default_factory=dict)   # section -> {name: value}
+    extra_files: list = field(default_factory=list)    # params files after the scenario
 
 
 @dataclass
@@ -168,7 +169,9 @@ class Graph:
     def __init__(self, options: RunOptions):
         self.turbine_file = options.turbine or find_config('turbine.yaml')
         self.scenario_file = options.scenario or find_config('scenarios/region2.yaml')
+        self.extra_files = [os.fspath(f) for f in options.extra_files]
         sources = [load_params_file(self.turbine_file), load_params_file(self.scenario_file)]
+        sources += [load_params_file(f) for f in self.extra_files]
         overrides: dict[str, dict] = {k: dict(v) for k, v in options.extra_params.items()}
         if options.horizon is not None:
             overrides.setdefault('clock', {})['horizon'] = options.horizon
@@ -218,7 +221,7 @@ class Graph:
 
     def param_args(self, launch_file: str) -> list[str]:
         args = ['--ros-args']
-        for path in [self.turbine_file, self.scenario_file, launch_file]:
+        for path in [self.turbine_file, self.scenario_file, *self.extra_files, launch_file]:
             args += ['--params-file', path]
         return args
 

@@ -46,6 +46,64 @@ def leading_stamp_ns(data: bytes):
     return sec * 1_000_000_000 + nsec
 
 
+class _Ack:
+    """The fields of a StepAck the recorder reads (see :func:`parse_step_ack`)."""
+
+    __slots__ = ('kind', 'step', 'node', 'topics', 'counts')
+
+    def __init__(self, kind, step, node, topics_, counts):
+        self.kind, self.step, self.node, self.topics, self.counts = kind, step, node, topics_, counts
+
+
+def parse_step_ack(data: bytes):
+    """kind, step, node, topics and counts of a serialized StepAck (plain CDR), or None.
+
+    What ``deserialize_message(data, StepAck)`` gives for those fields, without building
+    the Python message (a header, a time and two arrays per acknowledgement); any layout
+    it does not expect returns None and the caller deserializes the usual way.
+    """
+    try:
+        if data[0] != 0 or data[1] not in (0, 1):
+            return None
+        e = '<' if data[1] == 1 else '>'
+        u32 = struct.Struct(e + 'I').unpack_from
+        base = 4
+        pos = 8                                  # header.stamp (sec, nanosec)
+        n = u32(data, base + pos)[0]             # header.frame_id
+        pos += 4 + n
+        kind = data[base + pos]
+        pos += 1
+        pos += -pos % 8
+        step = struct.unpack_from(e + 'Q', data, base + pos)[0]
+        pos += 8
+
+        def string(pos):
+            pos += -pos % 4
+            n = u32(data, base + pos)[0]
+            if n == 0:
+                return '', pos + 4
+            text = data[base + pos + 4:base + pos + 3 + n].decode()
+            return text, pos + 4 + n
+
+        node, pos = string(pos)
+        pos += -pos % 4
+        count = u32(data, base + pos)[0]
+        pos += 4
+        names = []
+        for _ in range(count):
+            name, pos = string(pos)
+            names.append(name)
+        pos += -pos % 4
+        count = u32(data, base + pos)[0]
+        pos += 4
+        counts = struct.unpack_from(e + f'{count}I', data, base + pos)
+        if base + pos + 4 * count > len(data):
+            return None
+        return _Ack(kind, step, node, names, counts)
+    except (IndexError, struct.error, UnicodeDecodeError):
+        return None
+
+
 class RecorderNode(Node):
     """Raw subscriptions to every topic, written with :class:`vswt_bringup.bag.BagWriter`."""
 
@@ -74,6 +132,7 @@ class RecorderNode(Node):
         self._last_flush_ns = 0
         self._started = False
         self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.step_qos())
+        self._recorded_msg = StepAck(kind=StepAck.STEP_DONE, node=self.get_name())
         self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
         watch_run_end(self)
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
@@ -131,7 +190,7 @@ class RecorderNode(Node):
                 return
             self._received[topic] += 1
             if is_ack:
-                self._on_ack(deserialize_message(data, StepAck))
+                self._on_ack(parse_step_ack(data) or deserialize_message(data, StepAck))
             elif is_clock:
                 self._check_complete()
 
@@ -180,12 +239,14 @@ class RecorderNode(Node):
                 break
             if self._received.get(topics.CLOCK, 0) < step + 1:
                 break
-            cumulative = dict(self._cumulative)
-            for topic, count in self._declared.get(step, {}).items():
-                cumulative[topic] = cumulative.get(topic, 0) + count
-            if any(self._received.get(t, 0) < c for t, c in cumulative.items()):
+            # topics not declared in this step were complete through the last one already
+            declared = self._declared.get(step, {})
+            cumulative = self._cumulative
+            received = self._received
+            if any(received.get(t, 0) < cumulative.get(t, 0) + c for t, c in declared.items()):
                 break
-            self._cumulative = cumulative
+            for topic, count in declared.items():
+                cumulative[topic] = cumulative.get(topic, 0) + count
             self._acks.pop(step, None)
             self._declared.pop(step, None)
             self._recorded = step
@@ -195,11 +256,9 @@ class RecorderNode(Node):
             if stamp_ns - self._last_flush_ns >= FLUSH_EVERY_NS:
                 self.writer.flush()
                 self._last_flush_ns = stamp_ns
-            msg = StepAck()
-            msg.kind = StepAck.STEP_DONE
+            msg = self._recorded_msg
             msg.step = self._recorded
             ns_to_stamp(stamp_ns, msg.header.stamp)
-            msg.node = self.get_name()
             self._ack_pub.publish(msg)
 
     def _fail(self, reason: str) -> None:

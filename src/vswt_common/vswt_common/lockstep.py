@@ -124,7 +124,12 @@ class LockstepMixin:
         self._step_ack_type = StepAck
         self._ack_pub = self.create_publisher(StepAck, topics.STEP_ACK, topics.step_qos())
         self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
+        self._ack_msg = StepAck()          # filled in place for every acknowledgement
+        self._node_name = self.get_name()
+        self._topic_names: dict = {}       # publisher -> its topic name
         self._counts: dict[str, int] = {}
+        self._sim_clocks = _take_over_sim_time(self)
+        self._sim_ns = -1
         self._required_subs: list = []
         self._started = False
         self.finished = False
@@ -137,10 +142,34 @@ class LockstepMixin:
 
     # -- inputs ---------------------------------------------------------------------
     def step_subscription(self, msg_type, topic: str, callback: Callable):
-        """A lockstep input: reliable, transient-local, and waited for before step 0."""
+        """A lockstep input: reliable, transient-local, and waited for before step 0.
+
+        On a node on sim time (``use_sim_time``), the input's stamp also moves the node's
+        ROS clock: it reads ``t_k`` from the first input of step ``k`` on (what a ``/clock``
+        subscription of rclpy's TimeSource would give, without one more ``/clock`` reader
+        per node).
+        """
+        if self._sim_clocks:
+            inner = callback
+            stamp_of = _clock_stamp if topic == topics.CLOCK else _header_stamp
+
+            def callback(msg):
+                stamp = stamp_of(msg)
+                ns = stamp.sec * NS_PER_S + stamp.nanosec
+                if ns > self._sim_ns:
+                    self._set_sim_time(ns)
+                inner(msg)
         sub = self.create_subscription(msg_type, topic, callback, topics.step_qos())
         self._required_subs.append(sub)
         return sub
+
+    def _set_sim_time(self, ns: int) -> None:
+        from rclpy.time import Time
+        from rclpy.clock_type import ClockType
+        self._sim_ns = ns
+        now = Time(nanoseconds=ns, clock_type=ClockType.ROS_TIME)
+        for clock in self._sim_clocks:
+            clock.set_ros_time_override(now)
 
     def step_publisher(self, msg_type, topic: str):
         return self.create_publisher(msg_type, topic, topics.step_qos())
@@ -151,15 +180,19 @@ class LockstepMixin:
     # -- outputs --------------------------------------------------------------------
     def publish_counted(self, publisher, msg) -> None:
         publisher.publish(msg)
-        name = publisher.topic_name
-        self._counts[name] = self._counts.get(name, 0) + 1
+        name = self._topic_names.get(publisher)
+        if name is None:
+            name = self._topic_names[publisher] = publisher.topic_name
+        counts = self._counts
+        counts[name] = counts.get(name, 0) + 1
 
     def _ack(self, kind: int, stamp_ns: int, error: str = '', publisher=None):
-        msg = self._step_ack_type()
-        ns_to_stamp(stamp_ns, msg.header.stamp)
+        msg = self._ack_msg
+        stamp = msg.header.stamp
+        stamp.sec, stamp.nanosec = divmod(stamp_ns, NS_PER_S)
         msg.kind = kind
         msg.step = max(0, stamp_ns // self.period_ns)
-        msg.node = self.get_name()
+        msg.node = self._node_name
         msg.topics = list(self._counts)
         msg.counts = list(self._counts.values())
         msg.error = error
@@ -191,6 +224,31 @@ class LockstepMixin:
             self._ack(self._step_ack_type.READY, 0, publisher=self._ready_pub)
 
 
+def _clock_stamp(msg):
+    return msg.clock
+
+
+def _header_stamp(msg):
+    return msg.header.stamp
+
+
+def _take_over_sim_time(node) -> list:
+    """The ROS clocks of a node on sim time, with rclpy's own ``/clock`` subscription removed.
+
+    Lockstep inputs carry the step's stamp, so :meth:`LockstepMixin.step_subscription` sets
+    the clock from them; rclpy's TimeSource would add one more ``/clock`` reader per node
+    (a DDS delivery and a Python callback every step). Empty for a node on wall time.
+    """
+    source = getattr(node, '_time_source', None)
+    if source is None or not source.ros_time_is_active:
+        return []
+    sub = getattr(source, '_clock_sub', None)
+    if sub is not None:
+        node.destroy_subscription(sub)
+        source._clock_sub = None
+    return list(getattr(source, '_associated_clocks', ()))
+
+
 def watch_run_end(node) -> None:
     """Make ``node`` finish (exit its process cleanly) when the clock ends the run."""
     from vswt_interfaces.msg import StepAck
@@ -208,7 +266,12 @@ def sim_time_overrides():
 
 
 def make_executor(nodes: Iterable, kind: str | None = None):
-    """The executor vswt spins with: rclpy's EventsExecutor unless VSWT_EXECUTOR=single."""
+    """The executor vswt spins with: rclpy's EventsExecutor unless VSWT_EXECUTOR=single.
+
+    With more than one node (a composed run) the nodes also get a :class:`LocalBus`
+    (``VSWT_LOCAL_BUS=0`` turns it off), which :func:`spin_until_finished` drains.
+    """
+    nodes = list(nodes)
     kind = kind or os.environ.get('VSWT_EXECUTOR', 'events')
     if kind == 'events':
         from rclpy.experimental import EventsExecutor
@@ -220,14 +283,170 @@ def make_executor(nodes: Iterable, kind: str | None = None):
         raise ConfigError(f'VSWT_EXECUTOR={kind!r} is unknown; use "events" or "single"')
     for node in nodes:
         executor.add_node(node)
+    if len(nodes) > 1 and os.environ.get('VSWT_LOCAL_BUS', '1') != '0':
+        executor._vswt_bus = LocalBus(nodes)
     return executor
+
+
+class LocalBus:
+    """Message delivery between the nodes of one process, without DDS (composed runs).
+
+    Every publisher of the nodes is wrapped: a message whose matched subscriptions all
+    belong to these nodes goes straight into a FIFO queue, one entry per subscription,
+    as a copy made at publish time (a raw subscription, i.e. the recorder, gets the CDR
+    bytes of :func:`rclpy.serialization.serialize_message`); :func:`spin_until_finished`
+    calls the callbacks in queue order. A topic with any subscription elsewhere (another
+    process), or none at all, is published through DDS as usual, so the graph, the QoS,
+    discovery and the recorder's view of the topics are unchanged; only the per-message
+    cost of the middleware (serialize, write, take, deserialize, executor dispatch) goes.
+    Lockstep makes the order deterministic either way: inputs are matched by stamp.
+    """
+
+    #: rclpy's own topics, never routed.
+    SKIP = ('/rosout', '/parameter_events')
+
+    def __init__(self, nodes: Sequence):
+        from collections import deque
+        self.nodes = list(nodes)
+        self.names = {(n.get_namespace(), n.get_name()) for n in self.nodes}
+        self.queue = deque()
+        self.delivered = 0
+        self._routes: dict = {}      # publisher -> (matched count, route or None)
+        self._copiers: dict = {}
+        for node in self.nodes:
+            for pub in list(node.publishers):
+                if pub.topic_name not in self.SKIP:
+                    self._wrap(node, pub)
+
+    def _wrap(self, node, pub) -> None:
+        original = pub.publish
+
+        def publish(msg) -> None:
+            matched = pub.get_subscription_count()
+            cached = self._routes.get(pub)
+            route = cached[1] if cached is not None and cached[0] == matched \
+                else self._route(node, pub, matched)
+            if route is None or isinstance(msg, (bytes, bytearray, memoryview)):
+                original(msg)
+                return
+            data = None
+            append = self.queue.append
+            for callback, raw, copier in route:
+                if raw:
+                    if data is None:
+                        from rclpy.serialization import serialize_message
+                        data = serialize_message(msg)
+                    append((callback, data))
+                else:
+                    append((callback, copier(msg)))
+
+        pub.publish = publish
+
+    def _route(self, node, pub, matched: int):
+        """(callback, raw, copier) of every local subscription of pub's topic, or None."""
+        from rclpy.subscription import Subscription
+        topic = pub.topic_name
+        route = []
+        for n in self.nodes:
+            for sub in n.subscriptions:
+                if sub.topic_name != topic:
+                    continue
+                if sub._callback_type != Subscription.CallbackType.MessageOnly:
+                    route = None
+                    break
+                route.append((sub.callback, sub.raw, None if sub.raw else self._copier(pub.msg_type)))
+            if route is None:
+                break
+        if route is not None:
+            infos = node.get_subscriptions_info_by_topic(topic)
+            local = all((i.node_namespace, i.node_name) in self.names for i in infos)
+            if not (matched > 0 and local and len(infos) == matched == len(route)):
+                route = None
+        self._routes[pub] = (matched, route)
+        return route
+
+    def _copier(self, msg_type):
+        copier = self._copiers.get(msg_type)
+        if copier is None:
+            copier = self._copiers[msg_type] = message_copier(msg_type)
+        return copier
+
+    def drain(self, budget_s: float = 0.002) -> None:
+        """Deliver queued messages for up to about ``budget_s`` (or until the queue is empty)."""
+        queue = self.queue
+        popleft = queue.popleft
+        deadline = time.monotonic() + budget_s
+        n = 0
+        while queue:
+            callback, msg = popleft()
+            callback(msg)
+            n += 1
+            if not n & 63 and time.monotonic() > deadline:
+                break
+        self.delivered += n
+
+
+def message_copier(msg_type) -> Callable:
+    """A function returning a copy of a ``msg_type`` message (nested messages copied too).
+
+    Copies the slots one by one (no ``__init__``, no serialization): a few microseconds for
+    a vswt message. Arrays are copied; strings and numbers are immutable.
+    """
+    import array
+    from rosidl_parser.definition import AbstractNestedType, NamespacedType
+    slots = [s for s in msg_type.__slots__ if s != '_check_fields']
+    plain, nested, arrays = [], [], []
+    for slot, kind in zip(slots, msg_type.SLOT_TYPES):
+        if isinstance(kind, NamespacedType):
+            module = __import__('.'.join(kind.namespaces), fromlist=[kind.name])
+            nested.append((slot, message_copier(getattr(module, kind.name))))
+        elif isinstance(kind, AbstractNestedType):
+            if isinstance(kind.value_type, NamespacedType):
+                module = __import__('.'.join(kind.value_type.namespaces),
+                                    fromlist=[kind.value_type.name])
+                inner = message_copier(getattr(module, kind.value_type.name))
+                nested.append((slot, lambda seq, inner=inner: [inner(m) for m in seq]))
+            else:
+                arrays.append(slot)
+        else:
+            plain.append(slot)
+    new = msg_type.__new__
+    setter = object.__setattr__
+    import copy as _copy
+
+    def copy(msg):
+        out = new(msg_type)
+        setter(out, '_check_fields', False)
+        for slot in plain:
+            setter(out, slot, getattr(msg, slot))
+        for slot in arrays:
+            value = getattr(msg, slot)
+            setter(out, slot, value.copy() if hasattr(value, 'copy') else
+                   (array.array(value.typecode, value) if isinstance(value, array.array)
+                    else _copy.copy(value)))
+        for slot, inner in nested:
+            setter(out, slot, inner(getattr(msg, slot)))
+        return out
+
+    return copy
+
+
+def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
+    """One turn of vswt's spin loop: deliver what the local bus holds (then let DDS events
+    and timers in without waiting), or dispatch what DDS has, waiting up to ``timeout_sec``."""
+    bus = getattr(executor, '_vswt_bus', None)
+    if bus is not None and bus.queue:
+        bus.drain()
+        executor.spin_once(timeout_sec=0.0)
+    else:
+        executor.spin_once(timeout_sec=timeout_sec)
 
 
 def spin_until_finished(executor, nodes: Sequence, timeout_sec: float = 0.1) -> None:
     """spin_once loop (EventsExecutor's spin() is unreliable here) until a node finishes."""
     import rclpy
     while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):
-        executor.spin_once(timeout_sec=timeout_sec)
+        spin_loop_once(executor, timeout_sec)
 
 
 def run_standalone(program: str, node_name: str, factory: Callable[[NodeSetup], Any],

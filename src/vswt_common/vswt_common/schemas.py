@@ -87,6 +87,13 @@ PLANT = [
           'x(0) of eq. (22): omega_r [rad/s], omega_g [rad/s], delta [rad], xi [m], '
           'xi_dot [m/s], theta [deg], theta_dot [deg/s], T_g [N m]', length=8),
     Param('substeps', 'int', 4, 'RK4 steps per control period', minimum=1, maximum=1000),
+    Param('max_rotor_speed', 'float', 2.5, 'overspeed limit: the run stops with a fault '
+          'above it (about twice the rated 1.26 rad/s)', 'rad/s', minimum=0.0,
+          exclusive_minimum=True),
+    Param('command_limits', 'str', 'fault', 'a Command outside the actuator limits of '
+          'config/turbine.yaml: "fault" stops the run (controllers saturate their own '
+          'output), "saturate" clips it and flags PlantState.command_saturated',
+          choices=('fault', 'saturate')),
     Param('friction.coulomb', 'float', 0.001, 'F_c of eq. (19)', 'N m', minimum=0.0),
     Param('friction.stiction', 'float', 0.001, 'F_s of eq. (19)', 'N m', minimum=0.0),
     Param('friction.viscous', 'float', 0.001, 'F_v of eq. (19)', 'N m s/rad', minimum=0.0),

@@ -101,7 +101,7 @@ def switching_function(sigma1: float, kind: str = 'sign', boundary_layer: float 
         In [-1, 1].
     """
     if kind == 'sign':
-        return (sigma1 > 0.0) - (sigma1 < 0.0)
+        return 1.0 if sigma1 > 0.0 else (-1.0 if sigma1 < 0.0 else 0.0)
     if kind == 'saturation':
         z = sigma1 / boundary_layer
         return 1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)

@@ -21,9 +21,11 @@ from vswt_common.lockstep import LockstepMixin, NodeSetup, StampedInputs, ns_to_
     run_standalone, sim_time_overrides, stamp_to_ns
 from vswt_interfaces.msg import Command, PlantState, RotorSpeed, Wind
 
-from .friction import FrictionParameters
+from .friction import FrictionParameters, friction_torque
 from .integrate import PlantSimulator
 from .model import TurbineModel, Uncertainty, saturate_command
+
+_sin, _power, _PI = np.sin, np.power, np.pi
 
 
 def uncertainty_from_setup(setup: NodeSetup):
@@ -60,6 +62,12 @@ class PlantNode(LockstepMixin, Node):
         self._speed_pub = self.step_publisher(RotorSpeed, topics.ROTOR_SPEED)
         self._truth_pub = self.step_publisher(PlantState, topics.PLANT_STATE)
         self._speed_msg = RotorSpeed()
+        t = self.turbine
+        self._guard = t.min_rotor_speed_for_aero
+        self._radius = t.rotor_radius
+        self._k_power = 0.5 * t.air_density * math.pi * t.rotor_radius ** 2
+        self._friction = None if self.uncertainty is None else self.uncertainty.friction
+        self._no_disturbance = [0.0] * 8
         self._truth_msg = PlantState()
         self.step_subscription(Wind, topics.WIND, self._on_wind)
         self.step_subscription(Command, topics.COMMAND, self._on_command)
@@ -87,50 +95,85 @@ class PlantNode(LockstepMixin, Node):
             if got is None:
                 return
             cmd = got['command']
-            u, saturated = saturate_command(
-                np.array([cmd.pitch_ref_deg, cmd.generator_torque_ref], dtype=float), self.turbine)
+            u, saturated = self._saturate(cmd.pitch_ref_deg, cmd.generator_torque_ref)
             self._applied = u
-            self._saturated = bool(saturated)
-            self.sim.advance(u, self._wind_speed, self.period_s)
+            self._saturated = saturated
+            x = self.sim.advance(u, self._wind_speed, self.period_s, saturate=False)
             self._measured = False
             self._next_ns = stamp + self.period_ns
-            if not np.all(np.isfinite(self.sim.state)):
+            if not all(map(math.isfinite, x.tolist())):
                 self.fault(stamp, f'plant: state is not finite after step {stamp // self.period_ns}'
                                   f' (t = {stamp * 1e-9:.3f} s): {self.sim.state.tolist()}')
                 return
             self.step_done(stamp)
 
+    def _saturate(self, pitch_ref_deg, torque_ref):
+        """:func:`saturate_command` on two floats (same values, no array round trips)."""
+        p0, p1 = float(pitch_ref_deg), float(torque_ref)
+        if not (math.isfinite(p0) and math.isfinite(p1)):
+            return saturate_command(np.array([p0, p1]), self.turbine)   # raises, names them
+        t = self.turbine
+        tmax = t.max_generator_torque
+        s0 = min(max(p0, t.min_pitch_deg), t.max_pitch_deg)
+        s1 = min(max(p1, -tmax), tmax)
+        return np.array([s0, s1]), (s0 != p0 or s1 != p1)
+
     # -- outputs ------------------------------------------------------------------------
     def _publish_measurement(self, stamp_ns: int) -> None:
-        x = self.sim.state
+        x = self.sim.state.tolist()
         speed = self._speed_msg
         ns_to_stamp(stamp_ns, speed.header.stamp)
-        speed.rotor_speed = float(x[0])
+        speed.rotor_speed = x[0]
         self.publish_counted(self._speed_pub, speed)
 
-        out = self.model.outputs(x, self._wind_speed, self.uncertainty)
         truth = self._truth_msg
         truth.header.stamp = speed.header.stamp
         (truth.rotor_speed, truth.generator_speed, truth.shaft_twist, truth.tower_displacement,
          truth.tower_velocity, truth.pitch_deg, truth.pitch_rate_deg,
-         truth.generator_torque) = (float(v) for v in x)
+         truth.generator_torque) = x
         truth.wind_speed = self._wind_speed
-        truth.relative_wind_speed = float(out['relative_wind_speed'])
-        truth.tip_speed_ratio = float(out['tip_speed_ratio'])
-        truth.power_coefficient = float(out['power_coefficient'])
-        truth.aerodynamic_torque = float(out['aerodynamic_torque'])
-        truth.aerodynamic_power = float(out['aerodynamic_power'])
-        truth.thrust_force = float(out['thrust_force'])
-        truth.electrical_power = float(out['electrical_power'])
-        truth.rotor_friction_torque = float(out['rotor_friction_torque'])
-        truth.generator_friction_torque = float(out['generator_friction_torque'])
-        truth.disturbance = [float(v) for v in
-                             self.model.uncertainty_term(x, stamp_ns * 1e-9, self.uncertainty)]
+        out = self._outputs(x, self._wind_speed)
+        (truth.relative_wind_speed, truth.tip_speed_ratio, truth.power_coefficient,
+         truth.aerodynamic_torque, truth.aerodynamic_power, truth.thrust_force,
+         truth.electrical_power, truth.rotor_friction_torque,
+         truth.generator_friction_torque) = out
+        if self.uncertainty is None:
+            truth.disturbance = self._no_disturbance
+        else:
+            truth.disturbance = [float(v) for v in self.model.uncertainty_term(
+                np.array(x), stamp_ns * 1e-9, self.uncertainty)]
         truth.pitch_ref_deg = float(self._applied[0])
         truth.generator_torque_ref = float(self._applied[1])
         truth.command_saturated = self._saturated
         self.publish_counted(self._truth_pub, truth)
 
+    def _outputs(self, x, wind_speed):
+        """The derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
+
+        Same operations in the same order on floats (numpy's sin and power where the model
+        uses them, so every value is bit-identical); a relative wind <= 0 or a rotor below
+        the aerodynamic guard takes the model's own array code.
+        """
+        w, vr = x[0], wind_speed - x[4]
+        if not (vr > 0.0 and w > self._guard):
+            o = self.model.outputs(np.array(x), wind_speed, self.uncertainty)
+            return (o['relative_wind_speed'], o['tip_speed_ratio'], o['power_coefficient'],
+                    o['aerodynamic_torque'], o['aerodynamic_power'], o['thrust_force'],
+                    o['electrical_power'], o['rotor_friction_torque'],
+                    o['generator_friction_torque'])
+        R = self._radius
+        lam = w * R / vr
+        dth = x[5] - 2.0
+        cp = float((0.5 - 0.0167 * dth) * _sin(_PI * (lam + 0.1) / (18.0 - 0.3 * dth))
+                   - 0.00184 * (lam - 3.0) * dth)
+        power = float(self._k_power * _power(vr, 3) * cp)
+        torque = power / w
+        if self._friction is None:
+            fr = fg = 0.0
+        else:
+            fr = float(friction_torque(w, self._friction))
+            fg = float(friction_torque(x[1], self._friction))
+        return (vr, lam, cp, torque, power, torque / R, x[7] * x[1], fr, fg)
 
 def main(argv=None):
     raise SystemExit(run_standalone('vswt-plant', 'plant', PlantNode, argv))

@@ -1,0 +1,748 @@
+"""``vswt compare``: Table 2 of the paper, reproduced through the distributed node graph.
+
+Every controller of a region (Region II: SWTC, QFT, SMC, QSMC; Region III: PI, QFT, SMC,
+QSMC) is run on the paper's scenario (``config/scenarios/region{2,3}.yaml``) with and
+without uncertainty, once with each parameter variant:
+
+* ``literal``: the paper's printed values (``config/variants/literal/<node>.yaml``);
+* ``corrected``: the smallest documented changes that make the law work as the paper
+  intends (``config/variants/corrected/<node>.yaml``, every key commented).
+
+A variant file of a node is ``<node>.yaml``, plus ``<node>_region<r>.yaml`` when that
+exists; the files of the controller and of the observers it needs are passed to the run
+after the scenario (later files win). Runs go through :func:`launch.run_scenario`, each in
+its own process graph, ROS domain and run directory, ``--jobs`` at a time. Every number
+is computed afterwards from the run's bag (:mod:`vswt_bringup.analysis`):
+
+* Table 2: RMS of omega_r - omega_ref over the whole run, three rows per case (the
+  paper's, ours literal, ours corrected);
+* a second table: RMS after the start-up transient (t > ``--transient``), the largest
+  error there, the time spent at the actuator limits, and for Region III the RMS over the
+  samples whose wind lets the rated torque be held at the rated speed within the pitch
+  range (and over the others);
+* ``--convergence``: every case again at half the control period, and the relative change
+  of each RMS.
+
+Outputs in ``--out``: ``runs/<case>/`` (bag, logs, summary of each run), ``compare.json``,
+``compare.md`` and PNG plots equivalent to the paper's Figs 15-22 under ``plots/``.
+Controllers whose node is not installed are listed as not available.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import os
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vswt_common.config import ConfigError, load_params_file
+
+#: Controllers of each region, in the column order of the paper's Table 2.
+REGION_CONTROLLERS = {2: ('swtc', 'qft', 'smc', 'qsmc'), 3: ('pi', 'qft', 'smc', 'qsmc')}
+
+#: The paper's Table 2 [rad/s]: (region, uncertainty) -> controller -> RMS.
+PAPER_TABLE2 = {
+    (2, True): {'swtc': 0.3904, 'qft': 0.0959, 'smc': 0.0120, 'qsmc': 0.0113},
+    (2, False): {'swtc': 0.3735, 'qft': 0.0245, 'smc': 0.0115, 'qsmc': 0.0101},
+    (3, True): {'pi': 0.2797, 'qft': 0.2146, 'smc': 0.1470, 'qsmc': 0.0298},
+    (3, False): {'pi': 0.2618, 'qft': 0.1294, 'smc': 0.1427, 'qsmc': 0.0259},
+}
+
+VARIANTS = ('literal', 'corrected')
+REGION_TITLE = {2: 'Torque control (Region II)', 3: 'Pitch control (Region III)'}
+CONVERGENCE_TOLERANCE = 0.02
+DEFAULT_HORIZON = 100.0
+
+
+# ----------------------------------------------------------------------------- command line
+def _choice_list(text: str, allowed: tuple, what: str) -> list:
+    items = [t.strip() for t in text.split(',') if t.strip()]
+    bad = [t for t in items if t not in allowed]
+    if bad or not items:
+        raise ConfigError(f'--{what} {text!r}: unknown {", ".join(bad) or "(empty)"}; '
+                          f'choose from {", ".join(allowed)}')
+    return items
+
+
+def register(subparsers) -> None:
+    """Add the ``compare`` subcommand."""
+    p = subparsers.add_parser(
+        'compare', help="reproduce the paper's Table 2 through the node graph",
+        description='Run every controller of each region through the distributed graph, '
+                    'with the paper\'s printed parameters ("literal") and the documented '
+                    'corrections ("corrected"), and print Table 2 from the bags.')
+    p.add_argument('--region', choices=('2', '3', 'both'), default='both')
+    p.add_argument('--uncertainty', choices=('on', 'off', 'both'), default='both')
+    p.add_argument('--variant', choices=('literal', 'corrected', 'both'), default='both')
+    p.add_argument('--controllers', default=None,
+                   help='comma-separated subset, e.g. swtc,qft (default: every controller '
+                        'of the region)')
+    p.add_argument('--horizon', type=float, default=DEFAULT_HORIZON,
+                   help='simulated seconds per run (default 100; the paper does not say)')
+    p.add_argument('--period', type=float, default=None,
+                   help='control period [s] (default: the scenario\'s, 0.01)')
+    p.add_argument('--convergence', action='store_true',
+                   help='also run every case at half the period and report the RMS change')
+    p.add_argument('--jobs', type=int, default=2, help='runs in parallel (default 2)')
+    p.add_argument('--transient', type=float, default=10.0,
+                   help='start-up transient excluded from the second table [s] (default 10)')
+    p.add_argument('--params', action='append', default=[], metavar='FILE',
+                   help='extra parameter file for every run, after the variant files '
+                        '(repeatable)')
+    p.add_argument('--out', default=None,
+                   help='directory to create (default: runs/compare-<time>)')
+    p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    p.set_defaults(func=_cmd_compare)
+
+
+# ----------------------------------------------------------------------------- the runs
+@dataclass
+class Case:
+    """One run of the comparison."""
+
+    region: int
+    uncertainty: bool
+    variant: str
+    controller: str
+    period: float
+    half: bool = False                    # the convergence twin at period / 2
+    files: list = field(default_factory=list)
+    out: str = ''
+    status: str = 'not run'
+    exit_code: int | None = None
+    reason: str = ''
+    metrics: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+    series: dict | None = None
+
+    @property
+    def key(self) -> str:
+        unc = 'with' if self.uncertainty else 'without'
+        return (f'region{self.region}_{unc}_uncertainty_{self.variant}_{self.controller}'
+                + ('_half_period' if self.half else ''))
+
+    def label(self) -> str:
+        return (f'region {self.region} {self.controller:<5} uncertainty '
+                f'{"on " if self.uncertainty else "off"} {self.variant:<9}'
+                + (f' period {self.period:g} s' if self.half else ''))
+
+
+def controller_availability(name: str) -> tuple[bool, str]:
+    """Whether controller node ``name`` can run here, and if not, why (one line)."""
+    from vswt_common import schemas
+    from . import launch
+    if name not in schemas.CONTROLLERS:
+        return False, (f'no parameter schema declares node {name!r} '
+                       f'(vswt_common.schemas_*)')
+    target = launch.NODE_CLASSES.get(name)
+    if target is None:
+        return False, f'the launcher has no node class for {name!r}'
+    module = target.partition(':')[0]
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        found = False
+    if not found:
+        return False, f'module {module} is not installed'
+    try:
+        launch._program(name)
+    except ConfigError:
+        return False, f'console script vswt-{name} is not installed'
+    return True, ''
+
+
+def variant_files(variant: str, nodes, region: int) -> list[str]:
+    """The parameter files of a variant for the given nodes (those that exist)."""
+    from .launch import find_config
+    files = []
+    for node in nodes:
+        for name in (f'{node}.yaml', f'{node}_region{region}.yaml'):
+            try:
+                files.append(find_config(os.path.join('variants', variant, name)))
+            except ConfigError:
+                pass
+    return files
+
+
+def scenario_period(scenario: str) -> float:
+    """The scenario's control period (its ``/**`` section, else the schema default)."""
+    from vswt_common import schemas
+    params = load_params_file(scenario)
+    for section in ('/**', '**'):
+        if 'control_period' in params.sections.get(section, {}):
+            return float(params.sections[section]['control_period'])
+    return next(p.default for p in schemas.COMMON if p.name == 'control_period')
+
+
+def _fault_reason(run_dir: str) -> str:
+    """The plant's (or any node's) last error line of a stopped run."""
+    logs = os.path.join(run_dir, 'logs')
+    best = ''
+    if not os.path.isdir(logs):
+        return best
+    for name in sorted(os.listdir(logs)):
+        try:
+            with open(os.path.join(logs, name), encoding='utf-8', errors='replace') as f:
+                lines = [ln.strip() for ln in f if 'ERROR' in ln or 'fault' in ln.lower()]
+        except OSError:
+            continue
+        if lines:
+            text = lines[-1]
+            text = text.split(']: ', 1)[-1] if ']: ' in text else text
+            if name.startswith('plant') or not best:
+                best = text
+    return best
+
+
+def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
+             turbine, transient: float, progress) -> Case:
+    """Run one case through the graph, then decode its bag and compute its metrics."""
+    from .launch import RunOptions, run_scenario
+    t0 = time.monotonic()
+    overrides = {'uncertainty': case.uncertainty, 'control_period': case.period}
+    try:
+        result = run_scenario(RunOptions(
+            scenario=scenario, controller=case.controller, out=case.out, horizon=horizon,
+            progress=False, extra_params={'/**': overrides},
+            extra_files=list(case.files) + list(extra_files)))
+        case.exit_code = result.exit_code
+        case.status = 'completed' if result.exit_code == 0 else (
+            'stopped' if result.exit_code == 3 else 'failed')
+        if result.exit_code != 0:
+            case.reason = _fault_reason(case.out) or result.summary.get('status', '')
+    except ConfigError as exc:
+        case.status, case.exit_code, case.reason = 'failed', 2, str(exc)
+    except Exception as exc:   # one broken run must not lose the others
+        case.status, case.exit_code, case.reason = 'failed', 1, f'{type(exc).__name__}: {exc}'
+    bag_dir = os.path.join(case.out, 'bag')
+    if os.path.isdir(bag_dir):                      # every number from the bag
+        from .analysis import load_series
+        try:
+            case.series = load_series(bag_dir)
+            case.metrics = case_metrics(case.series, turbine, case.region, transient)
+        except Exception as exc:  # an unreadable bag leaves the case without numbers
+            case.reason = (case.reason + '; ' if case.reason else '') + \
+                f'bag not analysed: {exc}'
+            case.series = None
+    case.wall_time_s = time.monotonic() - t0
+    progress(case)
+    return case
+
+
+# ----------------------------------------------------------------------------- analysis
+def holdable_wind_range(turbine) -> tuple[float, float]:
+    """Winds [m/s] in which the rated generator torque is reachable at the rated speed.
+
+    At omega_r = omega_rated the steady generator torque T_r(v, theta)/N_g must equal the
+    rated P_e,nom/omega_g,nom with theta within [min_pitch_deg, max_pitch_deg]. The lower
+    bound is where theta = min pitch gives exactly the rated torque, the upper bound where
+    theta = max pitch does (10.75 and 21.0 m/s for the paper's turbine).
+    """
+    from scipy import optimize
+    from vswt_plant.aero import aerodynamic_torque
+    t = turbine
+    w = t.rated_rotor_speed
+    target = t.rated_generator_torque
+
+    def excess(v, pitch):
+        return float(aerodynamic_torque(w, v, pitch, t.rotor_radius, t.air_density,
+                                        t.min_rotor_speed_for_aero)) / t.gear_ratio - target
+
+    def root(pitch):
+        grid = np.linspace(1.0, 60.0, 591)
+        vals = [excess(v, pitch) for v in grid]
+        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+            if fa < 0.0 <= fb:
+                return optimize.brentq(excess, a, b, args=(pitch,), xtol=1e-10)
+        return math.nan
+
+    return root(t.min_pitch_deg), root(t.max_pitch_deg)
+
+
+def case_metrics(series, turbine, region: int, transient: float) -> dict:
+    """Table 2 and second-table figures of one run, from its decoded bag."""
+    from vswt_common import topics
+    from .analysis import rms, tracking_metrics
+    m = tracking_metrics(series, turbine, region, transient)
+    wind = series[topics.WIND]
+    meas = series[topics.ROTOR_SPEED]
+    n = min(len(wind.time), len(meas.time))
+    if region == 3 and n:
+        lo, hi = holdable_wind_range(turbine)
+        v = wind['wind_speed'][:n]
+        err = meas['rotor_speed'][:n] - turbine.rated_rotor_speed
+        ok = (v >= lo) & (v <= hi)
+        period = float(np.median(np.diff(meas.time[:n]))) if n > 1 else 0.0
+        m.update(holdable_wind_range_mps=[lo, hi], rms_where_holdable=rms(err[ok]),
+                 rms_where_not_holdable=rms(err[~ok]),
+                 time_not_holdable_s=float(np.count_nonzero(~ok) * period))
+    return m
+
+
+def _nan_to_none(value):
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _nan_to_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_nan_to_none(v) for v in value]
+    return value
+
+
+# ----------------------------------------------------------------------------- tables
+def _cell(case: Case | None, key: str = 'rms_tracking_error', digits: int = 4) -> str:
+    if case is None:
+        return '-'
+    if case.status == 'not available':
+        return 'n/a'
+    value = case.metrics.get(key)
+    if case.status != 'completed':
+        if case.metrics:
+            return f'stop@{case.metrics.get("horizon_s", 0.0):.0f}s'
+        return 'FAILED'
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return 'nan'
+    return f'{value:.{digits}f}'
+
+
+def table2_rows(cases: list[Case], regions, uncertainties, variants) -> list[tuple]:
+    """(block title, row label, [cells per region per controller]) rows of Table 2."""
+    index = {(c.region, c.uncertainty, c.variant, c.controller): c
+             for c in cases if not c.half}
+    rows = []
+    for unc in uncertainties:
+        block = 'With uncertainty' if unc else 'Without uncertainty'
+        paper = []
+        for r in regions:
+            paper += [f'{PAPER_TABLE2[(r, unc)][c]:.4f}' for c in REGION_CONTROLLERS[r]]
+        rows.append((block, 'paper', paper))
+        for variant in variants:
+            cells = []
+            for r in regions:
+                cells += [_cell(index.get((r, unc, variant, c))) for c in REGION_CONTROLLERS[r]]
+            rows.append((block, f'ours, {variant}', cells))
+    return rows
+
+
+def format_table2(cases, regions, uncertainties, variants, horizon, period) -> str:
+    width, label = 8, 28
+    head1 = ' ' * label
+    head2 = f'{"Rotor speed tracking error":<{label}}'
+    for r in regions:
+        names = REGION_CONTROLLERS[r]
+        span = width * len(names) + 1
+        head1 += '|' + f'{REGION_TITLE[r]:^{span}}'
+        head2 += '|' + ''.join(f'{n.upper():>{width}}' for n in names) + ' '
+    lines = [f'Table 2. RMS of omega_r - omega_ref [rad/s] over the whole run '
+             f'(horizon {horizon:g} s, control period {period:g} s)', head1.rstrip(),
+             head2.rstrip()]
+    last_block = None
+    for block, row, cells in table2_rows(cases, regions, uncertainties, variants):
+        if block != last_block:
+            lines.append(block)
+            last_block = block
+        text = f'  {row:<{label - 2}}'
+        i = 0
+        for r in regions:
+            k = len(REGION_CONTROLLERS[r])
+            text += '|' + ''.join(f'{c:>{width}}' for c in cells[i:i + k]) + ' '
+            i += k
+        lines.append(text.rstrip())
+    return '\n'.join(lines)
+
+
+def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
+    head = ['region', 'controller', 'uncertainty', 'variant', 'status', 'simulated s',
+            'RMS whole', f'RMS t>{transient:g}s', f'max|e| t>{transient:g}s',
+            'torque limit s', 'pitch max s', 'pitch min s', 'RMS holdable wind',
+            'RMS not holdable', 'not holdable s']
+    rows = []
+    for c in cases:
+        if c.half or c.status == 'not available':
+            continue
+        m = c.metrics
+
+        def f(key, digits=4):
+            v = m.get(key)
+            if v is None or (isinstance(v, float) and not math.isfinite(v)):
+                return '-'
+            return f'{v:.{digits}f}'
+        rows.append([str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant,
+                     c.status, f('horizon_s', 2), f('rms_tracking_error'),
+                     f('rms_tracking_error_after_transient'),
+                     f('max_abs_tracking_error_after_transient'),
+                     f('time_at_torque_limit_s', 2), f('time_at_max_pitch_s', 2),
+                     f('time_at_min_pitch_s', 2), f('rms_where_holdable'),
+                     f('rms_where_not_holdable'), f('time_not_holdable_s', 2)])
+    return head, rows
+
+
+def convergence_rows(cases: list[Case]) -> tuple[list[str], list[list[str]]]:
+    full = {(c.region, c.uncertainty, c.variant, c.controller): c for c in cases if not c.half}
+    head = ['region', 'controller', 'uncertainty', 'variant', 'period s', 'RMS', 'RMS at T/2',
+            'change %', 'RMS t>10s', 'at T/2', 'change %', '< 2 %']
+    rows = []
+    for h in cases:
+        if not h.half:
+            continue
+        c = full.get((h.region, h.uncertainty, h.variant, h.controller))
+        if c is None:
+            continue
+        cells = [str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant,
+                 f'{c.period:g}']
+        ok = c.status == 'completed' and h.status == 'completed'
+        verdicts = []
+        for key in ('rms_tracking_error', 'rms_tracking_error_after_transient'):
+            a, b = c.metrics.get(key), h.metrics.get(key)
+            if ok and a is not None and b is not None and math.isfinite(a) and math.isfinite(b) \
+                    and a > 0:
+                change = abs(b - a) / a
+                verdicts.append(change < CONVERGENCE_TOLERANCE)
+                cells += [f'{a:.4f}', f'{b:.4f}', f'{100 * change:.2f}']
+            else:
+                verdicts.append(False)
+                cells += [_cell(c, key), _cell(h, key), '-']
+        cells.append('yes' if all(verdicts) else 'NO')
+        rows.append(cells)
+    return head, rows
+
+
+def _text_table(head, rows) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+              for i, h in enumerate(head)]
+    out = ['  '.join(h.ljust(w) for h, w in zip(head, widths))]
+    out += ['  '.join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return '\n'.join(out)
+
+
+def _md_table(head, rows) -> str:
+    out = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    out += ['| ' + ' | '.join(r) + ' |' for r in rows]
+    return '\n'.join(out)
+
+
+def table2_markdown(cases, regions, uncertainties, variants) -> str:
+    head = ['Rotor speed tracking error', '']
+    for r in regions:
+        head += [f'{c.upper()} (R{"II" if r == 2 else "III"})' for c in REGION_CONTROLLERS[r]]
+    rows = [[block, label] + cells
+            for block, label, cells in table2_rows(cases, regions, uncertainties, variants)]
+    return _md_table(head, rows)
+
+
+# ----------------------------------------------------------------------------- plots
+_COLORS = {'swtc': 'tab:blue', 'pi': 'tab:blue', 'qft': 'tab:orange', 'smc': 'tab:green',
+           'qsmc': 'tab:red'}
+
+
+def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
+    """Figs 15-22 equivalents for every (uncertainty, variant) case; returns the files."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from vswt_common import topics
+    from vswt_common.reference import optimal_rotor_speed
+
+    written = []
+    groups: dict = {}
+    for c in cases:
+        if not c.half and c.series is not None:
+            groups.setdefault((c.uncertainty, c.variant), {})[(c.region, c.controller)] = c
+    for (unc, variant), runs in sorted(groups.items()):
+        sub = os.path.join(plot_dir, f'{"with" if unc else "without"}_uncertainty_{variant}')
+        os.makedirs(sub, exist_ok=True)
+        tag = f'{"with" if unc else "without"} uncertainty, {variant}'
+
+        def series(c, topic, name):
+            s = c.series[topic]
+            return s.time, s[name]
+
+        def save(fig, name):
+            path = os.path.join(sub, name)
+            fig.tight_layout()
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            written.append(path)
+
+        def region_runs(region):
+            return [(ctrl, runs[(region, ctrl)]) for ctrl in REGION_CONTROLLERS[region]
+                    if (region, ctrl) in runs]
+
+        def note_missing(ax, region):
+            missing = [c.upper() for c in REGION_CONTROLLERS[region]
+                       if (region, c) not in runs]
+            if missing:
+                ax.text(0.01, 0.02, 'not run / not available: ' + ', '.join(missing),
+                        transform=ax.transAxes, fontsize=8, color='gray')
+
+        for region, fig_no, name in ((2, 15, 'fig15_rotor_speed_region2.png'),
+                                     (3, 16, 'fig16_rotor_speed_region3.png')):
+            rr = region_runs(region)
+            if not rr:
+                continue
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+            t, v = series(rr[0][1], topics.WIND, 'wind_speed')
+            ref = optimal_rotor_speed(v, turbine) if region == 2 else \
+                np.full_like(t, turbine.rated_rotor_speed)
+            ax.plot(t, ref, 'k--', lw=1.2, label='omega_opt' if region == 2 else 'omega_rated')
+            for ctrl, c in rr:
+                tt, w = series(c, topics.ROTOR_SPEED, 'rotor_speed')
+                ax.plot(tt, w, color=_COLORS.get(ctrl), lw=1.0, label=ctrl.upper())
+            ax.set(xlabel='t [s]', ylabel='omega_r [rad/s]',
+                   title=f'Fig. {fig_no}: rotor speed tracking, Region {"II" if region == 2 else "III"} ({tag})')
+            note_missing(ax, region)
+            ax.legend(loc='upper right', fontsize=8)
+            ax.grid(alpha=0.3)
+            save(fig, name)
+
+        rr = region_runs(2)
+        if rr:
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+            for ctrl, c in rr:
+                tt, u = series(c, topics.COMMAND, 'generator_torque_ref')
+                ax.plot(tt, u / 1e3, color=_COLORS.get(ctrl), lw=0.8, label=ctrl.upper())
+            for s in (-1, 1):
+                ax.axhline(s * turbine.max_generator_torque / 1e3, color='k', ls=':', lw=0.8)
+            ax.set(xlabel='t [s]', ylabel='T_g,ref [kN m]',
+                   title=f'Fig. 17: torque control effort u2 = T_g,ref, Region II ({tag})')
+            note_missing(ax, 2)
+            ax.legend(loc='upper right', fontsize=8)
+            ax.grid(alpha=0.3)
+            save(fig, 'fig17_torque_effort_region2.png')
+        rr = region_runs(3)
+        if rr:
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+            for ctrl, c in rr:
+                tt, u = series(c, topics.COMMAND, 'pitch_ref_deg')
+                ax.plot(tt, u, color=_COLORS.get(ctrl), lw=0.8, label=ctrl.upper())
+            for lim in (turbine.min_pitch_deg, turbine.max_pitch_deg):
+                ax.axhline(lim, color='k', ls=':', lw=0.8)
+            ax.set(xlabel='t [s]', ylabel='theta_ref [deg]',
+                   title=f'Fig. 18: pitch control effort u1 = theta_ref, Region III ({tag})')
+            note_missing(ax, 3)
+            ax.legend(loc='upper right', fontsize=8)
+            ax.grid(alpha=0.3)
+            save(fig, 'fig18_pitch_effort_region3.png')
+
+        for fig_no, name, pairs in (
+                (19, 'fig19_power_vs_wind_qsmc.png', ((2, 'qsmc'), (3, 'qsmc'))),
+                (20, 'fig20_power_vs_wind_swtc_pi.png', ((2, 'swtc'), (3, 'pi')))):
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+            drawn = []
+            for region, ctrl in pairs:
+                c = runs.get((region, ctrl))
+                if c is None:
+                    continue
+                s = c.series[topics.PLANT_STATE]
+                ax.plot(s['wind_speed'], s['electrical_power'] / 1e6, '.', ms=1.5,
+                        label=f'{ctrl.upper()} (Region {"II" if region == 2 else "III"})')
+                drawn.append(ctrl)
+            ax.axhline(turbine.nominal_power / 1e6, color='k', ls=':', lw=0.8,
+                       label='P_e,nom')
+            if not drawn:
+                ax.text(0.5, 0.5, f'{"QSMC" if fig_no == 19 else "SWTC and PI"}: '
+                        f'not run or not available', ha='center', transform=ax.transAxes)
+            ax.set(xlabel='v_w [m/s]', ylabel='P_e [MW]',
+                   title=f'Fig. {fig_no}: power output vs wind speed ({tag})')
+            ax.legend(loc='upper left', fontsize=8, markerscale=6)
+            ax.grid(alpha=0.3)
+            save(fig, name)
+
+        for region, fig_no, name in ((2, 21, 'fig21_tracking_error_region2.png'),
+                                     (3, 22, 'fig22_tracking_error_region3.png')):
+            rr = region_runs(region)
+            if not rr:
+                continue
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+            for ctrl, c in rr:
+                tt, w = series(c, topics.ROTOR_SPEED, 'rotor_speed')
+                t2, v = series(c, topics.WIND, 'wind_speed')
+                n = min(len(tt), len(t2))
+                ref = optimal_rotor_speed(v[:n], turbine) if region == 2 else \
+                    turbine.rated_rotor_speed
+                ax.plot(tt[:n], w[:n] - ref, color=_COLORS.get(ctrl), lw=0.9, label=ctrl.upper())
+            ax.axhline(0.0, color='k', lw=0.6)
+            ax.set(xlabel='t [s]', ylabel='omega_r - omega_ref [rad/s]',
+                   title=f'Fig. {fig_no}: rotor speed tracking error, Region '
+                         f'{"II" if region == 2 else "III"} ({tag})')
+            note_missing(ax, region)
+            ax.legend(loc='upper right', fontsize=8)
+            ax.grid(alpha=0.3)
+            save(fig, name)
+    return written
+
+
+# ----------------------------------------------------------------------------- driver
+def plan_cases(regions, uncertainties, variants, controllers, period, convergence):
+    """Every case to run, and the unavailable controllers with their reasons."""
+    from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+    unavailable: dict[str, str] = {}
+    cases = []
+    for region in regions:
+        for ctrl in REGION_CONTROLLERS[region]:
+            if controllers is not None and ctrl not in controllers:
+                continue
+            if ctrl not in unavailable:
+                ok, why = controller_availability(ctrl)
+                if not ok:
+                    unavailable[ctrl] = why
+            for unc in uncertainties:
+                for variant in variants:
+                    for half in ((False, True) if convergence else (False,)):
+                        c = Case(region, unc, variant, ctrl,
+                                 period / 2.0 if half else period, half=half)
+                        if ctrl in unavailable:
+                            c.status, c.reason = 'not available', unavailable[ctrl]
+                        else:
+                            nodes = [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
+                            c.files = variant_files(variant, nodes, region)
+                        cases.append(c)
+    return cases, unavailable
+
+
+def _cmd_compare(args) -> int:
+    from vswt_common.turbine import load_turbine_parameters
+    from .launch import find_config
+
+    regions = [2, 3] if args.region == 'both' else [int(args.region)]
+    uncertainties = {'on': [True], 'off': [False], 'both': [True, False]}[args.uncertainty]
+    variants = list(VARIANTS) if args.variant == 'both' else [args.variant]
+    allowed = tuple(dict.fromkeys(c for r in regions for c in REGION_CONTROLLERS[r]))
+    controllers = None if args.controllers is None else \
+        _choice_list(args.controllers, allowed, 'controllers')
+    if args.jobs < 1:
+        raise ConfigError(f'--jobs {args.jobs} must be >= 1')
+    if not args.horizon > 0.0:
+        raise ConfigError(f'--horizon {args.horizon:g} must be > 0 [s]')
+    scenarios = {r: find_config(f'scenarios/region{r}.yaml') for r in regions}
+    period = args.period if args.period is not None else scenario_period(scenarios[regions[0]])
+    if not 0.0 < period <= 1.0:
+        raise ConfigError(f'--period {period:g} must be in (0, 1] [s]')
+    extra = []
+    for path in args.params:
+        load_params_file(path)                 # a bad file stops here, not in every run
+        extra.append(os.path.abspath(path))
+    out = args.out or os.path.join('runs', f'compare-{time.strftime("%Y%m%d-%H%M%S")}')
+    if os.path.exists(out) and os.listdir(out):
+        raise ConfigError(f'output directory {out} exists and is not empty; choose another '
+                          f'--out or remove it')
+    os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
+    turbine = load_turbine_parameters(find_config('turbine.yaml'))
+
+    cases, unavailable = plan_cases(regions, uncertainties, variants, controllers, period,
+                                    args.convergence)
+    for c in cases:
+        c.out = os.path.join(out, 'runs', c.key)
+    todo = [c for c in cases if c.status != 'not available']
+    for name, why in unavailable.items():
+        print(f'vswt compare: {name.upper()} not available ({why}); its cells show n/a',
+              flush=True)
+    print(f'vswt compare: {len(todo)} runs, {args.jobs} at a time, horizon {args.horizon:g} s, '
+          f'control period {period:g} s' + (f' (and {period / 2:g} s)' if args.convergence
+                                             else '') + f', output {out}', flush=True)
+    lock = threading.Lock()
+    done = [0]
+
+    def progress(case):
+        with lock:
+            done[0] += 1
+            rms_text = ''
+            if case.metrics:
+                rms_text = (f', {case.metrics["horizon_s"]:g} s simulated, RMS '
+                            f'{case.metrics["rms_tracking_error"]:.4f} rad/s')
+            extra_text = f': {case.reason}' if case.reason else ''
+            print(f'  [{done[0]}/{len(todo)}] {case.label()} {case.status} in '
+                  f'{case.wall_time_s:.1f} s{rms_text}{extra_text}', flush=True)
+
+    t0 = time.monotonic()
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = [pool.submit(_execute, c, scenarios[c.region], args.horizon, extra, turbine,
+                               args.transient, progress) for c in todo]
+        for fut in as_completed(futures):
+            fut.result()
+    wall = time.monotonic() - t0
+
+    text = format_table2(cases, regions, uncertainties, variants, args.horizon, period)
+    notes = []
+    if any(c.status == 'not available' for c in cases):
+        notes.append('n/a: controller not available here: ' + '; '.join(
+            f'{k.upper()}: {v}' for k, v in unavailable.items()))
+    if any(c.status in ('stopped', 'failed') for c in cases if not c.half):
+        notes.append('stop@Ns: the run stopped at N s (see the second table and the reason '
+                     'below); FAILED: no bag')
+    for c in cases:
+        if not c.half and c.status in ('stopped', 'failed'):
+            notes.append(f'{c.label()}: {c.status}: {c.reason}')
+    if 3 in regions:
+        lo, hi = holdable_wind_range(turbine)
+        notes.append(f'Region III: the rated torque is reachable at {turbine.rated_rotor_speed:g}'
+                     f' rad/s within {turbine.min_pitch_deg:g}-{turbine.max_pitch_deg:g} deg '
+                     f'only for winds {lo:.2f}-{hi:.2f} m/s; "holdable" columns below split '
+                     f'the error by that range')
+    head, rows = details_rows(cases, args.transient)
+    conv = convergence_rows(cases) if args.convergence else None
+
+    print()
+    print(text)
+    for n in notes:
+        print('  ' + n)
+    print()
+    print(f'Per run (t > {args.transient:g} s excludes the start-up transient; times at the '
+          f'actuator limits in s):')
+    print(_text_table(head, rows))
+    if conv is not None:
+        print()
+        print(f'Control period convergence: RMS at T = {period:g} s and T/2 = {period / 2:g} s '
+              f'(converged if each changes by < {100 * CONVERGENCE_TOLERANCE:g} %)')
+        print(_text_table(*conv))
+
+    plots = []
+    if not args.no_plots:
+        plots = make_plots(cases, os.path.join(out, 'plots'), turbine)
+        print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')
+
+    settings = {'regions': regions, 'uncertainty': uncertainties, 'variants': variants,
+                'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
+                'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': args.transient,
+                'extra_params_files': extra, 'wall_time_s': wall,
+                'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''}
+    report = {
+        'settings': settings,
+        'paper_table2': {f'region{r}_{"with" if u else "without"}_uncertainty': v
+                         for (r, u), v in PAPER_TABLE2.items()},
+        'not_available': unavailable,
+        'runs': [{'region': c.region, 'controller': c.controller, 'uncertainty': c.uncertainty,
+                  'variant': c.variant, 'control_period_s': c.period, 'half_period': c.half,
+                  'status': c.status, 'exit_code': c.exit_code, 'reason': c.reason,
+                  'run_dir': c.out, 'bag': os.path.join(c.out, 'bag') if c.out else '',
+                  'params_files': c.files + extra, 'wall_time_s': c.wall_time_s,
+                  'paper_rms': PAPER_TABLE2[(c.region, c.uncertainty)][c.controller],
+                  'metrics': c.metrics} for c in cases],
+        'plots': plots,
+    }
+    with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
+        json.dump(_nan_to_none(report), f, indent=2)
+    md = [f'# vswt compare', '', f'Horizon {args.horizon:g} s, control period {period:g} s, '
+          f'{len(todo)} runs through the distributed graph; every number from the bags.', '',
+          f'## Table 2: RMS of omega_r - omega_ref [rad/s], whole run', '',
+          table2_markdown(cases, regions, uncertainties, variants), '']
+    md += [f'- {n}' for n in notes] + ['', f'## Per run (t > {args.transient:g} s, times at the '
+                                          f'actuator limits in s)', '', _md_table(head, rows), '']
+    if conv is not None:
+        md += [f'## Control period convergence (T = {period:g} s vs T/2)', '',
+               _md_table(*conv), '']
+    if plots:
+        md += ['## Plots', ''] + [f'- {os.path.relpath(p, out)}' for p in plots] + ['']
+    with open(os.path.join(out, 'compare.md'), 'w', encoding='utf-8') as f:
+        f.write('\n'.join(md))
+    print(f'wrote {os.path.join(out, "compare.json")} and {os.path.join(out, "compare.md")} '
+          f'({wall:.0f} s of runs)')
+    failed = [c for c in todo if c.status == 'failed']
+    return 1 if failed else 0

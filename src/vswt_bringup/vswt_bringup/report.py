@@ -1,0 +1,684 @@
+"""``vswt report BAG``: metrics and plots of a recorded run, computed without ROS.
+
+The bag is decoded by mcap-ros2-support from the bag's own message definitions, so a bag
+copied to a machine without ROS (only this package, vswt_common, numpy, matplotlib, mcap
+and mcap-ros2-support) is analysed the same way. Nothing here imports rclpy.
+
+Metrics (``metrics.json``; NaN is written as null):
+
+* tracking: RMS of omega_r - omega_ref over the whole run and for t > transient, the
+  largest |error| after the transient. omega_r is the measured rotor speed
+  (``/rotor_speed``, else the true x1); omega_ref is omega_r,opt = lambda_opt v_w / R
+  (eq. 24, from the recorded wind) in Region II and the rated rotor speed in Region III;
+* power: mean electrical power P_e = T_g omega_g (eq. 16) and mean aerodynamic power;
+* time at limits: |T_g,ref| at the torque bound, theta_ref at the pitch bounds, commands
+  the plant had to clip;
+* actuator effort: pitch travel, the integral of |theta_dot| dt (true x7; from the
+  commands, the sum of |delta theta_ref|), RMS generator torque rate dT_g/dt (true x8) and
+  RMS commanded torque rate;
+* estimation (when ``/state_estimate`` or ``/disturbance_estimate`` is in the bag): RMS of
+  estimate - truth for each of the 8 states and disturbance components, whole run and
+  after the transient. The truth is the bag's own ``/truth/plant_state`` or that of
+  ``--truth BAG`` (e.g. the original bag of a ``vswt replay --rerun``), matched by stamp;
+  with ``--truth`` the largest difference from the estimates recorded there is reported too.
+
+The operating region comes from ``--region``, else from the run directory around the bag
+(``summary.json`` of ``vswt run`` / ``vswt replay --rerun``, or the scenario file it
+names), else Region II with a warning.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vswt_common import topics
+
+from . import bag as bagmod
+
+#: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.
+STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
+                'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
+STATE_SYMBOLS = ('omega_r', 'omega_g', 'delta', 'xi', 'xi_dot', 'theta', 'theta_dot', 'T_g')
+STATE_UNITS = ('rad/s', 'rad/s', 'rad', 'm', 'm/s', 'deg', 'deg/s', 'N m')
+TOPIC_FIELDS: dict[str, dict[str, int]] = {
+    topics.WIND: {'wind_speed': 1},
+    topics.ROTOR_SPEED: {'rotor_speed': 1},
+    topics.COMMAND: {'pitch_ref_deg': 1, 'generator_torque_ref': 1},
+    topics.PLANT_STATE: {**{f: 1 for f in STATE_FIELDS},
+                         'wind_speed': 1, 'relative_wind_speed': 1, 'tip_speed_ratio': 1,
+                         'power_coefficient': 1, 'aerodynamic_torque': 1,
+                         'aerodynamic_power': 1, 'thrust_force': 1, 'electrical_power': 1,
+                         'disturbance': 8, 'pitch_ref_deg': 1, 'generator_torque_ref': 1,
+                         'command_saturated': 1},
+    topics.STATE_ESTIMATE: {**{f: 1 for f in STATE_FIELDS}, 'innovation': 1},
+    topics.DISTURBANCE_ESTIMATE: {'disturbance': 8, 'norm': 1},
+}
+DEFAULT_TRANSIENT_S = 10.0
+NS = 1_000_000_000
+
+
+class ReportError(Exception):
+    """The report cannot be made; the message is one line naming the problem and the fix."""
+
+
+# ------------------------------------------------------------------------------------ data
+@dataclass
+class Series:
+    """One topic: ``stamps`` [ns] (sorted, unique) and one array per field."""
+
+    stamps: np.ndarray
+    values: dict[str, np.ndarray]
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.stamps * 1e-9
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[name]
+
+    def __len__(self) -> int:
+        return len(self.stamps)
+
+
+@dataclass
+class RunData:
+    """The decoded topics of one bag and what is known about the bag."""
+
+    bag: Path
+    series: dict[str, Series]
+    summary: Any
+    controllers: list[str] = field(default_factory=list)
+
+    def get(self, topic: str) -> Series | None:
+        s = self.series.get(topic)
+        return s if s is not None and len(s) else None
+
+
+def _stamp_ns(msg) -> int | None:
+    header = getattr(msg, 'header', None)
+    stamp = getattr(header, 'stamp', None) if header is not None else None
+    if stamp is None:
+        return None
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | None = None
+             ) -> RunData:
+    """Decode the wanted topics of a bag (ROS-free) into :class:`Series`, by header stamp.
+
+    A stamp seen twice on one topic keeps the first message (a bag never holds duplicates
+    unless it was recorded from two graphs). Raises :class:`bagmod.BagError`.
+    """
+    wanted = TOPIC_FIELDS if wanted is None else wanted
+    summary = bagmod.read_bag_summary(bag_dir)
+    present = [t for t in wanted if t in summary.topics and summary.topics[t].message_count]
+    rows: dict[str, dict[int, list]] = {t: {} for t in present}
+    controllers: dict[str, None] = {}
+    if present:
+        for topic, log_ns, msg in bagmod.iter_decoded(bag_dir, topics=present):
+            stamp = _stamp_ns(msg)
+            stamp = log_ns if stamp is None else stamp
+            if stamp in rows[topic]:
+                continue
+            values = []
+            for name, width in wanted[topic].items():
+                v = getattr(msg, name, None)
+                if width == 1:
+                    values.append(float(v) if v is not None else math.nan)
+                else:
+                    arr = list(v) if v is not None else []
+                    arr = (arr + [math.nan] * width)[:width]
+                    values.extend(float(x) for x in arr)
+            rows[topic][stamp] = values
+            if topic == topics.COMMAND:
+                name = getattr(msg, 'controller', '')
+                if name:
+                    controllers.setdefault(str(name))
+    series: dict[str, Series] = {}
+    for topic in wanted:
+        fields = wanted[topic]
+        width = sum(fields.values())
+        data = rows.get(topic, {})
+        stamps = np.array(sorted(data), dtype=np.int64)
+        arr = np.array([data[s] for s in stamps], dtype=float).reshape(-1, width)
+        values: dict[str, np.ndarray] = {}
+        col = 0
+        for name, w in fields.items():
+            values[name] = arr[:, col] if w == 1 else arr[:, col:col + w]
+            col += w
+        series[topic] = Series(stamps, values)
+    return RunData(Path(bag_dir), series, summary, list(controllers))
+
+
+# --------------------------------------------------------------------------------- metrics
+def rms(x) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
+
+
+def mean(x) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(np.mean(x)) if x.size else math.nan
+
+
+def max_abs(x) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(np.max(np.abs(x))) if x.size else math.nan
+
+
+def control_period_s(run: RunData) -> float:
+    """The step of the recorded grid: median stamp difference of the step topics."""
+    for topic in (topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE, topics.WIND,
+                  topics.STATE_ESTIMATE):
+        s = run.get(topic)
+        if s is not None and len(s) > 1:
+            return float(np.median(np.diff(s.stamps))) * 1e-9
+    return math.nan
+
+
+def _aligned(a: Series, b: Series) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stamps both series hold, and the row indexes of each."""
+    common, ia, ib = np.intersect1d(a.stamps, b.stamps, assume_unique=True,
+                                    return_indices=True)
+    return common, ia, ib
+
+
+def reference_speed(wind_speed: np.ndarray, region: int, turbine) -> np.ndarray:
+    """omega_ref: eq. (24) in Region II, the rated rotor speed in Region III."""
+    from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
+    if region == 2:
+        return np.asarray(optimal_rotor_speed(np.asarray(wind_speed, float), turbine), float)
+    return np.full(len(wind_speed), rated_rotor_speed(turbine))
+
+
+def tracking_signals(run: RunData, region: int, turbine) -> dict | None:
+    """Time, omega_r, omega_ref and the error on the stamps where both are known."""
+    speed = run.get(topics.ROTOR_SPEED)
+    speed_field = 'rotor_speed'
+    truth = run.get(topics.PLANT_STATE)
+    if speed is None and truth is not None:
+        speed = truth
+    if speed is None:
+        return None
+    if region == 2:
+        wind = run.get(topics.WIND)
+        wind_field = 'wind_speed'
+        if wind is None:
+            wind = truth
+        if wind is None:
+            return None
+        stamps, i_s, i_w = _aligned(speed, wind)
+        ref = reference_speed(wind[wind_field][i_w], 2, turbine)
+    else:
+        stamps, i_s = speed.stamps, np.arange(len(speed))
+        ref = reference_speed(np.zeros(len(stamps)), region, turbine)
+    omega = speed[speed_field][i_s]
+    return {'stamps': stamps, 'time': stamps * 1e-9, 'omega': omega, 'ref': ref,
+            'error': omega - ref}
+
+
+def compute_metrics(run: RunData, turbine, region: int,
+                    transient: float = DEFAULT_TRANSIENT_S, truth: RunData | None = None
+                    ) -> dict:
+    """Every metric the bag supports (missing topics give no or NaN entries)."""
+    period = control_period_s(run)
+    m: dict[str, Any] = {'region': int(region), 'transient_s': float(transient),
+                         'control_period_s': period}
+    steps_src = run.get(topics.ROTOR_SPEED) or run.get(topics.PLANT_STATE) \
+        or run.get(topics.COMMAND)
+    n = len(steps_src) if steps_src is not None else 0
+    m['steps'] = int(n)
+    m['horizon_s'] = float(steps_src.time[-1] + period) if n and math.isfinite(period) \
+        else (float(steps_src.time[-1]) if n else 0.0)
+    m['controllers'] = list(run.controllers)
+
+    tr = tracking_signals(run, region, turbine)
+    if tr is not None:
+        late = tr['time'] > transient
+        m['reference'] = ('omega_r,opt = lambda_opt v_w / R (eq. 24)' if region == 2
+                          else 'rated rotor speed omega_r,nom')
+        m['rms_tracking_error'] = rms(tr['error'])
+        m['rms_tracking_error_after_transient'] = rms(tr['error'][late])
+        m['max_abs_tracking_error_after_transient'] = max_abs(tr['error'][late])
+
+    plant = (truth.get(topics.PLANT_STATE) if truth is not None else None) \
+        or run.get(topics.PLANT_STATE)
+    own_plant = run.get(topics.PLANT_STATE)
+    if own_plant is not None:
+        late = own_plant.time > transient
+        m['mean_electrical_power'] = mean(own_plant['electrical_power'])
+        m['mean_electrical_power_after_transient'] = mean(own_plant['electrical_power'][late])
+        m['mean_aerodynamic_power'] = mean(own_plant['aerodynamic_power'])
+        m['pitch_travel_deg'] = float(np.sum(np.abs(own_plant['pitch_rate_deg'])) * period)
+        if len(own_plant) > 1:
+            rate = np.diff(own_plant['generator_torque']) / (np.diff(own_plant.stamps) * 1e-9)
+            m['rms_generator_torque_rate'] = rms(rate)
+        else:
+            m['rms_generator_torque_rate'] = math.nan
+        m['saturated_commands'] = int(np.count_nonzero(own_plant['command_saturated'] > 0.5))
+
+    cmd = run.get(topics.COMMAND)
+    if cmd is not None:
+        tq, pitch = cmd['generator_torque_ref'], cmd['pitch_ref_deg']
+        tol_tq = 1e-9 * turbine.max_generator_torque
+        m['time_at_torque_limit_s'] = float(
+            np.count_nonzero(np.abs(tq) >= turbine.max_generator_torque - tol_tq) * period)
+        m['time_at_max_pitch_s'] = float(
+            np.count_nonzero(pitch >= turbine.max_pitch_deg - 1e-9) * period)
+        m['time_at_min_pitch_s'] = float(
+            np.count_nonzero(pitch <= turbine.min_pitch_deg + 1e-9) * period)
+        m['pitch_ref_travel_deg'] = float(np.sum(np.abs(np.diff(pitch)))) if len(cmd) > 1 \
+            else 0.0
+        if len(cmd) > 1:
+            m['rms_generator_torque_ref_rate'] = rms(np.diff(tq) / (np.diff(cmd.stamps) * 1e-9))
+        else:
+            m['rms_generator_torque_ref_rate'] = math.nan
+
+    est = run.get(topics.STATE_ESTIMATE)
+    if est is not None and plant is not None:
+        stamps, ie, it = _aligned(est, plant)
+        late = stamps * 1e-9 > transient
+        whole, after = {}, {}
+        for name in STATE_FIELDS:
+            err = est[name][ie] - plant[name][it]
+            whole[name] = rms(err)
+            after[name] = rms(err[late])
+        m['state_estimation_matched_steps'] = int(len(stamps))
+        m['rms_state_estimation_error'] = whole
+        m['rms_state_estimation_error_after_transient'] = after
+    dist = run.get(topics.DISTURBANCE_ESTIMATE)
+    if dist is not None and plant is not None:
+        stamps, ie, it = _aligned(dist, plant)
+        late = stamps * 1e-9 > transient
+        err = dist['disturbance'][ie] - plant['disturbance'][it]
+        m['disturbance_estimation_matched_steps'] = int(len(stamps))
+        m['rms_disturbance_estimation_error'] = [rms(err[:, j]) for j in range(err.shape[1])]
+        m['rms_disturbance_estimation_error_after_transient'] = [
+            rms(err[late, j]) for j in range(err.shape[1])]
+        norm_err = np.linalg.norm(dist['disturbance'][ie], axis=1) \
+            - np.linalg.norm(plant['disturbance'][it], axis=1)
+        m['rms_disturbance_norm_error'] = rms(norm_err)
+
+    if truth is not None:
+        for topic, key, fields in ((topics.STATE_ESTIMATE, 'state_estimate', STATE_FIELDS),
+                                   (topics.DISTURBANCE_ESTIMATE, 'disturbance_estimate',
+                                    ('disturbance',)),
+                                   (topics.COMMAND, 'command',
+                                    ('pitch_ref_deg', 'generator_torque_ref'))):
+            mine, theirs = run.get(topic), truth.get(topic)
+            if mine is None or theirs is None:
+                continue
+            stamps, ia, ib = _aligned(mine, theirs)
+            diff = max((max_abs(mine[f][ia] - theirs[f][ib]) for f in fields), default=math.nan)
+            m[f'{key}_max_abs_difference_from_truth_bag'] = diff
+            m[f'{key}_matched_steps_with_truth_bag'] = int(len(stamps))
+    return m
+
+
+def json_safe(value):
+    """NaN and infinities -> None, numpy scalars -> Python (strict JSON)."""
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+# ------------------------------------------------------------------------- run directory
+def run_dir_of(bag_dir: Path) -> Path | None:
+    """The ``vswt run`` / ``vswt replay --rerun`` directory holding the bag, if any."""
+    parent = bag_dir.parent if bag_dir.is_dir() else bag_dir.parent.parent
+    return parent if (parent / 'summary.json').is_file() else None
+
+
+def read_run_summary(bag_dir: Path) -> dict:
+    rd = run_dir_of(bag_dir)
+    if rd is None:
+        return {}
+    try:
+        data = json.loads((rd / 'summary.json').read_text(encoding='utf-8'))
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def region_from_scenario(path: str | os.PathLike) -> int | None:
+    """The ``region`` of a scenario file's ``/**`` section (None if absent/unreadable)."""
+    from vswt_common.config import ConfigError, load_params_file
+    try:
+        pf = load_params_file(path)
+    except ConfigError:
+        return None
+    for section in ('/**', '**'):
+        value = pf.sections.get(section, {}).get('region')
+        if isinstance(value, int) and value in (2, 3):
+            return value
+    return None
+
+
+def resolve_region(bag_dir: Path, given: int | None) -> tuple[int, str]:
+    """(region, where it came from)."""
+    if given is not None:
+        return given, '--region'
+    summary = read_run_summary(bag_dir)
+    region = (summary.get('metrics') or {}).get('region') or summary.get('region')
+    if region in (2, 3):
+        return int(region), 'summary.json'
+    scenario = summary.get('scenario_file')
+    if scenario:
+        candidates = [Path(scenario)]
+        rd = run_dir_of(bag_dir)
+        if rd is not None and not Path(scenario).is_absolute():
+            candidates.append(rd / scenario)
+        for c in candidates:
+            if c.is_file():
+                r = region_from_scenario(c)
+                if r is not None:
+                    return r, f'scenario {c}'
+    rd = run_dir_of(bag_dir)
+    if rd is not None and (rd / 'launch.yaml').is_file():
+        r = region_from_scenario(rd / 'launch.yaml')
+        if r is not None:
+            return r, 'launch.yaml'
+    return 2, 'default'
+
+
+def resolve_turbine(path: str | None, bag_dir: Path | None = None):
+    """TurbineParameters from ``path``, the run's turbine file, ./config or the installed
+    share. Raises ReportError."""
+    from vswt_common.turbine import default_turbine_file, load_turbine_parameters
+    candidates: list[Path] = []
+    if path:
+        candidates = [Path(path)]
+    else:
+        if bag_dir is not None:
+            tf = read_run_summary(bag_dir).get('turbine_file')
+            if tf and Path(tf).is_file():
+                candidates.append(Path(tf))
+        here = Path.cwd() / 'config' / 'turbine.yaml'
+        if here.is_file():
+            candidates.append(here)
+        try:
+            candidates.append(Path(default_turbine_file()))
+        except FileNotFoundError:
+            pass
+    if not candidates:
+        raise ReportError('no turbine parameter file found (./config/turbine.yaml or the '
+                          'installed share); pass --turbine FILE')
+    try:
+        return load_turbine_parameters(candidates[0]), candidates[0]
+    except ValueError as exc:
+        raise ReportError(str(exc).splitlines()[0]) from None
+
+
+# ----------------------------------------------------------------------------------- plots
+def write_plots(run: RunData, turbine, region: int, out: Path,
+                truth: RunData | None = None) -> list[str]:
+    """PNG figures of the run (matplotlib, Agg backend); returns the file names."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    written: list[str] = []
+
+    def save(fig, name):
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        written.append(name)
+
+    plant_src = (truth.get(topics.PLANT_STATE) if truth is not None else None) \
+        or run.get(topics.PLANT_STATE)
+    tr = tracking_signals(run, region, turbine)
+    if tr is not None:
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        ax1.plot(tr['time'], tr['omega'], label='omega_r (measured)')
+        ax1.plot(tr['time'], tr['ref'], '--', label='omega_ref (%s)' % (
+            'eq. 24' if region == 2 else 'rated'))
+        est = run.get(topics.STATE_ESTIMATE)
+        if est is not None:
+            ax1.plot(est.time, est['rotor_speed'], ':', label='omega_r estimate')
+        ax1.set_ylabel('rotor speed [rad/s]')
+        ax1.legend(loc='best')
+        ax1.grid(True)
+        ax2.plot(tr['time'], tr['error'])
+        ax2.set_ylabel('omega_r - omega_ref [rad/s]')
+        ax2.set_xlabel('t [s]')
+        ax2.grid(True)
+        save(fig, 'tracking.png')
+
+    cmd = run.get(topics.COMMAND)
+    own_plant = run.get(topics.PLANT_STATE)
+    if cmd is not None or own_plant is not None:
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        if cmd is not None:
+            ax1.step(cmd.time, cmd['pitch_ref_deg'], where='post', label='theta_ref')
+            ax2.step(cmd.time, cmd['generator_torque_ref'], where='post', label='T_g,ref')
+        if own_plant is not None:
+            ax1.plot(own_plant.time, own_plant['pitch_deg'], label='theta (x6)')
+            ax2.plot(own_plant.time, own_plant['generator_torque'], label='T_g (x8)')
+        ax1.set_ylabel('pitch [deg]')
+        ax2.set_ylabel('generator torque [N m]')
+        ax2.set_xlabel('t [s]')
+        for ax in (ax1, ax2):
+            ax.grid(True)
+            ax.legend(loc='best')
+        save(fig, 'actuators.png')
+
+    wind = run.get(topics.WIND)
+    if own_plant is not None or wind is not None:
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        if own_plant is not None:
+            ax1.plot(own_plant.time, own_plant['electrical_power'] / 1e6, label='P_e (eq. 16)')
+            ax1.plot(own_plant.time, own_plant['aerodynamic_power'] / 1e6, label='P_r (eq. 2)')
+            ax1.legend(loc='best')
+        ax1.set_ylabel('power [MW]')
+        ax1.grid(True)
+        if wind is not None:
+            ax2.plot(wind.time, wind['wind_speed'])
+        ax2.set_ylabel('wind v_w [m/s]')
+        ax2.set_xlabel('t [s]')
+        ax2.grid(True)
+        save(fig, 'power_wind.png')
+
+    est = run.get(topics.STATE_ESTIMATE)
+    if est is not None:
+        fig, axes = plt.subplots(4, 2, figsize=(11, 9), sharex=True)
+        for j, ax in enumerate(axes.flat):
+            name = STATE_FIELDS[j]
+            if plant_src is not None:
+                ax.plot(plant_src.time, plant_src[name], label='truth')
+            ax.plot(est.time, est[name], '--', label='estimate')
+            ax.set_ylabel(f'{STATE_SYMBOLS[j]} [{STATE_UNITS[j]}]')
+            ax.grid(True)
+        axes[0, 0].legend(loc='best')
+        for ax in axes[-1]:
+            ax.set_xlabel('t [s]')
+        save(fig, 'state_estimate.png')
+
+    dist = run.get(topics.DISTURBANCE_ESTIMATE)
+    if dist is not None:
+        fig, axes = plt.subplots(4, 2, figsize=(11, 9), sharex=True)
+        for j, ax in enumerate(axes.flat):
+            if plant_src is not None:
+                ax.plot(plant_src.time, plant_src['disturbance'][:, j], label='T_Fd (truth)')
+            ax.plot(dist.time, dist['disturbance'][:, j], '--', label='estimate')
+            ax.set_ylabel(f'T_Fd,{j + 1}')
+            ax.grid(True)
+        axes[0, 0].legend(loc='best')
+        for ax in axes[-1]:
+            ax.set_xlabel('t [s]')
+        save(fig, 'disturbance_estimate.png')
+    return written
+
+
+# ------------------------------------------------------------------------------------ text
+def format_metrics(m: dict) -> list[str]:
+    def f(key, scale=1.0, fmt='.4f'):
+        v = m.get(key)
+        return 'n/a' if v is None or not math.isfinite(v) else format(v * scale, fmt)
+
+    tr = f"{m['transient_s']:g}"
+    lines = [f"  region {m['region']}, {m['steps']} steps of {m['control_period_s']:g} s "
+             f"({m['horizon_s']:.2f} s)" + (f", controller {', '.join(m['controllers'])}"
+                                            if m.get('controllers') else '')]
+    if 'rms_tracking_error' in m:
+        lines.append(f"  RMS(omega_r - omega_ref)   whole run {f('rms_tracking_error')} rad/s"
+                     f"   t > {tr} s {f('rms_tracking_error_after_transient')} rad/s")
+    if 'mean_electrical_power' in m:
+        lines.append(f"  mean electrical power      whole run "
+                     f"{f('mean_electrical_power', 1e-6)} MW   t > {tr} s "
+                     f"{f('mean_electrical_power_after_transient', 1e-6)} MW")
+    if 'time_at_torque_limit_s' in m:
+        lines.append(f"  time at limits             torque {f('time_at_torque_limit_s', fmt='.2f')}"
+                     f" s   pitch max {f('time_at_max_pitch_s', fmt='.2f')} s   pitch min "
+                     f"{f('time_at_min_pitch_s', fmt='.2f')} s")
+    if 'pitch_travel_deg' in m or 'pitch_ref_travel_deg' in m:
+        lines.append(f"  pitch travel               {f('pitch_travel_deg', fmt='.3f')} deg "
+                     f"(commanded {f('pitch_ref_travel_deg', fmt='.3f')} deg)")
+    if 'rms_generator_torque_rate' in m or 'rms_generator_torque_ref_rate' in m:
+        lines.append(f"  RMS torque rate            {f('rms_generator_torque_rate', fmt='.1f')} "
+                     f"N m/s (commanded {f('rms_generator_torque_ref_rate', fmt='.1f')} N m/s)")
+    if 'rms_state_estimation_error' in m:
+        e = m['rms_state_estimation_error']
+        lines.append('  RMS state estimation error ' + '  '.join(
+            f'{sym} {e[name]:.3g}' for sym, name in zip(STATE_SYMBOLS, STATE_FIELDS)
+            if e.get(name) is not None and math.isfinite(e[name])))
+    if 'rms_disturbance_estimation_error' in m:
+        lines.append('  RMS disturbance est. error ' + '  '.join(
+            f'{v:.3g}' for v in m['rms_disturbance_estimation_error']
+            if v is not None and math.isfinite(v)))
+    for key in ('state_estimate', 'disturbance_estimate', 'command'):
+        k = f'{key}_max_abs_difference_from_truth_bag'
+        if k in m:
+            lines.append(f"  max |{key} - recorded|   {f(k, fmt='.3g')} over "
+                         f"{m[f'{key}_matched_steps_with_truth_bag']} matched steps")
+    return lines
+
+
+# ------------------------------------------------------------------------------------- CLI
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        'report', help='metrics, plots and metrics.json of a recorded bag (no ROS needed)',
+        description='Compute the run metrics of a bag (RMS tracking and estimation errors, '
+                    'power, time at limits, pitch travel, torque rate) and write PNG plots '
+                    'and metrics.json. Reads the bag without ROS.')
+    p.add_argument('bag', help='bag directory, run directory of vswt run, or .mcap file')
+    p.add_argument('--out', default=None,
+                   help='directory for metrics.json and the plots (default: <run dir>/report, '
+                        'or <bag>-report beside a bare bag)')
+    p.add_argument('--region', type=int, choices=(2, 3), default=None,
+                   help='operating region (default: from the run directory, else 2)')
+    p.add_argument('--transient', type=float, default=DEFAULT_TRANSIENT_S,
+                   help='start-up transient excluded from the "after transient" figures [s] '
+                        '(default: %(default)g)')
+    p.add_argument('--truth', default=None,
+                   help='bag whose /truth/plant_state (and recorded estimates) the estimates '
+                        'are compared with, e.g. the original bag of a re-run (default: the '
+                        'source bag named by a re-run\'s summary.json)')
+    p.add_argument('--turbine', default=None,
+                   help='turbine parameter file (default: config/turbine.yaml)')
+    p.add_argument('--no-plots', action='store_true', help='write metrics.json only')
+    p.add_argument('--json', action='store_true', help='print metrics.json to stdout')
+    p.set_defaults(func=run)
+
+
+def _default_out(bag_dir: Path) -> Path:
+    rd = run_dir_of(bag_dir)
+    if rd is not None:
+        return rd / 'report'
+    base = bag_dir if bag_dir.is_dir() else bag_dir.with_suffix('')
+    return base.parent / (base.name + '-report')
+
+
+def make_report(bag_arg: str, out: str | None = None, region: int | None = None,
+                transient: float = DEFAULT_TRANSIENT_S, truth_arg: str | None = None,
+                turbine_file: str | None = None, plots: bool = True) -> tuple[dict, list[str]]:
+    """Compute and write the report; returns (metrics.json content, warnings)."""
+    from .info import resolve_bag_arg
+    warnings: list[str] = []
+    bag_dir = resolve_bag_arg(bag_arg)
+    run = load_run(bag_dir)
+    s = run.summary
+    if s.truncated:
+        warnings.append('the bag is truncated; the report covers its complete chunks '
+                        f'({s.message_count} messages): ' + '; '.join(s.notes[:1]))
+    if not any(run.get(t) is not None for t in TOPIC_FIELDS):
+        raise ReportError(f'{bag_dir} holds none of the topics a report needs '
+                          f'({", ".join(TOPIC_FIELDS)}); is it a vswt bag?')
+    truth_path = truth_arg
+    if truth_path is None:
+        src = read_run_summary(bag_dir).get('source_bag')
+        if src and Path(src).exists() and run.get(topics.PLANT_STATE) is None:
+            truth_path = src
+    truth = None
+    if truth_path is not None:
+        truth = load_run(resolve_bag_arg(truth_path))
+        if truth.get(topics.PLANT_STATE) is None:
+            raise ReportError(f'--truth {truth_path} holds no /truth/plant_state messages; '
+                              'pass the bag of the original run')
+    region_value, region_src = resolve_region(bag_dir, region)
+    if region_src == 'default':
+        warnings.append('region unknown (no run directory around the bag); assuming Region '
+                        'II: pass --region 2 or 3')
+    turbine, turbine_path = resolve_turbine(turbine_file, bag_dir)
+    metrics = compute_metrics(run, turbine, region_value, transient, truth)
+    out_dir = Path(out) if out else _default_out(bag_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReportError(f'cannot create {out_dir}: {exc.strerror}; pass another --out') \
+            from None
+    written = write_plots(run, turbine, region_value, out_dir, truth) if plots else []
+    doc = {
+        'bag': str(bag_dir),
+        'truth_bag': str(truth.bag) if truth is not None else None,
+        'region': region_value,
+        'region_source': region_src,
+        'turbine_file': str(turbine_path),
+        'truncated': bool(s.truncated),
+        'topics': {t.name: t.message_count for t in s.topics.values()},
+        'metrics': metrics,
+        'plots': written,
+        'out': str(out_dir),
+    }
+    doc = json_safe(doc)
+    with open(out_dir / 'metrics.json', 'w', encoding='utf-8') as f:
+        json.dump(doc, f, indent=2)
+        f.write('\n')
+    return doc, warnings
+
+
+def run(args) -> int:
+    try:
+        doc, warnings = make_report(args.bag, args.out, args.region, args.transient,
+                                    args.truth, args.turbine, plots=not args.no_plots)
+    except (bagmod.BagError, ReportError) as exc:
+        print(f'vswt report: {exc}', file=sys.stderr)
+        return 2
+    for w in warnings:
+        print(f'vswt report: warning: {w}', file=sys.stderr)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    m = {k: (math.nan if v is None else v) for k, v in doc['metrics'].items()}
+    print(f"vswt report: {doc['bag']}" + (f" (truth from {doc['truth_bag']})"
+                                         if doc['truth_bag'] else ''))
+    for line in format_metrics(m):
+        print(line)
+    print(f"  wrote {doc['out']}/metrics.json" + (
+        f" and {', '.join(doc['plots'])}" if doc['plots'] else ''))
+    return 0

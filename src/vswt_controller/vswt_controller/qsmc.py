@@ -1,0 +1,132 @@
+"""Adaptive quasi-sliding mode controller (QSMC) with RBFNN, eqs (65)-(73).
+
+With S of eq. (59) and the auxiliary surface
+
+.. math::
+
+    \\bar S = \\dot S + \\bar\\lambda S                                        \\quad (65)
+
+the control is the integral of a switching law, ``u_c = ∫ ū_c dt``, with
+
+.. math::
+
+    \\bar u_c = \\hat\\Upsilon_a^{-1}\\Big[-\\hat\\Upsilon_c + Z_{1d}^{(4)}
+        - \\mu\\{\\hat\\Upsilon_b + \\hat\\Upsilon_a u_c - \\dddot Z_{1d}\\}
+        - (\\lambda^2 + 2\\bar\\lambda\\lambda)(\\hat Z_3 - \\ddot Z_{1d})
+        - \\bar\\lambda\\lambda^2(\\hat Z_2 - \\dot Z_{1d}) + \\bar u_r\\Big]   \\quad (68)
+
+``μ = 2λ + λ̄``, ``ū_r = -K̄_r sgn(S̄)``, so that ``dS̄/dt = ū_r`` when the
+estimates are exact (69).  ``Υ_a = ā``, ``Υ_b = b̄`` and
+``Υ_c = Υ̇_b + Υ̇_a u_c`` come from :mod:`.normal_form`; the RBFNN estimates of
+eqs (70)-(71) use the paper's input sets (RBFNN-1: x1, x̂1, x̂5, x̂6, v_w;
+RBFNN-2: x1, x̂1..x̂8, v_w; RBFNN-3: those and u_c) and sizes (5, 10, 11), and
+adapt by eq. (72) driven by S̄.  (Eqs 67-68 print ``Z⃛1d`` where the
+derivation gives the fourth derivative ``Z1d^(4)``; eq. 72 omits the factor
+u_c that (73) and the Lyapunov argument put in the law of Ŵ_a.)
+
+Region II: ``T_g,ref = ∫ ū_c``, ``θ_ref = 0``; Region III: ``θ_ref = ∫ ū_c``,
+``T_g,ref = 40680.17 N m``.
+
+Discrete realisation and anti-windup
+------------------------------------
+At each control instant t_k the law (68) is evaluated with the command held
+over the previous period, and the integrator is advanced by one period at
+once, ``u_c,k = clip(u_c,k-1 + T ū_c,k)``, so the command of step k already
+carries the decision of step k (no extra period of delay).  The clip to the
+actuator limits *is* the integrator state: it never winds up beyond the
+limits, and the law's ``Υ̂_a u_c`` term always sees the command the plant
+actually gets.  The integrator starts from the estimate of the controlled
+actuator state (x̂8 in Region II, x̂6 in Region III), clipped.
+
+The remaining choices (errors, estimator, sgn, reference derivatives) are the
+same as for SMC, see :mod:`.smc`.
+
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .smc import SlidingBase, SmcParameters
+
+__all__ = ['QsmcParameters', 'QsmcController']
+
+
+@dataclass(frozen=True)
+class QsmcParameters(SmcParameters):
+    """Settings of the QSMC law (68); fields of :class:`SmcParameters` plus these.
+
+    Attributes
+    ----------
+    lam_bar : float
+        λ̄ of eq. (65) [1/s].
+    eta_c : float
+        Learning rate of RBFNN-3 in eq. (72).
+    neurons_c : int
+        Neurons of RBFNN-3 (paper: 11).
+
+    Notes
+    -----
+    ``switching_gain`` is K̄_r [rad/s^5] and ``boundary_layer`` is in units of
+    S̄ [rad/s^4].
+    """
+
+    lam_bar: float = 50.0
+    eta_c: float = 0.001
+    neurons_c: int = 11
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not self.lam_bar > 0.0:
+            raise ValueError(f'lambda_bar = {self.lam_bar!r} is invalid: must be > 0')
+
+
+class QsmcController(SlidingBase):
+    """QSMC law (68) with RBFNN estimates (70)-(72) on one region, ROS-free.
+
+    Parameters
+    ----------
+    params : TurbineParameters
+    region : {2, 3}
+    settings : QsmcParameters, optional
+    period : float, optional
+        Control period [s].
+    """
+
+    def __init__(self, params, region=2, settings=None, period=0.01):
+        settings = QsmcParameters() if settings is None else settings
+        mu = 2.0 * settings.lam + settings.lam_bar
+        super().__init__(params, region, settings, period, 'abc', mu)
+        self.mu = mu
+
+    def step(self, t, y, xhat, wind_speed, disturbance=None) -> tuple[float, float]:
+        """One control step (same arguments and result as :meth:`SmcController.step`)."""
+        s = self.settings
+        if not self._started:
+            self.start(xhat)
+        r = self.reference.update(self.reference_value(wind_speed))
+        d = disturbance if s.use_disturbance_estimate else None
+        terms = self.nf.evaluate(xhat, wind_speed, self.u, d, upsilon_c=True)
+        lam, lam_bar, mu = s.lam, s.lam_bar, self.mu
+        uc = float(self.u[self.index])
+        e0, e1, e2 = self.errors(y, terms, r)
+        S = e2 + 2.0 * lam * e1 + lam * lam * e0                          # (59)
+        ups, phis = self.estimates(y, xhat, wind_speed, terms, uc, 'abc')
+        e3 = ups['b'] + ups['a'] * uc - r[3]                              # estimated e'''
+        S_dot = e3 + 2.0 * lam * e2 + lam * lam * e1                      # (62)
+        S_bar = S_dot + lam_bar * S                                       # (65)
+        u_r = -s.switching_gain * self.switch(S_bar) - s.reaching_gain * S_bar
+        u_bar = (-ups['c'] + r[4] - mu * e3 - (lam * lam + 2.0 * lam_bar * lam) * e2
+                 - lam_bar * lam * lam * e1 + u_r) / ups['a']             # (68)
+        raw = uc + self.period * u_bar
+        u = self.u.copy()
+        u[self.index] = raw
+        self.u = np.clip(u, self.lower, self.upper)                       # anti-windup
+        self.adapt(phis, S_bar)                                           # (72)
+        self.diagnostics = {'S': S, 'S_bar': S_bar, 'e': e0, 'u_bar': u_bar,
+                            'u_c_unclipped': raw, 'upsilon_a': ups['a'],
+                            'upsilon_b': ups['b'], 'upsilon_c': ups['c'],
+                            'saturated': bool(self.u[self.index] != raw)}
+        return self.command()

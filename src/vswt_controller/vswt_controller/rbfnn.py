@@ -1,0 +1,209 @@
+"""Gaussian radial basis function network, eqs (20)-(21), with the adaptation law (72).
+
+.. math::
+
+    F(z) = \\hat W^T \\phi(z), \\qquad
+    \\phi_i(z) = \\exp\\left(-\\frac{\\|\\tilde z - c_i\\|^2}{2 \\psi_i^2}\\right), \\qquad
+    \\dot{\\hat W} = \\eta\\, \\phi\\, \\bar S - \\rho\\, \\eta\\, \\|\\bar S\\|\\, \\hat W ,
+
+where ``z̃`` is the input scaled to the unit box by the nominal input ranges
+(the inputs of the controllers mix rad/s, m/s, deg and N m, so a Euclidean
+distance in raw units would be meaningless).
+
+Where the centres and widths sit (the paper does not say)
+---------------------------------------------------------
+* ``layout='diagonal'`` (default): centre i of n sits at ``i / (n - 1)`` in every
+  scaled input, i.e. evenly along the diagonal of the unit box, from the low to
+  the high end of every range at once; deterministic.
+* ``layout='random'``: centres uniform in the unit box, from ``seed``.
+* every width is ``psi = width * sqrt(d)`` for d inputs, so ``width`` is the
+  RMS per-input distance (in range units) at which a basis function has
+  fallen to ``exp(-1/2)``; the default 1 makes every basis function cover the
+  whole range (the networks are small: 5, 10 and 11 neurons).
+
+Initial weights ("selected randomly 0.1 or 0.2")
+------------------------------------------------
+Each weight is drawn with equal probability from ``initial_weights`` (default
+``(0.1, 0.2)``) by ``numpy.random.default_rng(seed)``: reproducible.
+
+Discretisation of (72)
+----------------------
+Over one control period the law is integrated exactly with phi and S̄ held:
+with ``a = rho eta |S̄|`` it is ``Ŵ <- W∞ + (Ŵ - W∞) exp(-a T)``,
+``W∞ = phi sgn(S̄) / rho``, a convex combination of Ŵ and W∞.  Since
+``0 < phi_i <= 1``, ``||W∞|| <= sqrt(n) / rho``, hence for every input
+sequence and every S̄ (however large)
+
+.. math::
+
+    \\|\\hat W(t)\\| \\le \\max(\\|\\hat W(0)\\|,\\ \\sqrt{n} / \\rho)
+
+(the continuous-time bound of (72), kept exactly by the discretisation; an
+explicit Euler step would overshoot once ``a T > 1``).  With ``rho = 0`` the
+law is the plain gradient ``Ŵ <- Ŵ + eta phi S̄ T`` and the weights are not
+bounded.
+
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ['RbfNetwork', 'RbfSettings', 'LAYOUTS']
+
+LAYOUTS = ('diagonal', 'random')
+
+
+@dataclass(frozen=True)
+class RbfSettings:
+    """Shape and learning settings shared by the networks of one controller.
+
+    Attributes
+    ----------
+    width : float
+        Width factor: psi = width * sqrt(number of inputs), in scaled units (> 0).
+    layout : {'diagonal', 'random'}
+        Where the centres sit (module notes).
+    seed : int
+        Seed of the initial weights (and of random centres).
+    initial_weights : tuple of float
+        Values each initial weight is drawn from, with equal probability.
+    rho : float
+        Damping coefficient rho of eq. (72) (>= 0).
+    """
+
+    width: float = 1.0
+    layout: str = 'diagonal'
+    seed: int = 0
+    initial_weights: tuple = (0.1, 0.2)
+    rho: float = 0.1
+
+    def __post_init__(self):
+        if not (isinstance(self.width, (int, float)) and math.isfinite(self.width)
+                and self.width > 0.0):
+            raise ValueError(f'rbfnn.width = {self.width!r} is invalid: must be > 0')
+        if self.layout not in LAYOUTS:
+            raise ValueError(f'rbfnn.layout = {self.layout!r} is invalid: must be one of '
+                             f'{", ".join(LAYOUTS)}')
+        if not (math.isfinite(self.rho) and self.rho >= 0.0):
+            raise ValueError(f'rbfnn.rho = {self.rho!r} is invalid: must be >= 0')
+        values = tuple(float(w) for w in self.initial_weights)
+        if not values or not all(math.isfinite(w) for w in values):
+            raise ValueError(f'rbfnn.initial_weights = {self.initial_weights!r} is invalid: '
+                             'must be one or more finite numbers')
+        object.__setattr__(self, 'initial_weights', values)
+
+
+class RbfNetwork:
+    """One Gaussian RBF network ``Ŵ^T phi(z)`` (eqs 20-21) adapted by eq. (72).
+
+    Parameters
+    ----------
+    lower, upper : array_like, shape (d,)
+        Nominal range of each input; inputs are scaled to ``(z - lower) /
+        (upper - lower)`` (values outside the range are allowed).
+    n_neurons : int
+        Number of radial centres h of eq. (20) (>= 1).
+    eta : float
+        Learning rate eta of eq. (72) (>= 0).
+    settings : RbfSettings, optional
+        Widths, layout, seed, initial weights and rho.
+    name : str, optional
+        Label used in messages.
+
+    Attributes
+    ----------
+    centres : ndarray, shape (n, d)
+        Centres c_i in scaled units.
+    psi : ndarray, shape (n,)
+        Widths psi_i in scaled units.
+    weights : ndarray, shape (n,)
+        Current weight estimate Ŵ.
+    initial_weights : ndarray, shape (n,)
+        Ŵ(0).
+    """
+
+    def __init__(self, lower, upper, n_neurons, eta, settings=None, name='rbfnn'):
+        self.settings = s = RbfSettings() if settings is None else settings
+        self.name = name
+        lower = np.asarray(lower, dtype=float).reshape(-1)
+        upper = np.asarray(upper, dtype=float).reshape(-1)
+        if lower.shape != upper.shape or not np.all(upper > lower):
+            raise ValueError(f'{name}: every input range must have upper > lower')
+        if int(n_neurons) != n_neurons or n_neurons < 1:
+            raise ValueError(f'{name}: n_neurons = {n_neurons!r} must be a positive integer')
+        if not (math.isfinite(eta) and eta >= 0.0):
+            raise ValueError(f'{name}: eta = {eta!r} must be >= 0')
+        n, dim = int(n_neurons), lower.size
+        self.n_inputs = dim
+        self.eta = float(eta)
+        self.rho = float(s.rho)
+        self._lower = lower
+        self._inv_span = 1.0 / (upper - lower)
+        rng = np.random.default_rng(s.seed)
+        if s.layout == 'diagonal':
+            pos = np.linspace(0.0, 1.0, n) if n > 1 else np.array([0.5])
+            self.centres = np.repeat(pos[:, None], dim, axis=1)
+        else:
+            self.centres = rng.uniform(0.0, 1.0, size=(n, dim))
+        self.psi = np.full(n, s.width * math.sqrt(dim))
+        self._inv_two_psi2 = 1.0 / (2.0 * self.psi ** 2)
+        self.initial_weights = rng.choice(np.array(s.initial_weights), size=n)
+        self.weights = self.initial_weights.copy()
+
+    @property
+    def n_neurons(self) -> int:
+        return self.centres.shape[0]
+
+    def weight_bound(self) -> float:
+        """The bound ``max(||Ŵ(0)||, sqrt(n)/rho)`` law (72) keeps (inf if rho = 0)."""
+        if self.rho == 0.0:
+            return math.inf
+        return max(float(np.linalg.norm(self.initial_weights)),
+                   math.sqrt(self.n_neurons) / self.rho)
+
+    def basis(self, z) -> np.ndarray:
+        """Gaussian basis phi(z) of eq. (21), shape (n,), each in (0, 1]."""
+        zs = (np.asarray(z, dtype=float).reshape(-1) - self._lower) * self._inv_span
+        if zs.size != self.n_inputs:
+            raise ValueError(f'{self.name}: expected {self.n_inputs} inputs, got {zs.size}')
+        diff = zs[None, :] - self.centres
+        return np.exp(-np.einsum('ij,ij->i', diff, diff) * self._inv_two_psi2)
+
+    def output(self, z=None, phi=None) -> float:
+        """``Ŵ^T phi(z)``, eq. (20) (give `phi` to reuse a basis already computed)."""
+        if phi is None:
+            phi = self.basis(z)
+        return float(self.weights @ phi)
+
+    def adapt(self, phi, s_bar: float, dt: float) -> None:
+        """Advance Ŵ over `dt` by eq. (72) with `phi` and `s_bar` held (exact step).
+
+        Parameters
+        ----------
+        phi : ndarray, shape (n,)
+            Basis at the current input.
+        s_bar : float
+            The sliding variable driving the adaptation (S̄ of eq. 65 for
+            QSMC, S of eq. 59 for SMC).
+        dt : float
+            Time step [s] (>= 0).
+        """
+        s_bar = float(s_bar)
+        if not math.isfinite(s_bar):
+            raise ValueError(f'{self.name}: sliding variable is not finite ({s_bar})')
+        if s_bar == 0.0 or dt <= 0.0 or self.eta == 0.0:
+            return
+        if self.rho == 0.0:
+            self.weights = self.weights + self.eta * dt * s_bar * phi
+            return
+        target = phi * (math.copysign(1.0, s_bar) / self.rho)
+        decay = math.exp(-self.rho * self.eta * abs(s_bar) * dt)
+        self.weights = target + (self.weights - target) * decay
+
+    def reset(self) -> None:
+        """Back to the initial weights."""
+        self.weights = self.initial_weights.copy()

@@ -1,0 +1,453 @@
+"""Sliding mode controller (SMC) of eqs (59)-(64), and what it shares with QSMC.
+
+With the tracking error ``e = Z1 - Z1d`` of the rotor speed and the sliding surface
+
+.. math::
+
+    S = \\ddot e + 2\\lambda \\dot e + \\lambda^2 e                       \\quad (59)
+
+the law (63) is
+
+.. math::
+
+    u_c = \\hat\\Upsilon_a^{-1}\\left[-\\hat\\Upsilon_b + \\dddot Z_{1d}
+          - 2\\lambda(\\hat Z_3 - \\ddot Z_{1d}) - \\lambda^2(\\hat Z_2 - \\dot Z_{1d})
+          + u_r\\right], \\qquad u_r = -K_r\\,\\mathrm{sgn}(S),
+
+so that ``Ṡ = Υ̃_b + Υ̃_a u_c + u_r`` (64).  (Eqs 61-62 print ``Ż̂3``, ``Ż̂2``
+where the derivation gives ``Ẑ3``, ``Ẑ2``, and eq. 60 prints ``ë`` for the
+third derivative; the law here follows the derivation.)  Region II controls
+``u_c = T_g,ref`` with ``θ_ref = 0``; Region III controls ``u_c = θ_ref`` with
+``T_g,ref = P_e,nom/ω_g,nom = 40680.17 N m``.
+
+Choices the paper leaves open (each a parameter, see ``docs/controllers_sliding.md``)
+-----------------------------------------------------------------------------------
+* **Errors.** ``e`` uses the measured rotor speed; ``ė = Ẑ2 - Ż1d`` and
+  ``ë = Ẑ3 - Z̈1d`` use the normal form (:mod:`.normal_form`) of the state
+  estimate, with the disturbance estimate added to the vector field.
+* **Υ estimates.** ``estimator='model_rbfnn'`` (default): the model value from
+  the estimate plus an RBFNN correction, ``Υ̂ = Υ(x̂) + s Ŵ^T φ``, with the
+  output scale ``s`` set so that the largest correction the bounded weights of
+  (72) allow is ``authority`` times the switching gain; ``'model'``: no
+  network; ``'rbfnn'``: eq. (71) literally, ``Υ̂ = Ŵ^T φ`` (no model).
+* **sgn.** ``switching='sign'`` samples sgn(S) at the control instants and
+  holds it over the period; ``'saturation'`` uses sat(S / boundary_layer).
+* **Actuator limits.** The command is clipped to ``0 <= θ_ref <= 25 deg``,
+  ``|T_g,ref| <= 7.12656e4 N m``.
+* **Reference derivatives.** The node sees the wind only as samples; the
+  derivatives of ``Z1d = λ_opt v / R`` are those of a least-squares polynomial
+  fit over the last ``reference_window`` seconds (:class:`PolynomialDifferentiator`).
+* **SMC gains.** The paper gives none for SMC; the defaults are the QSMC's
+  ``λ`` and ``K̄_r`` of each region (λ = 50, K_r = 15 in Region II; 80, 81 in III).
+
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from .normal_form import NormalForm, region_input_index
+from .rbfnn import RbfNetwork, RbfSettings
+
+__all__ = ['PolynomialDifferentiator', 'SmcParameters', 'SmcController', 'SlidingBase',
+           'ESTIMATORS', 'SWITCHINGS', 'rbf_input_ranges', 'rbf_inputs']
+
+ESTIMATORS = ('model_rbfnn', 'model', 'rbfnn')
+SWITCHINGS = ('sign', 'saturation')
+
+
+class PolynomialDifferentiator:
+    """Derivatives of a sampled signal from a causal least-squares polynomial fit.
+
+    At each sample the last ``window`` seconds of samples are fitted with a
+    polynomial of degree ``degree`` in time and the fit's derivatives at the
+    newest sample are returned.  Exact for polynomials up to that degree; for
+    the paper's wind ``4 sin(0.1 t) + 7`` (window 0.5 s, degree 4) the first
+    derivative is accurate to about 1e-11 relative.  Until the window has
+    filled, fewer samples (and a lower degree) are used; a single sample gives
+    zero derivatives.
+
+    Parameters
+    ----------
+    period : float
+        Sample period [s].
+    window : float
+        Fit window [s] (at least one period).
+    degree : int
+        Polynomial degree (1..6).
+    order : int, optional
+        Highest derivative returned (default 4).
+    """
+
+    def __init__(self, period: float, window: float = 0.5, degree: int = 4, order: int = 4):
+        if not period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0')
+        if not 1 <= int(degree) <= 6:
+            raise ValueError(f'reference degree = {degree!r} must be in 1..6')
+        self.period = float(period)
+        self.n = max(2, int(round(window / period)) + 1)
+        self.degree = int(degree)
+        self.order = int(order)
+        self._samples: list[float] = []
+        self._matrices: dict[int, np.ndarray] = {}
+
+    def _matrix(self, n: int) -> np.ndarray:
+        m = self._matrices.get(n)
+        if m is None:
+            deg = min(self.degree, n - 1)
+            span = (n - 1) * self.period
+            tau = (np.arange(n) - (n - 1)) / (n - 1)          # in [-1, 0], newest last
+            vander = np.vander(tau, deg + 1, increasing=True)
+            coef = np.linalg.pinv(vander)                     # (deg+1, n)
+            m = np.zeros((self.order + 1, n))
+            for j in range(min(deg, self.order) + 1):
+                m[j] = coef[j] * math.factorial(j) / span ** j
+            self._matrices[n] = m
+        return m
+
+    def update(self, value: float) -> np.ndarray:
+        """Add the newest sample; return ``[y, y', y'', ...]`` up to ``order``."""
+        self._samples.append(float(value))
+        if len(self._samples) > self.n:
+            del self._samples[0]
+        k = len(self._samples)
+        if k == 1:
+            out = np.zeros(self.order + 1)
+            out[0] = self._samples[0]
+            return out
+        out = self._matrix(k) @ np.asarray(self._samples)
+        out[0] = self._samples[-1]       # the value itself is not smoothed
+        return out
+
+    def reset(self) -> None:
+        self._samples.clear()
+
+
+def rbf_input_ranges(params, region: int) -> dict:
+    """Nominal ranges that scale the RBFNN inputs (see :func:`rbf_inputs`)."""
+    uc = (0.0, params.max_generator_torque) if region == 2 else (params.min_pitch_deg,
+                                                                 params.max_pitch_deg)
+    return {
+        'x1': (0.0, 2.0), 'xh1': (0.0, 2.0), 'xh2': (0.0, 2.0 * params.gear_ratio),
+        'xh3': (0.0, 0.01), 'xh4': (0.0, 0.1), 'xh5': (-0.1, 0.1),
+        'xh6': (params.min_pitch_deg, params.max_pitch_deg), 'xh7': (-10.0, 10.0),
+        'xh8': (0.0, params.max_generator_torque), 'v': (3.0, 25.0), 'uc': uc,
+    }
+
+
+#: The paper's input sets of RBFNN-1, -2, -3 (x1 measured, xh = estimates).
+RBF_INPUT_NAMES = {
+    'a': ('x1', 'xh1', 'xh5', 'xh6', 'v'),
+    'b': ('x1', 'xh1', 'xh2', 'xh3', 'xh4', 'xh5', 'xh6', 'xh7', 'xh8', 'v'),
+    'c': ('x1', 'xh1', 'xh2', 'xh3', 'xh4', 'xh5', 'xh6', 'xh7', 'xh8', 'v', 'uc'),
+}
+
+
+def rbf_inputs(which: str, y: float, xhat, v: float, uc: float) -> np.ndarray:
+    """Input vector of RBFNN ``which`` ('a', 'b' or 'c') in the paper's order."""
+    xh = [float(s) for s in xhat]
+    if which == 'a':
+        return np.array([y, xh[0], xh[4], xh[5], v])
+    base = [y] + xh + [v]
+    if which == 'b':
+        return np.array(base)
+    return np.array(base + [uc])
+
+
+@dataclass(frozen=True)
+class SmcParameters:
+    """Settings of the SMC law (63) (names as the ROS parameters of ``smc``).
+
+    Attributes
+    ----------
+    lam : float
+        λ of eq. (59) [1/s].
+    switching_gain : float
+        K_r of u_r = -K_r sgn(S) [rad/s^4].
+    reaching_gain : float
+        k of a proportional reaching term, u_r = -K_r sgn(S) - k S [1/s]; 0 (the
+        paper) reaches S = 0 at the constant rate K_r only.
+    switching : {'sign', 'saturation'}
+        How sgn(S) is realised (module notes).
+    boundary_layer : float
+        Width of sat(S / boundary_layer) [rad/s^3] when ``switching='saturation'``.
+    estimator : {'model_rbfnn', 'model', 'rbfnn'}
+        How Υ̂_a, Υ̂_b are formed (module notes).
+    use_disturbance_estimate : bool
+        Add the NFDO estimate of T_Fd to the vector field of the normal form.
+    eta_a, eta_b : float
+        Learning rates of (72) for RBFNN-1 and -2.
+    neurons_a, neurons_b : int
+        Neurons of RBFNN-1 and -2 (paper: 5 and 10).
+    authority : float
+        Largest total RBFNN correction of the sliding dynamics (weights at the
+        bound of (72)) as a fraction of K_r, shared equally by the networks
+        (sets the output scales; ignored by ``estimator='rbfnn'``).
+    rbf : RbfSettings
+        Widths, layout, seed, initial weights, rho.
+    reference_window : float
+        Window of the reference differentiator [s].
+    reference_degree : int
+        Degree of its polynomial fit.
+    gain_floor : float
+        Smallest |Υ̂_a| divided by (sign kept), a numerical guard.
+    """
+
+    lam: float = 50.0
+    switching_gain: float = 15.0
+    reaching_gain: float = 0.0
+    switching: str = 'sign'
+    boundary_layer: float = 1.0
+    estimator: str = 'model_rbfnn'
+    use_disturbance_estimate: bool = True
+    eta_a: float = 0.001
+    eta_b: float = 0.001
+    neurons_a: int = 5
+    neurons_b: int = 10
+    authority: float = 0.5
+    rbf: RbfSettings = field(default_factory=RbfSettings)
+    reference_window: float = 0.5
+    reference_degree: int = 4
+    gain_floor: float = 1e-9
+
+    #: ROS parameter name -> field name (the rest map by the same name).
+    PARAM_NAMES = {'lambda': 'lam', 'rbfnn.eta_a': 'eta_a', 'rbfnn.eta_b': 'eta_b',
+                   'rbfnn.eta_c': 'eta_c', 'rbfnn.neurons_a': 'neurons_a',
+                   'rbfnn.neurons_b': 'neurons_b', 'rbfnn.neurons_c': 'neurons_c',
+                   'rbfnn.authority': 'authority', 'reference.window': 'reference_window',
+                   'reference.degree': 'reference_degree', 'lambda_bar': 'lam_bar'}
+    RBF_KEYS = {'rbfnn.width': 'width', 'rbfnn.layout': 'layout', 'rbfnn.seed': 'seed',
+                'rbfnn.initial_weights': 'initial_weights', 'rbfnn.rho': 'rho'}
+
+    def __post_init__(self):
+        _check_positive(self, ('lam', 'switching_gain', 'boundary_layer', 'reference_window',
+                               'gain_floor'))
+        if self.switching not in SWITCHINGS:
+            raise ValueError(f'switching = {self.switching!r} is invalid: must be one of '
+                             f'{", ".join(SWITCHINGS)}')
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f'estimator = {self.estimator!r} is invalid: must be one of '
+                             f'{", ".join(ESTIMATORS)}')
+        if not (math.isfinite(self.reaching_gain) and self.reaching_gain >= 0.0):
+            raise ValueError(f'reaching_gain = {self.reaching_gain!r} must be >= 0')
+        if not 0.0 <= self.authority:
+            raise ValueError(f'rbfnn.authority = {self.authority!r} must be >= 0')
+
+    @classmethod
+    def from_values(cls, values: dict):
+        """Build from ROS parameter values (``lambda``, ``rbfnn.rho``, ...).
+
+        Keys that are not settings of this law (``control_period``, ``region``,
+        ``turbine.*`` ...) are ignored.
+        """
+        known = {f.name for f in fields(cls)}
+        kwargs, rbf = {}, {}
+        for key, value in values.items():
+            if key in cls.RBF_KEYS:
+                rbf[cls.RBF_KEYS[key]] = tuple(value) if isinstance(value, list) else value
+                continue
+            name = cls.PARAM_NAMES.get(key, key)
+            if name in known and name != 'rbf':
+                kwargs[name] = value
+        return cls(rbf=RbfSettings(**rbf), **kwargs)
+
+    def with_changes(self, **changes):
+        return replace(self, **changes)
+
+
+def _check_positive(obj, names):
+    for name in names:
+        value = getattr(obj, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or value <= 0.0:
+            raise ValueError(f'{name} = {value!r} is invalid: must be a finite number > 0')
+
+
+class SlidingBase:
+    """What SMC and QSMC share: region, normal form, Υ estimates, reference, limits.
+
+    Parameters
+    ----------
+    params : TurbineParameters
+    region : {2, 3}
+    settings : SmcParameters or QsmcParameters
+    period : float
+        Control period [s].
+    networks : str
+        Which RBFNNs the law uses ('ab' for SMC, 'abc' for QSMC).
+    margin_factor : float
+        μ = 2λ + λ̄ for QSMC (Υ̃_a, Υ̃_b enter dS̄/dt multiplied by it), 1 for SMC.
+    """
+
+    def __init__(self, params, region, settings, period, networks, margin_factor):
+        self.params = params
+        self.region = int(region)
+        self.index = region_input_index(self.region)
+        self.settings = settings
+        self.period = float(period)
+        if not self.period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0')
+        self.nf = NormalForm(params)
+        lo = (params.min_pitch_deg, -params.max_generator_torque)
+        hi = (params.max_pitch_deg, params.max_generator_torque)
+        self.lower = np.array(lo)
+        self.upper = np.array(hi)
+        # the other input, fixed: theta_ref = min pitch (Region II), rated torque (Region III)
+        self.fixed_input = (params.min_pitch_deg if self.region == 2
+                            else params.rated_generator_torque)
+        self.reference = PolynomialDifferentiator(self.period, settings.reference_window,
+                                                  settings.reference_degree)
+        ranges = rbf_input_ranges(params, self.region)
+        s = settings
+        self.networks = {}
+        gains = {'a': s.eta_a, 'b': s.eta_b, 'c': getattr(s, 'eta_c', 0.0)}
+        sizes = {'a': s.neurons_a, 'b': s.neurons_b, 'c': getattr(s, 'neurons_c', 0)}
+        for k, which in enumerate(networks):
+            names = RBF_INPUT_NAMES[which]
+            rbf = replace(s.rbf, seed=s.rbf.seed + k)   # independent draws per network
+            self.networks[which] = RbfNetwork([ranges[n][0] for n in names],
+                                              [ranges[n][1] for n in names],
+                                              sizes[which], gains[which], rbf,
+                                              name=f'RBFNN-{which}')
+        # output scales: the largest correction |s W^T phi| <= s n / rho (|W| at the bound
+        # of (72), phi <= 1), seen through the factor with which each error enters the
+        # sliding dynamics, is authority / (number of networks) times the switching gain.
+        k_r = s.switching_gain / len(networks)
+        u_span = float(self.upper[self.index])
+        rho = s.rbf.rho if s.rbf.rho > 0.0 else 1.0
+        self.output_scale = {}
+        for which, net in self.networks.items():
+            worst = net.n_neurons / rho
+            factor = {'a': margin_factor * u_span, 'b': margin_factor, 'c': 1.0}[which]
+            self.output_scale[which] = s.authority * k_r / (factor * worst)
+        self.u = np.zeros(2)
+        self.diagnostics: dict = {}
+        self._started = False
+
+    # ----------------------------------------------------------------------------
+    def reference_value(self, wind_speed: float) -> float:
+        """Z1d: λ_opt v / R (eq. 24) in Region II, the rated speed in Region III."""
+        from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
+        if self.region == 2:
+            return optimal_rotor_speed(wind_speed, self.params)
+        return rated_rotor_speed(self.params)
+
+    def start(self, xhat) -> None:
+        """Set the commands before the first step (the held input fixed, u_c from x̂)."""
+        u = np.zeros(2)
+        other = 1 - self.index
+        u[other] = self.fixed_input
+        u[self.index] = xhat[7] if self.region == 2 else xhat[5]
+        self.u = np.clip(u, self.lower, self.upper)
+        self._started = True
+
+    def switch(self, s: float) -> float:
+        """sgn(s) (sampled) or sat(s / boundary_layer)."""
+        if self.settings.switching == 'sign':
+            return 0.0 if s == 0.0 else math.copysign(1.0, s)
+        return max(-1.0, min(1.0, s / self.settings.boundary_layer))
+
+    def estimates(self, y, xhat, v, terms, uc, which='ab'):
+        """Υ̂_a, Υ̂_b (and Υ̂_c) with the bases of the networks used, per ``estimator``."""
+        est = self.settings.estimator
+        model = {'a': terms.a_bar(self.region), 'b': terms.b_bar(self.region),
+                 'c': terms.upsilon_c if terms.upsilon_c is not None else 0.0}
+        out, phis = {}, {}
+        for k in which:
+            net = self.networks.get(k)
+            if est == 'model' or net is None:
+                out[k] = model[k]
+                continue
+            phi = net.basis(rbf_inputs(k, y, xhat, v, uc))
+            phis[k] = phi
+            nn = net.output(phi=phi)
+            if est == 'rbfnn':
+                out[k] = nn                                  # eq. (71) literally
+            else:
+                corr = self.output_scale[k] * nn
+                if k == 'a':   # never let the correction flip or cancel ā
+                    lim = 0.5 * abs(model['a'])
+                    corr = max(-lim, min(lim, corr))
+                out[k] = model[k] + corr
+        a = out['a']
+        floor = self.settings.gain_floor
+        if abs(a) < floor:
+            out['a'] = math.copysign(floor, a) if a != 0.0 else -floor
+        return out, phis
+
+    def adapt(self, phis, s_value):
+        for k, phi in phis.items():
+            self.networks[k].adapt(phi, s_value, self.period)
+
+    def errors(self, y, terms, r):
+        """``e, ė, ë`` with e measured and ė, ë from the normal form of the estimate."""
+        return y - r[0], terms.z[1] - r[1], terms.z[2] - r[2]
+
+    def command(self) -> tuple[float, float]:
+        """The current command ``(θ_ref [deg], T_g,ref [N m])`` within the limits."""
+        return float(self.u[0]), float(self.u[1])
+
+
+class SmcController(SlidingBase):
+    """SMC law (63) on one region, ROS-free.
+
+    Parameters
+    ----------
+    params : TurbineParameters
+    region : {2, 3}
+    settings : SmcParameters, optional
+    period : float, optional
+        Control period [s].
+
+    Call :meth:`step` once per control period.
+    """
+
+    def __init__(self, params, region=2, settings=None, period=0.01):
+        settings = SmcParameters() if settings is None else settings
+        super().__init__(params, region, settings, period, 'ab', 1.0)
+
+    def step(self, t, y, xhat, wind_speed, disturbance=None) -> tuple[float, float]:
+        """One control step.
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (informational: the law is time-invariant).
+        y : float
+            Measured rotor speed omega_r [rad/s].
+        xhat : array_like, shape (8,)
+            State estimate (SMO, eq. 25).
+        wind_speed : float
+            Measured wind v_w [m/s].
+        disturbance : array_like, shape (8,), optional
+            NFDO estimate of T_Fd (eq. 41), used if ``use_disturbance_estimate``.
+
+        Returns
+        -------
+        (float, float)
+            ``(θ_ref [deg], T_g,ref [N m])``, within the actuator limits.
+        """
+        s = self.settings
+        if not self._started:
+            self.start(xhat)
+        r = self.reference.update(self.reference_value(wind_speed))
+        d = disturbance if s.use_disturbance_estimate else None
+        terms = self.nf.evaluate(xhat, wind_speed, self.u, d, upsilon_c=False)
+        lam = s.lam
+        e0, e1, e2 = self.errors(y, terms, r)
+        S = e2 + 2.0 * lam * e1 + lam * lam * e0                       # (59)
+        ups, phis = self.estimates(y, xhat, wind_speed, terms, self.u[self.index], 'ab')
+        u_r = -s.switching_gain * self.switch(S) - s.reaching_gain * S
+        uc = (-ups['b'] + r[3] - 2.0 * lam * e2 - lam * lam * e1 + u_r) / ups['a']   # (63)
+        raw = uc
+        u = self.u.copy()
+        u[self.index] = uc
+        self.u = np.clip(u, self.lower, self.upper)
+        self.adapt(phis, S)
+        self.diagnostics = {'S': S, 'e': e0, 'u_c_unclipped': raw,
+                            'upsilon_a': ups['a'], 'upsilon_b': ups['b'],
+                            'saturated': bool(self.u[self.index] != raw)}
+        return self.command()

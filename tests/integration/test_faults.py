@@ -1,0 +1,116 @@
+"""Numerical and actuator faults stop the run with the reason, recorded in the bag."""
+
+import os
+import subprocess
+import sys
+import threading
+
+import pytest
+import yaml
+
+from conftest import BIN, ROOT, ros_env, run_cli
+
+
+def _fault_acks(bag_dir):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    faults = []
+    with AnyReader([bag_dir]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/vswt/step_ack']
+        for conn, _t, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if msg.kind == 2:
+                faults.append(msg)
+    return faults
+
+
+def test_overspeed_is_a_recorded_fault(tmp_path):
+    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
+        data = yaml.safe_load(f)
+    data['vswt']['ros__parameters']['controller'] = 'openloop'
+    data['openloop'] = {'ros__parameters': {'torque.amplitude': 0.0, 'pitch.amplitude': 0.0}}
+    data['plant']['ros__parameters'].update(max_rotor_speed=1.27,
+                                            initial_state=[1.26, 122.22] + [0.0] * 6)
+    data['wind'] = {'ros__parameters': {'profile': 'constant', 'constant.speed': 11.0}}
+    scenario = tmp_path / 'overspeed.yaml'
+    scenario.write_text(yaml.safe_dump(data))
+    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run', '--no-progress'])
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
+    assert len(line) == 1 and 'rotor overspeed' in line[0] and 'max_rotor_speed' in line[0]
+    assert 'Traceback' not in proc.stderr
+    faults = _fault_acks(tmp_path / 'run' / 'bag')
+    assert len(faults) == 1 and faults[0].node == 'plant'
+    assert 'overspeed' in faults[0].error
+
+
+def test_command_outside_limits_is_a_fault(tmp_path):
+    """A controller that ignores the limits (here: one made by the test) is stopped."""
+    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
+    from vswt_bringup.launch import DomainReservation
+    reservation = DomainReservation()
+    env = ros_env(reservation.domain_id)
+    out = tmp_path / 'run'
+    cmd = [str(BIN / 'vswt'), 'run', '--out', str(out), '--no-progress', '--horizon', '5',
+           '--domain-id', str(reservation.domain_id), '--only', 'wind,plant,recorder,clock']
+    reservation.release()       # the launcher reserves it again for itself
+    launcher = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+    rogue = subprocess.Popen([sys.executable, '-c', ROGUE_CONTROLLER], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        stdout, stderr = launcher.communicate(timeout=120)
+    finally:
+        rogue.kill()
+        launcher.kill()
+    assert launcher.returncode == 3, stdout + stderr
+    line = [ln for ln in stderr.splitlines() if ln.startswith('vswt-clock:')]
+    assert len(line) == 1 and 'outside the actuator limits' in line[0], stderr
+    assert 'generator_torque_ref = 1e+06' in line[0]
+    faults = _fault_acks(out / 'bag')
+    assert len(faults) == 1 and faults[0].node == 'plant'
+
+
+ROGUE_CONTROLLER = r'''
+import rclpy
+from rclpy.node import Node
+from vswt_common import topics
+from vswt_interfaces.msg import Command, RotorSpeed, StepAck
+
+rclpy.init()
+node = Node('swtc')
+qos = topics.step_qos()
+cmd_pub = node.create_publisher(Command, topics.COMMAND, qos)
+ack_pub = node.create_publisher(StepAck, topics.STEP_ACK, qos)
+ready_pub = node.create_publisher(StepAck, topics.READY, topics.ready_qos())
+started = False
+
+def on_speed(msg):
+    global started
+    started = True
+    cmd = Command()
+    cmd.header = msg.header
+    cmd.generator_torque_ref = 1.0e6      # 14 times the torque limit
+    cmd.controller = 'rogue'
+    cmd_pub.publish(cmd)
+    ack = StepAck()
+    ack.header = msg.header
+    ack.kind = StepAck.STEP_DONE
+    ack.step = (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec) // 10_000_000
+    ack.node = 'swtc'
+    ack.topics = [topics.COMMAND]
+    ack.counts = [1]
+    ack_pub.publish(ack)
+
+sub = node.create_subscription(RotorSpeed, topics.ROTOR_SPEED, on_speed, qos)
+
+def announce():
+    if not started and sub.get_publisher_count() > 0:
+        ready = StepAck()
+        ready.kind = StepAck.READY
+        ready.node = 'swtc'
+        ready_pub.publish(ready)
+
+node.create_timer(0.2, announce)
+rclpy.spin(node)
+'''
