@@ -53,7 +53,6 @@ def test_command_outside_limits_is_a_fault(tmp_path):
     out = tmp_path / 'run'
     cmd = [str(BIN / 'vswt'), 'run', '--out', str(out), '--no-progress', '--horizon', '5',
            '--domain-id', str(reservation.domain_id), '--only', 'wind,plant,recorder,clock']
-    reservation.release()       # the launcher reserves it again for itself
     launcher = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
     rogue = subprocess.Popen([sys.executable, '-c', ROGUE_CONTROLLER], env=env,
@@ -63,6 +62,7 @@ def test_command_outside_limits_is_a_fault(tmp_path):
     finally:
         rogue.kill()
         launcher.kill()
+        reservation.release()
     assert launcher.returncode == 3, stdout + stderr
     line = [ln for ln in stderr.splitlines() if ln.startswith('vswt-clock:')]
     assert len(line) == 1 and 'outside the actuator limits' in line[0], stderr

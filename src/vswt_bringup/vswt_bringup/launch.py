@@ -70,18 +70,24 @@ def ros_environment(domain_id: int, base=None) -> dict:
 
 
 class DomainReservation:
-    """An exclusive ROS_DOMAIN_ID for the lifetime of a run (a lock file per domain)."""
+    """An exclusive ROS_DOMAIN_ID for the lifetime of a run (a lock file per domain).
+
+    A domain given explicitly (``--domain-id``) is used as given, without a lock: that is
+    how the parts of one graph spread over several hosts (or network namespaces sharing a
+    file system) join the same domain.
+    """
 
     def __init__(self, preferred: int | None = None):
-        lock_dir = os.path.join(tempfile.gettempdir(), 'vswt-domains')
-        os.makedirs(lock_dir, exist_ok=True)
+        self._handle = None
         if preferred is not None:
             if not 0 <= preferred <= 232:
                 raise ConfigError(f'--domain-id {preferred} is out of range; use 0..232')
-            candidates = [preferred]
-        else:
-            start = os.getpid() % len(DOMAIN_RANGE)
-            candidates = list(DOMAIN_RANGE)[start:] + list(DOMAIN_RANGE)[:start]
+            self.domain_id = preferred
+            return
+        lock_dir = os.path.join(tempfile.gettempdir(), 'vswt-domains')
+        os.makedirs(lock_dir, exist_ok=True)
+        start = os.getpid() % len(DOMAIN_RANGE)
+        candidates = list(DOMAIN_RANGE)[start:] + list(DOMAIN_RANGE)[:start]
         for domain in candidates:
             handle = open(os.path.join(lock_dir, f'{domain}.lock'), 'w')
             try:
