@@ -11,7 +11,7 @@
 #   wind 4 sin(0.1 t) + 7. With the tiny open-loop torque (0.5 N m) the rotor is unloaded
 #   and accelerates from 0.05 to about 1.34 rad/s in 50 s, i.e. the tip speed ratio sweeps
 #   0.45 -> 12, inside the range where the C_p fit of eq. (3) is meaningful. The sinusoidal
-#   wind would drop to 3 m/s at t = 47 s with the rotor near 1.6 rad/s (lambda = 33, far
+#   wind drops to 3 m/s at t = 47 s with the rotor at 1.66 rad/s (lambda = 34.6, far
 #   outside the fit). The estimation errors hardly depend on the wind (docs/observers.md).
 # * Horizon: not stated. 50 s: about four periods of the 0.5 rad/s excitation (12.6 s each),
 #   with 40 s after the t = 10 s start-up transient (the drive-train transient of the

@@ -10,6 +10,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>vswt_interfaces</exec_depend>
   <exec_depend>vswt_common</exec_depend>
+  <exec_depend>vswt_plant</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -93,6 +93,20 @@ def test_reduced_error_matrix_is_hurwitz_for_the_papers_gains(model):
                                reduced_error_matrix(model, GAIN), rtol=1e-14)
 
 
+def test_on_the_surface_a_rotor_offset_maps_to_n_g_times_on_the_generator(model):
+    # a residual innovation c drives rows 2..8 of eq. (27) with K s_eq from row 1:
+    # sigma_bar' = A_bar sigma_bar + b c; its steady state is sigma_2 = N_g c
+    a = model.state_matrix
+    b = (a[1:, 0] - GAIN) - (a[0, 0] - GAIN)
+    a_bar = reduced_error_matrix(model, GAIN)
+    dc = -np.linalg.solve(a_bar, b)
+    assert dc[0] == pytest.approx(model.params.gear_ratio, rel=1e-9)
+    assert np.allclose(dc[1:], 0.0, atol=1e-12)
+    # and far more at the drive-train error mode (13.5 rad/s)
+    peak = abs(np.linalg.solve(13.5j * np.eye(7) - a_bar, b)[0])
+    assert 700.0 < peak < 750.0
+
+
 def test_lyapunov_certificate_of_eq_34(model):
     a_bar = reduced_error_matrix(model, GAIN)
     p, gamma_max = lyapunov_certificate(a_bar)

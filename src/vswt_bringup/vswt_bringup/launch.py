@@ -216,8 +216,13 @@ class Graph:
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
             expected_nodes=self.control_nodes, recorder='recorder', progress=progress,
             stats_file=stats_file)
+        recorded = list(RECORDED_TOPICS)
+        if 'smo' in self.observers:
+            recorded.append(topics.STATE_ESTIMATE)
+        if 'nfdo' in self.observers:
+            recorded.append(topics.DISTURBANCE_ESTIMATE)
         sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
-            bag_dir=bag_dir, topics=RECORDED_TOPICS, expected_nodes=self.control_nodes)
+            bag_dir=bag_dir, topics=recorded, expected_nodes=self.control_nodes)
         return sections
 
     def setups(self, launch: ParamsFile) -> dict[str, NodeSetup]:

@@ -191,7 +191,9 @@ class RecorderNode(Node):
             self._received[topic] += 1
             if is_ack:
                 self._on_ack(parse_step_ack(data) or deserialize_message(data, StepAck))
-            elif is_clock:
+            else:
+                # a message may be the last missing piece of a step whose acknowledgements
+                # came first (a late match delivers the history afterwards)
                 self._check_complete()
 
         sub = self.create_subscription(msg_type, topic, on_message, qos, raw=True)

@@ -280,8 +280,10 @@ def write_plots(all_series: dict, out_dir: str) -> list[str]:
 
 # -- running -----------------------------------------------------------------------------------
 
-def analyze(out_dir: str, transient: float | None, command: str) -> tuple[dict, str]:
-    """Metrics, report files and plots of the two runs in ``out_dir`` (bags only)."""
+def analyze(out_dir: str, transient: float | None, command: str,
+            plots: bool = True) -> tuple[dict, str]:
+    """Metrics, report files and (unless ``plots`` is false) plots of the two runs in
+    ``out_dir``, from their bags only. Returns the table1.json content and the text."""
     all_series = {}
     for case, _ in CASES:
         bag_dir = os.path.join(out_dir, case, 'bag')
@@ -290,11 +292,12 @@ def analyze(out_dir: str, transient: float | None, command: str) -> tuple[dict, 
                               f'first')
         all_series[case] = load_observer_series(bag_dir)
     if transient is None:
-        horizon = min(float(s['time'][-1]) for s in all_series.values())
+        horizon = min(float(s['time'][-1] + np.median(np.diff(s['time'])))
+                      if s['time'].size > 1 else 0.0 for s in all_series.values())
         transient = default_transient(horizon)
     metrics = {case: case_metrics(all_series[case], transient) for case, _ in CASES}
     text = render_text(metrics, transient)
-    plots = write_plots(all_series, out_dir)
+    plots = write_plots(all_series, out_dir) if plots else []
     result = {'paper': {k: {'without_uncertainty': v[0], 'with_uncertainty': v[1]}
                         for k, v in PAPER_TABLE1.items()},
               'ours': metrics, 'transient_s': transient, 'command': command,

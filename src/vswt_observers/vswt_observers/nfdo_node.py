@@ -48,7 +48,8 @@ def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
 
 
 class NfdoNode(LockstepMixin, Node):
-    """Publishes ``/disturbance_estimate``; consumes ``/state_estimate``, ``/wind``, ``/command``."""
+    """Publishes ``/disturbance_estimate``; consumes ``/state_estimate``, ``/wind``,
+    ``/command``."""
 
     def __init__(self, setup: NodeSetup, name: str = 'nfdo'):
         Node.__init__(self, name, **sim_time_overrides())

@@ -304,10 +304,11 @@ class SlidingModeObserver:
         if self.switching == 'saturation':
             gain = (self._alpha[0] + self._k[0] / self.boundary_layer) * period
             if gain >= 2.0:
+                least = self._k[0] * period / (2.0 - self._alpha[0] * period)
                 raise ValueError(
                     f'boundary_layer = {self.boundary_layer:g} rad/s is too thin for the '
                     f'period {period:g} s: (alpha_1 + K_1/phi) T = {gain:.3g} >= 2 makes the '
-                    f'layer unstable; use phi > {self._k[0] * period / (2.0 - self._alpha[0] * period):.3g}')
+                    f'layer unstable; use phi > {least:.3g}')
 
     def start(self, y0: float, t0: float = 0.0) -> np.ndarray:
         """Take the first sample y(t_0): sets sigma_1 = y0 - x_hat1(t_0); x_hat is unchanged."""
