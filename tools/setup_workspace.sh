@@ -201,4 +201,5 @@ else
   say "Python packages up to date"
 fi
 
+bash "$ROOT/tools/setup_node_reader.sh"
 say "done in $((SECONDS - T0)) s (venv: ${VENV#"$ROOT"/})"

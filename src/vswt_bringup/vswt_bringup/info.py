@@ -9,7 +9,6 @@ file is reported as such with what is still readable, instead of failing.
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -104,8 +103,11 @@ def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
     lines.append(f'Messages:          {summary.message_count}')
     lines.append('Compression:       ' + summary.compression + ' (MCAP chunks)')
     if summary.truncated:
-        lines.append('Status:            truncated: the counts above are those of the '
-                     'complete chunks')
+        reason = next((n.split(': ', 1)[-1].split(';')[0] for n in summary.notes
+                       if 'cut off' in n or 'without an MCAP footer' in n or
+                       'unreadable record' in n), 'no MCAP footer')
+        lines.append('Status:            truncated (' + reason + '): the counts are those '
+                     'of the complete chunks')
     else:
         lines.append('Status:            complete' + (
             '' if summary.has_metadata_yaml else ' (no metadata.yaml: read from the .mcap)'))
@@ -116,6 +118,20 @@ def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
     lines.append('Service:           0')
     lines.append('Service information: ')
     return '\n'.join(lines)
+
+
+def warning_notes(summary: 'bagmod.BagSummary') -> list[str]:
+    """The summary's notes as warnings; for a truncated bag the per-topic disagreements
+    with metadata.yaml (expected: the lost chunk) are folded into one line."""
+    if not summary.truncated:
+        return list(summary.notes)
+    kept = [n for n in summary.notes if not n.startswith('metadata.yaml counts')]
+    kept = ['the bag is truncated: ' + n if ('cut off' in n or 'footer' in n or
+                                             'unreadable' in n) else n for n in kept]
+    if summary.has_metadata_yaml and len(kept) < len(summary.notes):
+        kept.append('metadata.yaml counts more messages than the readable chunks hold (the '
+                    'rest was in the cut-off part)')
+    return kept
 
 
 def register(subparsers) -> None:
@@ -150,7 +166,7 @@ def run(args) -> int:
     except OSError as exc:
         print(f'vswt info: cannot read {args.bag}: {exc.strerror or exc}', file=sys.stderr)
         return 2
-    for note in summary.notes:
+    for note in warning_notes(summary):
         print(f'vswt info: warning: {note}', file=sys.stderr)
     if args.json:
         print(json.dumps(summary_dict(summary), indent=2))

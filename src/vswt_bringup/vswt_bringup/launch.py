@@ -416,6 +416,7 @@ def run_scenario(options: RunOptions) -> RunResult:
         print(f'vswt run: {message}', file=sys.stderr, flush=True)
     summary = {
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
+        'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
         'controller': graph.controller, 'mode': 'composed' if options.composed else 'distributed',
         'domain_id': reservation.domain_id, 'exit_code': code,
         'status': 'completed' if code == 0 else f'FAILED ({message or f"exit code {code}"})',

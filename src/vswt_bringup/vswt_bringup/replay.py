@@ -144,11 +144,11 @@ def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex=
         chosen = [t for t in chosen if not re.search(exclude_regex, t)]
     if clock and topics.CLOCK in chosen:
         chosen.remove(topics.CLOCK)
-        notes.append('/clock is generated from the recorded stamps, not replayed')
+        notes.append('/clock is published by the player (--clock), not replayed from the bag')
     outs = [t for t in chosen if t in rerun_outputs]
     if outs:
         chosen = [t for t in chosen if t not in outs]
-        notes.append(f'not replaying {", ".join(outs)}: the re-run node(s) publish it')
+        notes.append(f'not replaying {", ".join(outs)}: the node(s) stepped here publish it')
     empty = [t for t in chosen if summary.topics[t].message_count == 0]
     chosen = [t for t in chosen if summary.topics[t].message_count > 0]
     if empty and include:
@@ -293,7 +293,8 @@ def comparison_lines(cmp: dict) -> list[str]:
     for name, r in cmp.items():
         if r['reproduced']:
             how = 'bit for bit' if r['padding_only'] == 0 else (
-                f'bit for bit ({r["padding_only"]} up to trailing alignment padding)')
+                f'({r["identical"]} bit for bit, {r["padding_only"]} equal but for the trailing '
+                'alignment padding a sample delivered within one process lacks)')
             lines.append(f'  {name}: {r["identical"] + r["padding_only"]} of {r["recorded"]} '
                          f'recorded messages reproduced {how}')
         else:
@@ -356,8 +357,13 @@ def play(args) -> int:
     if args.expect and args.loop:
         raise ReplayError('--loop cannot be combined with --expect (lockstep steps once)')
     _print_notes(plan)
-    domain = args.domain_id if args.domain_id is not None else int(
-        os.environ.get('ROS_DOMAIN_ID', '0') or 0)
+    domain = args.domain_id
+    if domain is None:
+        text = os.environ.get('ROS_DOMAIN_ID', '') or '0'
+        if not text.isdigit():
+            raise ReplayError(f'ROS_DOMAIN_ID={text!r} is not a number; set it to 0..232 or '
+                              'pass --domain-id')
+        domain = int(text)
     if not 0 <= domain <= 232:
         raise ReplayError(f'ROS domain {domain} is out of range; use 0..232')
     _ros_env(domain)
@@ -371,6 +377,7 @@ def play(args) -> int:
         print(f'vswt replay: {len(plan.types)} topic(s) of {plan.bag_dir} ({mode}, '
               f'ROS_DOMAIN_ID {domain})', file=sys.stderr, flush=True)
         result = player.play(plan.groups, loop=args.loop, delay=args.delay)
+        player.end_run()             # lockstep: the run is over for the nodes, as the clock says
     finally:
         if player is not None:
             player.close()
@@ -444,6 +451,42 @@ def _find_file(given: str | None, recorded: str | None, what: str, flag: str,
                       f'was moved); pass {flag} FILE')
 
 
+def _complete_steps(plan: Plan) -> list:
+    """Every step of the window; a truncated bag may end in a step whose inputs are only
+    partly there: it is dropped (with a warning)."""
+    steps = list(plan.groups())
+    wanted = set().union(*({t for t, _ in msgs} for _, msgs in steps)) if steps else set()
+    dropped = 0
+    while steps and {t for t, _ in steps[-1][1]} != wanted:
+        steps.pop()
+        dropped += 1
+    if dropped:
+        print(f'vswt replay: warning: dropped the last {dropped} step(s): they lack some of '
+              f'the inputs (truncated bag)', file=sys.stderr)
+    if not steps:
+        raise ReplayError('no step of the bag holds all of its inputs')
+    return steps
+
+
+def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
+    """Parameter files of the recorded run after its scenario: the extra files its
+    summary names (a re-run's summary: the files it was run with), if they still exist,
+    and its launch.yaml (the launcher's overrides)."""
+    from .report import run_dir_of
+    files = []
+    named = [*(recorded.get('extra_files') or []), *(recorded.get('recorded_params_files') or []),
+             *(recorded.get('params_files') or [])]
+    for f in dict.fromkeys(named):
+        if not os.path.isfile(f):
+            raise ReplayError(f'the recorded run used the parameter file {f}, which is gone; '
+                              'restore it or pass the parameters with --params-file')
+        files.append(os.path.abspath(f))
+    rd = run_dir_of(bag_dir)
+    if rd is not None and (rd / 'launch.yaml').is_file():
+        files.append(str((rd / 'launch.yaml').resolve()))
+    return files
+
+
 def rerun(args) -> int:
     from vswt_common.config import load_params_file, params_from_data
     from vswt_common.lockstep import NodeSetup, period_to_ns
@@ -461,19 +504,11 @@ def rerun(args) -> int:
                           '/clock at every recorded step')
     outputs = [t for n in nodes for t in _outputs_of(n)]
     plan = build_plan(args, rerun_outputs=outputs)
-    steps = list(plan.groups())
-    if not steps:
+    first = next(plan.groups(), None)
+    if first is None:
         raise ReplayError(f'no input messages to re-run on in {plan.bag_dir}')
-    # A truncated bag may end in a step whose inputs are only partly there: drop it.
-    wanted = set().union(*({t for t, _ in msgs} for _, msgs in steps))
-    while steps and {t for t, _ in steps[-1][1]} != wanted:
-        steps.pop()
-        plan.warnings.append('dropped a last step without all of its inputs (truncated bag)')
-    if not steps:
-        raise ReplayError('no step of the bag holds all of its inputs')
-    first_step = steps[0][0] // plan.period_ns
-    if steps[0][0] % plan.period_ns or first_step != 0:
-        raise ReplayError(f'the bag\'s inputs start at t = {steps[0][0] * 1e-9:.3f} s, not at '
+    if first[0] % plan.period_ns or first[0] // plan.period_ns != 0:
+        raise ReplayError(f'the bag\'s inputs start at t = {first[0] * 1e-9:.3f} s, not at '
                           'step 0; a re-run needs the bag of a whole run')
     _print_notes(plan)
 
@@ -486,6 +521,10 @@ def rerun(args) -> int:
     for p in extra:
         if not os.path.isfile(p):
             raise ReplayError(f'--params-file {p}: no such file')
+    # The recorded run's own parameter files, in the order vswt run gave them: the scenario's
+    # extra files and the launcher's overrides (launch.yaml: e.g. `/** uncertainty` of a
+    # table1 case); the re-run's --params-file files come after them and win.
+    recorded_files = _recorded_parameter_files(plan.bag_dir, recorded)
     out = args.out or os.path.join('runs', f'rerun-{"-".join(nodes)}-'
                                            f'{time.strftime("%Y%m%d-%H%M%S")}')
     out = os.path.abspath(out)
@@ -497,10 +536,13 @@ def rerun(args) -> int:
             'expected_nodes': nodes + ['replay']}},
     }
     launch_file = os.path.join(out, 'launch.yaml')
-    sources = [load_params_file(turbine_file), load_params_file(scenario_file)] + \
-        [load_params_file(p) for p in extra]
+    node_files = [turbine_file, scenario_file] + recorded_files + extra
+    recorder_files = [turbine_file, scenario_file]
     launch_pf = params_from_data(launch_params, launch_file)
-    setups = {n: NodeSetup(n, sources + [launch_pf]) for n in nodes + [RECORDER_NAME]}
+    loaded = {f: load_params_file(f) for f in node_files}
+    setups = {n: NodeSetup(n, [loaded[f] for f in node_files] + [launch_pf]) for n in nodes}
+    setups[RECORDER_NAME] = NodeSetup(RECORDER_NAME,
+                                      [loaded[f] for f in recorder_files] + [launch_pf])
     for n in nodes + [RECORDER_NAME]:
         cp = setups[n].values['control_period']
         if period_to_ns(cp) != plan.period_ns:
@@ -517,9 +559,10 @@ def rerun(args) -> int:
     domain = reservation.domain_id
     env = launch.ros_environment(domain)
     os.environ.update(env)
-    param_args = ['--ros-args']
-    for p in [turbine_file, scenario_file] + extra + [launch_file]:
-        param_args += ['--params-file', p]
+    param_args = {}
+    for name in [RECORDER_NAME] + nodes:
+        files = (recorder_files if name == RECORDER_NAME else node_files) + [launch_file]
+        param_args[name] = ['--ros-args'] + [a for f in files for a in ('--params-file', f)]
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
     result = None
@@ -531,8 +574,8 @@ def rerun(args) -> int:
         for name in [RECORDER_NAME] + nodes:
             logs[name] = os.path.join(out, 'logs', f'{name}.log')
             with open(logs[name], 'w', encoding='utf-8') as log:
-                procs[name] = subprocess.Popen([programs[name]] + param_args, stdout=log,
-                                               stderr=subprocess.STDOUT,
+                procs[name] = subprocess.Popen([programs[name]] + param_args[name],
+                                               stdout=log, stderr=subprocess.STDOUT,
                                                stdin=subprocess.DEVNULL, env=env)
 
         def watch():
@@ -544,12 +587,17 @@ def rerun(args) -> int:
                             f'(log: {logs[name]})')
             return None
 
+        steps = _complete_steps(plan)          # while the nodes start
         rclpy = _init_rclpy()
         player = _player(plan, args, expect=nodes, recorder=RECORDER_NAME, watch=watch)
         print(f'vswt replay: re-running {", ".join(nodes)} on {len(steps)} steps of '
               f'{plan.bag_dir} (inputs {", ".join(plan.types)}; ROS_DOMAIN_ID {domain})',
               file=sys.stderr, flush=True)
         result = player.play(lambda: iter(steps))
+        player.end_run()
+        deadline = time.monotonic() + 5.0     # the nodes end with the run by themselves
+        while time.monotonic() < deadline and any(p.poll() is None for p in procs.values()):
+            time.sleep(0.05)
     finally:
         if player is not None:
             player.close()
@@ -570,7 +618,8 @@ def rerun(args) -> int:
     region = setups[nodes[0]].values.get('region')
     summary = {
         'mode': 'rerun', 'rerun': nodes, 'source_bag': str(plan.bag_dir),
-        'scenario_file': scenario_file, 'turbine_file': turbine_file, 'params_files': extra,
+        'scenario_file': scenario_file, 'turbine_file': turbine_file,
+        'recorded_params_files': recorded_files, 'params_files': extra,
         'region': region, 'control_period': plan.period_ns * 1e-9, 'domain_id': domain,
         'exit_code': result.exit_code,
         'status': 'completed' if result.exit_code == 0 else f'FAILED ({result.message})',
@@ -655,6 +704,9 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    # Ctrl-C must stop a replay cleanly even when started with SIGINT ignored (a
+    # background job of a non-interactive shell inherits SIG_IGN).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     if args.lockstep:
         if args.rate not in (None, 0):
             print('vswt replay: --lockstep plays as fast as acknowledged; drop --rate '

@@ -37,7 +37,8 @@ NODE_NAME = 'replay'
 HISTORY_DEPTH = topics.STEP_HISTORY_DEPTH
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT, EXIT_INTERRUPTED = 0, 3, 4, 5, 130
 
-_RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT,
+_RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
+                'best_effort': ReliabilityPolicy.BEST_EFFORT,
                 'system_default': ReliabilityPolicy.SYSTEM_DEFAULT,
                 'best_available': ReliabilityPolicy.BEST_AVAILABLE}
 _DURABILITY = {'transient_local': DurabilityPolicy.TRANSIENT_LOCAL,
@@ -179,12 +180,16 @@ class Player:
         self._faults: list[str] = []
         self._recorded = -1
         self._nodes_done = -1        # last step every expected node has acknowledged
+        self._end_pub = None
         self._subs = []
         if self.handshake:
             from vswt_interfaces.msg import StepAck
             self._StepAck = StepAck
             self._ack_pub = self.node.create_publisher(StepAck, topics.STEP_ACK,
                                                        topics.step_qos())
+            if hasattr(StepAck, 'RUN_END') and hasattr(topics, 'RUN_END'):
+                self._end_pub = self.node.create_publisher(StepAck, topics.RUN_END,
+                                                           topics.step_qos())
             self._subs.append(self.node.create_subscription(
                 StepAck, topics.READY, self._on_ready, topics.ready_qos()))
             self._subs.append(self.node.create_subscription(
@@ -405,6 +410,21 @@ class Player:
             self._progress(log_ns, result.steps)
         if self.handshake and result.last_ns is not None:
             self._wait_step(result.last_ns // self.period_ns, last=True)
+
+    def end_run(self) -> None:
+        """Tell the lockstep nodes the run is over (``/vswt/run_end``), as the clock does."""
+        pub = self._end_pub
+        if pub is None:
+            return
+        try:
+            end = self._StepAck()
+            end.kind = self._StepAck.RUN_END
+            end.node = NODE_NAME
+            end.step = max(self._nodes_done, 0)
+            pub.publish(end)
+            pub.wait_for_all_acked(Duration(seconds=2.0))
+        except Exception:  # noqa: BLE001 - context shut down (Ctrl-C): nothing to deliver
+            pass
 
     def close(self) -> None:
         try:

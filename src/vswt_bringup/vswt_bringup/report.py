@@ -251,8 +251,9 @@ def compute_metrics(run: RunData, turbine, region: int,
 
     plant = (truth.get(topics.PLANT_STATE) if truth is not None else None) \
         or run.get(topics.PLANT_STATE)
-    own_plant = run.get(topics.PLANT_STATE)
+    own_plant = plant
     if own_plant is not None:
+        m['plant_from'] = 'bag' if run.get(topics.PLANT_STATE) is not None else 'truth bag'
         late = own_plant.time > transient
         m['mean_electrical_power'] = mean(own_plant['electrical_power'])
         m['mean_electrical_power_after_transient'] = mean(own_plant['electrical_power'][late])

@@ -40,7 +40,7 @@ LAUNCHER = [
 CLOCK = [
     Param('horizon', 'float', 100.0, 'simulated time of the run', 's',
           minimum=0.0, exclusive_minimum=True),
-    Param('step_timeout', 'float', 10.0, 'wall time a node may take for one step before '
+    Param('step_timeout', 'float', 20.0, 'wall time a node may take for one step before '
           'the run is aborted', 's', minimum=0.0, exclusive_minimum=True),
     Param('discovery_timeout', 'float', 60.0, 'wall time to wait for every node to be '
           'ready before step 0', 's', minimum=0.0, exclusive_minimum=True),

@@ -1,0 +1,330 @@
+"""``vswt replay`` / ``vswt report`` / ``vswt info`` on a recorded bag, end to end.
+
+One short recording of the paper's SMO/NFDO case (table1: open loop, SMO and NFDO) is
+shared by these tests and by test_readers.py. The observer re-run must reproduce the
+recorded estimates bit for bit; ``--rate 1`` must advance sim time at wall rate (seen by an
+independent subscriber); bad input is one line, a non-zero exit and no traceback.
+"""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import BIN, ROOT, ros_env, run_cli
+
+N_STEPS = 150                    # 1.5 s at 0.01 s
+ESTIMATES = ('/state_estimate', '/disturbance_estimate')
+INPUTS = ('/rotor_speed', '/wind', '/command')
+
+_RUNS = {}
+
+
+@pytest.fixture(scope='session')
+def recorded(tmp_path_factory):
+    """Run directory of a 1.5 s table1 run (recorded once per session)."""
+    if 'table1' not in _RUNS:
+        out = tmp_path_factory.getbasetemp() / 'replay-recorded-table1'
+        proc = run_cli(['run', '--scenario', ROOT / 'config' / 'scenarios' / 'table1.yaml',
+                        '--horizon', N_STEPS * 0.01, '--out', out, '--no-progress'])
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        _RUNS['table1'] = out
+    return _RUNS['table1']
+
+
+@pytest.fixture
+def domain():
+    from vswt_bringup.launch import DomainReservation
+    reservation = DomainReservation()
+    yield reservation.domain_id
+    reservation.release()
+
+
+def payloads(bag_dir):
+    """topic -> [(log_time, raw CDR)] read with the mcap library (no ROS)."""
+    from mcap.reader import make_reader
+    (mcap_file,) = sorted(bag_dir.glob('*.mcap'))
+    out = {}
+    with open(mcap_file, 'rb') as f:
+        for _s, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            out.setdefault(channel.topic, []).append((message.log_time, message.data))
+    return out
+
+
+def one_line_error(proc, *needles):
+    assert proc.returncode != 0, proc.stdout + proc.stderr
+    assert 'Traceback' not in proc.stdout + proc.stderr
+    err = proc.stderr.strip()
+    assert len(err.splitlines()) == 1, err
+    for needle in needles:
+        assert needle in err, err
+
+
+# ----------------------------------------------------------------------------- re-run
+def test_observer_rerun_reproduces_the_recorded_estimates(recorded, tmp_path):
+    out = tmp_path / 'rerun'
+    proc = run_cli(['replay', recorded, '--rerun', 'smo,nfdo', '--out', out,
+                    '--check-identical', '--no-progress'])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert 'Traceback' not in proc.stderr
+    for topic in ESTIMATES:
+        assert f'{topic}: {N_STEPS} of {N_STEPS} recorded messages reproduced bit for bit' \
+            in proc.stdout, proc.stdout
+    old, new = payloads(recorded / 'bag'), payloads(out / 'bag')
+    for topic in ESTIMATES + INPUTS:
+        assert len(old[topic]) == N_STEPS, topic
+        assert new[topic] == old[topic], f'{topic}: re-run differs from the recording'
+    assert not any(t.startswith('/truth/') for t in new)     # never fed ground truth
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['exit_code'] == 0 and summary['steps'] == N_STEPS
+    assert all(summary['comparison'][t]['reproduced'] for t in ESTIMATES)
+
+    # the new estimates against the recorded ground truth (source bag found by itself)
+    rep = run_cli(['report', out, '--out', tmp_path / 'report', '--no-plots'])
+    assert rep.returncode == 0, rep.stdout + rep.stderr
+    m = json.loads((tmp_path / 'report' / 'metrics.json').read_text())['metrics']
+    orig = run_cli(['report', recorded, '--out', tmp_path / 'report0', '--no-plots'])
+    assert orig.returncode == 0, orig.stderr
+    m0 = json.loads((tmp_path / 'report0' / 'metrics.json').read_text())['metrics']
+    assert m['state_estimation_matched_steps'] == N_STEPS
+    assert m['rms_state_estimation_error'] == m0['rms_state_estimation_error']
+    assert m['rms_disturbance_estimation_error'] == m0['rms_disturbance_estimation_error']
+    assert m['state_estimate_max_abs_difference_from_truth_bag'] == 0.0
+    assert m['disturbance_estimate_max_abs_difference_from_truth_bag'] == 0.0
+
+
+def test_controller_rerun_of_a_composed_run_differs_only_by_padding(tmp_path):
+    """The one exception: a composed run's samples (one process) lack the trailing
+    alignment padding that samples between processes, as the re-run's, carry."""
+    run = tmp_path / 'composed'
+    proc = run_cli(['run', '--composed', '--horizon', N_STEPS * 0.01, '--out', run,
+                    '--no-progress'])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = tmp_path / 'rerun'
+    proc = run_cli(['replay', run, '--rerun', 'swtc', '--out', out, '--check-identical',
+                    '--no-progress'])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f'/command: {N_STEPS} of {N_STEPS} recorded messages reproduced' in proc.stdout
+    old, new = payloads(run / 'bag'), payloads(out / 'bag')
+    assert len(new['/command']) == len(old['/command']) == N_STEPS
+    padded = 0
+    for (t_old, x), (t_new, y) in zip(old['/command'], new['/command']):
+        assert t_old == t_new
+        tail = y[len(x):]
+        assert y.startswith(x) and len(tail) <= 3 and not any(tail)   # content identical
+        padded += len(tail) > 0
+    assert padded == N_STEPS        # 45 bytes in one process, 48 between processes
+    cmp = json.loads((out / 'summary.json').read_text())['comparison']['/command']
+    assert cmp['reproduced'] and cmp['padding_only'] == N_STEPS
+
+
+# ----------------------------------------------------------------------------- timing
+LISTENER = r'''
+import json, sys, time
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from vswt_interfaces.msg import Wind
+rclpy.init()
+node = rclpy.create_node('timing_listener')
+qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                 durability=DurabilityPolicy.VOLATILE)       # no history burst on matching
+clock, wind = [], []
+ns = lambda t: t.sec * 10**9 + t.nanosec
+node.create_subscription(Clock, '/clock',
+                         lambda m: clock.append((time.monotonic(), ns(m.clock))), qos)
+node.create_subscription(Wind, '/wind', lambda m: wind.append(ns(m.header.stamp)), qos)
+last, deadline = int(sys.argv[1]), time.monotonic() + float(sys.argv[2])
+while not (clock and clock[-1][1] >= last) and time.monotonic() < deadline:
+    rclpy.spin_once(node, timeout_sec=0.05)
+end = time.monotonic() + 0.5
+while not (wind and wind[-1] >= last) and time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print(json.dumps({'clock': clock, 'wind': wind}), flush=True)
+'''
+
+
+def test_rate_1_advances_sim_time_at_wall_rate(recorded, domain):
+    env = ros_env(domain)
+    last = (N_STEPS - 1) * 10_000_000
+    listener = subprocess.Popen([sys.executable, '-c', LISTENER, str(last), '120'],
+                                env=env, stdout=subprocess.PIPE, text=True,
+                                stdin=subprocess.DEVNULL)
+    try:
+        proc = subprocess.run([str(BIN / 'vswt'), 'replay', str(recorded), '--rate', '1',
+                               '--clock', '--topics', '/wind', '--wait-for-subscribers',
+                               '--delay', '2', '--domain-id', str(domain), '--no-progress'],
+                              env=env, cwd=ROOT, capture_output=True, text=True, timeout=150,
+                              stdin=subprocess.DEVNULL)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        own = float(proc.stdout.rsplit('sim/wall ', 1)[1].split()[0])
+        assert 0.7 < own < 1.4, proc.stdout          # the player's own account
+        out, _ = listener.communicate(timeout=60)
+    finally:
+        if listener.poll() is None:
+            listener.kill()
+    got = json.loads(out)
+    # The replay waits for the subscriptions (--wait-for-subscribers sees the publisher's
+    # side of each match) and then --delay 2 s for the listener's side; should discovery
+    # still be late, the first samples are lost or come at once, so the fit takes the
+    # later ones.
+    expected = [k * 10_000_000 for k in range(N_STEPS)]
+    stamps = [s for _, s in got['clock']]
+    assert stamps and stamps[-1] == expected[-1]
+    assert stamps == expected[expected.index(stamps[0]):]      # in order, none missing after
+    assert got['wind'] == expected[expected.index(got['wind'][0]):]
+    assert len(stamps) >= N_STEPS // 2, len(stamps)
+    skip = len(stamps) // 4
+    wall = [w for w, _ in got['clock']][skip:]
+    sim = [s * 1e-9 for _, s in got['clock']][skip:]
+    n = len(wall)
+    mw, ms = sum(wall) / n, sum(sim) / n
+    slope = sum((w - mw) * (s - ms) for w, s in zip(wall, sim)) / \
+        sum((w - mw) ** 2 for w in wall)
+    span = wall[-1] - wall[0]
+    # sim seconds per wall second, and the wall time of the sim time seen: wide bands
+    assert 0.7 < slope < 1.4, slope
+    assert 0.7 * (sim[-1] - sim[0]) < span < 2.5 * (sim[-1] - sim[0]), span
+
+
+# ----------------------------------------------------------------------------- Ctrl-C
+def test_ctrl_c_stops_a_replay_cleanly(recorded, domain, tmp_path):
+    err_path = tmp_path / 'stderr'
+    with open(err_path, 'w') as err:
+        proc = subprocess.Popen([str(BIN / 'vswt'), 'replay', str(recorded), '--loop',
+                                 '--domain-id', str(domain), '--no-progress'],
+                                env=ros_env(domain), cwd=ROOT, stdout=subprocess.PIPE,
+                                stderr=err, text=True, stdin=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 90
+        while 'topic(s) of' not in err_path.read_text() and time.monotonic() < deadline:
+            assert proc.poll() is None, err_path.read_text()
+            time.sleep(0.1)
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = err_path.read_text()
+    assert proc.returncode == 130, err
+    assert 'Traceback' not in err + out
+    assert err.strip().splitlines()[-1].startswith('vswt replay: interrupted at t = '), err
+    assert 'published' in out
+
+
+# ---------------------------------------------------------------------------- bad input
+@pytest.fixture
+def bad_bags(tmp_path):
+    (tmp_path / 'empty').mkdir()
+    text = tmp_path / 'text.mcap'
+    text.write_text('not an mcap file\n')
+    return {'missing': (tmp_path / 'nope', 'does not exist'),
+            'empty': (tmp_path / 'empty', 'neither metadata.yaml nor any .mcap'),
+            'not_mcap': (text, 'not an MCAP file')}
+
+
+@pytest.mark.parametrize('command', ['replay', 'report', 'info'])
+@pytest.mark.parametrize('which', ['missing', 'empty', 'not_mcap'])
+def test_bad_bags_are_one_line_errors(bad_bags, tmp_path, command, which):
+    path, needle = bad_bags[which]
+    extra = ['--out', tmp_path / 'r'] if command == 'report' else []
+    one_line_error(run_cli([command, path, *extra], timeout=60), needle)
+
+
+@pytest.mark.parametrize('flag', ['--topics', '--exclude'])
+def test_unknown_topic_filter_is_a_one_line_error(recorded, flag):
+    proc = run_cli(['replay', recorded, flag, '/no_such_topic'], timeout=60)
+    one_line_error(proc, '/no_such_topic', 'is not in', '/rotor_speed')
+    assert proc.returncode == 2
+
+
+def _complete_chunk_messages(mcap_file):
+    """Messages an independent sequential reader gets from a cut file before it fails."""
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+    count = 0
+    with open(mcap_file, 'rb') as f:
+        try:
+            for record in StreamReader(f).records:
+                count += isinstance(record, Message)
+        except Exception:      # the cut-off chunk
+            pass
+    return count
+
+
+def test_truncated_bag_is_read_up_to_its_last_complete_chunk(recorded, tmp_path, domain):
+    from mcap.reader import make_reader
+    src = recorded / 'bag'
+    (mcap_file,) = src.glob('*.mcap')
+    with open(mcap_file, 'rb') as f:
+        chunks = sorted(make_reader(f).get_summary().chunk_indexes,
+                        key=lambda c: c.chunk_start_offset)
+    big = chunks[-1]             # the last chunk: steps, with complete ones before it
+    assert big.chunk_length > 1000 and any(c.message_end_time > 0 for c in chunks[:-1])
+    cut = tmp_path / 'bag'
+    cut.mkdir()
+    shutil.copy(src / 'metadata.yaml', cut / 'metadata.yaml')
+    (cut / mcap_file.name).write_bytes(
+        mcap_file.read_bytes()[:big.chunk_start_offset + big.chunk_length // 2])
+    expected = _complete_chunk_messages(cut / mcap_file.name)
+
+    proc = run_cli(['info', cut, '--json'], timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert 'Traceback' not in proc.stderr
+    assert 'truncated' in proc.stderr and 1 <= len(proc.stderr.strip().splitlines()) <= 2
+    data = json.loads(proc.stdout)
+    assert data['truncated'] is True and data['message_count'] == expected
+    text = run_cli(['info', cut], timeout=60)
+    assert text.returncode == 0 and 'Status:            truncated' in text.stdout
+
+    rep = run_cli(['report', cut, '--out', tmp_path / 'rep', '--region', '2', '--no-plots'],
+                  timeout=60)
+    assert rep.returncode == 0, rep.stderr
+    assert 'warning' in rep.stderr and 'truncated' in rep.stderr
+    assert json.loads((tmp_path / 'rep' / 'metrics.json').read_text())['truncated'] is True
+
+    play = subprocess.run([str(BIN / 'vswt'), 'replay', str(cut), '--rate', '0',
+                           '--domain-id', str(domain), '--no-progress'],
+                          env=ros_env(domain), cwd=ROOT, capture_output=True, text=True,
+                          timeout=90, stdin=subprocess.DEVNULL)
+    assert play.returncode == 0, play.stderr
+    assert 'warning: the bag is truncated' in play.stderr
+    assert 'Traceback' not in play.stderr
+    assert 'published' in play.stdout
+
+
+# ----------------------------------------------------------------------- ROS-free report
+def test_report_of_a_copied_bag_needs_no_ros(recorded, tmp_path):
+    """The bag copied elsewhere (no run directory) and rclpy made unimportable."""
+    copy = tmp_path / 'elsewhere' / 'bag'
+    shutil.copytree(recorded / 'bag', copy)
+    fake = tmp_path / 'no_ros'
+    (fake / 'rclpy').mkdir(parents=True)
+    (fake / 'rclpy' / '__init__.py').write_text('raise ImportError("no ROS on this machine")\n')
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(('ROS_', 'AMENT_', 'RMW_'))}
+    env['PYTHONPATH'] = str(fake)
+    proc = subprocess.run([sys.executable, '-X', 'importtime', '-m', 'vswt_bringup.cli',
+                           'report', str(copy), '--region', '2',
+                           '--turbine', str(ROOT / 'config' / 'turbine.yaml')],
+                          env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert not [ln for ln in proc.stderr.splitlines()
+                if ln.startswith('import time:') and ln.split('|')[-1].strip()
+                .split('.')[0] == 'rclpy']
+    doc = json.loads((tmp_path / 'elsewhere' / 'bag-report' / 'metrics.json').read_text())
+    recorded_summary = json.loads((recorded / 'summary.json').read_text())['metrics']
+    assert doc['metrics']['steps'] == N_STEPS
+    assert doc['metrics']['rms_tracking_error'] == pytest.approx(
+        recorded_summary['rms_tracking_error'], rel=1e-12)
+    assert doc['metrics']['mean_electrical_power'] == pytest.approx(
+        recorded_summary['mean_electrical_power'], rel=1e-12)
+    assert 'rms_state_estimation_error' in doc['metrics']
+    assert set(doc['plots']) >= {'tracking.png', 'state_estimate.png',
+                                 'disturbance_estimate.png'}
