@@ -1,6 +1,6 @@
-# PI comparator of eq. (85), "corrected" variant. Each key differs from the literal
-# variant; reason and effect (100 s, no uncertainty, in-process and through the graph,
-# docs/controllers_linear.md):
+# PI comparator of eq. (85), "corrected" variant. Keys marked "unchanged" equal the
+# literal variant; each other key is a correction, with its reason and measured effect
+# (100 s, no uncertainty, in process and through the graph: docs/controllers_linear.md).
 pi:
   ros__parameters:
     kp: -1.024                        # unchanged
@@ -8,7 +8,7 @@ pi:
     # Sign of e1. In eq. (3) more pitch means less aerodynamic torque over all of Region
     # III, so an overspeed needs more pitch. With e1 = omega_r - omega_rated and negative
     # gains an overspeed lowers the pitch demand: positive feedback, the pitch stays at 0
-    # and the rotor runs away to 5 rad/s (literal RMS 3.24 rad/s). e1 = omega_rated -
+    # and the rotor runs away to 5.7 rad/s (literal RMS 3.24 rad/s). e1 = omega_rated -
     # omega_r with the printed gains is negative feedback.
     error: reference_minus_measured
     error_side: rotor                 # unchanged

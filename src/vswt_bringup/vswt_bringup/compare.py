@@ -58,6 +58,8 @@ PAPER_TABLE2 = {
 VARIANTS = ('literal', 'corrected')
 REGION_TITLE = {2: 'Torque control (Region II)', 3: 'Pitch control (Region III)'}
 CONVERGENCE_TOLERANCE = 0.02
+#: Clock exit codes of a step timeout (4) and a discovery timeout (5): retried.
+RETRY_EXIT_CODES = (4, 5)
 DEFAULT_HORIZON = 100.0
 
 
@@ -93,6 +95,12 @@ def register(subparsers) -> None:
     p.add_argument('--jobs', type=int, default=2, help='runs in parallel (default 2)')
     p.add_argument('--transient', type=float, default=10.0,
                    help='start-up transient excluded from the second table [s] (default 10)')
+    p.add_argument('--step-timeout', type=float, default=120.0,
+                   help='wall seconds a node may take for one step before a run is aborted '
+                        '(default 120: a batch of parallel runs on a loaded machine)')
+    p.add_argument('--retries', type=int, default=1,
+                   help='runs stopped by a step or discovery timeout are run again up to '
+                        'this many times (default 1)')
     p.add_argument('--params', action='append', default=[], metavar='FILE',
                    help='extra parameter file for every run, after the variant files '
                         '(repeatable)')
@@ -121,6 +129,7 @@ class Case:
     metrics: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
     series: dict | None = None
+    attempts: list = field(default_factory=list)    # statuses of timed-out attempts
 
     @property
     def key(self) -> str:
@@ -202,16 +211,26 @@ def _fault_reason(run_dir: str) -> str:
 
 
 def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
-             turbine, transient: float, progress) -> Case:
+             turbine, transient: float, progress, step_timeout: float = 120.0,
+             retries: int = 1) -> Case:
     """Run one case through the graph, then decode its bag and compute its metrics."""
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
-    overrides = {'uncertainty': case.uncertainty, 'control_period': case.period}
+    overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
+                 'clock': {'step_timeout': step_timeout,
+                           'discovery_timeout': max(60.0, step_timeout)}}
     try:
-        result = run_scenario(RunOptions(
-            scenario=scenario, controller=case.controller, out=case.out, horizon=horizon,
-            progress=False, extra_params={'/**': overrides},
-            extra_files=list(case.files) + list(extra_files)))
+        for attempt in range(retries + 1):
+            result = run_scenario(RunOptions(
+                scenario=scenario, controller=case.controller, out=case.out, horizon=horizon,
+                progress=False, extra_params=overrides,
+                extra_files=list(case.files) + list(extra_files)))
+            if result.exit_code not in RETRY_EXIT_CODES or attempt == retries:
+                break
+            # a step or discovery timeout says nothing about the law (runs are
+            # deterministic): keep the directory for inspection and run the case again
+            os.rename(case.out, f'{case.out}.timeout{attempt + 1}')
+            case.attempts.append(result.summary.get('status', ''))
         case.exit_code = result.exit_code
         case.status = 'completed' if result.exit_code == 0 else (
             'stopped' if result.exit_code == 3 else 'failed')
@@ -227,6 +246,11 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
         try:
             case.series = load_series(bag_dir)
             case.metrics = case_metrics(case.series, turbine, case.region, transient)
+            simulated = case.metrics.get('horizon_s', 0.0)
+            if case.status == 'completed' and simulated < horizon - 0.5 * case.period:
+                case.status = 'failed'       # e.g. interrupted: the bag ends early
+                case.reason = (f'the bag ends at {simulated:g} s of the {horizon:g} s '
+                               f'horizon')
         except Exception as exc:  # an unreadable bag leaves the case without numbers
             case.reason = (case.reason + '; ' if case.reason else '') + \
                 f'bag not analysed: {exc}'
@@ -303,9 +327,9 @@ def _cell(case: Case | None, key: str = 'rms_tracking_error', digits: int = 4) -
     if case.status == 'not available':
         return 'n/a'
     value = case.metrics.get(key)
+    if case.status == 'stopped' and case.metrics:
+        return f'stop@{case.metrics.get("horizon_s", 0.0):.0f}s'
     if case.status != 'completed':
-        if case.metrics:
-            return f'stop@{case.metrics.get("horizon_s", 0.0):.0f}s'
         return 'FAILED'
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return 'nan'
@@ -360,7 +384,7 @@ def format_table2(cases, regions, uncertainties, variants, horizon, period) -> s
 
 def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
     head = ['region', 'controller', 'uncertainty', 'variant', 'status', 'simulated s',
-            'RMS whole', f'RMS t>{transient:g}s', f'max|e| t>{transient:g}s',
+            'RMS whole', f'RMS t>{transient:g}s', f'max abs e t>{transient:g}s',
             'torque limit s', 'pitch max s', 'pitch min s', 'RMS holdable wind',
             'RMS not holdable', 'not holdable s']
     rows = []
@@ -617,6 +641,10 @@ def _cmd_compare(args) -> int:
     allowed = tuple(dict.fromkeys(c for r in regions for c in REGION_CONTROLLERS[r]))
     controllers = None if args.controllers is None else \
         _choice_list(args.controllers, allowed, 'controllers')
+    if not args.step_timeout > 0.0:
+        raise ConfigError(f'--step-timeout {args.step_timeout:g} must be > 0 [s]')
+    if args.retries < 0:
+        raise ConfigError(f'--retries {args.retries} must be >= 0')
     if args.jobs < 1:
         raise ConfigError(f'--jobs {args.jobs} must be >= 1')
     if not args.horizon > 0.0:
@@ -664,7 +692,8 @@ def _cmd_compare(args) -> int:
     t0 = time.monotonic()
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = [pool.submit(_execute, c, scenarios[c.region], args.horizon, extra, turbine,
-                               args.transient, progress) for c in todo]
+                               args.transient, progress, args.step_timeout, args.retries)
+                   for c in todo]
         for fut in as_completed(futures):
             fut.result()
     wall = time.monotonic() - t0
@@ -675,8 +704,8 @@ def _cmd_compare(args) -> int:
         notes.append('n/a: controller not available here: ' + '; '.join(
             f'{k.upper()}: {v}' for k, v in unavailable.items()))
     if any(c.status in ('stopped', 'failed') for c in cases if not c.half):
-        notes.append('stop@Ns: the run stopped at N s (see the second table and the reason '
-                     'below); FAILED: no bag')
+        notes.append('stop@Ns: a node stopped the run with a fault at N s (e.g. the plant '
+                     'on an overspeed); FAILED: the run did not complete (reason below)')
     for c in cases:
         if not c.half and c.status in ('stopped', 'failed'):
             notes.append(f'{c.label()}: {c.status}: {c.reason}')
@@ -711,6 +740,7 @@ def _cmd_compare(args) -> int:
     settings = {'regions': regions, 'uncertainty': uncertainties, 'variants': variants,
                 'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
                 'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': args.transient,
+                'step_timeout_s': args.step_timeout, 'retries': args.retries,
                 'extra_params_files': extra, 'wall_time_s': wall,
                 'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''}
     report = {
@@ -723,6 +753,7 @@ def _cmd_compare(args) -> int:
                   'status': c.status, 'exit_code': c.exit_code, 'reason': c.reason,
                   'run_dir': c.out, 'bag': os.path.join(c.out, 'bag') if c.out else '',
                   'params_files': c.files + extra, 'wall_time_s': c.wall_time_s,
+                  'timed_out_attempts': c.attempts,
                   'paper_rms': PAPER_TABLE2[(c.region, c.uncertainty)][c.controller],
                   'metrics': c.metrics} for c in cases],
         'plots': plots,

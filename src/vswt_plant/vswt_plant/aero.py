@@ -35,6 +35,13 @@ __all__ = ['relative_wind_speed', 'tip_speed_ratio', 'power_coefficient',
            'thrust_force', 'optimal_power_coefficient']
 
 
+#: Relative wind [m/s] below which the rotor is taken to be in still air (no aerodynamic
+#: power or thrust, lambda infinite). Without it a vanishing positive v_w^r (e.g. 1e-308)
+#: overflows lambda = omega_r R / v_w^r to inf and eq. (3) to NaN; the power such a wind
+#: carries (P_r ~ omega_r R v^2) is far below anything the model resolves.
+MIN_RELATIVE_WIND = 1.0e-3
+
+
 def relative_wind_speed(wind_speed, tower_velocity):
     """Relative wind at the rotor v_w^r = v_w - d(xi)/dt, eq. (14).
 
@@ -75,8 +82,9 @@ def tip_speed_ratio(rotor_speed, relative_wind_speed, rotor_radius):
     """
     w = np.asarray(rotor_speed, dtype=float)
     v = np.asarray(relative_wind_speed, dtype=float)
+    moving = v > MIN_RELATIVE_WIND
     with np.errstate(divide='ignore', invalid='ignore'):
-        lam = np.where(v > 0.0, w * rotor_radius / np.where(v > 0.0, v, 1.0),
+        lam = np.where(moving, w * rotor_radius / np.where(moving, v, 1.0),
                        np.sign(w) * np.inf)
     return lam[()] if lam.ndim == 0 else lam
 
@@ -154,15 +162,16 @@ def aerodynamic_power(rotor_speed, relative_wind_speed, pitch_deg, rotor_radius,
     Returns
     -------
     float or ndarray
-        P_r [W]; 0 where v_w^r <= 0.
+        P_r [W]; 0 where v_w^r <= MIN_RELATIVE_WIND.
 
     """
     v = np.asarray(relative_wind_speed, dtype=float)
-    vpos = np.where(v > 0.0, v, 0.0)
-    lam = np.asarray(rotor_speed, dtype=float) * rotor_radius / np.where(v > 0.0, v, 1.0)
+    moving = v > MIN_RELATIVE_WIND
+    vpos = np.where(moving, v, 0.0)
+    lam = np.asarray(rotor_speed, dtype=float) * rotor_radius / np.where(moving, v, 1.0)
     power = (0.5 * air_density * math.pi * rotor_radius ** 2 * vpos ** 3
              * power_coefficient(lam, pitch_deg))
-    power = np.where(v > 0.0, power, 0.0)
+    power = np.where(moving, power, 0.0)
     return power[()] if power.ndim == 0 else power
 
 

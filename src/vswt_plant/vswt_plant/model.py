@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
-from .aero import (aerodynamic_power, aerodynamic_torque, power_coefficient,
+from .aero import (MIN_RELATIVE_WIND, aerodynamic_power, aerodynamic_torque, power_coefficient,
                    thrust_force, tip_speed_ratio)
 from .friction import FrictionParameters, _friction_scalar, friction_torque
 
@@ -419,6 +419,7 @@ class TurbineModel:
         inv_Jr, inv_Jg = 1.0 / p.rotor_inertia, 1.0 / p.generator_inertia
         inv_RMt = 1.0 / (R * p.tower_mass)
         guard = p.min_rotor_speed_for_aero
+        min_wind = MIN_RELATIVE_WIND
         sin, pi = math.sin, math.pi
         if uncertainty is None:
             fric = None
@@ -438,7 +439,7 @@ class TurbineModel:
         def rhs(t, x, u0, u1, v):
             x1, x2, x3, x4, x5, x6, x7, x8 = x
             vr = v - x5
-            if vr > 0.0:
+            if vr > min_wind:
                 lam = x1 * R / vr
                 dth = x6 - 2.0
                 cp = ((0.5 - 0.0167 * dth) * sin(pi * (lam + 0.1) / (18.0 - 0.3 * dth))
