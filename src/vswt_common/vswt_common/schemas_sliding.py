@@ -33,6 +33,9 @@ def _common(surface: str, surface_units: str, networks: str) -> list:
               choices=_ESTIMATORS),
         Param('use_disturbance_estimate', 'bool', True, 'add the NFDO estimate of T_Fd '
               '(eq. 41) to the vector field the normal form is computed from'),
+        Param('wind_rate_terms', 'bool', True, 'include the time derivatives of the wind '
+              '(from its samples) in Z3, b_bar and Upsilon_c; false = the Lie derivatives of '
+              'eq. (53), with v_w held constant as the paper derives them'),
         Param('rbfnn.rho', 'float', 0.1, 'damping coefficient rho of the adaptation law (72)',
               minimum=0.0),
         Param('rbfnn.width', 'float', 1.0, 'RBF width factor: psi = width sqrt(number of '

@@ -41,16 +41,18 @@ the aerodynamic torque T_r(x1, x5, x6; v) = 0.5 rho pi R^2 (v_w^r)^3
 C_p(lambda, theta) / omega_r with C_p of eq. (3) (theta in **degrees**), the
 relative wind v_w^r = v - x5 of eq. (14) and lambda = x1 R / v_w^r of eq. (4);
 fbar_1 = T_r / J_r and fbar_5 = F_t / M_t = T_r / (R M_t) (eqs 5-6 make
-F_t = T_r / R).  The Lie derivatives are first built with T_r as an abstract
-function of (x1, x5, x6), which keeps them short; its partial derivatives (up to
+F_t = T_r / R).  The Lie derivatives are first built with T_r and its partials
+in (x1, x5, x6) as plain symbols, which keeps them short; those partials (up to
 third order, 20 of them) are then differentiated from the explicit formula.
-Both are lambdified once per process (about a second) into plain-float
+Both are lambdified once per process (a few seconds) into plain-float
 functions taking the turbine parameters as arguments.
 
 Differences from the printed formulas (see ``docs/controllers_sliding.md``)
 --------------------------------------------------------------------------
 * the relative wind adds ``(∂fbar_1/∂x5) f_5`` to ``L_f^2 h`` and x5 partials
   everywhere below it (the paper differentiates with the free wind v_w);
+* the paper's Lie derivatives hold v_w constant; with ``wind_rates`` the
+  wind's derivatives enter Z3, b̄ and Υ_c (``∂/∂v = -∂/∂x5`` on T_r);
 * b̄ of eq. (53) multiplies ``∂²fbar_1/∂x1²`` by ``fbar_1 + A11 x1`` instead of
   the whole ``f_1``, and omits every mixed partial ``∂²fbar_1/∂x1∂x6`` (in the
   terms ``2 (∂²fbar_1/∂x1∂x6) f_1 x7``) and ``(A11 + ∂fbar_1/∂x1) (∂fbar_1/∂x6) x7``;
@@ -73,7 +75,6 @@ are zero, as in the model.
 
 from __future__ import annotations
 
-import math
 import threading
 from dataclasses import dataclass
 from functools import lru_cache
@@ -104,21 +105,36 @@ def region_input_index(region: int) -> int:
     raise ValueError(f'region = {region!r} is invalid: must be 2 or 3')
 
 
+#: Multi-indices (i, j, k) of the partials of T_r in (x1, x5, x6) the normal form uses.
+PARTIAL_ORDERS = tuple(sorted(((i, j, k) for i in range(4) for j in range(4) for k in range(4)
+                               if i + j + k <= 3), key=lambda o: (sum(o), o)))
+
+
 @lru_cache(maxsize=1)
 def _build():
-    """Derive and lambdify the normal form (once per process)."""
+    """Derive and lambdify the normal form (once per process).
+
+    T_r(x1, x5, x6; v) and its partials are plain symbols ``T_ijk`` (i-th derivative in
+    x1, j-th in x5, k-th in x6); a total time derivative is then explicit:
+    ``d/dt T_ijk = T_(i+1)jk ẋ1 + T_i(j+1)k (ẋ5 - v̇) + T_ij(k+1) ẋ6``, since T_r
+    depends on x5 and v only through the relative wind v - x5 (so ∂/∂v = -∂/∂x5).  The
+    wind's own derivatives v̇, v̈, v⃛ are symbols too (zero for the paper's constant-wind
+    Lie derivatives).
+    """
     import sympy as sp
 
     x = sp.symbols('x1:9')
     v = sp.Symbol('v')
+    w = sp.symbols('w1:4')                 # first, second, third derivative of the wind
     u = sp.symbols('u1:3')
     d = sp.symbols('d1:9')
     rho, R, Jr, Jg, Ng, Ds, Ks, Mt, Kt, Dt, wn, zeta, tau = prm = sp.symbols(
         'rho R Jr Jg Ng Ds Ks Mt Kt Dt wn zeta tau')
     x1, x2, x3, x4, x5, x6, x7, x8 = x
+    Tsym = {o: sp.Symbol(f'T_{o[0]}{o[1]}{o[2]}') for o in PARTIAL_ORDERS}
+    T = Tsym[(0, 0, 0)]
 
-    # --- model of eq. (22), aerodynamic torque abstract ------------------------
-    T = sp.Function('T')(x1, x5, x6)
+    # --- model of eq. (22) with T = T_r --------------------------------------------
     A11, A12, A13 = -Ds / Jr, Ds / (Jr * Ng), -Ks / Jr
     A21, A22, A23, A28 = Ds / (Jg * Ng), -Ds / (Jg * Ng ** 2), Ks / (Jg * Ng), -1 / Jg
     A32, A54, A55 = -1 / Ng, -Kt / Mt, -Dt / Mt
@@ -134,36 +150,31 @@ def _build():
     F = [fi + di for fi, di in zip(f, d)]
     g1 = [0] * 6 + [wn ** 2, 0]
     g2 = [0] * 7 + [1 / tau]
+    Fu = [Fi + u[0] * a + u[1] * b for Fi, a, b in zip(F, g1, g2)]
 
-    def lie(expr, field):
-        return sum(sp.diff(expr, xi) * fi for xi, fi in zip(x, field) if fi != 0)
+    def ddt(expr, field):
+        """Total time derivative of ``expr`` along ``field`` and the wind's derivatives."""
+        out = sum(sp.diff(expr, xi) * fi for xi, fi in zip(x, field))
+        for (i, j, k), sym in Tsym.items():
+            c = sp.diff(expr, sym)
+            if c == 0:
+                continue
+            if i + j + k >= 3:
+                raise AssertionError('normal form needs partials of T_r beyond third order')
+            out += c * (Tsym[(i + 1, j, k)] * field[0]
+                        + Tsym[(i, j + 1, k)] * (field[4] - w[0])
+                        + Tsym[(i, j, k + 1)] * field[5])
+        return out + sp.diff(expr, w[0]) * w[1] + sp.diff(expr, w[1]) * w[2]
 
-    Z2 = lie(x1, F)
-    Z3 = lie(Z2, F)
-    L3 = lie(Z3, F)
-    a1 = lie(Z3, g1)        # L_g1 L_F^2 h (pitch, per deg)
-    a2 = lie(Z3, g2)        # L_g2 L_F^2 h (torque, per N m)
-    E3 = L3 + a1 * u[0] + a2 * u[1]      # Z3-dot with the inputs held
-    Y4 = lie(E3, [Fi + u[0] * gi + u[1] * gj for Fi, gi, gj in zip(F, g1, g2)])
-    # relative degree 3: L_g L_F h = 0 for both inputs (checked here, once)
-    assert lie(Z2, g1) == 0 and lie(Z2, g2) == 0 and lie(x1, g1) == 0 and lie(x1, g2) == 0
-
-    # --- replace T and its partials by plain symbols ------------------------------
-    exprs = [Z2, Z3, L3, a1, a2, Y4]
-    derivs = set()
-    for e in exprs:
-        derivs |= e.atoms(sp.Derivative)
-    orders = {}
-    for der in derivs:
-        count = {x1: 0, x5: 0, x6: 0}
-        for var, n in der.variable_count:
-            count[var] += n
-        orders[der] = (count[x1], count[x5], count[x6])
-    index = sorted(set(orders.values()) | {(0, 0, 0)}, key=lambda o: (sum(o), o))
-    gsym = {o: sp.Symbol(f'T_{o[0]}{o[1]}{o[2]}') for o in index}
-    subs = {der: gsym[o] for der, o in orders.items()}
-    subs[T] = gsym[(0, 0, 0)]
-    exprs = [e.xreplace(subs) for e in exprs]
+    Z2 = F[0]
+    # relative degree 3: L_g h = L_g L_F h = 0 (Z1 = x1 and Z2 do not contain x7, x8)
+    assert sp.diff(Z2, x7) == 0 and sp.diff(Z2, x8) == 0
+    Z3 = ddt(Z2, F)                     # the inputs do not enter: L_g L_F h = 0
+    L3 = ddt(Z3, F)
+    a1 = sp.diff(Z3, x7) * g1[6]        # L_g1 L_F^2 h (pitch, per deg)
+    a2 = sp.diff(Z3, x8) * g2[7]        # L_g2 L_F^2 h (torque, per N m)
+    E3 = L3 + a1 * u[0] + a2 * u[1]     # Z3-dot with the inputs held
+    Y4 = ddt(E3, Fu)
 
     # --- the explicit aerodynamic torque and its partials -------------------------
     vr = v - x5
@@ -182,12 +193,13 @@ def _build():
             table[o] = sp.diff(partial(lower), (x1, x5, x6)[k])
         return table[o]
 
-    partials = [partial(o) for o in index]
+    partials = [partial(o) for o in PARTIAL_ORDERS]
     aero = sp.lambdify((x1, x5, x6, v, rho, R), partials, modules='math', cse=True)
-    args = list(x) + list(u) + list(d) + list(prm) + [gsym[o] for o in index]
-    lie_fn = sp.lambdify(args, exprs[:5], modules='math', cse=True)
-    y4_fn = sp.lambdify(args, exprs[5], modules='math', cse=True)
-    return aero, lie_fn, y4_fn, tuple(index)
+    args = (list(x) + list(w) + list(u) + list(d) + list(prm)
+            + [Tsym[o] for o in PARTIAL_ORDERS])
+    lie_fn = sp.lambdify(args, [Z2, Z3, L3, a1, a2], modules='math', cse=True)
+    y4_fn = sp.lambdify(args, Y4, modules='math', cse=True)
+    return aero, lie_fn, y4_fn, PARTIAL_ORDERS
 
 
 @dataclass(frozen=True)
@@ -241,9 +253,9 @@ class NormalForm:
 
     Notes
     -----
-    The first instance in a process derives the expressions (about 1 s);
-    later ones reuse them.  Evaluation is plain-float Python (about 40 µs for
-    all terms with Υ_c).
+    The first instance in a process derives the expressions (about 3 s on one
+    unloaded core); later ones reuse them.  Evaluation is plain-float Python
+    (about 60 µs for all terms with Υ_c).
     """
 
     def __init__(self, params):
@@ -270,7 +282,8 @@ class NormalForm:
             return (0.0,) * len(self.partial_orders)
         return tuple(self._aero(x1, x5, x6, v, self._rho, self._R))
 
-    def evaluate(self, x, wind_speed, u=(0.0, 0.0), disturbance=None, upsilon_c=True):
+    def evaluate(self, x, wind_speed, u=(0.0, 0.0), disturbance=None, upsilon_c=True,
+                 wind_rates=None):
         """All normal-form terms at one state.
 
         Parameters
@@ -288,6 +301,11 @@ class NormalForm:
             eq. 41) in state-derivative units; zero if omitted.
         upsilon_c : bool, optional
             Also compute Υ_c (the most expensive term).
+        wind_rates : array_like, shape (3,), optional
+            ``[v̇, v̈, v⃛]`` of the free wind [m/s^2, m/s^3, m/s^4]: Z3, b̄ and Υ_c
+            then are the time derivatives of the output for a time-varying wind.
+            Omitted (zeros): the Lie derivatives of eq. (53) with v_w held, as the
+            paper derives them.
 
         Returns
         -------
@@ -298,8 +316,9 @@ class NormalForm:
             xs[0] = self._guard
         us = (float(u[0]), float(u[1]))
         ds = (0.0,) * 8 if disturbance is None else tuple(float(v) for v in disturbance)
+        ws = (0.0, 0.0, 0.0) if wind_rates is None else tuple(float(v) for v in wind_rates)
         g = self.aero_partials(xs, wind_speed)
-        args = (*xs, *us, *ds, *self._prm, *g)
+        args = (*xs, *ws, *us, *ds, *self._prm, *g)
         z2, z3, l3, a1, a2 = self._lie(*args)
         y4 = float(self._y4(*args)) if upsilon_c else None
         return NormalFormTerms(np.array([xs[0], z2, z3]), float(l3),
@@ -308,10 +327,3 @@ class NormalForm:
     def __call__(self, *args, **kwargs):
         return self.evaluate(*args, **kwargs)
 
-
-def _relative_degree_text() -> str:  # pragma: no cover - documentation helper
-    return 'relative degree {3, 3}: L_g h = L_g L_f h = 0, L_g L_f^2 h != 0'
-
-
-# Silence "unused" for math (kept for lambdified code that may reference it).
-_ = math

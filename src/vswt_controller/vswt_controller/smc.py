@@ -27,16 +27,25 @@ Choices the paper leaves open (each a parameter, see ``docs/controllers_sliding.
   estimate, with the disturbance estimate added to the vector field.
 * **Υ estimates.** ``estimator='model_rbfnn'`` (default): the model value from
   the estimate plus an RBFNN correction, ``Υ̂ = Υ(x̂) + s Ŵ^T φ``, with the
-  output scale ``s`` set so that the largest correction the bounded weights of
-  (72) allow is ``authority`` times the switching gain; ``'model'``: no
-  network; ``'rbfnn'``: eq. (71) literally, ``Υ̂ = Ŵ^T φ`` (no model).
+  output scales ``s`` set so that the largest correction the bounded weights
+  of (72) allow, summed over the networks and seen through the factor each
+  estimate has in the sliding dynamics, is ``authority`` times the switching
+  gain (the correction of Υ̂_a is also held within ±|Υ_a|/2, so it can never
+  flip its sign); ``'model'``: no network; ``'rbfnn'``: eq. (71) literally,
+  ``Υ̂ = Ŵ^T φ`` (no model).  The networks adapt by (72) driven by S (SMC) or
+  S̄ (QSMC), as printed (no u_c in the law of Ŵ_a).
 * **sgn.** ``switching='sign'`` samples sgn(S) at the control instants and
   holds it over the period; ``'saturation'`` uses sat(S / boundary_layer).
+* **Reaching.** ``reaching_gain`` k adds ``-k S`` to the switching term
+  (0 in the paper: S reaches 0 at the constant rate K_r only).
 * **Actuator limits.** The command is clipped to ``0 <= θ_ref <= 25 deg``,
   ``|T_g,ref| <= 7.12656e4 N m``.
-* **Reference derivatives.** The node sees the wind only as samples; the
-  derivatives of ``Z1d = λ_opt v / R`` are those of a least-squares polynomial
-  fit over the last ``reference_window`` seconds (:class:`PolynomialDifferentiator`).
+* **Reference and wind derivatives.** The node sees the wind only as samples;
+  the derivatives of the wind, and so of ``Z1d = λ_opt v / R``, are those of a
+  least-squares polynomial fit over the last ``reference_window`` seconds
+  (:class:`PolynomialDifferentiator`).  With ``wind_rate_terms`` the wind's
+  derivatives also enter Z3, b̄ and Υ_c (the paper's Lie derivatives hold the
+  wind constant).
 * **SMC gains.** The paper gives none for SMC; the defaults are the QSMC's
   ``λ`` and ``K̄_r`` of each region (λ = 50, K_r = 15 in Region II; 80, 81 in III).
 
@@ -48,6 +57,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
+
+from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 
 from .normal_form import NormalForm, region_input_index
 from .rbfnn import RbfNetwork, RbfSettings
@@ -178,6 +189,9 @@ class SmcParameters:
         How Υ̂_a, Υ̂_b are formed (module notes).
     use_disturbance_estimate : bool
         Add the NFDO estimate of T_Fd to the vector field of the normal form.
+    wind_rate_terms : bool
+        Include the wind's time derivatives (from its samples) in Z3, b̄, Υ_c; off,
+        the normal form is eq. (53)'s, with v_w held constant.
     eta_a, eta_b : float
         Learning rates of (72) for RBFNN-1 and -2.
     neurons_a, neurons_b : int
@@ -203,6 +217,7 @@ class SmcParameters:
     boundary_layer: float = 1.0
     estimator: str = 'model_rbfnn'
     use_disturbance_estimate: bool = True
+    wind_rate_terms: bool = True
     eta_a: float = 0.001
     eta_b: float = 0.001
     neurons_a: int = 5
@@ -254,9 +269,6 @@ class SmcParameters:
                 kwargs[name] = value
         return cls(rbf=RbfSettings(**rbf), **kwargs)
 
-    def with_changes(self, **changes):
-        return replace(self, **changes)
-
 
 def _check_positive(obj, names):
     for name in names:
@@ -298,8 +310,9 @@ class SlidingBase:
         # the other input, fixed: theta_ref = min pitch (Region II), rated torque (Region III)
         self.fixed_input = (params.min_pitch_deg if self.region == 2
                             else params.rated_generator_torque)
-        self.reference = PolynomialDifferentiator(self.period, settings.reference_window,
-                                                  settings.reference_degree)
+        # the wind's samples give its derivatives, and those of the Region II reference
+        self.wind_derivatives = PolynomialDifferentiator(
+            self.period, settings.reference_window, settings.reference_degree)
         ranges = rbf_input_ranges(params, self.region)
         s = settings
         self.networks = {}
@@ -328,12 +341,22 @@ class SlidingBase:
         self._started = False
 
     # ----------------------------------------------------------------------------
-    def reference_value(self, wind_speed: float) -> float:
-        """Z1d: λ_opt v / R (eq. 24) in Region II, the rated speed in Region III."""
-        from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
+    def sample_wind(self, wind_speed: float):
+        """Add a wind sample; return ``(r, wind_rates)``.
+
+        ``r = [Z1d, Ż1d, Z̈1d, Z⃛1d, Z1d⁽⁴⁾]``: ``λ_opt v / R`` (eq. 24) and its
+        derivatives in Region II, the rated speed in Region III.  ``wind_rates`` is
+        ``[v̇, v̈, v⃛]`` for the normal form, or None when ``wind_rate_terms`` is off.
+        """
+        wd = self.wind_derivatives.update(wind_speed)
         if self.region == 2:
-            return optimal_rotor_speed(wind_speed, self.params)
-        return rated_rotor_speed(self.params)
+            r = (self.params.optimal_tip_speed_ratio / self.params.rotor_radius) * wd
+            r[0] = optimal_rotor_speed(wind_speed, self.params)
+        else:
+            r = np.zeros(5)
+            r[0] = rated_rotor_speed(self.params)
+        rates = wd[1:4] if self.settings.wind_rate_terms else None
+        return r, rates
 
     def start(self, xhat) -> None:
         """Set the commands before the first step (the held input fixed, u_c from x̂)."""
@@ -433,9 +456,10 @@ class SmcController(SlidingBase):
         s = self.settings
         if not self._started:
             self.start(xhat)
-        r = self.reference.update(self.reference_value(wind_speed))
+        r, rates = self.sample_wind(wind_speed)
         d = disturbance if s.use_disturbance_estimate else None
-        terms = self.nf.evaluate(xhat, wind_speed, self.u, d, upsilon_c=False)
+        terms = self.nf.evaluate(xhat, wind_speed, self.u, d, upsilon_c=False,
+                                 wind_rates=rates)
         lam = s.lam
         e0, e1, e2 = self.errors(y, terms, r)
         S = e2 + 2.0 * lam * e1 + lam * lam * e0                       # (59)
