@@ -7,7 +7,7 @@ trip ``k`` comes back. One round trip is one lockstep step of a graph whose crit
 has N hops. The members use vswt's own executor (:func:`vswt_common.lockstep.make_executor`,
 ``VSWT_EXECUTOR``), its spin loop and its step QoS unless told otherwise.
 
-    python bench/ring.py --n 5 --steps 5000 [--qos step|volatile] [--repeats 3]
+    python bench/ring.py --n 5 --steps 5000 [--qos step|volatile[:D]|transient_local[:D]]
 
 prints one JSON line per repeat: {"n", "steps", "wall", "steps_per_second", ...}.
 """
@@ -29,11 +29,15 @@ def qos_profile(kind: str):
     from vswt_common import topics
     if kind == 'step':
         return topics.step_qos()
-    if kind == 'volatile':
-        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=topics.STEP_HISTORY_DEPTH,
-                          reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.VOLATILE)
-    raise SystemExit(f'ring.py: unknown --qos {kind!r}; use step or volatile')
+    name, _, depth = kind.partition(':')
+    durability = {'volatile': DurabilityPolicy.VOLATILE,
+                  'transient_local': DurabilityPolicy.TRANSIENT_LOCAL}.get(name)
+    if durability is None or (depth and not depth.isdigit()):
+        raise SystemExit(f'ring.py: unknown --qos {kind!r}; use step, volatile[:DEPTH] or '
+                         f'transient_local[:DEPTH]')
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST,
+                      depth=int(depth) if depth else topics.STEP_HISTORY_DEPTH,
+                      reliability=ReliabilityPolicy.RELIABLE, durability=durability)
 
 
 def member(index: int, n: int, steps: int, warmup: int, qos_kind: str, result: str) -> int:

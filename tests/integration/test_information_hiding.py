@@ -9,7 +9,9 @@ import pytest
 
 from conftest import BIN, ROOT, ros_env
 
-CONTROL_SIDE = ['swtc']          # controllers and observers in the graph
+#: every observer and controller node there is
+CONTROL_SIDE = ['smo', 'nfdo', 'swtc', 'qft', 'pi', 'qsmc', 'smc', 'openloop']
+CONTROL_TOPICS = {'/rotor_speed', '/wind', '/command', '/state_estimate', '/disturbance_estimate'}
 
 
 @pytest.fixture
@@ -20,7 +22,8 @@ def live_graph(tmp_path):
     env = ros_env(reservation.domain_id)
     args = ['--ros-args', '--params-file', str(ROOT / 'config' / 'turbine.yaml'),
             '--params-file', str(ROOT / 'config' / 'scenarios' / 'region2.yaml')]
-    procs = [subprocess.Popen([str(BIN / f'vswt-{name}')] + args, env=env,
+    extra = {'pi': ['-p', 'region:=3']}          # the PI law is Region III only
+    procs = [subprocess.Popen([str(BIN / f'vswt-{name}')] + args + extra.get(name, []), env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
              for name in ['wind', 'plant'] + CONTROL_SIDE]
     os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
@@ -39,7 +42,7 @@ def live_graph(tmp_path):
         reservation.release()
 
 
-def _wait_for_nodes(probe, names, timeout=30.0):
+def _wait_for_nodes(probe, names, timeout=90.0):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         present = {n for n, _ns in probe.get_node_names_and_namespaces()}
@@ -65,6 +68,6 @@ def test_control_side_never_subscribes_to_truth(live_graph):
     assert '/truth/plant_state' in plant_pubs
     for name in CONTROL_SIDE:
         subs = [t for t, _ in probe.get_subscriber_names_and_types_by_node(name, '/')]
-        assert '/rotor_speed' in subs, (name, subs)
+        assert CONTROL_TOPICS & set(subs), (name, subs)
         # ... and no controller or observer reads it
         assert not [t for t in subs if t.startswith('/truth/')], (name, subs)

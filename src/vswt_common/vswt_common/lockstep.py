@@ -128,8 +128,9 @@ class LockstepMixin:
         self._node_name = self.get_name()
         self._topic_names: dict = {}       # publisher -> its topic name
         self._counts: dict[str, int] = {}
+        self._sim_ns = -1                  # latest step stamp seen (sim time)
+        self._sim_set_ns = -1              # what the ROS clock was last set to
         self._sim_clocks = _take_over_sim_time(self)
-        self._sim_ns = -1
         self._required_subs: list = []
         self._started = False
         self.finished = False
@@ -145,9 +146,10 @@ class LockstepMixin:
         """A lockstep input: reliable, transient-local, and waited for before step 0.
 
         On a node on sim time (``use_sim_time``), the input's stamp also moves the node's
-        ROS clock: it reads ``t_k`` from the first input of step ``k`` on (what a ``/clock``
-        subscription of rclpy's TimeSource would give, without one more ``/clock`` reader
-        per node).
+        ROS clock: ``get_clock().now()`` reads ``t_k`` from the first input of step ``k``
+        on (what a ``/clock`` subscription of rclpy's TimeSource would give, without one
+        more ``/clock`` reader per node; the clock is set when it is asked for, as setting
+        it costs tens of microseconds and nothing in the step needs it).
         """
         if self._sim_clocks:
             inner = callback
@@ -157,19 +159,22 @@ class LockstepMixin:
                 stamp = stamp_of(msg)
                 ns = stamp.sec * NS_PER_S + stamp.nanosec
                 if ns > self._sim_ns:
-                    self._set_sim_time(ns)
+                    self._sim_ns = ns
                 inner(msg)
         sub = self.create_subscription(msg_type, topic, callback, topics.step_qos())
         self._required_subs.append(sub)
         return sub
 
-    def _set_sim_time(self, ns: int) -> None:
-        from rclpy.time import Time
-        from rclpy.clock_type import ClockType
-        self._sim_ns = ns
-        now = Time(nanoseconds=ns, clock_type=ClockType.ROS_TIME)
-        for clock in self._sim_clocks:
-            clock.set_ros_time_override(now)
+    def get_clock(self):
+        """The node's clock; on sim time, first brought to the latest step's stamp."""
+        if getattr(self, '_sim_ns', -1) > getattr(self, '_sim_set_ns', -1):
+            from rclpy.clock_type import ClockType
+            from rclpy.time import Time
+            self._sim_set_ns = self._sim_ns
+            now = Time(nanoseconds=self._sim_ns, clock_type=ClockType.ROS_TIME)
+            for clock in self._sim_clocks:
+                clock.set_ros_time_override(now)
+        return super().get_clock()
 
     def step_publisher(self, msg_type, topic: str):
         return self.create_publisher(msg_type, topic, topics.step_qos())
@@ -284,8 +289,17 @@ def make_executor(nodes: Iterable, kind: str | None = None):
     for node in nodes:
         executor.add_node(node)
     if len(nodes) > 1 and os.environ.get('VSWT_LOCAL_BUS', '1') != '0':
-        executor._vswt_bus = LocalBus(nodes)
+        _BUSES[id(executor)] = LocalBus(nodes)
     return executor
+
+
+#: id(executor) -> its LocalBus (rclpy's EventsExecutor takes no extra attributes).
+_BUSES: dict = {}
+
+
+def local_bus(executor):
+    """The :class:`LocalBus` of an executor made by :func:`make_executor`, or None."""
+    return _BUSES.get(id(executor))
 
 
 class LocalBus:
@@ -319,6 +333,7 @@ class LocalBus:
                     self._wrap(node, pub)
 
     def _wrap(self, node, pub) -> None:
+        from rclpy.serialization import serialize_message
         original = pub.publish
 
         def publish(msg) -> None:
@@ -334,8 +349,7 @@ class LocalBus:
             for callback, raw, copier in route:
                 if raw:
                     if data is None:
-                        from rclpy.serialization import serialize_message
-                        data = serialize_message(msg)
+                        data = copier(serialize_message(msg))
                     append((callback, data))
                 else:
                     append((callback, copier(msg)))
@@ -354,7 +368,14 @@ class LocalBus:
                 if sub._callback_type != Subscription.CallbackType.MessageOnly:
                     route = None
                     break
-                route.append((sub.callback, sub.raw, None if sub.raw else self._copier(pub.msg_type)))
+                if sub.raw:
+                    cleaner = self._cleaner(pub.msg_type)
+                    if cleaner is None:
+                        route = None
+                        break
+                    route.append((sub.callback, True, cleaner))
+                else:
+                    route.append((sub.callback, False, self._copier(pub.msg_type)))
             if route is None:
                 break
         if route is not None:
@@ -364,6 +385,12 @@ class LocalBus:
                 route = None
         self._routes[pub] = (matched, route)
         return route
+
+    def _cleaner(self, msg_type):
+        key = ('clean', msg_type)
+        if key not in self._copiers:
+            self._copiers[key] = cdr_padding_cleaner(msg_type)
+        return self._copiers[key]
 
     def _copier(self, msg_type):
         copier = self._copiers.get(msg_type)
@@ -431,10 +458,148 @@ def message_copier(msg_type) -> Callable:
     return copy
 
 
+_PRIMITIVE_SIZES = {
+    'boolean': 1, 'octet': 1, 'char': 1, 'uint8': 1, 'int8': 1, 'int16': 2, 'uint16': 2,
+    'int32': 4, 'uint32': 4, 'float': 4, 'int64': 8, 'uint64': 8, 'double': 8,
+}
+
+
+def _cdr_plan(msg_type):
+    """The field layout of ``msg_type`` as CDR walking steps, or None if not supported.
+
+    Steps: ('p', size, count) primitives, ('s',) a string, ('S', size) a sequence of
+    primitives, ('SS',) a sequence of strings, ('M', plan, count) nested messages.
+    Neighbouring primitives of one size are merged (no padding between them).
+    """
+    from rosidl_parser.definition import (AbstractSequence, AbstractString, Array, BasicType,
+                                          NamespacedType)
+
+    def nested(kind):
+        module = __import__('.'.join(kind.namespaces), fromlist=[kind.name])
+        return _cdr_plan(getattr(module, kind.name))
+
+    plan = []
+    for kind in msg_type.SLOT_TYPES:
+        count = 1
+        if isinstance(kind, Array):
+            count, kind = kind.size, kind.value_type
+            if not isinstance(kind, BasicType):
+                return None
+        if isinstance(kind, BasicType):
+            size = _PRIMITIVE_SIZES.get(kind.typename)
+            if size is None:
+                return None
+            if plan and plan[-1][0] == 'p' and plan[-1][1] == size:
+                plan[-1] = ('p', size, plan[-1][2] + count)
+            else:
+                plan.append(('p', size, count))
+        elif isinstance(kind, AbstractString) and type(kind).__name__.endswith('String') \
+                and 'WString' not in type(kind).__name__:
+            plan.append(('s',))
+        elif isinstance(kind, NamespacedType):
+            inner = nested(kind)
+            if inner is None:
+                return None
+            plan.extend(inner)
+        elif isinstance(kind, AbstractSequence):
+            value = kind.value_type
+            if isinstance(value, BasicType) and value.typename in _PRIMITIVE_SIZES:
+                plan.append(('S', _PRIMITIVE_SIZES[value.typename]))
+            elif isinstance(value, AbstractString) and 'WString' not in type(value).__name__:
+                plan.append(('SS',))
+            elif isinstance(value, NamespacedType):
+                inner = nested(value)
+                if inner is None:
+                    return None
+                plan.append(('M', inner))
+            else:
+                return None
+        else:
+            return None
+    return plan
+
+
+def cdr_padding_cleaner(msg_type):
+    """A function zeroing the alignment padding of a serialized ``msg_type`` (plain CDR).
+
+    :func:`rclpy.serialization.serialize_message` leaves the padding between fields
+    uninitialized; DDS sends zeros there. Cleaning makes the bytes a local delivery gives
+    the recorder the bytes DDS gives it. Returns None for a type it cannot walk.
+    """
+    import struct
+    plan = _cdr_plan(msg_type)
+    if plan is None:
+        return None
+    u32 = struct.Struct('<I').unpack_from
+
+    def walk(data, plan, pos, pads):
+        for step in plan:
+            op = step[0]
+            if op == 'p':
+                size = step[1]
+                pad = -pos % size
+                if pad:
+                    pads.append((pos, pad))
+                    pos += pad
+                pos += size * step[2]
+            elif op == 's':
+                pad = -pos % 4
+                if pad:
+                    pads.append((pos, pad))
+                    pos += pad
+                pos += 4 + u32(data, 4 + pos)[0]
+            else:
+                pad = -pos % 4
+                if pad:
+                    pads.append((pos, pad))
+                    pos += pad
+                n = u32(data, 4 + pos)[0]
+                pos += 4
+                if op == 'S':
+                    size = step[1]
+                    if n and size > 4:
+                        pad = -pos % size
+                        if pad:
+                            pads.append((pos, pad))
+                            pos += pad
+                    pos += n * size
+                elif op == 'SS':
+                    for _ in range(n):
+                        pad = -pos % 4
+                        if pad:
+                            pads.append((pos, pad))
+                            pos += pad
+                        pos += 4 + u32(data, 4 + pos)[0]
+                else:
+                    for _ in range(n):
+                        pos = walk(data, step[1], pos, pads)
+        return pos
+
+    def clean(data: bytes) -> bytes:
+        if len(data) < 4 or data[0] != 0 or data[1] != 1:
+            return data                     # not little-endian plain CDR: leave as is
+        pads: list = []
+        try:
+            end = walk(data, plan, 0, pads)
+        except struct.error:
+            return data
+        if 4 + end != len(data):
+            return data                     # a layout we did not expect: leave as is
+        dirty = [(p, n) for p, n in pads if any(data[4 + p:4 + p + n])]
+        if not dirty:
+            return data
+        out = bytearray(data)
+        for p, n in dirty:
+            out[4 + p:4 + p + n] = bytes(n)
+        return bytes(out)
+
+    return clean
+
+
 def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
     """One turn of vswt's spin loop: deliver what the local bus holds (then let DDS events
     and timers in without waiting), or dispatch what DDS has, waiting up to ``timeout_sec``."""
-    bus = getattr(executor, '_vswt_bus', None)
+    bus = _BUSES.get(id(executor))
     if bus is not None and bus.queue:
         bus.drain()
         executor.spin_once(timeout_sec=0.0)

@@ -23,7 +23,7 @@ from vswt_interfaces.msg import Command, PlantState, RotorSpeed, Wind
 
 from .friction import FrictionParameters, friction_torque
 from .integrate import PlantSimulator
-from .model import TurbineModel, Uncertainty, saturate_command
+from .model import TurbineModel, Uncertainty
 
 _sin, _power, _PI = np.sin, np.power, np.pi
 
@@ -68,6 +68,8 @@ class PlantNode(LockstepMixin, Node):
         self._k_power = 0.5 * t.air_density * math.pi * t.rotor_radius ** 2
         self._friction = None if self.uncertainty is None else self.uncertainty.friction
         self._no_disturbance = [0.0] * 8
+        self._max_speed = float(self.params['max_rotor_speed'])
+        self._limits_fault = self.params['command_limits'] == 'fault'
         self._truth_msg = PlantState()
         self.step_subscription(Wind, topics.WIND, self._on_wind)
         self.step_subscription(Command, topics.COMMAND, self._on_command)
@@ -95,23 +97,41 @@ class PlantNode(LockstepMixin, Node):
             if got is None:
                 return
             cmd = got['command']
-            u, saturated = self._saturate(cmd.pitch_ref_deg, cmd.generator_torque_ref)
+            k = stamp // self.period_ns
+            when = f'step {k} (t = {stamp * 1e-9:.3f} s)'
+            p0, p1 = float(cmd.pitch_ref_deg), float(cmd.generator_torque_ref)
+            if not (math.isfinite(p0) and math.isfinite(p1)):
+                self.fault(stamp, f'plant: the command of {when} from {cmd.controller!r} is not '
+                                  f'finite: pitch_ref_deg = {p0!r}, generator_torque_ref = {p1!r}')
+                return
+            u, saturated = self._saturate(p0, p1)
+            if saturated and self._limits_fault:
+                t = self.turbine
+                self.fault(stamp, f'plant: the command of {when} from {cmd.controller!r} is '
+                                  f'outside the actuator limits: pitch_ref_deg = {p0:g} (limits '
+                                  f'{t.min_pitch_deg:g}..{t.max_pitch_deg:g} deg), '
+                                  f'generator_torque_ref = {p1:g} (limit '
+                                  f'+-{t.max_generator_torque:g} N m); controllers saturate '
+                                  f'their own output (plant.command_limits: saturate clips it)')
+                return
             self._applied = u
             self._saturated = saturated
             x = self.sim.advance(u, self._wind_speed, self.period_s, saturate=False)
             self._measured = False
             self._next_ns = stamp + self.period_ns
             if not all(map(math.isfinite, x.tolist())):
-                self.fault(stamp, f'plant: state is not finite after step {stamp // self.period_ns}'
-                                  f' (t = {stamp * 1e-9:.3f} s): {self.sim.state.tolist()}')
+                self.fault(stamp, f'plant: state is not finite after {when}: '
+                                  f'{self.sim.state.tolist()}')
+                return
+            if x[0] > self._max_speed:
+                self.fault(stamp, f'plant: rotor overspeed after {when}: omega_r = {x[0]:.4f} '
+                                  f'rad/s > max_rotor_speed = {self._max_speed:g} rad/s')
                 return
             self.step_done(stamp)
 
-    def _saturate(self, pitch_ref_deg, torque_ref):
-        """:func:`saturate_command` on two floats (same values, no array round trips)."""
-        p0, p1 = float(pitch_ref_deg), float(torque_ref)
-        if not (math.isfinite(p0) and math.isfinite(p1)):
-            return saturate_command(np.array([p0, p1]), self.turbine)   # raises, names them
+    def _saturate(self, p0: float, p1: float):
+        """:func:`~vswt_plant.model.saturate_command` on two finite floats (same values,
+        no array round trips)."""
         t = self.turbine
         tmax = t.max_generator_torque
         s0 = min(max(p0, t.min_pitch_deg), t.max_pitch_deg)
