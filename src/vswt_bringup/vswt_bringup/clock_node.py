@@ -55,6 +55,7 @@ class ClockNode(Node):
         self._pub = self.create_publisher(Clock, topics.CLOCK, topics.step_qos())
         self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.step_qos())
         self._fault = None           # (time, message) of a fault waiting to be recorded
+        self._fault_recorded = False  # the recorder confirmed a fault before it reached us
         self._msg = Clock()
         self._ack_sub = self.create_subscription(StepAck, topics.STEP_ACK, self._on_ack,
                                                  topics.step_qos())
@@ -96,10 +97,10 @@ class ClockNode(Node):
         if msg.kind == StepAck.FAULT:
             text = (f'run stopped at step {msg.step} (t = '
                     f'{msg.step * self.period_ns * 1e-9:.3f} s) by {msg.node}: {msg.error}')
-            if self.recorder and self._fault is None:
+            if self.recorder and self._fault is None and not self._fault_recorded:
                 self._fault = (time.monotonic(), text)   # stop once the bag holds it
-            elif not self.recorder:
-                self._stop(EXIT_FAULT, text)
+            elif self._fault is None:
+                self._stop(EXIT_FAULT, text)             # no recorder, or it holds it already
             return
         if msg.kind != StepAck.STEP_DONE:
             return
@@ -108,10 +109,13 @@ class ClockNode(Node):
 
     def _on_recorder(self, msg: StepAck) -> None:
         if msg.kind == StepAck.FAULT:
-            if msg.node != self.recorder and self._fault is not None:
-                self._stop(EXIT_FAULT, self._fault[1])      # the fault is in the bag
-            elif msg.node == self.recorder:
+            if msg.node == self.recorder:
                 self._stop(EXIT_FAULT, f'recorder failed at step {msg.step}: {msg.error}')
+            elif self._fault is not None:
+                self._stop(EXIT_FAULT, self._fault[1])      # the fault is in the bag
+            else:
+                # the recorder saw the fault before the clock did: remember its word
+                self._fault_recorded = True
             return
         self._recorded = max(self._recorded, int(msg.step))
         self._try_advance()
@@ -147,7 +151,7 @@ class ClockNode(Node):
             return
         now = time.monotonic()
         if self._fault is not None:
-            if now - self._fault[0] > 2.0:
+            if now - self._fault[0] > 5.0:
                 self._stop(EXIT_FAULT, self._fault[1] + ' (the recorder did not confirm it '
                            'recorded the fault)')
             return
