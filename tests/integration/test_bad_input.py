@@ -49,6 +49,26 @@ def test_vswt_run_rejects_bad_scenario(tmp_path, edit, needles):
     assert not (tmp_path / 'run').exists()      # nothing started, nothing half-written
 
 
+def _drop(section, key):
+    def edit(data):
+        del data[section]['ros__parameters'][key]
+    return edit
+
+
+@pytest.mark.parametrize('edit, needles', [
+    (_drop('wind', 'profile'), ['wind profile', "'profile'"]),
+    (_drop('vswt', 'controller'), ['controller', "'controller'"]),
+    (_drop('clock', 'horizon'), ['horizon']),
+    (_drop('/**', 'uncertainty'), ['uncertainty']),
+    (_drop('plant', 'initial_state'), ['initial state', 'initial_state']),
+])
+def test_scenario_missing_a_field(tmp_path, edit, needles):
+    proc = run_cli(['run', '--scenario', _scenario(tmp_path, edit), '--out', tmp_path / 'run'],
+                   timeout=60)
+    _assert_one_line_error(proc, 'scenario does not name', *needles)
+    assert not (tmp_path / 'run').exists()
+
+
 def test_missing_and_invalid_files(tmp_path):
     proc = run_cli(['run', '--scenario', tmp_path / 'nope.yaml'], timeout=60)
     _assert_one_line_error(proc, 'nope.yaml', 'does not exist')

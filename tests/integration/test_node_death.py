@@ -12,8 +12,8 @@ import yaml
 from conftest import BIN, ROOT, ros_env
 
 
-def _start_run(tmp_path, step_timeout=3.0):
-    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
+def _start_run(tmp_path, step_timeout=3.0, scenario='region2'):
+    with open(ROOT / 'config' / 'scenarios' / f'{scenario}.yaml') as f:
         data = yaml.safe_load(f)
     data['clock']['ros__parameters'].update(horizon=600.0, step_timeout=step_timeout)
     scenario = tmp_path / 'long.yaml'
@@ -37,10 +37,16 @@ def _wait_for_steps(out, proc, timeout=60.0):
     pytest.fail('the run did not start stepping')
 
 
-@pytest.mark.parametrize('victim', ['plant', 'wind', 'swtc'])
-def test_killed_node_stops_the_run(tmp_path, victim):
+GRAPHS = {'region2': {'wind', 'plant', 'swtc'},
+          'table1': {'wind', 'plant', 'smo', 'nfdo', 'openloop'}}
+
+
+@pytest.mark.parametrize('victim, scenario', [('plant', 'region2'), ('wind', 'region2'),
+                                              ('swtc', 'region2'), ('smo', 'table1'),
+                                              ('nfdo', 'table1')])
+def test_killed_node_stops_the_run(tmp_path, victim, scenario):
     from rosbags.highlevel import AnyReader
-    proc, out = _start_run(tmp_path)
+    proc, out = _start_run(tmp_path, scenario=scenario)
     try:
         pids = _wait_for_steps(out, proc)
         os.kill(pids[victim], signal.SIGKILL)
@@ -60,9 +66,9 @@ def test_killed_node_stops_the_run(tmp_path, victim):
     assert len(launcher) == 1, stderr
     assert f"node '{victim}' died (killed by SIGKILL)" in launcher[0], launcher
     assert 'the run stopped after step' in launcher[0]
-    for other in {'plant', 'wind', 'swtc'} - {victim}:
-        assert other not in launcher[0]
-    assert elapsed < 3.0 + 15.0      # step timeout, then a clean stop of the others
+    for other in GRAPHS[scenario] - {victim}:
+        assert f"'{other}'" not in launcher[0]
+    assert elapsed < 3.0 + 30.0      # step timeout, then a clean stop of the others
     # every other process is gone
     for name, pid in json.loads((out / 'processes.json').read_text()).items():
         with pytest.raises(ProcessLookupError):

@@ -183,6 +183,7 @@ class Graph:
             overrides.setdefault('clock', {})['horizon'] = options.horizon
         self.overrides = overrides
         self.sources = sources
+        self._check_scenario(sources[1])
         self._check_sections()
         self.launcher = validate_node_parameters(
             'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
@@ -199,6 +200,24 @@ class Graph:
                 self.observers.append(name)
         self.control_nodes = ['wind', 'plant'] + self.observers + [controller]
         self.name = os.path.splitext(os.path.basename(self.scenario_file))[0]
+
+    #: What every scenario file must name itself (a default would hide a forgotten line):
+    #: (section, parameter, what it is).
+    REQUIRED = [('/**', 'control_period', 'the control period'),
+                ('/**', 'uncertainty', 'whether friction and d(t) act'),
+                ('vswt', 'controller', 'the controller'),
+                ('clock', 'horizon', 'the horizon'),
+                ('wind', 'profile', 'the wind profile'),
+                ('plant', 'initial_state', 'the plant initial state')]
+
+    def _check_scenario(self, scenario: ParamsFile):
+        for section, name, what in self.REQUIRED:
+            present = any(name in values for sec, values in scenario.sections.items()
+                          if sec == section or sec.lstrip('/') == section.lstrip('/')
+                          or (section == '/**' and sec in WILDCARD_SECTIONS))
+            if not present:
+                raise ConfigError(f'{scenario.path}: scenario does not name {what}; add '
+                                  f'{name!r} under "{section}: ros__parameters:"')
 
     def _check_sections(self):
         known = set(schemas.NODE_SCHEMAS) | {'vswt'}

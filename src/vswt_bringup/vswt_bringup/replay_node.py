@@ -427,6 +427,17 @@ class Player:
             pass
 
     def close(self) -> None:
+        # let the last samples reach their subscribers before the writers go away
+        # (a reliable sample still in flight is lost with its writer)
+        deadline = time.monotonic() + 3.0
+        for pub in [self.clock_pub, *self.pubs.values()]:
+            left = deadline - time.monotonic()
+            if pub is None or left <= 0:
+                continue
+            try:
+                pub.wait_for_all_acked(Duration(seconds=left))
+            except Exception:  # noqa: BLE001 - context shut down (Ctrl-C)
+                break
         try:
             self.executor.shutdown(timeout_sec=0.5)
         except Exception:  # noqa: BLE001 - best effort on the way out
