@@ -215,9 +215,6 @@ class LockstepMixin:
         self._ack(self._step_ack_type.FAULT, stamp_ns, reason)
         self._counts.clear()
 
-    def mark_started(self):
-        self._started = True
-
     def inputs_matched(self) -> bool:
         return all(sub.get_publisher_count() > 0 for sub in self._required_subs)
 
@@ -295,11 +292,6 @@ def make_executor(nodes: Iterable, kind: str | None = None):
 
 #: id(executor) -> its LocalBus (rclpy's EventsExecutor takes no extra attributes).
 _BUSES: dict = {}
-
-
-def local_bus(executor):
-    """The :class:`LocalBus` of an executor made by :func:`make_executor`, or None."""
-    return _BUSES.get(id(executor))
 
 
 class LocalBus:
