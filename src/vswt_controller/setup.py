@@ -18,7 +18,7 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description='Controllers of vswt, one node each on the same topics: SWTC (eq. 84) and, with the controller set, SMC, QSMC, PI and QFT.',
+    description='Controllers of vswt, one node each on the same topics: SWTC (eq. 84), SMC, QSMC, PI, QFT and NREL ROSCO.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
@@ -28,6 +28,7 @@ setup(
             'vswt-pi = vswt_controller.pi_node:main',
             'vswt-qft = vswt_controller.qft_node:main',
             'vswt-openloop = vswt_controller.openloop_node:main',
+            'vswt-rosco = vswt_controller.rosco_node:main',
         ],
     },
 )

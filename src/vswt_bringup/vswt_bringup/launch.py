@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import yaml
 
 from vswt_common import schemas, topics
-from vswt_common.config import ConfigError, ParamsFile, load_params_file, \
+from vswt_common.config import ConfigError, ParamsFile, find_config, load_params_file, \
     params_from_data, validate_node_parameters, WILDCARD_SECTIONS
 from vswt_common.lockstep import NodeSetup
 
@@ -39,6 +39,7 @@ NODE_CLASSES = {
     'pi': 'vswt_controller.pi_node:PiNode',
     'qft': 'vswt_controller.qft_node:QftNode',
     'openloop': 'vswt_controller.openloop_node:OpenLoopNode',
+    'rosco': 'vswt_controller.rosco_node:RoscoNode',
     'smo': 'vswt_observers.smo_node:SmoNode',
     'nfdo': 'vswt_observers.nfdo_node:NfdoNode',
 }
@@ -105,20 +106,6 @@ class DomainReservation:
         if self._handle is not None:
             self._handle.close()
             self._handle = None
-
-
-def find_config(relative: str) -> str:
-    """A file of the repository's config/ (from the working dir) or of the installed share."""
-    here = os.path.join(os.getcwd(), 'config', relative)
-    if os.path.exists(here):
-        return here
-    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]
-    for prefix in prefixes:
-        path = os.path.join(prefix, 'share', 'vswt_common', 'config', relative)
-        if prefix and os.path.exists(path):
-            return path
-    raise ConfigError(f'config/{relative} not found (looked in ./config and the installed '
-                      f'share); run from the repository root or pass the file explicitly')
 
 
 @dataclass

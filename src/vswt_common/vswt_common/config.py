@@ -259,3 +259,18 @@ def sub_mapping(values: Mapping[str, Any], prefix: str) -> dict[str, Any]:
     """The values under ``prefix.`` with the prefix removed."""
     cut = prefix + '.'
     return {k[len(cut):]: v for k, v in values.items() if k.startswith(cut)}
+
+
+def find_config(relative: str) -> str:
+    """A file of the repository's config/ (from the working dir) or of the installed share."""
+    import sys
+    here = os.path.join(os.getcwd(), 'config', relative)
+    if os.path.exists(here):
+        return here
+    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]
+    for prefix in prefixes:
+        path = os.path.join(prefix, 'share', 'vswt_common', 'config', relative)
+        if prefix and os.path.exists(path):
+            return path
+    raise ConfigError(f'config/{relative} not found (looked in ./config and the installed '
+                      f'share); run from the repository root or pass the file explicitly')

@@ -2,6 +2,7 @@
 
 from .config import Param
 from .schemas_linear import LINEAR_SCHEMAS
+from .schemas_rosco import ROSCO_SCHEMAS
 from .schemas_sliding import SLIDING_SCHEMAS
 
 OPENLOOP = [
@@ -19,7 +20,8 @@ OPENLOOP = [
 ]
 
 #: node name -> list of Param
-CONTROLLER_SCHEMAS: dict = {'openloop': OPENLOOP, **SLIDING_SCHEMAS, **LINEAR_SCHEMAS}
+CONTROLLER_SCHEMAS: dict = {'openloop': OPENLOOP, **SLIDING_SCHEMAS, **LINEAR_SCHEMAS,
+                             **ROSCO_SCHEMAS}
 
 #: Observers a controller needs in the graph; the launcher adds them when a scenario
 #: does not name them.
