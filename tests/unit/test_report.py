@@ -31,6 +31,11 @@ CLOCK_MSG = 'builtin_interfaces/Time clock\n'
 PERIOD = 0.01
 N = 1000                       # 10 s: 5 s of transient and 5 s after it
 TRANSIENT = 5.0
+# Loads of the synthetic run: the tower-top displacement xi is a square wave of period 1 s
+# (sign flips every 50 steps), amplitude XI_EARLY up to t = 5 s and XI_LATE after; the
+# shaft twist is DELTA0 + DELTA_AMP cos(2 pi t) with omega_r - omega_g / N_g = SLIP.
+XI_EARLY, XI_LATE = 0.02, 0.01
+DELTA0, DELTA_AMP, SLIP = 4e-3, 1e-4, 1e-3
 STEP_QOS = bagmod.qos_profiles_yaml([bagmod.QosProfile(history='unknown', depth=0,
                                                         durability='transient_local')])
 
@@ -109,11 +114,14 @@ def write_synthetic_bag(bag_dir: Path, prefix: Path, ts, turbine, *, n=N,
             speed = ref + (0.1 if late else 0.2)
             put('/rotor_speed', t['vswt_interfaces/msg/RotorSpeed'](
                 header=_header(ts, k), rotor_speed=speed), k)
-            state = np.array([speed, 97 * speed, 0.0, 0.0, 0.0, 1.0, 2.0, 100.0 * time_s])
+            xi = (XI_LATE if late else XI_EARLY) * (1.0 if (k // 50) % 2 == 0 else -1.0)
+            delta = DELTA0 + DELTA_AMP * math.cos(2.0 * math.pi * k / 100)
+            state = np.array([speed, 97 * (speed - SLIP), delta, xi, 0.0, 1.0, 2.0,
+                              100.0 * time_s])
             dist = np.full(8, 0.1)
             put('/truth/plant_state', t['vswt_interfaces/msg/PlantState'](
                 header=_header(ts, k), rotor_speed=state[0], generator_speed=state[1],
-                shaft_twist=0.0, tower_displacement=0.0, tower_velocity=0.0,
+                shaft_twist=state[2], tower_displacement=state[3], tower_velocity=0.0,
                 pitch_deg=state[5], pitch_rate_deg=state[6], generator_torque=state[7],
                 wind_speed=7.0, relative_wind_speed=7.0, tip_speed_ratio=9.5,
                 power_coefficient=0.5, aerodynamic_torque=0.0, aerodynamic_power=3e6,
@@ -176,6 +184,76 @@ def test_metrics_of_a_known_run(synthetic_run, turbine):
         [0.02 * j for j in range(1, 9)], rel=1e-9)
 
 
+def test_loads_of_a_known_run(synthetic_run, turbine):
+    """Loads whole run and after the transient, against hand rainflow counts (ASTM E1049)."""
+    m = report.compute_metrics(synthetic_run, turbine, region=2, transient=TRANSIENT)
+    whole, after = m['loads'], m['loads_after_transient']
+    assert whole['samples'] == N and after['samples'] == N - 501
+    assert whole['duration_s'] == pytest.approx(10.0)
+    assert after['duration_s'] == pytest.approx(4.99)
+    assert whole['equivalent_cycles'] == pytest.approx(10.0)     # 1 Hz x duration
+
+    # Tower: M_tb = K_t xi H. Reversals of the whole run: +A1 -A1 ... +A1 (11, t <= 5 s)
+    # then -A2 +A2 ... -A2 (9). ASTM: 9 half cycles of 2 A1 while three points are held
+    # and one more in the residue (5 cycles), 4 full cycles of 2 A2 closed inside the last
+    # A1 range, and the residue half cycle of A1 + A2.
+    kh = turbine.tower_stiffness * turbine.hub_height
+    a1, a2 = XI_EARLY * kh, XI_LATE * kh
+    damage = 5 * (2 * a1) ** 4 + 4 * (2 * a2) ** 4 + 0.5 * (a1 + a2) ** 4
+    assert whole['tower_base_del_Nm'] == pytest.approx((damage / 10.0) ** 0.25, rel=1e-9)
+    # After 5 s: +A2 -A2 ... -A2, 10 reversals, 9 half cycles of 2 A2 in 4.99 s.
+    assert after['tower_base_del_Nm'] == pytest.approx(2 * a2 * (4.5 / 4.99) ** 0.25,
+                                                       rel=1e-9)
+    assert whole['tower_base_moment_max_abs_Nm'] == pytest.approx(a1, rel=1e-12)
+    assert after['tower_base_moment_max_abs_Nm'] == pytest.approx(a2, rel=1e-12)
+
+    # Shaft: T_s = K_s delta + D_s (omega_r - omega_g / N_g) = K_s delta + D_s SLIP.
+    # delta - DELTA0 = a cos(2 pi t): reversals +a, -a, ... (20, every 0.5 s), then c a at
+    # t = 9.99 s (c = cos(0.02 pi)): 19 half cycles of 2a and one of (1 + c) a.
+    a = DELTA_AMP * turbine.shaft_stiffness
+    c = math.cos(0.02 * math.pi)
+    damage = 9.5 * (2 * a) ** 4 + 0.5 * ((1 + c) * a) ** 4
+    assert whole['shaft_del_Nm'] == pytest.approx((damage / 10.0) ** 0.25, rel=1e-9)
+    # After 5 s: c a, -a, +a, ..., -a, c a: 4 cycles of 2a and 1 of (1 + c) a.
+    damage = 4 * (2 * a) ** 4 + ((1 + c) * a) ** 4
+    assert after['shaft_del_Nm'] == pytest.approx((damage / 4.99) ** 0.25, rel=1e-9)
+    assert whole['shaft_torque_max_abs_Nm'] == pytest.approx(
+        turbine.shaft_stiffness * (DELTA0 + DELTA_AMP) + turbine.shaft_damping * SLIP,
+        rel=1e-9)
+    assert whole['tower_del_wohler_exponent'] == 4.0
+    assert whole['shaft_del_wohler_exponent'] == 4.0
+
+    # Actuators, energy, limits (see test_metrics_of_a_known_run for the signals).
+    assert whole['pitch_travel_deg'] == pytest.approx(2.0 * PERIOD * N)
+    assert after['pitch_travel_deg'] == pytest.approx(2.0 * PERIOD * (N - 501))
+    assert whole['pitch_ref_travel_deg'] == pytest.approx(25.0)
+    assert after['pitch_ref_travel_deg'] == 0.0               # the step is at t = 5 s
+    assert whole['torque_rate_rms_Nm_per_s'] == pytest.approx(100.0, rel=1e-6)
+    assert after['torque_rate_rms_Nm_per_s'] == pytest.approx(100.0, rel=1e-6)
+    assert whole['torque_ref_rate_rms_Nm_per_s'] == pytest.approx(
+        m['rms_generator_torque_ref_rate'], rel=1e-12)
+    assert after['torque_ref_rate_rms_Nm_per_s'] == pytest.approx(1000.0, rel=1e-6)
+    assert whole['energy_kWh'] == pytest.approx((501 * 1e6 + 499 * 2e6) * PERIOD / 3.6e6)
+    assert after['energy_kWh'] == pytest.approx(499 * 2e6 * PERIOD / 3.6e6)
+    assert whole['mean_power_W'] == pytest.approx(m['mean_electrical_power'])
+    assert after['mean_power_W'] == pytest.approx(2e6)
+    for key in ('time_at_torque_limit_s', 'time_at_max_pitch_s', 'time_at_min_pitch_s'):
+        assert whole[key] == pytest.approx(m[key]), key
+    assert after['time_at_torque_limit_s'] == 0.0
+    assert after['time_at_max_pitch_s'] == pytest.approx(4.99)
+    assert after['time_at_min_pitch_s'] == 0.0
+
+    lines = report.format_metrics(m)
+    row = next(ln for ln in lines if ln.lstrip().startswith('tower-base DEL'))
+    assert row.split()[-4:] == [f"{whole['tower_base_del_Nm'] * 1e-6:.4f}",
+                                f"{after['tower_base_del_Nm'] * 1e-6:.4f}", 'MN', 'm']
+    assert any('t > 5 s' in ln and 'whole run' in ln for ln in lines)
+    assert any('m = 4 (tower), 4 (shaft)' in ln for ln in lines)
+    row = next(ln for ln in lines if ln.lstrip().startswith('time at max pitch'))
+    assert row.split()[-3:] == ['5.00', '4.99', 's']
+    assert not any(ln.lstrip().startswith('time at limits') for ln in lines)  # in the block
+
+
 def test_region_3_tracks_the_rated_speed(synthetic_run, turbine):
     m = report.compute_metrics(synthetic_run, turbine, region=3, transient=TRANSIENT)
     ref = 9.5 * 7.0 / 63.0
@@ -202,6 +280,9 @@ def test_report_writes_strict_json_and_plots(tmp_path, synthetic):
     assert 'NaN' not in text
     data = json.loads(text)
     assert data['metrics']['rms_tracking_error_after_transient'] is None   # nothing after 30 s
+    assert data['metrics']['loads_after_transient']['shaft_del_Nm'] is None
+    assert data['metrics']['loads_after_transient']['samples'] == 0
+    assert data['metrics']['loads']['shaft_del_Nm'] > 0.0
     assert data['region'] == 2 and data['region_source'] == 'default'
     assert set(data['plots']) == {'tracking.png', 'actuators.png', 'power_wind.png',
                                   'state_estimate.png', 'disturbance_estimate.png'}
@@ -229,6 +310,8 @@ def test_partial_bags_give_the_metrics_they_support(tmp_path, prefix, store, tur
     m = report.compute_metrics(report.load_run(only), turbine, 2)
     assert 'rms_tracking_error' not in m and 'mean_electrical_power' not in m
     assert m['time_at_torque_limit_s'] == pytest.approx(0.5)
+    assert math.isnan(m['loads']['tower_base_del_Nm'])           # no plant state
+    assert m['loads']['time_at_torque_limit_s'] == pytest.approx(0.5)
     with pytest.raises(report.ReportError, match='none of the topics'):
         clock_only = write_synthetic_bag(tmp_path / 'clk', prefix, store, turbine, n=5,
                                          topics_only={'/clock'})

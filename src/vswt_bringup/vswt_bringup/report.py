@@ -1,8 +1,8 @@
 """``vswt report BAG``: metrics and plots of a recorded run, computed without ROS.
 
 The bag is decoded by mcap-ros2-support from the bag's own message definitions, so a bag
-copied to a machine without ROS (only this package, vswt_common, numpy, matplotlib, mcap
-and mcap-ros2-support) is analysed the same way. Nothing here imports rclpy.
+copied to a machine without ROS (only this package, vswt_common, numpy, matplotlib, mcap,
+mcap-ros2-support and rainflow) is analysed the same way. Nothing here imports rclpy.
 
 Metrics (``metrics.json``; NaN is written as null):
 
@@ -16,6 +16,12 @@ Metrics (``metrics.json``; NaN is written as null):
 * actuator effort: pitch travel, the integral of |theta_dot| dt (true x7; from the
   commands, the sum of |delta theta_ref|), RMS generator torque rate dT_g/dt (true x8) and
   RMS commanded torque rate;
+* loads (``loads`` for the whole run, ``loads_after_transient`` for t > transient; the
+  flat dicts of :func:`vswt_bringup.loads.load_metrics`, see docs/loads.md): damage-
+  equivalent loads and largest values of the tower-base moment M_tb = K_t xi H and of the
+  shaft torque T_s = K_s delta + D_s (omega_r - omega_g / N_g), pitch travel, torque
+  rates, energy, mean power and time at limits, from the plant state (that of ``--truth``
+  when given) and the commands;
 * estimation (when ``/state_estimate`` or ``/disturbance_estimate`` is in the bag): RMS of
   estimate - truth for each of the 8 states and disturbance components, whole run and
   after the transient. The truth is the bag's own ``/truth/plant_state`` or that of
@@ -42,6 +48,7 @@ import numpy as np
 from vswt_common import topics
 
 from . import bag as bagmod
+from . import loads
 
 #: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.
 STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
@@ -258,30 +265,25 @@ def compute_metrics(run: RunData, turbine, region: int,
         m['mean_electrical_power'] = mean(own_plant['electrical_power'])
         m['mean_electrical_power_after_transient'] = mean(own_plant['electrical_power'][late])
         m['mean_aerodynamic_power'] = mean(own_plant['aerodynamic_power'])
-        m['pitch_travel_deg'] = float(np.sum(np.abs(own_plant['pitch_rate_deg'])) * period)
-        if len(own_plant) > 1:
-            rate = np.diff(own_plant['generator_torque']) / (np.diff(own_plant.stamps) * 1e-9)
-            m['rms_generator_torque_rate'] = rms(rate)
-        else:
-            m['rms_generator_torque_rate'] = math.nan
+        m['pitch_travel_deg'] = loads.pitch_travel(own_plant.time, own_plant['pitch_rate_deg'],
+                                                   period=period)
+        m['rms_generator_torque_rate'] = loads.rate_rms(own_plant.time,
+                                                        own_plant['generator_torque'])
         m['saturated_commands'] = int(np.count_nonzero(own_plant['command_saturated'] > 0.5))
 
     cmd = run.get(topics.COMMAND)
     if cmd is not None:
         tq, pitch = cmd['generator_torque_ref'], cmd['pitch_ref_deg']
-        tol_tq = 1e-9 * turbine.max_generator_torque
-        m['time_at_torque_limit_s'] = float(
-            np.count_nonzero(np.abs(tq) >= turbine.max_generator_torque - tol_tq) * period)
-        m['time_at_max_pitch_s'] = float(
-            np.count_nonzero(pitch >= turbine.max_pitch_deg - 1e-9) * period)
-        m['time_at_min_pitch_s'] = float(
-            np.count_nonzero(pitch <= turbine.min_pitch_deg + 1e-9) * period)
+        m.update(loads.time_at_limits(cmd.time, tq, pitch, turbine, period=period))
         m['pitch_ref_travel_deg'] = float(np.sum(np.abs(np.diff(pitch)))) if len(cmd) > 1 \
             else 0.0
-        if len(cmd) > 1:
-            m['rms_generator_torque_ref_rate'] = rms(np.diff(tq) / (np.diff(cmd.stamps) * 1e-9))
-        else:
-            m['rms_generator_torque_ref_rate'] = math.nan
+        m['rms_generator_torque_ref_rate'] = loads.rate_rms(cmd.time, tq)
+
+    if own_plant is not None or cmd is not None:
+        # Loads and actuator effort (vswt_bringup.loads), whole run and t > transient.
+        src = {topics.PLANT_STATE: own_plant, topics.COMMAND: cmd}
+        m['loads'] = loads.load_metrics(src, turbine)
+        m['loads_after_transient'] = loads.load_metrics(src, turbine, after=transient)
 
     est = run.get(topics.STATE_ESTIMATE)
     if est is not None and plant is not None:
@@ -543,14 +545,17 @@ def format_metrics(m: dict) -> list[str]:
         lines.append(f"  mean electrical power      whole run "
                      f"{f('mean_electrical_power', 1e-6)} MW   t > {tr} s "
                      f"{f('mean_electrical_power_after_transient', 1e-6)} MW")
-    if 'time_at_torque_limit_s' in m:
+    if m.get('loads'):
+        lines.extend(format_loads(m))       # also time at limits, pitch travel, torque rates
+    if 'time_at_torque_limit_s' in m and not m.get('loads'):
         lines.append(f"  time at limits             torque {f('time_at_torque_limit_s', fmt='.2f')}"
                      f" s   pitch max {f('time_at_max_pitch_s', fmt='.2f')} s   pitch min "
                      f"{f('time_at_min_pitch_s', fmt='.2f')} s")
-    if 'pitch_travel_deg' in m or 'pitch_ref_travel_deg' in m:
+    if ('pitch_travel_deg' in m or 'pitch_ref_travel_deg' in m) and not m.get('loads'):
         lines.append(f"  pitch travel               {f('pitch_travel_deg', fmt='.3f')} deg "
                      f"(commanded {f('pitch_ref_travel_deg', fmt='.3f')} deg)")
-    if 'rms_generator_torque_rate' in m or 'rms_generator_torque_ref_rate' in m:
+    if ('rms_generator_torque_rate' in m or 'rms_generator_torque_ref_rate' in m) \
+            and not m.get('loads'):
         lines.append(f"  RMS torque rate            {f('rms_generator_torque_rate', fmt='.1f')} "
                      f"N m/s (commanded {f('rms_generator_torque_ref_rate', fmt='.1f')} N m/s)")
     if 'rms_state_estimation_error' in m:
@@ -570,13 +575,58 @@ def format_metrics(m: dict) -> list[str]:
     return lines
 
 
+#: Rows of the loads block of the text: (key of loads.load_metrics, label, scale, format,
+#: unit).
+LOAD_ROWS = (
+    ('tower_base_del_Nm', 'tower-base DEL', 1e-6, '.4f', 'MN m'),
+    ('tower_base_moment_max_abs_Nm', 'tower-base max |M_tb|', 1e-6, '.4f', 'MN m'),
+    ('shaft_del_Nm', 'shaft DEL', 1e-6, '.4f', 'MN m'),
+    ('shaft_torque_max_abs_Nm', 'shaft max |T_s|', 1e-6, '.4f', 'MN m'),
+    ('pitch_travel_deg', 'pitch travel (x7)', 1.0, '.3f', 'deg'),
+    ('pitch_ref_travel_deg', 'pitch travel commanded', 1.0, '.3f', 'deg'),
+    ('torque_rate_rms_Nm_per_s', 'RMS dT_g/dt (x8)', 1.0, '.1f', 'N m/s'),
+    ('torque_ref_rate_rms_Nm_per_s', 'RMS dT_g,ref/dt commanded', 1.0, '.1f', 'N m/s'),
+    ('energy_kWh', 'energy', 1.0, '.3f', 'kWh'),
+    ('time_at_torque_limit_s', 'time at torque limit', 1.0, '.2f', 's'),
+    ('time_at_max_pitch_s', 'time at max pitch', 1.0, '.2f', 's'),
+    ('time_at_min_pitch_s', 'time at min pitch', 1.0, '.2f', 's'),
+)
+
+
+def format_loads(m: dict) -> list[str]:
+    """The loads block of the text: one row per figure, whole run and after the transient."""
+    whole, after = m.get('loads'), m.get('loads_after_transient') or {}
+    if not whole:
+        return []
+
+    def f(d, key, scale, fmt):
+        v = d.get(key)
+        return 'n/a' if v is None or not math.isfinite(v) else format(v * scale, fmt)
+
+    def exponent(key):
+        v = whole.get(key)
+        return 'n/a' if v is None else f'{v:g}'
+
+    tr = f"t > {m['transient_s']:g} s"
+    lines = [f"  {'loads and actuators':<26} {'whole run':>12} {tr:>12}"]
+    for key, label, scale, fmt, unit in LOAD_ROWS:
+        lines.append(f"  {label:<26} {f(whole, key, scale, fmt):>12} "
+                     f"{f(after, key, scale, fmt):>12}  {unit}")
+    lines += ['    M_tb = K_t xi H (tower base), T_s = K_s delta + D_s (omega_r - omega_g/N_g) '
+              '(shaft)',
+              f"    DEL: rainflow (ASTM E1049-85), Woehler m = "
+              f"{exponent('tower_del_wohler_exponent')} (tower), "
+              f"{exponent('shaft_del_wohler_exponent')} (shaft), N_eq = 1 Hz x duration"]
+    return lines
+
+
 # ------------------------------------------------------------------------------------- CLI
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         'report', help='metrics, plots and metrics.json of a recorded bag (no ROS needed)',
         description='Compute the run metrics of a bag (RMS tracking and estimation errors, '
-                    'power, time at limits, pitch travel, torque rate) and write PNG plots '
-                    'and metrics.json. Reads the bag without ROS.')
+                    'power, time at limits, pitch travel, torque rate, fatigue loads) and '
+                    'write PNG plots and metrics.json. Reads the bag without ROS.')
     p.add_argument('bag', help='bag directory, run directory of vswt run, or .mcap file')
     p.add_argument('--out', default=None,
                    help='directory for metrics.json and the plots (default: <run dir>/report, '
