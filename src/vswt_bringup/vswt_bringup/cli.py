@@ -36,6 +36,9 @@ def _add_run_parser(sub):
     p.add_argument('--only', default=None,
                    help='comma-separated nodes to start here (the rest run elsewhere), '
                         'e.g. plant,wind')
+    p.add_argument('--params', action='append', default=[], metavar='FILE',
+                   help='extra ROS 2 parameter file for every node, after the scenario '
+                        '(later files win; repeatable)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.add_argument('--json', action='store_true', help='print the summary as JSON')
     p.set_defaults(func=_cmd_run)
@@ -47,7 +50,8 @@ def _cmd_run(args) -> int:
                          composed=args.composed, turbine=args.turbine, horizon=args.horizon,
                          domain_id=args.domain_id,
                          only=[n for n in (args.only or '').split(',') if n] or None,
-                         progress=not args.no_progress)
+                         progress=not args.no_progress,
+                         extra_files=[os.path.abspath(f) for f in args.params])
     result = run_scenario(options)
     if args.json:
         print(json.dumps(result.summary, indent=2))
