@@ -18,7 +18,7 @@ CONTROLLERS = ('swtc',) + tuple(CONTROLLER_SCHEMAS)
 OBSERVERS = tuple(OBSERVER_SCHEMAS)
 """Observer nodes a scenario may add (``vswt.observers``), in pipeline order."""
 
-WIND_PROFILES = ('constant', 'step', 'ramp', 'sinusoid', 'csv')
+WIND_PROFILES = ('constant', 'step', 'ramp', 'sinusoid', 'csv', 'turbulence', 'eog', 'hh', 'bts')
 
 #: Parameters every node may read; they sit in the scenario's ``/**`` section.
 COMMON = [
@@ -80,6 +80,40 @@ WIND = [
           minimum=0.0),
     Param('sinusoid.phase', 'float', 0.0, 'phase of the sinusoid', 'rad'),
     Param('csv.file', 'str', '', 'CSV file with header "time,wind_speed" (s, m/s)'),
+    # IEC 61400-1 ed.3 normal turbulence model, Kaimal spectrum (docs/wind.md)
+    Param('turbulence.mean_speed', 'float', 11.4, 'mean hub-height wind speed V_hub',
+          'm/s', minimum=0.0, exclusive_minimum=True),
+    Param('turbulence.turbulence_class', 'str', 'A', 'turbulence category: I_ref = '
+          '0.16 (A), 0.14 (B), 0.12 (C); sigma_1 = I_ref (0.75 V_hub + 5.6)',
+          choices=('A', 'B', 'C')),
+    Param('turbulence.seed', 'int', 0, 'seed of numpy.random.default_rng for the phases; '
+          'the same seed gives the same series', minimum=0),
+    Param('turbulence.duration', 'float', 600.0, 'length of the generated series, a whole '
+          'multiple of time_step; the wind repeats with this period (sigma_1 is a 10-min '
+          'value: a shorter run uses the start of the series)', 's', minimum=600.0),
+    Param('turbulence.time_step', 'float', 0.01, 'sample spacing of the generated series '
+          '(linear interpolation in between)', 's', minimum=0.0, exclusive_minimum=True),
+    Param('turbulence.hub_height', 'float', 90.0, 'hub height z_hub: Lambda_1 = 0.7 '
+          'min(z_hub, 60 m), L_1 = 8.1 Lambda_1', 'm', minimum=0.0, exclusive_minimum=True),
+    # IEC 61400-1 ed.3 6.3.2.2 extreme operating gust (docs/wind.md)
+    Param('eog.mean_speed', 'float', 11.4, 'hub-height wind speed V_hub outside the gust',
+          'm/s', minimum=0.0),
+    Param('eog.wind_class', 'str', 'I', 'wind turbine class: V_ref = 50 (I), 42.5 (II), '
+          '37.5 (III) m/s; V_e1 = 0.8 * 1.4 V_ref', choices=('I', 'II', 'III')),
+    Param('eog.turbulence_class', 'str', 'A', 'turbulence category of sigma_1: I_ref = '
+          '0.16 (A), 0.14 (B), 0.12 (C)', choices=('A', 'B', 'C')),
+    Param('eog.rotor_diameter', 'float', 126.0, 'rotor diameter D (2 R, R = 63 m)', 'm',
+          minimum=0.0, exclusive_minimum=True),
+    Param('eog.hub_height', 'float', 90.0, 'hub height z_hub: Lambda_1 = 0.7 min(z_hub, '
+          '60 m)', 'm', minimum=0.0, exclusive_minimum=True),
+    Param('eog.start_time', 'float', 10.0, 'time the gust starts', 's', minimum=0.0),
+    Param('eog.gust_duration', 'float', 10.5, 'duration T of the gust', 's', minimum=0.0,
+          exclusive_minimum=True),
+    # Wind files (docs/wind.md)
+    Param('hh.file', 'str', '', 'OpenFAST/InflowWind uniform wind file (.hh): hub speed + '
+          'gust speed columns are used'),
+    Param('bts.file', 'str', '', 'TurbSim binary full-field file (.bts): u at the grid '
+          'point nearest the hub is used'),
 ]
 
 PLANT = [

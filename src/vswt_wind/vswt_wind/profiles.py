@@ -16,20 +16,40 @@ sinusoid    mean, amplitude, frequency [rad/s], phase [rad]     mean + amplitude
                                                                 sin(frequency t + phase)
 csv         file (header ``time,wind_speed``)                   linear interpolation,
                                                                 held beyond the ends
+turbulence  mean_speed, turbulence_class, seed, duration,       IEC 61400-1 ed.3 NTM
+            time_step, hub_height                               Kaimal series, seeded,
+                                                                periodic in duration
+eog         mean_speed, wind_class, turbulence_class,           IEC 61400-1 ed.3
+            rotor_diameter, hub_height, start_time,             6.3.2.2 extreme
+            gust_duration                                       operating gust
+hh          file (OpenFAST/InflowWind uniform wind ``.hh``)     hub speed + gust speed,
+                                                                linear, held beyond ends
+bts         file (TurbSim binary full field ``.bts``)           u at the grid point
+                                                                nearest the hub, linear,
+                                                                held beyond the ends
 ==========  ==================================================  =====================
 
 The paper's profiles are ``sinusoid`` with (mean, amplitude, frequency) =
 (7, 4, 0.1) for Region II and (18, 7, 0.1) for Region III.  No profile may
-produce a negative wind speed.
+produce a negative wind speed.  The formulas, parameters and file formats of
+the realistic profiles (``turbulence``, ``eog``, ``hh``, ``bts``) are described
+in docs/wind.md.
 
 """
 
 import bisect
 import math
+import struct
 from dataclasses import dataclass, fields
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ['ConstantWind', 'StepWind', 'RampWind', 'SinusoidWind', 'CsvWind',
+           'TurbulentWind', 'ExtremeOperatingGust', 'HhWind', 'BtsWind',
+           'TURBULENCE_CLASSES', 'WIND_CLASSES', 'MAX_TURBULENCE_SAMPLES',
+           'MIN_TURBULENCE_DURATION', 'ntm_sigma', 'turbulence_scale_parameter',
+           'kaimal_spectrum', 'ntm_series',
            'PROFILES', 'make_profile']
 
 
@@ -209,14 +229,18 @@ class CsvWind(_Profile):
         object.__setattr__(self, 'speeds', speeds)
 
     def __call__(self, t):
-        times, speeds = self.times, self.speeds
-        if t <= times[0]:
-            return speeds[0]
-        if t >= times[-1]:
-            return speeds[-1]
-        i = bisect.bisect_right(times, t)
-        t0, t1 = times[i - 1], times[i]
-        return speeds[i - 1] + (t - t0) / (t1 - t0) * (speeds[i] - speeds[i - 1])
+        return _interpolate(self.times, self.speeds, t)
+
+
+def _interpolate(times, speeds, t):
+    """Linear interpolation in the samples, holding the first/last value beyond the ends."""
+    if t <= times[0]:
+        return speeds[0]
+    if t >= times[-1]:
+        return speeds[-1]
+    i = bisect.bisect_right(times, t)
+    t0, t1 = times[i - 1], times[i]
+    return speeds[i - 1] + (t - t0) / (t1 - t0) * (speeds[i] - speeds[i - 1])
 
 
 def _read_csv(path):
@@ -257,8 +281,397 @@ def _read_csv(path):
     return tuple(times), tuple(speeds)
 
 
+# --------------------------------------------------------------------------------------
+# IEC 61400-1 ed.3 wind models (docs/wind.md)
+
+#: I_ref of the turbulence categories (IEC 61400-1 ed.3, Table 1).
+TURBULENCE_CLASSES = {'A': 0.16, 'B': 0.14, 'C': 0.12}
+
+#: V_ref [m/s] of the wind turbine classes (IEC 61400-1 ed.3, Table 1).
+WIND_CLASSES = {'I': 50.0, 'II': 42.5, 'III': 37.5}
+
+#: Largest number of samples a turbulence series may have (80 MB of float64).
+MAX_TURBULENCE_SAMPLES = 10_000_000
+
+#: Shortest turbulence series [s]: sigma_1 is the standard deviation over 10 min.
+MIN_TURBULENCE_DURATION = 600.0
+
+#: max of sin(3 pi x) (1 - cos(2 pi x)) over 0 <= x <= 1 (at x = 0.2341 and 0.7659): the
+#: extreme operating gust's dips are 0.37 * 0.72449 * V_gust below V_hub.
+_EOG_DIP_FACTOR = 0.7244860247
+
+
+def ntm_sigma(mean_speed, turbulence_class):
+    """sigma_1 = I_ref (0.75 V_hub + 5.6) [m/s]: normal turbulence model, eq. (11)."""
+    return TURBULENCE_CLASSES[turbulence_class] * (0.75 * mean_speed + 5.6)
+
+
+def turbulence_scale_parameter(hub_height):
+    """Lambda_1 = 0.7 min(z_hub, 60 m) [m], eq. (5)."""
+    return 0.7 * min(hub_height, 60.0)
+
+
+def kaimal_spectrum(f, sigma, mean_speed, length_scale):
+    """One-sided Kaimal spectrum of the longitudinal component [m^2/s] (Annex B).
+
+    S(f) = 4 sigma^2 L/V / (1 + 6 f L/V)^(5/3), f in Hz; integrates to sigma^2 over
+    0 <= f < inf.  `length_scale` is L_1 = 8.1 Lambda_1.
+    """
+    tau = length_scale / mean_speed
+    return 4.0 * sigma ** 2 * tau / (1.0 + 6.0 * np.asarray(f, dtype=float) * tau) ** (5.0 / 3.0)
+
+
+def _positive(cls_name, key, value, unit):
+    value = _number(cls_name, key, value)
+    if not value > 0.0:
+        raise ValueError(f'{cls_name}.{key} = {value:g} is invalid: must be > 0 [{unit}]')
+    return value
+
+
+def _choice(cls_name, key, value, choices):
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f'{cls_name}.{key} = {value!r} is invalid: must be one of '
+                         + ', '.join(repr(c) for c in choices))
+    return value
+
+
+def _file_name(cls_name, value, what):
+    if not isinstance(value, (str, Path)) or not str(value):
+        raise ValueError(f'{cls_name}.file = {value!r} is invalid: must name {what}')
+    return str(value)
+
+
+def ntm_series(n, time_step, mean_speed, sigma, length_scale, seed):
+    """`n` samples, `time_step` apart, of hub-height longitudinal NTM wind [m/s].
+
+    Fourier synthesis with deterministic amplitudes and random phases: bin k
+    (f_k = k / (n time_step), 0 < k < n/2) gets amplitude sqrt(2 S(f_k) df) and a
+    phase drawn uniformly in [0, 2 pi) by ``numpy.random.default_rng(seed)``; the mean
+    and the Nyquist bins are zero.  The fluctuation is then scaled so that the
+    series' standard deviation is exactly `sigma` (the bins of a 600 s record hold
+    91 % of the Kaimal variance at 11.4 m/s, the rest lies below 1/600 Hz), and
+    `mean_speed` is added.  The series is periodic with period n time_step.
+
+    Returns
+    -------
+    series : numpy.ndarray
+        The speeds, clipped at 0 m/s.
+    clipped : int
+        How many samples were below 0 before clipping (0 unless the mean speed is
+        small against sigma).
+    """
+    freqs = np.arange(n // 2 + 1) / (n * time_step)
+    amplitude = np.sqrt(2.0 * kaimal_spectrum(freqs, sigma, mean_speed, length_scale)
+                        * freqs[1])
+    amplitude[0] = 0.0
+    if n % 2 == 0:
+        amplitude[-1] = 0.0
+    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, freqs.size)
+    fluctuation = np.fft.irfft(0.5 * n * amplitude * np.exp(1j * phase), n=n)
+    fluctuation *= sigma / fluctuation.std()
+    series = mean_speed + fluctuation
+    clipped = int(np.count_nonzero(series < 0.0))
+    return np.maximum(series, 0.0), clipped
+
+
+@dataclass(frozen=True)
+class TurbulentWind(_Profile):
+    """IEC 61400-1 ed.3 normal turbulence model (NTM) at hub height, Kaimal spectrum.
+
+    sigma_1 = I_ref (0.75 mean_speed + 5.6) with I_ref = 0.16/0.14/0.12 for
+    `turbulence_class` A/B/C; L_1 = 8.1 Lambda_1, Lambda_1 = 0.7 min(hub_height, 60 m).
+    The series (`duration` >= 600 s at `time_step` s, see :func:`ntm_series`) is
+    generated once from `seed` and has mean `mean_speed` and standard deviation
+    sigma_1 exactly (before clipping at 0 m/s); a shorter run uses its start.
+    Between samples the profile interpolates linearly; it is periodic in `duration`
+    (the synthesis is periodic, so the wrap is continuous).
+
+    Attributes
+    ----------
+    sigma : float
+        sigma_1 [m/s].
+    length_scale : float
+        L_1 [m].
+    samples : numpy.ndarray
+        The read-only series, sample k at t = k time_step.
+    clipped : int
+        Samples that were negative and set to 0 m/s.
+    """
+
+    mean_speed: float
+    turbulence_class: str
+    seed: int
+    duration: float
+    time_step: float
+    hub_height: float
+    name = 'turbulence'
+
+    def __post_init__(self):
+        name = self.name
+        object.__setattr__(self, 'mean_speed',
+                           _positive(name, 'mean_speed', self.mean_speed, 'm/s'))
+        _choice(name, 'turbulence_class', self.turbulence_class, tuple(TURBULENCE_CLASSES))
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f'{name}.seed = {self.seed!r} is invalid: must be an integer '
+                             '>= 0')
+        for key, unit in (('duration', 's'), ('time_step', 's'), ('hub_height', 'm')):
+            object.__setattr__(self, key, _positive(name, key, getattr(self, key), unit))
+        if self.duration < MIN_TURBULENCE_DURATION:
+            raise ValueError(f'{name}.duration = {self.duration:g} is invalid: must be >= '
+                             f'{MIN_TURBULENCE_DURATION:g} [s] (sigma_1 is a 10-min value); '
+                             'a shorter run uses the start of the series')
+        n = round(self.duration / self.time_step)
+        if abs(n * self.time_step - self.duration) > 1e-9 * self.duration:
+            raise ValueError(f'{name}.duration = {self.duration:g} is invalid: must be a '
+                             f'whole multiple of {name}.time_step = {self.time_step:g} [s]')
+        if not 4 <= n <= MAX_TURBULENCE_SAMPLES:
+            raise ValueError(f'{name}.duration / {name}.time_step = {n} samples is invalid: '
+                             f'must be 4 to {MAX_TURBULENCE_SAMPLES}; change duration or '
+                             'time_step')
+        sigma = ntm_sigma(self.mean_speed, self.turbulence_class)
+        length_scale = 8.1 * turbulence_scale_parameter(self.hub_height)
+        samples, clipped = ntm_series(n, self.time_step, self.mean_speed, sigma,
+                                      length_scale, self.seed)
+        samples.flags.writeable = False
+        for key, value in (('sigma', sigma), ('length_scale', length_scale),
+                           ('samples', samples), ('clipped', clipped), ('_n', n)):
+            object.__setattr__(self, key, value)
+
+    def __call__(self, t):
+        position = (t / self.time_step) % self._n
+        i = int(position)
+        frac = position - i
+        v0 = self.samples[i]
+        return float(v0 + frac * (self.samples[(i + 1) % self._n] - v0))
+
+
+@dataclass(frozen=True)
+class ExtremeOperatingGust(_Profile):
+    """IEC 61400-1 ed.3 6.3.2.2 extreme operating gust (EOG) at hub height.
+
+    V_gust = min(1.35 (V_e1 - V_hub), 3.3 sigma_1 / (1 + 0.1 D / Lambda_1)) with
+    V_e1 = 0.8 V_e50, V_e50 = 1.4 V_ref (V_ref of `wind_class`), sigma_1 of the NTM
+    for `turbulence_class` and Lambda_1 = 0.7 min(hub_height, 60 m); then, with
+    t' = t - start_time and T = gust_duration,
+
+        V(t) = V_hub - 0.37 V_gust sin(3 pi t'/T) (1 - cos(2 pi t'/T))  for 0 <= t' <= T
+
+    and V_hub otherwise.  The peak V_hub + 0.74 V_gust is at t' = T/2, the dips
+    V_hub - 0.268 V_gust at t' = 0.234 T and 0.766 T.
+
+    Attributes
+    ----------
+    sigma, lambda_1, v_e1, gust_speed : float
+        sigma_1 [m/s], Lambda_1 [m], V_e1 [m/s] and V_gust [m/s].
+    """
+
+    mean_speed: float
+    wind_class: str
+    turbulence_class: str
+    rotor_diameter: float
+    hub_height: float
+    start_time: float
+    gust_duration: float
+    name = 'eog'
+
+    def __post_init__(self):
+        name = self.name
+        object.__setattr__(self, 'mean_speed', _speed(name, 'mean_speed', self.mean_speed))
+        _choice(name, 'wind_class', self.wind_class, tuple(WIND_CLASSES))
+        _choice(name, 'turbulence_class', self.turbulence_class, tuple(TURBULENCE_CLASSES))
+        for key, unit in (('rotor_diameter', 'm'), ('hub_height', 'm'),
+                          ('gust_duration', 's')):
+            object.__setattr__(self, key, _positive(name, key, getattr(self, key), unit))
+        object.__setattr__(self, 'start_time', _number(name, 'start_time', self.start_time))
+        v_e1 = 0.8 * 1.4 * WIND_CLASSES[self.wind_class]
+        if not self.mean_speed < v_e1:
+            raise ValueError(f'{name}.mean_speed = {self.mean_speed:g} is invalid: must be '
+                             f'< V_e1 = {v_e1:g} m/s of wind class {self.wind_class}')
+        sigma = ntm_sigma(self.mean_speed, self.turbulence_class)
+        lambda_1 = turbulence_scale_parameter(self.hub_height)
+        gust = min(1.35 * (v_e1 - self.mean_speed),
+                   3.3 * sigma / (1.0 + 0.1 * self.rotor_diameter / lambda_1))
+        if self.mean_speed - 0.37 * _EOG_DIP_FACTOR * gust < 0.0:
+            raise ValueError(f'{name}.mean_speed = {self.mean_speed:g} is invalid: the gust '
+                             f'(V_gust = {gust:.3g} m/s) would make the wind speed negative; '
+                             'raise it')
+        for key, value in (('sigma', sigma), ('lambda_1', lambda_1), ('v_e1', v_e1),
+                           ('gust_speed', gust)):
+            object.__setattr__(self, key, value)
+
+    def __call__(self, t):
+        tp = t - self.start_time
+        period = self.gust_duration
+        if not 0.0 <= tp <= period:
+            return self.mean_speed
+        return self.mean_speed - 0.37 * self.gust_speed * math.sin(3.0 * math.pi * tp / period) \
+            * (1.0 - math.cos(2.0 * math.pi * tp / period))
+
+
+# --------------------------------------------------------------------------------------
+# Wind files of OpenFAST/InflowWind and TurbSim (docs/wind.md)
+
+@dataclass(frozen=True)
+class HhWind(_Profile):
+    """Hub-height wind from an OpenFAST/InflowWind uniform wind file (``.hh``).
+
+    Rows of 8 (or, InflowWind 3, 9) numbers separated by blanks or commas: time [s],
+    horizontal speed [m/s], direction [deg], vertical speed [m/s], horizontal shear,
+    power-law vertical shear, linear vertical shear [-], gust speed [m/s] (and upflow
+    angle [deg]); lines starting with ``!`` or ``#`` and blank lines are skipped.
+    The profile is the horizontal speed at the hub, speed + gust speed as in
+    InflowWind (the shears vanish at the hub); direction, vertical speed, shears
+    and upflow are ignored (the plant has no yaw and a single hub-height wind).
+    Times strictly increasing; linear interpolation, held beyond the ends.
+
+    Attributes
+    ----------
+    file : str
+        Path of the file.
+    times, speeds : tuple of float
+        The hub-height samples (read on construction).
+    """
+
+    file: str
+    name = 'hh'
+
+    def __post_init__(self):
+        object.__setattr__(self, 'file', _file_name(self.name, self.file,
+                                                    'an InflowWind .hh file'))
+        times, speeds = _read_hh(Path(self.file))
+        object.__setattr__(self, 'times', times)
+        object.__setattr__(self, 'speeds', speeds)
+
+    def __call__(self, t):
+        return _interpolate(self.times, self.speeds, t)
+
+
+def _read_hh(path):
+    """Read and check an InflowWind uniform wind file; errors name the file and line."""
+    try:
+        lines = path.read_text(encoding='utf-8', errors='replace').splitlines()
+    except OSError as exc:
+        raise ValueError(f'{path}: cannot read .hh wind file: {exc.strerror or exc}') from exc
+    times, speeds = [], []
+    for n, line in enumerate(lines, start=1):
+        text = line.strip().lstrip('\ufeff')
+        if not text or text[0] in '!#':
+            continue
+        cells = text.replace(',', ' ').split()
+        if len(cells) not in (8, 9):
+            raise ValueError(f'{path}:{n}: expected 8 columns (time, speed, direction, '
+                             'vertical speed, horizontal shear, vertical shear, linear '
+                             f'vertical shear, gust speed), got {len(cells)}: {line!r}')
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            raise ValueError(f'{path}:{n}: not numbers: {line!r}') from None
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f'{path}:{n}: values must be finite (no NaN/inf), got {line!r}')
+        t, v = values[0], values[1] + values[7]
+        if v < 0.0:
+            raise ValueError(f'{path}:{n}: hub wind speed (speed + gust speed) {v:g} is '
+                             'negative')
+        if times and not t > times[-1]:
+            raise ValueError(f'{path}:{n}: time {t:g} is not greater than the previous '
+                             f'time {times[-1]:g}; times must be strictly increasing')
+        times.append(t)
+        speeds.append(v)
+    if not times:
+        raise ValueError(f'{path}: no data rows in the .hh wind file (only comments or '
+                         'blank lines)')
+    return tuple(times), tuple(speeds)
+
+
+#: Header of a TurbSim .bts file up to the description: ID, nz, ny, n_tower, nt,
+#: dz, dy, dt, u_hub, z_hub, z_bottom, then (slope, offset) of u, v and w, then its length.
+_BTS_HEADER = struct.Struct('<h4l6f6fl')
+
+
+@dataclass(frozen=True)
+class BtsWind(_Profile):
+    """Hub-height wind from a TurbSim binary full-field file (``.bts``).
+
+    The profile is the longitudinal component u at the grid point nearest the hub
+    (y = 0, z = the file's hub height), i.e. the grid centre of a TurbSim grid with
+    odd numbers of points; tower points, v and w are not used.  Sample k is at
+    t = k dt; linear interpolation, held beyond the ends.  See docs/wind.md for the
+    format.
+
+    Attributes
+    ----------
+    file : str
+        Path of the file.
+    times, speeds : tuple of float
+        The hub-point samples (read on construction).
+    hub_y, hub_z : float
+        Position of the grid point used [m] (y lateral from the grid centre).
+    hub_height : float
+        Hub height stored in the file [m].
+    """
+
+    file: str
+    name = 'bts'
+
+    def __post_init__(self):
+        object.__setattr__(self, 'file', _file_name(self.name, self.file,
+                                                    'a TurbSim .bts file'))
+        for key, value in _read_bts_hub(Path(self.file)).items():
+            object.__setattr__(self, key, value)
+
+    def __call__(self, t):
+        return _interpolate(self.times, self.speeds, t)
+
+
+def _read_bts_hub(path):
+    """The u series at the grid point nearest the hub of a .bts file, and where it is."""
+    try:
+        with open(path, 'rb') as stream:
+            head = stream.read(_BTS_HEADER.size)
+            size = path.stat().st_size
+    except OSError as exc:
+        raise ValueError(f'{path}: cannot read .bts wind file: {exc.strerror or exc}') from exc
+    if len(head) < _BTS_HEADER.size:
+        raise ValueError(f'{path}: too short for a TurbSim .bts header ({size} bytes)')
+    (ident, nz, ny, n_tower, nt, dz, dy, dt, _u_hub, z_hub, z_bottom,
+     u_slope, u_offset, _vs, _vo, _ws, _wo, n_char) = _BTS_HEADER.unpack(head)
+    if ident not in (7, 8):
+        raise ValueError(f'{path}: not a TurbSim .bts file (file ID {ident}, expected 7 '
+                         'periodic or 8 non-periodic)')
+    if nz < 1 or ny < 1 or n_tower < 0 or nt < 1 or n_char < 0:
+        raise ValueError(f'{path}: bad .bts header: nz={nz}, ny={ny}, n_tower={n_tower}, '
+                         f'nt={nt}, description length {n_char}')
+    values = (dz, dy, dt, z_hub, z_bottom, u_slope, u_offset)
+    if not all(math.isfinite(v) for v in values) or not dt > 0.0 or u_slope == 0.0:
+        raise ValueError(f'{path}: bad .bts header: dt={dt:g} must be > 0 and the u '
+                         f'scaling {u_slope:g} non-zero and finite')
+    per_step = 3 * (ny * nz + n_tower)
+    data_offset = _BTS_HEADER.size + n_char
+    expected = data_offset + 2 * per_step * nt
+    if size != expected:
+        raise ValueError(f'{path}: {size} bytes, expected {expected} for a {ny} x {nz} '
+                         f'grid, {n_tower} tower points and {nt} time steps (truncated or '
+                         'not a .bts file)')
+    # Grid: y_j = (j - (ny - 1)/2) dy, z_i = z_bottom + i dz; nearest point to (0, z_hub).
+    iy = (ny - 1) // 2
+    iz = min(range(nz), key=lambda i: (abs(z_bottom + i * dz - z_hub), i))
+    raw = np.memmap(path, dtype='<i2', mode='r', offset=data_offset, shape=(nt, per_step))
+    u = (raw[:, 3 * (iy + ny * iz)].astype(float) - u_offset) / u_slope
+    del raw
+    # dt is single precision in the file; take the shortest decimal that rounds to it.
+    dt = float(np.format_float_positional(np.float32(dt), unique=True))
+    if np.any(u < 0.0):
+        k = int(np.argmax(u < 0.0))
+        raise ValueError(f'{path}: hub-point u = {u[k]:g} m/s at t = {k * dt:g} s is '
+                         'negative')
+    return {'times': tuple(k * dt for k in range(nt)), 'speeds': tuple(u.tolist()),
+            'hub_y': (iy - (ny - 1) / 2) * dy, 'hub_z': z_bottom + iz * dz,
+            'hub_height': z_hub}
+
+
 #: Profile classes by name.
-PROFILES = {cls.name: cls for cls in (ConstantWind, StepWind, RampWind, SinusoidWind, CsvWind)}
+PROFILES = {cls.name: cls for cls in (ConstantWind, StepWind, RampWind, SinusoidWind, CsvWind,
+                                      TurbulentWind, ExtremeOperatingGust, HhWind, BtsWind)}
 
 
 def make_profile(name, mapping):
@@ -268,7 +681,7 @@ def make_profile(name, mapping):
     ----------
     name : str
         One of :data:`PROFILES`: ``constant``, ``step``, ``ramp``,
-        ``sinusoid``, ``csv``.
+        ``sinusoid``, ``csv``, ``turbulence``, ``eog``, ``hh``, ``bts``.
     mapping : mapping
         Exactly the parameters of that profile (see the module table).
 
