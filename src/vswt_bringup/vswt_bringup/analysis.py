@@ -15,6 +15,7 @@ from vswt_common import topics
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 
 from . import bag
+from .loads import time_at_limits
 
 #: Recorded fields per topic: topic -> (array name prefix, fields)
 FIELDS = {
@@ -84,10 +85,7 @@ def tracking_metrics(series: dict[str, Series], turbine, region: int,
     tq = cmd['generator_torque_ref']
     pitch = cmd['pitch_ref_deg']
     period = float(np.median(np.diff(t))) if n > 1 else 0.0
-    tol_tq = 1e-9 * turbine.max_generator_torque
-    at_torque = np.abs(tq) >= turbine.max_generator_torque - tol_tq
-    at_pitch_max = pitch >= turbine.max_pitch_deg - 1e-9
-    at_pitch_min = pitch <= turbine.min_pitch_deg + 1e-9
+    limits = time_at_limits(cmd.time, tq, pitch, turbine, period=period)
     power = truth['electrical_power']
     return {
         'region': region,
@@ -99,7 +97,5 @@ def tracking_metrics(series: dict[str, Series], turbine, region: int,
         'max_abs_tracking_error_after_transient': float(np.max(np.abs(err[late]))) if late.any() else float('nan'),
         'mean_electrical_power': mean(power),
         'mean_electrical_power_after_transient': mean(power[truth.time > transient]),
-        'time_at_torque_limit_s': float(np.count_nonzero(at_torque) * period),
-        'time_at_max_pitch_s': float(np.count_nonzero(at_pitch_max) * period),
-        'time_at_min_pitch_s': float(np.count_nonzero(at_pitch_min) * period),
+        **limits,
     }

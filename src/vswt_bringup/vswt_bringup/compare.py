@@ -45,7 +45,13 @@ import numpy as np
 from vswt_common.config import ConfigError, load_params_file
 
 #: Controllers of each region, in the column order of the paper's Table 2.
-REGION_CONTROLLERS = {2: ('swtc', 'qft', 'smc', 'qsmc'), 3: ('pi', 'qft', 'smc', 'qsmc')}
+PAPER_CONTROLLERS = {2: ('swtc', 'qft', 'smc', 'qsmc'), 3: ('pi', 'qft', 'smc', 'qsmc')}
+#: Beyond the paper: NREL's ROSCO (torque and pitch together, one run per wind case, tuned
+#: by ``vswt rosco-tune``; it has no literal/corrected variants).
+REFERENCE_CONTROLLERS = ('rosco',)
+REFERENCE_VARIANT = 'tuned'
+#: Columns of each region: the paper's controllers, then ROSCO.
+REGION_CONTROLLERS = {r: c + REFERENCE_CONTROLLERS for r, c in PAPER_CONTROLLERS.items()}
 
 #: The paper's Table 2 [rad/s]: (region, uncertainty) -> controller -> RMS.
 PAPER_TABLE2 = {
@@ -57,6 +63,11 @@ PAPER_TABLE2 = {
 
 VARIANTS = ('literal', 'corrected')
 REGION_TITLE = {2: 'Torque control (Region II)', 3: 'Pitch control (Region III)'}
+
+
+def paper_rms(region: int, uncertainty: bool, controller: str):
+    """The paper's Table 2 value, or None for a controller the paper does not run."""
+    return PAPER_TABLE2[(region, uncertainty)].get(controller)
 CONVERGENCE_TOLERANCE = 0.02
 #: Clock exit codes of a step timeout (4) and a discovery timeout (5): retried.
 RETRY_EXIT_CODES = (4, 5)
@@ -86,8 +97,12 @@ def register(subparsers) -> None:
     p.add_argument('--controllers', default=None,
                    help='comma-separated subset, e.g. swtc,qft (default: every controller '
                         'of the region)')
-    p.add_argument('--horizon', type=float, default=DEFAULT_HORIZON,
-                   help='simulated seconds per run (default 100; the paper does not say)')
+    p.add_argument('--set', default=None, metavar='NAME',
+                   help='run a scenario set instead of Table 2: config/sets/NAME.yaml, e.g. '
+                        'turbulent (every controller x mean speed x seed, tracking and loads)')
+    p.add_argument('--horizon', type=float, default=None,
+                   help='simulated seconds per run (default 100, the paper does not say; '
+                        'with --set: the set\'s)')
     p.add_argument('--period', type=float, default=None,
                    help='control period [s] (default: the scenario\'s, 0.01)')
     p.add_argument('--convergence', action='store_true',
@@ -106,6 +121,8 @@ def register(subparsers) -> None:
                         '(repeatable)')
     p.add_argument('--out', default=None,
                    help='directory to create (default: runs/compare-<time>)')
+    p.add_argument('--composed', action='store_true',
+                   help='each run\'s nodes in one process (same bags, less wall time)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     p.set_defaults(func=_cmd_compare)
 
@@ -130,14 +147,21 @@ class Case:
     wall_time_s: float = 0.0
     series: dict | None = None
     attempts: list = field(default_factory=list)    # statuses of timed-out attempts
+    mean_speed: float | None = None       # turbulent set: V_hub of the turbulence [m/s]
+    seed: int | None = None               # turbulent set: seed of the turbulence
 
     @property
     def key(self) -> str:
         unc = 'with' if self.uncertainty else 'without'
+        if self.mean_speed is not None:
+            return f'v{self.mean_speed:g}_seed{self.seed}_{self.controller}'
         return (f'region{self.region}_{unc}_uncertainty_{self.variant}_{self.controller}'
                 + ('_half_period' if self.half else ''))
 
     def label(self) -> str:
+        if self.mean_speed is not None:
+            return (f'{self.mean_speed:g} m/s seed {self.seed} region {self.region} '
+                    f'{self.controller:<5}')
         return (f'region {self.region} {self.controller:<5} uncertainty '
                 f'{"on " if self.uncertainty else "off"} {self.variant:<9}'
                 + (f' period {self.period:g} s' if self.half else ''))
@@ -212,19 +236,27 @@ def _fault_reason(run_dir: str) -> str:
 
 def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
              turbine, transient: float, progress, step_timeout: float = 120.0,
-             retries: int = 1) -> Case:
+             retries: int = 1, composed: bool = False) -> Case:
     """Run one case through the graph, then decode its bag and compute its metrics."""
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
     overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
                  'clock': {'step_timeout': step_timeout,
                            'discovery_timeout': max(60.0, step_timeout)}}
+    if case.mean_speed is not None:
+        overrides['/**']['region'] = case.region
+        overrides['wind'] = {'turbulence.mean_speed': case.mean_speed,
+                             'turbulence.seed': case.seed}
     try:
         for attempt in range(retries + 1):
-            result = run_scenario(RunOptions(
-                scenario=scenario, controller=case.controller, out=case.out, horizon=horizon,
-                progress=False, extra_params=overrides,
-                extra_files=list(case.files) + list(extra_files)))
+            if composed:
+                result = _run_composed(case, scenario, horizon, overrides,
+                                       list(case.files) + list(extra_files))
+            else:
+                result = run_scenario(RunOptions(
+                    scenario=scenario, controller=case.controller, out=case.out,
+                    horizon=horizon, progress=False, extra_params=overrides,
+                    extra_files=list(case.files) + list(extra_files)))
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries:
                 break
             # a step or discovery timeout says nothing about the law (runs are
@@ -260,6 +292,40 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
     return case
 
 
+def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, files: list):
+    """One composed run (all nodes in one process) as a child ``vswt run --composed``.
+
+    rclpy allows one composed graph per process at a time, so parallel composed runs each
+    get their own process; the overrides go to a parameter file beside the run directory.
+    """
+    import subprocess
+    import yaml
+    from .launch import RunResult
+    params = f'{case.out}.params.yaml'
+    with open(params, 'w', encoding='utf-8') as f:
+        yaml.safe_dump({section: {'ros__parameters': values}
+                        for section, values in overrides.items()}, f)
+    vswt = os.path.join(os.path.dirname(sys.executable), 'vswt')
+    cmd = [vswt, 'run', '--composed', '--scenario', scenario, '--controller', case.controller,
+           '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
+    for path in list(files) + [params]:
+        cmd += ['--params', path]
+    proc = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    os.makedirs(case.out, exist_ok=True)
+    with open(os.path.join(case.out, 'composed.log'), 'w', encoding='utf-8') as f:
+        f.write(proc.stderr)
+    text = proc.stdout
+    start = text.find('{\n')
+    try:
+        summary = json.loads(text[start:]) if start >= 0 else {}
+    except json.JSONDecodeError:
+        summary = {}
+    if not summary:
+        last = (proc.stderr.strip().splitlines() or [''])[-1]
+        summary = {'status': f'vswt run exited {proc.returncode}: {last}'}
+    return RunResult(proc.returncode, summary)
+
+
 # ----------------------------------------------------------------------------- analysis
 def holdable_wind_range(turbine) -> tuple[float, float]:
     """Winds [m/s] in which the rated generator torque is reachable at the rated speed.
@@ -291,22 +357,41 @@ def holdable_wind_range(turbine) -> tuple[float, float]:
 
 
 def case_metrics(series, turbine, region: int, transient: float) -> dict:
-    """Table 2 and second-table figures of one run, from its decoded bag."""
+    """Table 2, second-table and load figures of one run, from its decoded bag.
+
+    Besides :func:`analysis.tracking_metrics`: the RMS against min(reference, rated speed)
+    (in Region II the paper's reference lambda_opt v / R exceeds the rated speed above
+    8.4 m/s, where ROSCO, like any real turbine, holds the rated speed), the Region III
+    holdable-wind split, and :func:`loads.load_metrics` over the whole run
+    (``loads``) and after the transient (``loads_after_transient``).
+    """
     from vswt_common import topics
+    from vswt_common.reference import optimal_rotor_speed
     from .analysis import rms, tracking_metrics
+    from .loads import load_metrics
     m = tracking_metrics(series, turbine, region, transient)
     wind = series[topics.WIND]
     meas = series[topics.ROTOR_SPEED]
     n = min(len(wind.time), len(meas.time))
+    if n:
+        v = wind['wind_speed'][:n]
+        late = meas.time[:n] > transient
+        capped = np.minimum(optimal_rotor_speed(v, turbine), turbine.rated_rotor_speed) \
+            if region == 2 else np.full(n, turbine.rated_rotor_speed)
+        err = meas['rotor_speed'][:n] - capped
+        m.update(rms_error_capped_reference=rms(err),
+                 rms_error_capped_reference_after_transient=rms(err[late]),
+                 max_rotor_speed=float(np.max(meas['rotor_speed'][:n])))
     if region == 3 and n:
         lo, hi = holdable_wind_range(turbine)
-        v = wind['wind_speed'][:n]
         err = meas['rotor_speed'][:n] - turbine.rated_rotor_speed
         ok = (v >= lo) & (v <= hi)
         period = float(np.median(np.diff(meas.time[:n]))) if n > 1 else 0.0
         m.update(holdable_wind_range_mps=[lo, hi], rms_where_holdable=rms(err[ok]),
                  rms_where_not_holdable=rms(err[~ok]),
                  time_not_holdable_s=float(np.count_nonzero(~ok) * period))
+    m['loads'] = load_metrics(series, turbine)
+    m['loads_after_transient'] = load_metrics(series, turbine, after=transient)
     return m
 
 
@@ -345,12 +430,15 @@ def table2_rows(cases: list[Case], regions, uncertainties, variants) -> list[tup
         block = 'With uncertainty' if unc else 'Without uncertainty'
         paper = []
         for r in regions:
-            paper += [f'{PAPER_TABLE2[(r, unc)][c]:.4f}' for c in REGION_CONTROLLERS[r]]
+            paper += [f'{paper_rms(r, unc, c):.4f}' if paper_rms(r, unc, c) is not None
+                      else '-' for c in REGION_CONTROLLERS[r]]
         rows.append((block, 'paper', paper))
         for variant in variants:
             cells = []
             for r in regions:
-                cells += [_cell(index.get((r, unc, variant, c))) for c in REGION_CONTROLLERS[r]]
+                cells += [_cell(index.get((r, unc, REFERENCE_VARIANT if c in
+                                           REFERENCE_CONTROLLERS else variant, c)))
+                          for c in REGION_CONTROLLERS[r]]
             rows.append((block, f'ours, {variant}', cells))
     return rows
 
@@ -385,6 +473,7 @@ def format_table2(cases, regions, uncertainties, variants, horizon, period) -> s
 def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
     head = ['region', 'controller', 'uncertainty', 'variant', 'status', 'simulated s',
             'RMS whole', f'RMS t>{transient:g}s', f'max abs e t>{transient:g}s',
+            'RMS vs min(ref,rated)', f'same t>{transient:g}s', 'max omega_r',
             'torque limit s', 'pitch max s', 'pitch min s', 'RMS holdable wind',
             'RMS not holdable', 'not holdable s']
     rows = []
@@ -402,9 +491,36 @@ def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[l
                      c.status, f('horizon_s', 2), f('rms_tracking_error'),
                      f('rms_tracking_error_after_transient'),
                      f('max_abs_tracking_error_after_transient'),
+                     f('rms_error_capped_reference'),
+                     f('rms_error_capped_reference_after_transient'), f('max_rotor_speed'),
                      f('time_at_torque_limit_s', 2), f('time_at_max_pitch_s', 2),
                      f('time_at_min_pitch_s', 2), f('rms_where_holdable'),
                      f('rms_where_not_holdable'), f('time_not_holdable_s', 2)])
+    return head, rows
+
+
+def _load_cell(metrics: dict, key: str, digits: int) -> str:
+    v = (metrics or {}).get(key)
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return '-'
+    return f'{v:,.{digits}f}' if abs(v) >= 1e4 else f'{v:.{digits}f}'
+
+
+def loads_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
+    """Load and actuator figures of every run (whole run, and DELs after the transient)."""
+    from .loads import LOAD_COLUMNS
+    head = ['region', 'controller', 'uncertainty', 'variant'] + [h for _, h, _ in LOAD_COLUMNS]
+    head += [f'tower DEL t>{transient:g}s', f'shaft DEL t>{transient:g}s']
+    rows = []
+    for c in cases:
+        if c.half or c.status == 'not available' or not c.metrics:
+            continue
+        whole = c.metrics.get('loads', {})
+        late = c.metrics.get('loads_after_transient', {})
+        rows.append([str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant]
+                    + [_load_cell(whole, k, d) for k, _, d in LOAD_COLUMNS]
+                    + [_load_cell(late, 'tower_base_del_Nm', 0),
+                       _load_cell(late, 'shaft_del_Nm', 0)])
     return head, rows
 
 
@@ -463,7 +579,7 @@ def table2_markdown(cases, regions, uncertainties, variants) -> str:
 
 # ----------------------------------------------------------------------------- plots
 _COLORS = {'swtc': 'tab:blue', 'pi': 'tab:blue', 'qft': 'tab:orange', 'smc': 'tab:green',
-           'qsmc': 'tab:red'}
+           'qsmc': 'tab:red', 'rosco': 'tab:purple'}
 
 
 def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
@@ -476,9 +592,15 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
 
     written = []
     groups: dict = {}
-    for c in cases:
-        if not c.half and c.series is not None:
+    done = [c for c in cases if not c.half and c.series is not None]
+    for c in done:
+        if c.controller not in REFERENCE_CONTROLLERS:
             groups.setdefault((c.uncertainty, c.variant), {})[(c.region, c.controller)] = c
+    for c in done:            # ROSCO's one run per case is drawn with every variant
+        if c.controller in REFERENCE_CONTROLLERS:
+            keys = [k for k in groups if k[0] == c.uncertainty] or [(c.uncertainty, c.variant)]
+            for key in keys:
+                groups.setdefault(key, {})[(c.region, c.controller)] = c
     for (unc, variant), runs in sorted(groups.items()):
         sub = os.path.join(plot_dir, f'{"with" if unc else "without"}_uncertainty_{variant}')
         os.makedirs(sub, exist_ok=True)
@@ -618,7 +740,8 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
                 if not ok:
                     unavailable[ctrl] = why
             for unc in uncertainties:
-                for variant in variants:
+                for variant in ([REFERENCE_VARIANT] if ctrl in REFERENCE_CONTROLLERS
+                                else variants):
                     for half in ((False, True) if convergence else (False,)):
                         c = Case(region, unc, variant, ctrl,
                                  period / 2.0 if half else period, half=half)
@@ -631,24 +754,45 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
     return cases, unavailable
 
 
-def _cmd_compare(args) -> int:
-    from vswt_common.turbine import load_turbine_parameters
-    from .launch import find_config
-
-    regions = [2, 3] if args.region == 'both' else [int(args.region)]
-    uncertainties = {'on': [True], 'off': [False], 'both': [True, False]}[args.uncertainty]
-    variants = list(VARIANTS) if args.variant == 'both' else [args.variant]
-    allowed = tuple(dict.fromkeys(c for r in regions for c in REGION_CONTROLLERS[r]))
-    controllers = None if args.controllers is None else \
-        _choice_list(args.controllers, allowed, 'controllers')
+def _check_run_options(args) -> None:
     if not args.step_timeout > 0.0:
         raise ConfigError(f'--step-timeout {args.step_timeout:g} must be > 0 [s]')
     if args.retries < 0:
         raise ConfigError(f'--retries {args.retries} must be >= 0')
     if args.jobs < 1:
         raise ConfigError(f'--jobs {args.jobs} must be >= 1')
-    if not args.horizon > 0.0:
+    if args.period is not None and not 0.0 < args.period <= 1.0:
+        raise ConfigError(f'--period {args.period:g} must be in (0, 1] [s]')
+
+
+def _cmd_compare(args) -> int:
+    from vswt_common.turbine import load_turbine_parameters
+    from .launch import find_config
+
+    args.horizon_given = args.horizon is not None
+    if args.horizon_given and not args.horizon > 0.0:
         raise ConfigError(f'--horizon {args.horizon:g} must be > 0 [s]')
+    if args.set is not None:
+        for name, value, default in (('region', args.region, 'both'),
+                                     ('uncertainty', args.uncertainty, 'both'),
+                                     ('variant', args.variant, 'both')):
+            if value != default:
+                raise ConfigError(f'--{name} does not apply to --set (the set file names '
+                                  f'its regions, uncertainty and variant)')
+        if args.convergence:
+            raise ConfigError('--convergence does not apply to --set')
+        _check_run_options(args)
+        from .compare_set import run_set
+        return run_set(args)
+    if not args.horizon_given:
+        args.horizon = DEFAULT_HORIZON
+    regions = [2, 3] if args.region == 'both' else [int(args.region)]
+    uncertainties = {'on': [True], 'off': [False], 'both': [True, False]}[args.uncertainty]
+    variants = list(VARIANTS) if args.variant == 'both' else [args.variant]
+    allowed = tuple(dict.fromkeys(c for r in regions for c in REGION_CONTROLLERS[r]))
+    controllers = None if args.controllers is None else \
+        _choice_list(args.controllers, allowed, 'controllers')
+    _check_run_options(args)
     scenarios = {r: find_config(f'scenarios/region{r}.yaml') for r in regions}
     period = args.period if args.period is not None else scenario_period(scenarios[regions[0]])
     if not 0.0 < period <= 1.0:
@@ -692,7 +836,8 @@ def _cmd_compare(args) -> int:
     t0 = time.monotonic()
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = [pool.submit(_execute, c, scenarios[c.region], args.horizon, extra, turbine,
-                               args.transient, progress, args.step_timeout, args.retries)
+                               args.transient, progress, args.step_timeout, args.retries,
+                               args.composed)
                    for c in todo]
         for fut in as_completed(futures):
             fut.result()
@@ -715,7 +860,14 @@ def _cmd_compare(args) -> int:
                      f' rad/s within {turbine.min_pitch_deg:g}-{turbine.max_pitch_deg:g} deg '
                      f'only for winds {lo:.2f}-{hi:.2f} m/s; "holdable" columns below split '
                      f'the error by that range')
+    if any(c.controller in REFERENCE_CONTROLLERS for c in cases):
+        notes.append('ROSCO: NREL\'s reference controller (not in the paper), tuned for this '
+                     'plant by vswt rosco-tune; one run per case, shown in every variant row. '
+                     'It holds the rated speed where the paper\'s Region II reference '
+                     'lambda_opt v / R exceeds it (v > 8.4 m/s): "RMS vs min(ref,rated)" below '
+                     'scores every controller against that capped reference')
     head, rows = details_rows(cases, args.transient)
+    lhead, lrows = loads_rows(cases, args.transient)
     conv = convergence_rows(cases) if args.convergence else None
 
     print()
@@ -726,6 +878,11 @@ def _cmd_compare(args) -> int:
     print(f'Per run (t > {args.transient:g} s excludes the start-up transient; times at the '
           f'actuator limits in s):')
     print(_text_table(head, rows))
+    print()
+    print('Loads and actuators (whole run; docs/loads.md): tower-base fore-aft moment K_t xi H '
+          'and shaft torque DELs (m = 4, 1 Hz equivalent cycles), pitch travel, RMS of dT_g/dt, '
+          'energy, mean power')
+    print(_text_table(lhead, lrows))
     if conv is not None:
         print()
         print(f'Control period convergence: RMS at T = {period:g} s and T/2 = {period / 2:g} s '
@@ -740,6 +897,7 @@ def _cmd_compare(args) -> int:
     settings = {'regions': regions, 'uncertainty': uncertainties, 'variants': variants,
                 'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
                 'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': args.transient,
+                'composed': args.composed,
                 'step_timeout_s': args.step_timeout, 'retries': args.retries,
                 'extra_params_files': extra, 'wall_time_s': wall,
                 'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''}
@@ -754,18 +912,21 @@ def _cmd_compare(args) -> int:
                   'run_dir': c.out, 'bag': os.path.join(c.out, 'bag') if c.out else '',
                   'params_files': c.files + extra, 'wall_time_s': c.wall_time_s,
                   'timed_out_attempts': c.attempts,
-                  'paper_rms': PAPER_TABLE2[(c.region, c.uncertainty)][c.controller],
+                  'paper_rms': paper_rms(c.region, c.uncertainty, c.controller),
                   'metrics': c.metrics} for c in cases],
         'plots': plots,
     }
     with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
         json.dump(_nan_to_none(report), f, indent=2)
     md = [f'# vswt compare', '', f'Horizon {args.horizon:g} s, control period {period:g} s, '
-          f'{len(todo)} runs through the distributed graph; every number from the bags.', '',
+          f'{len(todo)} runs through the {"composed" if args.composed else "distributed"} '
+          f'graph; every number from the bags.', '',
           f'## Table 2: RMS of omega_r - omega_ref [rad/s], whole run', '',
           table2_markdown(cases, regions, uncertainties, variants), '']
     md += [f'- {n}' for n in notes] + ['', f'## Per run (t > {args.transient:g} s, times at the '
-                                          f'actuator limits in s)', '', _md_table(head, rows), '']
+                                          f'actuator limits in s)', '', _md_table(head, rows), '',
+                                          '## Loads and actuators (whole run)', '',
+                                          _md_table(lhead, lrows), '']
     if conv is not None:
         md += [f'## Control period convergence (T = {period:g} s vs T/2)', '',
                _md_table(*conv), '']

@@ -293,13 +293,20 @@ def energy(time, power, period: float | None = None) -> float:
     return float(np.sum(p) * dt) if math.isfinite(dt) else math.nan
 
 
+#: A command within these of a bound is at the bound (relative for torque, deg for pitch).
+TORQUE_LIMIT_TOLERANCE = 1e-6
+PITCH_LIMIT_TOLERANCE_DEG = 1e-3
+
+
 def time_at_limits(time, generator_torque_ref, pitch_ref_deg, turbine,
                    period: float | None = None) -> dict[str, float]:
     """Time the commands spent at the actuator bounds [s].
 
-    A command counts when |T_g,ref| >= max_generator_torque (to 1e-9 of it), theta_ref
-    >= max_pitch_deg or theta_ref <= min_pitch_deg (to 1e-9 deg); each sample stands for
-    one step ``period`` (default: :func:`sample_period` of `time`).
+    A command counts when |T_g,ref| >= max_generator_torque (to 1e-6 of it), theta_ref
+    >= max_pitch_deg or theta_ref <= min_pitch_deg (to 1e-3 deg: a controller that holds
+    its own copy of a limit, e.g. ROSCO's PC_MaxPit printed to 5 digits in radians and
+    passed as float32, sits within 2e-4 deg of it); each sample stands for one step
+    ``period`` (default: :func:`sample_period` of `time`).
 
     Returns
     -------
@@ -314,9 +321,9 @@ def time_at_limits(time, generator_torque_ref, pitch_ref_deg, turbine,
     _same_length(t, tq, pitch)
     dt = sample_period(t) if period is None else float(period)
     tmax = turbine.max_generator_torque
-    at = {'time_at_torque_limit_s': np.abs(tq) >= tmax - 1e-9 * tmax,
-          'time_at_max_pitch_s': pitch >= turbine.max_pitch_deg - 1e-9,
-          'time_at_min_pitch_s': pitch <= turbine.min_pitch_deg + 1e-9}
+    at = {'time_at_torque_limit_s': np.abs(tq) >= tmax - TORQUE_LIMIT_TOLERANCE * tmax,
+          'time_at_max_pitch_s': pitch >= turbine.max_pitch_deg - PITCH_LIMIT_TOLERANCE_DEG,
+          'time_at_min_pitch_s': pitch <= turbine.min_pitch_deg + PITCH_LIMIT_TOLERANCE_DEG}
     return {k: float(np.count_nonzero(v) * dt) if math.isfinite(dt) else math.nan
             for k, v in at.items()}
 
