@@ -3,7 +3,7 @@
 <package format="3">
   <name>vswt_controller</name>
   <version>0.1.0</version>
-  <description>Controllers of vswt, one node each on the same topics: SWTC (eq. 84) and, with the controller set, SMC, QSMC, PI and QFT.</description>
+  <description>Controllers of vswt, one node each on the same topics: SWTC (eq. 84), SMC, QSMC, PI, QFT and NREL ROSCO.</description>
   <maintainer email="vswt@example.org">vswt</maintainer>
   <license>Apache-2.0</license>
 

@@ -3,7 +3,7 @@
 <package format="3">
   <name>vswt_wind</name>
   <version>0.1.0</version>
-  <description>Wind node of vswt: constant, step, ramp, sinusoid (the paper's profiles) and CSV time series of hub-height wind speed.</description>
+  <description>Wind node of vswt: constant, step, ramp, sinusoid (the paper's profiles), IEC 61400-1 turbulence (Kaimal) and extreme operating gust, CSV, OpenFAST .hh and TurbSim .bts hub-height wind speed.</description>
   <maintainer email="vswt@example.org">vswt</maintainer>
   <license>Apache-2.0</license>
 
