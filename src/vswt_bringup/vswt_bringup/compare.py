@@ -754,6 +754,30 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
     return cases, unavailable
 
 
+def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> float:
+    """Run ``run_one(case, progress)`` for every case, ``jobs`` at a time, printing one
+    progress line per finished case (``describe(case)`` adds its figures); returns the
+    wall time [s]. ``before_print(case)`` runs first, outside the print lock."""
+    lock = threading.Lock()
+    done = [0]
+
+    def progress(case):
+        if before_print is not None:
+            before_print(case)
+        with lock:
+            done[0] += 1
+            why = f': {case.reason}' if case.reason else ''
+            print(f'  [{done[0]}/{len(todo)}] {case.label()} {case.status} in '
+                  f'{case.wall_time_s:.1f} s{describe(case)}{why}', flush=True)
+
+    t0 = time.monotonic()
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(run_one, c, progress) for c in todo]
+        for fut in as_completed(futures):
+            fut.result()
+    return time.monotonic() - t0
+
+
 def _check_run_options(args) -> None:
     if not args.step_timeout > 0.0:
         raise ConfigError(f'--step-timeout {args.step_timeout:g} must be > 0 [s]')
@@ -819,29 +843,15 @@ def _cmd_compare(args) -> int:
     print(f'vswt compare: {len(todo)} runs, {args.jobs} at a time, horizon {args.horizon:g} s, '
           f'control period {period:g} s' + (f' (and {period / 2:g} s)' if args.convergence
                                              else '') + f', output {out}', flush=True)
-    lock = threading.Lock()
-    done = [0]
+    def describe(case):
+        if not case.metrics:
+            return ''
+        return (f', {case.metrics["horizon_s"]:g} s simulated, RMS '
+                f'{case.metrics["rms_tracking_error"]:.4f} rad/s')
 
-    def progress(case):
-        with lock:
-            done[0] += 1
-            rms_text = ''
-            if case.metrics:
-                rms_text = (f', {case.metrics["horizon_s"]:g} s simulated, RMS '
-                            f'{case.metrics["rms_tracking_error"]:.4f} rad/s')
-            extra_text = f': {case.reason}' if case.reason else ''
-            print(f'  [{done[0]}/{len(todo)}] {case.label()} {case.status} in '
-                  f'{case.wall_time_s:.1f} s{rms_text}{extra_text}', flush=True)
-
-    t0 = time.monotonic()
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(_execute, c, scenarios[c.region], args.horizon, extra, turbine,
-                               args.transient, progress, args.step_timeout, args.retries,
-                               args.composed)
-                   for c in todo]
-        for fut in as_completed(futures):
-            fut.result()
-    wall = time.monotonic() - t0
+    wall = run_cases(todo, args.jobs, lambda c, progress: _execute(
+        c, scenarios[c.region], args.horizon, extra, turbine, args.transient, progress,
+        args.step_timeout, args.retries, args.composed), describe)
 
     text = format_table2(cases, regions, uncertainties, variants, args.horizon, period)
     notes = []

@@ -24,9 +24,7 @@ import json
 import math
 import os
 import sys
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 import yaml
@@ -282,7 +280,8 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
 def run_set(args) -> int:
     """The ``--set`` branch of ``vswt compare``."""
     from vswt_common.turbine import load_turbine_parameters
-    from .compare import _execute, _md_table, _nan_to_none, _text_table, scenario_period
+    from .compare import (_execute, _md_table, _nan_to_none, _text_table, run_cases,
+                          scenario_period)
     set_path, data = load_set(args.set)
     scenario = find_config(data['scenario'])
     horizon = float(args.horizon if args.horizon_given else data['horizon'])
@@ -318,33 +317,22 @@ def run_set(args) -> int:
           f'{", ".join(f"{v:g}" for v in data["mean_speeds"])} m/s, seeds '
           f'{", ".join(map(str, data["seeds"]))}, '
           f'{"composed" if args.composed else "distributed"}, output {out}', flush=True)
-    lock = threading.Lock()
-    done = [0]
-
-    def progress(case):
+    def keep_little(case):
         case.plot = _plot_data(case)
         case.series = None                      # keep memory flat over a long set
-        with lock:
-            done[0] += 1
-            m = case.metrics
-            text = ''
-            if m:
-                text = (f', RMS e t>{args.transient:g}s '
-                        f'{m.get("rms_error_capped_reference_after_transient", float("nan")):.4f}'
-                        f' rad/s, tower DEL t>{args.transient:g}s '
-                        f'{m["loads_after_transient"]["tower_base_del_Nm"] / 1e6:.3f} MN m')
-            why = f': {case.reason}' if case.reason else ''
-            print(f'  [{done[0]}/{len(todo)}] {case.label()} {case.status} in '
-                  f'{case.wall_time_s:.1f} s{text}{why}', flush=True)
 
-    t0 = time.monotonic()
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(_execute, c, scenario, horizon, extra, turbine, args.transient,
-                               progress, args.step_timeout, args.retries, args.composed)
-                   for c in todo]
-        for fut in as_completed(futures):
-            fut.result()
-    wall = time.monotonic() - t0
+    def describe(case):
+        m = case.metrics
+        if not m:
+            return ''
+        return (f', RMS e t>{args.transient:g}s '
+                f'{m.get("rms_error_capped_reference_after_transient", float("nan")):.4f}'
+                f' rad/s, tower DEL t>{args.transient:g}s '
+                f'{m["loads_after_transient"]["tower_base_del_Nm"] / 1e6:.3f} MN m')
+
+    wall = run_cases(todo, args.jobs, lambda c, progress: _execute(
+        c, scenario, horizon, extra, turbine, args.transient, progress, args.step_timeout,
+        args.retries, args.composed), describe, before_print=keep_little)
 
     rows = summarise(cases, turbine)
     head, body = table(rows, args.transient)
