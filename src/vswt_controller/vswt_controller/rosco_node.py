@@ -59,7 +59,11 @@ class RoscoNode(ControllerNode):
                                          debug_root=values['debug_root'] or None)
         except DisconError as exc:
             raise ConfigError(f'node {name!r}: {exc}') from None
-        super().__init__(setup, name)
+        try:
+            super().__init__(setup, name)
+        except BaseException:
+            self.rosco.close()               # no private library copy left behind
+            raise
         self.discon_file = discon
         self._every = rosco_ns // control_ns
         self._steps = 0
