@@ -382,6 +382,13 @@ def case_metrics(series, turbine, region: int, transient: float) -> dict:
         m.update(rms_error_capped_reference=rms(err),
                  rms_error_capped_reference_after_transient=rms(err[late]),
                  max_rotor_speed=float(np.max(meas['rotor_speed'][:n])))
+    truth = series[topics.PLANT_STATE]
+    if len(truth.time) > 1:
+        power = truth['electrical_power']
+        step = float(np.median(np.diff(truth.time)))
+        m.update(max_electrical_power=float(np.max(power)),
+                 time_above_rated_power_s=float(np.count_nonzero(
+                     power > turbine.nominal_power) * step))
     if region == 3 and n:
         lo, hi = holdable_wind_range(turbine)
         err = meas['rotor_speed'][:n] - turbine.rated_rotor_speed
@@ -473,7 +480,8 @@ def format_table2(cases, regions, uncertainties, variants, horizon, period) -> s
 def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
     head = ['region', 'controller', 'uncertainty', 'variant', 'status', 'simulated s',
             'RMS whole', f'RMS t>{transient:g}s', f'max abs e t>{transient:g}s',
-            'RMS vs min(ref,rated)', f'same t>{transient:g}s', 'max omega_r',
+            'RMS vs min(ref,rated)', f'same t>{transient:g}s', 'max omega_r', 'max P_e MW',
+            'P_e > rated s',
             'torque limit s', 'pitch max s', 'pitch min s', 'RMS holdable wind',
             'RMS not holdable', 'not holdable s']
     rows = []
@@ -487,12 +495,16 @@ def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[l
             if v is None or (isinstance(v, float) and not math.isfinite(v)):
                 return '-'
             return f'{v:.{digits}f}'
+
+        def mw(v):
+            return '-' if v is None or not math.isfinite(v) else f'{v / 1e6:.2f}'
         rows.append([str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant,
                      c.status, f('horizon_s', 2), f('rms_tracking_error'),
                      f('rms_tracking_error_after_transient'),
                      f('max_abs_tracking_error_after_transient'),
                      f('rms_error_capped_reference'),
                      f('rms_error_capped_reference_after_transient'), f('max_rotor_speed'),
+                     mw(m.get('max_electrical_power')), f('time_above_rated_power_s', 1),
                      f('time_at_torque_limit_s', 2), f('time_at_max_pitch_s', 2),
                      f('time_at_min_pitch_s', 2), f('rms_where_holdable'),
                      f('rms_where_not_holdable'), f('time_not_holdable_s', 2)])

@@ -38,6 +38,8 @@ SET_KEYS = {'scenario', 'horizon', 'mean_speeds', 'seeds', 'variant', 'uncertain
 SET_COLUMNS = (
     ('rms_error_capped_reference_after_transient', 'RMS e t>T0 rad/s', 4, 'mean'),
     ('max_rotor_speed', 'max omega_r rad/s', 3, 'max'),
+    ('max_electrical_power', 'max P_e MW', 2, 'max'),
+    ('time_above_rated_power_s', 'P_e>rated s', 1, 'mean'),
     ('loads_after_transient.tower_base_del_Nm', 'tower DEL MN m', 3, 'del_tower'),
     ('loads_after_transient.shaft_del_Nm', 'shaft DEL MN m', 3, 'del_shaft'),
     ('loads_after_transient.pitch_travel_deg', 'pitch travel deg', 1, 'mean'),
@@ -47,8 +49,11 @@ SET_COLUMNS = (
     ('time_at_torque_limit_s', 'torque limit s', 1, 'mean'),
     ('time_at_max_pitch_s', 'pitch max s', 1, 'mean'),
 )
-_SCALE = {'loads_after_transient.tower_base_del_Nm': 1e-6, 'loads_after_transient.shaft_del_Nm': 1e-6,
-          'loads_after_transient.torque_rate_rms_Nm_per_s': 1e-3, 'loads_after_transient.mean_power_W': 1e-6}
+_SCALE = {'max_electrical_power': 1e-6,
+          'loads_after_transient.tower_base_del_Nm': 1e-6,
+          'loads_after_transient.shaft_del_Nm': 1e-6,
+          'loads_after_transient.torque_rate_rms_Nm_per_s': 1e-3,
+          'loads_after_transient.mean_power_W': 1e-6}
 
 
 def load_set(name: str) -> tuple[str, dict]:
