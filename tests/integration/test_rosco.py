@@ -81,3 +81,28 @@ def test_rosco_period_not_a_multiple_is_refused(tmp_path):
                     '--out', tmp_path / 'bad', '--params', _rosco_period(tmp_path, 0.015)])
     assert proc.returncode == 2
     assert 'not a whole multiple of control_period' in proc.stderr
+
+
+def test_missing_discon_file_is_one_line_and_exit_2(tmp_path):
+    params = tmp_path / 'bad_discon.yaml'
+    params.write_text(yaml.safe_dump({'rosco': {'ros__parameters': {
+        'discon_file': str(tmp_path / 'nowhere' / 'DISCON.IN')}}}))
+    proc = run_cli(['run', '--scenario', _scenario(tmp_path, 2, 1.0), '--controller', 'rosco',
+                    '--out', tmp_path / 'run', '--params', params, '--no-progress'])
+    assert proc.returncode == 2
+    assert 'DISCON file' in proc.stderr and 'run vswt rosco-tune' in proc.stderr
+
+
+def test_rosco_tune_writes_and_rejects_bad_tuning_files(tmp_path):
+    out = tmp_path / 'tuned'
+    proc = run_cli(['rosco-tune', '--out', out])
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (out / 'DISCON.IN').is_file() and (out / 'Cp_Ct_Cq.vswt.txt').is_file()
+    assert 'VS_Rgn2K' in proc.stdout and 'PC_GS_angles' in proc.stdout
+    bad = tmp_path / 'tuning.yaml'
+    bad.write_text(yaml.safe_dump({'controller_params': {}, 'blade_params': {}}))
+    proc = run_cli(['rosco-tune', '--tuning', bad, '--out', tmp_path / 'never'])
+    assert proc.returncode == 2
+    assert 'turbine_params and controller_params only' in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / 'never').exists()
