@@ -44,6 +44,28 @@ def test_overspeed_is_a_recorded_fault(tmp_path):
     assert 'overspeed' in faults[0].error
 
 
+def test_stall_is_a_recorded_fault(tmp_path):
+    """A generator torque the wind cannot carry stops the rotor: the plant stops the run
+    before omega_r leaves the model (below min_rotor_speed)."""
+    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
+        data = yaml.safe_load(f)
+    data['vswt']['ros__parameters']['controller'] = 'openloop'
+    data['openloop'] = {'ros__parameters': {'torque.amplitude': 0.0, 'pitch.amplitude': 0.0,
+                                            'torque.offset': 71000.0}}
+    data['plant']['ros__parameters'].update(min_rotor_speed=0.25,
+                                            initial_state=[0.3, 29.1] + [0.0] * 6)
+    data['wind'] = {'ros__parameters': {'profile': 'constant', 'constant.speed': 4.0}}
+    data['clock']['ros__parameters']['horizon'] = 5.0
+    scenario = tmp_path / 'stall.yaml'
+    scenario.write_text(yaml.safe_dump(data))
+    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run', '--no-progress'])
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
+    assert len(line) == 1 and 'rotor stalled' in line[0] and 'min_rotor_speed' in line[0]
+    faults = _fault_acks(tmp_path / 'run' / 'bag')
+    assert len(faults) == 1 and faults[0].node == 'plant' and 'stalled' in faults[0].error
+
+
 def test_command_outside_limits_is_a_fault(tmp_path):
     """A controller that ignores the limits (here: one made by the test) is stopped."""
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))

@@ -124,6 +124,9 @@ PLANT = [
     Param('max_rotor_speed', 'float', 2.5, 'overspeed limit: the run stops with a fault '
           'above it (about twice the rated 1.26 rad/s)', 'rad/s', minimum=0.0,
           exclusive_minimum=True),
+    Param('min_rotor_speed', 'float', 0.0, 'stall limit: the run stops with a fault when '
+          'omega_r falls below it (a rotor stopping or turning backwards leaves the model: '
+          'eq. (1) is singular at 0 and the generator would be motoring)', 'rad/s'),
     Param('command_limits', 'str', 'fault', 'a Command outside the actuator limits of '
           'config/turbine.yaml: "fault" stops the run (controllers saturate their own '
           'output), "saturate" clips it and flags PlantState.command_saturated',

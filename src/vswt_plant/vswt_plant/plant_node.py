@@ -17,6 +17,7 @@ import numpy as np
 from rclpy.node import Node
 
 from vswt_common import topics
+from vswt_common.config import ConfigError
 from vswt_common.lockstep import LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp, \
     run_standalone, sim_time_overrides, stamp_to_ns
 from vswt_interfaces.msg import Command, PlantState, RotorSpeed, Wind
@@ -69,6 +70,10 @@ class PlantNode(LockstepMixin, Node):
         self._friction = None if self.uncertainty is None else self.uncertainty.friction
         self._no_disturbance = [0.0] * 8
         self._max_speed = float(self.params['max_rotor_speed'])
+        self._min_speed = float(self.params['min_rotor_speed'])
+        if not self._min_speed < self._max_speed:
+            raise ConfigError(f'plant: min_rotor_speed {self._min_speed:g} must be below '
+                              f'max_rotor_speed {self._max_speed:g} [rad/s]')
         self._limits_fault = self.params['command_limits'] == 'fault'
         self._truth_msg = PlantState()
         self.step_subscription(Wind, topics.WIND, self._on_wind)
@@ -126,6 +131,11 @@ class PlantNode(LockstepMixin, Node):
             if x[0] > self._max_speed:
                 self.fault(stamp, f'plant: rotor overspeed after {when}: omega_r = {x[0]:.4f} '
                                   f'rad/s > max_rotor_speed = {self._max_speed:g} rad/s')
+                return
+            if x[0] < self._min_speed:
+                self.fault(stamp, f'plant: rotor stalled after {when}: omega_r = {x[0]:.4f} '
+                                  f'rad/s < min_rotor_speed = {self._min_speed:g} rad/s (the '
+                                  f'generator torque exceeds what the wind gives)')
                 return
             self.step_done(stamp)
 
