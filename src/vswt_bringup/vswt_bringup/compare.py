@@ -590,7 +590,7 @@ def table2_markdown(cases, regions, uncertainties, variants) -> str:
 
 
 # ----------------------------------------------------------------------------- plots
-_COLORS = {'swtc': 'tab:blue', 'pi': 'tab:blue', 'qft': 'tab:orange', 'smc': 'tab:green',
+_COLORS = {'swtc': 'tab:blue', 'pi': 'tab:brown', 'qft': 'tab:orange', 'smc': 'tab:green',
            'qsmc': 'tab:red', 'rosco': 'tab:purple'}
 
 

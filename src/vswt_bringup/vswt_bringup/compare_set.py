@@ -241,14 +241,15 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
     ctrls = list(dict.fromkeys(r['controller'] for r in rows))
     fig, ax = plt.subplots(figsize=(8, 5))
     for ctrl in ctrls:
-        pts = [c.plot for c in cases if c.controller == ctrl and getattr(c, 'plot', None)]
+        pts = [c.plot for c in cases if c.controller == ctrl and c.status == 'completed'
+               and getattr(c, 'plot', None)]
         if pts:
             ax.plot(np.concatenate([p['wind'] for p in pts]),
                     np.concatenate([p['power'] for p in pts]) / 1e6, '.', ms=2, alpha=0.5,
                     color=_COLORS.get(ctrl), label=ctrl.upper())
     ax.axhline(turbine.nominal_power / 1e6, color='k', ls=':', lw=0.8, label='P_e,nom')
     ax.set(xlabel='hub wind, 1-s mean [m/s]', ylabel='P_e, 1-s mean [MW]',
-           title='Power against wind, every turbulent run')
+           title='Power against wind, every completed turbulent run')
     ax.legend(fontsize=8, markerscale=5)
     ax.grid(alpha=0.3)
     path = os.path.join(plot_dir, 'power_curve.png')
