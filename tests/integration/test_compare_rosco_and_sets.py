@@ -10,7 +10,6 @@ import yaml
 from conftest import ROOT, run_cli
 from test_backbone import _payloads, STEP_TOPICS
 
-pytest.importorskip('rosco', reason='the rosco wheel is installed by make setup')
 
 HORIZON = 3.0
 

@@ -9,7 +9,6 @@ import yaml
 from conftest import ROOT, run_cli
 from test_backbone import _payloads, STEP_TOPICS
 
-pytest.importorskip('rosco', reason='the rosco wheel is installed by make setup')
 
 
 def _scenario(tmp_path, region, horizon):

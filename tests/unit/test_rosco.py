@@ -13,11 +13,10 @@ import numpy as np
 import pytest
 import yaml
 
-pytest.importorskip('rosco', reason='the rosco wheel is installed by make setup')
 
-from vswt_common.turbine import load_turbine_parameters  # noqa: E402
-from vswt_controller import rosco_tune  # noqa: E402
-from vswt_controller.discon import DisconError, Measurements, RoscoController  # noqa: E402
+from vswt_common.turbine import load_turbine_parameters
+from vswt_controller import rosco_tune
+from vswt_controller.discon import DisconError, Measurements, RoscoController
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CONFIG = os.path.join(ROOT, 'config')

@@ -143,7 +143,7 @@ def test_csv_empty_file_name():
 
 def test_profile_parameters_match_wind_node_schema():
     """The wind node passes exactly the ``<profile>.*`` parameters of its schema."""
-    schemas = pytest.importorskip('vswt_common.schemas')
+    from vswt_common import schemas
     declared = {}
     for param in schemas.WIND:
         if '.' in param.name:
