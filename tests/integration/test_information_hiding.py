@@ -8,9 +8,12 @@ import time
 import pytest
 
 from conftest import BIN, ROOT, ros_env
+from vswt_common import schemas
 
-#: every observer and controller node there is
-CONTROL_SIDE = ['smo', 'nfdo', 'swtc', 'qft', 'pi', 'qsmc', 'smc', 'openloop']
+#: every observer and controller node there is (all the launcher knows)
+CONTROL_SIDE = list(schemas.OBSERVERS) + list(schemas.CONTROLLERS)
+assert {'smo', 'nfdo', 'swtc', 'qft', 'pi', 'qsmc', 'smc', 'openloop', 'rosco'} <= \
+    set(CONTROL_SIDE)
 CONTROL_TOPICS = {'/rotor_speed', '/wind', '/command', '/state_estimate', '/disturbance_estimate'}
 
 
