@@ -790,6 +790,36 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
     return time.monotonic() - t0
 
 
+def extra_params_files(args) -> list[str]:
+    """Absolute paths of ``--params`` files, each checked now (not in every run)."""
+    extra = []
+    for path in args.params:
+        load_params_file(path)
+        extra.append(os.path.abspath(path))
+    return extra
+
+
+def output_dir(args, name: str) -> str:
+    """``--out`` or ``runs/<name>-<time>``; refused when it exists and is not empty."""
+    out = args.out or os.path.join('runs', f'{name}-{time.strftime("%Y%m%d-%H%M%S")}')
+    if os.path.exists(out) and os.listdir(out):
+        raise ConfigError(f'output directory {out} exists and is not empty; choose another '
+                          f'--out or remove it')
+    return out
+
+
+def start_cases(cases: list, out: str, unavailable: dict, what: str) -> list:
+    """Create ``out/runs``, give every case its run directory, name the unavailable
+    controllers; returns the cases to run."""
+    os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
+    for c in cases:
+        c.out = os.path.join(out, 'runs', c.key)
+    for name, why in unavailable.items():
+        print(f'vswt compare: {name.upper()} not available ({why}); its {what} show n/a',
+              flush=True)
+    return [c for c in cases if c.status != 'not available']
+
+
 def _check_run_options(args) -> None:
     if not args.step_timeout > 0.0:
         raise ConfigError(f'--step-timeout {args.step_timeout:g} must be > 0 [s]')
@@ -833,25 +863,13 @@ def _cmd_compare(args) -> int:
     period = args.period if args.period is not None else scenario_period(scenarios[regions[0]])
     if not 0.0 < period <= 1.0:
         raise ConfigError(f'--period {period:g} must be in (0, 1] [s]')
-    extra = []
-    for path in args.params:
-        load_params_file(path)                 # a bad file stops here, not in every run
-        extra.append(os.path.abspath(path))
-    out = args.out or os.path.join('runs', f'compare-{time.strftime("%Y%m%d-%H%M%S")}')
-    if os.path.exists(out) and os.listdir(out):
-        raise ConfigError(f'output directory {out} exists and is not empty; choose another '
-                          f'--out or remove it')
-    os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
+    extra = extra_params_files(args)
+    out = output_dir(args, 'compare')
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
 
     cases, unavailable = plan_cases(regions, uncertainties, variants, controllers, period,
                                     args.convergence)
-    for c in cases:
-        c.out = os.path.join(out, 'runs', c.key)
-    todo = [c for c in cases if c.status != 'not available']
-    for name, why in unavailable.items():
-        print(f'vswt compare: {name.upper()} not available ({why}); its cells show n/a',
-              flush=True)
+    todo = start_cases(cases, out, unavailable, 'cells')
     print(f'vswt compare: {len(todo)} runs, {args.jobs} at a time, horizon {args.horizon:g} s, '
           f'control period {period:g} s' + (f' (and {period / 2:g} s)' if args.convergence
                                              else '') + f', output {out}', flush=True)

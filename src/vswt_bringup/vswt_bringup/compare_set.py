@@ -24,12 +24,11 @@ import json
 import math
 import os
 import sys
-import time
 
 import numpy as np
 import yaml
 
-from vswt_common.config import ConfigError, find_config, load_params_file
+from vswt_common.config import ConfigError, find_config
 
 SET_KEYS = {'scenario', 'horizon', 'mean_speeds', 'seeds', 'variant', 'uncertainty',
             'controllers'}
@@ -286,22 +285,16 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
 def run_set(args) -> int:
     """The ``--set`` branch of ``vswt compare``."""
     from vswt_common.turbine import load_turbine_parameters
-    from .compare import (_execute, _md_table, _nan_to_none, _text_table, run_cases,
-                          scenario_period)
+    from .compare import (_execute, _md_table, _nan_to_none, _text_table,
+                          extra_params_files, output_dir, run_cases, scenario_period,
+                          start_cases)
     set_path, data = load_set(args.set)
     scenario = find_config(data['scenario'])
     horizon = float(args.horizon if args.horizon_given else data['horizon'])
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
     period = args.period if args.period is not None else scenario_period(scenario)
-    extra = []
-    for path in args.params:
-        load_params_file(path)
-        extra.append(os.path.abspath(path))
-    out = args.out or os.path.join('runs', f'compare-{os.path.basename(set_path)[:-5]}-'
-                                           f'{time.strftime("%Y%m%d-%H%M%S")}')
-    if os.path.exists(out) and os.listdir(out):
-        raise ConfigError(f'output directory {out} exists and is not empty; choose another '
-                          f'--out or remove it')
+    extra = extra_params_files(args)
+    out = output_dir(args, f'compare-{os.path.basename(set_path)[:-5]}')
     cases, unavailable = plan(data, turbine)
     if args.controllers is not None:
         wanted = {c.strip() for c in args.controllers.split(',') if c.strip()}
@@ -310,14 +303,9 @@ def run_set(args) -> int:
             raise ConfigError(f'--controllers {args.controllers!r}: the set runs only '
                               f'{", ".join(sorted(known))}')
         cases = [c for c in cases if c.controller in wanted]
-    os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
     for c in cases:
         c.period = period
-        c.out = os.path.join(out, 'runs', c.key)
-    todo = [c for c in cases if c.status != 'not available']
-    for name, why in unavailable.items():
-        print(f'vswt compare: {name.upper()} not available ({why}); its rows show n/a',
-              flush=True)
+    todo = start_cases(cases, out, unavailable, 'rows')
     print(f'vswt compare --set {args.set}: {len(todo)} runs, {args.jobs} at a time, horizon '
           f'{horizon:g} s, control period {period:g} s, mean speeds '
           f'{", ".join(f"{v:g}" for v in data["mean_speeds"])} m/s, seeds '
