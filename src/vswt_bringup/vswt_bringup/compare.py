@@ -451,7 +451,7 @@ def table2_rows(cases: list[Case], regions, uncertainties, variants) -> list[tup
 
 
 def format_table2(cases, regions, uncertainties, variants, horizon, period) -> str:
-    width, label = 8, 28
+    width, label = 9, 28
     head1 = ' ' * label
     head2 = f'{"Rotor speed tracking error":<{label}}'
     for r in regions:
