@@ -8,6 +8,9 @@ without uncertainty, once with each parameter variant:
 * ``corrected``: the smallest documented changes that make the law work as the paper
   intends (``config/variants/corrected/<node>.yaml``, every key commented).
 
+Beside them, NREL's ROSCO (``vswt-rosco``, tuned by ``vswt rosco-tune``) runs once per
+region and uncertainty case: it controls torque and pitch together and has no variants.
+
 A variant file of a node is ``<node>.yaml``, plus ``<node>_region<r>.yaml`` when that
 exists; the files of the controller and of the observers it needs are passed to the run
 after the scenario (later files win). Runs go through :func:`launch.run_scenario`, each in
@@ -17,15 +20,19 @@ is computed afterwards from the run's bag (:mod:`vswt_bringup.analysis`):
 * Table 2: RMS of omega_r - omega_ref over the whole run, three rows per case (the
   paper's, ours literal, ours corrected);
 * a second table: RMS after the start-up transient (t > ``--transient``), the largest
-  error there, the time spent at the actuator limits, and for Region III the RMS over the
-  samples whose wind lets the rated torque be held at the rated speed within the pitch
-  range (and over the others);
+  error there, the RMS against min(reference, rated speed) (the paper's Region II
+  reference exceeds the rated speed, where ROSCO holds it), the largest rotor speed and
+  electrical power, the time above rated power and at the actuator limits, and for
+  Region III the RMS over the samples whose wind lets the rated torque be held at the
+  rated speed within the pitch range (and over the others);
+* a loads table (:mod:`vswt_bringup.loads`): DELs, pitch travel, torque rate, energy;
 * ``--convergence``: every case again at half the control period, and the relative change
   of each RMS.
 
 Outputs in ``--out``: ``runs/<case>/`` (bag, logs, summary of each run), ``compare.json``,
 ``compare.md`` and PNG plots equivalent to the paper's Figs 15-22 under ``plots/``.
-Controllers whose node is not installed are listed as not available.
+Controllers whose node is not installed are listed as not available. ``--set NAME`` runs
+a scenario set instead (:mod:`vswt_bringup.compare_set`).
 """
 
 from __future__ import annotations
@@ -87,10 +94,13 @@ def _choice_list(text: str, allowed: tuple, what: str) -> list:
 def register(subparsers) -> None:
     """Add the ``compare`` subcommand."""
     p = subparsers.add_parser(
-        'compare', help="reproduce the paper's Table 2 through the node graph",
+        'compare', help="the paper's Table 2 with ROSCO beside it, or a scenario set "
+                        "(--set turbulent), from the bags",
         description='Run every controller of each region through the distributed graph, '
                     'with the paper\'s printed parameters ("literal") and the documented '
-                    'corrections ("corrected"), and print Table 2 from the bags.')
+                    'corrections ("corrected"), and ROSCO, and print Table 2, the capped-'
+                    'reference errors and the loads from the bags; or, with --set NAME, '
+                    'every controller of a scenario set (config/sets/NAME.yaml).')
     p.add_argument('--region', choices=('2', '3', 'both'), default='both')
     p.add_argument('--uncertainty', choices=('on', 'off', 'both'), default='both')
     p.add_argument('--variant', choices=('literal', 'corrected', 'both'), default='both')
