@@ -966,8 +966,6 @@ def _cmd_compare(args) -> int:
                   'metrics': c.metrics} for c in cases],
         'plots': plots,
     }
-    with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
-        json.dump(_nan_to_none(report), f, indent=2)
     md = [f'# vswt compare', '', f'Horizon {args.horizon:g} s, control period {period:g} s, '
           f'{len(todo)} runs through the {"composed" if args.composed else "distributed"} '
           f'graph; every number from the bags.', '',
@@ -980,11 +978,19 @@ def _cmd_compare(args) -> int:
     if conv is not None:
         md += [f'## Control period convergence (T = {period:g} s vs T/2)', '',
                _md_table(*conv), '']
+    return write_outputs(out, report, md, plots, wall, todo)
+
+
+def write_outputs(out: str, report: dict, md: list, plots: list, wall: float,
+                  todo: list) -> int:
+    """Write ``compare.json`` (NaN as null) and ``compare.md`` (with the plot list) into
+    ``out``; returns the exit code: 1 if a run failed, else 0."""
+    with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
+        json.dump(_nan_to_none(report), f, indent=2)
     if plots:
-        md += ['## Plots', ''] + [f'- {os.path.relpath(p, out)}' for p in plots] + ['']
+        md = md + ['## Plots', ''] + [f'- {os.path.relpath(p, out)}' for p in plots] + ['']
     with open(os.path.join(out, 'compare.md'), 'w', encoding='utf-8') as f:
         f.write('\n'.join(md))
     print(f'wrote {os.path.join(out, "compare.json")} and {os.path.join(out, "compare.md")} '
           f'({wall:.0f} s of runs)')
-    failed = [c for c in todo if c.status == 'failed']
-    return 1 if failed else 0
+    return 1 if any(c.status == 'failed' for c in todo) else 0

@@ -20,7 +20,6 @@ against wind (1-s averages, every run) and DEL bars.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -285,9 +284,9 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
 def run_set(args) -> int:
     """The ``--set`` branch of ``vswt compare``."""
     from vswt_common.turbine import load_turbine_parameters
-    from .compare import (_execute, _md_table, _nan_to_none, _text_table,
-                          extra_params_files, output_dir, run_cases, scenario_period,
-                          start_cases)
+    from .compare import (_execute, _md_table, _text_table, extra_params_files,
+                          output_dir, run_cases, scenario_period, start_cases,
+                          write_outputs)
     set_path, data = load_set(args.set)
     scenario = find_config(data['scenario'])
     horizon = float(args.horizon if args.horizon_given else data['horizon'])
@@ -368,17 +367,9 @@ def run_set(args) -> int:
                   'metrics': c.metrics} for c in cases],
         'plots': plots,
     }
-    with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
-        json.dump(_nan_to_none(report), f, indent=2)
     md = ['# vswt compare --set ' + args.set, '', title + '; every number from the bags.', '',
           _md_table(head, body), ''] + [f'- {n}' for n in notes] + ['']
-    if plots:
-        md += ['## Plots', ''] + [f'- {os.path.relpath(p, out)}' for p in plots] + ['']
-    with open(os.path.join(out, 'compare.md'), 'w', encoding='utf-8') as f:
-        f.write('\n'.join(md))
-    print(f'wrote {os.path.join(out, "compare.json")} and {os.path.join(out, "compare.md")} '
-          f'({wall:.0f} s of runs)')
-    return 1 if any(c.status == 'failed' for c in todo) else 0
+    return write_outputs(out, report, md, plots, wall, todo)
 
 
 def _rated_wind(turbine) -> float:
