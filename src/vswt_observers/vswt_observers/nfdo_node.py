@@ -12,19 +12,16 @@ estimates (:meth:`FrictionDisturbanceObserver.advance`) and publish
 and their Euclidean norm; then acknowledge the step.
 """
 
-import math
-
 import numpy as np
-from rclpy.node import Node
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp, \
-    run_standalone, sim_time_overrides, stamp_to_ns
+from vswt_common.lockstep import NodeSetup, ns_to_stamp, run_standalone
 from vswt_interfaces.msg import Command, DisturbanceEstimate, StateEstimate, Wind
-from vswt_plant.model import TurbineModel, saturate_command
+from vswt_plant.model import TurbineModel
 
 from .nfdo import FrictionDisturbanceObserver
+from .observer_node import ObserverNode
 
 _STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
                  'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
@@ -47,68 +44,34 @@ def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
         raise ConfigError(f'nfdo: {exc}') from None
 
 
-class NfdoNode(LockstepMixin, Node):
+class NfdoNode(ObserverNode):
     """Publishes ``/disturbance_estimate``; consumes ``/state_estimate``, ``/wind``,
     ``/command``."""
 
+    kind = 'nfdo'
+
     def __init__(self, setup: NodeSetup, name: str = 'nfdo'):
-        Node.__init__(self, name, **sim_time_overrides())
-        self.init_lockstep(setup)
-        self.turbine = setup.turbine
-        self.period_s = self.period_ns * 1e-9
+        super().__init__(setup, name)
         self.observer = observer_from_setup(setup)
-        self._inputs = StampedInputs(('state_estimate', 'wind', 'command'))
-        self._next_ns = 0
-        self._wind_prev = math.nan
         self._pub = self.step_publisher(DisturbanceEstimate, topics.DISTURBANCE_ESTIMATE)
         self._msg = DisturbanceEstimate()
-        self.step_subscription(StateEstimate, topics.STATE_ESTIMATE,
-                               self._callback('state_estimate'))
-        self.step_subscription(Wind, topics.WIND, self._callback('wind'))
-        self.step_subscription(Command, topics.COMMAND, self._callback('command'))
+        self.subscribe_inputs({'state_estimate': (StateEstimate, topics.STATE_ESTIMATE),
+                               'wind': (Wind, topics.WIND)},
+                              {'command': (Command, topics.COMMAND)})
 
-    def _callback(self, key):
-        def callback(msg):
-            self._inputs.put(key, stamp_to_ns(msg.header.stamp), msg)
-            self._advance_pipeline()
-        return callback
+    def start(self, now):
+        return self.observer.start(state_from_message(now['state_estimate']))
 
-    def _ready(self, stamp: int, prev: int) -> bool:
-        get = self._inputs.get
-        if get(stamp, 'state_estimate') is None or get(stamp, 'wind') is None:
-            return False
-        return stamp == 0 or get(prev, 'command') is not None
+    def advance(self, now, before, command):
+        return self.observer.advance(state_from_message(now['state_estimate']), command,
+                                     self.wind_prev, self.period_s)
 
-    def _advance_pipeline(self) -> None:
-        while not self.finished:
-            stamp = self._next_ns
-            prev = stamp - self.period_ns
-            if not self._ready(stamp, prev):
-                return
-            got = self._inputs.take(stamp, ('state_estimate', 'wind'))
-            x_hat = state_from_message(got['state_estimate'])
-            if stamp == 0:
-                estimate = self.observer.start(x_hat)
-            else:
-                cmd = self._inputs.take(prev, ('command',))['command']
-                u, _ = saturate_command(
-                    np.array([cmd.pitch_ref_deg, cmd.generator_torque_ref], dtype=float),
-                    self.turbine)
-                estimate = self.observer.advance(x_hat, u, self._wind_prev, self.period_s)
-                self._inputs.drop_before(stamp)
-            self._wind_prev = float(got['wind'].wind_speed)
-            if not np.all(np.isfinite(estimate)):
-                self.fault(stamp, f'nfdo: estimate is not finite at step '
-                                  f'{stamp // self.period_ns} (t = {stamp * 1e-9:.3f} s): '
-                                  f'{estimate.tolist()}')
-                return
-            msg = self._msg
-            ns_to_stamp(stamp, msg.header.stamp)
-            msg.disturbance = [float(v) for v in estimate]
-            msg.norm = float(np.linalg.norm(estimate))
-            self.publish_counted(self._pub, msg)
-            self._next_ns = stamp + self.period_ns
-            self.step_done(stamp)
+    def publish_estimate(self, stamp_ns, estimate):
+        msg = self._msg
+        ns_to_stamp(stamp_ns, msg.header.stamp)
+        msg.disturbance = [float(v) for v in estimate]
+        msg.norm = float(np.linalg.norm(estimate))
+        self.publish_counted(self._pub, msg)
 
 
 def main(argv=None):

@@ -13,18 +13,13 @@ sigma_1 = y(t_k) - x_hat1(t_k); then acknowledge the step. A non-finite estimate
 the run with a fault.
 """
 
-import math
-
-import numpy as np
-from rclpy.node import Node
-
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp, \
-    run_standalone, sim_time_overrides, stamp_to_ns
+from vswt_common.lockstep import NodeSetup, ns_to_stamp, run_standalone
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
-from vswt_plant.model import TurbineModel, saturate_command
+from vswt_plant.model import TurbineModel
 
+from .observer_node import ObserverNode
 from .smo import SlidingModeObserver
 
 
@@ -42,76 +37,34 @@ def observer_from_setup(setup: NodeSetup, period_s: float) -> SlidingModeObserve
     return observer
 
 
-class SmoNode(LockstepMixin, Node):
+class SmoNode(ObserverNode):
     """Publishes ``/state_estimate``; consumes ``/rotor_speed``, ``/wind``, ``/command``."""
 
+    kind = 'smo'
+
     def __init__(self, setup: NodeSetup, name: str = 'smo'):
-        Node.__init__(self, name, **sim_time_overrides())
-        self.init_lockstep(setup)
-        self.turbine = setup.turbine
-        self.period_s = self.period_ns * 1e-9
+        super().__init__(setup, name)
         self.observer = observer_from_setup(setup, self.period_s)
         self.feedback = bool(self.params['disturbance_feedback'])
-        self._inputs = StampedInputs(('rotor_speed', 'wind', 'command', 'disturbance'))
-        self._next_ns = 0
-        self._wind_prev = math.nan
         self._pub = self.step_publisher(StateEstimate, topics.STATE_ESTIMATE)
         self._msg = StateEstimate()
-        self.step_subscription(RotorSpeed, topics.ROTOR_SPEED, self._callback('rotor_speed'))
-        self.step_subscription(Wind, topics.WIND, self._callback('wind'))
-        self.step_subscription(Command, topics.COMMAND, self._callback('command'))
+        previous = {'command': (Command, topics.COMMAND)}
         if self.feedback:
-            self.step_subscription(DisturbanceEstimate, topics.DISTURBANCE_ESTIMATE,
-                                   self._callback('disturbance'))
+            previous['disturbance'] = (DisturbanceEstimate, topics.DISTURBANCE_ESTIMATE)
+        self.subscribe_inputs({'rotor_speed': (RotorSpeed, topics.ROTOR_SPEED),
+                               'wind': (Wind, topics.WIND)}, previous)
 
-    def _callback(self, key):
-        def callback(msg):
-            self._inputs.put(key, stamp_to_ns(msg.header.stamp), msg)
-            self._advance_pipeline()
-        return callback
+    def start(self, now):
+        self.observer.start(float(now['rotor_speed'].rotor_speed))
+        return self.observer.state
 
-    def _ready(self, stamp: int, prev: int) -> bool:
-        get = self._inputs.get
-        if get(stamp, 'rotor_speed') is None or get(stamp, 'wind') is None:
-            return False
-        if stamp == 0:
-            return True
-        return get(prev, 'command') is not None and \
-            (not self.feedback or get(prev, 'disturbance') is not None)
+    def advance(self, now, before, command):
+        dist = list(before['disturbance'].disturbance) if self.feedback else None
+        self.observer.advance(command, self.wind_prev, float(now['rotor_speed'].rotor_speed),
+                              self.period_s, disturbance=dist)
+        return self.observer.state
 
-    def _advance_pipeline(self) -> None:
-        while not self.finished:
-            stamp = self._next_ns
-            prev = stamp - self.period_ns
-            if not self._ready(stamp, prev):
-                return
-            got = self._inputs.take(stamp, ('rotor_speed', 'wind'))
-            y = float(got['rotor_speed'].rotor_speed)
-            if stamp == 0:
-                self.observer.start(y)
-            else:
-                cmd = self._inputs.take(prev, ('command',))['command']
-                u, _ = saturate_command(
-                    np.array([cmd.pitch_ref_deg, cmd.generator_torque_ref], dtype=float),
-                    self.turbine)
-                dist = None
-                if self.feedback:
-                    dist = list(self._inputs.take(prev, ('disturbance',))['disturbance']
-                                .disturbance)
-                self.observer.advance(u, self._wind_prev, y, self.period_s, disturbance=dist)
-                self._inputs.drop_before(stamp)
-            self._wind_prev = float(got['wind'].wind_speed)
-            x_hat = self.observer.state
-            if not np.all(np.isfinite(x_hat)):
-                self.fault(stamp, f'smo: estimate is not finite at step '
-                                  f'{stamp // self.period_ns} (t = {stamp * 1e-9:.3f} s): '
-                                  f'{x_hat.tolist()}')
-                return
-            self._publish(stamp, x_hat)
-            self._next_ns = stamp + self.period_ns
-            self.step_done(stamp)
-
-    def _publish(self, stamp_ns: int, x_hat) -> None:
+    def publish_estimate(self, stamp_ns, x_hat):
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         (msg.rotor_speed, msg.generator_speed, msg.shaft_twist, msg.tower_displacement,
