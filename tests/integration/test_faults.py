@@ -24,22 +24,33 @@ def _fault_acks(bag_dir):
     return faults
 
 
-def test_overspeed_is_a_recorded_fault(tmp_path):
+def _open_loop_plant_fault(tmp_path, name, torque_offset, plant, wind_speed, horizon=None):
+    """Run Region II open loop (constant torque, pitch 0) at a constant wind with the given
+    plant parameters; returns (the clock's one error line, the FAULT acks of the bag)."""
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)
     data['vswt']['ros__parameters']['controller'] = 'openloop'
-    data['openloop'] = {'ros__parameters': {'torque.amplitude': 0.0, 'pitch.amplitude': 0.0}}
-    data['plant']['ros__parameters'].update(max_rotor_speed=1.27,
-                                            initial_state=[1.26, 122.22] + [0.0] * 6)
-    data['wind'] = {'ros__parameters': {'profile': 'constant', 'constant.speed': 11.0}}
-    scenario = tmp_path / 'overspeed.yaml'
+    data['openloop'] = {'ros__parameters': {'torque.amplitude': 0.0, 'pitch.amplitude': 0.0,
+                                            'torque.offset': torque_offset}}
+    data['plant']['ros__parameters'].update(plant)
+    data['wind'] = {'ros__parameters': {'profile': 'constant', 'constant.speed': wind_speed}}
+    if horizon is not None:
+        data['clock']['ros__parameters']['horizon'] = horizon
+    scenario = tmp_path / f'{name}.yaml'
     scenario.write_text(yaml.safe_dump(data))
     proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run', '--no-progress'])
     assert proc.returncode == 3, proc.stdout + proc.stderr
-    line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
-    assert len(line) == 1 and 'rotor overspeed' in line[0] and 'max_rotor_speed' in line[0]
     assert 'Traceback' not in proc.stderr
-    faults = _fault_acks(tmp_path / 'run' / 'bag')
+    line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
+    assert len(line) == 1, proc.stderr
+    return line[0], _fault_acks(tmp_path / 'run' / 'bag')
+
+
+def test_overspeed_is_a_recorded_fault(tmp_path):
+    line, faults = _open_loop_plant_fault(
+        tmp_path, 'overspeed', 0.0,
+        {'max_rotor_speed': 1.27, 'initial_state': [1.26, 122.22] + [0.0] * 6}, 11.0)
+    assert 'rotor overspeed' in line and 'max_rotor_speed' in line
     assert len(faults) == 1 and faults[0].node == 'plant'
     assert 'overspeed' in faults[0].error
 
@@ -47,22 +58,10 @@ def test_overspeed_is_a_recorded_fault(tmp_path):
 def test_stall_is_a_recorded_fault(tmp_path):
     """A generator torque the wind cannot carry stops the rotor: the plant stops the run
     before omega_r leaves the model (below min_rotor_speed)."""
-    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
-        data = yaml.safe_load(f)
-    data['vswt']['ros__parameters']['controller'] = 'openloop'
-    data['openloop'] = {'ros__parameters': {'torque.amplitude': 0.0, 'pitch.amplitude': 0.0,
-                                            'torque.offset': 71000.0}}
-    data['plant']['ros__parameters'].update(min_rotor_speed=0.25,
-                                            initial_state=[0.3, 29.1] + [0.0] * 6)
-    data['wind'] = {'ros__parameters': {'profile': 'constant', 'constant.speed': 4.0}}
-    data['clock']['ros__parameters']['horizon'] = 5.0
-    scenario = tmp_path / 'stall.yaml'
-    scenario.write_text(yaml.safe_dump(data))
-    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run', '--no-progress'])
-    assert proc.returncode == 3, proc.stdout + proc.stderr
-    line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
-    assert len(line) == 1 and 'rotor stalled' in line[0] and 'min_rotor_speed' in line[0]
-    faults = _fault_acks(tmp_path / 'run' / 'bag')
+    line, faults = _open_loop_plant_fault(
+        tmp_path, 'stall', 71000.0,
+        {'min_rotor_speed': 0.25, 'initial_state': [0.3, 29.1] + [0.0] * 6}, 4.0, horizon=5.0)
+    assert 'rotor stalled' in line and 'min_rotor_speed' in line
     assert len(faults) == 1 and faults[0].node == 'plant' and 'stalled' in faults[0].error
 
 
