@@ -37,6 +37,7 @@ a scenario set instead (:mod:`vswt_bringup.compare_set`).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import json
 import math
@@ -337,13 +338,16 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
 
 
 # ----------------------------------------------------------------------------- analysis
+@functools.lru_cache(maxsize=8)
 def holdable_wind_range(turbine) -> tuple[float, float]:
     """Winds [m/s] in which the rated generator torque is reachable at the rated speed.
 
     At omega_r = omega_rated the steady generator torque T_r(v, theta)/N_g must equal the
     rated P_e,nom/omega_g,nom with theta within [min_pitch_deg, max_pitch_deg]. The lower
     bound is where theta = min pitch gives exactly the rated torque, the upper bound where
-    theta = max pitch does (10.75 and 21.0 m/s for the paper's turbine).
+    theta = max pitch does (10.75 and 21.0 m/s for the paper's turbine). The result is a
+    pure function of the (frozen, hashable) turbine parameters and is cached: it takes
+    ~0.4 s and every Region III run and every scenario-set plan asks for it.
     """
     from scipy import optimize
     from vswt_plant.aero import aerodynamic_torque
