@@ -106,9 +106,9 @@ def test_vswt_tuning_uses_the_plant_numbers():
     assert d['VS_MinOMSpd'] == pytest.approx(params.min_generator_speed, rel=1e-4)
     assert d['VS_TSRopt'] == pytest.approx(params.optimal_tip_speed_ratio)
     # VS_Rgn2K = pi rho R^5 Cp_max / (2 lambda_opt^3 N_g^3) on the eq. (3) table
-    cp_max = float(np.max(rosco_tune.performance_grid(params)[2]))
-    tsr_opt = rosco_tune.performance_grid(params)[1][np.argmax(
-        np.max(rosco_tune.performance_grid(params)[2], axis=1))]
+    _, tsr, cp, _, _ = rosco_tune.performance_grid(params)
+    cp_max = float(np.max(cp))
+    tsr_opt = tsr[np.argmax(np.max(cp, axis=1))]
     k = math.pi * params.air_density * params.rotor_radius ** 5 * cp_max / (
         2 * tsr_opt ** 3 * ng ** 3)
     assert d['VS_Rgn2K'] == pytest.approx(k, rel=1e-3)
