@@ -83,16 +83,30 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run one subcommand; exit codes: its own, 2 for bad input, 128 + N on signal N.
+
+    SIGINT, SIGTERM and SIGHUP all stop a command like Ctrl-C (:mod:`.children`): every
+    process it started is stopped, recordings are closed, and the exit code is
+    ``128 + signal number`` with one line naming the signal.
+    """
+    from . import children
+    children.install()
     parser = build_parser()
     args = parser.parse_args(argv)
+    say_stop = False
     try:
         code = args.func(args)
+        if children.stop_requested() and code == 0:   # after the work was done
+            code, say_stop = children.stop_exit_code(), True
     except ConfigError as exc:
         print(f'vswt {args.command}: {exc}', file=sys.stderr)
         code = 2
     except KeyboardInterrupt:
-        print(f'vswt {args.command}: interrupted', file=sys.stderr)
-        code = 130
+        code, say_stop = children.stop_exit_code(), True
+    if say_stop:
+        print(f'vswt {args.command}: stopped by '
+              f'{children.signal_name(children.stop_signal() or 2)}; exit code {code}',
+              file=sys.stderr, flush=True)
     raise SystemExit(code)
 
 

@@ -7,10 +7,12 @@ expected node has acknowledged step ``k`` on ``/vswt/step_ack`` and the recorder
 recorded every message up to step ``k + 1 - recorder_window``. A node that does not
 acknowledge within ``step_timeout`` (wall seconds) stops the run with one line naming
 it and the step; a FAULT acknowledgement stops it with the node's reason. Exit codes:
-0 done, 3 fault, 4 step timeout, 5 discovery timeout.
+0 done, 3 fault, 4 step timeout, 5 discovery timeout, 128 + N stopped by signal N
+(SIGINT, SIGTERM or SIGHUP; the run end is still sent to every node).
 """
 
 import json
+import signal
 import sys
 import time
 
@@ -181,6 +183,25 @@ class ClockNode(Node):
                        f'{what} step {k} (t = {k * self.period_ns * 1e-9:.3f} s) within '
                        f'{self.params["step_timeout"]:g} s; last completed step: '
                        f'{self._graph_done}; stopping the run')
+
+    def interrupted(self, signum: int) -> None:
+        """A stop signal ended the clock's process: end the run, saying where it stopped.
+
+        The run end reaches every node (they finish and the recorder closes the bag); the
+        exit code is ``128 + signum``, never "done".
+        """
+        if self.finished:
+            return
+        try:
+            name = signal.Signals(signum).name
+        except ValueError:
+            name = f'signal {signum}'
+        if self._step < 0:
+            where = 'before step 0'
+        else:
+            where = (f'at step {self._step} (t = {self._step * self.period_ns * 1e-9:.3f} s) '
+                     f'of {self.n_steps}; last completed step: {self._graph_done}')
+        self._stop(128 + signum, f'stopped by {name} {where}')
 
     def _stop(self, code: int, message: str) -> None:
         self.finished = True

@@ -45,12 +45,14 @@ import os
 import sys
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait as futures_wait
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from vswt_common.config import ConfigError, load_params_file
+
+from . import children
 
 #: Controllers of each region, in the column order of the paper's Table 2.
 PAPER_CONTROLLERS = {2: ('swtc', 'qft', 'smc', 'qsmc'), 3: ('pi', 'qft', 'smc', 'qsmc')}
@@ -268,7 +270,8 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
                     scenario=scenario, controller=case.controller, out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
                     extra_files=list(case.files) + list(extra_files)))
-            if result.exit_code not in RETRY_EXIT_CODES or attempt == retries:
+            if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
+                    or children.stop_requested():
                 break
             # a step or discovery timeout says nothing about the law (runs are
             # deterministic): keep the directory for inspection and run the case again
@@ -276,7 +279,8 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
             case.attempts.append(result.summary.get('status', ''))
         case.exit_code = result.exit_code
         case.status = 'completed' if result.exit_code == 0 else (
-            'stopped' if result.exit_code == 3 else 'failed')
+            'stopped' if result.exit_code == 3 else
+            'interrupted' if result.exit_code in _STOP_CODES else 'failed')
         if result.exit_code != 0:
             case.reason = _fault_reason(case.out) or result.summary.get('status', '')
     except ConfigError as exc:
@@ -321,18 +325,20 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
     for path in list(files) + [params]:
         cmd += ['--params', path]
-    proc = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+    proc = children.popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True, stdin=subprocess.DEVNULL)
+    stdout, stderr = children.communicate_until_stopped(proc)
     os.makedirs(case.out, exist_ok=True)
     with open(os.path.join(case.out, 'composed.log'), 'w', encoding='utf-8') as f:
-        f.write(proc.stderr)
-    text = proc.stdout
+        f.write(stderr)
+    text = stdout
     start = text.find('{\n')
     try:
         summary = json.loads(text[start:]) if start >= 0 else {}
     except json.JSONDecodeError:
         summary = {}
     if not summary:
-        last = (proc.stderr.strip().splitlines() or [''])[-1]
+        last = (stderr.strip().splitlines() or [''])[-1]
         summary = {'status': f'vswt run exited {proc.returncode}: {last}'}
     return RunResult(proc.returncode, summary)
 
@@ -783,7 +789,12 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
 def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> float:
     """Run ``run_one(case, progress)`` for every case, ``jobs`` at a time, printing one
     progress line per finished case (``describe(case)`` adds its figures); returns the
-    wall time [s]. ``before_print(case)`` runs first, outside the print lock."""
+    wall time [s]. ``before_print(case)`` runs first, outside the print lock.
+
+    A stop signal (SIGINT, SIGTERM, SIGHUP) starts no further case: the runs in flight
+    stop within their step timeout (each stops its processes and closes its bag), and
+    every case that did not finish is marked ``interrupted``, never counted as done.
+    """
     lock = threading.Lock()
     done = [0]
 
@@ -796,12 +807,36 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
             print(f'  [{done[0]}/{len(todo)}] {case.label()} {case.status} in '
                   f'{case.wall_time_s:.1f} s{describe(case)}{why}', flush=True)
 
+    def guarded(case):
+        if children.stop_requested():
+            return case                 # never started: marked below
+        return run_one(case, progress)
+
     t0 = time.monotonic()
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(run_one, c, progress) for c in todo]
-        for fut in as_completed(futures):
-            fut.result()
+    pool = ThreadPoolExecutor(max_workers=jobs)
+    with children.supervising():
+        try:
+            futures = {pool.submit(guarded, c): c for c in todo}
+            pending = set(futures)
+            while pending and not children.stop_requested():
+                finished, pending = futures_wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    fut.result()
+            if children.stop_requested():
+                print(f'vswt compare: stopped by {children.signal_name(children.stop_signal())}'
+                      f': no further run starts; stopping the runs in flight', flush=True)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+    if children.stop_requested():
+        for c in todo:
+            if c.status in ('not run',) or c.exit_code in _STOP_CODES:
+                c.status = 'interrupted'
+                c.reason = f'stopped by {children.signal_name(children.stop_signal())}'
     return time.monotonic() - t0
+
+
+#: Exit codes of a run stopped by SIGINT, SIGTERM or SIGHUP (128 + signal number).
+_STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
 
 
 def extra_params_files(args) -> list[str]:
@@ -819,6 +854,8 @@ def output_dir(args, name: str) -> str:
     if os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'output directory {out} exists and is not empty; choose another '
                           f'--out or remove it')
+    from .launch import make_output_dir
+    make_output_dir(out)
     return out
 
 
@@ -944,7 +981,7 @@ def _cmd_compare(args) -> int:
         print(_text_table(*conv))
 
     plots = []
-    if not args.no_plots:
+    if not args.no_plots and not children.stop_requested():
         plots = make_plots(cases, os.path.join(out, 'plots'), turbine)
         print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')
 
@@ -997,4 +1034,10 @@ def write_outputs(out: str, report: dict, md: list, plots: list, wall: float,
         f.write('\n'.join(md))
     print(f'wrote {os.path.join(out, "compare.json")} and {os.path.join(out, "compare.md")} '
           f'({wall:.0f} s of runs)')
+    if children.stop_requested():
+        left = sum(c.status == 'interrupted' for c in todo)
+        print(f'vswt compare: stopped by {children.signal_name(children.stop_signal())}; '
+              f'{left} of {len(todo)} runs interrupted (status "interrupted" in compare.json)',
+              file=sys.stderr, flush=True)
+        return children.stop_exit_code()
     return 1 if any(c.status == 'failed' for c in todo) else 0

@@ -29,6 +29,8 @@ import yaml
 
 from vswt_common.config import ConfigError, find_config
 
+from . import children
+
 SET_KEYS = {'scenario', 'horizon', 'mean_speeds', 'seeds', 'variant', 'uncertainty',
             'controllers'}
 
@@ -347,7 +349,7 @@ def run_set(args) -> int:
     print(_text_table(head, body))
     for n in notes:
         print('  ' + n)
-    plots = [] if args.no_plots else make_set_plots(cases, rows, os.path.join(out, 'plots'),
+    plots = [] if args.no_plots or children.stop_requested() else make_set_plots(cases, rows, os.path.join(out, 'plots'),
                                                     turbine)
     if plots:
         print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')

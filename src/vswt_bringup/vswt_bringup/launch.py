@@ -25,7 +25,10 @@ import yaml
 from vswt_common import schemas, topics
 from vswt_common.config import ConfigError, ParamsFile, find_config, load_params_file, \
     params_from_data, validate_node_parameters, WILDCARD_SECTIONS
-from vswt_common.lockstep import NodeSetup
+from vswt_common.lockstep import NodeSetup, period_to_ns
+
+from . import children
+from .children import signal_name
 
 #: Node name -> "module:Class" of its node (console script: ``vswt-<name>``).
 NODE_CLASSES = {
@@ -101,6 +104,16 @@ class DomainReservation:
             return
         raise ConfigError(f'no free ROS domain among {candidates[0]}..{candidates[-1]} '
                           f'(other vswt runs hold them); wait, or pass --domain-id')
+
+    @property
+    def fds(self) -> tuple[int, ...]:
+        """The lock's file descriptor, for every child of the run to inherit.
+
+        The lock is an ``flock`` on an open file description: it is released only when
+        the last process holding a descriptor of it closes it, so a run whose launcher
+        was killed keeps its domain until its last child has exited.
+        """
+        return () if self._handle is None else (self._handle.fileno(),)
 
     def release(self):
         if self._handle is not None:
@@ -258,7 +271,26 @@ def _prepare_out(out: str) -> None:
     if os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'run directory {out} exists and is not empty; choose another --out '
                           f'or remove it')
-    os.makedirs(os.path.join(out, 'logs'), exist_ok=True)
+    make_output_dir(os.path.join(out, 'logs'), out)
+
+
+def make_output_dir(path: str, named: str | None = None) -> None:
+    """``os.makedirs(path)``, or one line naming the directory and why it cannot be made.
+
+    Raises
+    ------
+    ConfigError
+        If the directory cannot be created or written (``--out`` under /proc, a read-only
+        file system, no permission, a file in the way).
+    """
+    named = named or path
+    try:
+        os.makedirs(path, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=path, prefix='.vswt-write-test-')
+        probe.close()
+    except OSError as exc:
+        raise ConfigError(f'cannot write to {named}: {exc.strerror or exc}; choose another '
+                          f'--out') from None
 
 
 def _program(name: str) -> str:
@@ -280,16 +312,40 @@ def _last_line(path: str) -> str:
 
 
 def _exit_text(returncode: int) -> str:
+    """How a node's process ended, for the one-line report of a run that stopped."""
     if returncode < 0:
-        try:
-            return f'died (killed by {signal.Signals(-returncode).name})'
-        except ValueError:
-            return f'died (signal {-returncode})'
+        return f'died (killed by {signal_name(-returncode)})'
+    if returncode - 128 in children.STOP_SIGNALS:
+        return f'stopped by {signal_name(returncode - 128)}'
     return f'exited with code {returncode} during the run'
 
 
+def _clock_text(returncode: int) -> str:
+    """How the clock's process ended (the run's own end when it exits on its own)."""
+    if returncode < 0:
+        return f'clock killed by {signal_name(-returncode)}'
+    if returncode - 128 in children.STOP_SIGNALS:
+        return f'clock stopped by {signal_name(returncode - 128)}'
+    return f'clock exited with code {returncode}'
+
+
+def _wait(procs, seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and any(p.poll() is None for p in procs):
+        time.sleep(0.05)
+
+
 def _stop(procs: dict, grace: float = 10.0) -> None:
-    """SIGINT every live process, then SIGTERM, then SIGKILL the stubborn ones."""
+    """Stop every live process: the clock first (its run end lets every node finish and
+    the recorder close the bag), then SIGINT to all, then SIGTERM, then SIGKILL."""
+    clock = procs.get('clock')
+    if clock is not None and clock.poll() is None:
+        try:
+            clock.send_signal(signal.SIGINT)
+        except ProcessLookupError:
+            pass
+        _wait([clock], grace)
+        _wait(list(procs.values()), 5.0)      # the nodes end with the run by themselves
     for sig, wait in ((signal.SIGINT, grace), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
         live = [p for p in procs.values() if p.poll() is None]
         if not live:
@@ -299,13 +355,20 @@ def _stop(procs: dict, grace: float = 10.0) -> None:
                 p.send_signal(sig)
             except ProcessLookupError:
                 pass
-        deadline = time.monotonic() + wait
-        while time.monotonic() < deadline and any(p.poll() is None for p in live):
-            time.sleep(0.05)
+        _wait(live, wait)
+
+
+def _start(name: str, args: list, log_path: str, env: dict, keep_fds) -> subprocess.Popen:
+    """Start node ``name`` (its ``vswt-<name>`` console script), dying with the launcher."""
+    with open(log_path, 'w', encoding='utf-8') as log:
+        stderr = None if name == 'clock' else subprocess.STDOUT
+        death = signal.SIGTERM if name == 'recorder' else signal.SIGKILL  # bag closed
+        return children.popen([_program(name)] + args, death_signal=death, keep_fds=keep_fds,
+                              stdout=log, stderr=stderr, stdin=subprocess.DEVNULL, env=env)
 
 
 def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
-                     only: list | None) -> tuple[int, str]:
+                     only: list | None, keep_fds=()) -> tuple[int, str]:
     names = graph.control_nodes + ['recorder', 'clock']
     if only:
         unknown = [n for n in only if n not in names]
@@ -316,77 +379,111 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
     args = graph.param_args(launch_file)
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
-    try:
-        for name in names:
-            log_path = os.path.join(out, 'logs', f'{name}.log')
-            logs[name] = log_path
-            log = open(log_path, 'w', encoding='utf-8')
-            stderr = None if name == 'clock' else subprocess.STDOUT
-            procs[name] = subprocess.Popen([_program(name)] + args, stdout=log, stderr=stderr,
-                                           stdin=subprocess.DEVNULL, env=env)
-            log.close()
-        with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
-            json.dump({name: p.pid for name, p in procs.items()}, f)
-        # without the clock here (it runs elsewhere), the nodes end with the run
-        lead = 'clock' if 'clock' in procs else None
-        dead: dict[str, int] = {}
-        while True:
-            if lead is None:
-                codes = [p.poll() for p in procs.values()]
-                if all(c is not None for c in codes):
-                    code = max(codes, key=abs)
+    with children.supervising():
+        try:
+            for name in names:
+                if children.stop_requested():
                     break
-            else:
-                code = procs[lead].poll()
-                if code is not None:
-                    break
-            for name, p in procs.items():
-                rc = p.poll()
-                if name == lead or not rc or name in dead:   # 0: ended with the run
-                    continue
-                dead[name] = rc
-                if rc == 2:   # a parameter error: no point in waiting for the clock
+                logs[name] = os.path.join(out, 'logs', f'{name}.log')
+                procs[name] = _start(name, args, logs[name], env, keep_fds)
+            with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
+                json.dump({name: p.pid for name, p in procs.items()}, f)
+            # without the clock here (it runs elsewhere), the nodes end with the run
+            lead = 'clock' if 'clock' in procs else None
+            dead: dict[str, int] = {}
+            while True:
+                if children.stop_requested():
                     _stop(procs)
-                    return 2, f'node {name!r} exited: {_last_line(logs[name])}'
-            time.sleep(0.05)
-        message = '' if code == 0 else f'clock exited with code {code}'
-        if dead:
-            message = '; '.join(f'node {n!r} {_exit_text(rc)}' for n, rc in dead.items())
-        return code, message
-    finally:
-        _stop(procs)
+                    return (children.stop_exit_code(),
+                            f'stopped by {signal_name(children.stop_signal())}')
+                if lead is None:
+                    codes = [p.poll() for p in procs.values()]
+                    if all(c is not None for c in codes):
+                        code = max(codes, key=abs)
+                        break
+                else:
+                    code = procs[lead].poll()
+                    if code is not None:
+                        break
+                for name, p in procs.items():
+                    rc = p.poll()
+                    if name == lead or not rc or name in dead:   # 0: ended with the run
+                        continue
+                    dead[name] = rc
+                    if rc == 2:   # a parameter error: no point in waiting for the clock
+                        _stop(procs)
+                        return 2, f'node {name!r} exited: {_last_line(logs[name])}'
+                children.wait_for_stop(0.05)
+            message = ''
+            if code != 0:
+                message = _clock_text(code) if lead else f'a node exited with code {code}'
+                if code < 0:          # the clock died by a signal: report it like a shell
+                    code = 128 - code
+            if dead:
+                message = '; '.join(f'node {n!r} {_exit_text(rc)}' for n, rc in dead.items())
+            return code, message
+        finally:
+            _stop(procs)
 
 
 def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, dict]:
     os.environ.update(env)
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from vswt_common.lockstep import make_executor, spin_until_finished
     setups = graph.setups(load_params_file(launch_file))
-    rclpy.init(args=['vswt'] + graph.param_args(launch_file))
+    rclpy.init(args=['vswt'] + graph.param_args(launch_file),
+               signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
-    try:
-        for name in ['recorder'] + graph.control_nodes + ['clock']:
-            nodes.append(node_class(name)(setups[name]))
-        clock = nodes[-1]
-        executor = make_executor(nodes)
+    with children.supervising():
         try:
-            spin_until_finished(executor, [clock])
-        except (KeyboardInterrupt, ExternalShutdownException):
-            return 130, 'interrupted', clock.stats()
-        return clock.exit_code, clock.message, clock.stats()
-    finally:
-        for node in reversed(nodes):
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+            for name in ['recorder'] + graph.control_nodes + ['clock']:
+                nodes.append(node_class(name)(setups[name]))
+            clock = nodes[-1]
+            executor = make_executor(nodes)
+            try:
+                spin_until_finished(executor, [clock], should_stop=children.stop_requested)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            if not clock.finished:
+                signum = children.stop_signal() or signal.SIGINT
+                clock.interrupted(signum)
+                return clock.exit_code, f'stopped by {signal_name(signum)}', clock.stats()
+            return clock.exit_code, clock.message, clock.stats()
+        finally:
+            for node in reversed(nodes):
+                close = getattr(node, 'close', None)
+                if close is not None:
+                    close()
+                node.destroy_node()
+            if rclpy.ok():
+                rclpy.shutdown()
+
+
+def run_status(code: int, message: str, steps_done: int | None,
+               steps_expected: int | None) -> tuple[int, str, str]:
+    """Exit code, status and stop reason of a run.
+
+    A run is ``completed`` only with exit code 0 *and* every step of its horizon done (when
+    the steps are known): a run that ended early without a reason is exit code 1.
+    """
+    if code == 0 and steps_done is not None and steps_expected is not None \
+            and steps_done < steps_expected:
+        code, message = 1, (f'the run ended after {steps_done} of {steps_expected} steps '
+                            f'without reaching its horizon')
+    if code == 0:
+        return 0, 'completed', ''
+    return code, f'FAILED ({message or f"exit code {code}"})', message or f'exit code {code}'
 
 
 def run_scenario(options: RunOptions) -> RunResult:
-    """Run one scenario end to end and return its summary (computed from the bag)."""
+    """Run one scenario end to end and return its summary (computed from the bag).
+
+    A stop signal (SIGINT, SIGTERM, SIGHUP; :mod:`vswt_bringup.children`) during the run
+    stops every process of it in order, the bag is closed, the domain is released last,
+    and the result has exit code ``128 + signal number``.
+    """
     graph = Graph(options)
     out = options.out or _default_out(graph.name)
     bag_dir = os.path.join(out, 'bag')
@@ -394,53 +491,86 @@ def run_scenario(options: RunOptions) -> RunResult:
     launch_file = os.path.join(out, 'launch.yaml')
     launch = graph.launch_params(bag_dir, options.progress, stats_file)
     setups = graph.setups(params_from_data(launch, launch_file))   # all checked before start
+    clock = setups['clock'].values
+    period_ns = period_to_ns(clock['control_period'])
+    steps_expected = max(1, int(round(clock['horizon'] * 1e9 / period_ns)))
+    if children.stop_requested():           # a batch being stopped starts nothing more
+        raise children.Stopped(children.stop_signal())
     _prepare_out(out)
     with open(launch_file, 'w', encoding='utf-8') as f:
         yaml.dump(launch, f, Dumper=_NoAliasDumper, sort_keys=False)
-    reservation = DomainReservation(options.domain_id)
-    env = ros_environment(reservation.domain_id)
-    t0 = time.monotonic()
-    try:
-        if options.composed:
-            code, message, stats = _run_composed(graph, launch_file, env)
-        else:
-            code, message = _run_distributed(graph, launch_file, out, env, options.only)
-            stats = {}
-            if os.path.exists(stats_file):
-                with open(stats_file, encoding='utf-8') as f:
-                    stats = json.load(f)
-    finally:
-        reservation.release()
-    wall = time.monotonic() - t0
+    with children.supervising():
+        reservation = DomainReservation(options.domain_id)
+        env = ros_environment(reservation.domain_id)
+        t0 = time.monotonic()
+        try:
+            if options.composed:
+                code, message, stats = _run_composed(graph, launch_file, env)
+            else:
+                code, message = _run_distributed(graph, launch_file, out, env, options.only,
+                                                 reservation.fds)
+                stats = {}
+                if os.path.exists(stats_file):
+                    with open(stats_file, encoding='utf-8') as f:
+                        stats = json.load(f)
+        finally:
+            reservation.release()      # last: every process of the run has exited
+        wall = time.monotonic() - t0
+        return _summarise(options, graph, setups, out, code, message, stats, wall,
+                          reservation.domain_id, steps_expected)
+
+
+def _summarise(options, graph, setups, out, code, message, stats, wall, domain_id,
+               steps_expected) -> RunResult:
+    """The run's summary (printed line on failure, ``summary.json``), from the bag."""
+    bag_dir = os.path.join(out, 'bag')
+    period = setups['clock'].values['control_period']
+    metrics = None
+    bag_problem = ''
+    recorded = not (options.only and 'recorder' not in options.only)
+    if recorded and os.path.isdir(bag_dir):
+        try:
+            from .analysis import load_series, tracking_metrics
+            series = load_series(bag_dir)
+            metrics = tracking_metrics(series, setups['plant'].turbine,
+                                       setups['plant'].values['region'])
+        except Exception as exc:  # a truncated or empty bag still gets a summary line
+            bag_problem = f'; bag not analysed: {exc}'
+    steps_done = stats.get('steps')
+    if steps_done is None and metrics is not None:
+        steps_done = metrics['steps']            # the clock died: what the bag holds
+    judged = steps_done if not options.only or 'clock' in options.only else None
+    code, status, reason = run_status(code, message, judged, steps_expected)
     if code != 0:
-        steps = stats.get('steps')
-        if steps is not None:
-            message += (f'; the run stopped after step {steps - 1} '
-                        f'(t = {(steps - 1) * setups["clock"].values["control_period"]:.3f} s)')
-        elif stats.get('message'):
-            message += f'; {stats["message"]}'
-        print(f'vswt run: {message}', file=sys.stderr, flush=True)
+        if steps_done is None:
+            if stats.get('message'):
+                reason += f'; {stats["message"]}'
+        elif steps_done == 0:
+            reason += '; no step was completed'
+        else:
+            reason += (f'; the run stopped after step {steps_done - 1} '
+                       f'(t = {(steps_done - 1) * period:.3f} s)')
+        status = f'FAILED ({reason})'
+        print(f'vswt run: {reason}', file=sys.stderr, flush=True)
     summary = {
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
         'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
         'controller': graph.controller, 'mode': 'composed' if options.composed else 'distributed',
-        'domain_id': reservation.domain_id, 'exit_code': code,
-        'status': 'completed' if code == 0 else f'FAILED ({message or f"exit code {code}"})',
-        'control_period': setups['clock'].values['control_period'],
+        'domain_id': domain_id, 'exit_code': code,
+        'status': status + bag_problem,
+        'control_period': period,
+        'steps_expected': steps_expected, 'steps_completed': steps_done,
         'wall_time_s': wall, 'stepping_time_s': stats.get('wall_time', 0.0),
         'steps_per_second': stats.get('steps_per_second', 0.0),
-        'bag': bag_dir, 'logs': os.path.join(out, 'logs'),
+        'bag': bag_dir if recorded else '', 'logs': os.path.join(out, 'logs'),
     }
-    if options.only and 'recorder' not in options.only:
-        summary['bag'] = ''
-    elif os.path.isdir(bag_dir):
-        try:
-            from .analysis import load_series, tracking_metrics
-            series = load_series(bag_dir)
-            summary['metrics'] = tracking_metrics(series, setups['plant'].turbine,
-                                                  setups['plant'].values['region'])
-        except Exception as exc:  # a truncated or empty bag still gets a summary line
-            summary['status'] += f'; bag not analysed: {exc}'
+    if code != 0:
+        summary['stop_reason'] = reason
+        if steps_done:
+            summary['stopped_after_step'] = steps_done - 1
+            summary['stopped_at_s'] = (steps_done - 1) * period
+    if metrics is not None:
+        summary['metrics'] = metrics
     with open(os.path.join(out, 'summary.json'), 'w', encoding='utf-8') as f:
         json.dump(summary, f, indent=2)
     return RunResult(code, summary)

@@ -39,6 +39,7 @@ from vswt_common import topics
 from vswt_common.config import ConfigError
 
 from . import bag as bagmod
+from . import children
 
 HANDSHAKE_PREFIX = '/vswt/'
 #: Control-side topics a re-run node may read (the measurement, the wind, the commands
@@ -319,12 +320,6 @@ def _init_rclpy():
     return rclpy
 
 
-def _sigterm_as_interrupt():
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, handler)
-
-
 def _player(plan: Plan, args, *, expect=(), recorder='', watch=None):
     from .replay_node import Player
     try:
@@ -367,7 +362,6 @@ def play(args) -> int:
     if not 0 <= domain <= 232:
         raise ReplayError(f'ROS domain {domain} is out of range; use 0..232')
     _ros_env(domain)
-    _sigterm_as_interrupt()
     rclpy = _init_rclpy()
     player = None
     try:
@@ -567,16 +561,17 @@ def rerun(args) -> int:
     logs = {}
     result = None
     t0 = time.monotonic()
-    _sigterm_as_interrupt()
     rclpy = None
     player = None
     try:
         for name in [RECORDER_NAME] + nodes:
             logs[name] = os.path.join(out, 'logs', f'{name}.log')
             with open(logs[name], 'w', encoding='utf-8') as log:
-                procs[name] = subprocess.Popen([programs[name]] + param_args[name],
-                                               stdout=log, stderr=subprocess.STDOUT,
-                                               stdin=subprocess.DEVNULL, env=env)
+                death = signal.SIGTERM if name == RECORDER_NAME else signal.SIGKILL
+                procs[name] = children.popen([programs[name]] + param_args[name],
+                                             death_signal=death, keep_fds=reservation.fds,
+                                             stdout=log, stderr=subprocess.STDOUT,
+                                             stdin=subprocess.DEVNULL, env=env)
 
         def watch():
             for name, p in procs.items():
@@ -704,9 +699,11 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    # Ctrl-C must stop a replay cleanly even when started with SIGINT ignored (a
-    # background job of a non-interactive shell inherits SIG_IGN).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    # SIGINT, SIGTERM and SIGHUP raise children.Stopped (a KeyboardInterrupt) here: the
+    # player stops where it is, started nodes are stopped and the bag is closed. SIGINT
+    # is handled even when the program started with it ignored (a background job of a
+    # non-interactive shell inherits SIG_IGN).
+    children.install()
     if args.lockstep:
         if args.rate not in (None, 0):
             print('vswt replay: --lockstep plays as fast as acknowledged; drop --rate '
@@ -723,5 +720,6 @@ def run(args) -> int:
         print(f'vswt replay: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print('vswt replay: interrupted', file=sys.stderr)
-        return 130
+        print(f'vswt replay: stopped by {children.signal_name(children.stop_signal() or 2)}',
+              file=sys.stderr)
+        return children.stop_exit_code()

@@ -10,7 +10,8 @@ publishes ``/clock`` and the recorded inputs of step ``k`` followed by its own S
 expected node has acknowledged ``k`` (and the recorder, if any, is within its window).
 
 rclpy is initialised by the caller (:mod:`vswt_bringup.replay`), without rclpy's signal
-handlers: SIGINT is a KeyboardInterrupt, handled there.
+handlers: SIGINT, SIGTERM and SIGHUP are a KeyboardInterrupt (``children.Stopped``),
+handled there.
 """
 
 from __future__ import annotations
@@ -345,12 +346,14 @@ class Player:
             if self._t_start is not None:
                 result.wall_time = time.monotonic() - self._t_start
             self.end_progress_line()
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:   # vswt_bringup.children.Stopped names the signal
             if self._t_start is not None:
                 result.wall_time = time.monotonic() - self._t_start
             self.end_progress_line()
             at = f' at t = {result.last_ns * 1e-9:.3f} s' if result.last_ns is not None else ''
-            result.exit_code, result.message = EXIT_INTERRUPTED, f'interrupted{at}'
+            result.exit_code = getattr(exc, 'exit_code', EXIT_INTERRUPTED)
+            result.message = (f'stopped by {exc}{at}' if getattr(exc, 'signum', None)
+                              else f'interrupted{at}')
         return result
 
     def _play_once(self, groups: Iterator[tuple[int, list]], result: PlayResult) -> None:

@@ -363,7 +363,8 @@ def _cmd_table1(args) -> int:
             raise ConfigError(f'{out_dir} exists and is not empty; choose another --out, or '
                               f'pass --analyze-only to recompute the table from its bags')
         scenario = args.scenario or find_config('scenarios/table1.yaml')
-        os.makedirs(out_dir, exist_ok=True)
+        from .launch import make_output_dir
+        make_output_dir(out_dir)
         t0 = time.monotonic()
         results = run_cases(scenario, out_dir, args.horizon, args.composed, args.turbine,
                             settings)

@@ -19,6 +19,7 @@ its subscriptions is matched to a publisher; the clock waits for all of them.
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 from typing import Any, Callable, Iterable, Sequence
@@ -599,21 +600,51 @@ def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
         executor.spin_once(timeout_sec=timeout_sec)
 
 
-def spin_until_finished(executor, nodes: Sequence, timeout_sec: float = 0.1) -> None:
-    """spin_once loop (EventsExecutor's spin() is unreliable here) until a node finishes."""
+def spin_until_finished(executor, nodes: Sequence, timeout_sec: float = 0.1,
+                        should_stop: Callable[[], bool] | None = None) -> None:
+    """spin_once loop (EventsExecutor's spin() is unreliable here) until a node finishes,
+    or until ``should_stop()`` is true (checked at least every ``timeout_sec``)."""
     import rclpy
     while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):
+        if should_stop is not None and should_stop():
+            return
         spin_loop_once(executor, timeout_sec)
+
+
+#: Signals that end a node's process cleanly (like Ctrl-C): SIGINT, SIGTERM, SIGHUP.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def catch_stop_signals() -> list[int]:
+    """Record SIGINT, SIGTERM and SIGHUP in the returned list instead of dying.
+
+    The spin loop polls the list (:func:`spin_until_finished` ``should_stop``), so a
+    signal never interrupts a callback half-way: the node finishes the message at hand,
+    its ``close()`` runs (the recorder closes its bag), and the process exits with
+    ``128 + signal number``.
+    """
+    received: list[int] = []
+
+    def handler(signum, frame) -> None:
+        received.append(signum)
+
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, handler)
+    return received
 
 
 def run_standalone(program: str, node_name: str, factory: Callable[[NodeSetup], Any],
                    argv: Sequence[str] | None = None) -> int:
     """Entry point of a ``vswt-*`` console script: one node in its own process.
 
-    Parameter problems end the process with one line on stderr and exit code 2; SIGINT
-    and SIGTERM end it cleanly (nodes release resources in ``close()``).
+    Parameter problems end the process with one line on stderr and exit code 2. SIGINT,
+    SIGTERM and SIGHUP end it cleanly (:func:`catch_stop_signals`; nodes release resources
+    in ``close()``): with the node's own exit code if the run had ended for it, else with
+    ``128 + signal number``, after calling the node's ``interrupted(signum)`` if it has one
+    (the clock reports where the run stopped).
     """
     argv = list(sys.argv if argv is None else argv)
+    received = catch_stop_signals()
     try:
         setup = NodeSetup(node_name, load_parameter_sources(argv))
     except ConfigError as exc:
@@ -621,8 +652,9 @@ def run_standalone(program: str, node_name: str, factory: Callable[[NodeSetup], 
         return 2
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     try:
-        rclpy.init(args=argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:   # rcl's own argument/params-file errors
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f'{program}: cannot start: {reason}', file=sys.stderr)
@@ -632,13 +664,18 @@ def run_standalone(program: str, node_name: str, factory: Callable[[NodeSetup], 
     try:
         node = factory(setup)
         executor = make_executor([node])
-        spin_until_finished(executor, [node])
+        spin_until_finished(executor, [node], should_stop=lambda: bool(received))
         code = getattr(node, 'exit_code', 0)
+        if received and not getattr(node, 'finished', False):
+            interrupted = getattr(node, 'interrupted', None)
+            if interrupted is not None:
+                interrupted(received[0])
+            code = 128 + received[0]
     except ConfigError as exc:
         print(f'{program}: {exc}', file=sys.stderr)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = getattr(node, 'exit_code', 0) if node is not None else 130
+        code = 128 + (received[0] if received else signal.SIGINT)
     finally:
         if node is not None:
             close = getattr(node, 'close', None)
