@@ -1,14 +1,25 @@
-"""Integration tests start real processes: the installed console scripts of the venv."""
+"""Integration tests start real processes: the installed console scripts of the venv.
+
+Every process a test starts must be gone when the test ends: :func:`no_process_left`
+(autouse) fails the test otherwise, and kills what is left so the next test starts clean.
+Tests start ``vswt`` in a session of its own (:func:`start_vswt`) so that a clean-up can
+kill the whole process group.
+"""
 
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
+
+#: Seconds a finished test's processes may take to exit before the test fails.
+LEFTOVER_GRACE_S = float(os.environ.get('VSWT_LEFTOVER_GRACE_S', '20'))
 
 
 def ros_env(domain_id=None):
@@ -21,11 +32,90 @@ def ros_env(domain_id=None):
     return env
 
 
+def require(reason: str):
+    """Skip with ``reason``, or fail under ``VSWT_REQUIRE_ALL=1`` (CI: nothing may skip)."""
+    if os.environ.get('VSWT_REQUIRE_ALL') == '1':
+        pytest.fail(f'{reason} (VSWT_REQUIRE_ALL=1: a missing prerequisite fails)')
+    pytest.skip(reason)
+
+
+def start_vswt(args, env=None, **kwargs) -> subprocess.Popen:
+    """``vswt ARGS`` in a new session (its own process group), text pipes by default."""
+    kwargs.setdefault('stdout', subprocess.PIPE)
+    kwargs.setdefault('stderr', subprocess.PIPE)
+    kwargs.setdefault('stdin', subprocess.DEVNULL)
+    kwargs.setdefault('text', True)
+    return subprocess.Popen([str(BIN / 'vswt')] + [str(a) for a in args], cwd=ROOT,
+                            env=env or ros_env(), start_new_session=True, **kwargs)
+
+
+def kill_group(proc: subprocess.Popen) -> None:
+    """SIGKILL the process group of ``proc`` (started with :func:`start_vswt`) and reap it."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+    try:
+        proc.communicate(timeout=30)
+    except (subprocess.TimeoutExpired, ValueError, OSError):
+        pass
+
+
 def run_cli(args, timeout=240, cwd=ROOT):
-    """Run ``vswt ARGS`` and return the CompletedProcess (text)."""
-    return subprocess.run([str(BIN / 'vswt')] + [str(a) for a in args], cwd=cwd,
-                          env=ros_env(), capture_output=True, text=True, timeout=timeout,
-                          stdin=subprocess.DEVNULL)
+    """Run ``vswt ARGS`` and return the CompletedProcess (text); on a timeout its whole
+    process group is killed before the test fails."""
+    proc = subprocess.Popen([str(BIN / 'vswt')] + [str(a) for a in args], cwd=cwd,
+                            env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        stdout, stderr = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        kill_group(proc)
+        pytest.fail(f'vswt {" ".join(map(str, args))} did not end within {timeout} s')
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def vswt_processes() -> dict[int, str]:
+    """pid -> command line of every live process of this venv's vswt programs."""
+    prefix = str(BIN / 'vswt')
+    found = {}
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        try:
+            with open(f'/proc/{entry}/cmdline', 'rb') as f:
+                argv = f.read().split(b'\0')
+            with open(f'/proc/{entry}/stat', 'rb') as f:
+                state = f.read().rsplit(b')', 1)[1].split()[0]
+        except OSError:
+            continue
+        if state == b'Z':
+            continue                      # exited, waiting to be reaped by its parent
+        head = [a.decode(errors='replace') for a in argv[:2]]
+        if any(a.startswith(prefix) for a in head):
+            found[int(entry)] = ' '.join(a.decode(errors='replace') for a in argv if a)
+    return found
+
+
+@pytest.fixture(autouse=True)
+def no_process_left():
+    """Fail the test if any vswt process is still alive after it (then kill them)."""
+    before = set(vswt_processes())
+    yield
+    deadline = time.monotonic() + LEFTOVER_GRACE_S
+    left = {}
+    while time.monotonic() < deadline:
+        left = {p: c for p, c in vswt_processes().items() if p not in before}
+        if not left:
+            return
+        time.sleep(0.2)
+    for pid in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    pytest.fail(f'{len(left)} vswt process(es) outlived the test: '
+                + '; '.join(f'{p}: {c[:120]}' for p, c in left.items()))
 
 
 @pytest.fixture

@@ -1,14 +1,14 @@
 """Parallel runs never cross-talk, and no process the launcher starts looks past loopback."""
 
 import json
-import os
+import signal
 import subprocess
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 import yaml
 
-from conftest import BIN, ROOT, ros_env, run_cli
+from conftest import ROOT, kill_group, ros_env, run_cli, start_vswt
 from test_backbone import _payloads, STEP_TOPICS
 
 
@@ -49,9 +49,8 @@ def test_launched_processes_keep_discovery_on_loopback(tmp_path):
     env = ros_env()
     env.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)    # the launcher must set it itself
     env['ROS_LOCALHOST_ONLY'] = '0'
-    proc = subprocess.Popen([str(BIN / 'vswt'), 'run', '--scenario', str(scenario), '--out',
-                             str(out), '--no-progress'], cwd=ROOT, env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = start_vswt(['run', '--scenario', scenario, '--out', out, '--no-progress'], env=env,
+                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
         while not (out / 'processes.json').exists() and time.monotonic() < deadline:
@@ -65,5 +64,8 @@ def test_launched_processes_keep_discovery_on_loopback(tmp_path):
             assert int(environ[b'ROS_DOMAIN_ID']) != 0, name
             assert b'ROS_LOCALHOST_ONLY' not in environ, name
     finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+        proc.terminate()              # a stop signal: the launcher stops every process
+        try:
+            assert proc.wait(timeout=60) == 128 + signal.SIGTERM
+        finally:
+            kill_group(proc)

@@ -14,7 +14,7 @@ import uuid
 import pytest
 import yaml
 
-from conftest import BIN, ROOT, ros_env, run_cli
+from conftest import BIN, ROOT, kill_group, require, ros_env, run_cli
 from test_backbone import STEP_TOPICS, _payloads
 
 SUBNET = '10.200.0.{}'
@@ -27,12 +27,12 @@ def _ip(*args, check=True):
 @pytest.fixture
 def two_hosts():
     if shutil.which('ip') is None:
-        pytest.skip('multi-host test needs iproute2 (`ip`): apt-get install iproute2')
+        require('multi-host test needs iproute2 (`ip`): apt-get install iproute2')
     tag = uuid.uuid4().hex[:6]
     hosts = [f'vswt_{tag}_a', f'vswt_{tag}_b']
     probe = _ip('netns', 'add', hosts[0], check=False)
     if probe.returncode != 0:
-        pytest.skip(f'multi-host test needs the right to create network namespaces '
+        require(f'multi-host test needs the right to create network namespaces '
                     f'(run as root): {probe.stderr.strip()}')
     try:
         _ip('netns', 'add', hosts[1])
@@ -73,7 +73,8 @@ def test_split_run_equals_single_host_run(tmp_path, two_hosts):
                str(scenario), '--out', str(tmp_path / f'host{i}'), '--only', only,
                '--domain-id', str(domain), '--no-progress']
         procs.append(subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                                      stderr=subprocess.PIPE, text=True))
+                                      stderr=subprocess.PIPE, text=True,
+                                      start_new_session=True))
     outputs = []
     try:
         for p in procs:
@@ -81,7 +82,7 @@ def test_split_run_equals_single_host_run(tmp_path, two_hosts):
     finally:
         for p in procs:
             if p.poll() is None:
-                p.kill()
+                kill_group(p)
     for p, (out, err) in zip(procs, outputs):
         assert p.returncode == 0, out + err
 

@@ -11,7 +11,7 @@ import subprocess
 import pytest
 import yaml
 
-from conftest import ROOT
+from conftest import ROOT, require
 from test_replay import recorded  # noqa: F401  (shared session fixture)
 
 NODE_READER = ROOT / 'tools' / 'mcap_js' / 'read_bag.mjs'
@@ -81,10 +81,10 @@ def test_mcap_ros2_support_on_the_file(recorded):  # noqa: F811
 def test_mcap_core_on_nodejs(recorded):  # noqa: F811
     node = shutil.which('node')
     if node is None or shutil.which('npm') is None:
-        pytest.skip('node/npm not found: the @mcap/core reader needs Node.js '
+        require('node/npm not found: the @mcap/core reader needs Node.js '
                     '(apt-get install nodejs npm, then tools/setup_node_reader.sh)')
     if not (ROOT / 'tools' / 'mcap_js' / 'node_modules' / '@mcap' / 'core').is_dir():
-        pytest.skip('@mcap/core is not installed: run tools/setup_node_reader.sh '
+        require('@mcap/core is not installed: run tools/setup_node_reader.sh '
                     '(make setup does)')
     bag_dir = recorded / 'bag'
     expected = expected_topics(bag_dir)
