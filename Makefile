@@ -3,6 +3,8 @@ ROOT := $(patsubst %/,%,$(dir $(abspath $(lastword $(MAKEFILE_LIST)))))
 VENV ?= $(ROOT)/.venv
 PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
+# Per-test wall-clock limit [s] (pytest-timeout): a hung test fails, naming itself.
+TEST_TIMEOUT ?= 900
 
 # Every recipe: discovery on loopback only, an isolated domain, Fast DDS, ament index in the venv.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
@@ -13,15 +15,21 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PYTHONUNBUFFERED := 1
 export VENV
 
-.PHONY: setup test demo bench clean distclean
+.PHONY: setup test test-loaded demo bench clean distclean
 
 setup:
 	@bash $(ROOT)/tools/setup_workspace.sh
 
 # pytest exit 5 (no test collected) fails this target like any other failure.
+# -rs prints why anything was skipped; VSWT_REQUIRE_ALL=1 (set by .ci/run) fails instead.
 test: setup
-	@cd $(ROOT) && $(PY) -m pytest -q tests $(PYTEST_ARGS); rc=$$?; \
+	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=10 tests \
+	  $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
+
+# The suite while two CPU-bound processes compete for the cores (tools/with_cpu_hogs.sh).
+test-loaded: setup
+	@cd $(ROOT) && tools/with_cpu_hogs.sh -n 2 $(MAKE) --no-print-directory test
 
 # An earlier runs/demo is kept, renamed with its time, never overwritten.
 demo: setup
