@@ -42,6 +42,7 @@ import importlib.util
 import json
 import math
 import os
+import signal
 import sys
 import threading
 import time
@@ -325,8 +326,9 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
     for path in list(files) + [params]:
         cmd += ['--params', path]
-    proc = children.popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                 text=True, stdin=subprocess.DEVNULL)
+    proc = children.popen(cmd, death_signal=signal.SIGTERM,    # it closes its own bag
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          stdin=subprocess.DEVNULL)
     stdout, stderr = children.communicate_until_stopped(proc)
     os.makedirs(case.out, exist_ok=True)
     with open(os.path.join(case.out, 'composed.log'), 'w', encoding='utf-8') as f:
