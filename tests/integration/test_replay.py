@@ -193,7 +193,9 @@ def test_rate_1_advances_sim_time_at_wall_rate(recorded, domain):
 
 
 # ----------------------------------------------------------------------------- Ctrl-C
-def test_ctrl_c_stops_a_replay_cleanly(recorded, domain, tmp_path):
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+                         ids=lambda s: s.name)
+def test_ctrl_c_stops_a_replay_cleanly(recorded, domain, tmp_path, sig):
     err_path = tmp_path / 'stderr'
     with open(err_path, 'w') as err:
         proc = subprocess.Popen([str(BIN / 'vswt'), 'replay', str(recorded), '--loop',
@@ -206,15 +208,16 @@ def test_ctrl_c_stops_a_replay_cleanly(recorded, domain, tmp_path):
             assert proc.poll() is None, err_path.read_text()
             time.sleep(0.1)
         time.sleep(1.0)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         out, _ = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
     err = err_path.read_text()
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + sig, err
     assert 'Traceback' not in err + out
-    assert err.strip().splitlines()[-1].startswith('vswt replay: interrupted at t = '), err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f'vswt replay: stopped by {sig.name} at t = '), err
     assert 'published' in out
 
 
