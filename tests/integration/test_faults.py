@@ -1,14 +1,28 @@
-"""Numerical and actuator faults stop the run with the reason, recorded in the bag."""
+"""Numerical and actuator faults stop the run with the reason, recorded in the bag.
 
-import os
+Each fault is provoked through a real graph (separate processes, the recorder, the
+clock): the plant checks every command it receives (finite, inside the actuator limits)
+and the state after each step (finite, rotor speed between ``min_rotor_speed`` and
+``max_rotor_speed``), and stops the run with a FAULT acknowledgement naming the step.
+"""
+
+import math
 import subprocess
 import sys
-import threading
+from pathlib import Path
 
-import pytest
 import yaml
 
 from conftest import BIN, ROOT, ros_env, run_cli
+
+#: Exit code of ``vswt run`` (and of the clock) when a node stopped the run with a fault.
+EXIT_FAULT = 3
+
+#: The controller made for these tests (see its module docstring).
+ROGUE = Path(__file__).resolve().parent / 'rogue_controller.py'
+
+#: Wall-time bound of one short faulted run [s]: discovery, a few steps, a clean stop.
+RUN_TIMEOUT = 120.0
 
 
 def _fault_acks(bag_dir):
@@ -65,73 +79,129 @@ def test_stall_is_a_recorded_fault(tmp_path):
     assert len(faults) == 1 and faults[0].node == 'plant' and 'stalled' in faults[0].error
 
 
-def test_command_outside_limits_is_a_fault(tmp_path):
-    """A controller that ignores the limits (here: one made by the test) is stopped."""
+def _step_messages(bag_dir, topic, period_ns=10_000_000):
+    """``{step: message}`` of one topic of a bag (steps from the log time, which the
+    recorder takes from the header stamp); fails on two messages of one step."""
+    from rosbags.highlevel import AnyReader
+    out = {}
+    with AnyReader([bag_dir]) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            assert log_ns % period_ns == 0, (topic, log_ns)
+            assert log_ns // period_ns not in out, (topic, log_ns)
+            out[log_ns // period_ns] = reader.deserialize(raw, conn.msgtype)
+    return out
+
+
+def _one_line(stderr, prefix):
+    lines = [ln for ln in stderr.splitlines() if ln.startswith(prefix)]
+    assert len(lines) == 1, stderr
+    return lines[0]
+
+
+def test_non_finite_state_is_a_recorded_fault(tmp_path):
+    """A gust of 1e6 m/s (the wind schema bounds speeds from below only) from t = 0.055 s
+    on: the plant measures step 6 (t = 0.06 s, the first step of the gust) from a finite
+    state, SWTC answers with a finite command, and the integration over step 6 leaves no
+    finite state (the aerodynamic power grows as v^3)."""
+    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
+        data = yaml.safe_load(f)
+    data['wind'] = {'ros__parameters': {'profile': 'step', 'step.initial_speed': 7.0,
+                                        'step.final_speed': 1.0e6, 'step.step_time': 0.055}}
+    data['clock']['ros__parameters']['horizon'] = 1.0
+    scenario = tmp_path / 'gust.yaml'
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / 'run'
+    proc = run_cli(['run', '--scenario', scenario, '--out', out, '--no-progress'],
+                   timeout=RUN_TIMEOUT)
+    assert proc.returncode == EXIT_FAULT, proc.stdout + proc.stderr
+    assert 'Traceback' not in proc.stderr
+    line = _one_line(proc.stderr, 'vswt-clock:')
+    assert line.startswith('vswt-clock: run stopped at step 6 (t = 0.060 s) by plant: '
+                           'plant: state is not finite after step 6 (t = 0.060 s): ['), line
+    assert 'nan' in line
+    assert 'the run stopped after step 5 (t = 0.050 s)' in _one_line(proc.stderr, 'vswt run:')
+    faults = _fault_acks(out / 'bag')
+    assert [(f.node, f.step) for f in faults] == [('plant', 6)]
+    assert 'state is not finite after step 6' in faults[0].error
+    # the bag holds the fault step: its wind (the gust), the finite state the plant
+    # measured, and the finite command it integrated
+    wind = _step_messages(out / 'bag', '/wind')
+    assert sorted(wind) == list(range(7))
+    assert [wind[k].wind_speed for k in range(7)] == [7.0] * 6 + [1.0e6]
+    truth = _step_messages(out / 'bag', '/truth/plant_state')
+    assert sorted(truth) == list(range(7))
+    assert math.isfinite(truth[6].rotor_speed) and truth[6].wind_speed == 1.0e6
+    command = _step_messages(out / 'bag', '/command')
+    assert sorted(command) == list(range(7))
+    assert command[6].controller == 'swtc'
+    assert math.isfinite(command[6].generator_torque_ref)
+
+
+def _run_with_rogue(tmp_path, torque, from_step, horizon=5.0):
+    """Run Region II with the rogue controller in place of SWTC (``--only`` starts the
+    rest of the graph); returns (launcher's exit code, its stderr, the run directory)."""
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
     env = ros_env(reservation.domain_id)
     out = tmp_path / 'run'
-    cmd = [str(BIN / 'vswt'), 'run', '--out', str(out), '--no-progress', '--horizon', '5',
-           '--domain-id', str(reservation.domain_id), '--only', 'wind,plant,recorder,clock']
+    cmd = [str(BIN / 'vswt'), 'run', '--out', str(out), '--no-progress', '--horizon',
+           str(horizon), '--domain-id', str(reservation.domain_id),
+           '--only', 'wind,plant,recorder,clock']
+    rogue_cmd = [sys.executable, str(ROGUE), '--torque', repr(torque), '--from-step',
+                 str(from_step), '--ros-args',
+                 '--params-file', str(ROOT / 'config' / 'turbine.yaml'),
+                 '--params-file', str(ROOT / 'config' / 'scenarios' / 'region2.yaml')]
     launcher = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True)
-    rogue = subprocess.Popen([sys.executable, '-c', ROGUE_CONTROLLER], env=env,
-                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rogue = subprocess.Popen(rogue_cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
     try:
-        stdout, stderr = launcher.communicate(timeout=120)
+        _stdout, stderr = launcher.communicate(timeout=RUN_TIMEOUT)
+        rogue_log, _ = rogue.communicate(timeout=RUN_TIMEOUT)   # it ends with the run
     finally:
-        rogue.kill()
-        launcher.kill()
+        for p in (rogue, launcher):
+            if p.poll() is None:
+                p.kill()
+                p.wait()
         reservation.release()
-    assert launcher.returncode == 3, stdout + stderr
-    line = [ln for ln in stderr.splitlines() if ln.startswith('vswt-clock:')]
-    assert len(line) == 1 and 'outside the actuator limits' in line[0], stderr
-    assert 'generator_torque_ref = 1e+06' in line[0]
+    assert rogue.returncode == 0, rogue_log
+    return launcher.returncode, stderr, out
+
+
+def test_non_finite_command_is_a_recorded_fault(tmp_path):
+    """Five sane steps, then a NaN torque: the plant stops the run at step 5, before it
+    integrates anything with it, and the bag holds that command."""
+    code, stderr, out = _run_with_rogue(tmp_path, float('nan'), from_step=5)
+    assert code == EXIT_FAULT, stderr
+    assert 'Traceback' not in stderr
+    line = _one_line(stderr, 'vswt-clock:')
+    assert line == ("vswt-clock: run stopped at step 5 (t = 0.050 s) by plant: plant: the "
+                    "command of step 5 (t = 0.050 s) from 'rogue' is not finite: "
+                    "pitch_ref_deg = 0.0, generator_torque_ref = nan"), line
+    assert 'the run stopped after step 4 (t = 0.040 s)' in _one_line(stderr, 'vswt run:')
     faults = _fault_acks(out / 'bag')
-    assert len(faults) == 1 and faults[0].node == 'plant'
+    assert [(f.node, f.step) for f in faults] == [('plant', 5)]
+    command = _step_messages(out / 'bag', '/command')
+    assert sorted(command) == list(range(6))
+    assert [c.generator_torque_ref for c in (command[k] for k in range(5))] == [0.0] * 5
+    assert math.isnan(command[5].generator_torque_ref) and command[5].controller == 'rogue'
+    # the plant measured step 5 (it had integrated step 4), and no step after it
+    assert sorted(_step_messages(out / 'bag', '/rotor_speed')) == list(range(6))
 
 
-ROGUE_CONTROLLER = r'''
-import rclpy
-from rclpy.node import Node
-from vswt_common import topics
-from vswt_interfaces.msg import Command, RotorSpeed, StepAck
+def test_command_outside_limits_is_a_fault(tmp_path):
+    """A controller that ignores the limits (the rogue one, 14 times the torque limit from
+    step 0 on) is stopped at its first command."""
+    code, stderr, out = _run_with_rogue(tmp_path, 1.0e6, from_step=0)
+    assert code == EXIT_FAULT, stderr
+    line = _one_line(stderr, 'vswt-clock:')
+    assert line.startswith("vswt-clock: run stopped at step 0 (t = 0.000 s) by plant: plant: "
+                           "the command of step 0 (t = 0.000 s) from 'rogue' is outside the "
+                           "actuator limits"), line
+    assert 'generator_torque_ref = 1e+06' in line
+    faults = _fault_acks(out / 'bag')
+    assert [(f.node, f.step) for f in faults] == [('plant', 0)]
 
-rclpy.init()
-node = Node('swtc')
-qos = topics.step_qos()
-cmd_pub = node.create_publisher(Command, topics.COMMAND, qos)
-ack_pub = node.create_publisher(StepAck, topics.STEP_ACK, qos)
-ready_pub = node.create_publisher(StepAck, topics.READY, topics.ready_qos())
-started = False
 
-def on_speed(msg):
-    global started
-    started = True
-    cmd = Command()
-    cmd.header = msg.header
-    cmd.generator_torque_ref = 1.0e6      # 14 times the torque limit
-    cmd.controller = 'rogue'
-    cmd_pub.publish(cmd)
-    ack = StepAck()
-    ack.header = msg.header
-    ack.kind = StepAck.STEP_DONE
-    ack.step = (msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec) // 10_000_000
-    ack.node = 'swtc'
-    ack.topics = [topics.COMMAND]
-    ack.counts = [1]
-    ack_pub.publish(ack)
-
-sub = node.create_subscription(RotorSpeed, topics.ROTOR_SPEED, on_speed, qos)
-
-def announce():
-    if not started and sub.get_publisher_count() > 0:
-        ready = StepAck()
-        ready.kind = StepAck.READY
-        ready.node = 'swtc'
-        ready_pub.publish(ready)
-
-node.create_timer(0.2, announce)
-rclpy.spin(node)
-'''
