@@ -1,4 +1,15 @@
-"""No observer or controller may read ground truth: inspect the live graph."""
+"""No observer or controller may read ground truth: inspect the live graph.
+
+The expected topic sets are written out literally (derived from the node classes and
+:mod:`vswt_common.lockstep`), so a node that gains a subscription, or a plant that gains a
+publisher, fails here until the set is reviewed. Every node subscribes to
+``/vswt/run_end`` (the run's end, :func:`vswt_common.lockstep.watch_run_end`) and
+publishes ``/vswt/step_ack`` and ``/vswt/ready``; no controller or observer reads
+``/clock``: their lockstep inputs carry the step's stamp and move their sim-time clock, and
+rclpy's own ``/clock`` subscription is removed (``_take_over_sim_time``). The only topics
+ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
+``/parameter_events`` publishers (:data:`RCLPY_TOPICS`).
+"""
 
 import os
 import subprocess
@@ -10,15 +21,46 @@ import pytest
 from conftest import BIN, ROOT, ros_env
 from vswt_common import schemas
 
+#: Topics every rclpy node publishes by itself (logging and parameter changes).
+RCLPY_TOPICS = {'/rosout', '/parameter_events'}
+
+#: What the plant publishes: the measurement, the ground truth and its lockstep topics.
+PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/step_ack', '/vswt/ready'}
+
+#: What each controller and observer subscribes to, with the parameters of
+#: ``config/scenarios/region2.yaml`` (the SMO without ``disturbance_feedback``).
+CONTROL_SIDE_SUBSCRIBES = {
+    'smo': {'/rotor_speed', '/wind', '/command', '/vswt/run_end'},
+    'nfdo': {'/state_estimate', '/wind', '/command', '/vswt/run_end'},
+    'swtc': {'/rotor_speed', '/vswt/run_end'},
+    'qsmc': {'/rotor_speed', '/wind', '/state_estimate', '/disturbance_estimate',
+             '/vswt/run_end'},
+    'smc': {'/rotor_speed', '/wind', '/state_estimate', '/disturbance_estimate',
+            '/vswt/run_end'},
+    'pi': {'/rotor_speed', '/vswt/run_end'},
+    'qft': {'/rotor_speed', '/wind', '/vswt/run_end'},
+    'openloop': {'/rotor_speed', '/vswt/run_end'},
+    'rosco': {'/rotor_speed', '/wind', '/vswt/run_end'},
+}
+
 #: every observer and controller node there is (all the launcher knows)
 CONTROL_SIDE = list(schemas.OBSERVERS) + list(schemas.CONTROLLERS)
-assert {'smo', 'nfdo', 'swtc', 'qft', 'pi', 'qsmc', 'smc', 'openloop', 'rosco'} <= \
-    set(CONTROL_SIDE)
-CONTROL_TOPICS = {'/rotor_speed', '/wind', '/command', '/state_estimate', '/disturbance_estimate'}
+
+#: Wall time to discover the graph of eleven processes on a loaded machine [s].
+DISCOVERY_TIMEOUT = 90.0
 
 
-@pytest.fixture
-def live_graph(tmp_path):
+def test_every_control_side_node_has_an_expected_set():
+    """A new controller or observer needs its subscriptions written down here."""
+    assert set(CONTROL_SIDE_SUBSCRIBES) == set(CONTROL_SIDE)
+    assert not [n for n, topics in CONTROL_SIDE_SUBSCRIBES.items()
+                if any(t.startswith('/truth/') for t in topics)]
+
+
+@pytest.fixture(scope='module')
+def live_graph():
+    """The wind, the plant and every controller and observer, each in its own process,
+    on a reserved domain; yields a probe node on that domain."""
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
@@ -27,9 +69,11 @@ def live_graph(tmp_path):
             '--params-file', str(ROOT / 'config' / 'scenarios' / 'region2.yaml')]
     extra = {'pi': ['-p', 'region:=3']}          # the PI law is Region III only
     procs = [subprocess.Popen([str(BIN / f'vswt-{name}')] + args + extra.get(name, []), env=env,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              stdin=subprocess.DEVNULL)
              for name in ['wind', 'plant'] + CONTROL_SIDE]
-    os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+    os.environ.update({k: env[k] for k in saved})
     import rclpy
     rclpy.init()
     node = rclpy.create_node('graph_probe')
@@ -41,36 +85,51 @@ def live_graph(tmp_path):
         for p in procs:
             p.terminate()
         for p in procs:
-            p.wait(timeout=10)
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for k, value in saved.items():
+            if value is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = value
         reservation.release()
 
 
-def _wait_for_nodes(probe, names, timeout=90.0):
+def _topics_by_node(probe, kind, names):
+    """``{node: set of topics}`` the probe sees each node publish or subscribe to."""
+    query = (probe.get_publisher_names_and_types_by_node if kind == 'publishers'
+             else probe.get_subscriber_names_and_types_by_node)
+    present = {n for n, _ns in probe.get_node_names_and_namespaces()}
+    return {n: {t for t, _ in query(n, '/')} - RCLPY_TOPICS for n in names if n in present}
+
+
+def _discover(probe, kind, expected, timeout=DISCOVERY_TIMEOUT):
+    """Wait until every node shows at least its expected topics, then return what it shows
+    (a node's endpoints are discovered one by one, after the node itself)."""
+    import rclpy
+    seen = {}
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        present = {n for n, _ns in probe.get_node_names_and_namespaces()}
-        if set(names) <= present:
-            # subscriptions of a node are discovered shortly after the node itself
-            import rclpy
-            rclpy.spin_once(probe, timeout_sec=0.5)
-            return
-        import rclpy
+        seen = _topics_by_node(probe, kind, expected)
+        if all(n in seen and expected[n] <= seen[n] for n in expected):
+            return seen
         rclpy.spin_once(probe, timeout_sec=0.2)
-    pytest.fail(f'nodes {names} not discovered within {timeout} s')
+    missing = {n: sorted(expected[n] - seen.get(n, set())) for n in expected}
+    pytest.fail(f'{kind} not discovered within {timeout:g} s: missing {missing}')
 
 
-def test_control_side_never_subscribes_to_truth(live_graph):
-    probe = live_graph
-    _wait_for_nodes(probe, ['wind', 'plant'] + CONTROL_SIDE)
-    deadline = time.monotonic() + 10
-    plant_pubs = []
-    while time.monotonic() < deadline and '/truth/plant_state' not in plant_pubs:
-        plant_pubs = [t for t, _ in probe.get_publisher_names_and_types_by_node('plant', '/')]
-        time.sleep(0.2)
-    # the check can see ground truth where it is: the plant publishes it ...
-    assert '/truth/plant_state' in plant_pubs
+def test_plant_publishes_exactly_its_set(live_graph):
+    """Ground truth is where it belongs: the plant publishes it, next to the measurement."""
+    seen = _discover(live_graph, 'publishers', {'plant': PLANT_PUBLISHES})
+    assert seen['plant'] == PLANT_PUBLISHES
+
+
+def test_control_side_subscribes_to_exactly_its_sets(live_graph):
+    """No controller or observer reads ground truth, nor anything not written down."""
+    seen = _discover(live_graph, 'subscriptions', CONTROL_SIDE_SUBSCRIBES)
     for name in CONTROL_SIDE:
-        subs = [t for t, _ in probe.get_subscriber_names_and_types_by_node(name, '/')]
-        assert CONTROL_TOPICS & set(subs), (name, subs)
-        # ... and no controller or observer reads it
-        assert not [t for t in subs if t.startswith('/truth/')], (name, subs)
+        assert seen[name] == CONTROL_SIDE_SUBSCRIBES[name], name
+        assert not [t for t in seen[name] if t.startswith('/truth/')], (name, seen[name])
