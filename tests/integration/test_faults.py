@@ -80,8 +80,22 @@ def test_stall_is_a_recorded_fault(tmp_path):
 
 
 def _step_messages(bag_dir, topic, period_ns=10_000_000):
-    """``{step: message}`` of one topic of a bag (steps from the log time, which the
-    recorder takes from the header stamp); fails on two messages of one step."""
+    """The messages of one topic of a bag, by step; fails on two messages of one step.
+
+    Parameters
+    ----------
+    bag_dir : path
+        The run's bag directory.
+    topic : str
+        Topic name.
+    period_ns : int, optional
+        Control period [ns]; the step is the log time (the header stamp) over it.
+
+    Returns
+    -------
+    dict
+        ``{step: deserialized message}``.
+    """
     from rosbags.highlevel import AnyReader
     out = {}
     with AnyReader([bag_dir]) as reader:
@@ -94,6 +108,7 @@ def _step_messages(bag_dir, topic, period_ns=10_000_000):
 
 
 def _one_line(stderr, prefix):
+    """The one line of ``stderr`` that starts with ``prefix`` (fails on none or more)."""
     lines = [ln for ln in stderr.splitlines() if ln.startswith(prefix)]
     assert len(lines) == 1, stderr
     return lines[0]
@@ -139,8 +154,27 @@ def test_non_finite_state_is_a_recorded_fault(tmp_path):
 
 
 def _run_with_rogue(tmp_path, torque, from_step, horizon=5.0):
-    """Run Region II with the rogue controller in place of SWTC (``--only`` starts the
-    rest of the graph); returns (launcher's exit code, its stderr, the run directory)."""
+    """Run Region II with the rogue controller in place of SWTC.
+
+    ``vswt run --only`` starts the rest of the graph on a reserved domain, the test starts
+    the rogue controller on it; both end with the run.
+
+    Parameters
+    ----------
+    tmp_path : Path
+        Directory of the run (``run/``).
+    torque : float
+        Generator torque reference the rogue controller sends from ``from_step`` on.
+    from_step : int
+        First step of that torque (0 N m before it).
+    horizon : float, optional
+        Simulated seconds.
+
+    Returns
+    -------
+    tuple
+        The launcher's exit code, its stderr and the run directory.
+    """
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
