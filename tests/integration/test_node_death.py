@@ -76,7 +76,7 @@ YES, MAYBE, NO = 'present', 'may be present', 'absent'
 
 
 def _start_run(tmp_path, graph):
-    """Start a 600 s run of ``graph`` in its own session; returns (process, run dir)."""
+    """Start a 600 s run of ``graph`` as its own process group; returns (process, run dir)."""
     scenario_name, controller, _observers, params = GRAPHS[graph]
     with open(ROOT / 'config' / 'scenarios' / f'{scenario_name}.yaml') as f:
         data = yaml.safe_load(f)
