@@ -27,7 +27,6 @@ RUN_TIMEOUT = 120.0
 
 def _fault_acks(bag_dir):
     from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
     faults = []
     with AnyReader([bag_dir]) as reader:
         conns = [c for c in reader.connections if c.topic == '/vswt/step_ack']

@@ -8,7 +8,6 @@ import json
 import shutil
 import subprocess
 
-import pytest
 import yaml
 
 from conftest import ROOT, require

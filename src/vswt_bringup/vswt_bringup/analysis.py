@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vswt_common import topics
+from vswt_common.state import STATE_NAMES
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 
 from . import bag
@@ -22,11 +23,9 @@ FIELDS = {
     topics.WIND: ('wind', ('wind_speed',)),
     topics.ROTOR_SPEED: ('measured', ('rotor_speed',)),
     topics.COMMAND: ('command', ('pitch_ref_deg', 'generator_torque_ref')),
-    topics.PLANT_STATE: ('truth', ('rotor_speed', 'generator_speed', 'shaft_twist',
-                                   'tower_displacement', 'tower_velocity', 'pitch_deg',
-                                   'pitch_rate_deg', 'generator_torque', 'wind_speed',
-                                   'power_coefficient', 'tip_speed_ratio',
-                                   'aerodynamic_torque', 'electrical_power', 'thrust_force')),
+    topics.PLANT_STATE: ('truth', STATE_NAMES + ('wind_speed', 'power_coefficient',
+                                                 'tip_speed_ratio', 'aerodynamic_torque',
+                                                 'electrical_power', 'thrust_force')),
 }
 
 

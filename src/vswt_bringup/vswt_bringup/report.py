@@ -46,15 +46,13 @@ from typing import Any
 import numpy as np
 
 from vswt_common import topics
+from vswt_common.state import STATE_NAMES, STATE_SYMBOLS, STATE_UNITS
 
 from . import bag as bagmod
 from . import loads
 
 #: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.
-STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
-                'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
-STATE_SYMBOLS = ('omega_r', 'omega_g', 'delta', 'xi', 'xi_dot', 'theta', 'theta_dot', 'T_g')
-STATE_UNITS = ('rad/s', 'rad/s', 'rad', 'm', 'm/s', 'deg', 'deg/s', 'N m')
+STATE_FIELDS = STATE_NAMES
 TOPIC_FIELDS: dict[str, dict[str, int]] = {
     topics.WIND: {'wind_speed': 1},
     topics.ROTOR_SPEED: {'rotor_speed': 1},

@@ -38,6 +38,7 @@ import numpy as np
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
+from vswt_common.state import STATE_NAMES
 
 #: The paper's Table 1 [rad/s]: row -> (without uncertainty, with uncertainty).
 PAPER_TABLE1 = {
@@ -57,8 +58,7 @@ ROWS = (
 
 DEFAULT_TRANSIENT = 10.0
 
-_STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
-                 'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
+_STATE_FIELDS = STATE_NAMES
 
 #: What is read from each topic (the lists beside analysis.FIELDS, with vector fields).
 TABLE1_TOPICS = {

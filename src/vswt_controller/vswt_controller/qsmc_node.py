@@ -13,18 +13,10 @@ import numpy as np
 
 from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.state import state_from_message
 
 from .controller_node import ControllerNode
 from .qsmc import QsmcController, QsmcParameters
-
-_STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
-                 'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
-
-
-def state_vector(msg) -> np.ndarray:
-    """x_hat of a StateEstimate message, in the order of eq. (22)."""
-    return np.array([getattr(msg, f) for f in _STATE_FIELDS], dtype=float)
-
 
 class SlidingNode(ControllerNode):
     """Shared node body of QSMC and SMC: messages in, law step, command out."""
@@ -51,7 +43,7 @@ class SlidingNode(ControllerNode):
     def compute(self, time_s, inputs):
         d = inputs['disturbance_estimate']
         return self.law.step(time_s, inputs['rotor_speed'].rotor_speed,
-                             state_vector(inputs['state_estimate']),
+                             state_from_message(inputs['state_estimate']),
                              inputs['wind'].wind_speed,
                              np.asarray(d.disturbance, dtype=float))
 

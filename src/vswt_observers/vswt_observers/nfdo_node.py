@@ -17,20 +17,12 @@ import numpy as np
 from vswt_common import topics
 from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp, run_standalone
+from vswt_common.state import state_from_message
 from vswt_interfaces.msg import Command, DisturbanceEstimate, StateEstimate, Wind
 from vswt_plant.model import TurbineModel
 
 from .nfdo import FrictionDisturbanceObserver
 from .observer_node import ObserverNode
-
-_STATE_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
-                 'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
-
-
-def state_from_message(msg: StateEstimate) -> np.ndarray:
-    """x_hat of a StateEstimate, in the order of eq. (22)."""
-    return np.array([getattr(msg, f) for f in _STATE_FIELDS], dtype=float)
-
 
 def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
     """The :class:`FrictionDisturbanceObserver` the node's parameters describe."""

@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import optimize
 
+from vswt_common.state import NSTATES, STATE_NAMES, STATE_UNITS
+
 from .aero import (MIN_RELATIVE_WIND, aerodynamic_power, aerodynamic_torque, power_coefficient,
                    thrust_force, tip_speed_ratio)
 from .friction import FrictionParameters, _friction_scalar, friction_torque
@@ -41,16 +43,10 @@ from .friction import FrictionParameters, _friction_scalar, friction_torque
 __all__ = ['STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS', 'NSTATES',
            'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
 
-#: Names of the states x1..x8 of eq. (22).
-STATE_NAMES = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
-               'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque')
-#: Units of the states.
-STATE_UNITS = ('rad/s', 'rad/s', 'rad', 'm', 'm/s', 'deg', 'deg/s', 'N m')
 #: Names of the inputs u1, u2 of eq. (22).
 INPUT_NAMES = ('pitch_ref_deg', 'generator_torque_ref')
 #: Units of the inputs.
 INPUT_UNITS = ('deg', 'N m')
-NSTATES = 8
 NINPUTS = 2
 
 
