@@ -148,7 +148,7 @@ def test_bad_options(tmp_path, monkeypatch):
 
 def test_holdable_split_only_in_region3():
     from vswt_common.turbine import load_turbine_parameters
-    from vswt_bringup.compare import holdable_wind_range
+    from vswt_plant.model import holdable_wind_range
     lo, hi = holdable_wind_range(load_turbine_parameters())
     # the paper's Region III wind 7 sin(0.1 t) + 18 is above hi for 45 % of 100 s
     t = np.arange(0.0, 100.0, 0.01)

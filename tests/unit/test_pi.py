@@ -118,7 +118,7 @@ def test_signs_of_e1_with_the_printed_gains(params):
 
 def test_holdable_wind_range(params):
     """At 1.26 rad/s the rated torque is reachable within 0-25 deg for 10.75-21.0 m/s only."""
-    from vswt_bringup.compare import holdable_wind_range
+    from vswt_plant.model import holdable_wind_range
     lo, hi = holdable_wind_range(params)
     assert lo == pytest.approx(10.75, abs=0.01)
     assert hi == pytest.approx(21.0, abs=0.02)

@@ -37,7 +37,6 @@ a scenario set instead (:mod:`vswt_bringup.compare_set`).
 
 from __future__ import annotations
 
-import functools
 import importlib.util
 import json
 import math
@@ -52,6 +51,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vswt_common.config import ConfigError, load_params_file
+
+from vswt_plant.model import holdable_wind_range
 
 from . import children
 
@@ -346,38 +347,6 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
 
 
 # ----------------------------------------------------------------------------- analysis
-@functools.lru_cache(maxsize=8)
-def holdable_wind_range(turbine) -> tuple[float, float]:
-    """Winds [m/s] in which the rated generator torque is reachable at the rated speed.
-
-    At omega_r = omega_rated the steady generator torque T_r(v, theta)/N_g must equal the
-    rated P_e,nom/omega_g,nom with theta within [min_pitch_deg, max_pitch_deg]. The lower
-    bound is where theta = min pitch gives exactly the rated torque, the upper bound where
-    theta = max pitch does (10.75 and 21.0 m/s for the paper's turbine). The result is a
-    pure function of the (frozen, hashable) turbine parameters and is cached: it takes
-    ~0.4 s and every Region III run and every scenario-set plan asks for it.
-    """
-    from scipy import optimize
-    from vswt_plant.aero import aerodynamic_torque
-    t = turbine
-    w = t.rated_rotor_speed
-    target = t.rated_generator_torque
-
-    def excess(v, pitch):
-        return float(aerodynamic_torque(w, v, pitch, t.rotor_radius, t.air_density,
-                                        t.min_rotor_speed_for_aero)) / t.gear_ratio - target
-
-    def root(pitch):
-        grid = np.linspace(1.0, 60.0, 591)
-        vals = [excess(v, pitch) for v in grid]
-        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
-            if fa < 0.0 <= fb:
-                return optimize.brentq(excess, a, b, args=(pitch,), xtol=1e-10)
-        return math.nan
-
-    return root(t.min_pitch_deg), root(t.max_pitch_deg)
-
-
 def case_metrics(series, turbine, region: int, transient: float) -> dict:
     """Table 2, second-table and load figures of one run, from its decoded bag.
 
@@ -1009,10 +978,10 @@ def _cmd_compare(args) -> int:
                   'metrics': c.metrics} for c in cases],
         'plots': plots,
     }
-    md = [f'# vswt compare', '', f'Horizon {args.horizon:g} s, control period {period:g} s, '
+    md = ['# vswt compare', '', f'Horizon {args.horizon:g} s, control period {period:g} s, '
           f'{len(todo)} runs through the {"composed" if args.composed else "distributed"} '
           f'graph; every number from the bags.', '',
-          f'## Table 2: RMS of omega_r - omega_ref [rad/s], whole run', '',
+          '## Table 2: RMS of omega_r - omega_ref [rad/s], whole run', '',
           table2_markdown(cases, regions, uncertainties, variants), '']
     md += [f'- {n}' for n in notes] + ['', f'## Per run (t > {args.transient:g} s, times at the '
                                           f'actuator limits in s)', '', _md_table(head, rows), '',

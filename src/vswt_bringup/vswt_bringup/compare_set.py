@@ -4,7 +4,7 @@ A set file (``config/sets/<name>.yaml``, e.g. ``turbulent``) names a base scenar
 wind speeds and seeds of its turbulence, the horizon, the parameter variant of the paper's
 laws, and the controllers of each region. The paper's laws are single-region: a mean speed
 below the rated wind (eq. (3) at the rated speed and minimum pitch gives the rated torque:
-the lower end of :func:`compare.holdable_wind_range`) runs the Region II laws, the others the
+the lower end of :func:`vswt_plant.model.holdable_wind_range`) runs the Region II laws, the others the
 Region III laws; ROSCO runs in every case.
 
 Every (mean speed, seed, controller) is one run through :func:`launch.run_scenario`
@@ -125,7 +125,7 @@ def _check_set(path: str, data: dict) -> None:
 
 def region_of(mean_speed: float, turbine) -> int:
     """2 below the rated wind (lower end of the holdable range), else 3."""
-    from .compare import holdable_wind_range
+    from vswt_plant.model import holdable_wind_range
     return 2 if mean_speed < holdable_wind_range(turbine)[0] else 3
 
 
@@ -375,5 +375,5 @@ def run_set(args) -> int:
 
 
 def _rated_wind(turbine) -> float:
-    from .compare import holdable_wind_range
+    from vswt_plant.model import holdable_wind_range
     return holdable_wind_range(turbine)[0]

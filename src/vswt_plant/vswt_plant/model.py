@@ -28,6 +28,7 @@ Conventions (see ``docs/model.md`` for the reasons)
 
 """
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -40,7 +41,7 @@ from .aero import (MIN_RELATIVE_WIND, aerodynamic_power, aerodynamic_torque, pow
                    thrust_force, tip_speed_ratio)
 from .friction import FrictionParameters, _friction_scalar, friction_torque
 
-__all__ = ['STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS', 'NSTATES',
+__all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS', 'NSTATES',
            'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
 
 #: Names of the inputs u1, u2 of eq. (22).
@@ -577,3 +578,43 @@ class TurbineModel:
         xi = (tr / p.rotor_radius) / p.tower_stiffness
         x = np.array([wr, wg, delta, xi, 0.0, theta, 0.0, tg])
         return x, np.array([theta, tg])
+
+
+@functools.lru_cache(maxsize=8)
+def holdable_wind_range(turbine) -> tuple[float, float]:
+    """Winds [m/s] in which the rated generator torque is reachable at the rated speed.
+
+    At omega_r = omega_rated the steady generator torque T_r(v, theta)/N_g must equal the
+    rated P_e,nom/omega_g,nom with theta within [min_pitch_deg, max_pitch_deg]. The lower
+    bound is where theta = min pitch gives exactly the rated torque, the upper bound where
+    theta = max pitch does (10.75 and 21.0 m/s for the paper's turbine). The result is a
+    pure function of the (frozen, hashable) turbine parameters and is cached: it takes
+    ~0.4 s and every Region III run and every scenario-set plan asks for it.
+
+    Parameters
+    ----------
+    turbine : vswt_common.turbine.TurbineParameters
+        The turbine (Table A1 and the actuator limits).
+
+    Returns
+    -------
+    tuple of float
+        ``(lowest, highest)`` wind speed [m/s]; NaN where no root lies in 1-60 m/s.
+    """
+    t = turbine
+    w = t.rated_rotor_speed
+    target = t.rated_generator_torque
+
+    def excess(v, pitch):
+        return float(aerodynamic_torque(w, v, pitch, t.rotor_radius, t.air_density,
+                                        t.min_rotor_speed_for_aero)) / t.gear_ratio - target
+
+    def root(pitch):
+        grid = np.linspace(1.0, 60.0, 591)
+        vals = [excess(v, pitch) for v in grid]
+        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+            if fa < 0.0 <= fb:
+                return optimize.brentq(excess, a, b, args=(pitch,), xtol=1e-10)
+        return math.nan
+
+    return root(t.min_pitch_deg), root(t.max_pitch_deg)
