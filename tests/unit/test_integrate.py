@@ -6,23 +6,12 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_controller.swtc import SwtcController
 from vswt_plant.integrate import DEFAULT_SUBSTEPS, PlantSimulator, rk4_step, simulate
-from vswt_plant.model import TurbineModel, Uncertainty
+from vswt_plant.model import Uncertainty
 from vswt_wind.profiles import SinusoidWind
 
 PERIOD = 0.01
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
-
-
-@pytest.fixture(scope='module')
-def model(params):
-    return TurbineModel(params)
 
 
 def region_two_start(params):

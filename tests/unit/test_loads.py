@@ -14,17 +14,11 @@ import pytest
 
 from vswt_bringup import analysis, loads, report
 from vswt_common import topics
-from vswt_common.turbine import load_turbine_parameters
 from vswt_plant.aero import aerodynamic_torque
 from vswt_plant.model import TurbineModel
 
 ROOT = Path(__file__).resolve().parents[2]
 DT = 0.01
-
-
-@pytest.fixture(scope='module')
-def turbine():
-    return load_turbine_parameters(ROOT / 'config' / 'turbine.yaml')
 
 
 def cosine(amplitude, cycles, per_cycle=20, offset=0.0):

@@ -5,21 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_plant.aero import aerodynamic_torque, power_coefficient, tip_speed_ratio
 from vswt_plant.friction import FrictionParameters, friction_torque
-from vswt_plant.model import (INPUT_NAMES, NSTATES, STATE_NAMES, STATE_UNITS, TurbineModel,
-                              Uncertainty, saturate_command)
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
-
-
-@pytest.fixture(scope='module')
-def model(params):
-    return TurbineModel(params)
+from vswt_plant.model import (INPUT_NAMES, NSTATES, STATE_NAMES, STATE_UNITS, Uncertainty, saturate_command)
 
 
 def random_states(n, seed=1):

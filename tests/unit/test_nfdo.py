@@ -5,23 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_observers.nfdo import FrictionDisturbanceObserver, theorem1_bound, \
     theorem1_sup_bound
 from vswt_observers.smo import SlidingModeObserver, switching_function
 from vswt_plant.integrate import PlantSimulator
-from vswt_plant.model import TurbineModel, Uncertainty
+from vswt_plant.model import Uncertainty
 
 PERIOD = 0.01
 PLANT_X0 = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 OBSERVER_X0 = [0.06, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 WIND = 7.0
 AMPLITUDE, FREQUENCY = 0.1, 0.5          # d(t) = 0.1 sin(0.5 t) on all 8 channels
-
-
-@pytest.fixture(scope='module')
-def model():
-    return TurbineModel(load_turbine_parameters())
 
 
 def openloop(t):

@@ -13,20 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_controller.normal_form import NormalForm, region_input_index
 from vswt_plant.integrate import PlantSimulator
-from vswt_plant.model import TurbineModel
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
-
-
-@pytest.fixture(scope='module')
-def model(params):
-    return TurbineModel(params)
 
 
 @pytest.fixture(scope='module')

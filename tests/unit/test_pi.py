@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_controller.pi import KI_PAPER, KP_PAPER, PiController, PiParameters
 from vswt_controller.qft import LtiFilter
 from vswt_plant.aero import aerodynamic_torque
@@ -14,11 +13,6 @@ from vswt_plant.model import TurbineModel
 
 T = 0.01
 NEG = 'reference_minus_measured'
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
 
 
 def test_printed_gains_are_the_defaults():

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_controller.qft import (REGION2_DENOMINATOR, REGION2_NUMERATOR, REGION3_DENOMINATOR,
                                  REGION3_NUMERATOR, LtiFilter, QftController, QftParameters,
                                  speed_error)
@@ -17,11 +16,6 @@ TFS = {'86a': (REGION2_NUMERATOR, REGION2_DENOMINATOR),
        '86b': (REGION3_NUMERATOR, REGION3_DENOMINATOR)}
 OMEGAS = [1e-3, 0.01, 0.1, 0.5, 1.0, 1.468, 3.0, 10.0, 50.0]
 T = 0.01
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
 
 
 def tf_value(num, den, s):

@@ -21,7 +21,6 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from vswt_bringup import bag as bagmod
 from vswt_bringup import info, replay, report
-from vswt_common.turbine import TurbineParameters, load_turbine_parameters
 
 ROOT = Path(__file__).resolve().parents[2]
 MSG_DIR = ROOT / 'src' / 'vswt_interfaces' / 'msg'
@@ -62,11 +61,6 @@ def store(prefix):
         types.update(get_types_from_msg(path.read_text(), f'{pkg}/msg/{path.stem}'))
     ts.register(types)
     return ts
-
-
-@pytest.fixture(scope='module')
-def turbine() -> TurbineParameters:
-    return load_turbine_parameters(ROOT / 'config' / 'turbine.yaml')
 
 
 def _stamp(ts, k):

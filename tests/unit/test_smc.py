@@ -9,14 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_controller.qsmc import settings_from_files, simulate_in_process, variant_files
 from vswt_controller.smc import SmcController, SmcParameters
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
 
 
 def settings(variant, region, **overrides):

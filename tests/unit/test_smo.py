@@ -6,22 +6,16 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from vswt_common.turbine import load_turbine_parameters
 from vswt_observers.smo import SlidingModeObserver, error_matrix_a0, lyapunov_certificate, \
     quasi_sliding_band, reduced_error_matrix, switching_function
 from vswt_plant.integrate import PlantSimulator
-from vswt_plant.model import TurbineModel, Uncertainty
+from vswt_plant.model import Uncertainty
 
 PERIOD = 0.01
 PLANT_X0 = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # the paper's SMO test
 OBSERVER_X0 = [0.06, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 GAIN = 0.1                                                 # K = alpha = 0.1
 WIND = 7.0
-
-
-@pytest.fixture(scope='module')
-def model():
-    return TurbineModel(load_turbine_parameters())
 
 
 @pytest.fixture(scope='module')

@@ -7,22 +7,10 @@ import pytest
 from scipy import optimize
 
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
-from vswt_common.turbine import load_turbine_parameters
 from vswt_controller.swtc import (SwtcController, SwtcParameters, optimal_gain, swtc_command,
                                   swtc_torque)
 from vswt_plant.aero import aerodynamic_torque, power_coefficient
 from vswt_plant.integrate import PlantSimulator
-from vswt_plant.model import TurbineModel
-
-
-@pytest.fixture(scope='module')
-def params():
-    return load_turbine_parameters()
-
-
-@pytest.fixture(scope='module')
-def model(params):
-    return TurbineModel(params)
 
 
 def test_optimal_gain(params):
