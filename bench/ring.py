@@ -4,7 +4,7 @@ The reference for the distributed graph: each member subscribes to ``/ring/h<i>`
 each message, fills its own preallocated ``std_msgs/Header`` with the received stamp and
 publishes it on ``/ring/h<i+1 mod N>``; member 0 starts round trip ``k + 1`` when round
 trip ``k`` comes back. One round trip is one lockstep step of a graph whose critical path
-has N hops. The members use vswt's own executor (:func:`vswt_common.lockstep.make_executor`,
+has N hops. The members use vswt's own executor (:func:`vswt_common.executor.make_executor`,
 ``VSWT_EXECUTOR``), its spin loop and its step QoS unless told otherwise.
 
     python bench/ring.py --n 5 --steps 5000 [--qos step|volatile[:D]|transient_local[:D]]
@@ -44,7 +44,7 @@ def member(index: int, n: int, steps: int, warmup: int, qos_kind: str, result: s
     import rclpy
     from rclpy.node import Node
     from std_msgs.msg import Header
-    from vswt_common.lockstep import make_executor, spin_loop_once
+    from vswt_common.executor import make_executor, spin_loop_once
 
     rclpy.init()
     node = Node(f'ring{index}')

@@ -19,8 +19,8 @@ import sys
 from rclpy.node import Node
 
 from vswt_common import topics
-from vswt_common.lockstep import LockstepMixin, NodeSetup, run_standalone, \
-    sim_time_overrides, stamp_to_ns
+from vswt_common.lockstep import LockstepMixin, NodeSetup, sim_time_overrides, stamp_to_ns
+from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, RotorSpeed
 
 #: The node name the launcher's graph expects of the controller it stands in for.
@@ -74,7 +74,7 @@ def main(argv=None) -> int:
     Returns
     -------
     int
-        Exit code of :func:`vswt_common.lockstep.run_standalone`.
+        Exit code of :func:`vswt_common.runner.run_standalone`.
     """
     argv = list(sys.argv if argv is None else argv)
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]

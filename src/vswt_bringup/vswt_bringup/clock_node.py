@@ -21,7 +21,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from vswt_common import topics
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, run_standalone
+from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns
+from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import StepAck
 
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = 0, 3, 4, 5

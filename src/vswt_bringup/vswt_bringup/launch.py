@@ -431,7 +431,7 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
-    from vswt_common.lockstep import make_executor, spin_until_finished
+    from vswt_common.executor import make_executor, spin_until_finished
     setups = graph.setups(load_params_file(launch_file))
     rclpy.init(args=['vswt'] + graph.param_args(launch_file),
                signal_handler_options=SignalHandlerOptions.NO)

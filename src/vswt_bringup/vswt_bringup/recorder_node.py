@@ -24,8 +24,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 
 from vswt_common import topics
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, run_standalone, \
-    watch_run_end
+from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, watch_run_end
+from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import StepAck
 
 from . import bag

@@ -28,7 +28,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProf
 from rosgraph_msgs.msg import Clock
 
 from vswt_common import topics
-from vswt_common.lockstep import make_executor, ns_to_stamp
+from vswt_common.executor import make_executor
+from vswt_common.lockstep import ns_to_stamp
 
 from . import bag as bagmod
 

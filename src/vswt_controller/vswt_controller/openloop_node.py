@@ -5,7 +5,8 @@ once the plant has reached step k); the command does not depend on it.
 """
 
 from vswt_common.config import sub_mapping
-from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.lockstep import NodeSetup
+from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .openloop import Sinusoid

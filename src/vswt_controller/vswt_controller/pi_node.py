@@ -9,7 +9,8 @@ parameters (``kp``, ``ki``, ``error``, ``error_side``, ``output_units``,
 """
 
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.lockstep import NodeSetup
+from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .pi import PiController, PiParameters

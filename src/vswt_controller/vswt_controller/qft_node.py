@@ -8,7 +8,8 @@ T_g,ref = 40680.17 N m. Commands are clipped to the actuator limits, the filter'
 integrator is clamped there.
 """
 
-from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.lockstep import NodeSetup
+from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .qft import QftController, QftParameters

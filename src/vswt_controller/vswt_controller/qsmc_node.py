@@ -12,7 +12,8 @@ parameter file (``config/variants/<variant>/qsmc_region3.yaml``).
 import numpy as np
 
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.lockstep import NodeSetup
+from vswt_common.runner import run_standalone
 from vswt_common.state import state_from_message
 
 from .controller_node import ControllerNode

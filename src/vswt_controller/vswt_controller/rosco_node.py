@@ -26,7 +26,8 @@ error (aviFAIL < 0) stops the run with ROSCO's message as the fault reason.
 import math
 
 from vswt_common.config import ConfigError, find_config
-from vswt_common.lockstep import NodeSetup, period_to_ns, run_standalone
+from vswt_common.lockstep import NodeSetup, period_to_ns
+from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .discon import DisconError, Measurements, RoscoController

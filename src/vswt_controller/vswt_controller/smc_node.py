@@ -6,7 +6,8 @@ is u_c of eq. (63) itself (no integrator). Region III gains come from a paramete
 (``config/variants/<variant>/smc_region3.yaml``).
 """
 
-from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.lockstep import NodeSetup
+from vswt_common.runner import run_standalone
 
 from .qsmc_node import SlidingNode
 from .smc import SmcController, SmcParameters

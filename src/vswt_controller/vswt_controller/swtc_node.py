@@ -3,7 +3,8 @@
 Reads only the measured rotor speed; pitch stays at 0 deg (torque control region).
 """
 
-from vswt_common.lockstep import NodeSetup, run_standalone
+from vswt_common.lockstep import NodeSetup
+from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .swtc import SwtcParameters, swtc_torque

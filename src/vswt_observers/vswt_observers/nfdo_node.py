@@ -16,7 +16,8 @@ import numpy as np
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, run_standalone
+from vswt_common.lockstep import NodeSetup, ns_to_stamp
+from vswt_common.runner import run_standalone
 from vswt_common.state import state_from_message
 from vswt_interfaces.msg import Command, DisturbanceEstimate, StateEstimate, Wind
 from vswt_plant.model import TurbineModel

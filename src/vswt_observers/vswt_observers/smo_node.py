@@ -15,7 +15,8 @@ the run with a fault.
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, run_standalone
+from vswt_common.lockstep import NodeSetup, ns_to_stamp
+from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
 from vswt_plant.model import TurbineModel
 

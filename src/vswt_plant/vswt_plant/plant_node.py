@@ -18,8 +18,9 @@ from rclpy.node import Node
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp, \
-    run_standalone, sim_time_overrides, stamp_to_ns
+from vswt_common.lockstep import (LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp,
+    sim_time_overrides, stamp_to_ns)
+from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, PlantState, RotorSpeed, Wind
 
 from .friction import FrictionParameters, friction_torque
