@@ -808,6 +808,135 @@ def test_chunks_closed_by_size_reach_the_file_at_once(tmp_path, prefix, typestor
     assert [d for _, _, _, d in iter_messages(killed)] == payloads[:expected]
 
 
+class _LimitedFile(bag._DirectFile):
+    """A _DirectFile on a disk with ``room`` bytes: like the kernel, a write that does not
+    fit writes what fits, then the next one fails (``errno``: ENOSPC, EFBIG)."""
+
+    room = None
+    errno = 28
+
+    def write(self, data):
+        view = memoryview(data)
+        total = len(view)
+        if self.room is not None and self._pos + total > self.room:
+            fits = max(self.room - self._pos, 0)
+            os.write(self._fd, view[:fits])
+            self._pos += fits
+            raise OSError(self.errno, os.strerror(self.errno))
+        return super().write(data)
+
+
+def _failing_bag(bag_dir, prefix, ts, monkeypatch, room_after, errno=28, big=200_000):
+    """Three flushed chunks of 10 /chatter messages, then a chunk of ``big`` bytes that hits
+    a disk with ``room_after`` bytes left after them; returns (writer, error, kept payloads)."""
+    limited = type('Limited', (_LimitedFile,), {'errno': errno})
+    monkeypatch.setattr(bag, '_DirectFile', limited)
+    w = BagWriter(bag_dir, compression='none', chunk_size=1 << 30, flush_interval_s=None)
+    c = w.add_topic(
+        '/chatter',
+        'std_msgs/msg/String',
+        message_definition('std_msgs/msg/String', [prefix]),
+        qos_profiles_yaml([QosProfile()]),
+    )
+    kept = []
+    for i in range(30):
+        kept.append(_string(ts, f'kept {i}'))
+        w.write(c, 1000 + i, kept[-1])
+        if i % 10 == 9:
+            w.flush()
+    limited.room = w._out.tell() + room_after
+    w.write(c, 2000, _string(ts, 'x' * big))
+    with pytest.raises(bag.BagWriteError) as info:
+        w.flush()
+    return w, info.value, kept
+
+
+@pytest.mark.parametrize('errno, fix', [(28, 'free disk space'), (27, 'ulimit -f')])
+def test_a_full_disk_ends_the_writer_with_a_finished_bag(
+    tmp_path, prefix, typestore, monkeypatch, errno, fix
+):
+    bag_dir = tmp_path / 'full'
+    w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, 64_000, errno)
+    text = str(err)
+    assert '\n' not in text
+    assert text.startswith(f'cannot write {bag_dir / "full_0.mcap"}: {os.strerror(errno)} '
+                           f'(errno {errno}); the bag keeps the 30 messages')
+    assert fix in text
+    assert (err.errno, err.kept_messages, err.footer_written, err.metadata_written) == (
+        errno, 30, True, True)
+    # the writer is done: every later call says why, close() has nothing left to do
+    with pytest.raises(bag.BagWriteError, match='cannot write'):
+        w.write('/chatter', 3000, kept[0])
+    w.close()
+    # a complete bag: the seeking readers and metadata.yaml agree on the 30 messages
+    with AnyReader([bag_dir]) as reader:
+        got = [bytes(raw) for _, _, raw in reader.messages()]
+    assert got == kept
+    s = read_bag_summary(bag_dir)
+    assert (s.truncated, s.message_count) == (False, 30)
+    info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == 30
+    assert info['topics_with_message_count'][0]['message_count'] == 30
+    with open(bag_dir / 'full_0.mcap', 'rb') as f:
+        stats = make_reader(f).get_summary().statistics
+    assert (stats.message_count, stats.chunk_count) == (30, 3)
+
+
+def test_no_room_for_the_footer_leaves_the_complete_chunks(tmp_path, prefix, typestore,
+                                                           monkeypatch):
+    bag_dir = tmp_path / 'nofooter'
+    w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, 10)
+    assert (err.kept_messages, err.footer_written, err.metadata_written) == (30, False, True)
+    assert 'without footer' in str(err)
+    # cut exactly after the third chunk: no partial record for the readers to stumble on
+    assert (bag_dir / 'nofooter_0.mcap').stat().st_size == w._durable.pos
+    s = read_bag_summary(bag_dir)
+    assert (s.truncated, s.message_count) == (True, 30)
+    assert [d for _, _, _, d in iter_messages(bag_dir)] == kept
+    info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == 30
+
+
+def test_a_bag_whose_metadata_cannot_be_written_still_reads(tmp_path, prefix, typestore,
+                                                            monkeypatch):
+    def no_space(self):
+        raise OSError(28, os.strerror(28))
+
+    monkeypatch.setattr(BagWriter, '_write_metadata_file', no_space)
+    bag_dir = tmp_path / 'nometa'
+    _, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, 64_000)
+    assert (err.footer_written, err.metadata_written) == (True, False)
+    assert 'without metadata.yaml' in str(err)
+    assert not (bag_dir / 'metadata.yaml').exists()
+    with AnyReader([bag_dir / 'nometa_0.mcap']) as reader:
+        assert [bytes(raw) for _, _, raw in reader.messages()] == kept
+
+
+def test_a_chunk_closed_by_size_counts_as_kept(tmp_path, prefix, typestore, monkeypatch):
+    """Chunks the writer closes by size (not by flush()) are kept after a failure too."""
+    limited = type('Limited', (_LimitedFile,), {})
+    monkeypatch.setattr(bag, '_DirectFile', limited)
+    bag_dir = tmp_path / 'bysize'
+    w = BagWriter(bag_dir, compression='none', chunk_size=256, flush_interval_s=None)
+    c = w.add_topic('/chatter', 'std_msgs/msg/String',
+                    message_definition('std_msgs/msg/String', [prefix]),
+                    qos_profiles_yaml([QosProfile()]))
+    payloads = [_string(typestore, f'size{i:04d}' * 4) for i in range(40)]
+    written = 0
+    with pytest.raises(bag.BagWriteError) as info:
+        for i, data in enumerate(payloads):
+            if i == 30:
+                limited.room = w._out.tell() + 20_000   # room for the footer, not more
+                data = _string(typestore, 'y' * 30_000)
+            w.write(c, 1000 + i, data)
+            written += 1
+    assert written == 30
+    kept = info.value.kept_messages
+    assert 20 < kept <= 30 and info.value.footer_written
+    with AnyReader([bag_dir]) as reader:
+        assert [bytes(raw) for _, _, raw in reader.messages()] == payloads[:kept]
+
+
 # ---------------------------------------------------------------------------------------------
 # Errors
 # ---------------------------------------------------------------------------------------------

@@ -37,12 +37,36 @@ every message of every complete chunk (``truncated=True`` in the summary).
 
 ``write_metadata()`` (flush, then rewrite metadata.yaml atomically with the counts so far) is
 provided for recorders that want a metadata.yaml that is at most one refresh old.
+
+Write failures (disk full, file size limit)
+-------------------------------------------
+An ``OSError`` while the MCAP file is written (``ENOSPC``, ``EFBIG``, ``EDQUOT``, ``EIO``)
+ends the writer: :meth:`BagWriter.write`, :meth:`BagWriter.flush` or :meth:`BagWriter.close`
+raises :class:`BagWriteError` (one line: the file, the cause and errno, what was kept, the
+fix), and every later call raises it again. Before it raises, the writer finalises the bag as
+far as the disk allows:
+
+1. The file is cut back to the end of the last chunk written completely (with its message
+   indexes), so a partial record never remains at the end.
+2. The rosbag2 metadata record, the summary and the footer are written for the messages of
+   those chunks, so that readers needing the footer (rosbags, mcap's seeking reader) read
+   the bag. If that fails too, the file is cut back again: it then has no footer, and
+   :func:`read_bag_summary`, :func:`iter_messages` and mcap's non-seeking reader give every
+   message of the complete chunks (``truncated=True``).
+3. metadata.yaml is written with the counts of those chunks (skipped if it cannot be).
+
+``BagWriteError.footer_written`` and ``BagWriteError.metadata_written`` tell how far it got.
+Step 2 restores the mcap writer's summary state (statistics, chunk indexes) to the last
+complete chunk; it relies on attributes of mcap 1.6 (pinned in requirements.txt), and with
+another mcap version that lacks them it skips step 2.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import datetime
+import errno as errno_codes
 import heapq
 import io
 import os
@@ -65,6 +89,7 @@ from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 __all__ = [
     'BagError',
     'BagSummary',
+    'BagWriteError',
     'BagWriter',
     'DURATION_INFINITE_NS',
     'QosProfile',
@@ -97,6 +122,55 @@ _MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 class BagError(Exception):
     """A bag cannot be written or read; the message names the problem and the fix."""
+
+
+class BagWriteError(BagError):
+    """Writing a bag's file failed mid-recording (disk full, file size limit, I/O error).
+
+    Parameters
+    ----------
+    path : Path
+        The file that could not be written.
+    cause : OSError
+        The error of the failed write.
+    kept_messages : int
+        Messages of the complete chunks that stay in the bag.
+    footer_written : bool
+        True if the MCAP file was finished (summary and footer) after the failure.
+    metadata_written : bool
+        True if metadata.yaml was written for the kept messages.
+
+    Attributes
+    ----------
+    errno, strerror : int, str
+        Those of ``cause``.
+    """
+
+    def __init__(self, path: Path, cause: OSError, kept_messages: int, footer_written: bool,
+                 metadata_written: bool) -> None:
+        self.path = Path(path)
+        self.cause = cause
+        self.errno = cause.errno
+        self.strerror = cause.strerror or str(cause)
+        self.kept_messages = kept_messages
+        self.footer_written = footer_written
+        self.metadata_written = metadata_written
+        if footer_written:
+            kept = 'finished'
+        else:
+            kept = 'cut after its last complete chunk, without footer'
+        kept += ', with metadata.yaml' if metadata_written else ', without metadata.yaml'
+        if self.errno == errno_codes.EFBIG:
+            fix = 'raise the file size limit (ulimit -f) or record a shorter run'
+        elif self.errno in (errno_codes.ENOSPC, errno_codes.EDQUOT):
+            fix = 'free disk space or record to another file system'
+        else:
+            fix = 'check the disk and record again'
+        code = f' (errno {self.errno})' if self.errno is not None else ''
+        super().__init__(
+            f'cannot write {self.path}: {self.strerror}{code}; the bag keeps the '
+            f'{kept_messages} messages written before ({kept}); {fix}'
+        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -524,10 +598,62 @@ class _DirectFile:
     def fsync(self) -> None:
         os.fsync(self._fd)
 
+    def truncate(self, size: int) -> None:
+        """Cut the file to ``size`` bytes and write on from there."""
+        os.ftruncate(self._fd, size)
+        os.lseek(self._fd, size, os.SEEK_SET)
+        self._pos = size
+
     def close(self) -> None:
         if self._fd >= 0:
             os.close(self._fd)
             self._fd = -1
+
+
+@dataclasses.dataclass
+class _Durable:
+    """What the file holds after its last complete chunk (see "Write failures")."""
+
+    pos: int
+    topic_counts: dict[str, int]
+    message_count: int
+    start_ns: int | None
+    end_ns: int | None
+    mcap_state: tuple | None
+
+
+def _mcap_state(writer: Writer) -> tuple | None:
+    """The summary state of an mcap 1.6 Writer (None if this mcap version lacks it)."""
+    try:
+        stats = writer._Writer__statistics
+        return (
+            dataclasses.replace(stats, channel_message_counts=copy.copy(stats.channel_message_counts)),
+            len(writer._Writer__chunk_indices),
+            len(writer._Writer__metadata_indexes),
+            len(writer._Writer__attachment_indexes),
+            len(writer._Writer__summary_offsets),
+            writer._Writer__data_section_crc,
+        )
+    except AttributeError:
+        return None
+
+
+def _restore_mcap_state(writer: Writer, state: tuple) -> None:
+    """Put an mcap Writer back to ``state``, dropping the records it had not written yet."""
+    stats, chunks, metadata, attachments, offsets, crc = state
+    stats = dataclasses.replace(stats, channel_message_counts=copy.copy(stats.channel_message_counts))
+    # schemas and channels registered since stay in the summary (without messages)
+    stats.schema_count = len(writer._Writer__schemas)
+    stats.channel_count = len(writer._Writer__channels)
+    writer._Writer__statistics = stats
+    del writer._Writer__chunk_indices[chunks:]
+    del writer._Writer__metadata_indexes[metadata:]
+    del writer._Writer__attachment_indexes[attachments:]
+    del writer._Writer__summary_offsets[offsets:]
+    writer._Writer__data_section_crc = crc
+    writer._Writer__record_builder.end()
+    if writer._Writer__chunk_builder is not None:
+        writer._Writer__chunk_builder.reset()
 
 
 @dataclasses.dataclass
@@ -624,6 +750,7 @@ class BagWriter:
         self._start_ns: int | None = None
         self._end_ns: int | None = None
         self._closed = False
+        self._failure: BagWriteError | None = None
         self._out = _DirectFile(self.mcap_path)
         self._writer = Writer(
             self._out,
@@ -638,8 +765,16 @@ class BagWriter:
             enable_crcs=options['enable_crcs'],
             enable_data_crcs=options['enable_data_crcs'],
         )
-        self._writer.start(profile=PROFILE, library=LIBRARY)
+        try:
+            self._writer.start(profile=PROFILE, library=LIBRARY)
+        except OSError as exc:
+            self._out.close()
+            raise BagError(
+                f'cannot write {self.mcap_path}: {exc.strerror or exc}; '
+                'check free space and permissions'
+            ) from None
         self._last_flush = time.monotonic()
+        self._durable = _Durable(self._out.tell(), {}, 0, None, None, _mcap_state(self._writer))
 
     @staticmethod
     def _options(compression: str, chunk_size: int, storage_config: Any) -> dict[str, Any]:
@@ -814,13 +949,17 @@ class BagWriter:
                     raise BagError(
                         f'{label} {t!r} on {topic.name} is not a uint64 nanosecond count'
                     )
-            self._writer.add_message(
-                channel_id=topic.channel_id,
-                log_time=log_time_ns,
-                data=bytes(data),
-                publish_time=publish_time_ns,
-                sequence=topic.next_sequence,
-            )
+            pos = self._out.tell()
+            try:
+                self._writer.add_message(
+                    channel_id=topic.channel_id,
+                    log_time=log_time_ns,
+                    data=bytes(data),
+                    publish_time=publish_time_ns,
+                    sequence=topic.next_sequence,
+                )
+            except OSError as exc:
+                raise self._fail_locked(exc) from None
             topic.next_sequence += 1
             topic.message_count += 1
             self._message_count += 1
@@ -828,6 +967,9 @@ class BagWriter:
                 self._start_ns = log_time_ns
             if self._end_ns is None or log_time_ns > self._end_ns:
                 self._end_ns = log_time_ns
+            if self._out.tell() != pos:
+                # a chunk full by size was written (it holds this message): a durable point
+                self._mark_durable()
             if (
                 self._flush_interval_s is not None
                 and time.monotonic() - self._last_flush >= self._flush_interval_s
@@ -841,17 +983,78 @@ class BagWriter:
             self._flush_locked()
 
     def _flush_locked(self) -> None:
-        self._writer.flush()
-        if self._fsync:
-            self._out.fsync()
+        try:
+            self._writer.flush()
+            if self._fsync:
+                self._out.fsync()
+        except OSError as exc:
+            raise self._fail_locked(exc) from None
         self._last_flush = time.monotonic()
+        self._mark_durable()
+
+    def _mark_durable(self) -> None:
+        """Remember the file's end as the end of its last complete chunk, with its counts."""
+        self._durable = _Durable(
+            self._out.tell(),
+            {name: t.message_count for name, t in self._topics.items()},
+            self._message_count,
+            self._start_ns,
+            self._end_ns,
+            _mcap_state(self._writer),
+        )
+
+    def _fail_locked(self, cause: OSError) -> BagWriteError:
+        """Finalise the bag as far as possible after a failed write (see "Write failures")."""
+        if self._failure is not None:
+            return self._failure
+        self._closed = True
+        durable = self._durable
+        # the counts of what the file keeps: the complete chunks
+        for name, t in self._topics.items():
+            t.message_count = durable.topic_counts.get(name, 0)
+        self._message_count = durable.message_count
+        self._start_ns, self._end_ns = durable.start_ns, durable.end_ns
+        footer = False
+        try:
+            self._out.truncate(durable.pos)
+            if durable.mcap_state is not None:
+                _restore_mcap_state(self._writer, durable.mcap_state)
+                try:
+                    self._writer.add_metadata(
+                        'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
+                    )
+                    self._writer.finish()
+                    self._out.fsync()
+                    footer = True
+                except OSError:
+                    self._out.truncate(durable.pos)   # no partial summary at the end either
+        except OSError:
+            pass   # cannot even cut the file: readers stop at the partial record
+        finally:
+            self._out.close()
+        metadata = False
+        try:
+            self._write_metadata_file()
+            metadata = True
+        except OSError:
+            pass
+        self._failure = BagWriteError(self.mcap_path, cause, durable.message_count, footer,
+                                      metadata)
+        return self._failure
 
     def write_metadata(self) -> None:
         """Flush, then (re)write metadata.yaml atomically with the counts written so far."""
         with self._lock:
             self._check_open()
             self._flush_locked()
-            self._write_metadata_file()
+            try:
+                self._write_metadata_file()
+            except OSError as exc:
+                raise BagError(
+                    f'cannot write {self.metadata_path}: {exc.strerror or exc}'
+                    f'{f" (errno {exc.errno})" if exc.errno is not None else ""}; the bag '
+                    'file is unaffected and still open; free disk space and call it again'
+                ) from None
 
     def close(self) -> None:
         """Finish the MCAP file (rosbag2 metadata record, data end, summary, footer) and write
@@ -859,17 +1062,22 @@ class BagWriter:
         with self._lock:
             if self._closed:
                 return
+            self._flush_locked()
             self._closed = True
             try:
-                self._writer.flush()
                 self._writer.add_metadata(
                     'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
                 )
                 self._writer.finish()
                 self._out.fsync()
-            finally:
-                self._out.close()
-            self._write_metadata_file()
+            except OSError as exc:
+                raise self._fail_locked(exc) from None
+            self._out.close()
+            try:
+                self._write_metadata_file()
+            except OSError as exc:
+                raise BagWriteError(self.metadata_path, exc, self._message_count, True,
+                                    False) from None
 
     def __enter__(self) -> 'BagWriter':
         return self
@@ -886,6 +1094,8 @@ class BagWriter:
         return self._message_count
 
     def _check_open(self) -> None:
+        if self._failure is not None:
+            raise self._failure
         if self._closed:
             raise BagError(
                 f'bag {self.bag_dir} is closed; open a new BagWriter on a new directory'
@@ -937,11 +1147,18 @@ class BagWriter:
     def _write_metadata_file(self) -> None:
         text = _dump_yaml({'rosbag2_bagfile_information': self.metadata()})
         tmp = self.metadata_path.with_name(METADATA_FILENAME + '.tmp')
-        with open(tmp, 'w', encoding='utf-8') as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.metadata_path)
+        try:
+            with open(tmp, 'w', encoding='utf-8') as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self.metadata_path)
+        except OSError:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+            raise
 
 
 # --------------------------------------------------------------------------------------------
