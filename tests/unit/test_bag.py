@@ -16,7 +16,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
+from mcap.records import Message
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
@@ -826,9 +829,18 @@ class _LimitedFile(bag._DirectFile):
         return super().write(data)
 
 
+ENDING_RANK = {'none': 0, 'footer': 1, 'index': 2, 'summary': 3}
+
+
 def _failing_bag(bag_dir, prefix, ts, monkeypatch, room_after, errno=28, big=200_000):
-    """Three flushed chunks of 10 /chatter messages, then a chunk of ``big`` bytes that hits
-    a disk with ``room_after`` bytes left after them; returns (writer, error, kept payloads)."""
+    """Three flushed chunks of 10 /chatter messages (log times not in order), then a chunk
+    of ``big`` bytes that hits a disk with ``room_after`` bytes left after them.
+
+    Returns
+    -------
+    tuple
+        The writer, its BagWriteError and the kept payloads in log-time order.
+    """
     limited = type('Limited', (_LimitedFile,), {'errno': errno})
     monkeypatch.setattr(bag, '_DirectFile', limited)
     w = BagWriter(bag_dir, compression='none', chunk_size=1 << 30, flush_interval_s=None)
@@ -840,18 +852,27 @@ def _failing_bag(bag_dir, prefix, ts, monkeypatch, room_after, errno=28, big=200
     )
     kept = []
     for i in range(30):
-        kept.append(_string(ts, f'kept {i}'))
-        w.write(c, 1000 + i, kept[-1])
+        t = 1000 + i - (5 if i % 4 == 1 else 0)   # as a recorder logs: not always in order
+        kept.append((t, _string(ts, f'kept {i}')))
+        w.write(c, t, kept[-1][1])
         if i % 10 == 9:
             w.flush()
     limited.room = w._out.tell() + room_after
     w.write(c, 2000, _string(ts, 'x' * big))
     with pytest.raises(bag.BagWriteError) as info:
         w.flush()
-    return w, info.value, kept
+    return w, info.value, [d for _, d in sorted(kept, key=lambda r: r[0])]
 
 
-@pytest.mark.parametrize('errno, fix', [(28, 'free disk space'), (27, 'ulimit -f')])
+def _rosbags_payloads(path):
+    with AnyReader([path]) as reader:
+        return [bytes(raw) for _, _, raw in reader.messages()]
+
+
+@pytest.mark.parametrize('errno, fix', [
+    (28, 'free disk space or record to another file system'),
+    (27, 'raise the file size limit (ulimit -f) or record a shorter run'),
+])
 def test_a_full_disk_ends_the_writer_with_a_finished_bag(
     tmp_path, prefix, typestore, monkeypatch, errno, fix
 ):
@@ -859,19 +880,18 @@ def test_a_full_disk_ends_the_writer_with_a_finished_bag(
     w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, 64_000, errno)
     text = str(err)
     assert '\n' not in text
-    assert text.startswith(f'cannot write {bag_dir / "full_0.mcap"}: {os.strerror(errno)} '
-                           f'(errno {errno}); the bag keeps the 30 messages')
-    assert fix in text
-    assert (err.errno, err.kept_messages, err.footer_written, err.metadata_written) == (
-        errno, 30, True, True)
+    assert text == (
+        f'cannot write {bag_dir / "full_0.mcap"}: {os.strerror(errno)} (errno {errno}); '
+        f'the bag keeps the 30 messages written before (finished, with metadata.yaml); {fix}'
+    )
+    assert (err.errno, err.kept_messages, err.ending, err.metadata_written) == (
+        errno, 30, 'summary', True)
     # the writer is done: every later call says why, close() has nothing left to do
     with pytest.raises(bag.BagWriteError, match='cannot write'):
         w.write('/chatter', 3000, kept[0])
     w.close()
     # a complete bag: the seeking readers and metadata.yaml agree on the 30 messages
-    with AnyReader([bag_dir]) as reader:
-        got = [bytes(raw) for _, _, raw in reader.messages()]
-    assert got == kept
+    assert _rosbags_payloads(bag_dir) == kept
     s = read_bag_summary(bag_dir)
     assert (s.truncated, s.message_count) == (False, 30)
     info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -882,19 +902,45 @@ def test_a_full_disk_ends_the_writer_with_a_finished_bag(
     assert (stats.message_count, stats.chunk_count) == (30, 3)
 
 
-def test_no_room_for_the_footer_leaves_the_complete_chunks(tmp_path, prefix, typestore,
-                                                           monkeypatch):
-    bag_dir = tmp_path / 'nofooter'
-    w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, 10)
-    assert (err.kept_messages, err.footer_written, err.metadata_written) == (30, False, True)
-    assert 'without footer' in str(err)
-    # cut exactly after the third chunk: no partial record for the readers to stumble on
-    assert (bag_dir / 'nofooter_0.mcap').stat().st_size == w._durable.pos
-    s = read_bag_summary(bag_dir)
-    assert (s.truncated, s.message_count) == (True, 30)
-    assert [d for _, _, _, d in iter_messages(bag_dir)] == kept
-    info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    assert info['message_count'] == 30
+def test_the_ending_after_a_failure_is_the_largest_that_fits(tmp_path, prefix, typestore,
+                                                             monkeypatch):
+    """Room after the last complete chunk from 0 to 3 kB: summary, index, bare footer, or
+    a cut; whichever it is, the 30 kept messages read back."""
+    endings = []
+    for room in range(0, 3000, 40):
+        bag_dir = tmp_path / f'room{room}'
+        w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, room)
+        endings.append(err.ending)
+        mcap_path = bag_dir / f'room{room}_0.mcap'
+        assert mcap_path.stat().st_size <= w._durable.pos + room
+        assert err.kept_messages == 30 and err.metadata_written
+        assert f'({bag.BagWriteError.ENDINGS[err.ending]}, with metadata.yaml)' in str(err)
+        s = read_bag_summary(bag_dir)
+        assert (s.truncated, s.message_count) == (err.ending == 'none', 30)
+        assert [d for _, _, _, d in iter_messages(bag_dir)] == kept
+        if err.ending in ('summary', 'index'):
+            assert _rosbags_payloads(bag_dir) == kept        # indexed: in log-time order
+        if err.ending == 'summary':                          # mcap's needs the channels
+            with open(mcap_path, 'rb') as f:
+                got = [m.data for _, _, m in make_reader(f).iter_messages()]
+            assert got == kept
+        if err.ending == 'footer':
+            assert mcap_path.stat().st_size == w._durable.pos + 50
+        if err.ending == 'none':
+            # cut exactly after the third chunk: no partial record for readers to stumble on
+            assert mcap_path.stat().st_size == w._durable.pos
+        # mcap's non-seeking reader reads every ending in file order (a cut one up to its end)
+        got = []
+        with open(mcap_path, 'rb') as f:
+            try:
+                for r in StreamReader(f, skip_magic=False).records:
+                    if isinstance(r, Message):
+                        got.append(r.data)
+            except EndOfFile:
+                assert err.ending == 'none'
+        assert sorted(got) == sorted(kept) and len(got) == 30
+    assert endings == sorted(endings, key=ENDING_RANK.get)
+    assert set(endings) == set(ENDING_RANK), endings
 
 
 def test_a_bag_whose_metadata_cannot_be_written_still_reads(tmp_path, prefix, typestore,
@@ -905,11 +951,10 @@ def test_a_bag_whose_metadata_cannot_be_written_still_reads(tmp_path, prefix, ty
     monkeypatch.setattr(BagWriter, '_write_metadata_file', no_space)
     bag_dir = tmp_path / 'nometa'
     _, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, 64_000)
-    assert (err.footer_written, err.metadata_written) == (True, False)
+    assert (err.ending, err.metadata_written) == ('summary', False)
     assert 'without metadata.yaml' in str(err)
     assert not (bag_dir / 'metadata.yaml').exists()
-    with AnyReader([bag_dir / 'nometa_0.mcap']) as reader:
-        assert [bytes(raw) for _, _, raw in reader.messages()] == kept
+    assert _rosbags_payloads(bag_dir / 'nometa_0.mcap') == kept
 
 
 def test_a_chunk_closed_by_size_counts_as_kept(tmp_path, prefix, typestore, monkeypatch):
@@ -932,9 +977,8 @@ def test_a_chunk_closed_by_size_counts_as_kept(tmp_path, prefix, typestore, monk
             written += 1
     assert written == 30
     kept = info.value.kept_messages
-    assert 20 < kept <= 30 and info.value.footer_written
-    with AnyReader([bag_dir]) as reader:
-        assert [bytes(raw) for _, _, raw in reader.messages()] == payloads[:kept]
+    assert 20 < kept <= 30 and info.value.ending == 'summary'
+    assert _rosbags_payloads(bag_dir) == payloads[:kept]
 
 
 # ---------------------------------------------------------------------------------------------

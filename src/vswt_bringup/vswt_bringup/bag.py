@@ -48,17 +48,27 @@ far as the disk allows:
 
 1. The file is cut back to the end of the last chunk written completely (with its message
    indexes), so a partial record never remains at the end.
-2. The rosbag2 metadata record, the summary and the footer are written for the messages of
-   those chunks, so that readers needing the footer (rosbags, mcap's seeking reader) read
-   the bag. If that fails too, the file is cut back again: it then has no footer, and
-   :func:`read_bag_summary`, :func:`iter_messages` and mcap's non-seeking reader give every
-   message of the complete chunks (``truncated=True``).
+2. The file is finished for the messages of those chunks, with the largest ending that
+   fits, each attempt cut back if it does not (``BagWriteError.ending``):
+
+   ``'summary'``
+       the rosbag2 metadata record, the full summary and the footer, as :meth:`close`;
+   ``'index'``
+       statistics, chunk indexes and the footer (a few kB; schemas and channels are only
+       in the chunks): rosbags reads the bag in log-time order (mcap's seeking reader
+       needs the summary's channels: use its non-seeking reader);
+   ``'footer'``
+       a data end record and a footer without summary (50 bytes): readers scan the chunks
+       (rosbags refuses such a file if its log times are not in order);
+   ``'none'``
+       no footer: :func:`read_bag_summary`, :func:`iter_messages` and mcap's non-seeking
+       reader give every message of the complete chunks (``truncated=True``).
 3. metadata.yaml is written with the counts of those chunks (skipped if it cannot be).
 
-``BagWriteError.footer_written`` and ``BagWriteError.metadata_written`` tell how far it got.
-Step 2 restores the mcap writer's summary state (statistics, chunk indexes) to the last
-complete chunk; it relies on attributes of mcap 1.6 (pinned in requirements.txt), and with
-another mcap version that lacks them it skips step 2.
+The summary and index endings need the mcap writer's summary state (statistics, chunk
+indexes) put back to the last complete chunk; that relies on attributes of mcap 1.6
+(pinned in requirements.txt), and with a version that lacks them the ending is ``'footer'``
+at best.
 """
 
 from __future__ import annotations
@@ -79,10 +89,10 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import yaml
-from mcap.data_stream import ReadDataStream
+from mcap.data_stream import ReadDataStream, RecordBuilder
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, Message, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
 from mcap.stream_reader import breakup_chunk
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
@@ -135,8 +145,8 @@ class BagWriteError(BagError):
         The error of the failed write.
     kept_messages : int
         Messages of the complete chunks that stay in the bag.
-    footer_written : bool
-        True if the MCAP file was finished (summary and footer) after the failure.
+    ending : {'summary', 'index', 'footer', 'none'}
+        How the MCAP file ends after the failure (see the module's "Write failures").
     metadata_written : bool
         True if metadata.yaml was written for the kept messages.
 
@@ -144,21 +154,28 @@ class BagWriteError(BagError):
     ----------
     errno, strerror : int, str
         Those of ``cause``.
+    footer_written : bool
+        True if the file ends with a valid MCAP footer (``ending != 'none'``).
     """
 
-    def __init__(self, path: Path, cause: OSError, kept_messages: int, footer_written: bool,
+    ENDINGS = {
+        'summary': 'finished',
+        'index': 'finished with a chunk index only',
+        'footer': 'finished without summary',
+        'none': 'cut after its last complete chunk, without footer',
+    }
+
+    def __init__(self, path: Path, cause: OSError, kept_messages: int, ending: str,
                  metadata_written: bool) -> None:
         self.path = Path(path)
         self.cause = cause
         self.errno = cause.errno
         self.strerror = cause.strerror or str(cause)
         self.kept_messages = kept_messages
-        self.footer_written = footer_written
+        self.ending = ending
+        self.footer_written = ending != 'none'
         self.metadata_written = metadata_written
-        if footer_written:
-            kept = 'finished'
-        else:
-            kept = 'cut after its last complete chunk, without footer'
+        kept = self.ENDINGS[ending]
         kept += ', with metadata.yaml' if metadata_written else ', without metadata.yaml'
         if self.errno == errno_codes.EFBIG:
             fix = 'raise the file size limit (ulimit -f) or record a shorter run'
@@ -656,6 +673,14 @@ def _restore_mcap_state(writer: Writer, state: tuple) -> None:
         writer._Writer__chunk_builder.reset()
 
 
+def _end_without_summary(data_section_crc: int) -> bytes:
+    """Data end, footer without summary and the closing magic (50 bytes)."""
+    builder = RecordBuilder()
+    DataEnd(data_section_crc).write(builder)
+    Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(builder)
+    return builder.end() + _MCAP_MAGIC
+
+
 @dataclasses.dataclass
 class _Topic:
     name: str
@@ -1014,20 +1039,16 @@ class BagWriter:
             t.message_count = durable.topic_counts.get(name, 0)
         self._message_count = durable.message_count
         self._start_ns, self._end_ns = durable.start_ns, durable.end_ns
-        footer = False
+        ending = 'none'
         try:
             self._out.truncate(durable.pos)
-            if durable.mcap_state is not None:
-                _restore_mcap_state(self._writer, durable.mcap_state)
+            for attempt in ('summary', 'index', 'footer'):
                 try:
-                    self._writer.add_metadata(
-                        'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
-                    )
-                    self._writer.finish()
-                    self._out.fsync()
-                    footer = True
+                    self._finish_after_failure(attempt, durable)
+                    ending = attempt
+                    break
                 except OSError:
-                    self._out.truncate(durable.pos)   # no partial summary at the end either
+                    self._out.truncate(durable.pos)   # no partial ending left behind
         except OSError:
             pass   # cannot even cut the file: readers stop at the partial record
         finally:
@@ -1038,9 +1059,28 @@ class BagWriter:
             metadata = True
         except OSError:
             pass
-        self._failure = BagWriteError(self.mcap_path, cause, durable.message_count, footer,
+        self._failure = BagWriteError(self.mcap_path, cause, durable.message_count, ending,
                                       metadata)
         return self._failure
+
+    def _finish_after_failure(self, ending: str, durable: _Durable) -> None:
+        """Write one ending of the module's "Write failures" after the last complete chunk."""
+        if ending == 'footer':
+            crc = durable.mcap_state[-1] if durable.mcap_state is not None else 0
+            self._out.write(_end_without_summary(crc))
+        else:
+            if durable.mcap_state is None:
+                raise OSError(errno_codes.ENOTSUP, 'mcap writer state unavailable')
+            _restore_mcap_state(self._writer, durable.mcap_state)
+            if ending == 'summary':
+                self._writer.add_metadata(
+                    'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
+                )
+            else:   # the index alone: schemas and channels stay in the chunks
+                self._writer._Writer__repeat_schemas = False
+                self._writer._Writer__repeat_channels = False
+            self._writer.finish()
+        self._out.fsync()
 
     def write_metadata(self) -> None:
         """Flush, then (re)write metadata.yaml atomically with the counts written so far."""
@@ -1076,7 +1116,7 @@ class BagWriter:
             try:
                 self._write_metadata_file()
             except OSError as exc:
-                raise BagWriteError(self.metadata_path, exc, self._message_count, True,
+                raise BagWriteError(self.metadata_path, exc, self._message_count, 'summary',
                                     False) from None
 
     def __enter__(self) -> 'BagWriter':
@@ -1323,7 +1363,8 @@ def _resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str
 
 
 def _summary_of(path: Path) -> Any | None:
-    """The MCAP summary with statistics and chunk indexes, or None if the file has none."""
+    """The MCAP summary with statistics, channels and chunk indexes, or None if the file
+    has none (the callers scan the file then)."""
     try:
         with open(path, 'rb') as f:
             if f.read(8) != _MCAP_MAGIC:
@@ -1342,6 +1383,8 @@ def _summary_of(path: Path) -> Any | None:
         return None
     if summary is None or summary.statistics is None:
         return None
+    if summary.statistics.channel_count and not summary.channels:
+        return None   # an index without channels (a bag finished after a write failure)
     return summary
 
 
