@@ -11,6 +11,13 @@ how many messages it published on which topic; the recorder acknowledges step ``
 ``/vswt/recorder_ack`` only once it holds all of them, and the clock never lets it fall
 more than ``recorder_window`` steps behind. The bag is closed cleanly on SIGINT/SIGTERM,
 and its chunks are flushed every simulated second so a killed recorder loses at most that.
+
+A bag that cannot be written mid-run (disk full, file size limit: any ``OSError`` of the
+writer) is a recorder fault: the writer finalises the bag at its last complete chunk (see
+:class:`vswt_bringup.bag.BagWriteError`), the recorder sends a FAULT on
+``/vswt/recorder_ack`` whose text names the file, the cause and its errno, and the clock
+stops the run with that line (exit code 3). Messages arriving after the fault are dropped;
+the recorder process exits with code 6 when the run ends.
 """
 
 import os
@@ -119,6 +126,7 @@ class RecorderNode(Node):
         self.expected = list(dict.fromkeys(v['expected_nodes']))
         self.finished = False
         self.exit_code = 0
+        self.write_error = None    # the BagError that ended the recording, if any
         self.writer = bag.BagWriter(v['bag_dir'], compression=v['compression'])
         self._search = [p for p in os.environ.get('AMENT_PREFIX_PATH', sys.prefix).split(os.pathsep) if p]
         self._subs = {}            # topic -> (subscription, channel)
@@ -179,14 +187,19 @@ class RecorderNode(Node):
         self._received[topic] = 0
 
         def on_message(data: bytes) -> None:
+            if self.write_error is not None:
+                return             # the bag is finalised; the clock is stopping the run
             stamp = leading_stamp_ns(data) if stamped else None
             if is_clock and stamp is not None:
                 self._clock_ns = stamp
             log_ns = self._clock_ns if stamp is None else stamp
             try:
                 self.writer.write(channel, log_ns, data, publish_time_ns=log_ns)
-            except Exception as exc:  # disk full, closed file: stop the run, say why
-                self._fail(f'recorder: cannot write {topic}: {exc}')
+            except bag.BagWriteError as exc:   # disk full, file size limit, I/O error
+                self._write_failed(exc)
+                return
+            except Exception as exc:   # any other refusal of the writer: stop the run, say why
+                self._write_failed(exc, f'cannot record {topic}: {exc}')
                 return
             self._received[topic] += 1
             if is_ack:
@@ -256,29 +269,66 @@ class RecorderNode(Node):
         if progressed:
             stamp_ns = self._recorded * self.period_ns
             if stamp_ns - self._last_flush_ns >= FLUSH_EVERY_NS:
-                self.writer.flush()
+                try:
+                    self.writer.flush()
+                except bag.BagError as exc:
+                    self._write_failed(exc)
+                    return
                 self._last_flush_ns = stamp_ns
             msg = self._recorded_msg
             msg.step = self._recorded
             ns_to_stamp(stamp_ns, msg.header.stamp)
             self._ack_pub.publish(msg)
 
+    def _write_failed(self, exc: Exception, reason: str | None = None) -> None:
+        """End the recording after the writer refused a message or a flush.
+
+        Parameters
+        ----------
+        exc : Exception
+            The writer's error (a :class:`vswt_bringup.bag.BagWriteError` for a failed
+            write: the bag is finalised already).
+        reason : str, optional
+            The fault text; by default the error's own one-line message.
+        """
+        if self.write_error is not None:
+            return
+        self.write_error = exc
+        self._fail(reason or str(exc))
+
     def _fail(self, reason: str) -> None:
+        """Report a recorder FAULT (one line on stderr and on ``/vswt/recorder_ack``).
+
+        Parameters
+        ----------
+        reason : str
+            One line: the problem and the fix.
+        """
         if self.finished:
             return
         print(f'vswt-recorder: {reason}', file=sys.stderr, flush=True)
         msg = StepAck()
         msg.kind = StepAck.FAULT
         msg.node = self.get_name()
+        msg.step = max(self._clock_ns // self.period_ns, 0)   # the step being recorded
         msg.error = reason
+        ns_to_stamp(self._clock_ns, msg.header.stamp)
         self._ack_pub.publish(msg)
         self.exit_code = 6
 
     def close(self) -> None:
-        """Finish the MCAP file and write metadata.yaml (idempotent)."""
+        """Finish the MCAP file and write metadata.yaml (idempotent).
+
+        A bag that cannot be finished (disk full at the end) is finalised as far as
+        possible by the writer; the reason is printed as one line on stderr.
+        """
         if self.writer is not None:
-            self.writer.close()
-            self.writer = None
+            writer, self.writer = self.writer, None
+            try:
+                writer.close()
+            except bag.BagError as exc:
+                print(f'vswt-recorder: {exc}', file=sys.stderr, flush=True)
+                self.exit_code = 6
 
 
 def _import_type(type_name: str):
