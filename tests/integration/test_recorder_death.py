@@ -5,21 +5,82 @@ import os
 import signal
 import time
 
-from test_node_death import _start_run, _wait_for_steps
+import pytest
+
+from test_node_death import _start_run
+
+#: Steps on disk before the recorder is killed (the recorder flushes a chunk per simulated
+#: second, 100 steps of the Region II scenario).
+STEPS_BEFORE_KILL = 300
+
+
+def recorded_clock_steps(bag_dir):
+    """Number of ``/clock`` messages in the complete chunks of a bag being written (0 if none).
+
+    Parameters
+    ----------
+    bag_dir : pathlib.Path
+        The run's bag directory (it may not exist yet).
+
+    Returns
+    -------
+    int
+        ``/clock`` messages the file holds so far; one per step from step 0.
+    """
+    from vswt_bringup import bag
+    if not any(bag_dir.glob('*.mcap')):
+        return 0
+    try:
+        summary = bag.read_bag_summary(bag_dir)
+    except bag.BagError:          # not even the MCAP header written yet
+        return 0
+    clock = summary.topics.get('/clock')
+    return clock.message_count if clock is not None else 0
+
+
+def wait_for_recorded_steps(out, proc, steps, timeout=180.0, poll=0.2):
+    """Wait until the run's bag holds ``steps`` steps on disk; return processes.json.
+
+    Load-independent: it waits for the recorded data itself, however slowly the machine
+    steps.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The run directory (``--out``).
+    proc : subprocess.Popen
+        The ``vswt run`` process (it must still run).
+    steps : int
+        ``/clock`` messages that must be in the file's complete chunks.
+    timeout : float
+        Wall seconds before the test fails.
+    poll : float
+        Wall seconds between two looks at the file.
+
+    Returns
+    -------
+    dict
+        Node name -> process id of the run.
+    """
+    deadline = time.monotonic() + timeout
+    seen = 0
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        seen = recorded_clock_steps(out / 'bag')
+        if seen >= steps and (out / 'processes.json').exists():
+            return json.loads((out / 'processes.json').read_text())
+        time.sleep(poll)
+    pytest.fail(f'the bag held {seen} of {steps} steps after {timeout:g} s')
 
 
 def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     from mcap.stream_reader import StreamReader
     from mcap.records import Message
-    import sys
-    from conftest import ROOT
-    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup import bag
 
     proc, out = _start_run(tmp_path)
     try:
-        pids = _wait_for_steps(out, proc)
-        time.sleep(2.0)           # a few simulated seconds into the run
+        pids = wait_for_recorded_steps(out, proc, STEPS_BEFORE_KILL)
         os.kill(pids['recorder'], signal.SIGKILL)
         stdout, stderr = proc.communicate(timeout=60)
     finally:
@@ -47,4 +108,5 @@ def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     summary = bag.read_bag_summary(out / 'bag')
     assert summary.truncated
     counts = {name: t.message_count for name, t in summary.topics.items()}
-    assert counts['/clock'] > 100
+    # what was on disk before the kill is still there
+    assert counts['/clock'] >= STEPS_BEFORE_KILL
