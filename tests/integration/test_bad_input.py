@@ -1,4 +1,4 @@
-"""Bad input gets one line naming the problem and the fix, a non-zero exit, no traceback."""
+"""Bad input gets one line naming the problem and the fix, exit code 2, no traceback."""
 
 import subprocess
 
@@ -17,8 +17,12 @@ def _scenario(tmp_path, edit):
     return path
 
 
+#: Exit code of every bad-input error (the CLI's and the node console scripts').
+EXIT_BAD_INPUT = 2
+
+
 def _assert_one_line_error(proc, *needles):
-    assert proc.returncode != 0
+    assert proc.returncode == EXIT_BAD_INPUT, proc.stdout + proc.stderr
     err = proc.stderr.strip()
     assert 'Traceback' not in proc.stderr + proc.stdout
     assert len(err.splitlines()) == 1, err
@@ -43,9 +47,9 @@ def _set(section, key, value):
     (_set('plnat', 'substeps', 3), ['unknown node section', 'plnat']),
 ])
 def test_vswt_run_rejects_bad_scenario(tmp_path, edit, needles):
-    proc = run_cli(['run', '--scenario', _scenario(tmp_path, edit), '--out', tmp_path / 'run'],
-                   timeout=60)
-    _assert_one_line_error(proc, *needles)
+    scenario = _scenario(tmp_path, edit)
+    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run'], timeout=60)
+    _assert_one_line_error(proc, str(scenario), *needles)
     assert not (tmp_path / 'run').exists()      # nothing started, nothing half-written
 
 
@@ -63,9 +67,9 @@ def _drop(section, key):
     (_drop('plant', 'initial_state'), ['initial state', 'initial_state']),
 ])
 def test_scenario_missing_a_field(tmp_path, edit, needles):
-    proc = run_cli(['run', '--scenario', _scenario(tmp_path, edit), '--out', tmp_path / 'run'],
-                   timeout=60)
-    _assert_one_line_error(proc, 'scenario does not name', *needles)
+    scenario = _scenario(tmp_path, edit)
+    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run'], timeout=60)
+    _assert_one_line_error(proc, str(scenario), 'scenario does not name', *needles)
     assert not (tmp_path / 'run').exists()
 
 
@@ -98,7 +102,7 @@ def test_node_console_script_rejects_bad_params(tmp_path):
     proc = subprocess.run([str(BIN / 'vswt-plant'), '--ros-args', '--params-file',
                            str(ROOT / 'config' / 'turbine.yaml'), '--params-file', str(path)],
                           env=ros_env(99), capture_output=True, text=True, timeout=60)
-    _assert_one_line_error(proc, 'vswt-plant', 'substeps')
+    _assert_one_line_error(proc, 'vswt-plant', str(path), 'substeps')
     proc = subprocess.run([str(BIN / 'vswt-plant'), '--ros-args', '--params-file',
                            str(tmp_path / 'missing.yaml')],
                           env=ros_env(99), capture_output=True, text=True, timeout=60)
