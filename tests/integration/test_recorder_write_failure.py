@@ -52,8 +52,8 @@ def _start_limited_run(tmp_path):
     return proc, out
 
 
-def _step_of(log_time_ns, period_ns):
-    assert log_time_ns % period_ns == 0, log_time_ns
+def _step_of(topic, log_time_ns, period_ns):
+    assert log_time_ns % period_ns == 0, (topic, log_time_ns)
     return log_time_ns // period_ns
 
 
@@ -130,15 +130,22 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
     window = RECORDER_WINDOW
     clock_times = [t for topic, _, t, _ in messages if topic == topics.CLOCK]
     period_ns = clock_times[1] - clock_times[0]
+    step_topics = (topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
+                   topics.PLANT_STATE)
     steps = {}
     acks = set()
+    others = set()
     for topic, _, log_time, data in messages:
         if topic == topics.STEP_ACK:
             ack = parse_step_ack(data)
             if ack.kind == StepAck.STEP_DONE:
                 acks.add((ack.node, int(ack.step)))
+        elif topic in step_topics:
+            steps.setdefault(topic, []).append(_step_of(topic, log_time, period_ns))
         else:
-            steps.setdefault(topic, []).append(_step_of(log_time, period_ns))
+            others.add(topic)
+    # besides the step topics, only the graph's own bookkeeping and logs
+    assert others <= {topics.READY, '/rosout', '/parameter_events'}, others
     clock_steps = steps[topics.CLOCK]
     last = clock_steps[-1]
     assert clock_steps == list(range(last + 1))
