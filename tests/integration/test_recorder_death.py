@@ -12,6 +12,10 @@ from test_node_death import _start_run
 #: Steps on disk before the recorder is killed (the recorder flushes a chunk per simulated
 #: second, 100 steps of the Region II scenario).
 STEPS_BEFORE_KILL = 300
+#: The clock's step timeout (wall s). After the kill the graph still finishes the steps
+#: the clock gave it before the clock waits for the recorder; a busy machine can stall one
+#: of those steps for seconds, and then the clock would blame that node instead.
+STEP_TIMEOUT = 10.0
 
 
 def recorded_clock_steps(bag_dir):
@@ -78,7 +82,7 @@ def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     from mcap.records import Message
     from vswt_bringup import bag
 
-    proc, out = _start_run(tmp_path)
+    proc, out = _start_run(tmp_path, step_timeout=STEP_TIMEOUT)
     try:
         pids = wait_for_recorded_steps(out, proc, STEPS_BEFORE_KILL)
         os.kill(pids['recorder'], signal.SIGKILL)
