@@ -3,11 +3,13 @@
 import json
 import os
 import signal
+import subprocess
 import time
 
 import pytest
+import yaml
 
-from test_node_death import _start_run
+from conftest import BIN, ROOT, ros_env
 
 #: Steps on disk before the recorder is killed (the recorder flushes a chunk per simulated
 #: second, 100 steps of the Region II scenario).
@@ -16,6 +18,21 @@ STEPS_BEFORE_KILL = 300
 #: the clock gave it before the clock waits for the recorder; a busy machine can stall one
 #: of those steps for seconds, and then the clock would blame that node instead.
 STEP_TIMEOUT = 10.0
+
+
+def _start_run(tmp_path, step_timeout):
+    """A long Region II run (its own process group), started in the background."""
+    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
+        data = yaml.safe_load(f)
+    data['clock']['ros__parameters'].update(horizon=600.0, step_timeout=step_timeout)
+    scenario = tmp_path / 'long.yaml'
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / 'run'
+    proc = subprocess.Popen([str(BIN / 'vswt'), 'run', '--scenario', str(scenario), '--out',
+                             str(out), '--no-progress'], cwd=ROOT, env=ros_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    return proc, out
 
 
 def recorded_clock_steps(bag_dir):
@@ -86,10 +103,11 @@ def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     try:
         pids = wait_for_recorded_steps(out, proc, STEPS_BEFORE_KILL)
         os.kill(pids['recorder'], signal.SIGKILL)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=STEP_TIMEOUT + 60)
     finally:
         if proc.poll() is None:
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
     assert proc.returncode == 4, stdout + stderr
     assert "recorder 'recorder' did not record step" in stderr
     assert "node 'recorder' died (killed by SIGKILL)" in stderr
