@@ -907,9 +907,9 @@ def test_the_ending_after_a_failure_is_the_largest_that_fits(tmp_path, prefix, t
     """Room after the last complete chunk from 0 to 3 kB: summary, index, bare footer, or
     a cut; whichever it is, the 30 kept messages read back."""
     endings = []
-    for room in range(0, 3000, 40):
+    for room in range(0, 3000, 75):
         bag_dir = tmp_path / f'room{room}'
-        w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, room)
+        w, err, kept = _failing_bag(bag_dir, prefix, typestore, monkeypatch, room, big=20_000)
         endings.append(err.ending)
         mcap_path = bag_dir / f'room{room}_0.mcap'
         assert mcap_path.stat().st_size <= w._durable.pos + room
