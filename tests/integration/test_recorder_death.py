@@ -3,28 +3,111 @@
 import json
 import os
 import signal
+import subprocess
 import time
 
-from test_node_death import _start_run, _wait_for_steps
+import pytest
+import yaml
+
+from conftest import BIN, ROOT, ros_env
+
+#: Steps on disk before the recorder is killed (the recorder flushes a chunk per simulated
+#: second, 100 steps of the Region II scenario).
+STEPS_BEFORE_KILL = 300
+#: The clock's step timeout (wall s). After the kill the graph still finishes the steps
+#: the clock gave it before the clock waits for the recorder; a busy machine can stall one
+#: of those steps for seconds, and then the clock would blame that node instead.
+STEP_TIMEOUT = 10.0
+
+
+def _start_run(tmp_path, step_timeout):
+    """A long Region II run (its own process group), started in the background."""
+    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
+        data = yaml.safe_load(f)
+    data['clock']['ros__parameters'].update(horizon=600.0, step_timeout=step_timeout)
+    scenario = tmp_path / 'long.yaml'
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp_path / 'run'
+    proc = subprocess.Popen([str(BIN / 'vswt'), 'run', '--scenario', str(scenario), '--out',
+                             str(out), '--no-progress'], cwd=ROOT, env=ros_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+    return proc, out
+
+
+def recorded_clock_steps(bag_dir):
+    """Number of ``/clock`` messages in the complete chunks of a bag being written (0 if none).
+
+    Parameters
+    ----------
+    bag_dir : pathlib.Path
+        The run's bag directory (it may not exist yet).
+
+    Returns
+    -------
+    int
+        ``/clock`` messages the file holds so far; one per step from step 0.
+    """
+    from vswt_bringup import bag
+    if not any(bag_dir.glob('*.mcap')):
+        return 0
+    try:
+        summary = bag.read_bag_summary(bag_dir)
+    except bag.BagError:          # not even the MCAP header written yet
+        return 0
+    clock = summary.topics.get('/clock')
+    return clock.message_count if clock is not None else 0
+
+
+def wait_for_recorded_steps(out, proc, steps, timeout=180.0, poll=0.2):
+    """Wait until the run's bag holds ``steps`` steps on disk; return processes.json.
+
+    Load-independent: it waits for the recorded data itself, however slowly the machine
+    steps.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The run directory (``--out``).
+    proc : subprocess.Popen
+        The ``vswt run`` process (it must still run).
+    steps : int
+        ``/clock`` messages that must be in the file's complete chunks.
+    timeout : float
+        Wall seconds before the test fails.
+    poll : float
+        Wall seconds between two looks at the file.
+
+    Returns
+    -------
+    dict
+        Node name -> process id of the run.
+    """
+    deadline = time.monotonic() + timeout
+    seen = 0
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        seen = recorded_clock_steps(out / 'bag')
+        if seen >= steps and (out / 'processes.json').exists():
+            return json.loads((out / 'processes.json').read_text())
+        time.sleep(poll)
+    pytest.fail(f'the bag held {seen} of {steps} steps after {timeout:g} s')
 
 
 def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     from mcap.stream_reader import StreamReader
     from mcap.records import Message
-    import sys
-    from conftest import ROOT
-    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup import bag
 
-    proc, out = _start_run(tmp_path)
+    proc, out = _start_run(tmp_path, step_timeout=STEP_TIMEOUT)
     try:
-        pids = _wait_for_steps(out, proc)
-        time.sleep(2.0)           # a few simulated seconds into the run
+        pids = wait_for_recorded_steps(out, proc, STEPS_BEFORE_KILL)
         os.kill(pids['recorder'], signal.SIGKILL)
-        stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=STEP_TIMEOUT + 60)
     finally:
         if proc.poll() is None:
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
     assert proc.returncode == 4, stdout + stderr
     assert "recorder 'recorder' did not record step" in stderr
     assert "node 'recorder' died (killed by SIGKILL)" in stderr
@@ -47,4 +130,5 @@ def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     summary = bag.read_bag_summary(out / 'bag')
     assert summary.truncated
     counts = {name: t.message_count for name, t in summary.topics.items()}
-    assert counts['/clock'] > 100
+    # what was on disk before the kill is still there
+    assert counts['/clock'] >= STEPS_BEFORE_KILL

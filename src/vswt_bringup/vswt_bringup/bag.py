@@ -37,12 +37,46 @@ every message of every complete chunk (``truncated=True`` in the summary).
 
 ``write_metadata()`` (flush, then rewrite metadata.yaml atomically with the counts so far) is
 provided for recorders that want a metadata.yaml that is at most one refresh old.
+
+Write failures (disk full, file size limit)
+-------------------------------------------
+An ``OSError`` while the MCAP file is written (``ENOSPC``, ``EFBIG``, ``EDQUOT``, ``EIO``)
+ends the writer: :meth:`BagWriter.write`, :meth:`BagWriter.flush` or :meth:`BagWriter.close`
+raises :class:`BagWriteError` (one line: the file, the cause and errno, what was kept, the
+fix), and every later call raises it again. Before it raises, the writer finalises the bag as
+far as the disk allows:
+
+1. The file is cut back to the end of the last chunk written completely (with its message
+   indexes), so a partial record never remains at the end.
+2. The file is finished for the messages of those chunks, with the largest ending that
+   fits, each attempt cut back if it does not (``BagWriteError.ending``):
+
+   ``'summary'``
+       the rosbag2 metadata record, the full summary and the footer, as :meth:`close`;
+   ``'index'``
+       statistics, chunk indexes and the footer (a few kB; schemas and channels are only
+       in the chunks): rosbags reads the bag in log-time order (mcap's seeking reader
+       needs the summary's channels: use its non-seeking reader);
+   ``'footer'``
+       a data end record and a footer without summary (50 bytes): readers scan the chunks
+       (rosbags refuses such a file if its log times are not in order);
+   ``'none'``
+       no footer: :func:`read_bag_summary`, :func:`iter_messages` and mcap's non-seeking
+       reader give every message of the complete chunks (``truncated=True``).
+3. metadata.yaml is written with the counts of those chunks (skipped if it cannot be).
+
+The summary and index endings need the mcap writer's summary state (statistics, chunk
+indexes) put back to the last complete chunk; that relies on attributes of mcap 1.6
+(pinned in requirements.txt), and with a version that lacks them the ending is ``'footer'``
+at best.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import datetime
+import errno as errno_codes
 import heapq
 import io
 import os
@@ -55,16 +89,17 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import yaml
-from mcap.data_stream import ReadDataStream
+from mcap.data_stream import ReadDataStream, RecordBuilder
 from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, Message, Schema
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
 from mcap.stream_reader import breakup_chunk
 from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, IndexType, Writer
 
 __all__ = [
     'BagError',
     'BagSummary',
+    'BagWriteError',
     'BagWriter',
     'DURATION_INFINITE_NS',
     'QosProfile',
@@ -97,6 +132,62 @@ _MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 class BagError(Exception):
     """A bag cannot be written or read; the message names the problem and the fix."""
+
+
+class BagWriteError(BagError):
+    """Writing a bag's file failed mid-recording (disk full, file size limit, I/O error).
+
+    Parameters
+    ----------
+    path : Path
+        The file that could not be written.
+    cause : OSError
+        The error of the failed write.
+    kept_messages : int
+        Messages of the complete chunks that stay in the bag.
+    ending : {'summary', 'index', 'footer', 'none'}
+        How the MCAP file ends after the failure (see the module's "Write failures").
+    metadata_written : bool
+        True if metadata.yaml was written for the kept messages.
+
+    Attributes
+    ----------
+    errno, strerror : int, str
+        Those of ``cause``.
+    footer_written : bool
+        True if the file ends with a valid MCAP footer (``ending != 'none'``).
+    """
+
+    ENDINGS = {
+        'summary': 'finished',
+        'index': 'finished with a chunk index only',
+        'footer': 'finished without summary',
+        'none': 'cut after its last complete chunk, without footer',
+    }
+
+    def __init__(self, path: Path, cause: OSError, kept_messages: int, ending: str,
+                 metadata_written: bool) -> None:
+        self.path = Path(path)
+        self.cause = cause
+        self.errno = cause.errno
+        self.strerror = cause.strerror or str(cause)
+        self.kept_messages = kept_messages
+        self.ending = ending
+        self.footer_written = ending != 'none'
+        self.metadata_written = metadata_written
+        kept = self.ENDINGS[ending]
+        kept += ', with metadata.yaml' if metadata_written else ', without metadata.yaml'
+        if self.errno == errno_codes.EFBIG:
+            fix = 'raise the file size limit (ulimit -f) or record a shorter run'
+        elif self.errno in (errno_codes.ENOSPC, errno_codes.EDQUOT):
+            fix = 'free disk space or record to another file system'
+        else:
+            fix = 'check the disk and record again'
+        code = f' (errno {self.errno})' if self.errno is not None else ''
+        super().__init__(
+            f'cannot write {self.path}: {self.strerror}{code}; the bag keeps the '
+            f'{kept_messages} messages written before ({kept}); {fix}'
+        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -524,10 +615,70 @@ class _DirectFile:
     def fsync(self) -> None:
         os.fsync(self._fd)
 
+    def truncate(self, size: int) -> None:
+        """Cut the file to ``size`` bytes and write on from there."""
+        os.ftruncate(self._fd, size)
+        os.lseek(self._fd, size, os.SEEK_SET)
+        self._pos = size
+
     def close(self) -> None:
         if self._fd >= 0:
             os.close(self._fd)
             self._fd = -1
+
+
+@dataclasses.dataclass
+class _Durable:
+    """What the file holds after its last complete chunk (see "Write failures")."""
+
+    pos: int
+    topic_counts: dict[str, int]
+    message_count: int
+    start_ns: int | None
+    end_ns: int | None
+    mcap_state: tuple | None
+
+
+def _mcap_state(writer: Writer) -> tuple | None:
+    """The summary state of an mcap 1.6 Writer (None if this mcap version lacks it)."""
+    try:
+        stats = writer._Writer__statistics
+        return (
+            dataclasses.replace(stats, channel_message_counts=copy.copy(stats.channel_message_counts)),
+            len(writer._Writer__chunk_indices),
+            len(writer._Writer__metadata_indexes),
+            len(writer._Writer__attachment_indexes),
+            len(writer._Writer__summary_offsets),
+            writer._Writer__data_section_crc,
+        )
+    except AttributeError:
+        return None
+
+
+def _restore_mcap_state(writer: Writer, state: tuple) -> None:
+    """Put an mcap Writer back to ``state``, dropping the records it had not written yet."""
+    stats, chunks, metadata, attachments, offsets, crc = state
+    stats = dataclasses.replace(stats, channel_message_counts=copy.copy(stats.channel_message_counts))
+    # schemas and channels registered since stay in the summary (without messages)
+    stats.schema_count = len(writer._Writer__schemas)
+    stats.channel_count = len(writer._Writer__channels)
+    writer._Writer__statistics = stats
+    del writer._Writer__chunk_indices[chunks:]
+    del writer._Writer__metadata_indexes[metadata:]
+    del writer._Writer__attachment_indexes[attachments:]
+    del writer._Writer__summary_offsets[offsets:]
+    writer._Writer__data_section_crc = crc
+    writer._Writer__record_builder.end()
+    if writer._Writer__chunk_builder is not None:
+        writer._Writer__chunk_builder.reset()
+
+
+def _end_without_summary(data_section_crc: int) -> bytes:
+    """Data end, footer without summary and the closing magic (50 bytes)."""
+    builder = RecordBuilder()
+    DataEnd(data_section_crc).write(builder)
+    Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(builder)
+    return builder.end() + _MCAP_MAGIC
 
 
 @dataclasses.dataclass
@@ -624,6 +775,7 @@ class BagWriter:
         self._start_ns: int | None = None
         self._end_ns: int | None = None
         self._closed = False
+        self._failure: BagWriteError | None = None
         self._out = _DirectFile(self.mcap_path)
         self._writer = Writer(
             self._out,
@@ -638,8 +790,16 @@ class BagWriter:
             enable_crcs=options['enable_crcs'],
             enable_data_crcs=options['enable_data_crcs'],
         )
-        self._writer.start(profile=PROFILE, library=LIBRARY)
+        try:
+            self._writer.start(profile=PROFILE, library=LIBRARY)
+        except OSError as exc:
+            self._out.close()
+            raise BagError(
+                f'cannot write {self.mcap_path}: {exc.strerror or exc}; '
+                'check free space and permissions'
+            ) from None
         self._last_flush = time.monotonic()
+        self._durable = _Durable(self._out.tell(), {}, 0, None, None, _mcap_state(self._writer))
 
     @staticmethod
     def _options(compression: str, chunk_size: int, storage_config: Any) -> dict[str, Any]:
@@ -814,13 +974,17 @@ class BagWriter:
                     raise BagError(
                         f'{label} {t!r} on {topic.name} is not a uint64 nanosecond count'
                     )
-            self._writer.add_message(
-                channel_id=topic.channel_id,
-                log_time=log_time_ns,
-                data=bytes(data),
-                publish_time=publish_time_ns,
-                sequence=topic.next_sequence,
-            )
+            pos = self._out.tell()
+            try:
+                self._writer.add_message(
+                    channel_id=topic.channel_id,
+                    log_time=log_time_ns,
+                    data=bytes(data),
+                    publish_time=publish_time_ns,
+                    sequence=topic.next_sequence,
+                )
+            except OSError as exc:
+                raise self._fail_locked(exc) from None
             topic.next_sequence += 1
             topic.message_count += 1
             self._message_count += 1
@@ -828,6 +992,9 @@ class BagWriter:
                 self._start_ns = log_time_ns
             if self._end_ns is None or log_time_ns > self._end_ns:
                 self._end_ns = log_time_ns
+            if self._out.tell() != pos:
+                # a chunk full by size was written (it holds this message): a durable point
+                self._mark_durable()
             if (
                 self._flush_interval_s is not None
                 and time.monotonic() - self._last_flush >= self._flush_interval_s
@@ -841,17 +1008,93 @@ class BagWriter:
             self._flush_locked()
 
     def _flush_locked(self) -> None:
-        self._writer.flush()
-        if self._fsync:
-            self._out.fsync()
+        try:
+            self._writer.flush()
+            if self._fsync:
+                self._out.fsync()
+        except OSError as exc:
+            raise self._fail_locked(exc) from None
         self._last_flush = time.monotonic()
+        self._mark_durable()
+
+    def _mark_durable(self) -> None:
+        """Remember the file's end as the end of its last complete chunk, with its counts."""
+        self._durable = _Durable(
+            self._out.tell(),
+            {name: t.message_count for name, t in self._topics.items()},
+            self._message_count,
+            self._start_ns,
+            self._end_ns,
+            _mcap_state(self._writer),
+        )
+
+    def _fail_locked(self, cause: OSError) -> BagWriteError:
+        """Finalise the bag as far as possible after a failed write (see "Write failures")."""
+        if self._failure is not None:
+            return self._failure
+        self._closed = True
+        durable = self._durable
+        # the counts of what the file keeps: the complete chunks
+        for name, t in self._topics.items():
+            t.message_count = durable.topic_counts.get(name, 0)
+        self._message_count = durable.message_count
+        self._start_ns, self._end_ns = durable.start_ns, durable.end_ns
+        ending = 'none'
+        try:
+            self._out.truncate(durable.pos)
+            for attempt in ('summary', 'index', 'footer'):
+                try:
+                    self._finish_after_failure(attempt, durable)
+                    ending = attempt
+                    break
+                except OSError:
+                    self._out.truncate(durable.pos)   # no partial ending left behind
+        except OSError:
+            pass   # cannot even cut the file: readers stop at the partial record
+        finally:
+            self._out.close()
+        metadata = False
+        try:
+            self._write_metadata_file()
+            metadata = True
+        except OSError:
+            pass
+        self._failure = BagWriteError(self.mcap_path, cause, durable.message_count, ending,
+                                      metadata)
+        return self._failure
+
+    def _finish_after_failure(self, ending: str, durable: _Durable) -> None:
+        """Write one ending of the module's "Write failures" after the last complete chunk."""
+        if ending == 'footer':
+            crc = durable.mcap_state[-1] if durable.mcap_state is not None else 0
+            self._out.write(_end_without_summary(crc))
+        else:
+            if durable.mcap_state is None:
+                raise OSError(errno_codes.ENOTSUP, 'mcap writer state unavailable')
+            _restore_mcap_state(self._writer, durable.mcap_state)
+            if ending == 'summary':
+                self._writer.add_metadata(
+                    'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
+                )
+            else:   # the index alone: schemas and channels stay in the chunks
+                self._writer._Writer__repeat_schemas = False
+                self._writer._Writer__repeat_channels = False
+            self._writer.finish()
+        self._out.fsync()
 
     def write_metadata(self) -> None:
         """Flush, then (re)write metadata.yaml atomically with the counts written so far."""
         with self._lock:
             self._check_open()
             self._flush_locked()
-            self._write_metadata_file()
+            try:
+                self._write_metadata_file()
+            except OSError as exc:
+                raise BagError(
+                    f'cannot write {self.metadata_path}: {exc.strerror or exc}'
+                    f'{f" (errno {exc.errno})" if exc.errno is not None else ""}; the bag '
+                    'file is unaffected and still open; free disk space and call it again'
+                ) from None
 
     def close(self) -> None:
         """Finish the MCAP file (rosbag2 metadata record, data end, summary, footer) and write
@@ -859,17 +1102,22 @@ class BagWriter:
         with self._lock:
             if self._closed:
                 return
+            self._flush_locked()
             self._closed = True
             try:
-                self._writer.flush()
                 self._writer.add_metadata(
                     'rosbag2', {'serialized_metadata': _dump_yaml(self.metadata())}
                 )
                 self._writer.finish()
                 self._out.fsync()
-            finally:
-                self._out.close()
-            self._write_metadata_file()
+            except OSError as exc:
+                raise self._fail_locked(exc) from None
+            self._out.close()
+            try:
+                self._write_metadata_file()
+            except OSError as exc:
+                raise BagWriteError(self.metadata_path, exc, self._message_count, 'summary',
+                                    False) from None
 
     def __enter__(self) -> 'BagWriter':
         return self
@@ -886,6 +1134,8 @@ class BagWriter:
         return self._message_count
 
     def _check_open(self) -> None:
+        if self._failure is not None:
+            raise self._failure
         if self._closed:
             raise BagError(
                 f'bag {self.bag_dir} is closed; open a new BagWriter on a new directory'
@@ -937,11 +1187,18 @@ class BagWriter:
     def _write_metadata_file(self) -> None:
         text = _dump_yaml({'rosbag2_bagfile_information': self.metadata()})
         tmp = self.metadata_path.with_name(METADATA_FILENAME + '.tmp')
-        with open(tmp, 'w', encoding='utf-8') as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.metadata_path)
+        try:
+            with open(tmp, 'w', encoding='utf-8') as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, self.metadata_path)
+        except OSError:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+            raise
 
 
 # --------------------------------------------------------------------------------------------
@@ -1106,7 +1363,8 @@ def _resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str
 
 
 def _summary_of(path: Path) -> Any | None:
-    """The MCAP summary with statistics and chunk indexes, or None if the file has none."""
+    """The MCAP summary with statistics, channels and chunk indexes, or None if the file
+    has none (the callers scan the file then)."""
     try:
         with open(path, 'rb') as f:
             if f.read(8) != _MCAP_MAGIC:
@@ -1125,6 +1383,8 @@ def _summary_of(path: Path) -> Any | None:
         return None
     if summary is None or summary.statistics is None:
         return None
+    if summary.statistics.channel_count and not summary.channels:
+        return None   # an index without channels (a bag finished after a write failure)
     return summary
 
 
