@@ -88,7 +88,7 @@ def test_negative_inertia_is_rejected(tmp_path):
     path = tmp_path / 'turbine.yaml'
     path.write_text(yaml.safe_dump(turbine))
     proc = run_cli(['run', '--turbine', path, '--out', tmp_path / 'run'], timeout=60)
-    _assert_one_line_error(proc, 'rotor_inertia', '-5')
+    _assert_one_line_error(proc, 'rotor_inertia', '-5', str(path))
 
 
 def test_unknown_controller_option(tmp_path):

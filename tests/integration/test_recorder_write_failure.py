@@ -28,7 +28,6 @@ RECORDER_WINDOW = 10
 #: Exit code of a run stopped by a fault (the clock's EXIT_FAULT).
 EXIT_FAULT = 3
 #: Exit code of the recorder process after a write failure.
-RECORDER_EXIT_WRITE_FAILED = 6
 
 
 def _limit_file_size():
@@ -91,15 +90,13 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
     assert recorder_log.count('vswt-recorder: cannot write') == 1, recorder_log
     assert 'Traceback' not in recorder_log
     assert clock[0].split(': ', 2)[2] in recorder_log
-    # the launcher's line: the recorder's exit code (or the clock's, if the clock ended
-    # first) and the last completed step
+    # the launcher's line: the cause (the clock's word, whichever process ended first)
+    # and the last completed step
     last_step = json.loads((out / 'clock_stats.json').read_text())['steps'] - 1
     launcher = [ln for ln in stderr.splitlines() if ln.startswith('vswt run:')]
     assert len(launcher) == 1, stderr
-    assert re.fullmatch(
-        rf"vswt run: (node 'recorder' exited with code {RECORDER_EXIT_WRITE_FAILED} during the "
-        rf'run|clock exited with code {EXIT_FAULT}); the run stopped after step {last_step} '
-        r'\(t = [0-9.]+ s\)', launcher[0]), launcher
+    assert launcher[0] == (f'vswt run: {clock[0].split(": ", 1)[1]}; the run stopped after '
+                           f'step {last_step} (t = {last_step * 0.01:.3f} s)'), launcher
     # every process of the run is gone
     for pid in json.loads((out / 'processes.json').read_text()).values():
         with pytest.raises(ProcessLookupError):

@@ -255,9 +255,13 @@ class ClockNode(Node):
             pass
         path = self.params['stats_file']
         if path:
-            with open(path, 'w', encoding='utf-8') as f:
-                json.dump({**self.stats(), 'exit_code': self.exit_code,
-                           'message': self.message}, f)
+            try:
+                with open(path, 'w', encoding='utf-8') as f:
+                    json.dump({**self.stats(), 'exit_code': self.exit_code,
+                               'message': self.message}, f)
+            except OSError as exc:   # a full disk: the launcher then judges from the bag
+                print(f'vswt-clock: cannot write {path}: {exc.strerror} '
+                      f'(errno {exc.errno})', file=sys.stderr, flush=True)
 
 
 def main(argv=None):

@@ -540,6 +540,8 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     if steps_done is None and metrics is not None:
         steps_done = metrics['steps']            # the clock died: what the bag holds
     judged = steps_done if not options.only or 'clock' in options.only else None
+    if code == 3 and stats.get('message'):
+        message = stats['message']      # the fault itself, whichever process ended first
     code, status, reason = run_status(code, message, judged, steps_expected)
     if code != 0:
         if steps_done is None:
@@ -571,6 +573,11 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
             summary['stopped_at_s'] = (steps_done - 1) * period
     if metrics is not None:
         summary['metrics'] = metrics
-    with open(os.path.join(out, 'summary.json'), 'w', encoding='utf-8') as f:
-        json.dump(summary, f, indent=2)
+    path = os.path.join(out, 'summary.json')
+    try:
+        with open(path, 'w', encoding='utf-8') as f:
+            json.dump(summary, f, indent=2)
+    except OSError as exc:       # a full disk: the run's own result still counts
+        print(f'vswt run: cannot write {path}: {exc.strerror} (errno {exc.errno}); the '
+              f'summary is printed only', file=sys.stderr, flush=True)
     return RunResult(code, summary)

@@ -64,7 +64,7 @@ class NodeSetup:
         self.turbine = None
         if node_name in schemas.USES_TURBINE:
             from .turbine import TurbineParameters
-            merged, _ = merged_parameters(sources, node_name)
+            merged, origin = merged_parameters(sources, node_name)
             mapping = sub_mapping(merged, 'turbine')
             if not mapping:
                 raise ConfigError(f'node {node_name!r}: no turbine parameters; pass '
@@ -72,7 +72,16 @@ class NodeSetup:
             try:
                 self.turbine = TurbineParameters.from_mapping(mapping)
             except ValueError as exc:
-                raise ConfigError(str(exc)) from None
+                raise ConfigError(_with_origin(str(exc), origin)) from None
+
+
+def _with_origin(message: str, origin: dict[str, str]) -> str:
+    """``message`` prefixed with the file of the first ``turbine.<key>`` it names."""
+    import re
+    for key in re.findall(r'turbine\.[A-Za-z0-9_.]*[A-Za-z0-9_]', message):
+        if key in origin:
+            return f'{origin[key].split(" [", 1)[0]}: {message}'
+    return message
 
 
 class LockstepMixin:
