@@ -39,6 +39,20 @@ def require(reason: str):
     pytest.skip(reason)
 
 
+def scenario_copy(tmp_path, name='region2', clock=None, sections=None) -> Path:
+    """A copy of ``config/scenarios/NAME.yaml`` with clock parameters (``horizon``,
+    ``step_timeout``, ...) and other sections' parameters changed; returns its path."""
+    import yaml
+    with open(ROOT / 'config' / 'scenarios' / f'{name}.yaml') as f:
+        data = yaml.safe_load(f)
+    data['clock']['ros__parameters'].update(clock or {})
+    for section, values in (sections or {}).items():
+        data.setdefault(section, {}).setdefault('ros__parameters', {}).update(values)
+    path = tmp_path / f'{name}_copy.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
 def start_vswt(args, env=None, **kwargs) -> subprocess.Popen:
     """``vswt ARGS`` in a new session (its own process group), text pipes by default."""
     kwargs.setdefault('stdout', subprocess.PIPE)

@@ -3,13 +3,11 @@
 import json
 import os
 import signal
-import subprocess
 import time
 
 import pytest
-import yaml
 
-from conftest import BIN, ROOT, ros_env
+from conftest import scenario_copy, start_vswt
 
 #: Steps on disk before the recorder is killed (the recorder flushes a chunk per simulated
 #: second, 100 steps of the Region II scenario).
@@ -22,17 +20,9 @@ STEP_TIMEOUT = 10.0
 
 def _start_run(tmp_path, step_timeout):
     """A long Region II run (its own process group), started in the background."""
-    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
-        data = yaml.safe_load(f)
-    data['clock']['ros__parameters'].update(horizon=600.0, step_timeout=step_timeout)
-    scenario = tmp_path / 'long.yaml'
-    scenario.write_text(yaml.safe_dump(data))
+    scenario = scenario_copy(tmp_path, clock={'horizon': 600.0, 'step_timeout': step_timeout})
     out = tmp_path / 'run'
-    proc = subprocess.Popen([str(BIN / 'vswt'), 'run', '--scenario', str(scenario), '--out',
-                             str(out), '--no-progress'], cwd=ROOT, env=ros_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
-    return proc, out
+    return start_vswt(['run', '--scenario', scenario, '--out', out, '--no-progress']), out
 
 
 def recorded_clock_steps(bag_dir):

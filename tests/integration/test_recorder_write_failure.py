@@ -13,12 +13,11 @@ import os
 import re
 import resource
 import signal
-import subprocess
 
 import pytest
 import yaml
 
-from conftest import BIN, ROOT, ros_env
+from conftest import scenario_copy, start_vswt
 
 #: File size limit of the run's processes (bytes). Uncompressed, the Region II bag grows by
 #: ~110 kB per simulated second: it hits this after ~9 s (~900 steps).
@@ -27,28 +26,18 @@ FILE_SIZE_LIMIT = 1 << 20
 RECORDER_WINDOW = 10
 #: Exit code of a run stopped by a fault (the clock's EXIT_FAULT).
 EXIT_FAULT = 3
-#: Exit code of the recorder process after a write failure.
-
-
 def _limit_file_size():
     resource.setrlimit(resource.RLIMIT_FSIZE, (FILE_SIZE_LIMIT, FILE_SIZE_LIMIT))
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 
 
 def _start_limited_run(tmp_path):
-    with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
-        data = yaml.safe_load(f)
-    data['clock']['ros__parameters'].update(horizon=600.0, recorder_window=RECORDER_WINDOW)
-    data.setdefault('recorder', {}).setdefault('ros__parameters', {})['compression'] = 'none'
-    scenario = tmp_path / 'long.yaml'
-    scenario.write_text(yaml.safe_dump(data))
+    scenario = scenario_copy(tmp_path, clock={'horizon': 600.0,
+                                              'recorder_window': RECORDER_WINDOW},
+                             sections={'recorder': {'compression': 'none'}})
     out = tmp_path / 'run'
-    proc = subprocess.Popen([str(BIN / 'vswt'), 'run', '--scenario', str(scenario), '--out',
-                             str(out), '--no-progress'], cwd=ROOT, env=ros_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            stdin=subprocess.DEVNULL, preexec_fn=_limit_file_size,
-                            start_new_session=True)
-    return proc, out
+    return start_vswt(['run', '--scenario', scenario, '--out', out, '--no-progress'],
+                      preexec_fn=_limit_file_size), out
 
 
 def _step_of(topic, log_time_ns, period_ns):

@@ -16,9 +16,8 @@ import tempfile
 import time
 
 import pytest
-import yaml
 
-from conftest import ROOT, kill_group, start_vswt
+from conftest import kill_group, scenario_copy, start_vswt
 
 #: Wall seconds the processes of a stopped run may take to be gone.
 GONE_WITHIN_S = 10.0
@@ -26,13 +25,8 @@ GONE_WITHIN_S = 10.0
 START_TIMEOUT_S = 120.0
 
 
-def _long_scenario(tmp_path, name='region2', horizon=600.0):
-    with open(ROOT / 'config' / 'scenarios' / f'{name}.yaml') as f:
-        data = yaml.safe_load(f)
-    data['clock']['ros__parameters']['horizon'] = horizon
-    path = tmp_path / f'{name}_long.yaml'
-    path.write_text(yaml.safe_dump(data))
-    return path
+def _long_scenario(tmp_path):
+    return scenario_copy(tmp_path, clock={'horizon': 600.0})
 
 
 def _alive(pid: int) -> bool:

@@ -311,22 +311,21 @@ def _last_line(path: str) -> str:
         return ''
 
 
-def _exit_text(returncode: int) -> str:
-    """How a node's process ended, for the one-line report of a run that stopped."""
+def _ended(returncode: int) -> str:
+    """How a process ended: killed by a signal, stopped by a stop signal, or its code."""
     if returncode < 0:
-        return f'died (killed by {signal_name(-returncode)})'
+        return f'killed by {signal_name(-returncode)}'
     if returncode - 128 in children.STOP_SIGNALS:
         return f'stopped by {signal_name(returncode - 128)}'
-    return f'exited with code {returncode} during the run'
+    return f'exited with code {returncode}'
 
 
-def _clock_text(returncode: int) -> str:
-    """How the clock's process ended (the run's own end when it exits on its own)."""
+def _exit_text(returncode: int) -> str:
+    """How a node's process ended, for the one-line report of a run that stopped."""
+    text = _ended(returncode)
     if returncode < 0:
-        return f'clock killed by {signal_name(-returncode)}'
-    if returncode - 128 in children.STOP_SIGNALS:
-        return f'clock stopped by {signal_name(returncode - 128)}'
-    return f'clock exited with code {returncode}'
+        return f'died ({text})'
+    return text if returncode - 128 in children.STOP_SIGNALS else f'{text} during the run'
 
 
 def _wait(procs, seconds: float) -> None:
@@ -416,7 +415,7 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                 children.wait_for_stop(0.05)
             message = ''
             if code != 0:
-                message = _clock_text(code) if lead else f'a node exited with code {code}'
+                message = f'clock {_ended(code)}' if lead else f'a node exited with code {code}'
                 if code < 0:          # the clock died by a signal: report it like a shell
                     code = 128 - code
             if dead:
@@ -432,6 +431,7 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
     from vswt_common.executor import make_executor, spin_until_finished
+    from vswt_common.runner import close_nodes
     setups = graph.setups(load_params_file(launch_file))
     rclpy.init(args=['vswt'] + graph.param_args(launch_file),
                signal_handler_options=SignalHandlerOptions.NO)
@@ -452,11 +452,7 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
                 return clock.exit_code, f'stopped by {signal_name(signum)}', clock.stats()
             return clock.exit_code, clock.message, clock.stats()
         finally:
-            for node in reversed(nodes):
-                close = getattr(node, 'close', None)
-                if close is not None:
-                    close()
-                node.destroy_node()
+            close_nodes(reversed(nodes))
             if rclpy.ok():
                 rclpy.shutdown()
 

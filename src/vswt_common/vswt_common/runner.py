@@ -120,10 +120,16 @@ def run_standalone(program: str, node_name: str, factory: Callable[[NodeSetup], 
         code = 128 + (received[0] if received else signal.SIGINT)
     finally:
         if node is not None:
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
+            close_nodes([node])
         if rclpy.ok():
             rclpy.shutdown()
     return code
+
+
+def close_nodes(nodes) -> None:
+    """Call each node's ``close()``, if it has one, then destroy it, in the given order."""
+    for node in nodes:
+        close = getattr(node, 'close', None)
+        if close is not None:
+            close()
+        node.destroy_node()
