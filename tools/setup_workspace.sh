@@ -4,9 +4,8 @@
 #   1. checks the system tools (python3.11, cmake, ninja, g++); installs them with
 #      apt-get when missing and running as root, else stops with the fix;
 #   2. creates .venv (python3.11 -m venv) if missing or broken;
-#   3. pip-installs requirements-build.txt + requirements.txt, then requirements-nodeps.txt
-#      with --no-deps (skipped when their hash
-#      matches the stamp);
+#   3. pip-installs requirements-build.txt + requirements.txt + requirements-dev.txt, then
+#      requirements-nodeps.txt with --no-deps (skipped when their hash matches the stamp);
 #   4. rewrites the ROS wheels' exported CMake files to this venv's Python and numpy
 #      include dirs (tools/fix_ament_cmake_paths.py, idempotent);
 #   5. builds every ament_cmake package in src/ (vswt_interfaces) with cmake + ninja in
@@ -100,11 +99,12 @@ VPY="$VENV/bin/python"
 export AMENT_PREFIX_PATH="$VENV"
 
 # ---------------------------------------------------------------- 3. requirements
-REQ_HASH="$(hash_files requirements-build.txt requirements.txt requirements-nodeps.txt)-$("$VPY" -c 'import sys; print(sys.version.split()[0])')"
+REQ_HASH="$(hash_files requirements-build.txt requirements.txt requirements-dev.txt requirements-nodeps.txt)-$("$VPY" -c 'import sys; print(sys.version.split()[0])')"
 if ! stamp_ok requirements "$REQ_HASH"; then
   say "installing Python requirements (pinned; the first run takes a minute or two)"
-  run_logged "$LOGS/pip-requirements.log" "pip install -r requirements-build.txt -r requirements.txt" \
-    "$VPY" -m pip install -r requirements-build.txt -r requirements.txt
+  run_logged "$LOGS/pip-requirements.log" \
+    "pip install -r requirements-build.txt -r requirements.txt -r requirements-dev.txt" \
+    "$VPY" -m pip install -r requirements-build.txt -r requirements.txt -r requirements-dev.txt
   run_logged "$LOGS/pip-requirements-nodeps.log" "pip install --no-deps -r requirements-nodeps.txt" \
     "$VPY" -m pip install --no-deps -r requirements-nodeps.txt
   stamp_set requirements "$REQ_HASH"
