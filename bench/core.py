@@ -41,6 +41,7 @@ class _Timer:
 def swtc_loop(steps: int, scenario: str, timer: _Timer | None = None) -> float:
     """Plant (RK4) + SWTC + wind profile for ``steps`` steps; returns the wall time [s]."""
     import numpy as np
+
     from vswt_controller.swtc import SwtcParameters, swtc_torque
     from vswt_plant.integrate import PlantSimulator
     from vswt_plant.model import TurbineModel
@@ -98,6 +99,7 @@ def qsmc_loop(steps: int, scenario: str, timer: _Timer | None = None) -> float:
     plant integrates over [t_k, t_k + T].
     """
     import numpy as np
+
     from vswt_controller.qsmc import make_controller
     from vswt_observers.nfdo import FrictionDisturbanceObserver
     from vswt_observers.smo import SlidingModeObserver

@@ -85,6 +85,7 @@ def run_parallel_controllers(n_controllers: int, horizon: float,
                              scenario: str | None = None) -> dict:
     """A distributed Region II run with ``n_controllers`` SWTC nodes on /rotor_speed."""
     import yaml
+
     from vswt_bringup import launch as L
     graph = L.Graph(L.RunOptions(scenario=scenario, horizon=horizon))
     tmp = tempfile.mkdtemp(prefix='vswt-bench-scaling-')

@@ -26,6 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 def qos_profile(kind: str):
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
     from vswt_common import topics
     if kind == 'step':
         return topics.step_qos()
@@ -44,6 +45,7 @@ def member(index: int, n: int, steps: int, warmup: int, qos_kind: str, result: s
     import rclpy
     from rclpy.node import Node
     from std_msgs.msg import Header
+
     from vswt_common.executor import make_executor, spin_loop_once
 
     rclpy.init()
@@ -120,6 +122,7 @@ def run_ring(n: int, steps: int, warmup: int = 300, qos: str = 'step', env: dict
              timeout: float = 300.0) -> dict:
     """Start the N members on a reserved domain, wait, return member 0's figures."""
     import tempfile
+
     from vswt_bringup.launch import DomainReservation, ros_environment
     reservation = DomainReservation()
     try:

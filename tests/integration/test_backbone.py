@@ -4,7 +4,6 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_cli
 
 STEP_TOPICS = {
@@ -146,7 +145,7 @@ def test_runs_are_bit_identical(distributed_run):
 
 
 def _decoded_acks(payloads):
-    from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
     store = get_typestore(Stores.ROS2_JAZZY)
     text = (ROOT / 'src' / 'vswt_interfaces' / 'msg' / 'StepAck.msg').read_text()
     store.register(get_types_from_msg(text, 'vswt_interfaces/msg/StepAck'))

@@ -6,10 +6,8 @@ import json
 import numpy as np
 import pytest
 import yaml
-
 from conftest import ROOT, run_cli
-from test_backbone import _payloads, STEP_TOPICS
-
+from test_backbone import STEP_TOPICS, _payloads
 
 HORIZON = 3.0
 
@@ -140,6 +138,7 @@ def test_unknown_set_and_options_that_do_not_apply(tmp_path, monkeypatch):
 
 def test_regions_and_seed_combination():
     from types import SimpleNamespace
+
     from vswt_bringup import compare_set
     from vswt_common.turbine import load_turbine_parameters
     turbine = load_turbine_parameters(ROOT / 'config' / 'turbine.yaml')

@@ -17,8 +17,8 @@ import sys
 import time
 
 import pytest
-
 from conftest import BIN, ROOT, ros_env
+
 from vswt_common import schemas
 
 #: Topics every rclpy node publishes by itself (logging and parameter changes).
@@ -60,7 +60,8 @@ def test_every_control_side_node_has_an_expected_set():
 @pytest.fixture(scope='module')
 def live_graph():
     """The wind, the plant and every controller and observer, each in its own process,
-    on a reserved domain; yields a probe node on that domain."""
+    on a reserved domain; yields a probe node on that domain.
+    """
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
@@ -108,7 +109,8 @@ def _topics_by_node(probe, kind, names):
 
 def _discover(probe, kind, expected, timeout=DISCOVERY_TIMEOUT):
     """Wait until every node shows at least its expected topics, then return what it shows
-    (a node's endpoints are discovered one by one, after the node itself)."""
+    (a node's endpoints are discovered one by one, after the node itself).
+    """
     import rclpy
     seen = {}
     deadline = time.monotonic() + timeout

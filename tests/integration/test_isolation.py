@@ -7,9 +7,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import yaml
-
 from conftest import ROOT, kill_group, ros_env, run_cli, start_vswt
-from test_backbone import _payloads, STEP_TOPICS
+from test_backbone import STEP_TOPICS, _payloads
 
 
 def _scenario(tmp_path, horizon=1.0):

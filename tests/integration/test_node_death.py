@@ -20,7 +20,6 @@ import time
 
 import pytest
 import yaml
-
 from conftest import BIN, ROOT, ros_env
 
 #: Step timeout of the clock [wall s]: how long a healthy node may take for one step on a
@@ -164,7 +163,8 @@ def test_next_step_expectations_follow_the_data_flow():
 
 def _bag_steps(bag_dir):
     """Steps of every message per topic (from the log time, which the recorder takes from
-    the header stamp) and ``{node: [steps]}`` of the STEP_DONE acknowledgements."""
+    the header stamp) and ``{node: [steps]}`` of the STEP_DONE acknowledgements.
+    """
     from rosbags.highlevel import AnyReader
     steps, acks = {}, {}
     with AnyReader([bag_dir]) as reader:

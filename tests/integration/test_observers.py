@@ -9,7 +9,6 @@ import time
 
 import numpy as np
 import pytest
-
 from conftest import BIN, ROOT, ros_env, run_cli
 
 HORIZON = 4.0            # s: 400 steps per case
@@ -80,7 +79,8 @@ def test_estimation_errors_are_finite_and_decrease(table1_run):
 def test_graph_estimates_are_the_math_modules_on_the_recorded_inputs(table1_run):
     """Replay /rotor_speed, /wind and /command through the ROS-free classes: the same
     numbers as /state_estimate and /disturbance_estimate, so the nodes match inputs by
-    stamp exactly as documented (u and v of t_{k-1} over [t_{k-1}, t_k))."""
+    stamp exactly as documented (u and v of t_{k-1} over [t_{k-1}, t_k)).
+    """
     from vswt_common.turbine import load_turbine_parameters
     from vswt_observers.nfdo import FrictionDisturbanceObserver
     from vswt_observers.smo import SlidingModeObserver

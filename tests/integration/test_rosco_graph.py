@@ -5,10 +5,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import yaml
-
 from conftest import ROOT, run_cli
-from test_backbone import _payloads, STEP_TOPICS
-
+from test_backbone import STEP_TOPICS, _payloads
 
 
 def _scenario(tmp_path, region, horizon):

@@ -6,10 +6,16 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from vswt_plant.aero import (aerodynamic_power, aerodynamic_torque,
-                             optimal_power_coefficient, power_coefficient,
-                             relative_wind_speed, thrust_coefficient, thrust_force,
-                             tip_speed_ratio)
+from vswt_plant.aero import (
+    aerodynamic_power,
+    aerodynamic_torque,
+    optimal_power_coefficient,
+    power_coefficient,
+    relative_wind_speed,
+    thrust_coefficient,
+    thrust_force,
+    tip_speed_ratio,
+)
 
 RHO, R = 1.225, 63.0
 

@@ -7,7 +7,14 @@ import pytest
 
 from vswt_plant.aero import aerodynamic_torque, power_coefficient, tip_speed_ratio
 from vswt_plant.friction import FrictionParameters, friction_torque
-from vswt_plant.model import (INPUT_NAMES, NSTATES, STATE_NAMES, STATE_UNITS, Uncertainty, saturate_command)
+from vswt_plant.model import (
+    INPUT_NAMES,
+    NSTATES,
+    STATE_NAMES,
+    STATE_UNITS,
+    Uncertainty,
+    saturate_command,
+)
 
 
 def random_states(n, seed=1):

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vswt_observers.nfdo import FrictionDisturbanceObserver, theorem1_bound, \
-    theorem1_sup_bound
+from vswt_observers.nfdo import FrictionDisturbanceObserver, theorem1_bound, theorem1_sup_bound
 from vswt_observers.smo import SlidingModeObserver, switching_function
 from vswt_plant.integrate import PlantSimulator
 from vswt_plant.model import Uncertainty
@@ -106,7 +105,8 @@ def test_on_the_smo_estimate_it_filters_the_output_injection(model):
     """Along x_hat, eq. (25) makes x_hat_dot - f - g u the SMO's injection, so the NFDO
     estimate is that injection, low-pass filtered at c = 2 rad/s (docs/observers.md).
     With held injection inj_k over [t_k, t_k+1]: T_hat_k+1 = e^{-cT} T_hat_k +
-    (1 - e^{-cT}) inj_k, up to the linear interpolation of x_hat inside the period."""
+    (1 - e^{-cT}) inj_k, up to the linear interpolation of x_hat inside the period.
+    """
     for unc in (None, Uncertainty()):
         plant = PlantSimulator(model, PLANT_X0, uncertainty=unc)
         smo = SlidingModeObserver(model, OBSERVER_X0, 0.1, 0.1)

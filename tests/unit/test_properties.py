@@ -4,14 +4,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vswt_common import schemas
-from vswt_common.config import ConfigError, ParamsFile, params_from_data, \
-    validate_node_parameters
+from vswt_common.config import ConfigError, ParamsFile, params_from_data, validate_node_parameters
 from vswt_common.turbine import load_turbine_parameters
-from vswt_plant.model import TurbineModel, Uncertainty
 from vswt_plant.friction import FrictionParameters
+from vswt_plant.model import TurbineModel, Uncertainty
 
 TURBINE = load_turbine_parameters()
 MODEL = TurbineModel(TURBINE)

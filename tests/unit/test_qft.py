@@ -6,9 +6,16 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from vswt_controller.qft import (REGION2_DENOMINATOR, REGION2_NUMERATOR, REGION3_DENOMINATOR,
-                                 REGION3_NUMERATOR, LtiFilter, QftController, QftParameters,
-                                 speed_error)
+from vswt_controller.qft import (
+    REGION2_DENOMINATOR,
+    REGION2_NUMERATOR,
+    REGION3_DENOMINATOR,
+    REGION3_NUMERATOR,
+    LtiFilter,
+    QftController,
+    QftParameters,
+    speed_error,
+)
 from vswt_plant.integrate import PlantSimulator
 from vswt_plant.model import TurbineModel
 

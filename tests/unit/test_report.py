@@ -331,7 +331,8 @@ def test_report_of_a_truncated_bag_warns_and_covers_the_complete_chunks(tmp_path
 
 def test_report_cli_imports_no_rclpy(tmp_path, synthetic):
     """``vswt report`` and ``vswt info`` run where rclpy cannot even be imported (plots
-    without ROS: see tests/integration/test_replay.py)."""
+    without ROS: see tests/integration/test_replay.py).
+    """
     code = (
         'import sys\n'
         "sys.modules['rclpy'] = None\n"            # any `import rclpy` raises ImportError

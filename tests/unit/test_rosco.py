@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 import yaml
 
-
 from vswt_common.turbine import load_turbine_parameters
 from vswt_controller import rosco_tune
 from vswt_controller.discon import DisconError, Measurements, RoscoController
@@ -50,7 +49,8 @@ def test_nrel5mw_gains_match_shipped_example(nrel5mw_discon, key):
     """Every gain ROSCO's tuning derives equals the shipped NREL-5MW DISCON.IN.
 
     Tolerance: 1e-4 relative, the last printed digit of DISCON.IN's 5-6 significant
-    figures (the files are in fact identical but for the date line)."""
+    figures (the files are in fact identical but for the date line).
+    """
     ours, shipped = nrel5mw_discon
     assert key in shipped
     assert _values_close(ours[key], shipped[key], rtol=1e-4), (key, ours[key], shipped[key])
@@ -74,7 +74,8 @@ def test_import_shim_leaves_no_stand_ins():
 
 def test_committed_discon_is_a_fresh_tuning(tmp_path):
     """config/rosco/DISCON.IN and its table are what vswt rosco-tune writes now (no drift
-    from config/turbine.yaml or config/rosco/tuning.yaml)."""
+    from config/turbine.yaml or config/rosco/tuning.yaml).
+    """
     params = load_turbine_parameters(os.path.join(CONFIG, 'turbine.yaml'))
     with open(os.path.join(CONFIG, 'rosco', 'tuning.yaml'), encoding='utf-8') as f:
         tuning = yaml.safe_load(f)
@@ -264,7 +265,8 @@ def _closed_loop(wind, horizon, period=0.01):
 
 def test_tuned_pitch_loop_settles_after_a_wind_step():
     """Above rated at constant wind the tuned loop settles: no limit cycle (the reason
-    omega_pc is 0.2 rad/s, not ROSCO's NREL-5MW 0.6, with the slow actuator of eq. 17)."""
+    omega_pc is 0.2 rad/s, not ROSCO's NREL-5MW 0.6, with the slow actuator of eq. 17).
+    """
     params, a = _closed_loop(lambda t: 14.0 if t < 50.0 else 16.0, 100.0)
     late = a[:, 0] > 75.0
     err = a[late, 1] - params.rated_rotor_speed

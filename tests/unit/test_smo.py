@@ -4,10 +4,17 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
-from vswt_observers.smo import SlidingModeObserver, error_matrix_a0, lyapunov_certificate, \
-    quasi_sliding_band, reduced_error_matrix, switching_function
+from vswt_observers.smo import (
+    SlidingModeObserver,
+    error_matrix_a0,
+    lyapunov_certificate,
+    quasi_sliding_band,
+    reduced_error_matrix,
+    switching_function,
+)
 from vswt_plant.integrate import PlantSimulator
 from vswt_plant.model import Uncertainty
 

@@ -7,8 +7,13 @@ import pytest
 from scipy import optimize
 
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
-from vswt_controller.swtc import (SwtcController, SwtcParameters, optimal_gain, swtc_command,
-                                  swtc_torque)
+from vswt_controller.swtc import (
+    SwtcController,
+    SwtcParameters,
+    optimal_gain,
+    swtc_command,
+    swtc_torque,
+)
 from vswt_plant.aero import aerodynamic_torque, power_coefficient
 from vswt_plant.integrate import PlantSimulator
 
@@ -83,7 +88,8 @@ def test_from_mapping():
 @pytest.mark.parametrize('wind', [5.0, 7.0, 8.0])
 def test_swtc_holds_lambda_opt_in_steady_state(params, model, wind):
     """With K_opt built from C_p(lambda_opt) of eq. (3), the SWTC demand at
-    omega_r,opt balances the rotor exactly: the optimum is an equilibrium."""
+    omega_r,opt balances the rotor exactly: the optimum is an equilibrium.
+    """
     cp_opt = power_coefficient(params.optimal_tip_speed_ratio, 0.0)
     consistent = params.replace(max_power_coefficient=float(cp_opt))
     x, u = model.steady_state(wind)                  # omega_r = lambda_opt v / R
@@ -103,7 +109,8 @@ def swtc_equilibrium_speed(params, wind):
 
 def test_paper_gain_settles_near_lambda_opt(params):
     """With the paper's C_p,max = 0.55 (below C_p(9.5) = 0.5566) the SWTC settles where
-    C_p(lambda) / lambda^3 = 0.55 / 9.5^3, i.e. lambda = 9.54, for every wind."""
+    C_p(lambda) / lambda^3 = 0.55 / 9.5^3, i.e. lambda = 9.54, for every wind.
+    """
     target = 0.55 / 9.5 ** 3
     lam_star = optimize.brentq(lambda lam: power_coefficient(lam, 0.0) / lam ** 3 - target,
                                9.0, 10.5, xtol=1e-14)

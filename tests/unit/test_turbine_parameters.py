@@ -7,8 +7,12 @@ import pytest
 import yaml
 
 from vswt_common import turbine as turbine_module
-from vswt_common.turbine import (PARAMETER_UNITS, TurbineParameters, default_turbine_file,
-                                 load_turbine_parameters)
+from vswt_common.turbine import (
+    PARAMETER_UNITS,
+    TurbineParameters,
+    default_turbine_file,
+    load_turbine_parameters,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 CONFIG = REPO / 'config' / 'turbine.yaml'

@@ -4,8 +4,15 @@ import math
 
 import pytest
 
-from vswt_wind.profiles import (PROFILES, ConstantWind, CsvWind, RampWind, SinusoidWind,
-                                StepWind, make_profile)
+from vswt_wind.profiles import (
+    PROFILES,
+    ConstantWind,
+    CsvWind,
+    RampWind,
+    SinusoidWind,
+    StepWind,
+    make_profile,
+)
 
 
 @pytest.mark.parametrize('name, mapping, t, expected', [

@@ -5,10 +5,17 @@ import struct
 
 import numpy as np
 import pytest
-
-from vswt_wind.profiles import (MAX_TURBULENCE_SAMPLES, BtsWind, HhWind, kaimal_spectrum,
-                                make_profile, ntm_sigma, turbulence_scale_parameter)
 from wind_files import smooth_field, write_bts, write_hh
+
+from vswt_wind.profiles import (
+    MAX_TURBULENCE_SAMPLES,
+    BtsWind,
+    HhWind,
+    kaimal_spectrum,
+    make_profile,
+    ntm_sigma,
+    turbulence_scale_parameter,
+)
 
 TURB = {'mean_speed': 11.4, 'turbulence_class': 'A', 'seed': 7, 'duration': 600.0,
         'time_step': 0.01, 'hub_height': 90.0}
@@ -93,7 +100,8 @@ def test_turbulence_window_statistics_within_sampling_tolerance():
 
 def test_turbulence_periodogram_is_the_scaled_kaimal_spectrum():
     """Every bin of the record's periodogram is alpha^2 S(f_k) df, with alpha^2 =
-    sigma_1^2 / sum S(f_k) df the rescaling (1.103 at 11.4 m/s, 600 s, 0.01 s)."""
+    sigma_1^2 / sum S(f_k) df the rescaling (1.103 at 11.4 m/s, 600 s, 0.01 s).
+    """
     wind = turbulence()
     n, dt = wind.samples.size, 0.01
     f = np.fft.rfftfreq(n, dt)
@@ -108,7 +116,8 @@ def test_turbulence_periodogram_is_the_scaled_kaimal_spectrum():
 def test_turbulence_welch_spectrum_follows_kaimal_in_bands():
     """Welch PSD (8192-sample Hann segments) averaged over 5 seeds, band by band, is
     alpha^2 times the Kaimal spectrum within a factor 1.15 (leakage of the steep low-
-    frequency end and the segment scatter; 1.07 is the worst seen)."""
+    frequency end and the segment scatter; 1.07 is the worst seen).
+    """
     from scipy.signal import welch
     psd = []
     for seed in range(5):

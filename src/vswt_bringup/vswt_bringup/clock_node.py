@@ -16,7 +16,8 @@ import signal
 import sys
 import time
 
-from rclpy.clock import Clock as RclClock, ClockType
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 

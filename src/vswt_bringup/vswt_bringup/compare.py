@@ -45,13 +45,13 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait as futures_wait
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor
+from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from vswt_common.config import ConfigError, load_params_file
-
 from vswt_plant.model import holdable_wind_range
 
 from . import children
@@ -185,6 +185,7 @@ class Case:
 def controller_availability(name: str) -> tuple[bool, str]:
     """Whether controller node ``name`` can run here, and if not, why (one line)."""
     from vswt_common import schemas
+
     from . import launch
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
@@ -316,7 +317,9 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
     get their own process; the overrides go to a parameter file beside the run directory.
     """
     import subprocess
+
     import yaml
+
     from .launch import RunResult
     params = f'{case.out}.params.yaml'
     with open(params, 'w', encoding='utf-8') as f:
@@ -358,6 +361,7 @@ def case_metrics(series, turbine, region: int, transient: float) -> dict:
     """
     from vswt_common import topics
     from vswt_common.reference import optimal_rotor_speed
+
     from .analysis import rms, tracking_metrics
     from .loads import load_metrics
     m = tracking_metrics(series, turbine, region, transient)
@@ -590,6 +594,7 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     from vswt_common import topics
     from vswt_common.reference import optimal_rotor_speed
 
@@ -832,7 +837,8 @@ def output_dir(args, name: str) -> str:
 
 def start_cases(cases: list, out: str, unavailable: dict, what: str) -> list:
     """Create ``out/runs``, give every case its run directory, name the unavailable
-    controllers; returns the cases to run."""
+    controllers; returns the cases to run.
+    """
     os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
     for c in cases:
         c.out = os.path.join(out, 'runs', c.key)
@@ -855,6 +861,7 @@ def _check_run_options(args) -> None:
 
 def _cmd_compare(args) -> int:
     from vswt_common.turbine import load_turbine_parameters
+
     from .launch import find_config
 
     args.horizon_given = args.horizon is not None
@@ -996,7 +1003,8 @@ def _cmd_compare(args) -> int:
 def write_outputs(out: str, report: dict, md: list, plots: list, wall: float,
                   todo: list) -> int:
     """Write ``compare.json`` (NaN as null) and ``compare.md`` (with the plot list) into
-    ``out``; returns the exit code: 1 if a run failed, else 0."""
+    ``out``; returns the exit code: 1 if a run failed, else 0.
+    """
     with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
         json.dump(_nan_to_none(report), f, indent=2)
     if plots:

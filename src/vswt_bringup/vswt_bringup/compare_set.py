@@ -132,8 +132,14 @@ def region_of(mean_speed: float, turbine) -> int:
 def plan(data: dict, turbine):
     """Every case of the set, and the unavailable controllers with their reasons."""
     from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
-    from .compare import (REFERENCE_CONTROLLERS, REFERENCE_VARIANT, Case,
-                          controller_availability, variant_files)
+
+    from .compare import (
+        REFERENCE_CONTROLLERS,
+        REFERENCE_VARIANT,
+        Case,
+        controller_availability,
+        variant_files,
+    )
     unavailable: dict[str, str] = {}
     cases = []
     period = None
@@ -235,6 +241,7 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     from .compare import _COLORS
     os.makedirs(plot_dir, exist_ok=True)
     written = []
@@ -286,9 +293,18 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
 def run_set(args) -> int:
     """The ``--set`` branch of ``vswt compare``."""
     from vswt_common.turbine import load_turbine_parameters
-    from .compare import (_execute, _md_table, _text_table, extra_params_files,
-                          output_dir, run_cases, scenario_period, start_cases,
-                          write_outputs)
+
+    from .compare import (
+        _execute,
+        _md_table,
+        _text_table,
+        extra_params_files,
+        output_dir,
+        run_cases,
+        scenario_period,
+        start_cases,
+        write_outputs,
+    )
     set_path, data = load_set(args.set)
     scenario = find_config(data['scenario'])
     horizon = float(args.horizon if args.horizon_given else data['horizon'])

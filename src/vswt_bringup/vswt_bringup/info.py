@@ -122,7 +122,8 @@ def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
 
 def warning_notes(summary: 'bagmod.BagSummary') -> list[str]:
     """The summary's notes as warnings; for a truncated bag the per-topic disagreements
-    with metadata.yaml (expected: the lost chunk) are folded into one line."""
+    with metadata.yaml (expected: the lost chunk) are folded into one line.
+    """
     if not summary.truncated:
         return list(summary.notes)
     kept = [n for n in summary.notes if not n.startswith('metadata.yaml counts')]

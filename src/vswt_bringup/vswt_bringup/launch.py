@@ -23,8 +23,15 @@ from dataclasses import dataclass, field
 import yaml
 
 from vswt_common import schemas, topics
-from vswt_common.config import ConfigError, ParamsFile, find_config, load_params_file, \
-    params_from_data, validate_node_parameters, WILDCARD_SECTIONS
+from vswt_common.config import (
+    WILDCARD_SECTIONS,
+    ConfigError,
+    ParamsFile,
+    find_config,
+    load_params_file,
+    params_from_data,
+    validate_node_parameters,
+)
 from vswt_common.lockstep import NodeSetup, period_to_ns
 
 from . import children
@@ -337,7 +344,8 @@ def _wait(procs, seconds: float) -> None:
 
 def _stop(procs: dict, grace: float = 10.0) -> None:
     """Stop every live process: the clock first (its run end lets every node finish and
-    the recorder close the bag), then SIGINT to all, then SIGTERM, then SIGKILL."""
+    the recorder close the bag), then SIGINT to all, then SIGTERM, then SIGKILL.
+    """
     clock = procs.get('clock')
     if clock is not None and clock.poll() is None:
         try:
@@ -431,6 +439,7 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
+
     from vswt_common.executor import make_executor, spin_until_finished
     setups = graph.setups(load_params_file(launch_file))
     rclpy.init(args=['vswt'] + graph.param_args(launch_file),

@@ -159,7 +159,8 @@ def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex=
 
 def detect_period_ns(bag_dir: Path, summary, limit: int = 200) -> int | None:
     """The step of the recorded grid: median difference of the first distinct log times of
-    a step topic (/clock, else /rotor_speed, ...)."""
+    a step topic (/clock, else /rotor_speed, ...).
+    """
     for topic in (topics.CLOCK, topics.ROTOR_SPEED, topics.WIND, topics.COMMAND,
                   topics.PLANT_STATE):
         t = summary.topics.get(topic)
@@ -240,7 +241,8 @@ def build_plan(args, rerun_outputs=()) -> Plan:
 # -------------------------------------------------------------------------- comparison
 def same_cdr(x: bytes, y: bytes) -> bool:
     """Equal, or equal up to the <= 3 zero bytes of trailing alignment padding that Fast DDS
-    adds to a sample sent between processes (and not to one delivered within a process)."""
+    adds to a sample sent between processes (and not to one delivered within a process).
+    """
     if x == y:
         return True
     short, long_ = sorted((x, y), key=len)
@@ -408,6 +410,7 @@ def _outputs_of(name: str) -> tuple[str, ...]:
 
 def _rerun_nodes(text: str) -> list[str]:
     from vswt_common import schemas
+
     from .launch import NODE_CLASSES
     names = [n for n in re.split(r'[,\s]+', text.strip()) if n]
     known = [n for n in list(schemas.OBSERVERS) + list(schemas.CONTROLLERS) if n in NODE_CLASSES]
@@ -447,7 +450,8 @@ def _find_file(given: str | None, recorded: str | None, what: str, flag: str,
 
 def _complete_steps(plan: Plan) -> list:
     """Every step of the window; a truncated bag may end in a step whose inputs are only
-    partly there: it is dropped (with a warning)."""
+    partly there: it is dropped (with a warning).
+    """
     steps = list(plan.groups())
     wanted = set().union(*({t for t, _ in msgs} for _, msgs in steps)) if steps else set()
     dropped = 0
@@ -465,7 +469,8 @@ def _complete_steps(plan: Plan) -> list:
 def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
     """Parameter files of the recorded run after its scenario: the extra files its
     summary names (a re-run's summary: the files it was run with), if they still exist,
-    and its launch.yaml (the launcher's overrides)."""
+    and its launch.yaml (the launcher's overrides).
+    """
     from .report import run_dir_of
     files = []
     named = [*(recorded.get('extra_files') or []), *(recorded.get('recorded_params_files') or []),

@@ -283,7 +283,8 @@ def write_plots(all_series: dict, out_dir: str) -> list[str]:
 def analyze(out_dir: str, transient: float | None, command: str,
             plots: bool = True) -> tuple[dict, str]:
     """Metrics, report files and (unless ``plots`` is false) plots of the two runs in
-    ``out_dir``, from their bags only. Returns the table1.json content and the text."""
+    ``out_dir``, from their bags only. Returns the table1.json content and the text.
+    """
     all_series = {}
     for case, _ in CASES:
         bag_dir = os.path.join(out_dir, case, 'bag')

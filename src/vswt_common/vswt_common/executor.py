@@ -13,6 +13,7 @@ from typing import Callable, Iterable, Sequence
 from .config import ConfigError
 from .local_bus import LocalBus
 
+
 def make_executor(nodes: Iterable, kind: str | None = None):
     """The executor vswt spins with: rclpy's EventsExecutor unless VSWT_EXECUTOR=single.
 
@@ -42,7 +43,8 @@ _BUSES: dict = {}
 
 def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
     """One turn of vswt's spin loop: deliver what the local bus holds (then let DDS events
-    and timers in without waiting), or dispatch what DDS has, waiting up to ``timeout_sec``."""
+    and timers in without waiting), or dispatch what DDS has, waiting up to ``timeout_sec``.
+    """
     bus = _BUSES.get(id(executor))
     if bus is not None and bus.queue:
         bus.drain()
@@ -54,7 +56,8 @@ def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
 def spin_until_finished(executor, nodes: Sequence, timeout_sec: float = 0.1,
                         should_stop: Callable[[], bool] | None = None) -> None:
     """spin_once loop (EventsExecutor's spin() is unreliable here) until a node finishes,
-    or until ``should_stop()`` is true (checked at least every ``timeout_sec``)."""
+    or until ``should_stop()`` is true (checked at least every ``timeout_sec``).
+    """
     import rclpy
     while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):
         if should_stop is not None and should_stop():

@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from typing import Callable, Sequence
 
+
 class LocalBus:
     """Message delivery between the nodes of one process, without DDS (composed runs).
 
@@ -128,6 +129,7 @@ def message_copier(msg_type) -> Callable:
     a vswt message. Arrays are copied; strings and numbers are immutable.
     """
     import array
+
     from rosidl_parser.definition import AbstractNestedType, NamespacedType
     slots = [s for s in msg_type.__slots__ if s != '_check_fields']
     plain, nested, arrays = [], [], []
@@ -179,8 +181,13 @@ def _cdr_plan(msg_type):
     primitives, ('SS',) a sequence of strings, ('M', plan, count) nested messages.
     Neighbouring primitives of one size are merged (no padding between them).
     """
-    from rosidl_parser.definition import (AbstractSequence, AbstractString, Array, BasicType,
-                                          NamespacedType)
+    from rosidl_parser.definition import (
+        AbstractSequence,
+        AbstractString,
+        Array,
+        BasicType,
+        NamespacedType,
+    )
 
     def nested(kind):
         module = __import__('.'.join(kind.namespaces), fromlist=[kind.name])

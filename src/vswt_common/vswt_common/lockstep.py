@@ -25,8 +25,13 @@ from __future__ import annotations
 from typing import Any, Callable, Iterable, Sequence
 
 from . import schemas, topics
-from .config import ConfigError, ParamsFile, merged_parameters, sub_mapping, \
-    validate_node_parameters
+from .config import (
+    ConfigError,
+    ParamsFile,
+    merged_parameters,
+    sub_mapping,
+    validate_node_parameters,
+)
 
 NS_PER_S = 1_000_000_000
 
@@ -80,6 +85,7 @@ class LockstepMixin:
 
     def init_lockstep(self, setup: NodeSetup):
         from rclpy.clock import Clock, ClockType
+
         from vswt_interfaces.msg import StepAck
         self.setup = setup
         self.params = setup.values

@@ -18,6 +18,7 @@ from .config import ConfigError, ParamsFile, load_params_file
 from .executor import make_executor, spin_until_finished
 from .lockstep import NodeSetup
 
+
 def parse_ros_args(argv: Sequence[str]) -> tuple[list[str], list[tuple[str, str]]]:
     """Find ``--params-file F`` and ``-p name:=value`` among the ``--ros-args`` of argv."""
     files: list[str] = []

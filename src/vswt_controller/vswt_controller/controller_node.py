@@ -11,8 +11,14 @@ the same for all.
 from rclpy.node import Node
 
 from vswt_common import topics
-from vswt_common.lockstep import (LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp,
-    sim_time_overrides, stamp_to_ns)
+from vswt_common.lockstep import (
+    LockstepMixin,
+    NodeSetup,
+    StampedInputs,
+    ns_to_stamp,
+    sim_time_overrides,
+    stamp_to_ns,
+)
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
 
 #: input name -> (message type, topic)

@@ -186,6 +186,7 @@ def settings_from_files(controller: str, files, overrides=None):
     """
     from vswt_common.config import ParamsFile, load_params_file, validate_node_parameters
     from vswt_common.schemas_sliding import SLIDING_SCHEMAS
+
     from .smc import SmcParameters
     sources = [load_params_file(f) for f in files]
     if overrides:
@@ -258,6 +259,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
         (mean |u_c,k - u_c,k-1|, a chattering figure, t > transient), ``max_weight_norm``.
     """
     import math
+
     from vswt_common.reference import optimal_rotor_speed
     from vswt_plant.integrate import simulate
     from vswt_plant.model import TurbineModel, Uncertainty
@@ -329,7 +331,8 @@ def study_table(horizon=100.0, period=0.01, regions=(2, 3), variants=('literal',
                 disturbance_estimate='nfdo', state_estimate='true', params=None,
                 on_row=None):
     """Run every combination in-process; return a list of row dicts (``on_row(row)``
-    is called as each one is done)."""
+    is called as each one is done).
+    """
     from vswt_common.turbine import load_turbine_parameters
     params = load_turbine_parameters() if params is None else params
     rows = []

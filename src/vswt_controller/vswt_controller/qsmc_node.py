@@ -19,6 +19,7 @@ from vswt_common.state import state_from_message
 from .controller_node import ControllerNode
 from .qsmc import QsmcController, QsmcParameters
 
+
 class SlidingNode(ControllerNode):
     """Shared node body of QSMC and SMC: messages in, law step, command out."""
 

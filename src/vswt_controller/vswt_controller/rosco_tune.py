@@ -204,7 +204,8 @@ def _finish_turbine(turb, T, pitch_rad, tsr, cp, ct, cq, name):
 def nrel5mw_reference_turbine(turbine_params: dict):
     """ROSCO's NREL-5MW example turbine, as ``load_from_fast`` reads it from its OpenFAST
     model (values of the example's ElastoDyn, AeroDyn and ServoDyn files), with the
-    performance table the example ships (``Cp_Ct_Cq.NREL5MW.txt``)."""
+    performance table the example ships (``Cp_Ct_Cq.NREL5MW.txt``).
+    """
     _, T, U = import_toolbox()
     with contextlib.redirect_stdout(sys.stderr):
         turb = T.Turbine(turbine_params)
@@ -221,6 +222,7 @@ def nrel5mw_reference_turbine(turbine_params: dict):
 def rated_wind_speed(params) -> float:
     """Wind [m/s] at which eq. (3) gives the rated power at rated speed and minimum pitch."""
     from scipy import optimize
+
     from vswt_plant.aero import aerodynamic_power
 
     def excess(v):
@@ -239,7 +241,8 @@ def rated_wind_speed(params) -> float:
 
 def performance_grid(params, pitch_deg=None, tsr=None):
     """``(pitch_rad, tsr, cp, ct, cq)`` of eq. (3) on a grid; C_t = C_q = C_p / lambda
-    (eq. 6). Rows are tip speed ratios, columns pitch angles, as ROSCO's tables."""
+    (eq. 6). Rows are tip speed ratios, columns pitch angles, as ROSCO's tables.
+    """
     from vswt_plant.aero import power_coefficient
     if pitch_deg is None:
         pitch_deg = np.arange(params.min_pitch_deg, 30.0 + 1e-9, 0.5)

@@ -25,6 +25,7 @@ from vswt_plant.model import TurbineModel
 from .nfdo import FrictionDisturbanceObserver
 from .observer_node import ObserverNode
 
+
 def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
     """The :class:`FrictionDisturbanceObserver` the node's parameters describe."""
     v = setup.values
@@ -39,7 +40,8 @@ def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
 
 class NfdoNode(ObserverNode):
     """Publishes ``/disturbance_estimate``; consumes ``/state_estimate``, ``/wind``,
-    ``/command``."""
+    ``/command``.
+    """
 
     kind = 'nfdo'
 

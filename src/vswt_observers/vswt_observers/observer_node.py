@@ -12,8 +12,13 @@ header stamp, never by arrival.
 import numpy as np
 from rclpy.node import Node
 
-from vswt_common.lockstep import (LockstepMixin, NodeSetup, StampedInputs, sim_time_overrides,
-    stamp_to_ns)
+from vswt_common.lockstep import (
+    LockstepMixin,
+    NodeSetup,
+    StampedInputs,
+    sim_time_overrides,
+    stamp_to_ns,
+)
 from vswt_plant.model import saturate_command
 
 

@@ -37,8 +37,14 @@ from scipy import optimize
 
 from vswt_common.state import NSTATES, STATE_NAMES, STATE_UNITS
 
-from .aero import (MIN_RELATIVE_WIND, aerodynamic_power, aerodynamic_torque, power_coefficient,
-                   thrust_force, tip_speed_ratio)
+from .aero import (
+    MIN_RELATIVE_WIND,
+    aerodynamic_power,
+    aerodynamic_torque,
+    power_coefficient,
+    thrust_force,
+    tip_speed_ratio,
+)
 from .friction import FrictionParameters, _friction_scalar, friction_torque
 
 __all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS', 'NSTATES',

@@ -18,8 +18,14 @@ from rclpy.node import Node
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import (LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp,
-    sim_time_overrides, stamp_to_ns)
+from vswt_common.lockstep import (
+    LockstepMixin,
+    NodeSetup,
+    StampedInputs,
+    ns_to_stamp,
+    sim_time_overrides,
+    stamp_to_ns,
+)
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, PlantState, RotorSpeed, Wind
 
@@ -142,7 +148,8 @@ class PlantNode(LockstepMixin, Node):
 
     def _saturate(self, p0: float, p1: float):
         """:func:`~vswt_plant.model.saturate_command` on two finite floats (same values,
-        no array round trips)."""
+        no array round trips).
+        """
         t = self.turbine
         tmax = t.max_generator_torque
         s0 = min(max(p0, t.min_pitch_deg), t.max_pitch_deg)

@@ -11,8 +11,13 @@ from rosgraph_msgs.msg import Clock
 
 from vswt_common import topics
 from vswt_common.config import ConfigError, sub_mapping
-from vswt_common.lockstep import (LockstepMixin, NodeSetup, ns_to_stamp, sim_time_overrides,
-    stamp_to_ns)
+from vswt_common.lockstep import (
+    LockstepMixin,
+    NodeSetup,
+    ns_to_stamp,
+    sim_time_overrides,
+    stamp_to_ns,
+)
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Wind
 
