@@ -1,4 +1,4 @@
-"""A controller made for the fault tests: it speaks the lockstep protocol, breaks the rules.
+r"""A controller made for the fault tests: it speaks the lockstep protocol, breaks the rules.
 
 It takes the place of the ``swtc`` node (same node name, same parameters) and answers each
 ``/rotor_speed`` of step ``k`` with a ``/command`` stamped ``t_k`` and a ``STEP_DONE``,
@@ -9,7 +9,7 @@ on, sent unsaturated. It ends with the run (``/vswt/run_end``).
 
 Run::
 
-    python rogue_controller.py --torque nan --from-step 5 \\
+    python rogue_controller.py --torque nan --from-step 5 \
         --ros-args --params-file config/turbine.yaml --params-file <scenario>
 """
 

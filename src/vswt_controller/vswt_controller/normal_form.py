@@ -1,19 +1,19 @@
-"""Normal form of the turbine model for output y = omega_r, eqs (53)-(58).
+r"""Normal form of the turbine model for output y = omega_r, eqs (53)-(58).
 
 The output ``h(x) = x1`` has relative degree 3 with respect to both inputs
 (theta_ref in Region III, T_g,ref in Region II): with the vector field
 
 .. math::
 
-    F(x) = f(x, v_w^r) + d, \\qquad \\dot x = F(x) + g_1 u_1 + g_2 u_2,
+    F(x) = f(x, v_w^r) + d, \qquad \dot x = F(x) + g_1 u_1 + g_2 u_2,
 
 where ``f`` is eq. (22) and ``d`` a disturbance held constant over one
 evaluation (the NFDO estimate of T_Fd, eq. 41, or zero),
 
 .. math::
 
-    Z_1 = h, \\quad Z_2 = L_F h, \\quad Z_3 = L_F^2 h, \\quad
-    \\dot Z_3 = L_F^3 h + (L_{g_1} L_F^2 h)\\, u_1 + (L_{g_2} L_F^2 h)\\, u_2 ,
+    Z_1 = h, \quad Z_2 = L_F h, \quad Z_3 = L_F^2 h, \quad
+    \dot Z_3 = L_F^3 h + (L_{g_1} L_F^2 h)\, u_1 + (L_{g_2} L_F^2 h)\, u_2 ,
 
 and ``L_g L_F h = 0`` for both inputs.  In the notation of eq. (53), with the
 control input ``u_c`` of the region and the other input ``u_o`` held at its
@@ -21,15 +21,15 @@ fixed value (theta_ref = 0 in Region II, T_g,ref = 40680.17 N m in Region III),
 
 .. math::
 
-    \\bar a(Z) = L_{g_c} L_F^2 h, \\qquad
-    \\bar b(Z) = L_F^3 h + (L_{g_o} L_F^2 h)\\, u_o ,
+    \bar a(Z) = L_{g_c} L_F^2 h, \qquad
+    \bar b(Z) = L_F^3 h + (L_{g_o} L_F^2 h)\, u_o ,
 
 and the term QSMC needs (eq. 67) is
 
 .. math::
 
-    \\Upsilon_c = \\dot\\Upsilon_b + \\dot\\Upsilon_a u_c
-               = \\nabla(\\bar b + \\bar a u_c) \\cdot (F + g u)\\big|_{u\\ \\mathrm{frozen}},
+    \Upsilon_c = \dot\Upsilon_b + \dot\Upsilon_a u_c
+               = \nabla(\bar b + \bar a u_c) \cdot (F + g u)\big|_{u\ \mathrm{frozen}},
 
 the fourth time derivative of the output with the inputs held (region
 independent, since ``b̄ + ā u_c`` is ``Ż3`` in both regions).

@@ -1,10 +1,10 @@
-"""Proportional-integral pitch controller of Region III, eq. (85).
+r"""Proportional-integral pitch controller of Region III, eq. (85).
 
 .. math::
 
-    u_1 = \\theta_{ref} = K_p e_1 + K_i \\int_0^t e_1\\,dt,
-    \\qquad e_1 = \\omega_r - \\omega_{rated},
-    \\qquad K_p = -1.024,\\; K_i = -1.01
+    u_1 = \theta_{ref} = K_p e_1 + K_i \int_0^t e_1\,dt,
+    \qquad e_1 = \omega_r - \omega_{rated},
+    \qquad K_p = -1.024,\; K_i = -1.01
 
 while the generator torque demand is held at its rated value
 P_e,nom / omega_g,nom = 40680.17 N m (section "Pitch Control Region").

@@ -1,14 +1,14 @@
-"""Quantitative-feedback-theory (QFT) comparators of eqs (86a) and (86b).
+r"""Quantitative-feedback-theory (QFT) comparators of eqs (86a) and (86b).
 
 The paper prints two loop controllers as transfer functions of the rotor-speed error
 
 .. math::
 
-    \\text{(86a), Region II:}\\quad u_2 = T_{g,ref} =
-        \\frac{-9598 s^2 - 4.804\\times10^5 s - 250.2}{s^2 + 1.468 s}\\, e
+    \text{(86a), Region II:}\quad u_2 = T_{g,ref} =
+        \frac{-9598 s^2 - 4.804\times10^5 s - 250.2}{s^2 + 1.468 s}\, e
 
-    \\text{(86b), Region III:}\\quad u_1 = \\theta_{ref} =
-        \\frac{-2.497\\times10^5 s^2 - 2.971\\times10^6 s - 7855}{s^2 + 1.118 s}\\, e
+    \text{(86b), Region III:}\quad u_1 = \theta_{ref} =
+        \frac{-2.497\times10^5 s^2 - 2.971\times10^6 s - 7855}{s^2 + 1.118 s}\, e
 
 and leaves open which error ``e`` they filter and in which unit (86b) gives the pitch.
 
@@ -26,7 +26,7 @@ pole (a first-order lag), so in modal form they read
 
 .. math::
 
-    G(s) = D + \\frac{r_0}{s} + \\frac{r_1}{s + p},
+    G(s) = D + \frac{r_0}{s} + \frac{r_1}{s + p},
 
 (86a): D = -9598, r_0 = -170.44, r_1 = -4.6614e5, p = 1.468 (low-frequency gain of the
 lag r_1/p = -3.175e5); (86b): D = -2.497e5, r_0 = -7026.0, r_1 = -2.6848e6, p = 1.118

@@ -1,19 +1,19 @@
-"""Adaptive quasi-sliding mode controller (QSMC) with RBFNN, eqs (65)-(73).
+r"""Adaptive quasi-sliding mode controller (QSMC) with RBFNN, eqs (65)-(73).
 
 With S of eq. (59) and the auxiliary surface
 
 .. math::
 
-    \\bar S = \\dot S + \\bar\\lambda S                                        \\quad (65)
+    \bar S = \dot S + \bar\lambda S                                        \quad (65)
 
 the control is the integral of a switching law, ``u_c = ∫ ū_c dt``, with
 
 .. math::
 
-    \\bar u_c = \\hat\\Upsilon_a^{-1}\\Big[-\\hat\\Upsilon_c + Z_{1d}^{(4)}
-        - \\mu\\{\\hat\\Upsilon_b + \\hat\\Upsilon_a u_c - \\dddot Z_{1d}\\}
-        - (\\lambda^2 + 2\\bar\\lambda\\lambda)(\\hat Z_3 - \\ddot Z_{1d})
-        - \\bar\\lambda\\lambda^2(\\hat Z_2 - \\dot Z_{1d}) + \\bar u_r\\Big]   \\quad (68)
+    \bar u_c = \hat\Upsilon_a^{-1}\Big[-\hat\Upsilon_c + Z_{1d}^{(4)}
+        - \mu\{\hat\Upsilon_b + \hat\Upsilon_a u_c - \dddot Z_{1d}\}
+        - (\lambda^2 + 2\bar\lambda\lambda)(\hat Z_3 - \ddot Z_{1d})
+        - \bar\lambda\lambda^2(\hat Z_2 - \dot Z_{1d}) + \bar u_r\Big]   \quad (68)
 
 ``μ = 2λ + λ̄``, ``ū_r = -K̄_r sgn(S̄)``, so that ``dS̄/dt = ū_r`` when the
 estimates are exact (69).  ``Υ_a = ā``, ``Υ_b = b̄`` and

@@ -1,10 +1,10 @@
-"""Gaussian radial basis function network, eqs (20)-(21), with the adaptation law (72).
+r"""Gaussian radial basis function network, eqs (20)-(21), with the adaptation law (72).
 
 .. math::
 
-    F(z) = \\hat W^T \\phi(z), \\qquad
-    \\phi_i(z) = \\exp\\left(-\\frac{\\|\\tilde z - c_i\\|^2}{2 \\psi_i^2}\\right), \\qquad
-    \\dot{\\hat W} = \\eta\\, \\phi\\, \\bar S - \\rho\\, \\eta\\, \\|\\bar S\\|\\, \\hat W ,
+    F(z) = \hat W^T \phi(z), \qquad
+    \phi_i(z) = \exp\left(-\frac{\|\tilde z - c_i\|^2}{2 \psi_i^2}\right), \qquad
+    \dot{\hat W} = \eta\, \phi\, \bar S - \rho\, \eta\, \|\bar S\|\, \hat W ,
 
 where ``z̃`` is the input scaled to the unit box by the nominal input ranges
 (the inputs of the controllers mix rad/s, m/s, deg and N m, so a Euclidean
@@ -36,7 +36,7 @@ sequence and every S̄ (however large)
 
 .. math::
 
-    \\|\\hat W(t)\\| \\le \\max(\\|\\hat W(0)\\|,\\ \\sqrt{n} / \\rho)
+    \|\hat W(t)\| \le \max(\|\hat W(0)\|,\ \sqrt{n} / \rho)
 
 (the continuous-time bound of (72), kept exactly by the discretisation; an
 explicit Euler step would overshoot once ``a T > 1``).  With ``rho = 0`` the

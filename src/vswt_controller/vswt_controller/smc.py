@@ -1,18 +1,18 @@
-"""Sliding mode controller (SMC) of eqs (59)-(64), and what it shares with QSMC.
+r"""Sliding mode controller (SMC) of eqs (59)-(64), and what it shares with QSMC.
 
 With the tracking error ``e = Z1 - Z1d`` of the rotor speed and the sliding surface
 
 .. math::
 
-    S = \\ddot e + 2\\lambda \\dot e + \\lambda^2 e                       \\quad (59)
+    S = \ddot e + 2\lambda \dot e + \lambda^2 e                       \quad (59)
 
 the law (63) is
 
 .. math::
 
-    u_c = \\hat\\Upsilon_a^{-1}\\left[-\\hat\\Upsilon_b + \\dddot Z_{1d}
-          - 2\\lambda(\\hat Z_3 - \\ddot Z_{1d}) - \\lambda^2(\\hat Z_2 - \\dot Z_{1d})
-          + u_r\\right], \\qquad u_r = -K_r\\,\\mathrm{sgn}(S),
+    u_c = \hat\Upsilon_a^{-1}\left[-\hat\Upsilon_b + \dddot Z_{1d}
+          - 2\lambda(\hat Z_3 - \ddot Z_{1d}) - \lambda^2(\hat Z_2 - \dot Z_{1d})
+          + u_r\right], \qquad u_r = -K_r\,\mathrm{sgn}(S),
 
 so that ``Ṡ = Υ̃_b + Υ̃_a u_c + u_r`` (64).  (Eqs 61-62 print ``Ż̂3``, ``Ż̂2``
 where the derivation gives ``Ẑ3``, ``Ẑ2``, and eq. 60 prints ``ë`` for the

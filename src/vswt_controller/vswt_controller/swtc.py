@@ -1,9 +1,9 @@
-"""Standard wind turbine controller (SWTC) of Region II, eq. (84).
+r"""Standard wind turbine controller (SWTC) of Region II, eq. (84).
 
 .. math::
 
-    T_{g,ref} = (K_{opt}\\,\\omega_r^2 - D_t\\,\\omega_r) / \\eta_g,
-    \\qquad K_{opt} = 0.5\\,\\pi\\rho R^5 C_{p,max} / \\lambda_{opt}^3
+    T_{g,ref} = (K_{opt}\,\omega_r^2 - D_t\,\omega_r) / \eta_g,
+    \qquad K_{opt} = 0.5\,\pi\rho R^5 C_{p,max} / \lambda_{opt}^3
 
 Which side of the gearbox
 -------------------------

@@ -1,13 +1,13 @@
-"""Nonlinear friction and disturbance observer (NFDO) of the turbine, eqs (40)-(52).
+r"""Nonlinear friction and disturbance observer (NFDO) of the turbine, eqs (40)-(52).
 
 For the plant x_dot = f(x, v_w^r) + g u + T_Fd(x, t) (eq. 40) the NFDO of eqs (41)-(42)
 estimates the lumped friction and disturbance T_Fd:
 
 .. math::
 
-    \\hat T_{Fd} = X + \\Gamma(x), \\qquad
-    \\dot X = -D_f \\,[X + \\Gamma(x) + f(x, v_w^r) + g u], \\qquad
-    D_f = \\partial\\Gamma / \\partial x ,
+    \hat T_{Fd} = X + \Gamma(x), \qquad
+    \dot X = -D_f \,[X + \Gamma(x) + f(x, v_w^r) + g u], \qquad
+    D_f = \partial\Gamma / \partial x ,
 
 with the simulation section's Gamma(x) = 2 x + 0.5 (every component), so D_f = 2 I.
 Here Gamma(x) = c x + b with c = ``gamma_gain`` and b = ``gamma_offset``: D_f = c I is
@@ -25,8 +25,8 @@ so the NFDO estimate becomes
 
 .. math::
 
-    \\dot{\\hat T}_{Fd} = D_f\\,[\\alpha\\sigma_1 + K\\,\\mathrm{sgn}(\\sigma_1)
-                                - \\hat T_{Fd}] ,
+    \dot{\hat T}_{Fd} = D_f\,[\alpha\sigma_1 + K\,\mathrm{sgn}(\sigma_1)
+                                - \hat T_{Fd}] ,
 
 a low-pass filter (bandwidth c) of the SMO's output injection: the classic
 equivalent-output-injection estimate. In sliding (sigma_1 = 0, eq. 31) the injection in

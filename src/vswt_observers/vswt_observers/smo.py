@@ -1,13 +1,13 @@
-"""Sliding mode observer (SMO) of the turbine, eqs (25)-(39).
+r"""Sliding mode observer (SMO) of the turbine, eqs (25)-(39).
 
 The observer of eq. (25) runs the *nominal* model of the plant (eq. 22 without T_Fd)
 and corrects it with the only measurement, y = omega_r = x1:
 
 .. math::
 
-    \\dot{\\hat x} = \\hat f(\\hat x, v_w^r) + g u + \\alpha \\sigma_1
-                   + K \\,\\mathrm{sgn}(\\sigma_1), \\qquad
-    \\sigma_1 = y - \\hat x_1 ,
+    \dot{\hat x} = \hat f(\hat x, v_w^r) + g u + \alpha \sigma_1
+                   + K \,\mathrm{sgn}(\sigma_1), \qquad
+    \sigma_1 = y - \hat x_1 ,
 
 with one gain per state in each of alpha and K (the paper's test: all 0.1).
 

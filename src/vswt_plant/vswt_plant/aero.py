@@ -90,13 +90,13 @@ def tip_speed_ratio(rotor_speed, relative_wind_speed, rotor_radius):
 
 
 def power_coefficient(tip_speed_ratio, pitch_deg):
-    """Power coefficient C_p(lambda, theta), eq. (3).
+    r"""Power coefficient C_p(lambda, theta), eq. (3).
 
     .. math::
 
-        C_p = \\{0.5 - 0.0167(\\theta - 2)\\}
-              \\sin\\frac{\\pi(\\lambda + 0.1)}{18 - 0.3(\\theta - 2)}
-              - 0.00184 (\\lambda - 3)(\\theta - 2)
+        C_p = \{0.5 - 0.0167(\theta - 2)\}
+              \sin\frac{\pi(\lambda + 0.1)}{18 - 0.3(\theta - 2)}
+              - 0.00184 (\lambda - 3)(\theta - 2)
 
     Parameters
     ----------
@@ -247,7 +247,7 @@ def thrust_force(rotor_speed, relative_wind_speed, pitch_deg, rotor_radius,
 
 
 def optimal_power_coefficient(pitch_deg=0.0):
-    """Maximum of eq. (3) over lambda at a fixed pitch, in closed form.
+    r"""Maximum of eq. (3) over lambda at a fixed pitch, in closed form.
 
     Writing eq. (3) as C_p = a sin(pi (lambda + 0.1) / b) - c (lambda - 3)
     with a = 0.5 - 0.0167 (theta - 2), b = 18 - 0.3 (theta - 2) and
@@ -255,7 +255,7 @@ def optimal_power_coefficient(pitch_deg=0.0):
 
     .. math::
 
-        \\lambda^* = \\frac{b}{\\pi} \\arccos\\frac{b c}{\\pi a} - 0.1,
+        \lambda^* = \frac{b}{\pi} \arccos\frac{b c}{\pi a} - 0.1,
 
     the arccos branch in (0, pi) being the maximum (d2C_p/dlambda2 =
     -a (pi/b)^2 sin(.) < 0 there).

@@ -1,13 +1,13 @@
-"""Shaft friction of the rotor and generator sides, eqs (19a) and (19b).
+r"""Shaft friction of the rotor and generator sides, eqs (19a) and (19b).
 
 Both shafts use the same static friction law (Coulomb + Stribeck stiction +
 viscous):
 
 .. math::
 
-    F(\\omega) = F_c\\,\\mathrm{sgn}(\\omega)
-               + (F_s - F_c)\\,e^{-(\\omega / v_s)^2}\\,\\mathrm{sgn}(\\omega)
-               + F_v\\,\\omega
+    F(\omega) = F_c\,\mathrm{sgn}(\omega)
+               + (F_s - F_c)\,e^{-(\omega / v_s)^2}\,\mathrm{sgn}(\omega)
+               + F_v\,\omega
 
 with sgn(0) = 0, so the friction torque vanishes at rest.
 

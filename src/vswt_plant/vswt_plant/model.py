@@ -1,10 +1,10 @@
-"""Eight-state nonlinear model of the variable-speed wind turbine, eqs (18) and (22).
+r"""Eight-state nonlinear model of the variable-speed wind turbine, eqs (18) and (22).
 
 The model is
 
 .. math::
 
-    \\dot x = f(x, v_w^r) + g u + T_{Fd}(x, t), \\qquad y = h(x) = x_1,
+    \dot x = f(x, v_w^r) + g u + T_{Fd}(x, t), \qquad y = h(x) = x_1,
 
 with T_Fd = F_N(x) + d(t) the friction and disturbance term of eq. (26),
 state ``x = [omega_r, omega_g, delta, xi, dxi/dt, theta, dtheta/dt, T_g]``
