@@ -59,7 +59,8 @@ def test_estimation_errors_are_finite_and_decrease(table1_run):
         err = errors(series)
         t = series['time']
         first, last = t < 1.0, t >= HORIZON - 1.0
-        rms = lambda e: float(np.sqrt(np.mean(e ** 2)))
+        def rms(e):
+            return float(np.sqrt(np.mean(e ** 2)))
         # rotor speed: from |0.01| to the quasi-sliding band (K_1 T = 1e-3 rad/s); with
         # uncertainty d_1 = 0.1 sin(0.5 t) peaks at t = pi s, where sliding is marginal
         assert abs(err['rotor_speed'][0]) == pytest.approx(0.01)

@@ -25,7 +25,8 @@ def region_two_start(params):
 
 
 def test_rk4_exponential_decay_is_fourth_order():
-    fun = lambda t, x: -x
+    def fun(t, x):
+        return -x
     errors = []
     for n in (10, 20, 40):
         x = np.array([1.0])

@@ -181,7 +181,8 @@ def test_sign_observer_enters_and_keeps_the_quasi_sliding_band(model, nominal_ru
     t, x, x_hat = nominal_run
     sigma = x - x_hat
     m = model
-    fbar1 = lambda z: m.nominal_dynamics(z.T, WIND)[0] - model.state_matrix[0] @ z.T
+    def fbar1(z):
+        return m.nominal_dynamics(z.T, WIND)[0] - model.state_matrix[0] @ z.T
     phi = (m.A11 * sigma[:, 0] + m.A12 * sigma[:, 1] + m.A13 * sigma[:, 2]
            + fbar1(x) - fbar1(x_hat) - GAIN * sigma[:, 0])
     rho = 1.1 * np.max(np.abs(phi))     # 10 % for phi between the samples
@@ -215,7 +216,8 @@ def test_with_uncertainty_the_estimate_stays_bounded(uncertain_run, nominal_run)
     err = x[late] - x_hat[late]
     assert np.all(np.isfinite(x_hat))
     assert np.max(np.abs(err[:, 0])) < 5e-3
-    rms = lambda e: float(np.sqrt(np.mean(e ** 2)))
+    def rms(e):
+        return float(np.sqrt(np.mean(e ** 2)))
     tn, xn, xn_hat = nominal_run
     nominal_late = (tn > 6.0) & (tn <= t[-1])
     assert rms(err[:, 0]) > rms(xn[nominal_late, 0] - xn_hat[nominal_late, 0])
@@ -239,7 +241,8 @@ def test_saturation_trades_robustness_for_smoothness(model, uncertain_run):
     _, xs, xs_hat = run(model, 12.0, uncertainty=Uncertainty(), switching='saturation',
                         boundary_layer=0.002)
     _, xg, xg_hat = uncertain_run
-    rms = lambda e: float(np.sqrt(np.mean(e[late] ** 2)))
+    def rms(e):
+        return float(np.sqrt(np.mean(e[late] ** 2)))
     assert rms(xs[:, 0] - xs_hat[:, 0]) > rms(xg[:, 0] - xg_hat[:, 0])
 
 

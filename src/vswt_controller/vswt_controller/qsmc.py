@@ -372,7 +372,8 @@ def main(argv=None) -> int:
     parser.add_argument('--state-estimate', choices=('true', 'decaying'), default='true')
     parser.add_argument('--json', action='store_true')
     a = parser.parse_args(argv)
-    pick = (lambda v, all_: all_ if v == 'both' else (v,))
+    def pick(v, all_):
+        return (all_ if v == 'both' else (v,))
 
     def show(r):
         if not a.json:
