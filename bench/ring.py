@@ -86,7 +86,8 @@ def member(index: int, n: int, steps: int, warmup: int, qos_kind: str, result: s
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
             if all(node.count_publishers(f'/ring/h{j}') and node.count_subscribers(f'/ring/h{j}')
-                   for j in range(n)) and pub.get_subscription_count() and sub.get_publisher_count():
+                   for j in range(n)) and pub.get_subscription_count() \
+                    and sub.get_publisher_count():
                 break
         time.sleep(0.5)
         state['k'] = 0
@@ -130,7 +131,8 @@ def run_ring(n: int, steps: int, warmup: int = 300, qos: str = 'step', env: dict
         penv = ros_environment(reservation.domain_id, base)
         with tempfile.TemporaryDirectory(prefix='vswt-ring-') as tmp:
             result = os.path.join(tmp, 'ring.json')
-            procs = [subprocess.Popen([sys.executable, os.path.abspath(__file__), '--member', str(i),
+            procs = [subprocess.Popen([sys.executable, os.path.abspath(__file__),
+                                       '--member', str(i),
                                        '--n', str(n), '--steps', str(steps), '--warmup',
                                        str(warmup), '--qos', qos, '--result', result],
                                       env=penv, stdin=subprocess.DEVNULL)

@@ -226,7 +226,8 @@ def main(argv=None) -> int:
     comp_core = (statistics.median(comp_sps) / statistics.median(core_sps)
                  if comp_sps and core_sps else 0.0)
     print(f'(5) distributed/ring {ratio:.2f}   composed/core {comp_core:.2f}   real-time factor '
-          f'at {period:g} s: distributed {statistics.median(dist_sps) * period if dist_sps else 0:.1f}'
+          f'at {period:g} s: distributed '
+          f'{statistics.median(dist_sps) * period if dist_sps else 0:.1f}'
           f', composed {statistics.median(comp_sps) * period if comp_sps else 0:.1f}')
     if bag_bytes:
         print(f'    bag: {statistics.median(bag_bytes) / 1024:.1f} KiB per simulated second '

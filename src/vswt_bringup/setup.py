@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description='Simulation clock (lockstep), rosbag2-compatible MCAP recorder and the `vswt` launcher and analysis command line.',
+    description=(
+        'Simulation clock (lockstep), rosbag2-compatible MCAP recorder and the `vswt` launcher and'
+        ' analysis command line.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

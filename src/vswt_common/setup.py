@@ -16,7 +16,8 @@ if os.path.isdir(_config):
     for _root, _dirs, _files in os.walk(_config):
         _rel = os.path.relpath(_root, os.path.join(_config, '..'))
         data_files.append((os.path.join('share', package_name, _rel),
-                           [os.path.join(_root, f) for f in sorted(_files) if f.endswith(('.yaml', '.csv'))]))
+                           [os.path.join(_root, f) for f in sorted(_files)
+                            if f.endswith(('.yaml', '.csv'))]))
 
 setup(
     name=package_name,
@@ -27,7 +28,10 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description='Shared runtime of the vswt nodes: turbine parameters (Table A1), parameter schemas and validation, topic names and QoS, the lockstep handshake and the node runner.',
+    description=(
+        'Shared runtime of the vswt nodes: turbine parameters (Table A1), parameter schemas and '
+        'validation, topic names and QoS, the lockstep handshake and the node runner.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description='Controllers of vswt, one node each on the same topics: SWTC (eq. 84), SMC, QSMC, PI, QFT and NREL ROSCO.',
+    description=(
+        'Controllers of vswt, one node each on the same topics: SWTC (eq. 84), SMC, QSMC, PI, QFT '
+        'and NREL ROSCO.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description='Observers of vswt: sliding mode observer (eqs 25-39) and nonlinear friction and disturbance observer (eqs 41-52).',
+    description=(
+        'Observers of vswt: sliding mode observer (eqs 25-39) and nonlinear friction and '
+        'disturbance observer (eqs 41-52).'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -17,7 +17,10 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description='The 8-state nonlinear 5 MW variable-speed wind turbine (eqs 1-19, 22) as a ROS 2 node: publishes the measured rotor speed and, on a separate evaluation topic, the ground truth.',
+    description=(
+        'The 8-state nonlinear 5 MW variable-speed wind turbine (eqs 1-19, 22) as a ROS 2 node: '
+        'publishes the measured rotor speed and, on a separate evaluation topic, the ground truth.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

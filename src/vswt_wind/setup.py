@@ -17,7 +17,11 @@ setup(
     zip_safe=True,
     maintainer='vswt',
     maintainer_email='vswt@example.org',
-    description="Wind node of vswt: constant, step, ramp, sinusoid (the paper's profiles), IEC 61400-1 turbulence (Kaimal) and extreme operating gust, CSV, OpenFAST .hh and TurbSim .bts hub-height wind speed.",
+    description=(
+        "Wind node of vswt: constant, step, ramp, sinusoid (the paper's profiles), IEC 61400-1 "
+        "turbulence (Kaimal) and extreme operating gust, CSV, OpenFAST .hh and TurbSim .bts "
+        "hub-height wind speed."
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

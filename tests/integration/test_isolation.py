@@ -58,7 +58,8 @@ def test_launched_processes_keep_discovery_on_loopback(tmp_path):
         assert set(pids) == {'wind', 'plant', 'swtc', 'recorder', 'clock'}
         for name, pid in pids.items():
             with open(f'/proc/{pid}/environ', 'rb') as f:
-                environ = dict(item.split(b'=', 1) for item in f.read().split(b'\0') if b'=' in item)
+                environ = dict(item.split(b'=', 1) for item in f.read().split(b'\0')
+                               if b'=' in item)
             assert environ[b'ROS_AUTOMATIC_DISCOVERY_RANGE'] == b'LOCALHOST', name
             assert int(environ[b'ROS_DOMAIN_ID']) != 0, name
             assert b'ROS_LOCALHOST_ONLY' not in environ, name

@@ -1,1 +1,5 @@
-"""Simulation clock (lockstep), rosbag2-compatible MCAP recorder and the `vswt` launcher and analysis command line."""
+"""Simulation clock, recorder, launcher and analysis command line of vswt.
+
+The clock drives the lockstep; the recorder writes rosbag2-compatible MCAP; `vswt` launches
+the runs and analyses them.
+"""

@@ -650,7 +650,8 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
                 tt, w = series(c, topics.ROTOR_SPEED, 'rotor_speed')
                 ax.plot(tt, w, color=_COLORS.get(ctrl), lw=1.0, label=ctrl.upper())
             ax.set(xlabel='t [s]', ylabel='omega_r [rad/s]',
-                   title=f'Fig. {fig_no}: rotor speed tracking, Region {"II" if region == 2 else "III"} ({tag})')
+                   title=f'Fig. {fig_no}: rotor speed tracking, '
+                         f'Region {"II" if region == 2 else "III"} ({tag})')
             note_missing(ax, region)
             ax.legend(loc='upper right', fontsize=8)
             ax.grid(alpha=0.3)

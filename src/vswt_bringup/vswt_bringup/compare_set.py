@@ -4,8 +4,8 @@ A set file (``config/sets/<name>.yaml``, e.g. ``turbulent``) names a base scenar
 wind speeds and seeds of its turbulence, the horizon, the parameter variant of the paper's
 laws, and the controllers of each region. The paper's laws are single-region: a mean speed
 below the rated wind (eq. (3) at the rated speed and minimum pitch gives the rated torque:
-the lower end of :func:`vswt_plant.model.holdable_wind_range`) runs the Region II laws, the others the
-Region III laws; ROSCO runs in every case.
+the lower end of :func:`vswt_plant.model.holdable_wind_range`) runs the Region II laws, the
+others the Region III laws; ROSCO runs in every case.
 
 Every (mean speed, seed, controller) is one run through :func:`launch.run_scenario`
 (``--composed`` puts each run's nodes in one process: same bags, less wall time); every
@@ -365,8 +365,8 @@ def run_set(args) -> int:
     print(_text_table(head, body))
     for n in notes:
         print('  ' + n)
-    plots = [] if args.no_plots or children.stop_requested() else make_set_plots(cases, rows, os.path.join(out, 'plots'),
-                                                    turbine)
+    plots = [] if args.no_plots or children.stop_requested() else make_set_plots(
+        cases, rows, os.path.join(out, 'plots'), turbine)
     if plots:
         print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')
     report = {

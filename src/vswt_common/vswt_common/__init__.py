@@ -1,1 +1,5 @@
-"""Shared runtime of the vswt nodes: turbine parameters (Table A1), parameter schemas and validation, topic names and QoS, the lockstep handshake and the node runner."""
+"""Shared runtime of the vswt nodes.
+
+Turbine parameters (Table A1), parameter schemas and validation, topic names and QoS, the
+lockstep handshake and the node runner.
+"""

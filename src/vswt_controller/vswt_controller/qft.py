@@ -217,7 +217,8 @@ class LtiFilter:
         if self.modal:
             self.integrator_modes = np.abs(np.diag(A)) <= 1e-12 * scale
         else:   # canonical form: every state carries the integrator, hold them all
-            self.integrator_modes = np.full(A.shape[0], bool(np.any(np.abs(poles) <= 1e-12 * scale)))
+            self.integrator_modes = np.full(A.shape[0],
+                                            bool(np.any(np.abs(poles) <= 1e-12 * scale)))
         self.state = np.zeros(A.shape[0])
         self.last_unsaturated = 0.0
         self.saturated = False

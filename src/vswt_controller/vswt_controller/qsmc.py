@@ -254,7 +254,8 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
     -------
     InProcessResult
         ``command`` is the law's output (before the plant), ``surface`` S̄ (QSMC) or S
-        (SMC) at each step; ``metrics``: ``rms`` (whole run), ``rms_late`` (t > transient), ``max_late``,
+        (SMC) at each step; ``metrics``: ``rms`` (whole run), ``rms_late`` (t > transient),
+        ``max_late``,
         ``time_at_limit_s`` (control input at one of its limits), ``mean_step_change``
         (mean |u_c,k - u_c,k-1|, a chattering figure, t > transient), ``max_weight_norm``.
     """

@@ -1,1 +1,5 @@
-"""Observers of vswt: sliding mode observer (eqs 25-39) and nonlinear friction and disturbance observer (eqs 41-52)."""
+"""Observers of vswt.
+
+Sliding mode observer (eqs 25-39) and nonlinear friction and disturbance observer
+(eqs 41-52).
+"""

@@ -47,8 +47,8 @@ from .aero import (
 )
 from .friction import FrictionParameters, _friction_scalar, friction_torque
 
-__all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS', 'NSTATES',
-           'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
+__all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS',
+           'NSTATES', 'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
 
 #: Names of the inputs u1, u2 of eq. (22).
 INPUT_NAMES = ('pitch_ref_deg', 'generator_torque_ref')

@@ -1,1 +1,5 @@
-"""Wind node of vswt: constant, step, ramp, sinusoid (the paper's profiles) and CSV time series of hub-height wind speed."""
+"""Wind node of vswt.
+
+Constant, step, ramp, sinusoid (the paper's profiles) and CSV time series of hub-height
+wind speed.
+"""
