@@ -40,6 +40,7 @@ import math
 import os
 import sys
 import types
+from typing import Any
 
 import numpy as np
 import yaml
@@ -84,14 +85,15 @@ def _load_yaml(path, *args, **kwargs):
 
 
 def _stand_ins() -> dict:
-    wisdem = types.ModuleType('wisdem')
-    inputs = types.ModuleType('wisdem.inputs')
-    validation = types.ModuleType('wisdem.inputs.validation')
+    # Any: the stand-ins get their attributes assigned below, which ModuleType does not declare.
+    wisdem: Any = types.ModuleType('wisdem')
+    inputs: Any = types.ModuleType('wisdem.inputs')
+    validation: Any = types.ModuleType('wisdem.inputs.validation')
     inputs.load_yaml = validation.load_yaml = _load_yaml
     validation.simple_types = _simple_types
     inputs.validation = validation
     wisdem.inputs = inputs
-    openfast_io = types.ModuleType('openfast_io')
+    openfast_io: Any = types.ModuleType('openfast_io')
     openfast_io.FileTools = types.ModuleType('openfast_io.FileTools')
     return {'wisdem': wisdem, 'wisdem.inputs': inputs, 'wisdem.inputs.validation': validation,
             'pandas': types.ModuleType('pandas'), 'openfast_io': openfast_io,

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -259,7 +260,8 @@ class SmcParameters:
         ``turbine.*`` ...) are ignored.
         """
         known = {f.name for f in fields(cls)}
-        kwargs, rbf = {}, {}
+        kwargs: dict[str, Any] = {}
+        rbf: dict[str, Any] = {}
         for key, value in values.items():
             if key in cls.RBF_KEYS:
                 rbf[cls.RBF_KEYS[key]] = tuple(value) if isinstance(value, list) else value

@@ -66,7 +66,7 @@ class SwtcParameters:
     efficiency: float = 1.0
     drivetrain_damping: float = 0.0
     torque_side: str = 'generator'
-    optimal_gain: float = None
+    optimal_gain: float | None = None
 
     def __post_init__(self):
         for key in ('efficiency', 'drivetrain_damping', 'optimal_gain'):
