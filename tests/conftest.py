@@ -9,3 +9,15 @@ for _package in ('vswt_plant', 'vswt_wind', 'vswt_controller', 'vswt_common',
     _path = _SRC / _package
     if _path.is_dir() and str(_path) not in sys.path:
         sys.path.insert(0, str(_path))
+
+
+_INTEGRATION = Path(__file__).resolve().parent / 'integration'
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test under tests/integration ``integration`` (``-m 'not integration'``)."""
+    import pytest
+
+    for item in items:
+        if _INTEGRATION in Path(str(item.path)).parents:
+            item.add_marker(pytest.mark.integration)

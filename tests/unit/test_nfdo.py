@@ -41,6 +41,7 @@ def nfdo_on_plant_state(model, uncertainty, horizon, initial_estimate=None, x0=P
     return t, truth, est
 
 
+@pytest.mark.slow
 def test_theorem1_bound_holds_along_the_true_state(model):
     """||T~(t)|| <= sqrt(2 V(t)), V from eq. (51), for ||dT_Fd/dt|| <= beta.
 

@@ -138,6 +138,7 @@ def _closed_loop(params, pi, horizon=60.0):
     return speeds
 
 
+@pytest.mark.slow
 def test_closed_loop_sign_and_unit(params):
     """Both signs and both units in process, on the paper's Region III scenario.
 

@@ -21,6 +21,7 @@ yaml_scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
 yaml_values = st.one_of(yaml_scalars, st.lists(yaml_scalars, max_size=10))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('node', sorted(schemas.NODE_SCHEMAS))
 @settings(max_examples=60, deadline=None)
 @given(data=st.data())

@@ -123,6 +123,7 @@ def _steady(params, v):
     return TurbineModel(params).steady_state(v)
 
 
+@pytest.mark.slow
 def test_region_three_tracks_where_rated_speed_is_reachable(params):
     """Wind 15 + 3 sin(0.1 t) (12-18 m/s, inside the 10.75-21 m/s where rated torque is
     reachable at 1.26 rad/s within 0-25 deg): RMS for t > 10 s below 1e-3 rad/s
@@ -136,6 +137,7 @@ def test_region_three_tracks_where_rated_speed_is_reachable(params):
     assert 0.0 < pitch.min() and pitch.max() < 25.0     # off the limits once settled
 
 
+@pytest.mark.slow
 def test_region_three_cannot_hold_rated_speed_above_21_ms(params):
     """Above 21 m/s even 25 deg leaves too much torque: the pitch sits at 25 deg and the
     rotor overspeeds (paper's wind, first 25 s: above 21 m/s from t = 4.4 s).

@@ -51,6 +51,7 @@ def test_exact_step_matches_the_continuous_law():
     assert net.weights == pytest.approx(w, rel=1e-4)
 
 
+@pytest.mark.slow
 def test_weights_stay_bounded_under_persistent_excitation():
     """3e4 steps of random, persistent S̄ (up to 1e6) and inputs: ||Ŵ|| <= max(||Ŵ0||, √n/ρ)."""
     rng = np.random.default_rng(0)

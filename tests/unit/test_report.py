@@ -266,6 +266,7 @@ def test_estimates_against_a_separate_truth_bag(tmp_path, prefix, store, turbine
     assert m['plant_from'] == 'truth bag'
 
 
+@pytest.mark.slow
 def test_report_writes_strict_json_and_plots(tmp_path, synthetic):
     out = tmp_path / 'out'
     doc, warnings = report.make_report(str(synthetic), out=str(out), transient=30.0)
@@ -329,6 +330,7 @@ def test_report_of_a_truncated_bag_warns_and_covers_the_complete_chunks(tmp_path
     assert 0 < doc['metrics']['steps'] < N
 
 
+@pytest.mark.slow
 def test_report_cli_imports_no_rclpy(tmp_path, synthetic):
     """``vswt report`` and ``vswt info`` run where rclpy cannot even be imported (plots
     without ROS: see tests/integration/test_replay.py).

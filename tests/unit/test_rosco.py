@@ -72,6 +72,7 @@ def test_import_shim_leaves_no_stand_ins():
         assert module is None or getattr(module, '__file__', None), name
 
 
+@pytest.mark.slow
 def test_committed_discon_is_a_fresh_tuning(tmp_path):
     """config/rosco/DISCON.IN and its table are what vswt rosco-tune writes now (no drift
     from config/turbine.yaml or config/rosco/tuning.yaml).
@@ -263,6 +264,7 @@ def _closed_loop(wind, horizon, period=0.01):
     return params, np.array(rows)
 
 
+@pytest.mark.slow
 def test_tuned_pitch_loop_settles_after_a_wind_step():
     """Above rated at constant wind the tuned loop settles: no limit cycle (the reason
     omega_pc is 0.2 rad/s, not ROSCO's NREL-5MW 0.6, with the slow actuator of eq. 17).
@@ -276,6 +278,7 @@ def test_tuned_pitch_loop_settles_after_a_wind_step():
         params.rated_rotor_speed * params.gear_ratio)) < 50.0   # rated torque held
 
 
+@pytest.mark.slow
 def test_below_rated_torque_tracks_the_operating_tip_speed_ratio():
     params, a = _closed_loop(lambda t: 7.0, 150.0)
     late = a[:, 0] > 120.0

@@ -82,6 +82,7 @@ def test_commands_respect_the_actuator_limits(params, literal2):
     assert np.mean((pitch == 0.0) | (pitch == 25.0)) > 0.9
 
 
+@pytest.mark.slow
 def test_region_three_tracks_where_rated_speed_is_reachable(params):
     run = simulate_in_process(params, 'smc', 3, settings('corrected', 3), horizon=30.0,
                               wind=lambda t: 15.0 + 3.0 * math.sin(0.1 * t))

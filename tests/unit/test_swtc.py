@@ -120,6 +120,7 @@ def test_paper_gain_settles_near_lambda_opt(params):
         assert w * params.rotor_radius / wind == pytest.approx(lam_star, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_closed_loop_converges_to_swtc_equilibrium(params, model):
     wind = 7.0
     w_eq = swtc_equilibrium_speed(params, wind)
