@@ -15,16 +15,28 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PYTHONUNBUFFERED := 1
 export VENV
 
-.PHONY: setup test test-loaded demo bench clean distclean
+.PHONY: setup lint test test-unit test-loaded demo bench clean distclean
 
 setup:
 	@bash $(ROOT)/tools/setup_workspace.sh
 
+# ruff (style, imports, docstrings) and mypy (the ROS-free modules); both configured in
+# pyproject.toml.
+lint: setup
+	@cd $(ROOT) && $(VENV)/bin/ruff check && $(VENV)/bin/mypy
+
 # pytest exit 5 (no test collected) fails this target like any other failure.
 # -rs prints why anything was skipped; VSWT_REQUIRE_ALL=1 (set by .ci/run) fails instead.
-test: setup
+# The lint runs first: the suite does not start when it fails.
+test: setup lint
 	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=10 tests \
 	  $(PYTEST_ARGS); rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
+
+# The ROS-free unit tests (tests/unit) without the ones marked slow: no process, no graph.
+test-unit: setup
+	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=5 tests/unit \
+	  -m 'not slow' $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
 
 # The suite while two CPU-bound processes compete for the cores (tools/with_cpu_hogs.sh).
