@@ -83,7 +83,7 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
 
 def run_parallel_controllers(n_controllers: int, horizon: float,
                              scenario: str | None = None) -> dict:
-    """A distributed Region II run with ``n_controllers`` SWTC nodes on /rotor_speed."""
+    """Return a distributed Region II run with ``n_controllers`` SWTC nodes on /rotor_speed."""
     import yaml
 
     from vswt_bringup import launch as L

@@ -45,7 +45,7 @@ ESTIMATE_INPUTS = ('state_estimate', 'disturbance_estimate')
 
 
 def critical_path(controller: str | None = None, scenario: str | None = None) -> list[str]:
-    """The nodes one step passes through in order, from the node classes of the graph.
+    """Return the nodes one step passes through in order, from the node classes of the graph.
 
     clock -> wind (on /clock) -> plant (on /wind: measurement) -> [observers, in pipeline
     order, when the controller takes an estimate] -> controller -> plant (on /command:

@@ -80,7 +80,7 @@ def test_stall_is_a_recorded_fault(tmp_path):
 
 
 def _step_messages(bag_dir, topic, period_ns=10_000_000):
-    """The messages of one topic of a bag, by step; fails on two messages of one step.
+    """Return the messages of one topic of a bag, by step; fails on two messages of one step.
 
     Parameters
     ----------
@@ -108,7 +108,7 @@ def _step_messages(bag_dir, topic, period_ns=10_000_000):
 
 
 def _one_line(stderr, prefix):
-    """The one line of ``stderr`` that starts with ``prefix`` (fails on none or more)."""
+    """Return the one line of ``stderr`` that starts with ``prefix`` (fails on none or more)."""
     lines = [ln for ln in stderr.splitlines() if ln.startswith(prefix)]
     assert len(lines) == 1, stderr
     return lines[0]

@@ -59,7 +59,7 @@ def test_every_control_side_node_has_an_expected_set():
 
 @pytest.fixture(scope='module')
 def live_graph():
-    """The wind, the plant and every controller and observer, each in its own process,
+    """Return the wind, the plant and every controller and observer, each in its own process,
     on a reserved domain; yields a probe node on that domain.
     """
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))

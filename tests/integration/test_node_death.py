@@ -107,7 +107,7 @@ def _wait_for_steps(out, proc, timeout=START_TIMEOUT):
 
 
 def next_step_expectations(graph, victim):
-    """What the bag holds of step K + 1 when ``victim`` died during it.
+    """Return what the bag holds of step K + 1 when ``victim`` died during it.
 
     Parameters
     ----------
@@ -162,7 +162,7 @@ def test_next_step_expectations_follow_the_data_flow():
 
 
 def _bag_steps(bag_dir):
-    """Steps of every message per topic (from the log time, which the recorder takes from
+    """Return the steps of every message per topic (from the log time, which the recorder takes from
     the header stamp) and ``{node: [steps]}`` of the STEP_DONE acknowledgements.
     """
     from rosbags.highlevel import AnyReader

@@ -25,7 +25,7 @@ def expected_topics(bag_dir):
 
 
 def mcap_schemas(bag_dir):
-    """schema name -> (encoding, text) as the mcap library reads them."""
+    """Return schema name -> (encoding, text) as the mcap library reads them."""
     from mcap.reader import make_reader
     (mcap_file,) = bag_dir.glob('*.mcap')
     with open(mcap_file, 'rb') as f:

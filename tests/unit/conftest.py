@@ -8,17 +8,17 @@ from vswt_plant.model import TurbineModel
 
 @pytest.fixture(scope='module')
 def params():
-    """The paper's turbine (Table A1 and the actuator limits), from config/turbine.yaml."""
+    """Return the paper's turbine (Table A1 and the actuator limits), from config/turbine.yaml."""
     return load_turbine_parameters()
 
 
 @pytest.fixture(scope='module')
 def turbine(params):
-    """The same turbine, under the name the bag-analysis tests use."""
+    """Return the same turbine, under the name the bag-analysis tests use."""
     return params
 
 
 @pytest.fixture(scope='module')
 def model(params):
-    """The eq. (22) model of the paper's turbine."""
+    """Return the eq. (22) model of the paper's turbine."""
     return TurbineModel(params)

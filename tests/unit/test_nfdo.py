@@ -23,7 +23,7 @@ def openloop(t):
 
 def nfdo_on_plant_state(model, uncertainty, horizon, initial_estimate=None, x0=PLANT_X0,
                         wind=WIND, **kwargs):
-    """The NFDO fed with the plant's true state samples (the setting of Theorem 1)."""
+    """Return the NFDO fed with the plant's true state samples (the setting of Theorem 1)."""
     plant = PlantSimulator(model, x0, uncertainty=uncertainty)
     nfdo = FrictionDisturbanceObserver(model, initial_estimate=initial_estimate, **kwargs)
     n = int(round(horizon / PERIOD))

@@ -126,7 +126,7 @@ def test_vswt_tuning_uses_the_plant_numbers():
 # ----------------------------------------------------------------------------- DISCON
 @pytest.fixture()
 def debug_discon(tmp_path):
-    """A copy of config/rosco/DISCON.IN with LoggingLevel 2 (ROSCO's LocalVars in .dbg2)."""
+    """Return a copy of config/rosco/DISCON.IN with LoggingLevel 2 (ROSCO's LocalVars in .dbg2)."""
     src = os.path.join(CONFIG, 'rosco')
     shutil.copy(os.path.join(src, rosco_tune.PERFORMANCE_FILE), tmp_path)
     with open(os.path.join(src, 'DISCON.IN'), encoding='utf-8') as f:

@@ -73,7 +73,7 @@ def write_bts(path, velocity, dy, dz, dt, hub_height, z_bottom, tower=None, iden
 
 
 def smooth_field(nt, ny, nz, seed=1, mean=10.0):
-    """A random (3, nt, ny, nz) field with u around ``mean`` (> 0) and v, w around 0."""
+    """Return a random (3, nt, ny, nz) field with u around ``mean`` (> 0) and v, w around 0."""
     rng = np.random.default_rng(seed)
     field = rng.normal(0.0, 1.0, (3, nt, ny, nz))
     field[0] += mean

@@ -94,7 +94,7 @@ def stop_requested() -> bool:
 
 
 def stop_signal() -> int | None:
-    """The first stop signal received, or None."""
+    """Return the first stop signal received, or None."""
     return _state['signum']
 
 

@@ -187,7 +187,7 @@ class ClockNode(Node):
                        f'{self._graph_done}; stopping the run')
 
     def interrupted(self, signum: int) -> None:
-        """A stop signal ended the clock's process: end the run, saying where it stopped.
+        """Return a stop signal ended the clock's process: end the run, saying where it stopped.
 
         The run end reaches every node (they finish and the recorder closes the bag); the
         exit code is ``128 + signum``, never "done".
@@ -241,7 +241,7 @@ class ClockNode(Node):
         sys.stderr.flush()
 
     def stats(self) -> dict:
-        """Steps done and wall time of the stepping phase (after discovery)."""
+        """Return the steps done and wall time of the stepping phase (after discovery)."""
         end = self._t_end or time.monotonic()
         wall = (end - self._t_start) if self._t_start else 0.0
         return {'steps': self._graph_done + 1, 'wall_time': wall,

@@ -78,7 +78,7 @@ REGION_TITLE = {2: 'Torque control (Region II)', 3: 'Pitch control (Region III)'
 
 
 def paper_rms(region: int, uncertainty: bool, controller: str):
-    """The paper's Table 2 value, or None for a controller the paper does not run."""
+    """Return the paper's Table 2 value, or None for a controller the paper does not run."""
     return PAPER_TABLE2[(region, uncertainty)].get(controller)
 CONVERGENCE_TOLERANCE = 0.02
 #: Clock exit codes of a step timeout (4) and a discovery timeout (5): retried.
@@ -208,7 +208,7 @@ def controller_availability(name: str) -> tuple[bool, str]:
 
 
 def variant_files(variant: str, nodes, region: int) -> list[str]:
-    """The parameter files of a variant for the given nodes (those that exist)."""
+    """Return the parameter files of a variant for the given nodes (those that exist)."""
     from .launch import find_config
     files = []
     for node in nodes:
@@ -221,7 +221,7 @@ def variant_files(variant: str, nodes, region: int) -> list[str]:
 
 
 def scenario_period(scenario: str) -> float:
-    """The scenario's control period (its ``/**`` section, else the schema default)."""
+    """Return the scenario's control period (its ``/**`` section, else the schema default)."""
     from vswt_common import schemas
     params = load_params_file(scenario)
     for section in ('/**', '**'):
@@ -231,7 +231,7 @@ def scenario_period(scenario: str) -> float:
 
 
 def _fault_reason(run_dir: str) -> str:
-    """The plant's (or any node's) last error line of a stopped run."""
+    """Return the plant's (or any node's) last error line of a stopped run."""
     logs = os.path.join(run_dir, 'logs')
     best = ''
     if not os.path.isdir(logs):

@@ -55,7 +55,7 @@ def bag_size(path: Path) -> int:
 
 
 def summary_dict(summary: 'bagmod.BagSummary') -> dict:
-    """The summary as JSON-ready data (``vswt info --json``)."""
+    """Return the summary as JSON-ready data (``vswt info --json``)."""
     return {
         'path': str(summary.path),
         'files': [p.name for p in summary.files],
@@ -79,7 +79,7 @@ def summary_dict(summary: 'bagmod.BagSummary') -> dict:
 
 
 def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
-    """The ``ros2 bag info`` text of a summary (plus a compression and a status line)."""
+    """Return the ``ros2 bag info`` text of a summary (plus a compression and a status line)."""
     pad = ' ' * _INDENT
     start = summary.start_ns or 0
     end = summary.end_ns if summary.end_ns is not None else start
@@ -121,7 +121,7 @@ def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
 
 
 def warning_notes(summary: 'bagmod.BagSummary') -> list[str]:
-    """The summary's notes as warnings; for a truncated bag the per-topic disagreements
+    """Return the summary's notes as warnings; for a truncated bag the per-topic disagreements
     with metadata.yaml (expected: the lost chunk) are folded into one line.
     """
     if not summary.truncated:
@@ -150,7 +150,7 @@ def register(subparsers) -> None:
 
 
 def resolve_bag_arg(path: str) -> Path:
-    """A bag path as given, or ``DIR/bag`` when DIR is a run directory of ``vswt run``."""
+    """Return a bag path as given, or ``DIR/bag`` when DIR is a run directory of ``vswt run``."""
     p = Path(path)
     if p.is_dir() and not (p / bagmod.METADATA_FILENAME).exists() \
             and not any(p.glob('*.mcap')) and (p / 'bag').is_dir():

@@ -69,7 +69,7 @@ DOMAIN_RANGE = range(1, 101)
 
 
 def ros_environment(domain_id: int, base=None) -> dict:
-    """The environment every vswt process runs with: loopback discovery, its own domain."""
+    """Return the environment every vswt process runs with: loopback discovery, its own domain."""
     env = dict(os.environ if base is None else base)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['ROS_DOMAIN_ID'] = str(domain_id)
@@ -236,7 +236,7 @@ class Graph:
                                   f'/**, {", ".join(sorted(known))}')
 
     def launch_params(self, bag_dir: str, progress: bool, stats_file: str) -> dict:
-        """The parameters the launcher adds: graph wiring and command-line overrides."""
+        """Return the parameters the launcher adds: graph wiring and command-line overrides."""
         sections = {name: {'ros__parameters': dict(values)}
                     for name, values in self.overrides.items()}
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
@@ -531,7 +531,7 @@ def run_scenario(options: RunOptions) -> RunResult:
 
 def _summarise(options, graph, setups, out, code, message, stats, wall, domain_id,
                steps_expected) -> RunResult:
-    """The run's summary (printed line on failure, ``summary.json``), from the bag."""
+    """Return the run's summary (printed line on failure, ``summary.json``), from the bag."""
     bag_dir = os.path.join(out, 'bag')
     period = setups['clock'].values['control_period']
     metrics = None

@@ -219,7 +219,7 @@ def damage_equivalent_load(signal, wohler_exponent: float, equivalent_cycles: fl
 
 # ------------------------------------------------------------------- actuators, energy
 def sample_period(time) -> float:
-    """The step of the grid: median difference of the stamps [s] (NaN below 2 samples).
+    """Return the step of the grid: median difference of the stamps [s] (NaN below 2 samples).
 
     Raises
     ------
@@ -356,7 +356,7 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
                  shaft_wohler_exponent: float = SHAFT_WOHLER_EXPONENT,
                  equivalent_frequency_hz: float = EQUIVALENT_FREQUENCY_HZ
                  ) -> dict[str, float]:
-    """Loads, actuator effort, energy and time at limits of a decoded run.
+    """Return the loads, actuator effort, energy and time at limits of a decoded run.
 
     Parameters
     ----------

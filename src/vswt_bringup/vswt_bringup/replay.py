@@ -101,7 +101,7 @@ def _match_any(patterns: list[str], name: str) -> bool:
 
 def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex='',
                   clock=False, rerun_outputs=(), rerun=False) -> tuple[list[str], list[str]]:
-    """The topics to replay (with messages) and notes; raises ReplayError on a bad filter.
+    """Return the topics to replay (with messages) and notes; raises ReplayError on a bad filter.
 
     ``include`` (``--topics``) and ``exclude`` must name topics of the bag. The lockstep
     handshake topics (``/vswt/...``) are replayed only when named in ``include``; with
@@ -158,7 +158,7 @@ def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex=
 
 
 def detect_period_ns(bag_dir: Path, summary, limit: int = 200) -> int | None:
-    """The step of the recorded grid: median difference of the first distinct log times of
+    """Return the step of the recorded grid: median difference of the first distinct log times of
     a step topic (/clock, else /rotor_speed, ...).
     """
     for topic in (topics.CLOCK, topics.ROTOR_SPEED, topics.WIND, topics.COMMAND,

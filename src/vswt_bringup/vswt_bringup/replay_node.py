@@ -63,7 +63,7 @@ def _finite(ns: int) -> bool:
 
 
 def publisher_qos(offers: Sequence['bagmod.QosProfile']) -> QoSProfile:
-    """The QoS to republish with, adapted from the recorded offers as rosbag2 does.
+    """Return the QoS to republish with, adapted from the recorded offers as rosbag2 does.
 
     If every offer agrees on the policies that decide compatibility (reliability,
     durability, deadline, liveliness and its lease), that profile is offered again;

@@ -180,7 +180,7 @@ def max_abs(x) -> float:
 
 
 def control_period_s(run: RunData) -> float:
-    """The step of the recorded grid: median stamp difference of the step topics."""
+    """Return the step of the recorded grid: median stamp difference of the step topics."""
     for topic in (topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE, topics.WIND,
                   topics.STATE_ESTIMATE):
         s = run.get(topic)
@@ -340,7 +340,7 @@ def json_safe(value):
 
 # ------------------------------------------------------------------------- run directory
 def run_dir_of(bag_dir: Path) -> Path | None:
-    """The ``vswt run`` / ``vswt replay --rerun`` directory holding the bag, if any."""
+    """Return the ``vswt run`` / ``vswt replay --rerun`` directory holding the bag, if any."""
     parent = bag_dir.parent if bag_dir.is_dir() else bag_dir.parent.parent
     return parent if (parent / 'summary.json').is_file() else None
 
@@ -357,7 +357,7 @@ def read_run_summary(bag_dir: Path) -> dict:
 
 
 def region_from_scenario(path: str | os.PathLike) -> int | None:
-    """The ``region`` of a scenario file's ``/**`` section (None if absent/unreadable)."""
+    """Return the ``region`` of a scenario file's ``/**`` section (None if absent/unreadable)."""
     from vswt_common.config import ConfigError, load_params_file
     try:
         pf = load_params_file(path)
@@ -593,7 +593,7 @@ LOAD_ROWS = (
 
 
 def format_loads(m: dict) -> list[str]:
-    """The loads block of the text: one row per figure, whole run and after the transient."""
+    """Return the loads block of the text: one row per figure, whole run and after the transient."""
     whole, after = m.get('loads'), m.get('loads_after_transient') or {}
     if not whole:
         return []

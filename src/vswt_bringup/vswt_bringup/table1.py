@@ -109,7 +109,7 @@ def _rms(x) -> float:
 
 
 def errors(series: dict) -> dict:
-    """The three error signals of Figs 8, 10 and 12."""
+    """Return the three error signals of Figs 8, 10 and 12."""
     return {
         'rotor_speed': series['x'][:, 0] - series['x_hat'][:, 0],
         'generator_speed': series['x'][:, 1] - series['x_hat'][:, 1],
@@ -175,7 +175,7 @@ SHORT_TITLES = {'rotor_speed': 'omega_r - omega_r_hat [rad/s]',
 
 
 def render_text(metrics: dict, transient: float) -> str:
-    """The table for a terminal: one block of columns per case."""
+    """Return the table for a terminal: one block of columns per case."""
     head = ['RMS error', 'paper', 'ours', f'ours t>{transient:g}s', 'ours/paper']
     lines = ['Table 1: RMS estimation errors, the paper and this testbed '
              f'(horizon {metrics[CASES[0][0]]["horizon_s"]:g} s, from the bags)']

@@ -15,7 +15,7 @@ from .local_bus import LocalBus
 
 
 def make_executor(nodes: Iterable, kind: str | None = None):
-    """The executor vswt spins with: rclpy's EventsExecutor unless VSWT_EXECUTOR=single.
+    """Return the executor vswt spins with: rclpy's EventsExecutor unless VSWT_EXECUTOR=single.
 
     With more than one node (a composed run) the nodes also get a :class:`LocalBus`
     (``VSWT_LOCAL_BUS=0`` turns it off), which :func:`spin_until_finished` drains.

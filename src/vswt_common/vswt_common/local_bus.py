@@ -66,7 +66,7 @@ class LocalBus:
         pub.publish = publish
 
     def _route(self, node, pub, matched: int):
-        """(callback, raw, copier) of every local subscription of pub's topic, or None."""
+        """Return (callback, raw, copier) of every local subscription of pub's topic, or None."""
         from rclpy.subscription import Subscription
         topic = pub.topic_name
         route = []
@@ -123,7 +123,7 @@ class LocalBus:
 
 
 def message_copier(msg_type) -> Callable:
-    """A function returning a copy of a ``msg_type`` message (nested messages copied too).
+    """Return a function returning a copy of a ``msg_type`` message (nested messages copied too).
 
     Copies the slots one by one (no ``__init__``, no serialization): a few microseconds for
     a vswt message. Arrays are copied; strings and numbers are immutable.
@@ -175,7 +175,7 @@ _PRIMITIVE_SIZES = {
 
 
 def _cdr_plan(msg_type):
-    """The field layout of ``msg_type`` as CDR walking steps, or None if not supported.
+    """Return the field layout of ``msg_type`` as CDR walking steps, or None if not supported.
 
     Steps: ('p', size, count) primitives, ('s',) a string, ('S', size) a sequence of
     primitives, ('SS',) a sequence of strings, ('M', plan, count) nested messages.
@@ -235,7 +235,7 @@ def _cdr_plan(msg_type):
 
 
 def cdr_padding_cleaner(msg_type):
-    """A function zeroing the alignment padding of a serialized ``msg_type`` (plain CDR).
+    """Return a function zeroing the alignment padding of a serialized ``msg_type`` (plain CDR).
 
     :func:`rclpy.serialization.serialize_message` leaves the padding between fields
     uninitialized; DDS sends zeros there. Cleaning makes the bytes a local delivery gives

@@ -112,7 +112,7 @@ class LockstepMixin:
 
     # -- inputs ---------------------------------------------------------------------
     def step_subscription(self, msg_type, topic: str, callback: Callable):
-        """A lockstep input: reliable, transient-local, and waited for before step 0.
+        """Return a lockstep input: reliable, transient-local, and waited for before step 0.
 
         On a node on sim time (``use_sim_time``), the input's stamp also moves the node's
         ROS clock: ``get_clock().now()`` reads ``t_k`` from the first input of step ``k``
@@ -135,7 +135,7 @@ class LockstepMixin:
         return sub
 
     def get_clock(self):
-        """The node's clock; on sim time, first brought to the latest step's stamp."""
+        """Return the node's clock; on sim time, first brought to the latest step's stamp."""
         if getattr(self, '_sim_ns', -1) > getattr(self, '_sim_set_ns', -1):
             from rclpy.clock_type import ClockType
             from rclpy.time import Time
@@ -204,7 +204,7 @@ def _header_stamp(msg):
 
 
 def _take_over_sim_time(node) -> list:
-    """The ROS clocks of a node on sim time, with rclpy's own ``/clock`` subscription removed.
+    """Return a sim-time node's ROS clocks, with rclpy's own ``/clock`` subscription removed.
 
     Lockstep inputs carry the step's stamp, so :meth:`LockstepMixin.step_subscription` sets
     the clock from them; rclpy's TimeSource would add one more ``/clock`` reader per node

@@ -46,7 +46,7 @@ def parse_ros_args(argv: Sequence[str]) -> tuple[list[str], list[tuple[str, str]
 
 
 def load_parameter_sources(argv: Sequence[str]) -> list[ParamsFile]:
-    """The parameter files of argv, and its ``-p`` overrides as a last pseudo-file."""
+    """Return the parameter files of argv, and its ``-p`` overrides as a last pseudo-file."""
     files, overrides = parse_ros_args(argv)
     sources = [load_params_file(f) for f in files]
     if overrides:

@@ -85,7 +85,7 @@ ANTI_WINDUP = ('clamp', 'none')
 
 
 def speed_error(rotor_speed, reference, convention, side='rotor', gear_ratio=1.0):
-    """The speed error a linear comparator filters [rad/s].
+    """Return the speed error a linear comparator filters [rad/s].
 
     Parameters
     ----------
@@ -392,7 +392,7 @@ class QftController:
         return float(p.rated_rotor_speed)
 
     def error(self, rotor_speed, wind_speed=None):
-        """The filter input e [rad/s] for a measured rotor speed (and wind in Region II)."""
+        """Return the filter input e [rad/s] for a measured rotor speed (and wind in Region II)."""
         return speed_error(rotor_speed, self.reference(wind_speed), self.qft.error,
                            self.qft.error_side, self.params.gear_ratio)
 

@@ -145,7 +145,7 @@ CONTROLLERS = ('qsmc', 'smc')
 
 
 def config_dir():
-    """The repository's ``config/`` (source tree or working directory), else the installed one."""
+    """Return the repository's ``config/`` (source tree or working dir), else the installed one."""
     import os
     from pathlib import Path
     candidates = [Path(__file__).resolve().parents[3] / 'config', Path.cwd() / 'config']
@@ -170,7 +170,7 @@ def variant_files(controller: str, variant: str, region: int) -> list:
 
 
 def settings_from_files(controller: str, files, overrides=None):
-    """Validated law settings from ROS parameter files (as the node would read them).
+    """Return validated law settings from ROS parameter files (as the node would read them).
 
     Parameters
     ----------
@@ -197,7 +197,7 @@ def settings_from_files(controller: str, files, overrides=None):
 
 
 def make_controller(params, controller, region, settings=None, period=0.01):
-    """A :class:`QsmcController` or :class:`~.smc.SmcController`."""
+    """Return a :class:`QsmcController` or :class:`~.smc.SmcController`."""
     from .smc import SmcController
     cls = QsmcController if controller == 'qsmc' else SmcController
     return cls(params, region, settings, period)
@@ -222,7 +222,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
                         period=0.01, uncertainty=False, disturbance_estimate='nfdo',
                         state_estimate='true', x0=PAPER_X0, wind=None, transient=10.0,
                         substeps=4):
-    """Closed loop of one sliding-mode law with the model of :mod:`vswt_plant`.
+    """Run the closed loop of one sliding-mode law with the model of :mod:`vswt_plant`.
 
     Parameters
     ----------

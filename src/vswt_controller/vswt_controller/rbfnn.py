@@ -159,7 +159,7 @@ class RbfNetwork:
         return self.centres.shape[0]
 
     def weight_bound(self) -> float:
-        """The bound ``max(||Ŵ(0)||, sqrt(n)/rho)`` law (72) keeps (inf if rho = 0)."""
+        """Return the bound ``max(||Ŵ(0)||, sqrt(n)/rho)`` law (72) keeps (inf if rho = 0)."""
         if self.rho == 0.0:
             return math.inf
         return max(float(np.linalg.norm(self.initial_weights)),

@@ -34,7 +34,7 @@ from .discon import DisconError, Measurements, RoscoController
 
 
 def resolve_discon_file(value: str) -> str:
-    """The DISCON.IN to load: ``value``, or config/rosco/DISCON.IN when empty."""
+    """Return the DISCON.IN to load: ``value``, or config/rosco/DISCON.IN when empty."""
     if value:
         return value
     return find_config('rosco/DISCON.IN')
@@ -74,7 +74,7 @@ class RoscoNode(ControllerNode):
         self.get_logger().info(f'ROSCO from {discon}, DT {rosco_ns * 1e-9:g} s')
 
     def measurements(self, rotor_speed: float, wind_speed: float) -> Measurements:
-        """What ROSCO is given at this call (see the module docstring)."""
+        """Return what ROSCO is given at this call (see the module docstring)."""
         generator_speed = self.turbine.gear_ratio * rotor_speed
         return Measurements(rotor_speed=rotor_speed, generator_speed=generator_speed,
                             generator_torque=self._torque, pitch_rad=self._pitch_rad,

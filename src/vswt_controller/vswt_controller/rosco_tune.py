@@ -120,7 +120,7 @@ def _temporary_modules(modules: dict):
 
 
 def import_toolbox():
-    """``(controller, turbine, utilities)`` modules of ``rosco.toolbox``.
+    """Return the ``(controller, turbine, utilities)`` modules of ``rosco.toolbox``.
 
     Raises
     ------
@@ -138,7 +138,7 @@ def import_toolbox():
 
 
 def example_dir() -> str:
-    """The ``Examples`` directory the rosco wheel installs at the top of site-packages."""
+    """Return the ``Examples`` directory the rosco wheel installs at the top of site-packages."""
     import rosco
     site = os.path.dirname(os.path.dirname(os.path.abspath(rosco.__file__)))
     path = os.path.join(site, 'Examples')
@@ -186,7 +186,7 @@ def tuning_inputs(user: dict) -> tuple[dict, dict]:
 
 
 def _finish_turbine(turb, T, pitch_rad, tsr, cp, ct, cq, name):
-    """What ``Turbine.load_from_fast`` derives once the geometry and tables are set."""
+    """Return what ``Turbine.load_from_fast`` derives once the geometry and tables are set."""
     turb.TurbineName = name
     turb.J = turb.rotor_inertia + turb.generator_inertia * turb.Ng ** 2
     turb.rated_torque = turb.rated_power / (turb.GenEff / 100 * turb.rated_rotor_speed
@@ -285,7 +285,7 @@ def vswt_turbine(params, tuning: dict):
 
 
 def vswt_controller_params(params, tuning: dict) -> dict:
-    """Controller inputs for the vswt plant: the tuning file's, plus the plant's limits."""
+    """Return the controller inputs for the vswt plant: the tuning file's, plus the plant's limits."""
     _, controller_params = tuning_inputs(tuning)
     rated_torque = params.nominal_power / (params.rated_rotor_speed * params.gear_ratio)
     controller_params.update(
@@ -328,7 +328,7 @@ def write_discon(turbine, controller, out_dir: str, discon_name: str = DISCON_FI
 
 
 def read_discon(path: str) -> dict:
-    """The entries of a DISCON.IN as a dict (ROSCO's own reader)."""
+    """Return the entries of a DISCON.IN as a dict (ROSCO's own reader)."""
     _, _, U = import_toolbox()
     with contextlib.redirect_stdout(sys.stderr):
         return U.read_DISCON(path)

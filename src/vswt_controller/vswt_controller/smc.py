@@ -412,7 +412,7 @@ class SlidingBase:
         return y - r[0], terms.z[1] - r[1], terms.z[2] - r[2]
 
     def command(self) -> tuple[float, float]:
-        """The current command ``(θ_ref [deg], T_g,ref [N m])`` within the limits."""
+        """Return the current command ``(θ_ref [deg], T_g,ref [N m])`` within the limits."""
         return float(self.u[0]), float(self.u[1])
 
 

@@ -117,7 +117,7 @@ def optimal_gain(params, swtc=None):
 
 
 def swtc_torque(rotor_speed, params, swtc=None, saturate=True):
-    """Generator torque demand T_g,ref of the SWTC law, eq. (84).
+    """Return the generator torque demand T_g,ref of the SWTC law, eq. (84).
 
     Parameters
     ----------

@@ -99,7 +99,7 @@ def theorem1_bound(t, gamma_gain: float, beta: float, initial_error: float):
 
 
 def theorem1_sup_bound(gamma_gain: float, beta: float, initial_error: float) -> float:
-    """The uniform bound of eq. (52): sqrt(2 (M/kappa + |V(0) - M/kappa|))."""
+    """Return the uniform bound of eq. (52): sqrt(2 (M/kappa + |V(0) - M/kappa|))."""
     kappa, m = _theorem1_constants(gamma_gain, beta)
     v0 = 0.5 * initial_error ** 2
     return math.sqrt(2.0 * (m / kappa + abs(v0 - m / kappa)))

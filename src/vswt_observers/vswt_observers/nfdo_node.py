@@ -27,7 +27,7 @@ from .observer_node import ObserverNode
 
 
 def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
-    """The :class:`FrictionDisturbanceObserver` the node's parameters describe."""
+    """Return the :class:`FrictionDisturbanceObserver` the node's parameters describe."""
     v = setup.values
     try:
         return FrictionDisturbanceObserver(

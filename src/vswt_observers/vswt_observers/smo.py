@@ -83,7 +83,7 @@ NSTATES = 8
 
 
 def switching_function(sigma1: float, kind: str = 'sign', boundary_layer: float = 0.0) -> float:
-    """The switching term s(sigma_1) of eq. (25).
+    """Return the switching term s(sigma_1) of eq. (25).
 
     Parameters
     ----------

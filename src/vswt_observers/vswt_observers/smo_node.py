@@ -25,7 +25,7 @@ from .smo import SlidingModeObserver
 
 
 def observer_from_setup(setup: NodeSetup, period_s: float) -> SlidingModeObserver:
-    """The :class:`SlidingModeObserver` the node's parameters describe."""
+    """Return the :class:`SlidingModeObserver` the node's parameters describe."""
     v = setup.values
     try:
         observer = SlidingModeObserver(

@@ -354,7 +354,7 @@ class TurbineModel:
         return dx
 
     def outputs(self, x, wind_speed, uncertainty=None):
-        """Derived quantities of a state.
+        """Return the derived quantities of a state.
 
         Parameters
         ----------

@@ -186,7 +186,7 @@ class PlantNode(LockstepMixin, Node):
         self.publish_counted(self._truth_pub, truth)
 
     def _outputs(self, x, wind_speed):
-        """The derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
+        """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
 
         Same operations in the same order on floats (numpy's sin and power where the model
         uses them, so every value is bit-identical); a relative wind <= 0 or a rotor below

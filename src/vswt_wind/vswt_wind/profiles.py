@@ -624,7 +624,7 @@ class BtsWind(_Profile):
 
 
 def _read_bts_hub(path):
-    """The u series at the grid point nearest the hub of a .bts file, and where it is."""
+    """Return the u series at the grid point nearest the hub of a .bts file, and where it is."""
     try:
         with open(path, 'rb') as stream:
             head = stream.read(_BTS_HEADER.size)

@@ -25,7 +25,7 @@ from .profiles import make_profile
 
 
 def profile_from_setup(setup: NodeSetup):
-    """The wind profile named by the node's ``profile`` parameter."""
+    """Return the wind profile named by the node's ``profile`` parameter."""
     name = setup.values['profile']
     try:
         return make_profile(name, sub_mapping(setup.values, name))
