@@ -285,7 +285,7 @@ def vswt_turbine(params, tuning: dict):
 
 
 def vswt_controller_params(params, tuning: dict) -> dict:
-    """Return the controller inputs for the vswt plant: the tuning file's, plus the plant's limits."""
+    """Return the vswt plant's controller inputs: the tuning file's, plus the plant's limits."""
     _, controller_params = tuning_inputs(tuning)
     rated_torque = params.nominal_power / (params.rated_rotor_speed * params.gear_ratio)
     controller_params.update(
