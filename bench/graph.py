@@ -1,5 +1,6 @@
-"""Runs of vswt's own graph for the benchmarks: distributed, composed, and with extra
-controllers listening on the same inputs (the scaling figure).
+"""Runs of vswt's own graph for the benchmarks.
+
+Distributed, composed, and with extra controllers listening on the same inputs (the scaling figure).
 
 Every run goes through the installed launcher (``vswt run``) or, for the scaling figure,
 through the same pieces of :mod:`vswt_bringup.launch` with extra ``vswt-swtc`` processes

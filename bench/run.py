@@ -1,5 +1,7 @@
-"""vswt benchmarks (``make bench``): the lockstep graph against bare rclpy messaging, and
-the numerical core alone, measured side by side in one run.
+"""vswt benchmarks (``make bench``).
+
+The lockstep graph against bare rclpy messaging, and the numerical core alone, measured side by side
+in one run.
 
 Figures, each as min / median / max over ``--repeats`` (the repeats of the ring, the
 distributed and the composed graph are interleaved, so a change of machine load hits all

@@ -37,8 +37,10 @@ def _fault_acks(bag_dir):
 
 
 def _open_loop_plant_fault(tmp_path, name, torque_offset, plant, wind_speed, horizon=None):
-    """Run Region II open loop (constant torque, pitch 0) at a constant wind with the given
-    plant parameters; returns (the clock's one error line, the FAULT acks of the bag).
+    """Run Region II open loop (constant torque, pitch 0) at a constant wind.
+
+    With the given plant parameters; returns (the clock's one error line, the FAULT acks of the
+    bag).
     """
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)
@@ -69,8 +71,9 @@ def test_overspeed_is_a_recorded_fault(tmp_path):
 
 
 def test_stall_is_a_recorded_fault(tmp_path):
-    """A generator torque the wind cannot carry stops the rotor: the plant stops the run
-    before omega_r leaves the model (below min_rotor_speed).
+    """A generator torque the wind cannot carry stops the rotor.
+
+    The plant stops the run before omega_r leaves the model (below min_rotor_speed).
     """
     line, faults = _open_loop_plant_fault(
         tmp_path, 'stall', 71000.0,
@@ -115,10 +118,11 @@ def _one_line(stderr, prefix):
 
 
 def test_non_finite_state_is_a_recorded_fault(tmp_path):
-    """A gust of 1e6 m/s (the wind schema bounds speeds from below only) from t = 0.055 s
-    on: the plant measures step 6 (t = 0.06 s, the first step of the gust) from a finite
-    state, SWTC answers with a finite command, and the integration over step 6 leaves no
-    finite state (the aerodynamic power grows as v^3).
+    """A gust of 1e6 m/s from t = 0.055 s on (the wind schema bounds speeds from below only).
+
+    The plant measures step 6 (t = 0.06 s, the first step of the gust) from a finite state, SWTC
+    answers with a finite command, and the integration over step 6 leaves no finite state (the
+    aerodynamic power grows as v^3).
     """
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)
@@ -206,8 +210,10 @@ def _run_with_rogue(tmp_path, torque, from_step, horizon=5.0):
 
 
 def test_non_finite_command_is_a_recorded_fault(tmp_path):
-    """Five sane steps, then a NaN torque: the plant stops the run at step 5, before it
-    integrates anything with it, and the bag holds that command.
+    """Five sane steps, then a NaN torque.
+
+    The plant stops the run at step 5, before it integrates anything with it, and the bag holds that
+    command.
     """
     code, stderr, out = _run_with_rogue(tmp_path, float('nan'), from_step=5)
     assert code == EXIT_FAULT, stderr
@@ -228,8 +234,9 @@ def test_non_finite_command_is_a_recorded_fault(tmp_path):
 
 
 def test_command_outside_limits_is_a_fault(tmp_path):
-    """A controller that ignores the limits (the rogue one, 14 times the torque limit from
-    step 0 on) is stopped at its first command.
+    """A controller that ignores the limits is stopped at its first command.
+
+    The rogue one, 14 times the torque limit from step 0 on.
     """
     code, stderr, out = _run_with_rogue(tmp_path, 1.0e6, from_step=0)
     assert code == EXIT_FAULT, stderr

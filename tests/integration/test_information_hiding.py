@@ -59,8 +59,9 @@ def test_every_control_side_node_has_an_expected_set():
 
 @pytest.fixture(scope='module')
 def live_graph():
-    """Return the wind, the plant and every controller and observer, each in its own process,
-    on a reserved domain; yields a probe node on that domain.
+    """Start the wind, the plant and every controller and observer, each in its own process.
+
+    On a reserved domain; yields a probe node on that domain.
     """
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
@@ -108,8 +109,9 @@ def _topics_by_node(probe, kind, names):
 
 
 def _discover(probe, kind, expected, timeout=DISCOVERY_TIMEOUT):
-    """Wait until every node shows at least its expected topics, then return what it shows
-    (a node's endpoints are discovered one by one, after the node itself).
+    """Wait until every node shows at least its expected topics, then return what it shows.
+
+    A node's endpoints are discovered one by one, after the node itself.
     """
     import rclpy
     seen = {}

@@ -162,8 +162,10 @@ def test_next_step_expectations_follow_the_data_flow():
 
 
 def _bag_steps(bag_dir):
-    """Return the steps of every message per topic (from the log time, which the recorder takes from
-    the header stamp) and ``{node: [steps]}`` of the STEP_DONE acknowledgements.
+    """Return the steps of every message per topic and of the STEP_DONE acknowledgements.
+
+    Steps from the log time, which the recorder takes from the header stamp; the acknowledgements as
+    ``{node: [steps]}``.
     """
     from rosbags.highlevel import AnyReader
     steps, acks = {}, {}

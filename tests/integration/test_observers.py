@@ -78,8 +78,9 @@ def test_estimation_errors_are_finite_and_decrease(table1_run):
 
 
 def test_graph_estimates_are_the_math_modules_on_the_recorded_inputs(table1_run):
-    """Replay /rotor_speed, /wind and /command through the ROS-free classes: the same
-    numbers as /state_estimate and /disturbance_estimate, so the nodes match inputs by
+    """Replay /rotor_speed, /wind and /command through the ROS-free classes.
+
+    The same numbers as /state_estimate and /disturbance_estimate, so the nodes match inputs by
     stamp exactly as documented (u and v of t_{k-1} over [t_{k-1}, t_k)).
     """
     from vswt_common.turbine import load_turbine_parameters

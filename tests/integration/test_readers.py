@@ -1,7 +1,8 @@
-"""The bag layout read by three independent readers: rosbags (AnyReader on the bag
-directory), mcap-ros2-support (on the .mcap file) and @mcap/core on Node.js
-(tools/mcap_js/read_bag.mjs, installed by tools/setup_node_reader.sh). Each must see
-every topic metadata.yaml lists, with its type, its ros2msg schema and its message count.
+"""The bag layout read by three independent readers.
+
+rosbags (AnyReader on the bag directory), mcap-ros2-support (on the .mcap file) and @mcap/core on
+Node.js (tools/mcap_js/read_bag.mjs, installed by tools/setup_node_reader.sh). Each must see every
+topic metadata.yaml lists, with its type, its ros2msg schema and its message count.
 """
 
 import json

@@ -70,8 +70,10 @@ def test_del_of_two_amplitudes_by_hand(m):
 
 @pytest.mark.parametrize('seed', [0, 1, 2])
 def test_del_depends_on_the_reversals_only(seed):
-    """Linear in the signal's scale, blind to its offset and to points inserted on the
-    rising and falling stretches (what a finer sampling of the same turning points adds).
+    """Linear in the signal's scale, blind to its offset and to points inserted on the slopes.
+
+    Points inserted on the rising and falling stretches: what a finer sampling of the same turning
+    points adds.
     """
     rng = np.random.default_rng(seed)
     x = np.cumsum(rng.normal(size=400))
@@ -134,8 +136,10 @@ def test_shaft_torque_of_a_known_state(turbine):
     [1.2, 115.0, 4e-3, 0.3, 0.05, 2.0, 0.5, 3.0e4],
     [0.9, 90.0, -1e-3, -0.2, -0.1, 10.0, -1.0, 6.0e4]])
 def test_load_models_are_the_plants_own_forces(turbine, x):
-    """T_s is the torque in the plant's rotor and generator equations and K_t xi the spring
-    force in its tower equation (model.nominal_dynamics, eqs 7-13).
+    """T_s is the rotor and generator torque, K_t xi the tower spring force, as in the plant.
+
+    T_s is the torque in the plant's rotor and generator equations and K_t xi the spring force in
+    its tower equation (model.nominal_dynamics, eqs 7-13).
     """
     model = TurbineModel(turbine)
     wind = 9.0
@@ -210,9 +214,10 @@ def test_time_at_limits(turbine, torque, pitch, expected):
 
 # --------------------------------------------------------------------------- the run
 def run_series(kind, n=2000, transient_at=10.0):
-    """20 s at 100 Hz: xi and delta oscillate with a large amplitude up to 10 s, a small
-    one after; P_e = 1 MW then 3 MW; pitch rate 1 deg/s then 0; T_g,ref at its bound
-    for the first 2 s.
+    """20 s at 100 Hz with known loads.
+
+    xi and delta oscillate with a large amplitude up to 10 s, a small one after; P_e = 1 MW then 3
+    MW; pitch rate 1 deg/s then 0; T_g,ref at its bound for the first 2 s.
     """
     t = np.arange(n) * DT
     late = t > transient_at

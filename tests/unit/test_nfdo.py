@@ -103,10 +103,12 @@ def test_start_and_gain_matrix(model):
 
 
 def test_on_the_smo_estimate_it_filters_the_output_injection(model):
-    """Along x_hat, eq. (25) makes x_hat_dot - f - g u the SMO's injection, so the NFDO
-    estimate is that injection, low-pass filtered at c = 2 rad/s (docs/observers.md).
-    With held injection inj_k over [t_k, t_k+1]: T_hat_k+1 = e^{-cT} T_hat_k +
-    (1 - e^{-cT}) inj_k, up to the linear interpolation of x_hat inside the period.
+    """Along x_hat the NFDO estimate is the SMO's injection, low-pass filtered at c = 2 rad/s.
+
+    Along x_hat, eq. (25) makes x_hat_dot - f - g u the SMO's injection, so the NFDO estimate is
+    that injection, low-pass filtered (docs/observers.md). With held injection inj_k over [t_k,
+    t_k+1]: T_hat_k+1 = e^{-cT} T_hat_k + (1 - e^{-cT}) inj_k, up to the linear interpolation of
+    x_hat inside the period.
     """
     for unc in (None, Uncertainty()):
         plant = PlantSimulator(model, PLANT_X0, uncertainty=unc)

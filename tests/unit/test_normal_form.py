@@ -282,8 +282,9 @@ def test_region_three_b_bar_includes_the_fixed_torque(nf, model):
 
 
 def test_wind_rate_terms_against_a_trajectory_in_a_varying_wind(nf, model):
-    """With [v', v'', v'''] the terms are the time derivatives of omega_r in a time-varying
-    wind (continuous-wind RK4, central stencils); without them Z3 misses (∂Z2/∂v) v'.
+    """With [v', v'', v'''] the terms are the time derivatives of omega_r in a time-varying wind.
+
+    Continuous-wind RK4, central stencils; without them Z3 misses (∂Z2/∂v) v'.
     """
     from vswt_plant.integrate import rk4_step
     v0, amp, om = 16.0, 3.0, 0.8

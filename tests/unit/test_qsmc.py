@@ -81,8 +81,10 @@ def test_literal_gains_do_not_converge_within_the_horizon(literal2):
 
 
 def test_commands_respect_the_actuator_limits(params, corrected2, literal2):
-    """|T_g,ref| <= 7.12656e4 N m, 0 <= theta_ref <= 25 deg, also for the bang-bang literal
-    Region III law; the integrator state is the clipped command (anti-windup).
+    """|T_g,ref| <= 7.12656e4 N m, 0 <= theta_ref <= 25 deg, also for the literal Region III law.
+
+    Also for the bang-bang literal Region III law; the integrator state is the clipped command
+    (anti-windup).
     """
     lit3 = simulate_in_process(params, 'qsmc', 3, settings('literal', 3), horizon=8.0)
     for run in (corrected2, literal2, lit3):
@@ -104,8 +106,9 @@ def test_commands_respect_the_actuator_limits(params, corrected2, literal2):
 
 
 def test_integrator_is_clamped_not_wound_up(params):
-    """A demand far beyond the limit moves the command to the limit and no further, and the
-    first reversed step leaves it at once.
+    """A demand far beyond the limit moves the command to the limit and no further.
+
+    And the first reversed step leaves it at once.
     """
     law = QsmcController(params, 2, settings('corrected', 2), 0.01)
     x, u = _steady(params, 7.0)
@@ -125,9 +128,10 @@ def _steady(params, v):
 
 @pytest.mark.slow
 def test_region_three_tracks_where_rated_speed_is_reachable(params):
-    """Wind 15 + 3 sin(0.1 t) (12-18 m/s, inside the 10.75-21 m/s where rated torque is
-    reachable at 1.26 rad/s within 0-25 deg): RMS for t > 10 s below 1e-3 rad/s
-    (measured 1.3e-5 rad/s); the start (pitch 0 deg at 15 m/s) costs 0.006 rad/s.
+    """Wind 15 + 3 sin(0.1 t): RMS for t > 10 s below 1e-3 rad/s.
+
+    12-18 m/s, inside the 10.75-21 m/s where rated torque is reachable at 1.26 rad/s within 0-25
+    deg; measured 1.3e-5 rad/s; the start (pitch 0 deg at 15 m/s) costs 0.006 rad/s.
     """
     run = simulate_in_process(params, 'qsmc', 3, settings('corrected', 3), horizon=30.0,
                               wind=lambda t: 15.0 + 3.0 * math.sin(0.1 * t))
@@ -139,8 +143,10 @@ def test_region_three_tracks_where_rated_speed_is_reachable(params):
 
 @pytest.mark.slow
 def test_region_three_cannot_hold_rated_speed_above_21_ms(params):
-    """Above 21 m/s even 25 deg leaves too much torque: the pitch sits at 25 deg and the
-    rotor overspeeds (paper's wind, first 25 s: above 21 m/s from t = 4.4 s).
+    """Above 21 m/s even 25 deg leaves too much torque.
+
+    The pitch sits at 25 deg and the rotor overspeeds (paper's wind, first 25 s: above 21 m/s from t
+    = 4.4 s).
     """
     run = simulate_in_process(params, 'qsmc', 3, settings('corrected', 3), horizon=25.0)
     high = (run.wind > 22.0) & (run.time > 8.0)
@@ -150,9 +156,10 @@ def test_region_three_cannot_hold_rated_speed_above_21_ms(params):
 
 
 def test_eq_71_alone_cannot_control(params):
-    """Υ̂ = Ŵ^T φ alone (eq. 71 literally, weights 0.1-0.2): Υ̂_a ~ +0.5 where the plant's
-    ā = -2.9e-4 rad/s^4 per N m: wrong sign and 1e3 times too large, so the torque demand
-    stays within 2 % of its range around zero and the rotor is not controlled.
+    """Υ̂ = Ŵ^T φ alone (eq. 71 literally, weights 0.1-0.2) does not control the rotor.
+
+    Υ̂_a ~ +0.5 where the plant's ā = -2.9e-4 rad/s^4 per N m: wrong sign and 1e3 times too large,
+    so the torque demand stays within 2 % of its range around zero and the rotor is not controlled.
     """
     run = simulate_in_process(params, 'qsmc', 2, settings('literal', 2, estimator='rbfnn'),
                               horizon=20.0)
@@ -191,8 +198,9 @@ def test_polynomial_differentiator():
 
 
 def test_tracks_with_stand_in_estimates(params):
-    """x̂ = x + (x̂0 - x0) e^(-t/1 s) from the paper's observer start x̂0 = [0.5 0 ... 0]:
-    the same bound after 10 s (measured 4e-6 rad/s; whole run 0.0080 against 0.0071).
+    """x̂ = x + (x̂0 - x0) e^(-t/1 s) from the paper's observer start x̂0 = [0.5 0 ... 0].
+
+    The same bound after 10 s (measured 4e-6 rad/s; whole run 0.0080 against 0.0071).
     """
     run = simulate_in_process(params, 'qsmc', 2, settings('corrected', 2), horizon=20.0,
                               state_estimate='decaying')

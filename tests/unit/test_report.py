@@ -1,5 +1,7 @@
-"""ROS-free offline analysis: ``vswt report`` metrics on a synthetic bag, ``vswt info`` text,
-and the ROS-free parts of ``vswt replay`` (topic selection, comparison of payloads).
+"""ROS-free offline analysis.
+
+``vswt report`` metrics on a synthetic bag, ``vswt info`` text, and the ROS-free parts of ``vswt
+replay`` (topic selection, comparison of payloads).
 
 The bags are written with vswt_bringup.bag from the project's own .msg files (CDR from
 rosbags' type system), so the metrics are checked against values known in closed form.
@@ -332,8 +334,9 @@ def test_report_of_a_truncated_bag_warns_and_covers_the_complete_chunks(tmp_path
 
 @pytest.mark.slow
 def test_report_cli_imports_no_rclpy(tmp_path, synthetic):
-    """``vswt report`` and ``vswt info`` run where rclpy cannot even be imported (plots
-    without ROS: see tests/integration/test_replay.py).
+    """``vswt report`` and ``vswt info`` run where rclpy cannot even be imported.
+
+    Plots without ROS: see tests/integration/test_replay.py.
     """
     code = (
         'import sys\n'

@@ -74,8 +74,9 @@ def test_import_shim_leaves_no_stand_ins():
 
 @pytest.mark.slow
 def test_committed_discon_is_a_fresh_tuning(tmp_path):
-    """config/rosco/DISCON.IN and its table are what vswt rosco-tune writes now (no drift
-    from config/turbine.yaml or config/rosco/tuning.yaml).
+    """config/rosco/DISCON.IN and its table are what vswt rosco-tune writes now.
+
+    No drift from config/turbine.yaml or config/rosco/tuning.yaml.
     """
     params = load_turbine_parameters(os.path.join(CONFIG, 'turbine.yaml'))
     with open(os.path.join(CONFIG, 'rosco', 'tuning.yaml'), encoding='utf-8') as f:
@@ -266,8 +267,9 @@ def _closed_loop(wind, horizon, period=0.01):
 
 @pytest.mark.slow
 def test_tuned_pitch_loop_settles_after_a_wind_step():
-    """Above rated at constant wind the tuned loop settles: no limit cycle (the reason
-    omega_pc is 0.2 rad/s, not ROSCO's NREL-5MW 0.6, with the slow actuator of eq. 17).
+    """Above rated at constant wind the tuned loop settles: no limit cycle.
+
+    The reason omega_pc is 0.2 rad/s, not ROSCO's NREL-5MW 0.6, with the slow actuator of eq. 17.
     """
     params, a = _closed_loop(lambda t: 14.0 if t < 50.0 else 16.0, 100.0)
     late = a[:, 0] > 75.0

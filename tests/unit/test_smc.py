@@ -43,9 +43,10 @@ def test_variant_files():
 
 
 def test_corrected_tracks_the_optimal_speed_in_region_two(corrected2):
-    """RMS for t > 10 s below X = 1e-3 rad/s: a tenth of the paper's SMC figure (0.0115,
-    Table 2) and ~15 times the sampled switching band K_r T / λ^2 = 6e-5 rad/s (measured
-    3e-5 rad/s).
+    """RMS for t > 10 s below X = 1e-3 rad/s.
+
+    A tenth of the paper's SMC figure (0.0115, Table 2) and ~15 times the sampled switching band K_r
+    T / λ^2 = 6e-5 rad/s (measured 3e-5 rad/s).
     """
     assert corrected2.metrics['rms_late'] < 1e-3
     e = corrected2.rotor_speed - corrected2.reference
@@ -64,9 +65,10 @@ def test_literal_reaches_the_surface_at_the_rate_k_r(literal2):
 
 
 def test_switching_torque_chatters_between_the_limits(params, corrected2):
-    """u_r / Υ_a = K_r / |ā| = 15 / 2.9e-4 = 5.2e4 N m: the sampled sgn(S) flips the
-    demand by about that much every step once on the surface (the chattering QSMC
-    removes).
+    """u_r / Υ_a = K_r / |ā| = 15 / 2.9e-4 = 5.2e4 N m.
+
+    The sampled sgn(S) flips the demand by about that much every step once on the surface (the
+    chattering QSMC removes).
     """
     late = corrected2.time > 10.0
     tq = corrected2.command[late, 1]

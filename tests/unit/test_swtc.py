@@ -87,8 +87,9 @@ def test_from_mapping():
 
 @pytest.mark.parametrize('wind', [5.0, 7.0, 8.0])
 def test_swtc_holds_lambda_opt_in_steady_state(params, model, wind):
-    """With K_opt built from C_p(lambda_opt) of eq. (3), the SWTC demand at
-    omega_r,opt balances the rotor exactly: the optimum is an equilibrium.
+    """With K_opt built from C_p(lambda_opt) of eq. (3), the optimum is an equilibrium.
+
+    The SWTC demand at omega_r,opt balances the rotor exactly.
     """
     cp_opt = power_coefficient(params.optimal_tip_speed_ratio, 0.0)
     consistent = params.replace(max_power_coefficient=float(cp_opt))
@@ -108,8 +109,10 @@ def swtc_equilibrium_speed(params, wind):
 
 
 def test_paper_gain_settles_near_lambda_opt(params):
-    """With the paper's C_p,max = 0.55 (below C_p(9.5) = 0.5566) the SWTC settles where
-    C_p(lambda) / lambda^3 = 0.55 / 9.5^3, i.e. lambda = 9.54, for every wind.
+    """With the paper's C_p,max = 0.55 the SWTC settles at lambda = 9.54 for every wind.
+
+    C_p,max = 0.55 is below C_p(9.5) = 0.5566; the SWTC settles where C_p(lambda) / lambda^3 = 0.55
+    / 9.5^3, i.e. lambda = 9.54.
     """
     target = 0.55 / 9.5 ** 3
     lam_star = optimize.brentq(lambda lam: power_coefficient(lam, 0.0) / lam ** 3 - target,

@@ -99,8 +99,9 @@ def test_turbulence_window_statistics_within_sampling_tolerance():
 
 
 def test_turbulence_periodogram_is_the_scaled_kaimal_spectrum():
-    """Every bin of the record's periodogram is alpha^2 S(f_k) df, with alpha^2 =
-    sigma_1^2 / sum S(f_k) df the rescaling (1.103 at 11.4 m/s, 600 s, 0.01 s).
+    """Every bin of the record's periodogram is alpha^2 S(f_k) df.
+
+    With alpha^2 = sigma_1^2 / sum S(f_k) df the rescaling (1.103 at 11.4 m/s, 600 s, 0.01 s).
     """
     wind = turbulence()
     n, dt = wind.samples.size, 0.01
@@ -114,9 +115,10 @@ def test_turbulence_periodogram_is_the_scaled_kaimal_spectrum():
 
 
 def test_turbulence_welch_spectrum_follows_kaimal_in_bands():
-    """Welch PSD (8192-sample Hann segments) averaged over 5 seeds, band by band, is
-    alpha^2 times the Kaimal spectrum within a factor 1.15 (leakage of the steep low-
-    frequency end and the segment scatter; 1.07 is the worst seen).
+    """Welch PSD is alpha^2 times the Kaimal spectrum within a factor 1.15.
+
+    Welch PSD (8192-sample Hann segments) averaged over 5 seeds, band by band; the factor: leakage
+    of the steep low-frequency end and the segment scatter; 1.07 is the worst seen.
     """
     from scipy.signal import welch
     psd = []

@@ -764,8 +764,9 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
 
 
 def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> float:
-    """Run ``run_one(case, progress)`` for every case, ``jobs`` at a time, printing one
-    progress line per finished case (``describe(case)`` adds its figures); returns the
+    """Run ``run_one(case, progress)`` for every case, ``jobs`` at a time.
+
+    Prints one progress line per finished case (``describe(case)`` adds its figures); returns the
     wall time [s]. ``before_print(case)`` runs first, outside the print lock.
 
     A stop signal (SIGINT, SIGTERM, SIGHUP) starts no further case: the runs in flight
@@ -837,8 +838,9 @@ def output_dir(args, name: str) -> str:
 
 
 def start_cases(cases: list, out: str, unavailable: dict, what: str) -> list:
-    """Create ``out/runs``, give every case its run directory, name the unavailable
-    controllers; returns the cases to run.
+    """Create ``out/runs`` and give every case its run directory.
+
+    Names the unavailable controllers; returns the cases to run.
     """
     os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
     for c in cases:
@@ -1003,8 +1005,9 @@ def _cmd_compare(args) -> int:
 
 def write_outputs(out: str, report: dict, md: list, plots: list, wall: float,
                   todo: list) -> int:
-    """Write ``compare.json`` (NaN as null) and ``compare.md`` (with the plot list) into
-    ``out``; returns the exit code: 1 if a run failed, else 0.
+    """Write ``compare.json`` (NaN as null) and ``compare.md`` (with the plot list) into ``out``.
+
+    Returns the exit code: 1 if a run failed, else 0.
     """
     with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
         json.dump(_nan_to_none(report), f, indent=2)

@@ -121,8 +121,10 @@ def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
 
 
 def warning_notes(summary: 'bagmod.BagSummary') -> list[str]:
-    """Return the summary's notes as warnings; for a truncated bag the per-topic disagreements
-    with metadata.yaml (expected: the lost chunk) are folded into one line.
+    """Return the summary's notes as warnings.
+
+    For a truncated bag the per-topic disagreements with metadata.yaml (expected: the lost chunk)
+    are folded into one line.
     """
     if not summary.truncated:
         return list(summary.notes)

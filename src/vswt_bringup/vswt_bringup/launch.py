@@ -343,8 +343,10 @@ def _wait(procs, seconds: float) -> None:
 
 
 def _stop(procs: dict, grace: float = 10.0) -> None:
-    """Stop every live process: the clock first (its run end lets every node finish and
-    the recorder close the bag), then SIGINT to all, then SIGTERM, then SIGKILL.
+    """Stop every live process.
+
+    The clock first (its run end lets every node finish and the recorder close the bag), then SIGINT
+    to all, then SIGTERM, then SIGKILL.
     """
     clock = procs.get('clock')
     if clock is not None and clock.poll() is None:

@@ -158,8 +158,10 @@ def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex=
 
 
 def detect_period_ns(bag_dir: Path, summary, limit: int = 200) -> int | None:
-    """Return the step of the recorded grid: median difference of the first distinct log times of
-    a step topic (/clock, else /rotor_speed, ...).
+    """Return the step of the recorded grid.
+
+    The median difference of the first distinct log times of a step topic (/clock, else
+    /rotor_speed, ...).
     """
     for topic in (topics.CLOCK, topics.ROTOR_SPEED, topics.WIND, topics.COMMAND,
                   topics.PLANT_STATE):
@@ -240,8 +242,10 @@ def build_plan(args, rerun_outputs=()) -> Plan:
 
 # -------------------------------------------------------------------------- comparison
 def same_cdr(x: bytes, y: bytes) -> bool:
-    """Equal, or equal up to the <= 3 zero bytes of trailing alignment padding that Fast DDS
-    adds to a sample sent between processes (and not to one delivered within a process).
+    """Tell whether two payloads are equal, or equal up to trailing alignment padding.
+
+    The padding: the <= 3 zero bytes that Fast DDS adds to a sample sent between processes (and not
+    to one delivered within a process).
     """
     if x == y:
         return True
@@ -449,8 +453,10 @@ def _find_file(given: str | None, recorded: str | None, what: str, flag: str,
 
 
 def _complete_steps(plan: Plan) -> list:
-    """Every step of the window; a truncated bag may end in a step whose inputs are only
-    partly there: it is dropped (with a warning).
+    """Return every step of the window.
+
+    A truncated bag may end in a step whose inputs are only partly there: it is dropped (with a
+    warning).
     """
     steps = list(plan.groups())
     wanted = set().union(*({t for t, _ in msgs} for _, msgs in steps)) if steps else set()
@@ -467,9 +473,10 @@ def _complete_steps(plan: Plan) -> list:
 
 
 def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
-    """Parameter files of the recorded run after its scenario: the extra files its
-    summary names (a re-run's summary: the files it was run with), if they still exist,
-    and its launch.yaml (the launcher's overrides).
+    """Return the parameter files of the recorded run after its scenario.
+
+    The extra files its summary names (a re-run's summary: the files it was run with), if they still
+    exist, and its launch.yaml (the launcher's overrides).
     """
     from .report import run_dir_of
     files = []

@@ -398,8 +398,9 @@ def resolve_region(bag_dir: Path, given: int | None) -> tuple[int, str]:
 
 
 def resolve_turbine(path: str | None, bag_dir: Path | None = None):
-    """TurbineParameters from ``path``, the run's turbine file, ./config or the installed
-    share. Raises ReportError.
+    """Return the TurbineParameters of the run.
+
+    From ``path``, the run's turbine file, ./config or the installed share. Raises ReportError.
     """
     from vswt_common.turbine import default_turbine_file, load_turbine_parameters
     candidates: list[Path] = []

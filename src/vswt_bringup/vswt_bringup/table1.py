@@ -282,8 +282,10 @@ def write_plots(all_series: dict, out_dir: str) -> list[str]:
 
 def analyze(out_dir: str, transient: float | None, command: str,
             plots: bool = True) -> tuple[dict, str]:
-    """Metrics, report files and (unless ``plots`` is false) plots of the two runs in
-    ``out_dir``, from their bags only. Returns the table1.json content and the text.
+    """Return the metrics, report files and plots of the two runs in ``out_dir``.
+
+    From their bags only; the plots unless ``plots`` is false. Returns the table1.json content and
+    the text.
     """
     all_series = {}
     for case, _ in CASES:

@@ -42,8 +42,10 @@ _BUSES: dict = {}
 
 
 def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
-    """One turn of vswt's spin loop: deliver what the local bus holds (then let DDS events
-    and timers in without waiting), or dispatch what DDS has, waiting up to ``timeout_sec``.
+    """Do one turn of vswt's spin loop.
+
+    Deliver what the local bus holds (then let DDS events and timers in without waiting), or
+    dispatch what DDS has, waiting up to ``timeout_sec``.
     """
     bus = _BUSES.get(id(executor))
     if bus is not None and bus.queue:
@@ -55,8 +57,10 @@ def spin_loop_once(executor, timeout_sec: float = 0.1) -> None:
 
 def spin_until_finished(executor, nodes: Sequence, timeout_sec: float = 0.1,
                         should_stop: Callable[[], bool] | None = None) -> None:
-    """spin_once loop (EventsExecutor's spin() is unreliable here) until a node finishes,
-    or until ``should_stop()`` is true (checked at least every ``timeout_sec``).
+    """Run the spin_once loop until a node finishes, or until ``should_stop()`` is true.
+
+    ``should_stop()`` is checked at least every ``timeout_sec``; spin_once because EventsExecutor's
+    spin() is unreliable here.
     """
     import rclpy
     while rclpy.ok() and not any(getattr(n, 'finished', False) for n in nodes):

@@ -331,8 +331,9 @@ def study_table(horizon=100.0, period=0.01, regions=(2, 3), variants=('literal',
                 controllers=CONTROLLERS, uncertainties=(False, True),
                 disturbance_estimate='nfdo', state_estimate='true', params=None,
                 on_row=None):
-    """Run every combination in-process; return a list of row dicts (``on_row(row)``
-    is called as each one is done).
+    """Run every combination in-process; return a list of row dicts.
+
+    ``on_row(row)`` is called as each one is done.
     """
     from vswt_common.turbine import load_turbine_parameters
     params = load_turbine_parameters() if params is None else params

@@ -204,9 +204,10 @@ def _finish_turbine(turb, T, pitch_rad, tsr, cp, ct, cq, name):
 
 
 def nrel5mw_reference_turbine(turbine_params: dict):
-    """ROSCO's NREL-5MW example turbine, as ``load_from_fast`` reads it from its OpenFAST
-    model (values of the example's ElastoDyn, AeroDyn and ServoDyn files), with the
-    performance table the example ships (``Cp_Ct_Cq.NREL5MW.txt``).
+    """Return ROSCO's NREL-5MW example turbine, as ``load_from_fast`` reads it.
+
+    It reads it from its OpenFAST model (values of the example's ElastoDyn, AeroDyn and ServoDyn
+    files), with the performance table the example ships (``Cp_Ct_Cq.NREL5MW.txt``).
     """
     _, T, U = import_toolbox()
     with contextlib.redirect_stdout(sys.stderr):
@@ -242,8 +243,10 @@ def rated_wind_speed(params) -> float:
 
 
 def performance_grid(params, pitch_deg=None, tsr=None):
-    """``(pitch_rad, tsr, cp, ct, cq)`` of eq. (3) on a grid; C_t = C_q = C_p / lambda
-    (eq. 6). Rows are tip speed ratios, columns pitch angles, as ROSCO's tables.
+    """Return ``(pitch_rad, tsr, cp, ct, cq)`` of eq. (3) on a grid.
+
+    C_t = C_q = C_p / lambda (eq. 6). Rows are tip speed ratios, columns pitch angles, as ROSCO's
+    tables.
     """
     from vswt_plant.aero import power_coefficient
     if pitch_deg is None:

@@ -39,8 +39,9 @@ def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
 
 
 class NfdoNode(ObserverNode):
-    """Publishes ``/disturbance_estimate``; consumes ``/state_estimate``, ``/wind``,
-    ``/command``.
+    """Publishes ``/disturbance_estimate``.
+
+    Consumes ``/state_estimate``, ``/wind``, ``/command``.
     """
 
     kind = 'nfdo'

@@ -147,8 +147,9 @@ class PlantNode(LockstepMixin, Node):
             self.step_done(stamp)
 
     def _saturate(self, p0: float, p1: float):
-        """:func:`~vswt_plant.model.saturate_command` on two finite floats (same values,
-        no array round trips).
+        """Apply :func:`~vswt_plant.model.saturate_command` to two finite floats.
+
+        The same values, no array round trips.
         """
         t = self.turbine
         tmax = t.max_generator_torque
