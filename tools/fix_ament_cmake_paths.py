@@ -45,11 +45,13 @@ def _cmake_files(prefix: Path):
 
 
 def rewrite(text: str, py_include: str, numpy_include: str) -> str:
+    """Return ``text`` with the Python and numpy include dirs replaced."""
     text = _PY_INCLUDE.sub(lambda m: py_include, text)
     return _NUMPY_INCLUDE.sub(lambda m: numpy_include, text)
 
 
 def main(argv: list[str]) -> int:
+    """Rewrite the CMake files of the prefix ``argv[1]``; return the exit code."""
     prefix = Path(argv[1] if len(argv) > 1 else sys.prefix).resolve()
     py_include = sysconfig.get_paths()["include"]
     try:

@@ -48,6 +48,7 @@ class _FortranOutputToStderr:
 
 
 def run(params, discon, period=0.01, horizon=100.0):
+    """Run the plant with ROSCO for ``horizon`` [s]; return the sampled rows."""
     sim = PlantSimulator(TurbineModel(params), [1.26, 0, 0, 0, 0, 0, 0, 0], substeps=4)
     rosco = RoscoController(discon, period)
     u = np.zeros(2)
@@ -71,6 +72,7 @@ def run(params, discon, period=0.01, horizon=100.0):
 
 
 def main():
+    """Run the sweep and print its results."""
     params = load_turbine_parameters(os.path.join(ROOT, 'config', 'turbine.yaml'))
     with open(os.path.join(ROOT, 'config', 'rosco', 'tuning.yaml'), encoding='utf-8') as f:
         base = yaml.safe_load(f)

@@ -57,11 +57,13 @@ def load_series(bag_dir, wanted=FIELDS) -> dict[str, Series]:
 
 
 def mean(x) -> float:
+    """Return the mean of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.mean(x)) if x.size else float('nan')
 
 
 def rms(x) -> float:
+    """Return the root mean square of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else float('nan')
 

@@ -52,6 +52,7 @@ class Stopped(KeyboardInterrupt):
 
     @property
     def exit_code(self) -> int:
+        """Exit status of a process ended by this signal: 128 + the signal number."""
         return 128 + self.signum
 
 

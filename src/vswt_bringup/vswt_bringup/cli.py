@@ -66,6 +66,7 @@ SUBCOMMAND_MODULES = ('table1', 'compare', 'info', 'report', 'replay', 'rosco_tu
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """Return the ``vswt`` argument parser with every subcommand."""
     import importlib
     parser = argparse.ArgumentParser(prog='vswt', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')

@@ -262,6 +262,7 @@ class ClockNode(Node):
 
 
 def main(argv=None):
+    """Run the clock node (console script)."""
     raise SystemExit(run_standalone('vswt-clock', 'clock', ClockNode, argv))
 
 

@@ -167,6 +167,7 @@ class Case:
 
     @property
     def key(self) -> str:
+        """Name of the case, unique within a comparison (its run directory)."""
         unc = 'with' if self.uncertainty else 'without'
         if self.mean_speed is not None:
             return f'v{self.mean_speed:g}_seed{self.seed}_{self.controller}'
@@ -174,6 +175,7 @@ class Case:
                 + ('_half_period' if self.half else ''))
 
     def label(self) -> str:
+        """Return the case as a fixed-width line for the progress output."""
         if self.mean_speed is not None:
             return (f'{self.mean_speed:g} m/s seed {self.seed} region {self.region} '
                     f'{self.controller:<5}')
@@ -446,6 +448,7 @@ def table2_rows(cases: list[Case], regions, uncertainties, variants) -> list[tup
 
 
 def format_table2(cases, regions, uncertainties, variants, horizon, period) -> str:
+    """Return the Table 2 layout of the rotor speed tracking errors as text."""
     width, label = 9, 28
     head1 = ' ' * label
     head2 = f'{"Rotor speed tracking error":<{label}}'
@@ -473,6 +476,7 @@ def format_table2(cases, regions, uncertainties, variants, horizon, period) -> s
 
 
 def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the per-case details table."""
     head = ['region', 'controller', 'uncertainty', 'variant', 'status', 'simulated s',
             'RMS whole', f'RMS t>{transient:g}s', f'max abs e t>{transient:g}s',
             'RMS vs min(ref,rated)', f'same t>{transient:g}s', 'max omega_r', 'max P_e MW',
@@ -532,6 +536,7 @@ def loads_rows(cases: list[Case], transient: float) -> tuple[list[str], list[lis
 
 
 def convergence_rows(cases: list[Case]) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the half-period convergence table."""
     full = {(c.region, c.uncertainty, c.variant, c.controller): c for c in cases if not c.half}
     head = ['region', 'controller', 'uncertainty', 'variant', 'period s', 'RMS', 'RMS at T/2',
             'change %', 'RMS t>10s', 'at T/2', 'change %', '< 2 %']
@@ -576,6 +581,7 @@ def _md_table(head, rows) -> str:
 
 
 def table2_markdown(cases, regions, uncertainties, variants) -> str:
+    """Return the Table 2 layout of the rotor speed tracking errors as Markdown."""
     head = ['Rotor speed tracking error', '']
     for r in regions:
         head += [f'{c.upper()} (R{"II" if r == 2 else "III"})' for c in REGION_CONTROLLERS[r]]

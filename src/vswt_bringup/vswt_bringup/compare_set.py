@@ -85,6 +85,7 @@ def load_set(name: str) -> tuple[str, dict]:
 
 
 def available_sets() -> list[str]:
+    """Return the names of the run sets in config/sets (empty if none is found)."""
     try:
         folder = os.path.dirname(find_config(os.path.join('sets', 'turbulent.yaml')))
     except ConfigError:
@@ -211,6 +212,7 @@ def _fmt(key, value, digits):
 
 
 def table(rows, transient: float) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the run-set table."""
     head = ['V_hub m/s', 'region', 'controller', 'runs ok'] + [
         h.replace('T0', f'{transient:g}s') for _, h, _, _ in SET_COLUMNS]
     out = []
@@ -238,6 +240,7 @@ def _plot_data(case) -> dict | None:
 
 
 def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
+    """Write the run-set plots into ``plot_dir``; return their paths."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

@@ -138,6 +138,7 @@ def warning_notes(summary: 'bagmod.BagSummary') -> list[str]:
 
 
 def register(subparsers) -> None:
+    """Add the ``vswt info`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         'info', help='summarize a recorded bag (like ros2 bag info; no ROS needed)',
         description='Print what a bag holds: files, size, storage, duration, start and end, '
@@ -161,6 +162,7 @@ def resolve_bag_arg(path: str) -> Path:
 
 
 def run(args) -> int:
+    """Run ``vswt info``; return the exit code."""
     try:
         summary = bagmod.read_bag_summary(resolve_bag_arg(args.bag))
     except bagmod.BagError as exc:

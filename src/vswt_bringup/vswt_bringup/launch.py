@@ -123,6 +123,7 @@ class DomainReservation:
         return () if self._handle is None else (self._handle.fileno(),)
 
     def release(self):
+        """Release the domain: close and unlock its lock file."""
         if self._handle is not None:
             self._handle.close()
             self._handle = None
@@ -130,6 +131,8 @@ class DomainReservation:
 
 @dataclass
 class RunOptions:
+    """Options of one ``vswt run`` (None: the scenario's or the default value)."""
+
     scenario: str | None = None
     controller: str | None = None
     out: str | None = None
@@ -145,10 +148,13 @@ class RunOptions:
 
 @dataclass
 class RunResult:
+    """Exit code and summary (``summary.json``) of a run."""
+
     exit_code: int
     summary: dict
 
     def summary_text(self) -> str:
+        """Return the summary as the lines ``vswt run`` prints."""
         s = self.summary
         lines = [f"vswt run: {s['scenario']} with {s['controller']}: {s['status']}"]
         m = s.get('metrics')
@@ -252,11 +258,13 @@ class Graph:
         return sections
 
     def setups(self, launch: ParamsFile) -> dict[str, NodeSetup]:
+        """Return the node setups of the run, with the launcher's parameters last."""
         sources = self.sources + [launch]
         return {name: NodeSetup(name, sources)
                 for name in self.control_nodes + ['recorder', 'clock']}
 
     def param_args(self, launch_file: str) -> list[str]:
+        """Return the ``--ros-args`` with every parameter file of the run."""
         args = ['--ros-args']
         for path in [self.turbine_file, self.scenario_file, *self.extra_files, launch_file]:
             args += ['--params-file', path]

@@ -91,6 +91,7 @@ class Plan:
 
 
 def resolve_bag(path: str) -> Path:
+    """Return the bag path of ``path`` (see :func:`.info.resolve_bag_arg`)."""
     from .info import resolve_bag_arg
     return resolve_bag_arg(path)
 
@@ -296,6 +297,7 @@ def compare_topics(new_bag, old_bag, names, end_ns=None) -> dict:
 
 
 def comparison_lines(cmp: dict) -> list[str]:
+    """Return the comparison of re-run and recorded payloads as text lines."""
     lines = []
     for name, r in cmp.items():
         if r['reproduced']:
@@ -351,6 +353,7 @@ def _print_notes(plan: Plan) -> None:
 
 
 def play(args) -> int:
+    """Play a bag back (``vswt replay``); return the exit code."""
     rerun_outputs = []
     for name in args.expect:
         rerun_outputs += list(_outputs_of(name))
@@ -494,6 +497,7 @@ def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
 
 
 def rerun(args) -> int:
+    """Re-run nodes on the recorded inputs (``vswt replay --rerun``); return the exit code."""
     from vswt_common.config import load_params_file, params_from_data
     from vswt_common.lockstep import NodeSetup, period_to_ns
 
@@ -649,6 +653,7 @@ def rerun(args) -> int:
 
 # -------------------------------------------------------------------------------- CLI
 def register(subparsers) -> None:
+    """Add the ``vswt replay`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         'replay', help='play a bag back into a live graph (like ros2 bag play), or re-run '
                        'an observer/controller on its recorded inputs',
@@ -711,6 +716,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Run ``vswt replay``; return the exit code."""
     # SIGINT, SIGTERM and SIGHUP raise children.Stopped (a KeyboardInterrupt) here: the
     # player stops where it is, started nodes are stopped and the bag is closed. SIGINT
     # is handled even when the program started with it ignored (a background job of a

@@ -108,6 +108,8 @@ def import_type(type_name: str):
 
 @dataclass
 class PlayResult:
+    """Outcome of a playback: exit code, message, steps and messages played, times."""
+
     exit_code: int = EXIT_OK
     message: str = ''
     steps: int = 0
@@ -119,6 +121,8 @@ class PlayResult:
 
 
 class StopPlayback(Exception):
+    """Raised to end a playback with an exit code and a message."""
+
     def __init__(self, code: int, message: str):
         super().__init__(message)
         self.code = code
@@ -324,6 +328,7 @@ class Player:
         sys.stderr.flush()
 
     def end_progress_line(self) -> None:
+        """End the progress line on a terminal."""
         if self.progress_enabled and self._tty:
             sys.stderr.write('\n')
             sys.stderr.flush()
@@ -436,6 +441,7 @@ class Player:
             pass
 
     def close(self) -> None:
+        """Wait up to 3 s for the last samples to be acknowledged, then close."""
         # let the last samples reach their subscribers before the writers go away
         # (a reliable sample still in flight is lost with its writer)
         deadline = time.monotonic() + 3.0

@@ -84,6 +84,7 @@ class Series:
 
     @property
     def time(self) -> np.ndarray:
+        """Stamps in seconds."""
         return self.stamps * 1e-9
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -103,6 +104,7 @@ class RunData:
     controllers: list[str] = field(default_factory=list)
 
     def get(self, topic: str) -> Series | None:
+        """Return the series of ``topic``, or None if it has no messages."""
         s = self.series.get(topic)
         return s if s is not None and len(s) else None
 
@@ -165,16 +167,19 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
 
 # --------------------------------------------------------------------------------- metrics
 def rms(x) -> float:
+    """Return the root mean square of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
 def mean(x) -> float:
+    """Return the mean of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.mean(x)) if x.size else math.nan
 
 
 def max_abs(x) -> float:
+    """Return the largest absolute value of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.max(np.abs(x))) if x.size else math.nan
 
@@ -346,6 +351,7 @@ def run_dir_of(bag_dir: Path) -> Path | None:
 
 
 def read_run_summary(bag_dir: Path) -> dict:
+    """Return the ``summary.json`` of the run directory of ``bag_dir`` ({} if none)."""
     rd = run_dir_of(bag_dir)
     if rd is None:
         return {}
@@ -530,6 +536,7 @@ def write_plots(run: RunData, turbine, region: int, out: Path,
 
 # ------------------------------------------------------------------------------------ text
 def format_metrics(m: dict) -> list[str]:
+    """Return the metrics as the text lines of ``vswt report``."""
     def f(key, scale=1.0, fmt='.4f'):
         v = m.get(key)
         return 'n/a' if v is None or not math.isfinite(v) else format(v * scale, fmt)
@@ -622,6 +629,7 @@ def format_loads(m: dict) -> list[str]:
 
 # ------------------------------------------------------------------------------------- CLI
 def register(subparsers) -> None:
+    """Add the ``vswt report`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         'report', help='metrics, plots and metrics.json of a recorded bag (no ROS needed)',
         description='Compute the run metrics of a bag (RMS tracking and estimation errors, '
@@ -714,6 +722,7 @@ def make_report(bag_arg: str, out: str | None = None, region: int | None = None,
 
 
 def run(args) -> int:
+    """Run ``vswt report``; return the exit code."""
     try:
         doc, warnings = make_report(args.bag, args.out, args.region, args.transient,
                                     args.truth, args.turbine, plots=not args.no_plots)

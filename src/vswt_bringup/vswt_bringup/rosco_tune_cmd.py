@@ -17,6 +17,7 @@ from vswt_common.config import ConfigError, find_config
 
 
 def register(subparsers) -> None:
+    """Add the ``vswt rosco-tune`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         'rosco-tune', help="tune ROSCO for the plant of config/turbine.yaml",
         description='Run ROSCO\'s tuning on the plant of config/turbine.yaml with the '
@@ -32,6 +33,7 @@ def register(subparsers) -> None:
 
 
 def load_tuning(path: str) -> dict:
+    """Read the tuning choices of ``path``; raise ConfigError if unreadable."""
     try:
         with open(path, encoding='utf-8') as f:
             data = yaml.safe_load(f)

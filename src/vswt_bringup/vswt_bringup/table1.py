@@ -196,6 +196,7 @@ def render_text(metrics: dict, transient: float) -> str:
 
 
 def render_markdown(metrics: dict, transient: float, command: str) -> str:
+    """Return Table 1 (paper and measured RMS estimation errors) as Markdown."""
     head = ['RMS error']
     for case, _ in CASES:
         t = CASE_TITLE[case]

@@ -84,6 +84,7 @@ class LockstepMixin:
     """Step bookkeeping for an rclpy Node: counted publishing, acks, readiness, faults."""
 
     def init_lockstep(self, setup: NodeSetup):
+        """Set up the step bookkeeping of the node from its ``setup``."""
         from rclpy.clock import Clock, ClockType
 
         from vswt_interfaces.msg import StepAck
@@ -146,13 +147,16 @@ class LockstepMixin:
         return super().get_clock()
 
     def step_publisher(self, msg_type, topic: str):
+        """Return a publisher of ``topic`` with the step QoS."""
         return self.create_publisher(msg_type, topic, topics.step_qos())
 
     def step_index(self, stamp_ns: int) -> int:
+        """Return the step number of ``stamp_ns``."""
         return stamp_ns // self.period_ns
 
     # -- outputs --------------------------------------------------------------------
     def publish_counted(self, publisher, msg) -> None:
+        """Publish ``msg`` and count it for the step acknowledgement."""
         publisher.publish(msg)
         name = self._topic_names.get(publisher)
         if name is None:
@@ -185,6 +189,7 @@ class LockstepMixin:
         self._counts.clear()
 
     def inputs_matched(self) -> bool:
+        """Tell whether every required input has a publisher."""
         return all(sub.get_publisher_count() > 0 for sub in self._required_subs)
 
     def _announce_ready(self):
@@ -244,6 +249,7 @@ class StampedInputs:
         self._pending: dict[int, dict[str, Any]] = {}
 
     def put(self, name: str, stamp_ns: int, msg) -> None:
+        """Store ``msg`` as input ``name`` of ``stamp_ns``."""
         self._pending.setdefault(stamp_ns, {})[name] = msg
 
     def take(self, stamp_ns: int, names: Iterable[str] | None = None):
@@ -258,8 +264,10 @@ class StampedInputs:
         return taken
 
     def get(self, stamp_ns: int, name: str):
+        """Return input ``name`` of ``stamp_ns``, or None."""
         return self._pending.get(stamp_ns, {}).get(name)
 
     def drop_before(self, stamp_ns: int) -> None:
+        """Drop the inputs of the steps before ``stamp_ns``."""
         for k in [k for k in self._pending if k < stamp_ns]:
             del self._pending[k]

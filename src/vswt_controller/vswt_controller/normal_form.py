@@ -325,5 +325,6 @@ class NormalForm:
                                np.array([float(a1), float(a2)]), np.array(us), y4)
 
     def __call__(self, *args, **kwargs):
+        """Return :meth:`evaluate` of the arguments."""
         return self.evaluate(*args, **kwargs)
 

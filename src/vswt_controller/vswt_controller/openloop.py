@@ -18,4 +18,5 @@ class Sinusoid:
     phase: float = 0.0
 
     def __call__(self, t: float) -> float:
+        """Return the value at time ``t`` [s]."""
         return self.offset + self.amplitude * math.sin(self.frequency * t + self.phase)

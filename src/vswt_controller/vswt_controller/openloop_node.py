@@ -23,10 +23,12 @@ class OpenLoopNode(ControllerNode):
         self.torque = Sinusoid(**sub_mapping(self.params, 'torque'))
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         return self.pitch(time_s), self.torque(time_s)
 
 
 def main(argv=None):
+    """Run the open-loop controller node (console script)."""
     raise SystemExit(run_standalone('vswt-openloop', 'openloop', OpenLoopNode, argv))
 
 

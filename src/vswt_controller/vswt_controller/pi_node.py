@@ -33,10 +33,12 @@ class PiNode(ControllerNode):
         self.law = PiController(self.turbine, self.period_s, law)
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         return self.law.step(inputs['rotor_speed'].rotor_speed)
 
 
 def main(argv=None):
+    """Run the PI controller node (console script)."""
     raise SystemExit(run_standalone('vswt-pi', 'pi', PiNode, argv))
 
 

@@ -30,10 +30,12 @@ class QftNode(ControllerNode):
         self.law = QftController(self.turbine, self.params['region'], self.period_s, law)
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         return self.law.step(inputs['rotor_speed'].rotor_speed, inputs['wind'].wind_speed)
 
 
 def main(argv=None):
+    """Run the QFT controller node (console script)."""
     raise SystemExit(run_standalone('vswt-qft', 'qft', QftNode, argv))
 
 

@@ -43,6 +43,7 @@ class SlidingNode(ControllerNode):
             f'{s.reaching_gain:g}, estimator {s.estimator}')
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         d = inputs['disturbance_estimate']
         return self.law.step(time_s, inputs['rotor_speed'].rotor_speed,
                              state_from_message(inputs['state_estimate']),
@@ -61,6 +62,7 @@ class QsmcNode(SlidingNode):
 
 
 def main(argv=None):
+    """Run the QSMC controller node (console script)."""
     raise SystemExit(run_standalone('vswt-qsmc', 'qsmc', QsmcNode, argv))
 
 

@@ -156,6 +156,7 @@ class RbfNetwork:
 
     @property
     def n_neurons(self) -> int:
+        """Number of neurons (centres)."""
         return self.centres.shape[0]
 
     def weight_bound(self) -> float:

@@ -83,6 +83,7 @@ class RoscoNode(ControllerNode):
                             mechanical_power=self._torque * generator_speed)
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         if self._steps % self._every == 0 and not self._faulted:
             m = self.measurements(inputs['rotor_speed'].rotor_speed,
                                   inputs['wind'].wind_speed)
@@ -106,6 +107,7 @@ class RoscoNode(ControllerNode):
             self.fault(stamp_ns, f'rosco: {exc}')
 
     def close(self):
+        """Make ROSCO's last call, then unload it."""
         self.rosco.finish(self._steps * self.period_s, self.measurements(0.0, 0.0))
         self.rosco.close()
 
@@ -115,6 +117,7 @@ class ControllerFault(RuntimeError):
 
 
 def main(argv=None):
+    """Run the ROSCO controller node (console script)."""
     raise SystemExit(run_standalone('vswt-rosco', 'rosco', RoscoNode, argv))
 
 

@@ -135,6 +135,7 @@ class PolynomialDifferentiator:
         return out
 
     def reset(self) -> None:
+        """Forget the stored samples."""
         self._samples.clear()
 
 
@@ -404,6 +405,7 @@ class SlidingBase:
         return out, phis
 
     def adapt(self, phis, s_value):
+        """Adapt the weights of every network to the surface value ``s_value``."""
         for k, phi in phis.items():
             self.networks[k].adapt(phi, s_value, self.period)
 

@@ -24,6 +24,7 @@ class SmcNode(SlidingNode):
 
 
 def main(argv=None):
+    """Run the SMC controller node (console script)."""
     raise SystemExit(run_standalone('vswt-smc', 'smc', SmcNode, argv))
 
 

@@ -177,4 +177,5 @@ class SwtcController:
         self.swtc = SwtcParameters() if swtc is None else swtc
 
     def __call__(self, t, x):
+        """Return the SWTC command for the state ``x`` at time ``t``."""
         return swtc_command(x[0], self.params, self.swtc)

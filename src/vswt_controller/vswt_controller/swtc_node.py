@@ -23,10 +23,12 @@ class SwtcNode(ControllerNode):
                                   torque_side=v['torque_side'])
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         return 0.0, swtc_torque(inputs['rotor_speed'].rotor_speed, self.turbine, self.law)
 
 
 def main(argv=None):
+    """Run the SWTC controller node (console script)."""
     raise SystemExit(run_standalone('vswt-swtc', 'swtc', SwtcNode, argv))
 
 

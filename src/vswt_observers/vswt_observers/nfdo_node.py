@@ -56,13 +56,16 @@ class NfdoNode(ObserverNode):
                               {'command': (Command, topics.COMMAND)})
 
     def start(self, now):
+        """Estimate at t = 0 from the inputs of t_0."""
         return self.observer.start(state_from_message(now['state_estimate']))
 
     def advance(self, now, before, command):
+        """Estimate at t_k from the inputs of t_k, of t_{k-1} and the saturated command."""
         return self.observer.advance(state_from_message(now['state_estimate']), command,
                                      self.wind_prev, self.period_s)
 
     def publish_estimate(self, stamp_ns, estimate):
+        """Publish the estimate of step ``stamp_ns`` (counted)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.disturbance = [float(v) for v in estimate]
@@ -71,6 +74,7 @@ class NfdoNode(ObserverNode):
 
 
 def main(argv=None):
+    """Run the NFDO node (console script)."""
     raise SystemExit(run_standalone('vswt-nfdo', 'nfdo', NfdoNode, argv))
 
 

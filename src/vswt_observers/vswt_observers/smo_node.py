@@ -56,16 +56,19 @@ class SmoNode(ObserverNode):
                                'wind': (Wind, topics.WIND)}, previous)
 
     def start(self, now):
+        """Estimate at t = 0 from the inputs of t_0."""
         self.observer.start(float(now['rotor_speed'].rotor_speed))
         return self.observer.state
 
     def advance(self, now, before, command):
+        """Estimate at t_k from the inputs of t_k, of t_{k-1} and the saturated command."""
         dist = list(before['disturbance'].disturbance) if self.feedback else None
         self.observer.advance(command, self.wind_prev, float(now['rotor_speed'].rotor_speed),
                               self.period_s, disturbance=dist)
         return self.observer.state
 
     def publish_estimate(self, stamp_ns, x_hat):
+        """Publish the estimate of step ``stamp_ns`` (counted)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         (msg.rotor_speed, msg.generator_speed, msg.shaft_twist, msg.tower_displacement,
@@ -76,6 +79,7 @@ class SmoNode(ObserverNode):
 
 
 def main(argv=None):
+    """Run the SMO node (console script)."""
     raise SystemExit(run_standalone('vswt-smo', 'smo', SmoNode, argv))
 
 

@@ -215,6 +215,7 @@ class PlantNode(LockstepMixin, Node):
         return (vr, lam, cp, torque, power, torque / R, x[7] * x[1], fr, fg)
 
 def main(argv=None):
+    """Run the plant node (console script)."""
     raise SystemExit(run_standalone('vswt-plant', 'plant', PlantNode, argv))
 
 

@@ -114,6 +114,7 @@ class ConstantWind(_Profile):
         object.__setattr__(self, 'speed', _speed(self.name, 'speed', self.speed))
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return self.speed
 
 
@@ -136,6 +137,7 @@ class StepWind(_Profile):
         object.__setattr__(self, 'step_time', _number(self.name, 'step_time', self.step_time))
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return self.final_speed if t >= self.step_time else self.initial_speed
 
 
@@ -164,6 +166,7 @@ class RampWind(_Profile):
                              f'ramp.start_time ({self.start_time:g}) [s]')
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         if t <= self.start_time:
             return self.start_speed
         if t >= self.end_time:
@@ -196,6 +199,7 @@ class SinusoidWind(_Profile):
                 'is invalid: the wind speed would become negative (need mean >= |amplitude|)')
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return self.mean + self.amplitude * math.sin(self.frequency * t + self.phase)
 
 
@@ -229,6 +233,7 @@ class CsvWind(_Profile):
         object.__setattr__(self, 'speeds', speeds)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return _interpolate(self.times, self.speeds, t)
 
 
@@ -438,6 +443,7 @@ class TurbulentWind(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         position = (t / self.time_step) % self._n
         i = int(position)
         frac = position - i
@@ -500,6 +506,7 @@ class ExtremeOperatingGust(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         tp = t - self.start_time
         period = self.gust_duration
         if not 0.0 <= tp <= period:
@@ -543,6 +550,7 @@ class HhWind(_Profile):
         object.__setattr__(self, 'speeds', speeds)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return _interpolate(self.times, self.speeds, t)
 
 
@@ -620,6 +628,7 @@ class BtsWind(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return _interpolate(self.times, self.speeds, t)
 
 

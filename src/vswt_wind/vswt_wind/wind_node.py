@@ -54,6 +54,7 @@ class WindNode(LockstepMixin, Node):
 
 
 def main(argv=None):
+    """Run the wind node (console script)."""
     raise SystemExit(run_standalone('vswt-wind', 'wind', WindNode, argv))
 
 
