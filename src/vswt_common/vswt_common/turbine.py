@@ -335,7 +335,7 @@ def load_turbine_parameters(path=None):
     except yaml.YAMLError as exc:
         raise ValueError(f'{path}: not a valid YAML file: {exc}') from exc
     node = document
-    trail = []
+    trail: list[str] = []
     for key in ('/**', 'ros__parameters', SECTION):
         if not isinstance(node, dict) or key not in node:
             found = ', '.join(map(str, node)) if isinstance(node, dict) else type(node).__name__

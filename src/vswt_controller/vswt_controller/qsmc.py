@@ -277,7 +277,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
     xhat0 = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     lag = 1.0 - math.exp(-2.0 * period)
     state = {'d': np.zeros(8)}
-    norms = {k: [] for k in law.networks}
+    norms: dict[str, list[float]] = {k: [] for k in law.networks}
     commands, surface = [], []
     key = 'S_bar' if controller == 'qsmc' else 'S'
 
@@ -307,8 +307,8 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
     err = y - ref
     late = t > transient
     idx = law.index
-    commands = np.array(commands)                # the law's own output (before the plant)
-    uc = commands[:, idx]
+    command_array = np.array(commands)           # the law's own output (before the plant)
+    uc = command_array[:, idx]
     at_limit = (uc >= law.upper[idx] - 1e-9 * max(1.0, abs(law.upper[idx]))) | \
                (uc <= law.lower[idx] + 1e-9 * max(1.0, abs(law.lower[idx])))
     du = np.abs(np.diff(uc))[late[1:]] if late[1:].any() else np.array([np.nan])
@@ -323,7 +323,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
         'mean_step_change': float(np.mean(du)),
         'max_weight_norm': max((max(v) for v in norms.values() if v), default=0.0),
     }
-    return InProcessResult(t, y, ref, commands, res.wind_speed, np.array(surface), metrics,
+    return InProcessResult(t, y, ref, command_array, res.wind_speed, np.array(surface), metrics,
                            {k: np.array(v) for k, v in norms.items()}, law)
 
 

@@ -54,6 +54,7 @@ estimate at Gamma(x_hat(0)) = 2 x_hat(0) + 0.5, a meaningless value.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -152,8 +153,10 @@ class FrictionDisturbanceObserver:
         self.substeps = int(substeps)
         self.wind_input = wind_input
         self._rhs = model._scalar_rhs(None)
-        self._X = None
-        self._x = None
+        # Lists of 8 floats once started, None before: the accessors check it first
+        # (_require_started), which the type checker cannot follow.
+        self._X: Any = None
+        self._x: Any = None
         self.time = 0.0
 
     # -- the design function of eq. (41) ---------------------------------------------------

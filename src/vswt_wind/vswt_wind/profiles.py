@@ -40,8 +40,9 @@ in docs/wind.md.
 import bisect
 import math
 import struct
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -100,7 +101,8 @@ class _Profile:
 
         """
         _check_keys(cls, mapping)
-        return cls(**{f.name: mapping[f.name] for f in fields(cls)})
+        # every subclass is a dataclass; _Profile itself is not
+        return cls(**{f.name: mapping[f.name] for f in fields(cls)})  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -223,6 +225,9 @@ class CsvWind(_Profile):
 
     file: str
     name = 'csv'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        times: tuple[float, ...] = field(init=False)
+        speeds: tuple[float, ...] = field(init=False)
 
     def __post_init__(self):
         if not isinstance(self.file, (str, Path)) or not str(self.file):
@@ -262,7 +267,8 @@ def _read_csv(path):
     if header != ['time', 'wind_speed']:
         raise ValueError(f'{path}:{rows[0][0]}: bad header {rows[0][1]!r}; expected '
                          '"time,wind_speed"')
-    times, speeds = [], []
+    times: list[float] = []
+    speeds: list[float] = []
     for n, line in rows[1:]:
         cells = [c.strip() for c in line.split(',')]
         if len(cells) != 2:
@@ -410,6 +416,12 @@ class TurbulentWind(_Profile):
     time_step: float
     hub_height: float
     name = 'turbulence'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        sigma: float = field(init=False)
+        length_scale: float = field(init=False)
+        samples: np.ndarray = field(init=False)
+        clipped: int = field(init=False)
+        _n: int = field(init=False)
 
     def __post_init__(self):
         name = self.name
@@ -479,6 +491,11 @@ class ExtremeOperatingGust(_Profile):
     start_time: float
     gust_duration: float
     name = 'eog'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        sigma: float = field(init=False)
+        lambda_1: float = field(init=False)
+        v_e1: float = field(init=False)
+        gust_speed: float = field(init=False)
 
     def __post_init__(self):
         name = self.name
@@ -541,6 +558,9 @@ class HhWind(_Profile):
 
     file: str
     name = 'hh'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        times: tuple[float, ...] = field(init=False)
+        speeds: tuple[float, ...] = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'file', _file_name(self.name, self.file,
@@ -560,7 +580,8 @@ def _read_hh(path):
         lines = path.read_text(encoding='utf-8', errors='replace').splitlines()
     except OSError as exc:
         raise ValueError(f'{path}: cannot read .hh wind file: {exc.strerror or exc}') from exc
-    times, speeds = [], []
+    times: list[float] = []
+    speeds: list[float] = []
     for n, line in enumerate(lines, start=1):
         text = line.strip().lstrip('\ufeff')
         if not text or text[0] in '!#':
@@ -620,6 +641,12 @@ class BtsWind(_Profile):
 
     file: str
     name = 'bts'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        times: tuple[float, ...] = field(init=False)
+        speeds: tuple[float, ...] = field(init=False)
+        hub_y: float = field(init=False)
+        hub_z: float = field(init=False)
+        hub_height: float = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'file', _file_name(self.name, self.file,
