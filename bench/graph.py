@@ -84,7 +84,7 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
 
 def run_parallel_controllers(n_controllers: int, horizon: float,
                              scenario: str | None = None) -> dict:
-    """Return a distributed Region II run with ``n_controllers`` SWTC nodes on /rotor_speed."""
+    """Run Region II distributed, with ``n_controllers`` SWTC nodes on /rotor_speed."""
     import yaml
 
     from vswt_bringup import launch as L

@@ -76,7 +76,7 @@ def _header(ts, k):
 
 def write_synthetic_bag(bag_dir: Path, prefix: Path, ts, turbine, *, n=N,
                         with_estimates=True, with_truth=True, topics_only=None):
-    """Return a Region II run with known figures (see the test below for them)."""
+    """Write a bag of a Region II run with known figures (see the test below for them)."""
     t = ts.types
     defs = {}
     types = {'/clock': 'rosgraph_msgs/msg/Clock', '/wind': 'vswt_interfaces/msg/Wind',

@@ -27,13 +27,13 @@ WIND = 7.0
 
 @pytest.fixture(scope='module')
 def nominal_run(model):
-    """Return the paper's test without uncertainty, 20 s, default observer (held sgn)."""
+    """Run the paper's test without uncertainty, 20 s, default observer (held sgn)."""
     return run(model, 20.0)
 
 
 @pytest.fixture(scope='module')
 def uncertain_run(model):
-    """Return the paper's test with friction and d(t), 12 s, default observer."""
+    """Run the paper's test with friction and d(t), 12 s, default observer."""
     return run(model, 12.0, uncertainty=Uncertainty())
 
 

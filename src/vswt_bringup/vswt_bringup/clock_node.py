@@ -187,7 +187,7 @@ class ClockNode(Node):
                        f'{self._graph_done}; stopping the run')
 
     def interrupted(self, signum: int) -> None:
-        """Return a stop signal ended the clock's process: end the run, saying where it stopped.
+        """Handle a stop signal ending the clock's process: end the run, saying where it stopped.
 
         The run end reaches every node (they finish and the recorder closes the bag); the
         exit code is ``128 + signum``, never "done".

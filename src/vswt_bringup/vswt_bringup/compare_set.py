@@ -294,7 +294,7 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
 
 
 def run_set(args) -> int:
-    """Return the ``--set`` branch of ``vswt compare``."""
+    """Run the ``--set`` branch of ``vswt compare``."""
     from vswt_common.turbine import load_turbine_parameters
 
     from .compare import (

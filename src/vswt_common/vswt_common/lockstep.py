@@ -113,7 +113,7 @@ class LockstepMixin:
 
     # -- inputs ---------------------------------------------------------------------
     def step_subscription(self, msg_type, topic: str, callback: Callable):
-        """Return a lockstep input: reliable, transient-local, and waited for before step 0.
+        """Subscribe a lockstep input: reliable, transient-local, and waited for before step 0.
 
         On a node on sim time (``use_sim_time``), the input's stamp also moves the node's
         ROS clock: ``get_clock().now()`` reads ``t_k`` from the first input of step ``k``

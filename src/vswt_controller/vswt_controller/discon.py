@@ -223,7 +223,7 @@ class RoscoController:
         return float(self.swap[44]), float(self.swap[46])
 
     def finish(self, time_s: float, m: Measurements) -> None:
-        """Return the last call (status -1): ROSCO closes its debug files."""
+        """Make the last call (status -1): ROSCO closes its debug files."""
         if self.calls and not self.failed:
             try:
                 self.call(-1, time_s, m)
