@@ -175,7 +175,7 @@ class Case:
                 + ('_half_period' if self.half else ''))
 
     def label(self) -> str:
-        """Return the case as a fixed-width line for the progress output."""
+        """Return the case as a fixed-width label (progress lines and notes)."""
         if self.mean_speed is not None:
             return (f'{self.mean_speed:g} m/s seed {self.seed} region {self.region} '
                     f'{self.controller:<5}')
