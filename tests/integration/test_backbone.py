@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+
 from conftest import ROOT, run_cli
 
 STEP_TOPICS = {

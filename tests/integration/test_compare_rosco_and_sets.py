@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 import yaml
+
 from conftest import ROOT, run_cli
 from test_backbone import STEP_TOPICS, _payloads
 

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import yaml
+
 from conftest import BIN, ROOT, ros_env, run_cli
 
 #: Exit code of ``vswt run`` (and of the clock) when a node stopped the run with a fault.

@@ -17,9 +17,10 @@ import sys
 import time
 
 import pytest
-from conftest import BIN, ROOT, ros_env
 
 from vswt_common import schemas
+
+from conftest import BIN, ROOT, ros_env
 
 #: Topics every rclpy node publishes by itself (logging and parameter changes).
 RCLPY_TOPICS = {'/rosout', '/parameter_events'}

@@ -7,6 +7,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import yaml
+
 from conftest import ROOT, kill_group, ros_env, run_cli, start_vswt
 from test_backbone import STEP_TOPICS, _payloads
 

@@ -13,6 +13,7 @@ import uuid
 
 import pytest
 import yaml
+
 from conftest import BIN, ROOT, kill_group, require, ros_env, run_cli
 from test_backbone import STEP_TOPICS, _payloads
 

@@ -20,6 +20,7 @@ import time
 
 import pytest
 import yaml
+
 from conftest import BIN, ROOT, ros_env
 
 #: Step timeout of the clock [wall s]: how long a healthy node may take for one step on a

@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+
 from conftest import BIN, ROOT, ros_env, run_cli
 
 HORIZON = 4.0            # s: 400 steps per case

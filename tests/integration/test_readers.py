@@ -10,6 +10,7 @@ import shutil
 import subprocess
 
 import yaml
+
 from conftest import ROOT, require
 from test_replay import recorded  # noqa: F401  (shared session fixture)
 

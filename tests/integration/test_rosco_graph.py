@@ -5,6 +5,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import yaml
+
 from conftest import ROOT, run_cli
 from test_backbone import STEP_TOPICS, _payloads
 

@@ -17,6 +17,7 @@ import time
 
 import pytest
 import yaml
+
 from conftest import ROOT, kill_group, start_vswt
 
 #: Wall seconds the processes of a stopped run may take to be gone.

@@ -5,6 +5,7 @@ import sys
 import numpy as np
 import pytest
 import yaml
+
 from conftest import ROOT, run_cli
 
 sys.path.insert(0, str(ROOT / 'tests' / 'unit'))

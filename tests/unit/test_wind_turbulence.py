@@ -5,7 +5,6 @@ import struct
 
 import numpy as np
 import pytest
-from wind_files import smooth_field, write_bts, write_hh
 
 from vswt_wind.profiles import (
     MAX_TURBULENCE_SAMPLES,
@@ -16,6 +15,8 @@ from vswt_wind.profiles import (
     ntm_sigma,
     turbulence_scale_parameter,
 )
+
+from wind_files import smooth_field, write_bts, write_hh
 
 TURB = {'mean_speed': 11.4, 'turbulence_class': 'A', 'seed': 7, 'duration': 600.0,
         'time_step': 0.01, 'hub_height': 90.0}
