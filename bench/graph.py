@@ -1,5 +1,6 @@
-"""Runs of vswt's own graph for the benchmarks: distributed, composed, and with extra
-controllers listening on the same inputs (the scaling figure).
+"""Runs of vswt's own graph for the benchmarks.
+
+Distributed, composed, and with extra controllers listening on the same inputs (the scaling figure).
 
 Every run goes through the installed launcher (``vswt run``) or, for the scaling figure,
 through the same pieces of :mod:`vswt_bringup.launch` with extra ``vswt-swtc`` processes
@@ -83,8 +84,9 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
 
 def run_parallel_controllers(n_controllers: int, horizon: float,
                              scenario: str | None = None) -> dict:
-    """A distributed Region II run with ``n_controllers`` SWTC nodes on /rotor_speed."""
+    """Run Region II distributed, with ``n_controllers`` SWTC nodes on /rotor_speed."""
     import yaml
+
     from vswt_bringup import launch as L
     graph = L.Graph(L.RunOptions(scenario=scenario, horizon=horizon))
     tmp = tempfile.mkdtemp(prefix='vswt-bench-scaling-')

@@ -1,5 +1,7 @@
-"""vswt benchmarks (``make bench``): the lockstep graph against bare rclpy messaging, and
-the numerical core alone, measured side by side in one run.
+"""vswt benchmarks (``make bench``).
+
+The lockstep graph against bare rclpy messaging, and the numerical core alone, measured side by side
+in one run.
 
 Figures, each as min / median / max over ``--repeats`` (the repeats of the ring, the
 distributed and the composed graph are interleaved, so a change of machine load hits all
@@ -45,7 +47,7 @@ ESTIMATE_INPUTS = ('state_estimate', 'disturbance_estimate')
 
 
 def critical_path(controller: str | None = None, scenario: str | None = None) -> list[str]:
-    """The nodes one step passes through in order, from the node classes of the graph.
+    """Return the nodes one step passes through in order, from the node classes of the graph.
 
     clock -> wind (on /clock) -> plant (on /wind: measurement) -> [observers, in pipeline
     order, when the controller takes an estimate] -> controller -> plant (on /command:
@@ -226,7 +228,8 @@ def main(argv=None) -> int:
     comp_core = (statistics.median(comp_sps) / statistics.median(core_sps)
                  if comp_sps and core_sps else 0.0)
     print(f'(5) distributed/ring {ratio:.2f}   composed/core {comp_core:.2f}   real-time factor '
-          f'at {period:g} s: distributed {statistics.median(dist_sps) * period if dist_sps else 0:.1f}'
+          f'at {period:g} s: distributed '
+          f'{statistics.median(dist_sps) * period if dist_sps else 0:.1f}'
           f', composed {statistics.median(comp_sps) * period if comp_sps else 0:.1f}')
     if bag_bytes:
         print(f'    bag: {statistics.median(bag_bytes) / 1024:.1f} KiB per simulated second '

@@ -38,8 +38,11 @@ def _fault_acks(bag_dir):
 
 
 def _open_loop_plant_fault(tmp_path, name, torque_offset, plant, wind_speed, horizon=None):
-    """Run Region II open loop (constant torque, pitch 0) at a constant wind with the given
-    plant parameters; returns (the clock's one error line, the FAULT acks of the bag)."""
+    """Run Region II open loop (constant torque, pitch 0) at a constant wind.
+
+    With the given plant parameters; returns (the clock's one error line, the FAULT acks of the
+    bag).
+    """
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)
     data['vswt']['ros__parameters']['controller'] = 'openloop'
@@ -69,8 +72,10 @@ def test_overspeed_is_a_recorded_fault(tmp_path):
 
 
 def test_stall_is_a_recorded_fault(tmp_path):
-    """A generator torque the wind cannot carry stops the rotor: the plant stops the run
-    before omega_r leaves the model (below min_rotor_speed)."""
+    """A generator torque the wind cannot carry stops the rotor.
+
+    The plant stops the run before omega_r leaves the model (below min_rotor_speed).
+    """
     line, faults = _open_loop_plant_fault(
         tmp_path, 'stall', 71000.0,
         {'min_rotor_speed': 0.25, 'initial_state': [0.3, 29.1] + [0.0] * 6}, 4.0, horizon=5.0)
@@ -79,7 +84,7 @@ def test_stall_is_a_recorded_fault(tmp_path):
 
 
 def _step_messages(bag_dir, topic, period_ns=10_000_000):
-    """The messages of one topic of a bag, by step; fails on two messages of one step.
+    """Return the messages of one topic of a bag, by step; fails on two messages of one step.
 
     Parameters
     ----------
@@ -107,17 +112,19 @@ def _step_messages(bag_dir, topic, period_ns=10_000_000):
 
 
 def _one_line(stderr, prefix):
-    """The one line of ``stderr`` that starts with ``prefix`` (fails on none or more)."""
+    """Return the one line of ``stderr`` that starts with ``prefix`` (fails on none or more)."""
     lines = [ln for ln in stderr.splitlines() if ln.startswith(prefix)]
     assert len(lines) == 1, stderr
     return lines[0]
 
 
 def test_non_finite_state_is_a_recorded_fault(tmp_path):
-    """A gust of 1e6 m/s (the wind schema bounds speeds from below only) from t = 0.055 s
-    on: the plant measures step 6 (t = 0.06 s, the first step of the gust) from a finite
-    state, SWTC answers with a finite command, and the integration over step 6 leaves no
-    finite state (the aerodynamic power grows as v^3)."""
+    """A gust of 1e6 m/s from t = 0.055 s on (the wind schema bounds speeds from below only).
+
+    The plant measures step 6 (t = 0.06 s, the first step of the gust) from a finite state, SWTC
+    answers with a finite command, and the integration over step 6 leaves no finite state (the
+    aerodynamic power grows as v^3).
+    """
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)
     data['wind'] = {'ros__parameters': {'profile': 'step', 'step.initial_speed': 7.0,
@@ -204,8 +211,11 @@ def _run_with_rogue(tmp_path, torque, from_step, horizon=5.0):
 
 
 def test_non_finite_command_is_a_recorded_fault(tmp_path):
-    """Five sane steps, then a NaN torque: the plant stops the run at step 5, before it
-    integrates anything with it, and the bag holds that command."""
+    """Five sane steps, then a NaN torque.
+
+    The plant stops the run at step 5, before it integrates anything with it, and the bag holds that
+    command.
+    """
     code, stderr, out = _run_with_rogue(tmp_path, float('nan'), from_step=5)
     assert code == EXIT_FAULT, stderr
     assert 'Traceback' not in stderr
@@ -225,8 +235,10 @@ def test_non_finite_command_is_a_recorded_fault(tmp_path):
 
 
 def test_command_outside_limits_is_a_fault(tmp_path):
-    """A controller that ignores the limits (the rogue one, 14 times the torque limit from
-    step 0 on) is stopped at its first command."""
+    """A controller that ignores the limits is stopped at its first command.
+
+    The rogue one, 14 times the torque limit from step 0 on.
+    """
     code, stderr, out = _run_with_rogue(tmp_path, 1.0e6, from_step=0)
     assert code == EXIT_FAULT, stderr
     line = _one_line(stderr, 'vswt-clock:')

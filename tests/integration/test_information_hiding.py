@@ -18,8 +18,9 @@ import time
 
 import pytest
 
-from conftest import BIN, ROOT, ros_env
 from vswt_common import schemas
+
+from conftest import BIN, ROOT, ros_env
 
 #: Topics every rclpy node publishes by itself (logging and parameter changes).
 RCLPY_TOPICS = {'/rosout', '/parameter_events'}
@@ -59,8 +60,10 @@ def test_every_control_side_node_has_an_expected_set():
 
 @pytest.fixture(scope='module')
 def live_graph():
-    """The wind, the plant and every controller and observer, each in its own process,
-    on a reserved domain; yields a probe node on that domain."""
+    """Start the wind, the plant and every controller and observer, each in its own process.
+
+    On a reserved domain; yields a probe node on that domain.
+    """
     sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
@@ -107,8 +110,10 @@ def _topics_by_node(probe, kind, names):
 
 
 def _discover(probe, kind, expected, timeout=DISCOVERY_TIMEOUT):
-    """Wait until every node shows at least its expected topics, then return what it shows
-    (a node's endpoints are discovered one by one, after the node itself)."""
+    """Wait until every node shows at least its expected topics, then return what it shows.
+
+    A node's endpoints are discovered one by one, after the node itself.
+    """
     import rclpy
     seen = {}
     deadline = time.monotonic() + timeout

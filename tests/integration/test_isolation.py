@@ -9,7 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 import yaml
 
 from conftest import ROOT, kill_group, ros_env, run_cli, start_vswt
-from test_backbone import _payloads, STEP_TOPICS
+from test_backbone import STEP_TOPICS, _payloads
 
 
 def _scenario(tmp_path, horizon=1.0):
@@ -59,7 +59,8 @@ def test_launched_processes_keep_discovery_on_loopback(tmp_path):
         assert set(pids) == {'wind', 'plant', 'swtc', 'recorder', 'clock'}
         for name, pid in pids.items():
             with open(f'/proc/{pid}/environ', 'rb') as f:
-                environ = dict(item.split(b'=', 1) for item in f.read().split(b'\0') if b'=' in item)
+                environ = dict(item.split(b'=', 1) for item in f.read().split(b'\0')
+                               if b'=' in item)
             assert environ[b'ROS_AUTOMATIC_DISCOVERY_RANGE'] == b'LOCALHOST', name
             assert int(environ[b'ROS_DOMAIN_ID']) != 0, name
             assert b'ROS_LOCALHOST_ONLY' not in environ, name

@@ -60,7 +60,8 @@ def test_estimation_errors_are_finite_and_decrease(table1_run):
         err = errors(series)
         t = series['time']
         first, last = t < 1.0, t >= HORIZON - 1.0
-        rms = lambda e: float(np.sqrt(np.mean(e ** 2)))
+        def rms(e):
+            return float(np.sqrt(np.mean(e ** 2)))
         # rotor speed: from |0.01| to the quasi-sliding band (K_1 T = 1e-3 rad/s); with
         # uncertainty d_1 = 0.1 sin(0.5 t) peaks at t = pi s, where sliding is marginal
         assert abs(err['rotor_speed'][0]) == pytest.approx(0.01)
@@ -78,9 +79,11 @@ def test_estimation_errors_are_finite_and_decrease(table1_run):
 
 
 def test_graph_estimates_are_the_math_modules_on_the_recorded_inputs(table1_run):
-    """Replay /rotor_speed, /wind and /command through the ROS-free classes: the same
-    numbers as /state_estimate and /disturbance_estimate, so the nodes match inputs by
-    stamp exactly as documented (u and v of t_{k-1} over [t_{k-1}, t_k))."""
+    """Replay /rotor_speed, /wind and /command through the ROS-free classes.
+
+    The same numbers as /state_estimate and /disturbance_estimate, so the nodes match inputs by
+    stamp exactly as documented (u and v of t_{k-1} over [t_{k-1}, t_k)).
+    """
     from vswt_common.turbine import load_turbine_parameters
     from vswt_observers.nfdo import FrictionDisturbanceObserver
     from vswt_observers.smo import SlidingModeObserver

@@ -1,7 +1,8 @@
-"""The bag layout read by three independent readers: rosbags (AnyReader on the bag
-directory), mcap-ros2-support (on the .mcap file) and @mcap/core on Node.js
-(tools/mcap_js/read_bag.mjs, installed by tools/setup_node_reader.sh). Each must see
-every topic metadata.yaml lists, with its type, its ros2msg schema and its message count.
+"""The bag layout read by three independent readers.
+
+rosbags (AnyReader on the bag directory), mcap-ros2-support (on the .mcap file) and @mcap/core on
+Node.js (tools/mcap_js/read_bag.mjs, installed by tools/setup_node_reader.sh). Each must see every
+topic metadata.yaml lists, with its type, its ros2msg schema and its message count.
 """
 
 import json
@@ -26,7 +27,7 @@ def expected_topics(bag_dir):
 
 
 def mcap_schemas(bag_dir):
-    """schema name -> (encoding, text) as the mcap library reads them."""
+    """Return schema name -> (encoding, text) as the mcap library reads them."""
     from mcap.reader import make_reader
     (mcap_file,) = bag_dir.glob('*.mcap')
     with open(mcap_file, 'rb') as f:

@@ -7,8 +7,7 @@ import pytest
 import yaml
 
 from conftest import ROOT, run_cli
-from test_backbone import _payloads, STEP_TOPICS
-
+from test_backbone import STEP_TOPICS, _payloads
 
 
 def _scenario(tmp_path, region, horizon):

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vswt_observers.nfdo import FrictionDisturbanceObserver, theorem1_bound, \
-    theorem1_sup_bound
+from vswt_observers.nfdo import FrictionDisturbanceObserver, theorem1_bound, theorem1_sup_bound
 from vswt_observers.smo import SlidingModeObserver, switching_function
 from vswt_plant.integrate import PlantSimulator
 from vswt_plant.model import Uncertainty
@@ -24,7 +23,7 @@ def openloop(t):
 
 def nfdo_on_plant_state(model, uncertainty, horizon, initial_estimate=None, x0=PLANT_X0,
                         wind=WIND, **kwargs):
-    """The NFDO fed with the plant's true state samples (the setting of Theorem 1)."""
+    """Return the NFDO fed with the plant's true state samples (the setting of Theorem 1)."""
     plant = PlantSimulator(model, x0, uncertainty=uncertainty)
     nfdo = FrictionDisturbanceObserver(model, initial_estimate=initial_estimate, **kwargs)
     n = int(round(horizon / PERIOD))
@@ -42,6 +41,7 @@ def nfdo_on_plant_state(model, uncertainty, horizon, initial_estimate=None, x0=P
     return t, truth, est
 
 
+@pytest.mark.slow
 def test_theorem1_bound_holds_along_the_true_state(model):
     """||T~(t)|| <= sqrt(2 V(t)), V from eq. (51), for ||dT_Fd/dt|| <= beta.
 
@@ -103,10 +103,13 @@ def test_start_and_gain_matrix(model):
 
 
 def test_on_the_smo_estimate_it_filters_the_output_injection(model):
-    """Along x_hat, eq. (25) makes x_hat_dot - f - g u the SMO's injection, so the NFDO
-    estimate is that injection, low-pass filtered at c = 2 rad/s (docs/observers.md).
-    With held injection inj_k over [t_k, t_k+1]: T_hat_k+1 = e^{-cT} T_hat_k +
-    (1 - e^{-cT}) inj_k, up to the linear interpolation of x_hat inside the period."""
+    """Along x_hat the NFDO estimate is the SMO's injection, low-pass filtered at c = 2 rad/s.
+
+    Along x_hat, eq. (25) makes x_hat_dot - f - g u the SMO's injection, so the NFDO estimate is
+    that injection, low-pass filtered (docs/observers.md). With held injection inj_k over [t_k,
+    t_k+1]: T_hat_k+1 = e^{-cT} T_hat_k + (1 - e^{-cT}) inj_k, up to the linear interpolation of
+    x_hat inside the period.
+    """
     for unc in (None, Uncertainty()):
         plant = PlantSimulator(model, PLANT_X0, uncertainty=unc)
         smo = SlidingModeObserver(model, OBSERVER_X0, 0.1, 0.1)

@@ -4,14 +4,14 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vswt_common import schemas
-from vswt_common.config import ConfigError, ParamsFile, params_from_data, \
-    validate_node_parameters
+from vswt_common.config import ConfigError, ParamsFile, params_from_data, validate_node_parameters
 from vswt_common.turbine import load_turbine_parameters
-from vswt_plant.model import TurbineModel, Uncertainty
 from vswt_plant.friction import FrictionParameters
+from vswt_plant.model import TurbineModel, Uncertainty
 
 TURBINE = load_turbine_parameters()
 MODEL = TurbineModel(TURBINE)
@@ -21,6 +21,7 @@ yaml_scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
 yaml_values = st.one_of(yaml_scalars, st.lists(yaml_scalars, max_size=10))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('node', sorted(schemas.NODE_SCHEMAS))
 @settings(max_examples=60, deadline=None)
 @given(data=st.data())

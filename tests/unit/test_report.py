@@ -1,5 +1,7 @@
-"""ROS-free offline analysis: ``vswt report`` metrics on a synthetic bag, ``vswt info`` text,
-and the ROS-free parts of ``vswt replay`` (topic selection, comparison of payloads).
+"""ROS-free offline analysis.
+
+``vswt report`` metrics on a synthetic bag, ``vswt info`` text, and the ROS-free parts of ``vswt
+replay`` (topic selection, comparison of payloads).
 
 The bags are written with vswt_bringup.bag from the project's own .msg files (CDR from
 rosbags' type system), so the metrics are checked against values known in closed form.
@@ -74,7 +76,7 @@ def _header(ts, k):
 
 def write_synthetic_bag(bag_dir: Path, prefix: Path, ts, turbine, *, n=N,
                         with_estimates=True, with_truth=True, topics_only=None):
-    """A Region II run with known figures (see the test below for them)."""
+    """Write a bag of a Region II run with known figures (see the test below for them)."""
     t = ts.types
     defs = {}
     types = {'/clock': 'rosgraph_msgs/msg/Clock', '/wind': 'vswt_interfaces/msg/Wind',
@@ -266,6 +268,7 @@ def test_estimates_against_a_separate_truth_bag(tmp_path, prefix, store, turbine
     assert m['plant_from'] == 'truth bag'
 
 
+@pytest.mark.slow
 def test_report_writes_strict_json_and_plots(tmp_path, synthetic):
     out = tmp_path / 'out'
     doc, warnings = report.make_report(str(synthetic), out=str(out), transient=30.0)
@@ -329,9 +332,12 @@ def test_report_of_a_truncated_bag_warns_and_covers_the_complete_chunks(tmp_path
     assert 0 < doc['metrics']['steps'] < N
 
 
+@pytest.mark.slow
 def test_report_cli_imports_no_rclpy(tmp_path, synthetic):
-    """``vswt report`` and ``vswt info`` run where rclpy cannot even be imported (plots
-    without ROS: see tests/integration/test_replay.py)."""
+    """``vswt report`` and ``vswt info`` run where rclpy cannot even be imported.
+
+    Plots without ROS: see tests/integration/test_replay.py.
+    """
     code = (
         'import sys\n'
         "sys.modules['rclpy'] = None\n"            # any `import rclpy` raises ImportError

@@ -43,9 +43,11 @@ def test_variant_files():
 
 
 def test_corrected_tracks_the_optimal_speed_in_region_two(corrected2):
-    """RMS for t > 10 s below X = 1e-3 rad/s: a tenth of the paper's SMC figure (0.0115,
-    Table 2) and ~15 times the sampled switching band K_r T / λ^2 = 6e-5 rad/s (measured
-    3e-5 rad/s)."""
+    """RMS for t > 10 s below X = 1e-3 rad/s.
+
+    A tenth of the paper's SMC figure (0.0115, Table 2) and ~15 times the sampled switching band K_r
+    T / λ^2 = 6e-5 rad/s (measured 3e-5 rad/s).
+    """
     assert corrected2.metrics['rms_late'] < 1e-3
     e = corrected2.rotor_speed - corrected2.reference
     assert np.all(np.abs(e[corrected2.time > 2.0]) < 1e-3)
@@ -63,9 +65,11 @@ def test_literal_reaches_the_surface_at_the_rate_k_r(literal2):
 
 
 def test_switching_torque_chatters_between_the_limits(params, corrected2):
-    """u_r / Υ_a = K_r / |ā| = 15 / 2.9e-4 = 5.2e4 N m: the sampled sgn(S) flips the
-    demand by about that much every step once on the surface (the chattering QSMC
-    removes)."""
+    """u_r / Υ_a = K_r / |ā| = 15 / 2.9e-4 = 5.2e4 N m.
+
+    The sampled sgn(S) flips the demand by about that much every step once on the surface (the
+    chattering QSMC removes).
+    """
     late = corrected2.time > 10.0
     tq = corrected2.command[late, 1]
     assert np.mean(np.abs(np.diff(tq))) > 2.0e4
@@ -80,6 +84,7 @@ def test_commands_respect_the_actuator_limits(params, literal2):
     assert np.mean((pitch == 0.0) | (pitch == 25.0)) > 0.9
 
 
+@pytest.mark.slow
 def test_region_three_tracks_where_rated_speed_is_reachable(params):
     run = simulate_in_process(params, 'smc', 3, settings('corrected', 3), horizon=30.0,
                               wind=lambda t: 15.0 + 3.0 * math.sin(0.1 * t))

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from vswt_common import topics
-from vswt_common.state import STATE_NAMES
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
+from vswt_common.state import STATE_NAMES
 
 from . import bag
 from .loads import time_at_limits
@@ -57,11 +57,13 @@ def load_series(bag_dir, wanted=FIELDS) -> dict[str, Series]:
 
 
 def mean(x) -> float:
+    """Return the mean of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.mean(x)) if x.size else float('nan')
 
 
 def rms(x) -> float:
+    """Return the root mean square of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else float('nan')
 
@@ -93,7 +95,8 @@ def tracking_metrics(series: dict[str, Series], turbine, region: int,
         'transient_s': transient,
         'rms_tracking_error': rms(err),
         'rms_tracking_error_after_transient': rms(err[late]),
-        'max_abs_tracking_error_after_transient': float(np.max(np.abs(err[late]))) if late.any() else float('nan'),
+        'max_abs_tracking_error_after_transient':
+            float(np.max(np.abs(err[late]))) if late.any() else float('nan'),
         'mean_electrical_power': mean(power),
         'mean_electrical_power_after_transient': mean(power[truth.time > transient]),
         **limits,

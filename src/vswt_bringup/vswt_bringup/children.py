@@ -52,6 +52,7 @@ class Stopped(KeyboardInterrupt):
 
     @property
     def exit_code(self) -> int:
+        """Exit status of a process ended by this signal: 128 + the signal number."""
         return 128 + self.signum
 
 
@@ -94,7 +95,7 @@ def stop_requested() -> bool:
 
 
 def stop_signal() -> int | None:
-    """The first stop signal received, or None."""
+    """Return the first stop signal received, or None."""
     return _state['signum']
 
 

@@ -45,13 +45,13 @@ import signal
 import sys
 import threading
 import time
-from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait as futures_wait
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor
+from concurrent.futures import wait as futures_wait
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from vswt_common.config import ConfigError, load_params_file
-
 from vswt_plant.model import holdable_wind_range
 
 from . import children
@@ -78,7 +78,7 @@ REGION_TITLE = {2: 'Torque control (Region II)', 3: 'Pitch control (Region III)'
 
 
 def paper_rms(region: int, uncertainty: bool, controller: str):
-    """The paper's Table 2 value, or None for a controller the paper does not run."""
+    """Return the paper's Table 2 value, or None for a controller the paper does not run."""
     return PAPER_TABLE2[(region, uncertainty)].get(controller)
 CONVERGENCE_TOLERANCE = 0.02
 #: Clock exit codes of a step timeout (4) and a discovery timeout (5): retried.
@@ -167,6 +167,7 @@ class Case:
 
     @property
     def key(self) -> str:
+        """Name of the case, unique within a comparison (its run directory)."""
         unc = 'with' if self.uncertainty else 'without'
         if self.mean_speed is not None:
             return f'v{self.mean_speed:g}_seed{self.seed}_{self.controller}'
@@ -174,6 +175,7 @@ class Case:
                 + ('_half_period' if self.half else ''))
 
     def label(self) -> str:
+        """Return the case as a fixed-width label (progress lines and notes)."""
         if self.mean_speed is not None:
             return (f'{self.mean_speed:g} m/s seed {self.seed} region {self.region} '
                     f'{self.controller:<5}')
@@ -185,6 +187,7 @@ class Case:
 def controller_availability(name: str) -> tuple[bool, str]:
     """Whether controller node ``name`` can run here, and if not, why (one line)."""
     from vswt_common import schemas
+
     from . import launch
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
@@ -207,7 +210,7 @@ def controller_availability(name: str) -> tuple[bool, str]:
 
 
 def variant_files(variant: str, nodes, region: int) -> list[str]:
-    """The parameter files of a variant for the given nodes (those that exist)."""
+    """Return the parameter files of a variant for the given nodes (those that exist)."""
     from .launch import find_config
     files = []
     for node in nodes:
@@ -220,7 +223,7 @@ def variant_files(variant: str, nodes, region: int) -> list[str]:
 
 
 def scenario_period(scenario: str) -> float:
-    """The scenario's control period (its ``/**`` section, else the schema default)."""
+    """Return the scenario's control period (its ``/**`` section, else the schema default)."""
     from vswt_common import schemas
     params = load_params_file(scenario)
     for section in ('/**', '**'):
@@ -230,7 +233,7 @@ def scenario_period(scenario: str) -> float:
 
 
 def _fault_reason(run_dir: str) -> str:
-    """The plant's (or any node's) last error line of a stopped run."""
+    """Return the plant's (or any node's) last error line of a stopped run."""
     logs = os.path.join(run_dir, 'logs')
     best = ''
     if not os.path.isdir(logs):
@@ -316,7 +319,9 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
     get their own process; the overrides go to a parameter file beside the run directory.
     """
     import subprocess
+
     import yaml
+
     from .launch import RunResult
     params = f'{case.out}.params.yaml'
     with open(params, 'w', encoding='utf-8') as f:
@@ -358,6 +363,7 @@ def case_metrics(series, turbine, region: int, transient: float) -> dict:
     """
     from vswt_common import topics
     from vswt_common.reference import optimal_rotor_speed
+
     from .analysis import rms, tracking_metrics
     from .loads import load_metrics
     m = tracking_metrics(series, turbine, region, transient)
@@ -442,6 +448,7 @@ def table2_rows(cases: list[Case], regions, uncertainties, variants) -> list[tup
 
 
 def format_table2(cases, regions, uncertainties, variants, horizon, period) -> str:
+    """Return the Table 2 layout of the rotor speed tracking errors as text."""
     width, label = 9, 28
     head1 = ' ' * label
     head2 = f'{"Rotor speed tracking error":<{label}}'
@@ -469,6 +476,7 @@ def format_table2(cases, regions, uncertainties, variants, horizon, period) -> s
 
 
 def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the per-case details table."""
     head = ['region', 'controller', 'uncertainty', 'variant', 'status', 'simulated s',
             'RMS whole', f'RMS t>{transient:g}s', f'max abs e t>{transient:g}s',
             'RMS vs min(ref,rated)', f'same t>{transient:g}s', 'max omega_r', 'max P_e MW',
@@ -528,6 +536,7 @@ def loads_rows(cases: list[Case], transient: float) -> tuple[list[str], list[lis
 
 
 def convergence_rows(cases: list[Case]) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the half-period convergence table."""
     full = {(c.region, c.uncertainty, c.variant, c.controller): c for c in cases if not c.half}
     head = ['region', 'controller', 'uncertainty', 'variant', 'period s', 'RMS', 'RMS at T/2',
             'change %', 'RMS t>10s', 'at T/2', 'change %', '< 2 %']
@@ -572,6 +581,7 @@ def _md_table(head, rows) -> str:
 
 
 def table2_markdown(cases, regions, uncertainties, variants) -> str:
+    """Return the Table 2 layout of the rotor speed tracking errors as Markdown."""
     head = ['Rotor speed tracking error', '']
     for r in regions:
         head += [f'{c.upper()} (R{"II" if r == 2 else "III"})' for c in REGION_CONTROLLERS[r]]
@@ -590,6 +600,7 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     from vswt_common import topics
     from vswt_common.reference import optimal_rotor_speed
 
@@ -645,7 +656,8 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
                 tt, w = series(c, topics.ROTOR_SPEED, 'rotor_speed')
                 ax.plot(tt, w, color=_COLORS.get(ctrl), lw=1.0, label=ctrl.upper())
             ax.set(xlabel='t [s]', ylabel='omega_r [rad/s]',
-                   title=f'Fig. {fig_no}: rotor speed tracking, Region {"II" if region == 2 else "III"} ({tag})')
+                   title=f'Fig. {fig_no}: rotor speed tracking, '
+                         f'Region {"II" if region == 2 else "III"} ({tag})')
             note_missing(ax, region)
             ax.legend(loc='upper right', fontsize=8)
             ax.grid(alpha=0.3)
@@ -758,8 +770,9 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
 
 
 def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> float:
-    """Run ``run_one(case, progress)`` for every case, ``jobs`` at a time, printing one
-    progress line per finished case (``describe(case)`` adds its figures); returns the
+    """Run ``run_one(case, progress)`` for every case, ``jobs`` at a time.
+
+    Prints one progress line per finished case (``describe(case)`` adds its figures); returns the
     wall time [s]. ``before_print(case)`` runs first, outside the print lock.
 
     A stop signal (SIGINT, SIGTERM, SIGHUP) starts no further case: the runs in flight
@@ -831,8 +844,10 @@ def output_dir(args, name: str) -> str:
 
 
 def start_cases(cases: list, out: str, unavailable: dict, what: str) -> list:
-    """Create ``out/runs``, give every case its run directory, name the unavailable
-    controllers; returns the cases to run."""
+    """Create ``out/runs`` and give every case its run directory.
+
+    Names the unavailable controllers; returns the cases to run.
+    """
     os.makedirs(os.path.join(out, 'runs'), exist_ok=True)
     for c in cases:
         c.out = os.path.join(out, 'runs', c.key)
@@ -855,6 +870,7 @@ def _check_run_options(args) -> None:
 
 def _cmd_compare(args) -> int:
     from vswt_common.turbine import load_turbine_parameters
+
     from .launch import find_config
 
     args.horizon_given = args.horizon is not None
@@ -995,8 +1011,10 @@ def _cmd_compare(args) -> int:
 
 def write_outputs(out: str, report: dict, md: list, plots: list, wall: float,
                   todo: list) -> int:
-    """Write ``compare.json`` (NaN as null) and ``compare.md`` (with the plot list) into
-    ``out``; returns the exit code: 1 if a run failed, else 0."""
+    """Write ``compare.json`` (NaN as null) and ``compare.md`` (with the plot list) into ``out``.
+
+    Returns the exit code: 1 if a run failed, else 0.
+    """
     with open(os.path.join(out, 'compare.json'), 'w', encoding='utf-8') as f:
         json.dump(_nan_to_none(report), f, indent=2)
     if plots:

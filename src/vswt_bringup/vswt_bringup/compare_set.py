@@ -4,8 +4,8 @@ A set file (``config/sets/<name>.yaml``, e.g. ``turbulent``) names a base scenar
 wind speeds and seeds of its turbulence, the horizon, the parameter variant of the paper's
 laws, and the controllers of each region. The paper's laws are single-region: a mean speed
 below the rated wind (eq. (3) at the rated speed and minimum pitch gives the rated torque:
-the lower end of :func:`vswt_plant.model.holdable_wind_range`) runs the Region II laws, the others the
-Region III laws; ROSCO runs in every case.
+the lower end of :func:`vswt_plant.model.holdable_wind_range`) runs the Region II laws, the
+others the Region III laws; ROSCO runs in every case.
 
 Every (mean speed, seed, controller) is one run through :func:`launch.run_scenario`
 (``--composed`` puts each run's nodes in one process: same bags, less wall time); every
@@ -85,6 +85,7 @@ def load_set(name: str) -> tuple[str, dict]:
 
 
 def available_sets() -> list[str]:
+    """Return the names of the run sets in config/sets (empty if none is found)."""
     try:
         folder = os.path.dirname(find_config(os.path.join('sets', 'turbulent.yaml')))
     except ConfigError:
@@ -132,8 +133,14 @@ def region_of(mean_speed: float, turbine) -> int:
 def plan(data: dict, turbine):
     """Every case of the set, and the unavailable controllers with their reasons."""
     from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
-    from .compare import (REFERENCE_CONTROLLERS, REFERENCE_VARIANT, Case,
-                          controller_availability, variant_files)
+
+    from .compare import (
+        REFERENCE_CONTROLLERS,
+        REFERENCE_VARIANT,
+        Case,
+        controller_availability,
+        variant_files,
+    )
     unavailable: dict[str, str] = {}
     cases = []
     period = None
@@ -205,6 +212,7 @@ def _fmt(key, value, digits):
 
 
 def table(rows, transient: float) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the run-set table."""
     head = ['V_hub m/s', 'region', 'controller', 'runs ok'] + [
         h.replace('T0', f'{transient:g}s') for _, h, _, _ in SET_COLUMNS]
     out = []
@@ -232,9 +240,11 @@ def _plot_data(case) -> dict | None:
 
 
 def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
+    """Write the run-set plots into ``plot_dir``; return their paths."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+
     from .compare import _COLORS
     os.makedirs(plot_dir, exist_ok=True)
     written = []
@@ -284,11 +294,20 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
 
 
 def run_set(args) -> int:
-    """The ``--set`` branch of ``vswt compare``."""
+    """Run the ``--set`` branch of ``vswt compare``."""
     from vswt_common.turbine import load_turbine_parameters
-    from .compare import (_execute, _md_table, _text_table, extra_params_files,
-                          output_dir, run_cases, scenario_period, start_cases,
-                          write_outputs)
+
+    from .compare import (
+        _execute,
+        _md_table,
+        _text_table,
+        extra_params_files,
+        output_dir,
+        run_cases,
+        scenario_period,
+        start_cases,
+        write_outputs,
+    )
     set_path, data = load_set(args.set)
     scenario = find_config(data['scenario'])
     horizon = float(args.horizon if args.horizon_given else data['horizon'])
@@ -349,8 +368,8 @@ def run_set(args) -> int:
     print(_text_table(head, body))
     for n in notes:
         print('  ' + n)
-    plots = [] if args.no_plots or children.stop_requested() else make_set_plots(cases, rows, os.path.join(out, 'plots'),
-                                                    turbine)
+    plots = [] if args.no_plots or children.stop_requested() else make_set_plots(
+        cases, rows, os.path.join(out, 'plots'), turbine)
     if plots:
         print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')
     report = {

@@ -23,8 +23,15 @@ from dataclasses import dataclass, field
 import yaml
 
 from vswt_common import schemas, topics
-from vswt_common.config import ConfigError, ParamsFile, find_config, load_params_file, \
-    params_from_data, validate_node_parameters, WILDCARD_SECTIONS
+from vswt_common.config import (
+    WILDCARD_SECTIONS,
+    ConfigError,
+    ParamsFile,
+    find_config,
+    load_params_file,
+    params_from_data,
+    validate_node_parameters,
+)
 from vswt_common.lockstep import NodeSetup, period_to_ns
 
 from . import children
@@ -62,7 +69,7 @@ DOMAIN_RANGE = range(1, 101)
 
 
 def ros_environment(domain_id: int, base=None) -> dict:
-    """The environment every vswt process runs with: loopback discovery, its own domain."""
+    """Return the environment every vswt process runs with: loopback discovery, its own domain."""
     env = dict(os.environ if base is None else base)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['ROS_DOMAIN_ID'] = str(domain_id)
@@ -116,6 +123,7 @@ class DomainReservation:
         return () if self._handle is None else (self._handle.fileno(),)
 
     def release(self):
+        """Release the domain: close and unlock its lock file."""
         if self._handle is not None:
             self._handle.close()
             self._handle = None
@@ -123,6 +131,8 @@ class DomainReservation:
 
 @dataclass
 class RunOptions:
+    """Options of one ``vswt run`` (None: the scenario's or the default value)."""
+
     scenario: str | None = None
     controller: str | None = None
     out: str | None = None
@@ -138,10 +148,13 @@ class RunOptions:
 
 @dataclass
 class RunResult:
+    """Exit code and summary (``summary.json``) of a run."""
+
     exit_code: int
     summary: dict
 
     def summary_text(self) -> str:
+        """Return the summary as the lines ``vswt run`` prints."""
         s = self.summary
         lines = [f"vswt run: {s['scenario']} with {s['controller']}: {s['status']}"]
         m = s.get('metrics')
@@ -229,7 +242,7 @@ class Graph:
                                   f'/**, {", ".join(sorted(known))}')
 
     def launch_params(self, bag_dir: str, progress: bool, stats_file: str) -> dict:
-        """The parameters the launcher adds: graph wiring and command-line overrides."""
+        """Return the parameters the launcher adds: graph wiring and command-line overrides."""
         sections = {name: {'ros__parameters': dict(values)}
                     for name, values in self.overrides.items()}
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
@@ -245,11 +258,13 @@ class Graph:
         return sections
 
     def setups(self, launch: ParamsFile) -> dict[str, NodeSetup]:
+        """Return the node setups of the run, with the launcher's parameters last."""
         sources = self.sources + [launch]
         return {name: NodeSetup(name, sources)
                 for name in self.control_nodes + ['recorder', 'clock']}
 
     def param_args(self, launch_file: str) -> list[str]:
+        """Return the ``--ros-args`` with every parameter file of the run."""
         args = ['--ros-args']
         for path in [self.turbine_file, self.scenario_file, *self.extra_files, launch_file]:
             args += ['--params-file', path]
@@ -335,8 +350,11 @@ def _wait(procs, seconds: float) -> None:
 
 
 def _stop(procs: dict, grace: float = 10.0) -> None:
-    """Stop every live process: the clock first (its run end lets every node finish and
-    the recorder close the bag), then SIGINT to all, then SIGTERM, then SIGKILL."""
+    """Stop every live process.
+
+    The clock first (its run end lets every node finish and the recorder close the bag), then SIGINT
+    to all, then SIGTERM, then SIGKILL.
+    """
     clock = procs.get('clock')
     if clock is not None and clock.poll() is None:
         try:
@@ -430,6 +448,7 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
+
     from vswt_common.executor import make_executor, spin_until_finished
     from vswt_common.runner import close_nodes
     setups = graph.setups(load_params_file(launch_file))
@@ -518,7 +537,7 @@ def run_scenario(options: RunOptions) -> RunResult:
 
 def _summarise(options, graph, setups, out, code, message, stats, wall, domain_id,
                steps_expected) -> RunResult:
-    """The run's summary (printed line on failure, ``summary.json``), from the bag."""
+    """Return the run's summary (printed line on failure, ``summary.json``), from the bag."""
     bag_dir = os.path.join(out, 'bag')
     period = setups['clock'].values['control_period']
     metrics = None

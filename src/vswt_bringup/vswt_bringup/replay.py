@@ -91,6 +91,7 @@ class Plan:
 
 
 def resolve_bag(path: str) -> Path:
+    """Return the bag path of ``path`` (see :func:`.info.resolve_bag_arg`)."""
     from .info import resolve_bag_arg
     return resolve_bag_arg(path)
 
@@ -101,7 +102,7 @@ def _match_any(patterns: list[str], name: str) -> bool:
 
 def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex='',
                   clock=False, rerun_outputs=(), rerun=False) -> tuple[list[str], list[str]]:
-    """The topics to replay (with messages) and notes; raises ReplayError on a bad filter.
+    """Return the topics to replay (with messages) and notes; raises ReplayError on a bad filter.
 
     ``include`` (``--topics``) and ``exclude`` must name topics of the bag. The lockstep
     handshake topics (``/vswt/...``) are replayed only when named in ``include``; with
@@ -158,8 +159,11 @@ def select_topics(summary, *, include=None, exclude=(), regex='', exclude_regex=
 
 
 def detect_period_ns(bag_dir: Path, summary, limit: int = 200) -> int | None:
-    """The step of the recorded grid: median difference of the first distinct log times of
-    a step topic (/clock, else /rotor_speed, ...)."""
+    """Return the step of the recorded grid.
+
+    The median difference of the first distinct log times of a step topic (/clock, else
+    /rotor_speed, ...).
+    """
     for topic in (topics.CLOCK, topics.ROTOR_SPEED, topics.WIND, topics.COMMAND,
                   topics.PLANT_STATE):
         t = summary.topics.get(topic)
@@ -239,8 +243,11 @@ def build_plan(args, rerun_outputs=()) -> Plan:
 
 # -------------------------------------------------------------------------- comparison
 def same_cdr(x: bytes, y: bytes) -> bool:
-    """Equal, or equal up to the <= 3 zero bytes of trailing alignment padding that Fast DDS
-    adds to a sample sent between processes (and not to one delivered within a process)."""
+    """Tell whether two payloads are equal, or equal up to trailing alignment padding.
+
+    The padding: the <= 3 zero bytes that Fast DDS adds to a sample sent between processes (and not
+    to one delivered within a process).
+    """
     if x == y:
         return True
     short, long_ = sorted((x, y), key=len)
@@ -290,6 +297,7 @@ def compare_topics(new_bag, old_bag, names, end_ns=None) -> dict:
 
 
 def comparison_lines(cmp: dict) -> list[str]:
+    """Return the comparison of re-run and recorded payloads as text lines."""
     lines = []
     for name, r in cmp.items():
         if r['reproduced']:
@@ -345,6 +353,7 @@ def _print_notes(plan: Plan) -> None:
 
 
 def play(args) -> int:
+    """Play a bag back (``vswt replay``); return the exit code."""
     rerun_outputs = []
     for name in args.expect:
         rerun_outputs += list(_outputs_of(name))
@@ -408,6 +417,7 @@ def _outputs_of(name: str) -> tuple[str, ...]:
 
 def _rerun_nodes(text: str) -> list[str]:
     from vswt_common import schemas
+
     from .launch import NODE_CLASSES
     names = [n for n in re.split(r'[,\s]+', text.strip()) if n]
     known = [n for n in list(schemas.OBSERVERS) + list(schemas.CONTROLLERS) if n in NODE_CLASSES]
@@ -446,8 +456,11 @@ def _find_file(given: str | None, recorded: str | None, what: str, flag: str,
 
 
 def _complete_steps(plan: Plan) -> list:
-    """Every step of the window; a truncated bag may end in a step whose inputs are only
-    partly there: it is dropped (with a warning)."""
+    """Return every step of the window.
+
+    A truncated bag may end in a step whose inputs are only partly there: it is dropped (with a
+    warning).
+    """
     steps = list(plan.groups())
     wanted = set().union(*({t for t, _ in msgs} for _, msgs in steps)) if steps else set()
     dropped = 0
@@ -463,9 +476,11 @@ def _complete_steps(plan: Plan) -> list:
 
 
 def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
-    """Parameter files of the recorded run after its scenario: the extra files its
-    summary names (a re-run's summary: the files it was run with), if they still exist,
-    and its launch.yaml (the launcher's overrides)."""
+    """Return the parameter files of the recorded run after its scenario.
+
+    The extra files its summary names (a re-run's summary: the files it was run with), if they still
+    exist, and its launch.yaml (the launcher's overrides).
+    """
     from .report import run_dir_of
     files = []
     named = [*(recorded.get('extra_files') or []), *(recorded.get('recorded_params_files') or []),
@@ -482,6 +497,7 @@ def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
 
 
 def rerun(args) -> int:
+    """Re-run nodes on the recorded inputs (``vswt replay --rerun``); return the exit code."""
     from vswt_common.config import load_params_file, params_from_data
     from vswt_common.lockstep import NodeSetup, period_to_ns
 
@@ -637,6 +653,7 @@ def rerun(args) -> int:
 
 # -------------------------------------------------------------------------------- CLI
 def register(subparsers) -> None:
+    """Add the ``vswt replay`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         'replay', help='play a bag back into a live graph (like ros2 bag play), or re-run '
                        'an observer/controller on its recorded inputs',
@@ -699,6 +716,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
+    """Run ``vswt replay``; return the exit code."""
     # SIGINT, SIGTERM and SIGHUP raise children.Stopped (a KeyboardInterrupt) here: the
     # player stops where it is, started nodes are stopped and the bag is closed. SIGINT
     # is handled even when the program started with it ignored (a background job of a

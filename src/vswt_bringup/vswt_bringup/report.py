@@ -84,6 +84,7 @@ class Series:
 
     @property
     def time(self) -> np.ndarray:
+        """Stamps in seconds."""
         return self.stamps * 1e-9
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -103,6 +104,7 @@ class RunData:
     controllers: list[str] = field(default_factory=list)
 
     def get(self, topic: str) -> Series | None:
+        """Return the series of ``topic``, or None if it has no messages."""
         s = self.series.get(topic)
         return s if s is not None and len(s) else None
 
@@ -165,22 +167,25 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
 
 # --------------------------------------------------------------------------------- metrics
 def rms(x) -> float:
+    """Return the root mean square of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
 
 
 def mean(x) -> float:
+    """Return the mean of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.mean(x)) if x.size else math.nan
 
 
 def max_abs(x) -> float:
+    """Return the largest absolute value of ``x`` (NaN if empty)."""
     x = np.asarray(x, dtype=float)
     return float(np.max(np.abs(x))) if x.size else math.nan
 
 
 def control_period_s(run: RunData) -> float:
-    """The step of the recorded grid: median stamp difference of the step topics."""
+    """Return the step of the recorded grid: median stamp difference of the step topics."""
     for topic in (topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE, topics.WIND,
                   topics.STATE_ESTIMATE):
         s = run.get(topic)
@@ -340,12 +345,13 @@ def json_safe(value):
 
 # ------------------------------------------------------------------------- run directory
 def run_dir_of(bag_dir: Path) -> Path | None:
-    """The ``vswt run`` / ``vswt replay --rerun`` directory holding the bag, if any."""
+    """Return the ``vswt run`` / ``vswt replay --rerun`` directory holding the bag, if any."""
     parent = bag_dir.parent if bag_dir.is_dir() else bag_dir.parent.parent
     return parent if (parent / 'summary.json').is_file() else None
 
 
 def read_run_summary(bag_dir: Path) -> dict:
+    """Return the ``summary.json`` of the run directory of ``bag_dir`` ({} if none)."""
     rd = run_dir_of(bag_dir)
     if rd is None:
         return {}
@@ -357,7 +363,7 @@ def read_run_summary(bag_dir: Path) -> dict:
 
 
 def region_from_scenario(path: str | os.PathLike) -> int | None:
-    """The ``region`` of a scenario file's ``/**`` section (None if absent/unreadable)."""
+    """Return the ``region`` of a scenario file's ``/**`` section (None if absent/unreadable)."""
     from vswt_common.config import ConfigError, load_params_file
     try:
         pf = load_params_file(path)
@@ -398,8 +404,10 @@ def resolve_region(bag_dir: Path, given: int | None) -> tuple[int, str]:
 
 
 def resolve_turbine(path: str | None, bag_dir: Path | None = None):
-    """TurbineParameters from ``path``, the run's turbine file, ./config or the installed
-    share. Raises ReportError."""
+    """Return the TurbineParameters of the run.
+
+    From ``path``, the run's turbine file, ./config or the installed share. Raises ReportError.
+    """
     from vswt_common.turbine import default_turbine_file, load_turbine_parameters
     candidates: list[Path] = []
     if path:
@@ -528,6 +536,7 @@ def write_plots(run: RunData, turbine, region: int, out: Path,
 
 # ------------------------------------------------------------------------------------ text
 def format_metrics(m: dict) -> list[str]:
+    """Return the metrics as the text lines of ``vswt report``."""
     def f(key, scale=1.0, fmt='.4f'):
         v = m.get(key)
         return 'n/a' if v is None or not math.isfinite(v) else format(v * scale, fmt)
@@ -592,7 +601,7 @@ LOAD_ROWS = (
 
 
 def format_loads(m: dict) -> list[str]:
-    """The loads block of the text: one row per figure, whole run and after the transient."""
+    """Return the loads block of the text: one row per figure, whole run and after the transient."""
     whole, after = m.get('loads'), m.get('loads_after_transient') or {}
     if not whole:
         return []
@@ -620,6 +629,7 @@ def format_loads(m: dict) -> list[str]:
 
 # ------------------------------------------------------------------------------------- CLI
 def register(subparsers) -> None:
+    """Add the ``vswt report`` subcommand to ``subparsers``."""
     p = subparsers.add_parser(
         'report', help='metrics, plots and metrics.json of a recorded bag (no ROS needed)',
         description='Compute the run metrics of a bag (RMS tracking and estimation errors, '
@@ -712,6 +722,7 @@ def make_report(bag_arg: str, out: str | None = None, region: int | None = None,
 
 
 def run(args) -> int:
+    """Run ``vswt report``; return the exit code."""
     try:
         doc, warnings = make_report(args.bag, args.out, args.region, args.transient,
                                     args.truth, args.turbine, plots=not args.no_plots)

@@ -109,7 +109,7 @@ def _rms(x) -> float:
 
 
 def errors(series: dict) -> dict:
-    """The three error signals of Figs 8, 10 and 12."""
+    """Return the three error signals of Figs 8, 10 and 12."""
     return {
         'rotor_speed': series['x'][:, 0] - series['x_hat'][:, 0],
         'generator_speed': series['x'][:, 1] - series['x_hat'][:, 1],
@@ -175,7 +175,7 @@ SHORT_TITLES = {'rotor_speed': 'omega_r - omega_r_hat [rad/s]',
 
 
 def render_text(metrics: dict, transient: float) -> str:
-    """The table for a terminal: one block of columns per case."""
+    """Return the table for a terminal: one block of columns per case."""
     head = ['RMS error', 'paper', 'ours', f'ours t>{transient:g}s', 'ours/paper']
     lines = ['Table 1: RMS estimation errors, the paper and this testbed '
              f'(horizon {metrics[CASES[0][0]]["horizon_s"]:g} s, from the bags)']
@@ -196,6 +196,7 @@ def render_text(metrics: dict, transient: float) -> str:
 
 
 def render_markdown(metrics: dict, transient: float, command: str) -> str:
+    """Return Table 1 (paper and measured RMS estimation errors) as Markdown."""
     head = ['RMS error']
     for case, _ in CASES:
         t = CASE_TITLE[case]
@@ -282,8 +283,11 @@ def write_plots(all_series: dict, out_dir: str) -> list[str]:
 
 def analyze(out_dir: str, transient: float | None, command: str,
             plots: bool = True) -> tuple[dict, str]:
-    """Metrics, report files and (unless ``plots`` is false) plots of the two runs in
-    ``out_dir``, from their bags only. Returns the table1.json content and the text."""
+    """Return the metrics, report files and plots of the two runs in ``out_dir``.
+
+    From their bags only; the plots unless ``plots`` is false. Returns the table1.json content and
+    the text.
+    """
     all_series = {}
     for case, _ in CASES:
         bag_dir = os.path.join(out_dir, case, 'bag')

@@ -25,8 +25,13 @@ from __future__ import annotations
 from typing import Any, Callable, Iterable, Sequence
 
 from . import schemas, topics
-from .config import ConfigError, ParamsFile, merged_parameters, sub_mapping, \
-    validate_node_parameters
+from .config import (
+    ConfigError,
+    ParamsFile,
+    merged_parameters,
+    sub_mapping,
+    validate_node_parameters,
+)
 
 NS_PER_S = 1_000_000_000
 
@@ -88,7 +93,9 @@ class LockstepMixin:
     """Step bookkeeping for an rclpy Node: counted publishing, acks, readiness, faults."""
 
     def init_lockstep(self, setup: NodeSetup):
+        """Set up the step bookkeeping of the node from its ``setup``."""
         from rclpy.clock import Clock, ClockType
+
         from vswt_interfaces.msg import StepAck
         self.setup = setup
         self.params = setup.values
@@ -115,7 +122,7 @@ class LockstepMixin:
 
     # -- inputs ---------------------------------------------------------------------
     def step_subscription(self, msg_type, topic: str, callback: Callable):
-        """A lockstep input: reliable, transient-local, and waited for before step 0.
+        """Subscribe a lockstep input: reliable, transient-local, and waited for before step 0.
 
         On a node on sim time (``use_sim_time``), the input's stamp also moves the node's
         ROS clock: ``get_clock().now()`` reads ``t_k`` from the first input of step ``k``
@@ -138,7 +145,7 @@ class LockstepMixin:
         return sub
 
     def get_clock(self):
-        """The node's clock; on sim time, first brought to the latest step's stamp."""
+        """Return the node's clock; on sim time, first brought to the latest step's stamp."""
         if getattr(self, '_sim_ns', -1) > getattr(self, '_sim_set_ns', -1):
             from rclpy.clock_type import ClockType
             from rclpy.time import Time
@@ -149,13 +156,16 @@ class LockstepMixin:
         return super().get_clock()
 
     def step_publisher(self, msg_type, topic: str):
+        """Return a publisher of ``topic`` with the step QoS."""
         return self.create_publisher(msg_type, topic, topics.step_qos())
 
     def step_index(self, stamp_ns: int) -> int:
+        """Return the step number of ``stamp_ns``."""
         return stamp_ns // self.period_ns
 
     # -- outputs --------------------------------------------------------------------
     def publish_counted(self, publisher, msg) -> None:
+        """Publish ``msg`` and count it for the step acknowledgement."""
         publisher.publish(msg)
         name = self._topic_names.get(publisher)
         if name is None:
@@ -188,6 +198,7 @@ class LockstepMixin:
         self._counts.clear()
 
     def inputs_matched(self) -> bool:
+        """Tell whether every required input has a publisher."""
         return all(sub.get_publisher_count() > 0 for sub in self._required_subs)
 
     def _announce_ready(self):
@@ -207,7 +218,7 @@ def _header_stamp(msg):
 
 
 def _take_over_sim_time(node) -> list:
-    """The ROS clocks of a node on sim time, with rclpy's own ``/clock`` subscription removed.
+    """Return a sim-time node's ROS clocks, with rclpy's own ``/clock`` subscription removed.
 
     Lockstep inputs carry the step's stamp, so :meth:`LockstepMixin.step_subscription` sets
     the clock from them; rclpy's TimeSource would add one more ``/clock`` reader per node
@@ -247,6 +258,7 @@ class StampedInputs:
         self._pending: dict[int, dict[str, Any]] = {}
 
     def put(self, name: str, stamp_ns: int, msg) -> None:
+        """Store ``msg`` as input ``name`` of ``stamp_ns``."""
         self._pending.setdefault(stamp_ns, {})[name] = msg
 
     def take(self, stamp_ns: int, names: Iterable[str] | None = None):
@@ -261,8 +273,10 @@ class StampedInputs:
         return taken
 
     def get(self, stamp_ns: int, name: str):
+        """Return input ``name`` of ``stamp_ns``, or None."""
         return self._pending.get(stamp_ns, {}).get(name)
 
     def drop_before(self, stamp_ns: int) -> None:
+        """Drop the inputs of the steps before ``stamp_ns``."""
         for k in [k for k in self._pending if k < stamp_ns]:
             del self._pending[k]

@@ -1,14 +1,14 @@
-"""Quantitative-feedback-theory (QFT) comparators of eqs (86a) and (86b).
+r"""Quantitative-feedback-theory (QFT) comparators of eqs (86a) and (86b).
 
 The paper prints two loop controllers as transfer functions of the rotor-speed error
 
 .. math::
 
-    \\text{(86a), Region II:}\\quad u_2 = T_{g,ref} =
-        \\frac{-9598 s^2 - 4.804\\times10^5 s - 250.2}{s^2 + 1.468 s}\\, e
+    \text{(86a), Region II:}\quad u_2 = T_{g,ref} =
+        \frac{-9598 s^2 - 4.804\times10^5 s - 250.2}{s^2 + 1.468 s}\, e
 
-    \\text{(86b), Region III:}\\quad u_1 = \\theta_{ref} =
-        \\frac{-2.497\\times10^5 s^2 - 2.971\\times10^6 s - 7855}{s^2 + 1.118 s}\\, e
+    \text{(86b), Region III:}\quad u_1 = \theta_{ref} =
+        \frac{-2.497\times10^5 s^2 - 2.971\times10^6 s - 7855}{s^2 + 1.118 s}\, e
 
 and leaves open which error ``e`` they filter and in which unit (86b) gives the pitch.
 
@@ -26,7 +26,7 @@ pole (a first-order lag), so in modal form they read
 
 .. math::
 
-    G(s) = D + \\frac{r_0}{s} + \\frac{r_1}{s + p},
+    G(s) = D + \frac{r_0}{s} + \frac{r_1}{s + p},
 
 (86a): D = -9598, r_0 = -170.44, r_1 = -4.6614e5, p = 1.468 (low-frequency gain of the
 lag r_1/p = -3.175e5); (86b): D = -2.497e5, r_0 = -7026.0, r_1 = -2.6848e6, p = 1.118
@@ -85,7 +85,7 @@ ANTI_WINDUP = ('clamp', 'none')
 
 
 def speed_error(rotor_speed, reference, convention, side='rotor', gear_ratio=1.0):
-    """The speed error a linear comparator filters [rad/s].
+    """Return the speed error a linear comparator filters [rad/s].
 
     Parameters
     ----------
@@ -217,7 +217,8 @@ class LtiFilter:
         if self.modal:
             self.integrator_modes = np.abs(np.diag(A)) <= 1e-12 * scale
         else:   # canonical form: every state carries the integrator, hold them all
-            self.integrator_modes = np.full(A.shape[0], bool(np.any(np.abs(poles) <= 1e-12 * scale)))
+            self.integrator_modes = np.full(A.shape[0],
+                                            bool(np.any(np.abs(poles) <= 1e-12 * scale)))
         self.state = np.zeros(A.shape[0])
         self.last_unsaturated = 0.0
         self.saturated = False
@@ -391,7 +392,7 @@ class QftController:
         return float(p.rated_rotor_speed)
 
     def error(self, rotor_speed, wind_speed=None):
-        """The filter input e [rad/s] for a measured rotor speed (and wind in Region II)."""
+        """Return the filter input e [rad/s] for a measured rotor speed (and wind in Region II)."""
         return speed_error(rotor_speed, self.reference(wind_speed), self.qft.error,
                            self.qft.error_side, self.params.gear_ratio)
 

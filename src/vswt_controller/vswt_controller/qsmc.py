@@ -1,19 +1,19 @@
-"""Adaptive quasi-sliding mode controller (QSMC) with RBFNN, eqs (65)-(73).
+r"""Adaptive quasi-sliding mode controller (QSMC) with RBFNN, eqs (65)-(73).
 
 With S of eq. (59) and the auxiliary surface
 
 .. math::
 
-    \\bar S = \\dot S + \\bar\\lambda S                                        \\quad (65)
+    \bar S = \dot S + \bar\lambda S                                        \quad (65)
 
 the control is the integral of a switching law, ``u_c = ∫ ū_c dt``, with
 
 .. math::
 
-    \\bar u_c = \\hat\\Upsilon_a^{-1}\\Big[-\\hat\\Upsilon_c + Z_{1d}^{(4)}
-        - \\mu\\{\\hat\\Upsilon_b + \\hat\\Upsilon_a u_c - \\dddot Z_{1d}\\}
-        - (\\lambda^2 + 2\\bar\\lambda\\lambda)(\\hat Z_3 - \\ddot Z_{1d})
-        - \\bar\\lambda\\lambda^2(\\hat Z_2 - \\dot Z_{1d}) + \\bar u_r\\Big]   \\quad (68)
+    \bar u_c = \hat\Upsilon_a^{-1}\Big[-\hat\Upsilon_c + Z_{1d}^{(4)}
+        - \mu\{\hat\Upsilon_b + \hat\Upsilon_a u_c - \dddot Z_{1d}\}
+        - (\lambda^2 + 2\bar\lambda\lambda)(\hat Z_3 - \ddot Z_{1d})
+        - \bar\lambda\lambda^2(\hat Z_2 - \dot Z_{1d}) + \bar u_r\Big]   \quad (68)
 
 ``μ = 2λ + λ̄``, ``ū_r = -K̄_r sgn(S̄)``, so that ``dS̄/dt = ū_r`` when the
 estimates are exact (69).  ``Υ_a = ā``, ``Υ_b = b̄`` and
@@ -145,7 +145,7 @@ CONTROLLERS = ('qsmc', 'smc')
 
 
 def config_dir():
-    """The repository's ``config/`` (source tree or working directory), else the installed one."""
+    """Return the repository's ``config/`` (source tree or working dir), else the installed one."""
     import os
     from pathlib import Path
     candidates = [Path(__file__).resolve().parents[3] / 'config', Path.cwd() / 'config']
@@ -170,7 +170,7 @@ def variant_files(controller: str, variant: str, region: int) -> list:
 
 
 def settings_from_files(controller: str, files, overrides=None):
-    """Validated law settings from ROS parameter files (as the node would read them).
+    """Return validated law settings from ROS parameter files (as the node would read them).
 
     Parameters
     ----------
@@ -186,6 +186,7 @@ def settings_from_files(controller: str, files, overrides=None):
     """
     from vswt_common.config import ParamsFile, load_params_file, validate_node_parameters
     from vswt_common.schemas_sliding import SLIDING_SCHEMAS
+
     from .smc import SmcParameters
     sources = [load_params_file(f) for f in files]
     if overrides:
@@ -196,7 +197,7 @@ def settings_from_files(controller: str, files, overrides=None):
 
 
 def make_controller(params, controller, region, settings=None, period=0.01):
-    """A :class:`QsmcController` or :class:`~.smc.SmcController`."""
+    """Return a :class:`QsmcController` or :class:`~.smc.SmcController`."""
     from .smc import SmcController
     cls = QsmcController if controller == 'qsmc' else SmcController
     return cls(params, region, settings, period)
@@ -221,7 +222,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
                         period=0.01, uncertainty=False, disturbance_estimate='nfdo',
                         state_estimate='true', x0=PAPER_X0, wind=None, transient=10.0,
                         substeps=4):
-    """Closed loop of one sliding-mode law with the model of :mod:`vswt_plant`.
+    """Run the closed loop of one sliding-mode law with the model of :mod:`vswt_plant`.
 
     Parameters
     ----------
@@ -253,11 +254,13 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
     -------
     InProcessResult
         ``command`` is the law's output (before the plant), ``surface`` S̄ (QSMC) or S
-        (SMC) at each step; ``metrics``: ``rms`` (whole run), ``rms_late`` (t > transient), ``max_late``,
+        (SMC) at each step; ``metrics``: ``rms`` (whole run), ``rms_late`` (t > transient),
+        ``max_late``,
         ``time_at_limit_s`` (control input at one of its limits), ``mean_step_change``
         (mean |u_c,k - u_c,k-1|, a chattering figure, t > transient), ``max_weight_norm``.
     """
     import math
+
     from vswt_common.reference import optimal_rotor_speed
     from vswt_plant.integrate import simulate
     from vswt_plant.model import TurbineModel, Uncertainty
@@ -274,7 +277,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
     xhat0 = np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     lag = 1.0 - math.exp(-2.0 * period)
     state = {'d': np.zeros(8)}
-    norms = {k: [] for k in law.networks}
+    norms: dict[str, list[float]] = {k: [] for k in law.networks}
     commands, surface = [], []
     key = 'S_bar' if controller == 'qsmc' else 'S'
 
@@ -304,8 +307,8 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
     err = y - ref
     late = t > transient
     idx = law.index
-    commands = np.array(commands)                # the law's own output (before the plant)
-    uc = commands[:, idx]
+    command_array = np.array(commands)           # the law's own output (before the plant)
+    uc = command_array[:, idx]
     at_limit = (uc >= law.upper[idx] - 1e-9 * max(1.0, abs(law.upper[idx]))) | \
                (uc <= law.lower[idx] + 1e-9 * max(1.0, abs(law.lower[idx])))
     du = np.abs(np.diff(uc))[late[1:]] if late[1:].any() else np.array([np.nan])
@@ -320,7 +323,7 @@ def simulate_in_process(params, controller, region, settings=None, *, horizon=10
         'mean_step_change': float(np.mean(du)),
         'max_weight_norm': max((max(v) for v in norms.values() if v), default=0.0),
     }
-    return InProcessResult(t, y, ref, commands, res.wind_speed, np.array(surface), metrics,
+    return InProcessResult(t, y, ref, command_array, res.wind_speed, np.array(surface), metrics,
                            {k: np.array(v) for k, v in norms.items()}, law)
 
 
@@ -328,8 +331,10 @@ def study_table(horizon=100.0, period=0.01, regions=(2, 3), variants=('literal',
                 controllers=CONTROLLERS, uncertainties=(False, True),
                 disturbance_estimate='nfdo', state_estimate='true', params=None,
                 on_row=None):
-    """Run every combination in-process; return a list of row dicts (``on_row(row)``
-    is called as each one is done)."""
+    """Run every combination in-process; return a list of row dicts.
+
+    ``on_row(row)`` is called as each one is done.
+    """
     from vswt_common.turbine import load_turbine_parameters
     params = load_turbine_parameters() if params is None else params
     rows = []
@@ -369,7 +374,8 @@ def main(argv=None) -> int:
     parser.add_argument('--state-estimate', choices=('true', 'decaying'), default='true')
     parser.add_argument('--json', action='store_true')
     a = parser.parse_args(argv)
-    pick = (lambda v, all_: all_ if v == 'both' else (v,))
+    def pick(v, all_):
+        return (all_ if v == 'both' else (v,))
 
     def show(r):
         if not a.json:

@@ -19,6 +19,7 @@ from vswt_common.state import state_from_message
 from .controller_node import ControllerNode
 from .qsmc import QsmcController, QsmcParameters
 
+
 class SlidingNode(ControllerNode):
     """Shared node body of QSMC and SMC: messages in, law step, command out."""
 
@@ -42,6 +43,7 @@ class SlidingNode(ControllerNode):
             f'{s.reaching_gain:g}, estimator {s.estimator}')
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         d = inputs['disturbance_estimate']
         return self.law.step(time_s, inputs['rotor_speed'].rotor_speed,
                              state_from_message(inputs['state_estimate']),
@@ -60,6 +62,7 @@ class QsmcNode(SlidingNode):
 
 
 def main(argv=None):
+    """Run the QSMC controller node (console script)."""
     raise SystemExit(run_standalone('vswt-qsmc', 'qsmc', QsmcNode, argv))
 
 

@@ -34,7 +34,7 @@ from .discon import DisconError, Measurements, RoscoController
 
 
 def resolve_discon_file(value: str) -> str:
-    """The DISCON.IN to load: ``value``, or config/rosco/DISCON.IN when empty."""
+    """Return the DISCON.IN to load: ``value``, or config/rosco/DISCON.IN when empty."""
     if value:
         return value
     return find_config('rosco/DISCON.IN')
@@ -74,7 +74,7 @@ class RoscoNode(ControllerNode):
         self.get_logger().info(f'ROSCO from {discon}, DT {rosco_ns * 1e-9:g} s')
 
     def measurements(self, rotor_speed: float, wind_speed: float) -> Measurements:
-        """What ROSCO is given at this call (see the module docstring)."""
+        """Return what ROSCO is given at this call (see the module docstring)."""
         generator_speed = self.turbine.gear_ratio * rotor_speed
         return Measurements(rotor_speed=rotor_speed, generator_speed=generator_speed,
                             generator_torque=self._torque, pitch_rad=self._pitch_rad,
@@ -83,6 +83,7 @@ class RoscoNode(ControllerNode):
                             mechanical_power=self._torque * generator_speed)
 
     def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         if self._steps % self._every == 0 and not self._faulted:
             m = self.measurements(inputs['rotor_speed'].rotor_speed,
                                   inputs['wind'].wind_speed)
@@ -106,6 +107,7 @@ class RoscoNode(ControllerNode):
             self.fault(stamp_ns, f'rosco: {exc}')
 
     def close(self):
+        """Make ROSCO's last call, then unload it."""
         self.rosco.finish(self._steps * self.period_s, self.measurements(0.0, 0.0))
         self.rosco.close()
 
@@ -115,6 +117,7 @@ class ControllerFault(RuntimeError):
 
 
 def main(argv=None):
+    """Run the ROSCO controller node (console script)."""
     raise SystemExit(run_standalone('vswt-rosco', 'rosco', RoscoNode, argv))
 
 

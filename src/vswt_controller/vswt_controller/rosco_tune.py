@@ -40,6 +40,7 @@ import math
 import os
 import sys
 import types
+from typing import Any
 
 import numpy as np
 import yaml
@@ -84,14 +85,15 @@ def _load_yaml(path, *args, **kwargs):
 
 
 def _stand_ins() -> dict:
-    wisdem = types.ModuleType('wisdem')
-    inputs = types.ModuleType('wisdem.inputs')
-    validation = types.ModuleType('wisdem.inputs.validation')
+    # Any: the stand-ins get their attributes assigned below, which ModuleType does not declare.
+    wisdem: Any = types.ModuleType('wisdem')
+    inputs: Any = types.ModuleType('wisdem.inputs')
+    validation: Any = types.ModuleType('wisdem.inputs.validation')
     inputs.load_yaml = validation.load_yaml = _load_yaml
     validation.simple_types = _simple_types
     inputs.validation = validation
     wisdem.inputs = inputs
-    openfast_io = types.ModuleType('openfast_io')
+    openfast_io: Any = types.ModuleType('openfast_io')
     openfast_io.FileTools = types.ModuleType('openfast_io.FileTools')
     return {'wisdem': wisdem, 'wisdem.inputs': inputs, 'wisdem.inputs.validation': validation,
             'pandas': types.ModuleType('pandas'), 'openfast_io': openfast_io,
@@ -118,7 +120,7 @@ def _temporary_modules(modules: dict):
 
 
 def import_toolbox():
-    """``(controller, turbine, utilities)`` modules of ``rosco.toolbox``.
+    """Return the ``(controller, turbine, utilities)`` modules of ``rosco.toolbox``.
 
     Raises
     ------
@@ -136,7 +138,7 @@ def import_toolbox():
 
 
 def example_dir() -> str:
-    """The ``Examples`` directory the rosco wheel installs at the top of site-packages."""
+    """Return the ``Examples`` directory the rosco wheel installs at the top of site-packages."""
     import rosco
     site = os.path.dirname(os.path.dirname(os.path.abspath(rosco.__file__)))
     path = os.path.join(site, 'Examples')
@@ -184,7 +186,7 @@ def tuning_inputs(user: dict) -> tuple[dict, dict]:
 
 
 def _finish_turbine(turb, T, pitch_rad, tsr, cp, ct, cq, name):
-    """What ``Turbine.load_from_fast`` derives once the geometry and tables are set."""
+    """Return what ``Turbine.load_from_fast`` derives once the geometry and tables are set."""
     turb.TurbineName = name
     turb.J = turb.rotor_inertia + turb.generator_inertia * turb.Ng ** 2
     turb.rated_torque = turb.rated_power / (turb.GenEff / 100 * turb.rated_rotor_speed
@@ -202,9 +204,11 @@ def _finish_turbine(turb, T, pitch_rad, tsr, cp, ct, cq, name):
 
 
 def nrel5mw_reference_turbine(turbine_params: dict):
-    """ROSCO's NREL-5MW example turbine, as ``load_from_fast`` reads it from its OpenFAST
-    model (values of the example's ElastoDyn, AeroDyn and ServoDyn files), with the
-    performance table the example ships (``Cp_Ct_Cq.NREL5MW.txt``)."""
+    """Return ROSCO's NREL-5MW example turbine, as ``load_from_fast`` reads it.
+
+    It reads it from its OpenFAST model (values of the example's ElastoDyn, AeroDyn and ServoDyn
+    files), with the performance table the example ships (``Cp_Ct_Cq.NREL5MW.txt``).
+    """
     _, T, U = import_toolbox()
     with contextlib.redirect_stdout(sys.stderr):
         turb = T.Turbine(turbine_params)
@@ -221,6 +225,7 @@ def nrel5mw_reference_turbine(turbine_params: dict):
 def rated_wind_speed(params) -> float:
     """Wind [m/s] at which eq. (3) gives the rated power at rated speed and minimum pitch."""
     from scipy import optimize
+
     from vswt_plant.aero import aerodynamic_power
 
     def excess(v):
@@ -238,8 +243,11 @@ def rated_wind_speed(params) -> float:
 
 
 def performance_grid(params, pitch_deg=None, tsr=None):
-    """``(pitch_rad, tsr, cp, ct, cq)`` of eq. (3) on a grid; C_t = C_q = C_p / lambda
-    (eq. 6). Rows are tip speed ratios, columns pitch angles, as ROSCO's tables."""
+    """Return ``(pitch_rad, tsr, cp, ct, cq)`` of eq. (3) on a grid.
+
+    C_t = C_q = C_p / lambda (eq. 6). Rows are tip speed ratios, columns pitch angles, as ROSCO's
+    tables.
+    """
     from vswt_plant.aero import power_coefficient
     if pitch_deg is None:
         pitch_deg = np.arange(params.min_pitch_deg, 30.0 + 1e-9, 0.5)
@@ -280,7 +288,7 @@ def vswt_turbine(params, tuning: dict):
 
 
 def vswt_controller_params(params, tuning: dict) -> dict:
-    """Controller inputs for the vswt plant: the tuning file's, plus the plant's limits."""
+    """Return the vswt plant's controller inputs: the tuning file's, plus the plant's limits."""
     _, controller_params = tuning_inputs(tuning)
     rated_torque = params.nominal_power / (params.rated_rotor_speed * params.gear_ratio)
     controller_params.update(
@@ -323,7 +331,7 @@ def write_discon(turbine, controller, out_dir: str, discon_name: str = DISCON_FI
 
 
 def read_discon(path: str) -> dict:
-    """The entries of a DISCON.IN as a dict (ROSCO's own reader)."""
+    """Return the entries of a DISCON.IN as a dict (ROSCO's own reader)."""
     _, _, U = import_toolbox()
     with contextlib.redirect_stdout(sys.stderr):
         return U.read_DISCON(path)

@@ -1,18 +1,18 @@
-"""Sliding mode controller (SMC) of eqs (59)-(64), and what it shares with QSMC.
+r"""Sliding mode controller (SMC) of eqs (59)-(64), and what it shares with QSMC.
 
 With the tracking error ``e = Z1 - Z1d`` of the rotor speed and the sliding surface
 
 .. math::
 
-    S = \\ddot e + 2\\lambda \\dot e + \\lambda^2 e                       \\quad (59)
+    S = \ddot e + 2\lambda \dot e + \lambda^2 e                       \quad (59)
 
 the law (63) is
 
 .. math::
 
-    u_c = \\hat\\Upsilon_a^{-1}\\left[-\\hat\\Upsilon_b + \\dddot Z_{1d}
-          - 2\\lambda(\\hat Z_3 - \\ddot Z_{1d}) - \\lambda^2(\\hat Z_2 - \\dot Z_{1d})
-          + u_r\\right], \\qquad u_r = -K_r\\,\\mathrm{sgn}(S),
+    u_c = \hat\Upsilon_a^{-1}\left[-\hat\Upsilon_b + \dddot Z_{1d}
+          - 2\lambda(\hat Z_3 - \ddot Z_{1d}) - \lambda^2(\hat Z_2 - \dot Z_{1d})
+          + u_r\right], \qquad u_r = -K_r\,\mathrm{sgn}(S),
 
 so that ``Ṡ = Υ̃_b + Υ̃_a u_c + u_r`` (64).  (Eqs 61-62 print ``Ż̂3``, ``Ż̂2``
 where the derivation gives ``Ẑ3``, ``Ẑ2``, and eq. 60 prints ``ë`` for the
@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -134,6 +135,7 @@ class PolynomialDifferentiator:
         return out
 
     def reset(self) -> None:
+        """Forget the stored samples."""
         self._samples.clear()
 
 
@@ -259,7 +261,8 @@ class SmcParameters:
         ``turbine.*`` ...) are ignored.
         """
         known = {f.name for f in fields(cls)}
-        kwargs, rbf = {}, {}
+        kwargs: dict[str, Any] = {}
+        rbf: dict[str, Any] = {}
         for key, value in values.items():
             if key in cls.RBF_KEYS:
                 rbf[cls.RBF_KEYS[key]] = tuple(value) if isinstance(value, list) else value
@@ -402,6 +405,7 @@ class SlidingBase:
         return out, phis
 
     def adapt(self, phis, s_value):
+        """Adapt the weights of every network to the surface value ``s_value``."""
         for k, phi in phis.items():
             self.networks[k].adapt(phi, s_value, self.period)
 
@@ -410,7 +414,7 @@ class SlidingBase:
         return y - r[0], terms.z[1] - r[1], terms.z[2] - r[2]
 
     def command(self) -> tuple[float, float]:
-        """The current command ``(θ_ref [deg], T_g,ref [N m])`` within the limits."""
+        """Return the current command ``(θ_ref [deg], T_g,ref [N m])`` within the limits."""
         return float(self.u[0]), float(self.u[1])
 
 

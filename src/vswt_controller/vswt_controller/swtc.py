@@ -1,9 +1,9 @@
-"""Standard wind turbine controller (SWTC) of Region II, eq. (84).
+r"""Standard wind turbine controller (SWTC) of Region II, eq. (84).
 
 .. math::
 
-    T_{g,ref} = (K_{opt}\\,\\omega_r^2 - D_t\\,\\omega_r) / \\eta_g,
-    \\qquad K_{opt} = 0.5\\,\\pi\\rho R^5 C_{p,max} / \\lambda_{opt}^3
+    T_{g,ref} = (K_{opt}\,\omega_r^2 - D_t\,\omega_r) / \eta_g,
+    \qquad K_{opt} = 0.5\,\pi\rho R^5 C_{p,max} / \lambda_{opt}^3
 
 Which side of the gearbox
 -------------------------
@@ -66,7 +66,7 @@ class SwtcParameters:
     efficiency: float = 1.0
     drivetrain_damping: float = 0.0
     torque_side: str = 'generator'
-    optimal_gain: float = None
+    optimal_gain: float | None = None
 
     def __post_init__(self):
         for key in ('efficiency', 'drivetrain_damping', 'optimal_gain'):
@@ -117,7 +117,7 @@ def optimal_gain(params, swtc=None):
 
 
 def swtc_torque(rotor_speed, params, swtc=None, saturate=True):
-    """Generator torque demand T_g,ref of the SWTC law, eq. (84).
+    """Return the generator torque demand T_g,ref of the SWTC law, eq. (84).
 
     Parameters
     ----------
@@ -177,4 +177,5 @@ class SwtcController:
         self.swtc = SwtcParameters() if swtc is None else swtc
 
     def __call__(self, t, x):
+        """Return the SWTC command for the state ``x`` at time ``t``."""
         return swtc_command(x[0], self.params, self.swtc)

@@ -1,13 +1,13 @@
-"""Nonlinear friction and disturbance observer (NFDO) of the turbine, eqs (40)-(52).
+r"""Nonlinear friction and disturbance observer (NFDO) of the turbine, eqs (40)-(52).
 
 For the plant x_dot = f(x, v_w^r) + g u + T_Fd(x, t) (eq. 40) the NFDO of eqs (41)-(42)
 estimates the lumped friction and disturbance T_Fd:
 
 .. math::
 
-    \\hat T_{Fd} = X + \\Gamma(x), \\qquad
-    \\dot X = -D_f \\,[X + \\Gamma(x) + f(x, v_w^r) + g u], \\qquad
-    D_f = \\partial\\Gamma / \\partial x ,
+    \hat T_{Fd} = X + \Gamma(x), \qquad
+    \dot X = -D_f \,[X + \Gamma(x) + f(x, v_w^r) + g u], \qquad
+    D_f = \partial\Gamma / \partial x ,
 
 with the simulation section's Gamma(x) = 2 x + 0.5 (every component), so D_f = 2 I.
 Here Gamma(x) = c x + b with c = ``gamma_gain`` and b = ``gamma_offset``: D_f = c I is
@@ -25,8 +25,8 @@ so the NFDO estimate becomes
 
 .. math::
 
-    \\dot{\\hat T}_{Fd} = D_f\\,[\\alpha\\sigma_1 + K\\,\\mathrm{sgn}(\\sigma_1)
-                                - \\hat T_{Fd}] ,
+    \dot{\hat T}_{Fd} = D_f\,[\alpha\sigma_1 + K\,\mathrm{sgn}(\sigma_1)
+                                - \hat T_{Fd}] ,
 
 a low-pass filter (bandwidth c) of the SMO's output injection: the classic
 equivalent-output-injection estimate. In sliding (sigma_1 = 0, eq. 31) the injection in
@@ -54,6 +54,7 @@ estimate at Gamma(x_hat(0)) = 2 x_hat(0) + 0.5, a meaningless value.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -99,7 +100,7 @@ def theorem1_bound(t, gamma_gain: float, beta: float, initial_error: float):
 
 
 def theorem1_sup_bound(gamma_gain: float, beta: float, initial_error: float) -> float:
-    """The uniform bound of eq. (52): sqrt(2 (M/kappa + |V(0) - M/kappa|))."""
+    """Return the uniform bound of eq. (52): sqrt(2 (M/kappa + |V(0) - M/kappa|))."""
     kappa, m = _theorem1_constants(gamma_gain, beta)
     v0 = 0.5 * initial_error ** 2
     return math.sqrt(2.0 * (m / kappa + abs(v0 - m / kappa)))
@@ -152,8 +153,10 @@ class FrictionDisturbanceObserver:
         self.substeps = int(substeps)
         self.wind_input = wind_input
         self._rhs = model._scalar_rhs(None)
-        self._X = None
-        self._x = None
+        # Lists of 8 floats once started, None before: the accessors check it first
+        # (_require_started), which the type checker cannot follow.
+        self._X: Any = None
+        self._x: Any = None
         self.time = 0.0
 
     # -- the design function of eq. (41) ---------------------------------------------------

@@ -25,8 +25,9 @@ from vswt_plant.model import TurbineModel
 from .nfdo import FrictionDisturbanceObserver
 from .observer_node import ObserverNode
 
+
 def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
-    """The :class:`FrictionDisturbanceObserver` the node's parameters describe."""
+    """Return the :class:`FrictionDisturbanceObserver` the node's parameters describe."""
     v = setup.values
     try:
         return FrictionDisturbanceObserver(
@@ -38,8 +39,10 @@ def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
 
 
 class NfdoNode(ObserverNode):
-    """Publishes ``/disturbance_estimate``; consumes ``/state_estimate``, ``/wind``,
-    ``/command``."""
+    """Publishes ``/disturbance_estimate``.
+
+    Consumes ``/state_estimate``, ``/wind``, ``/command``.
+    """
 
     kind = 'nfdo'
 
@@ -53,13 +56,16 @@ class NfdoNode(ObserverNode):
                               {'command': (Command, topics.COMMAND)})
 
     def start(self, now):
+        """Estimate at t = 0 from the inputs of t_0."""
         return self.observer.start(state_from_message(now['state_estimate']))
 
     def advance(self, now, before, command):
+        """Estimate at t_k from the inputs of t_k, of t_{k-1} and the saturated command."""
         return self.observer.advance(state_from_message(now['state_estimate']), command,
                                      self.wind_prev, self.period_s)
 
     def publish_estimate(self, stamp_ns, estimate):
+        """Publish the estimate of step ``stamp_ns`` (counted)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.disturbance = [float(v) for v in estimate]
@@ -68,6 +74,7 @@ class NfdoNode(ObserverNode):
 
 
 def main(argv=None):
+    """Run the NFDO node (console script)."""
     raise SystemExit(run_standalone('vswt-nfdo', 'nfdo', NfdoNode, argv))
 
 

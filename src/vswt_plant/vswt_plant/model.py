@@ -1,10 +1,10 @@
-"""Eight-state nonlinear model of the variable-speed wind turbine, eqs (18) and (22).
+r"""Eight-state nonlinear model of the variable-speed wind turbine, eqs (18) and (22).
 
 The model is
 
 .. math::
 
-    \\dot x = f(x, v_w^r) + g u + T_{Fd}(x, t), \\qquad y = h(x) = x_1,
+    \dot x = f(x, v_w^r) + g u + T_{Fd}(x, t), \qquad y = h(x) = x_1,
 
 with T_Fd = F_N(x) + d(t) the friction and disturbance term of eq. (26),
 state ``x = [omega_r, omega_g, delta, xi, dxi/dt, theta, dtheta/dt, T_g]``
@@ -37,12 +37,18 @@ from scipy import optimize
 
 from vswt_common.state import NSTATES, STATE_NAMES, STATE_UNITS
 
-from .aero import (MIN_RELATIVE_WIND, aerodynamic_power, aerodynamic_torque, power_coefficient,
-                   thrust_force, tip_speed_ratio)
+from .aero import (
+    MIN_RELATIVE_WIND,
+    aerodynamic_power,
+    aerodynamic_torque,
+    power_coefficient,
+    thrust_force,
+    tip_speed_ratio,
+)
 from .friction import FrictionParameters, _friction_scalar, friction_torque
 
-__all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS', 'NSTATES',
-           'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
+__all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS',
+           'NSTATES', 'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
 
 #: Names of the inputs u1, u2 of eq. (22).
 INPUT_NAMES = ('pitch_ref_deg', 'generator_torque_ref')
@@ -348,7 +354,7 @@ class TurbineModel:
         return dx
 
     def outputs(self, x, wind_speed, uncertainty=None):
-        """Derived quantities of a state.
+        """Return the derived quantities of a state.
 
         Parameters
         ----------

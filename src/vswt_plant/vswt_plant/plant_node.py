@@ -18,8 +18,14 @@ from rclpy.node import Node
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
-from vswt_common.lockstep import (LockstepMixin, NodeSetup, StampedInputs, ns_to_stamp,
-    sim_time_overrides, stamp_to_ns)
+from vswt_common.lockstep import (
+    LockstepMixin,
+    NodeSetup,
+    StampedInputs,
+    ns_to_stamp,
+    sim_time_overrides,
+    stamp_to_ns,
+)
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, PlantState, RotorSpeed, Wind
 
@@ -141,8 +147,10 @@ class PlantNode(LockstepMixin, Node):
             self.step_done(stamp)
 
     def _saturate(self, p0: float, p1: float):
-        """:func:`~vswt_plant.model.saturate_command` on two finite floats (same values,
-        no array round trips)."""
+        """Apply :func:`~vswt_plant.model.saturate_command` to two finite floats.
+
+        The same values, no array round trips.
+        """
         t = self.turbine
         tmax = t.max_generator_torque
         s0 = min(max(p0, t.min_pitch_deg), t.max_pitch_deg)
@@ -179,7 +187,7 @@ class PlantNode(LockstepMixin, Node):
         self.publish_counted(self._truth_pub, truth)
 
     def _outputs(self, x, wind_speed):
-        """The derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
+        """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
 
         Same operations in the same order on floats (numpy's sin and power where the model
         uses them, so every value is bit-identical); a relative wind <= 0 or a rotor below
@@ -207,6 +215,7 @@ class PlantNode(LockstepMixin, Node):
         return (vr, lam, cp, torque, power, torque / R, x[7] * x[1], fr, fg)
 
 def main(argv=None):
+    """Run the plant node (console script)."""
     raise SystemExit(run_standalone('vswt-plant', 'plant', PlantNode, argv))
 
 

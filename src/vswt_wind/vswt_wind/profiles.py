@@ -40,8 +40,9 @@ in docs/wind.md.
 import bisect
 import math
 import struct
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -100,7 +101,8 @@ class _Profile:
 
         """
         _check_keys(cls, mapping)
-        return cls(**{f.name: mapping[f.name] for f in fields(cls)})
+        # every subclass is a dataclass; _Profile itself is not
+        return cls(**{f.name: mapping[f.name] for f in fields(cls)})  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -114,6 +116,7 @@ class ConstantWind(_Profile):
         object.__setattr__(self, 'speed', _speed(self.name, 'speed', self.speed))
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return self.speed
 
 
@@ -136,6 +139,7 @@ class StepWind(_Profile):
         object.__setattr__(self, 'step_time', _number(self.name, 'step_time', self.step_time))
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return self.final_speed if t >= self.step_time else self.initial_speed
 
 
@@ -164,6 +168,7 @@ class RampWind(_Profile):
                              f'ramp.start_time ({self.start_time:g}) [s]')
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         if t <= self.start_time:
             return self.start_speed
         if t >= self.end_time:
@@ -196,6 +201,7 @@ class SinusoidWind(_Profile):
                 'is invalid: the wind speed would become negative (need mean >= |amplitude|)')
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return self.mean + self.amplitude * math.sin(self.frequency * t + self.phase)
 
 
@@ -219,6 +225,9 @@ class CsvWind(_Profile):
 
     file: str
     name = 'csv'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        times: tuple[float, ...] = field(init=False)
+        speeds: tuple[float, ...] = field(init=False)
 
     def __post_init__(self):
         if not isinstance(self.file, (str, Path)) or not str(self.file):
@@ -229,6 +238,7 @@ class CsvWind(_Profile):
         object.__setattr__(self, 'speeds', speeds)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return _interpolate(self.times, self.speeds, t)
 
 
@@ -257,7 +267,8 @@ def _read_csv(path):
     if header != ['time', 'wind_speed']:
         raise ValueError(f'{path}:{rows[0][0]}: bad header {rows[0][1]!r}; expected '
                          '"time,wind_speed"')
-    times, speeds = [], []
+    times: list[float] = []
+    speeds: list[float] = []
     for n, line in rows[1:]:
         cells = [c.strip() for c in line.split(',')]
         if len(cells) != 2:
@@ -405,6 +416,12 @@ class TurbulentWind(_Profile):
     time_step: float
     hub_height: float
     name = 'turbulence'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        sigma: float = field(init=False)
+        length_scale: float = field(init=False)
+        samples: np.ndarray = field(init=False)
+        clipped: int = field(init=False)
+        _n: int = field(init=False)
 
     def __post_init__(self):
         name = self.name
@@ -438,6 +455,7 @@ class TurbulentWind(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         position = (t / self.time_step) % self._n
         i = int(position)
         frac = position - i
@@ -473,6 +491,11 @@ class ExtremeOperatingGust(_Profile):
     start_time: float
     gust_duration: float
     name = 'eog'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        sigma: float = field(init=False)
+        lambda_1: float = field(init=False)
+        v_e1: float = field(init=False)
+        gust_speed: float = field(init=False)
 
     def __post_init__(self):
         name = self.name
@@ -500,6 +523,7 @@ class ExtremeOperatingGust(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         tp = t - self.start_time
         period = self.gust_duration
         if not 0.0 <= tp <= period:
@@ -534,6 +558,9 @@ class HhWind(_Profile):
 
     file: str
     name = 'hh'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        times: tuple[float, ...] = field(init=False)
+        speeds: tuple[float, ...] = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'file', _file_name(self.name, self.file,
@@ -543,6 +570,7 @@ class HhWind(_Profile):
         object.__setattr__(self, 'speeds', speeds)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return _interpolate(self.times, self.speeds, t)
 
 
@@ -552,7 +580,8 @@ def _read_hh(path):
         lines = path.read_text(encoding='utf-8', errors='replace').splitlines()
     except OSError as exc:
         raise ValueError(f'{path}: cannot read .hh wind file: {exc.strerror or exc}') from exc
-    times, speeds = [], []
+    times: list[float] = []
+    speeds: list[float] = []
     for n, line in enumerate(lines, start=1):
         text = line.strip().lstrip('\ufeff')
         if not text or text[0] in '!#':
@@ -612,6 +641,12 @@ class BtsWind(_Profile):
 
     file: str
     name = 'bts'
+    if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
+        times: tuple[float, ...] = field(init=False)
+        speeds: tuple[float, ...] = field(init=False)
+        hub_y: float = field(init=False)
+        hub_z: float = field(init=False)
+        hub_height: float = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'file', _file_name(self.name, self.file,
@@ -620,11 +655,12 @@ class BtsWind(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
+        """Return the wind speed [m/s] at time ``t`` [s]."""
         return _interpolate(self.times, self.speeds, t)
 
 
 def _read_bts_hub(path):
-    """The u series at the grid point nearest the hub of a .bts file, and where it is."""
+    """Return the u series at the grid point nearest the hub of a .bts file, and where it is."""
     try:
         with open(path, 'rb') as stream:
             head = stream.read(_BTS_HEADER.size)

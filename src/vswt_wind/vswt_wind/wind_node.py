@@ -11,8 +11,13 @@ from rosgraph_msgs.msg import Clock
 
 from vswt_common import topics
 from vswt_common.config import ConfigError, sub_mapping
-from vswt_common.lockstep import (LockstepMixin, NodeSetup, ns_to_stamp, sim_time_overrides,
-    stamp_to_ns)
+from vswt_common.lockstep import (
+    LockstepMixin,
+    NodeSetup,
+    ns_to_stamp,
+    sim_time_overrides,
+    stamp_to_ns,
+)
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Wind
 
@@ -20,7 +25,7 @@ from .profiles import make_profile
 
 
 def profile_from_setup(setup: NodeSetup):
-    """The wind profile named by the node's ``profile`` parameter."""
+    """Return the wind profile named by the node's ``profile`` parameter."""
     name = setup.values['profile']
     try:
         return make_profile(name, sub_mapping(setup.values, name))
@@ -49,6 +54,7 @@ class WindNode(LockstepMixin, Node):
 
 
 def main(argv=None):
+    """Run the wind node (console script)."""
     raise SystemExit(run_standalone('vswt-wind', 'wind', WindNode, argv))
 
 
