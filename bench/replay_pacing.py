@@ -56,7 +56,7 @@ print(json.dumps(clock), flush=True)
 
 
 def environment(domain_id: int) -> dict:
-    """This machine's loopback discovery on ``domain_id``, Fast DDS, the venv's ament index."""
+    """Return the environment: loopback discovery on ``domain_id``, Fast DDS, the ament index."""
     env = dict(os.environ)
     env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain_id),
                RMW_IMPLEMENTATION=env.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'),

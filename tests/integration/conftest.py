@@ -40,8 +40,11 @@ def require(reason: str):
 
 
 def scenario_copy(tmp_path, name='region2', clock=None, sections=None) -> Path:
-    """A copy of ``config/scenarios/NAME.yaml`` with clock parameters (``horizon``,
-    ``step_timeout``, ...) and other sections' parameters changed; returns its path."""
+    """Write a copy of ``config/scenarios/NAME.yaml`` with parameters changed; return its path.
+
+    ``clock`` updates the clock's parameters (``horizon``, ``step_timeout``, ...);
+    ``sections`` maps other node sections to the parameters to set there.
+    """
     import yaml
     with open(ROOT / 'config' / 'scenarios' / f'{name}.yaml') as f:
         data = yaml.safe_load(f)
@@ -76,8 +79,10 @@ def kill_group(proc: subprocess.Popen) -> None:
 
 
 def run_cli(args, timeout=240, cwd=ROOT):
-    """Run ``vswt ARGS`` and return the CompletedProcess (text); on a timeout its whole
-    process group is killed before the test fails."""
+    """Run ``vswt ARGS`` and return the CompletedProcess (text).
+
+    On a timeout its whole process group is killed before the test fails.
+    """
     proc = subprocess.Popen([str(BIN / 'vswt')] + [str(a) for a in args], cwd=cwd,
                             env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, stdin=subprocess.DEVNULL, start_new_session=True)
@@ -134,7 +139,7 @@ def no_process_left():
 
 @pytest.fixture
 def short_region2(tmp_path):
-    """A 1.5 s copy of the Region II scenario (150 steps)."""
+    """Write a 1.5 s copy of the Region II scenario (150 steps)."""
     import yaml
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)

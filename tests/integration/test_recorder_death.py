@@ -19,14 +19,14 @@ STEP_TIMEOUT = 10.0
 
 
 def _start_run(tmp_path, step_timeout):
-    """A long Region II run (its own process group), started in the background."""
+    """Start a long Region II run (its own process group) in the background."""
     scenario = scenario_copy(tmp_path, clock={'horizon': 600.0, 'step_timeout': step_timeout})
     out = tmp_path / 'run'
     return start_vswt(['run', '--scenario', scenario, '--out', out, '--no-progress']), out
 
 
 def recorded_clock_steps(bag_dir):
-    """Number of ``/clock`` messages in the complete chunks of a bag being written (0 if none).
+    """Count the ``/clock`` messages in the complete chunks of a bag being written (0 if none).
 
     Parameters
     ----------
@@ -85,8 +85,9 @@ def wait_for_recorded_steps(out, proc, steps, timeout=180.0, poll=0.2):
 
 
 def test_killed_recorder_leaves_a_readable_bag(tmp_path):
-    from mcap.stream_reader import StreamReader
     from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+
     from vswt_bringup import bag
 
     proc, out = _start_run(tmp_path, step_timeout=STEP_TIMEOUT)

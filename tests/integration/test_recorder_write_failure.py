@@ -48,6 +48,7 @@ def _step_of(topic, log_time_ns, period_ns):
 def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
         tmp_path, timeout=240.0):
     from rosbags.highlevel import AnyReader
+
     from vswt_bringup import bag
     from vswt_bringup.recorder_node import parse_step_ack
     from vswt_common import topics

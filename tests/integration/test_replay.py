@@ -103,8 +103,11 @@ def test_observer_rerun_reproduces_the_recorded_estimates(recorded, tmp_path):
 
 
 def test_controller_rerun_of_a_composed_run_differs_only_by_padding(tmp_path):
-    """The one exception: a composed run's samples (one process) lack the trailing
-    alignment padding that samples between processes, as the re-run's, carry."""
+    """Reproduce a composed run's commands but for the trailing alignment padding.
+
+    The one exception: a composed run's samples (one process) lack the trailing alignment
+    padding that samples between processes, as the re-run's, carry.
+    """
     run = tmp_path / 'composed'
     proc = run_cli(['run', '--composed', '--horizon', N_STEPS * 0.01, '--out', run,
                     '--no-progress'])

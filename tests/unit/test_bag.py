@@ -1,7 +1,8 @@
 """Tests of vswt_bringup.bag: rosbag2 (Jazzy, MCAP) bags written and read without ROS.
 
 CDR payloads come from rosbags' type system fed with .msg texts laid out in a temporary
-``share/<pkg>/msg`` tree; the bags are read back with rosbags and mcap-ros2-support."""
+``share/<pkg>/msg`` tree; the bags are read back with rosbags and mcap-ros2-support.
+"""
 
 from __future__ import annotations
 
@@ -630,7 +631,7 @@ def test_empty_bag_is_valid(tmp_path, prefix):
 
 
 def _chunked_bag(bag_dir, prefix, ts, chunks=5, per_chunk=10):
-    """A bag whose chunks hold exactly per_chunk messages each (flush() ends each chunk)."""
+    """Write a bag whose chunks hold exactly per_chunk messages each (flush() ends each)."""
     written = []
     with BagWriter(bag_dir, chunk_size=1 << 30, flush_interval_s=None) as w:
         c1 = w.add_topic(
@@ -812,8 +813,11 @@ def test_chunks_closed_by_size_reach_the_file_at_once(tmp_path, prefix, typestor
 
 
 class _LimitedFile(bag._DirectFile):
-    """A _DirectFile on a disk with ``room`` bytes: like the kernel, a write that does not
-    fit writes what fits, then the next one fails (``errno``: ENOSPC, EFBIG)."""
+    """A _DirectFile on a disk with ``room`` bytes.
+
+    Like the kernel, a write that does not fit writes what fits, then the next one fails
+    (``errno``: ENOSPC, EFBIG).
+    """
 
     room = None
     errno = 28
@@ -833,8 +837,10 @@ ENDING_RANK = {'none': 0, 'footer': 1, 'index': 2, 'summary': 3}
 
 
 def _failing_bag(bag_dir, prefix, ts, monkeypatch, room_after, errno=28, big=200_000):
-    """Three flushed chunks of 10 /chatter messages (log times not in order), then a chunk
-    of ``big`` bytes that hits a disk with ``room_after`` bytes left after them.
+    """Write three flushed chunks, then one that does not fit on the disk.
+
+    The three chunks hold 10 /chatter messages each (log times not in order); the last one
+    of ``big`` bytes hits a disk with ``room_after`` bytes left after them.
 
     Returns
     -------
@@ -904,8 +910,11 @@ def test_a_full_disk_ends_the_writer_with_a_finished_bag(
 
 def test_the_ending_after_a_failure_is_the_largest_that_fits(tmp_path, prefix, typestore,
                                                              monkeypatch):
-    """Room after the last complete chunk from 0 to 3 kB: summary, index, bare footer, or
-    a cut; whichever it is, the 30 kept messages read back."""
+    """Read the 30 kept messages back whatever ending fits after the last chunk.
+
+    Room after the last complete chunk from 0 to 3 kB: summary, index, bare footer, or a
+    cut.
+    """
     endings = []
     for room in range(0, 3000, 75):
         bag_dir = tmp_path / f'room{room}'

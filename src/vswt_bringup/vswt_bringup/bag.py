@@ -456,8 +456,11 @@ class QosProfile:
 
     @classmethod
     def from_any(cls, obj: Any) -> 'QosProfile':
-        """Build from a QosProfile, a mapping with (a subset of) the nine keys, or an
-        rclpy-QoSProfile-like object (see :func:`qos_profile_from_rclpy`)."""
+        """Build a profile from a QosProfile, a mapping, or an rclpy-like QoSProfile.
+
+        The mapping holds (a subset of) the nine keys; an rclpy-QoSProfile-like object is
+        converted by :func:`qos_profile_from_rclpy`.
+        """
         if isinstance(obj, QosProfile):
             return obj
         if isinstance(obj, Mapping):
@@ -468,7 +471,7 @@ class QosProfile:
         return qos_profile_from_rclpy(obj)
 
     def to_dict(self) -> dict[str, Any]:
-        """The rosbag2 version 9 mapping (policies as strings, durations as {sec, nsec})."""
+        """Return the rosbag2 version 9 mapping (policies as strings, durations {sec, nsec})."""
 
         def dur(ns: int) -> dict[str, int]:
             return {'sec': ns // 10**9, 'nsec': ns % 10**9}
@@ -487,9 +490,12 @@ class QosProfile:
 
 
 def qos_profile_from_rclpy(qos: Any) -> QosProfile:
-    """Convert an rclpy ``QoSProfile`` (or anything with the same attribute names) without
-    importing rclpy: policies may be enums (``.value``/``.name``), ints or strings, durations
-    objects with ``.nanoseconds`` (rclpy Duration), ints (ns) or ``{sec, nsec}``."""
+    """Convert an rclpy ``QoSProfile`` (or alike) without importing rclpy.
+
+    Anything with the same attribute names works: policies may be enums (``.value`` /
+    ``.name``), ints or strings, durations objects with ``.nanoseconds`` (rclpy Duration),
+    ints (ns) or ``{sec, nsec}``.
+    """
     try:
         values = {k: getattr(qos, k) for k in _QOS_KEYS}
     except AttributeError as exc:
@@ -500,7 +506,7 @@ def qos_profile_from_rclpy(qos: Any) -> QosProfile:
 
 
 def qos_profiles_yaml(profiles: Iterable[Any]) -> str:
-    """The ``offered_qos_profiles`` text rosbag2 Jazzy writes into MCAP channel metadata.
+    """Return the ``offered_qos_profiles`` text rosbag2 Jazzy writes into channel metadata.
 
     ``profiles`` holds :class:`QosProfile` objects, plain dicts with the keys history, depth,
     reliability, durability, deadline, lifespan, liveliness, liveliness_lease_duration,
@@ -530,8 +536,10 @@ def qos_profiles_yaml(profiles: Iterable[Any]) -> str:
 
 
 def parse_qos_profiles_yaml(text: str | Sequence[Any]) -> list[QosProfile]:
-    """Parse ``offered_qos_profiles`` as found in channel metadata or metadata.yaml (version 9
-    strings or versions 4-8 integers; a YAML text or an already loaded sequence)."""
+    """Parse ``offered_qos_profiles`` as found in channel metadata or metadata.yaml.
+
+    Version 9 strings or versions 4-8 integers; a YAML text or an already loaded sequence.
+    """
     if isinstance(text, str):
         if not text.strip():
             return []
@@ -591,7 +599,8 @@ def _dump_yaml(data: Any) -> str:
 class _DirectFile:
     """Unbuffered file for mcap.Writer: every write goes to the OS at once.
 
-    Deliberately not an io.RawIOBase (mcap.Writer would wrap that in a BufferedWriter)."""
+    Deliberately not an io.RawIOBase (mcap.Writer would wrap that in a BufferedWriter).
+    """
 
     def __init__(self, path: Path) -> None:
         self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
@@ -640,11 +649,12 @@ class _Durable:
 
 
 def _mcap_state(writer: Writer) -> tuple | None:
-    """The summary state of an mcap 1.6 Writer (None if this mcap version lacks it)."""
+    """Return the summary state of an mcap 1.6 Writer (None if this mcap version lacks it)."""
     try:
         stats = writer._Writer__statistics
         return (
-            dataclasses.replace(stats, channel_message_counts=copy.copy(stats.channel_message_counts)),
+            dataclasses.replace(stats,
+                                channel_message_counts=copy.copy(stats.channel_message_counts)),
             len(writer._Writer__chunk_indices),
             len(writer._Writer__metadata_indexes),
             len(writer._Writer__attachment_indexes),
@@ -658,7 +668,8 @@ def _mcap_state(writer: Writer) -> tuple | None:
 def _restore_mcap_state(writer: Writer, state: tuple) -> None:
     """Put an mcap Writer back to ``state``, dropping the records it had not written yet."""
     stats, chunks, metadata, attachments, offsets, crc = state
-    stats = dataclasses.replace(stats, channel_message_counts=copy.copy(stats.channel_message_counts))
+    stats = dataclasses.replace(stats,
+                                channel_message_counts=copy.copy(stats.channel_message_counts))
     # schemas and channels registered since stay in the summary (without messages)
     stats.schema_count = len(writer._Writer__schemas)
     stats.channel_count = len(writer._Writer__channels)
@@ -674,7 +685,7 @@ def _restore_mcap_state(writer: Writer, state: tuple) -> None:
 
 
 def _end_without_summary(data_section_crc: int) -> bytes:
-    """Data end, footer without summary and the closing magic (50 bytes)."""
+    """Build the data end, a footer without summary and the closing magic (50 bytes)."""
     builder = RecordBuilder()
     DataEnd(data_section_crc).write(builder)
     Footer(summary_start=0, summary_offset_start=0, summary_crc=0).write(builder)
@@ -953,8 +964,11 @@ class BagWriter:
         data: bytes | bytearray | memoryview,
         publish_time_ns: int | None = None,
     ) -> None:
-        """Append one CDR-serialized message. ``log_time_ns`` is rosbag2's receive time (ns);
-        ``publish_time_ns`` defaults to it. Sequence numbers count per channel from 1."""
+        """Append one CDR-serialized message.
+
+        ``log_time_ns`` is rosbag2's receive time (ns); ``publish_time_ns`` defaults to it.
+        Sequence numbers count per channel from 1.
+        """
         with self._lock:
             self._check_open()
             topic = (
@@ -1097,8 +1111,10 @@ class BagWriter:
                 ) from None
 
     def close(self) -> None:
-        """Finish the MCAP file (rosbag2 metadata record, data end, summary, footer) and write
-        metadata.yaml. Idempotent."""
+        """Finish the MCAP file and write metadata.yaml (idempotent).
+
+        The file gets the rosbag2 metadata record, the data end, the summary and the footer.
+        """
         with self._lock:
             if self._closed:
                 return
@@ -1127,10 +1143,12 @@ class BagWriter:
 
     @property
     def closed(self) -> bool:
+        """Whether the bag has been closed (or finished after a failed write)."""
         return self._closed
 
     @property
     def message_count(self) -> int:
+        """Messages written so far."""
         return self._message_count
 
     def _check_open(self) -> None:
@@ -1144,7 +1162,7 @@ class BagWriter:
     # -- metadata -------------------------------------------------------------------------------
 
     def metadata(self) -> dict[str, Any]:
-        """The ``rosbag2_bagfile_information`` mapping (version 9) for the messages so far."""
+        """Return the ``rosbag2_bagfile_information`` mapping (version 9) written so far."""
         with self._lock:
             count = self._message_count
             start = self._start_ns if count else _TIME_MAX_NS
@@ -1208,6 +1226,8 @@ class BagWriter:
 
 @dataclasses.dataclass
 class TopicSummary:
+    """One topic of a :class:`BagSummary`: name, type, counts and offered QoS."""
+
     name: str
     type: str
     message_count: int
@@ -1218,9 +1238,12 @@ class TopicSummary:
 
 @dataclasses.dataclass
 class BagSummary:
-    """What :func:`read_bag_summary` found. Counts and times come from the .mcap files
-    (their summary, or a scan of every complete chunk when ``truncated``); ``notes`` lists
-    disagreements with metadata.yaml and scan stops."""
+    """What :func:`read_bag_summary` found.
+
+    Counts and times come from the .mcap files (their summary, or a scan of every complete
+    chunk when ``truncated``); ``notes`` lists disagreements with metadata.yaml and scan
+    stops.
+    """
 
     path: Path
     storage_identifier: str
@@ -1363,8 +1386,10 @@ def _resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str
 
 
 def _summary_of(path: Path) -> Any | None:
-    """The MCAP summary with statistics, channels and chunk indexes, or None if the file
-    has none (the callers scan the file then)."""
+    """Return the MCAP summary with statistics, channels and chunk indexes, or None.
+
+    None means the file has no summary; the callers scan the file then.
+    """
     try:
         with open(path, 'rb') as f:
             if f.read(8) != _MCAP_MAGIC:
@@ -1389,9 +1414,12 @@ def _summary_of(path: Path) -> Any | None:
 
 
 def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
-    """Summarize a bag directory (or a bare .mcap file) without ROS; never raises on a
-    truncated file (``truncated=True``, counts of the complete chunks), raises
-    :class:`BagError` for a missing path, a directory without bag files, a non-MCAP file."""
+    """Summarize a bag directory (or a bare .mcap file) without ROS.
+
+    Never raises on a truncated file (``truncated=True``, counts of the complete chunks);
+    raises :class:`BagError` for a missing path, a directory without bag files, a non-MCAP
+    file.
+    """
     root, files, info = _resolve_bag(bag_dir)
     topics: dict[str, TopicSummary] = {}
     notes: list[str] = []
@@ -1553,7 +1581,9 @@ def iter_messages(
     bag_dir: str | os.PathLike, topics: str | Iterable[str] | None = None
 ) -> Iterator[tuple[str, str, int, bytes]]:
     """Yield ``(topic, type_name, log_time_ns, cdr_bytes)`` in log-time order (ROS-free).
-    A truncated file yields the messages of its complete chunks."""
+
+    A truncated file yields the messages of its complete chunks.
+    """
     for log_time, _, schema, channel, message in _iter_records(bag_dir, topics):
         yield channel.topic, (schema.name if schema is not None else ''), log_time, message.data
 
@@ -1561,8 +1591,10 @@ def iter_messages(
 def iter_decoded(
     bag_dir: str | os.PathLike, topics: str | Iterable[str] | None = None
 ) -> Iterator[tuple[str, int, Any]]:
-    """Yield ``(topic, log_time_ns, message)`` decoded by mcap-ros2-support from the bag's
-    own ``ros2msg`` schemas (no ROS install needed)."""
+    """Yield ``(topic, log_time_ns, message)`` decoded by mcap-ros2-support.
+
+    The decoder uses the bag's own ``ros2msg`` schemas (no ROS install needed).
+    """
     try:
         from mcap_ros2.decoder import DecoderFactory
     except ImportError:

@@ -23,9 +23,9 @@ the recorder process exits with code 6 when the run ends.
 import os
 import struct
 import sys
-import time
 
-from rclpy.clock import Clock as RclClock, ClockType
+from rclpy.clock import Clock as RclClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -59,7 +59,8 @@ class _Ack:
     __slots__ = ('kind', 'step', 'node', 'topics', 'counts')
 
     def __init__(self, kind, step, node, topics_, counts):
-        self.kind, self.step, self.node, self.topics, self.counts = kind, step, node, topics_, counts
+        self.kind, self.step, self.node = kind, step, node
+        self.topics, self.counts = topics_, counts
 
 
 def parse_step_ack(data: bytes):
@@ -128,7 +129,8 @@ class RecorderNode(Node):
         self.exit_code = 0
         self.write_error = None    # the BagError that ended the recording, if any
         self.writer = bag.BagWriter(v['bag_dir'], compression=v['compression'])
-        self._search = [p for p in os.environ.get('AMENT_PREFIX_PATH', sys.prefix).split(os.pathsep) if p]
+        prefixes = os.environ.get('AMENT_PREFIX_PATH', sys.prefix)
+        self._search = [p for p in prefixes.split(os.pathsep) if p]
         self._subs = {}            # topic -> (subscription, channel)
         self._received = {}        # topic -> messages received
         self._clock_ns = 0
@@ -178,8 +180,8 @@ class RecorderNode(Node):
                 type_hash = ''
         except AttributeError:
             pass
-        channel = self.writer.add_topic(topic, type_name, definition,
-                                        bag.qos_profiles_yaml([bag.qos_profile_from_rclpy(q) for q in offered]),
+        offered_yaml = bag.qos_profiles_yaml([bag.qos_profile_from_rclpy(q) for q in offered])
+        channel = self.writer.add_topic(topic, type_name, definition, offered_yaml,
                                         type_description_hash=type_hash)
         stamped = type_name.startswith(STAMPED_PREFIXES)
         is_ack = topic == topics.STEP_ACK
@@ -338,6 +340,7 @@ def _import_type(type_name: str):
 
 
 def main(argv=None):
+    """Run the ``vswt-recorder`` console script."""
     raise SystemExit(run_standalone('vswt-recorder', 'recorder', RecorderNode, argv))
 
 

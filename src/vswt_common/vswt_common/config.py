@@ -68,6 +68,7 @@ class Param:
     length: int | None = None
 
     def range_text(self) -> str:
+        """Describe the allowed values (choices, bounds, length) for an error message."""
         parts = []
         if self.choices is not None:
             return 'one of ' + ', '.join(repr(c) for c in self.choices)
@@ -168,7 +169,7 @@ def load_params_file(path: str | os.PathLike) -> ParamsFile:
 
 
 def params_from_data(data, path: str = '<memory>') -> ParamsFile:
-    """A :class:`ParamsFile` from already-loaded YAML data (same checks as a file)."""
+    """Make a :class:`ParamsFile` from already-loaded YAML data (same checks as a file)."""
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
@@ -191,7 +192,7 @@ def params_from_data(data, path: str = '<memory>') -> ParamsFile:
 
 
 def section_matches(section: str, node_name: str) -> bool:
-    """True if the file section applies to ``node_name`` (wildcard, name or /name)."""
+    """Tell whether the file section applies to ``node_name`` (wildcard, name or /name)."""
     return section in WILDCARD_SECTIONS or section.lstrip('/') == node_name
 
 
@@ -256,13 +257,13 @@ def validate_node_parameters(node_name: str, files: Sequence[ParamsFile],
 
 
 def sub_mapping(values: Mapping[str, Any], prefix: str) -> dict[str, Any]:
-    """The values under ``prefix.`` with the prefix removed."""
+    """Return the values under ``prefix.`` with the prefix removed."""
     cut = prefix + '.'
     return {k[len(cut):]: v for k, v in values.items() if k.startswith(cut)}
 
 
 def find_config(relative: str) -> str:
-    """A file of the repository's config/ (from the working dir) or of the installed share."""
+    """Find a file of the repository's config/ (from the working dir) or the installed share."""
     import sys
     here = os.path.join(os.getcwd(), 'config', relative)
     if os.path.exists(here):
