@@ -4,6 +4,10 @@ Every process a test starts must be gone when the test ends: :func:`no_process_l
 (autouse) fails the test otherwise, and kills what is left so the next test starts clean.
 Tests start ``vswt`` in a session of its own (:func:`start_vswt`) so that a clean-up can
 kill the whole process group.
+
+Test modules import these helpers at module level (``from conftest import ...``):
+tests/unit has a conftest.py of its own, and an import inside a test function may find
+that one once the unit tests are collected.
 """
 
 import os
