@@ -30,8 +30,10 @@ import subprocess
 import threading
 import time
 
-#: The signals that stop a run like Ctrl-C.
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+from vswt_common import runner
+
+#: The signals that stop a run like Ctrl-C (the same ones stop a node's process).
+STOP_SIGNALS = runner.STOP_SIGNALS
 
 _PR_SET_PDEATHSIG = 1
 _prctl = ctypes.CDLL(None, use_errno=True).prctl   # looked up before any fork
