@@ -1,0 +1,308 @@
+r"""Nacelle anemometer: the wind a turbine measures behind its own rotor.
+
+A cup anemometer on the nacelle roof sits in the rotor's near wake, moves with the tower top,
+lags the wind (cup inertia) and is read at a finite rate with noise.  This module turns the
+plant's wind into that reading, ROS-free.  The model, its sources and its defaults are in
+docs/wind_measurement.md; in order:
+
+1. **Relative wind.**  The sensor moves with the nacelle, so it sees the relative wind
+   v_w^r = v_w - d(xi)/dt of eq. (14) (the caller passes it).
+2. **Wake deficit (actuator disc).**  Momentum theory for an actuator disc with axial
+   induction factor a gives the power and thrust coefficients C_P = 4a(1-a)^2 and
+   C_T = 4a(1-a).  On the axis of a uniformly loaded disc, the vortex-cylinder model gives
+   the axial velocity a distance x downstream of the rotor plane (Medici et al. 2011, Wind
+   Energy 14:691-697, their eq. for the upstream side, x < 0; Branlard 2017, *Wind Turbine
+   Aerodynamics and Vorticity-Based Methods*, Springer, ch. 17):
+
+   .. math::
+
+       v_{nacelle} = v_w^r \left(1 - k(x)\, a\right), \qquad
+       k(x) = 1 + \frac{x}{\sqrt{R^2 + x^2}},
+
+   k = 1 in the rotor plane, 2 in the far wake.  The induction comes from the rotor's
+   operating point (lambda of eq. 4 and theta): with ``induction_from: power_coefficient``
+   (default) a solves C_P(lambda, theta) = 4a(1-a)^2 with C_P of eq. (3), i.e. the momentum
+   thrust C_T = 4a(1-a) that goes with the rotor's power; with ``induction_from:
+   thrust_coefficient`` a solves C_t = 4a(1-a) with the C_t = C_p / lambda of eq. (6).
+   Eq. (6) is the torque coefficient of a real rotor (0.06 at the optimum, where momentum
+   theory asks 8/9), so that choice gives a deficit of about 1 %, against 24 % with the
+   default; docs/wind_measurement.md compares them.  C_P <= 0 gives a = 0; C_T >= 1 gives
+   a = 1/2 (momentum theory's end; no Glauert correction).
+3. **Cup lag.**  A cup anemometer is a first-order system in distance: its time constant is
+   its distance constant l_0 over the wind speed, tau = l_0 / v (Kristensen & Frost Hansen
+   2002, Risø-R-1320).  Over one control period T, with the waked wind u held,
+   y(t + T) = u + (y(t) - u) exp(-T / tau(u)), tau(u) = l_0 / max(u, min_speed).
+4. **Sampling and noise.**  The lagged value is read every 1 / ``sample_rate`` s (a whole
+   number of control periods), a seeded Gaussian error of standard deviation ``noise_std``
+   is added, and the reading is held until the next sample (zero-order hold).  A reading
+   below 0 m/s is set to 0 (a cup does not turn backwards).
+
+The sensor value at step k depends on the waked wind of the steps before it (its lag state
+at t_k); at step 0 the sensor is settled at the first waked wind.
+"""
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from .aero import MIN_RELATIVE_WIND, power_coefficient, thrust_coefficient
+
+__all__ = ['AnemometerParameters', 'NacelleAnemometer', 'INDUCTION_SOURCES',
+           'induction_from_power', 'induction_from_thrust', 'wake_factor',
+           'load_anemometer_parameters']
+
+#: Values of ``induction_from``.
+INDUCTION_SOURCES = ('power_coefficient', 'thrust_coefficient')
+
+_BETZ_POWER = 16.0 / 27.0
+
+
+@dataclass(frozen=True)
+class AnemometerParameters:
+    """Parameters of the nacelle anemometer (values: config/wind_measurement.yaml).
+
+    Attributes
+    ----------
+    distance_downstream : float
+        x, distance of the cups behind the rotor plane [m], >= 0.
+    induction_from : {'power_coefficient', 'thrust_coefficient'}
+        Which rotor coefficient sets the axial induction a (module notes).
+    distance_constant : float
+        l_0, the cup anemometer's distance constant [m], > 0; tau = l_0 / v.
+    min_speed : float
+        Speed [m/s] below which tau stays l_0 / min_speed (a stalled cup), > 0.
+    noise_std : float
+        Standard deviation of the Gaussian reading error [m/s], >= 0.
+    sample_rate : float
+        Readings per second [Hz], > 0; 1 / sample_rate must be a whole number of control
+        periods.
+    seed : int
+        Seed of ``numpy.random.default_rng`` for the reading error, >= 0.
+
+    """
+
+    distance_downstream: float
+    induction_from: str
+    distance_constant: float
+    min_speed: float
+    noise_std: float
+    sample_rate: float
+    seed: int
+
+    def __post_init__(self):
+        for key, low, strict in (('distance_downstream', 0.0, False),
+                                 ('distance_constant', 0.0, True),
+                                 ('min_speed', 0.0, True), ('noise_std', 0.0, False),
+                                 ('sample_rate', 0.0, True)):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or value < low or (strict and value == low):
+                raise ValueError(f'anemometer.{key} = {value!r} is invalid: must be a finite '
+                                 f'number {">" if strict else ">="} {low:g}')
+            object.__setattr__(self, key, float(value))
+        if self.induction_from not in INDUCTION_SOURCES:
+            raise ValueError(f'anemometer.induction_from = {self.induction_from!r} is invalid: '
+                             f'must be one of {", ".join(INDUCTION_SOURCES)}')
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f'anemometer.seed = {self.seed!r} is invalid: must be an '
+                             'integer >= 0')
+
+    @classmethod
+    def from_mapping(cls, mapping):
+        """Build from a mapping of every field name; unknown or missing keys raise."""
+        known = tuple(f.name for f in fields(cls))
+        unknown = sorted(str(k) for k in mapping if k not in known)
+        if unknown:
+            raise ValueError(f"unknown anemometer parameter(s) {', '.join(unknown)}; "
+                             f"known parameters are: {', '.join(known)}")
+        missing = [k for k in known if k not in mapping]
+        if missing:
+            raise ValueError(f"missing anemometer parameter(s) {', '.join(missing)} "
+                             '(config/wind_measurement.yaml holds them all)')
+        return cls(**dict(mapping))
+
+
+def load_anemometer_parameters(path=None, overrides=None):
+    """Read :class:`AnemometerParameters` from config/wind_measurement.yaml.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        The parameter file (default: the repository's or the installed one).
+    overrides : mapping, optional
+        Values that replace the file's.
+
+    """
+    from vswt_common.wind_measurement import load_section
+    values = load_section('anemometer', path)
+    values.update(overrides or {})
+    return AnemometerParameters.from_mapping(values)
+
+
+def induction_from_power(power_coefficient_value):
+    """Axial induction a with 4a(1-a)^2 = C_P on 0 <= a <= 1/3 (actuator disc).
+
+    Parameters
+    ----------
+    power_coefficient_value : float
+        C_P [-]; <= 0 gives 0, >= 16/27 (Betz) gives 1/3.
+
+    Returns
+    -------
+    float
+        a [-].
+
+    """
+    cp = float(power_coefficient_value)
+    if not cp > 0.0:
+        return 0.0
+    if cp >= _BETZ_POWER:
+        return 1.0 / 3.0
+    lo, hi = 0.0, 1.0 / 3.0            # 4a(1-a)^2 increases on [0, 1/3]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if 4.0 * mid * (1.0 - mid) ** 2 < cp:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def induction_from_thrust(thrust_coefficient_value):
+    """Axial induction a = (1 - sqrt(1 - C_T)) / 2, the root of C_T = 4a(1-a) below 1/2.
+
+    Parameters
+    ----------
+    thrust_coefficient_value : float
+        C_T [-]; <= 0 gives 0, >= 1 gives 1/2.
+
+    Returns
+    -------
+    float
+        a [-].
+
+    """
+    ct = float(thrust_coefficient_value)
+    if not ct > 0.0:
+        return 0.0
+    if ct >= 1.0:
+        return 0.5
+    return 0.5 * (1.0 - math.sqrt(1.0 - ct))
+
+
+def wake_factor(distance_downstream, rotor_radius):
+    """k(x) = 1 + x / sqrt(R^2 + x^2): the deficit on a uniform disc's axis is k a v.
+
+    Parameters
+    ----------
+    distance_downstream : float
+        x [m] behind the rotor plane.
+    rotor_radius : float
+        R [m].
+
+    Returns
+    -------
+    float
+        k [-], 1 at the rotor plane, -> 2 far downstream.
+
+    """
+    x = float(distance_downstream)
+    return 1.0 + x / math.hypot(rotor_radius, x)
+
+
+class NacelleAnemometer:
+    """The nacelle anemometer, stepped once per control period.
+
+    Parameters
+    ----------
+    anemometer : AnemometerParameters
+    turbine : TurbineParameters
+        Supplies R (eqs 3-6).
+    period : float
+        Control period T [s]; 1 / sample_rate must be a whole multiple of it.
+
+    Attributes
+    ----------
+    wake_factor : float
+        k(x) of the module notes.
+    every : int
+        Control periods per reading.
+    lagged : float or None
+        The cup's lag state y at the current step [m/s] (None before the first step).
+    reading : float
+        The last published reading [m/s].
+
+    """
+
+    def __init__(self, anemometer, turbine, period):
+        if not period > 0.0:
+            raise ValueError(f'period = {period!r} must be > 0 [s]')
+        self.params = anemometer
+        self.turbine = turbine
+        self.period = float(period)
+        ratio = 1.0 / (anemometer.sample_rate * self.period)
+        every = int(round(ratio))
+        if every < 1 or abs(every - ratio) > 1e-9 * ratio:
+            raise ValueError(f'anemometer.sample_rate = {anemometer.sample_rate:g} Hz is '
+                             f'invalid: 1 / sample_rate must be a whole number of control '
+                             f'periods ({self.period:g} s); use e.g. '
+                             f'{1.0 / (max(every, 1) * self.period):g} Hz')
+        self.every = every
+        self.wake_factor = wake_factor(anemometer.distance_downstream, turbine.rotor_radius)
+        self._rng = np.random.default_rng(anemometer.seed)
+        self.lagged = None
+        self.reading = 0.0
+        self._steps = 0
+
+    def induction(self, relative_wind, rotor_speed, pitch_deg):
+        """Axial induction a at this operating point (module notes, step 2)."""
+        v = float(relative_wind)
+        if not v > MIN_RELATIVE_WIND:
+            return 0.0
+        lam = float(rotor_speed) * self.turbine.rotor_radius / v
+        if self.params.induction_from == 'power_coefficient':
+            return induction_from_power(power_coefficient(lam, pitch_deg))
+        if not lam > 0.0:
+            return 0.0
+        return induction_from_thrust(thrust_coefficient(lam, pitch_deg))
+
+    def waked_wind(self, relative_wind, rotor_speed, pitch_deg):
+        """Return the wind at the cups, v_w^r (1 - k a) [m/s], before lag, sampling, noise.
+
+        Parameters
+        ----------
+        relative_wind : float
+            v_w^r = v_w - d(xi)/dt [m/s], eq. (14).
+        rotor_speed : float
+            omega_r [rad/s].
+        pitch_deg : float
+            theta [deg].
+
+        """
+        v = float(relative_wind)
+        a = self.induction(v, rotor_speed, pitch_deg)
+        return max(v * (1.0 - self.wake_factor * a), 0.0)
+
+    def time_constant(self, speed):
+        """tau = l_0 / max(speed, min_speed) [s]."""
+        return self.params.distance_constant / max(float(speed), self.params.min_speed)
+
+    def step(self, relative_wind, rotor_speed, pitch_deg):
+        """Advance one control period and return the reading at this step [m/s].
+
+        The reading is the lag state at this step (plus noise) if this step is a sample
+        instant, else the previous reading; the lag then advances over the period with
+        this step's waked wind held.
+        """
+        u = self.waked_wind(relative_wind, rotor_speed, pitch_deg)
+        if self.lagged is None:
+            self.lagged = u                      # settled at the start
+        if self._steps % self.every == 0:
+            noise = (float(self._rng.normal(0.0, self.params.noise_std))
+                     if self.params.noise_std > 0.0 else 0.0)
+            self.reading = max(self.lagged + noise, 0.0)
+        decay = math.exp(-self.period / self.time_constant(u))
+        self.lagged = u + (self.lagged - u) * decay
+        self._steps += 1
+        return self.reading
