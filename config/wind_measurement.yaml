@@ -13,7 +13,7 @@ anemometer:
       distance_downstream: 5.0          # x [m]
       # Axial induction a from the rotor's power coefficient, eq. (3), through C_P = 4a(1-a)^2
       # (actuator-disc momentum theory); `thrust_coefficient` uses eq. (6)'s C_t instead,
-      # which is a torque coefficient and gives a deficit of about 1 % (see the docs).
+      # which is a torque coefficient and gives a deficit of 1.6 %, against 26 % (see the docs).
       induction_from: power_coefficient
       # Cup lag tau = l_0 / v. 3 m is a choice in the range of cup anemometers used on
       # nacelles (the classic met-mast cups have 2-5 m); tau = 0.27 s at 11 m/s.

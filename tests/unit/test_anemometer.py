@@ -66,12 +66,12 @@ def test_gain_is_the_actuator_disc_deficit(params, induction_from, wind, rotor_s
     assert s.waked_wind(wind, rotor_speed, pitch) == pytest.approx(expected, rel=1e-12)
 
 
-def test_default_deficit_at_the_optimum_is_about_a_quarter(params):
+def test_default_deficit_at_the_optimum_is_about_a_quarter_of_the_wind(params):
     s = sensor(params, noise_std=0.0)
     v = 8.0
     w = 9.44 * v / params.rotor_radius          # near lambda* of eq. (3)
     ratio = s.waked_wind(v, w, 0.0) / v
-    assert 0.72 < ratio < 0.8                   # a = 0.21, k = 1.079
+    assert 0.73 < ratio < 0.75                  # a = 0.243, k = 1.079: 26 % below
     literal = sensor(params, induction_from='thrust_coefficient', noise_std=0.0)
     assert 0.98 < literal.waked_wind(v, w, 0.0) / v < 0.995
 

@@ -25,9 +25,9 @@ docs/wind_measurement.md; in order:
    thrust C_T = 4a(1-a) that goes with the rotor's power; with ``induction_from:
    thrust_coefficient`` a solves C_t = 4a(1-a) with the C_t = C_p / lambda of eq. (6).
    Eq. (6) is the torque coefficient of a real rotor (0.06 at the optimum, where momentum
-   theory asks 8/9), so that choice gives a deficit of about 1 %, against 24 % with the
-   default; docs/wind_measurement.md compares them.  C_P <= 0 gives a = 0; C_T >= 1 gives
-   a = 1/2 (momentum theory's end; no Glauert correction).
+   theory has 0.73 for the same power), so that choice gives a deficit of 1.6 %, against
+   26 % with the default; docs/wind_measurement.md compares them.  C_P <= 0 gives a = 0;
+   C_T >= 1 gives a = 1/2 (momentum theory's end; no Glauert correction).
 3. **Cup lag.**  A cup anemometer is a first-order system in distance: its time constant is
    its distance constant l_0 over the wind speed, tau = l_0 / v (Kristensen & Frost Hansen
    2002, Risø-R-1320).  Over one control period T, with the waked wind u held,
