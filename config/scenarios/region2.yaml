@@ -13,6 +13,9 @@ vswt:                           # read by the launcher only
   ros__parameters:
     controller: swtc
     description: "Region II torque control, wind 4 sin(0.1 t) + 7 m/s"
+    # The control side gets the true wind, as in the paper: an idealisation (no turbine
+    # measures the free wind); anemometer | estimator give it a measured one.
+    wind_measurement: "true"           # quoted: a string, not the YAML boolean
 
 clock:
   ros__parameters:

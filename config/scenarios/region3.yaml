@@ -19,6 +19,9 @@ vswt:                           # read by the launcher only
   ros__parameters:
     controller: pi
     description: "Region III pitch control, wind 7 sin(0.1 t) + 18 m/s"
+    # The control side gets the true wind, as in the paper: an idealisation (no turbine
+    # measures the free wind); anemometer | estimator give it a measured one.
+    wind_measurement: "true"           # quoted: a string, not the YAML boolean
 
 clock:
   ros__parameters:

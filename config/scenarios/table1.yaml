@@ -27,6 +27,9 @@ vswt:                           # read by the launcher only
     controller: openloop
     observers: [smo, nfdo]
     description: "Table 1: SMO and NFDO, open loop u1 = u2 = 0.5 sin(0.5 t), wind 7 m/s"
+    # The control side gets the true wind, as in the paper: an idealisation (no turbine
+    # measures the free wind); anemometer | estimator give it a measured one.
+    wind_measurement: "true"           # quoted: a string, not the YAML boolean
 
 clock:
   ros__parameters:

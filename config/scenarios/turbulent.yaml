@@ -14,6 +14,10 @@ vswt:                           # read by the launcher only
   ros__parameters:
     controller: rosco
     description: "IEC NTM class B turbulence, 14 m/s mean, seed 1"
+    # true: the control side gets the true wind (an idealisation; the README's turbulent
+    # table was made with it). `vswt run --wind-measurement anemometer | estimator` or
+    # `vswt compare --wind-measurement ...` give it a measured wind.
+    wind_measurement: "true"           # quoted: a string, not the YAML boolean
 
 clock:
   ros__parameters:

@@ -26,6 +26,7 @@ setup(
         'console_scripts': [
             'vswt-smo = vswt_observers.smo_node:main',
             'vswt-nfdo = vswt_observers.nfdo_node:main',
+            'vswt-wind_estimator = vswt_observers.wind_estimator_node:main',
         ],
     },
 )

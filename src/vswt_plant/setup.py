@@ -25,6 +25,7 @@ setup(
     entry_points={
         'console_scripts': [
             'vswt-plant = vswt_plant.plant_node:main',
+            'vswt-anemometer = vswt_plant.anemometer_node:main',
         ],
     },
 )

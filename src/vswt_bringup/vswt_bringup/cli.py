@@ -29,6 +29,10 @@ def _add_run_parser(sub):
                    help='all nodes in one process on one executor instead of one process each')
     p.add_argument('--turbine', default=None,
                    help='turbine parameter file (default: config/turbine.yaml)')
+    p.add_argument('--wind-measurement', default=None,
+                   choices=('true', 'anemometer', 'estimator'),
+                   help="the control side's /wind (overrides the scenario): the true wind, a "
+                        'nacelle anemometer or a wind estimator (docs/wind_measurement.md)')
     p.add_argument('--horizon', type=float, default=None,
                    help='simulated seconds (overrides the scenario)')
     p.add_argument('--domain-id', type=int, default=None,
@@ -51,7 +55,8 @@ def _cmd_run(args) -> int:
                          domain_id=args.domain_id,
                          only=[n for n in (args.only or '').split(',') if n] or None,
                          progress=not args.no_progress,
-                         extra_files=[os.path.abspath(f) for f in args.params])
+                         extra_files=[os.path.abspath(f) for f in args.params],
+                         wind_measurement=args.wind_measurement)
     result = run_scenario(options)
     if args.json:
         print(json.dumps(result.summary, indent=2))

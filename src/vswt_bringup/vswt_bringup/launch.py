@@ -52,6 +52,8 @@ NODE_CLASSES = {
     'rosco': 'vswt_controller.rosco_node:RoscoNode',
     'smo': 'vswt_observers.smo_node:SmoNode',
     'nfdo': 'vswt_observers.nfdo_node:NfdoNode',
+    'anemometer': 'vswt_plant.anemometer_node:AnemometerNode',
+    'wind_estimator': 'vswt_observers.wind_estimator_node:WindEstimatorNode',
 }
 
 
@@ -62,8 +64,8 @@ def node_class(name: str):
     return getattr(importlib.import_module(module), cls)
 
 #: Topics every run records (and the recorder waits for before step 0).
-RECORDED_TOPICS = [topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
-                   topics.PLANT_STATE, topics.STEP_ACK]
+RECORDED_TOPICS = [topics.CLOCK, topics.TRUE_WIND, topics.WIND, topics.ROTOR_SPEED,
+                   topics.COMMAND, topics.PLANT_STATE, topics.STEP_ACK]
 
 DOMAIN_RANGE = range(1, 101)
 
@@ -144,6 +146,7 @@ class RunOptions:
     progress: bool = True
     extra_params: dict = field(default_factory=dict)   # section -> {name: value}
     extra_files: list = field(default_factory=list)    # params files after the scenario
+    wind_measurement: str | None = None                # overrides the scenario's
 
 
 @dataclass
@@ -157,6 +160,11 @@ class RunResult:
         """Return the summary as the lines ``vswt run`` prints."""
         s = self.summary
         lines = [f"vswt run: {s['scenario']} with {s['controller']}: {s['status']}"]
+        wm = s.get('wind_measurement')
+        if wm:
+            lines.append(f"  control-side wind: {wm}"
+                         + (' (an idealisation: the control side gets the true wind)'
+                            if wm == 'true' else ''))
         m = s.get('metrics')
         if m:
             tr = m['transient_s']
@@ -189,14 +197,19 @@ class Graph:
         self.turbine_file = options.turbine or find_config('turbine.yaml')
         self.scenario_file = options.scenario or find_config('scenarios/region2.yaml')
         self.extra_files = [os.fspath(f) for f in options.extra_files]
-        sources = [load_params_file(self.turbine_file), load_params_file(self.scenario_file)]
+        # config/wind_measurement.yaml: the anemometer's and the estimator's values, before
+        # the scenario so that a scenario may override them.
+        self.wind_measurement_file = find_config('wind_measurement.yaml')
+        sources = [load_params_file(self.turbine_file),
+                   load_params_file(self.wind_measurement_file),
+                   load_params_file(self.scenario_file)]
         sources += [load_params_file(f) for f in self.extra_files]
         overrides: dict[str, dict] = {k: dict(v) for k, v in options.extra_params.items()}
         if options.horizon is not None:
             overrides.setdefault('clock', {})['horizon'] = options.horizon
         self.overrides = overrides
         self.sources = sources
-        self._check_scenario(sources[1])
+        self._check_scenario(sources[2])
         self._check_sections()
         self.launcher = validate_node_parameters(
             'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
@@ -211,7 +224,14 @@ class Graph:
         for name in REQUIRED_OBSERVERS.get(controller, ()):
             if name not in self.observers:
                 self.observers.append(name)
-        self.control_nodes = ['wind', 'plant'] + self.observers + [controller]
+        self.wind_measurement = options.wind_measurement or self.launcher['wind_measurement']
+        if self.wind_measurement not in schemas.WIND_MEASUREMENTS:
+            raise ConfigError(f'unknown wind measurement {self.wind_measurement!r}; choose one '
+                              f'of {", ".join(schemas.WIND_MEASUREMENTS)}')
+        from vswt_common.schemas_wind_measurement import WIND_MEASUREMENT_NODES
+        source = WIND_MEASUREMENT_NODES[self.wind_measurement]
+        measuring = [] if source == 'wind' else [source]
+        self.control_nodes = ['wind', 'plant'] + measuring + self.observers + [controller]
         self.name = os.path.splitext(os.path.basename(self.scenario_file))[0]
 
     #: What every scenario file must name itself (a default would hide a forgotten line):
@@ -245,6 +265,8 @@ class Graph:
         """Return the parameters the launcher adds: graph wiring and command-line overrides."""
         sections = {name: {'ros__parameters': dict(values)}
                     for name, values in self.overrides.items()}
+        sections.setdefault('wind', {'ros__parameters': {}})['ros__parameters'].update(
+            publish_control_wind=self.wind_measurement == 'true')
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
             expected_nodes=self.control_nodes, recorder='recorder', progress=progress,
             stats_file=stats_file)
@@ -266,7 +288,8 @@ class Graph:
     def param_args(self, launch_file: str) -> list[str]:
         """Return the ``--ros-args`` with every parameter file of the run."""
         args = ['--ros-args']
-        for path in [self.turbine_file, self.scenario_file, *self.extra_files, launch_file]:
+        for path in [self.turbine_file, self.wind_measurement_file, self.scenario_file,
+                     *self.extra_files, launch_file]:
             args += ['--params-file', path]
         return args
 
@@ -573,6 +596,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
         'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
         'controller': graph.controller, 'mode': 'composed' if options.composed else 'distributed',
+        'wind_measurement': graph.wind_measurement,
         'domain_id': domain_id, 'exit_code': code,
         'status': status + bag_problem,
         'control_period': period,

@@ -11,6 +11,7 @@ from __future__ import annotations
 from .config import Param
 from .schemas_controllers import CONTROLLER_SCHEMAS
 from .schemas_observers import OBSERVER_SCHEMAS
+from .schemas_wind_measurement import WIND_MEASUREMENT_SCHEMAS, WIND_MEASUREMENTS
 
 CONTROLLERS = ('swtc',) + tuple(CONTROLLER_SCHEMAS)
 """Controller nodes the launcher knows, by node name (= console script ``vswt-<name>``)."""
@@ -35,6 +36,10 @@ LAUNCHER = [
     Param('observers', 'str_list', [], 'observer nodes of the run, in pipeline order '
           '(smo, nfdo)', choices=OBSERVERS),
     Param('description', 'str', '', 'one line shown in the run summary'),
+    Param('wind_measurement', 'str', 'true', 'the control side\'s /wind: "true" the free '
+          'wind (the paper\'s idealisation), "anemometer" a nacelle anemometer, "estimator" '
+          'a rotor-effective wind estimate (docs/wind_measurement.md)',
+          choices=WIND_MEASUREMENTS),
 ]
 
 CLOCK = [
@@ -65,6 +70,8 @@ RECORDER = [
 
 WIND = [
     Param('profile', 'str', 'sinusoid', 'wind profile', choices=WIND_PROFILES),
+    Param('publish_control_wind', 'bool', True, 'also publish the true wind on /wind for '
+          'the control side (set by the launcher: wind_measurement "true")'),
     Param('constant.speed', 'float', 7.0, 'constant wind speed', 'm/s', minimum=0.0),
     Param('step.initial_speed', 'float', 7.0, 'wind speed before the step', 'm/s', minimum=0.0),
     Param('step.final_speed', 'float', 9.0, 'wind speed after the step', 'm/s', minimum=0.0),
@@ -163,10 +170,11 @@ NODE_SCHEMAS: dict[str, list[Param]] = {
     'swtc': SWTC,
     **CONTROLLER_SCHEMAS,
     **OBSERVER_SCHEMAS,
+    **WIND_MEASUREMENT_SCHEMAS,
 }
 
 #: Nodes that read the turbine parameters ``turbine.*``.
-USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS)
+USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS) | set(WIND_MEASUREMENT_SCHEMAS)
 
 
 def schema_for(node_name: str) -> list[Param]:

@@ -1,8 +1,9 @@
 """Topic names and QoS profiles shared by every vswt node.
 
 The control side of the graph sees only what a real turbine gives: the measured rotor
-speed, the wind, and commands. Ground truth lives under ``/truth/`` and is for the
-recorder and the reports only; no observer or controller may subscribe to it.
+speed, the wind it measures or estimates (``/wind``), and commands. Ground truth lives
+under ``/truth/`` (the plant's state and the true wind) and is for the plant, the recorder
+and the reports only; no observer or controller may subscribe to it.
 """
 
 CLOCK = '/clock'
@@ -12,6 +13,9 @@ COMMAND = '/command'
 STATE_ESTIMATE = '/state_estimate'
 DISTURBANCE_ESTIMATE = '/disturbance_estimate'
 PLANT_STATE = '/truth/plant_state'
+#: The free hub wind that drives the plant (ground truth). The control side's ``/wind`` is
+#: this wind only with ``wind_measurement: true`` (docs/wind_measurement.md).
+TRUE_WIND = '/truth/wind'
 
 STEP_ACK = '/vswt/step_ack'
 READY = '/vswt/ready'

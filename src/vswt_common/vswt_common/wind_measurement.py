@@ -28,10 +28,9 @@ This module finds and reads that file (ROS-free); the models check the values.
 import os
 from pathlib import Path
 
-__all__ = ['WIND_MEASUREMENTS', 'default_wind_measurement_file', 'load_section']
+from .schemas_wind_measurement import WIND_MEASUREMENTS
 
-#: The values of a scenario's ``wind_measurement``.
-WIND_MEASUREMENTS = ('true', 'anemometer', 'estimator')
+__all__ = ['WIND_MEASUREMENTS', 'default_wind_measurement_file', 'load_section']
 
 _FILE = 'wind_measurement.yaml'
 

@@ -73,7 +73,8 @@ class ObserverNode(LockstepMixin, Node):
                     self.turbine)
                 estimate = self.advance(now, before, u)
                 self._inputs.drop_before(stamp)
-            self.wind_prev = float(now['wind'].wind_speed)
+            if 'wind' in now:
+                self.wind_prev = float(now['wind'].wind_speed)
             if not np.all(np.isfinite(estimate)):
                 self.fault(stamp, f'{self.kind}: estimate is not finite at step '
                                   f'{stamp // self.period_ns} (t = {stamp * 1e-9:.3f} s): '

@@ -2,8 +2,10 @@
 
 Step ``k`` of the plant has two halves:
 
-1. on ``/wind`` stamped ``t_k``: publish the measurement ``/rotor_speed`` (y = x1, the only
-   thing the control side ever sees) and the ground truth ``/truth/plant_state``;
+1. on ``/truth/wind`` stamped ``t_k`` (the true wind; the control side's ``/wind`` may be
+   a measurement of it, docs/wind_measurement.md): publish the measurement
+   ``/rotor_speed`` (y = x1, the only thing the control side ever sees) and the ground
+   truth ``/truth/plant_state``;
 2. on ``/command`` stamped ``t_k``: saturate it to the actuator limits and integrate
    x(t_k) -> x(t_k + T) with fixed-step RK4, command and wind held over the period
    (zero-order hold); then acknowledge the step.
@@ -50,7 +52,7 @@ def uncertainty_from_setup(setup: NodeSetup):
 
 
 class PlantNode(LockstepMixin, Node):
-    """Publishes ``/rotor_speed`` and ``/truth/plant_state``; consumes ``/wind``, ``/command``."""
+    """Publishes ``/rotor_speed``, ``/truth/plant_state``; reads ``/truth/wind``, ``/command``."""
 
     def __init__(self, setup: NodeSetup, name: str = 'plant'):
         Node.__init__(self, name, **sim_time_overrides())
@@ -83,7 +85,7 @@ class PlantNode(LockstepMixin, Node):
                               f'max_rotor_speed {self._max_speed:g} [rad/s]')
         self._limits_fault = self.params['command_limits'] == 'fault'
         self._truth_msg = PlantState()
-        self.step_subscription(Wind, topics.WIND, self._on_wind)
+        self.step_subscription(Wind, topics.TRUE_WIND, self._on_wind)
         self.step_subscription(Command, topics.COMMAND, self._on_command)
 
     # -- callbacks ----------------------------------------------------------------------

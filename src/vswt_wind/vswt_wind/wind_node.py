@@ -2,8 +2,10 @@
 
 Driven by ``/clock``: for every clock tick ``t_k`` it publishes one ``vswt_interfaces/Wind``
 stamped ``t_k`` with ``v_w(t_k)`` from the configured profile (see
-:mod:`vswt_wind.profiles`), then acknowledges the step. The plant holds this value over
-the control period (zero-order hold).
+:mod:`vswt_wind.profiles`) on ``/truth/wind``, the ground truth the plant holds over the
+control period (zero-order hold), and, with ``publish_control_wind`` (the scenario's
+``wind_measurement: true``, the paper's idealisation), the same value on ``/wind`` for the
+control side; then it acknowledges the step.
 """
 
 from rclpy.node import Node
@@ -40,7 +42,9 @@ class WindNode(LockstepMixin, Node):
         Node.__init__(self, name, **sim_time_overrides())
         self.profile = profile_from_setup(setup)
         self.init_lockstep(setup)
-        self._pub = self.step_publisher(Wind, topics.WIND)
+        self._truth_pub = self.step_publisher(Wind, topics.TRUE_WIND)
+        self._pub = (self.step_publisher(Wind, topics.WIND)
+                     if setup.values['publish_control_wind'] else None)
         self._msg = Wind()
         self.step_subscription(Clock, topics.CLOCK, self._on_clock)
 
@@ -49,7 +53,9 @@ class WindNode(LockstepMixin, Node):
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
         out.wind_speed = float(self.profile(stamp_ns * 1e-9))
-        self.publish_counted(self._pub, out)
+        self.publish_counted(self._truth_pub, out)
+        if self._pub is not None:
+            self.publish_counted(self._pub, out)
         self.step_done(stamp_ns)
 
 
