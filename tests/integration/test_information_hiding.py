@@ -9,6 +9,13 @@ publishes ``/vswt/step_ack`` and ``/vswt/ready``; no controller or observer read
 rclpy's own ``/clock`` subscription is removed (``_take_over_sim_time``). The only topics
 ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
 ``/parameter_events`` publishers (:data:`RCLPY_TOPICS`).
+
+The wind: the wind node publishes the true wind on ``/truth/wind`` (for the plant) and, only
+with ``wind_measurement: true``, on ``/wind``; with ``anemometer`` or ``estimator`` the
+control side's ``/wind`` comes from the anemometer (a plant-side sensor, which reads
+``/truth/plant_state``) or the wind estimator (a control-side node, which must not). The live
+graph runs the wind node as those two modes do (``publish_control_wind`` false) with both
+sources beside it.
 """
 
 import os
@@ -28,6 +35,18 @@ RCLPY_TOPICS = {'/rosout', '/parameter_events'}
 #: What the plant publishes: the measurement, the ground truth and its lockstep topics.
 PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/step_ack', '/vswt/ready'}
 
+#: The truth side's wind: the plant reads the true wind, never the control side's /wind.
+PLANT_SUBSCRIBES = {'/truth/wind', '/command', '/vswt/run_end'}
+
+#: The wind node of an anemometer or estimator run: the true wind only.
+WIND_PUBLISHES = {'/truth/wind', '/vswt/step_ack', '/vswt/ready'}
+
+#: The nacelle anemometer: a turbine sensor on the plant's side (it may read the truth).
+ANEMOMETER_SUBSCRIBES = {'/truth/plant_state', '/vswt/run_end'}
+
+#: Who publishes the control side's /wind in the live graph (anemometer and estimator).
+CONTROL_WIND_PUBLISHERS = {'anemometer', 'wind_estimator'}
+
 #: What each controller and observer subscribes to, with the parameters of
 #: ``config/scenarios/region2.yaml`` (the SMO without ``disturbance_feedback``).
 CONTROL_SIDE_SUBSCRIBES = {
@@ -42,10 +61,11 @@ CONTROL_SIDE_SUBSCRIBES = {
     'qft': {'/rotor_speed', '/wind', '/vswt/run_end'},
     'openloop': {'/rotor_speed', '/vswt/run_end'},
     'rosco': {'/rotor_speed', '/wind', '/vswt/run_end'},
+    'wind_estimator': {'/rotor_speed', '/command', '/vswt/run_end'},
 }
 
 #: every observer and controller node there is (all the launcher knows)
-CONTROL_SIDE = list(schemas.OBSERVERS) + list(schemas.CONTROLLERS)
+CONTROL_SIDE = list(schemas.OBSERVERS) + list(schemas.CONTROLLERS) + ['wind_estimator']
 
 #: Wall time to discover the graph of eleven processes on a loaded machine [s].
 DISCOVERY_TIMEOUT = 90.0
@@ -69,12 +89,14 @@ def live_graph():
     reservation = DomainReservation()
     env = ros_env(reservation.domain_id)
     args = ['--ros-args', '--params-file', str(ROOT / 'config' / 'turbine.yaml'),
+            '--params-file', str(ROOT / 'config' / 'wind_measurement.yaml'),
             '--params-file', str(ROOT / 'config' / 'scenarios' / 'region2.yaml')]
-    extra = {'pi': ['-p', 'region:=3']}          # the PI law is Region III only
+    extra = {'pi': ['-p', 'region:=3'],          # the PI law is Region III only
+             'wind': ['-p', 'publish_control_wind:=false']}   # as anemometer / estimator
     procs = [subprocess.Popen([str(BIN / f'vswt-{name}')] + args + extra.get(name, []), env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               stdin=subprocess.DEVNULL)
-             for name in ['wind', 'plant'] + CONTROL_SIDE]
+             for name in ['wind', 'plant', 'anemometer'] + CONTROL_SIDE]
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ.update({k: env[k] for k in saved})
     import rclpy
@@ -130,6 +152,43 @@ def test_plant_publishes_exactly_its_set(live_graph):
     """Ground truth is where it belongs: the plant publishes it, next to the measurement."""
     seen = _discover(live_graph, 'publishers', {'plant': PLANT_PUBLISHES})
     assert seen['plant'] == PLANT_PUBLISHES
+
+
+def test_plant_reads_the_true_wind(live_graph):
+    seen = _discover(live_graph, 'subscriptions', {'plant': PLANT_SUBSCRIBES})
+    assert seen['plant'] == PLANT_SUBSCRIBES
+
+
+def test_wind_node_publishes_only_the_truth_without_wind_measurement_true(live_graph):
+    seen = _discover(live_graph, 'publishers', {'wind': WIND_PUBLISHES})
+    assert seen['wind'] == WIND_PUBLISHES
+
+
+def test_control_wind_comes_from_the_anemometer_or_the_estimator(live_graph):
+    expected = {name: {'/wind'} for name in CONTROL_WIND_PUBLISHERS}
+    seen = _discover(live_graph, 'publishers', expected)
+    publishers = {n for n, topics in _topics_by_node(
+        live_graph, 'publishers', ['wind', 'plant', 'anemometer'] + CONTROL_SIDE).items()
+        if '/wind' in topics}
+    assert publishers == CONTROL_WIND_PUBLISHERS
+    assert seen['wind_estimator'] - {'/wind'} == {'/vswt/step_ack', '/vswt/ready'}
+    sensor = _discover(live_graph, 'subscriptions', {'anemometer': ANEMOMETER_SUBSCRIBES})
+    assert sensor['anemometer'] == ANEMOMETER_SUBSCRIBES
+
+
+@pytest.mark.parametrize('mode, source', [('true', None), ('anemometer', 'anemometer'),
+                                          ('estimator', 'wind_estimator')])
+def test_launcher_wires_the_wind_measurement(mode, source, tmp_path):
+    """The launcher's graph of each mode: who gives /wind, and the wind node's setting."""
+    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
+    from vswt_bringup.launch import Graph, RunOptions
+    graph = Graph(RunOptions(scenario=str(ROOT / 'config' / 'scenarios' / 'region2.yaml'),
+                             controller='qsmc', wind_measurement=mode))
+    launch = graph.launch_params(str(tmp_path / 'bag'), False, str(tmp_path / 's.json'))
+    assert launch['wind']['ros__parameters']['publish_control_wind'] is (mode == 'true')
+    extra = [n for n in ('anemometer', 'wind_estimator') if n in graph.control_nodes]
+    assert extra == ([] if source is None else [source])
+    assert '/truth/wind' in launch['recorder']['ros__parameters']['topics']
 
 
 def test_control_side_subscribes_to_exactly_its_sets(live_graph):
