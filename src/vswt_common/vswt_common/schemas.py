@@ -2,20 +2,46 @@
 
 Nodes declare their ROS parameters from these lists and the launcher checks scenario
 files against them before it starts a process, so a parameter is described, typed and
-range-checked exactly once. Turbine numbers (``turbine.*``, Table A1) are checked by
+range-checked exactly once. The parameters of a controller or observer are the fields of
+its law's settings dataclass (:mod:`vswt_common.parameters`: doc, unit, range in the
+field's metadata), named in :data:`CONTROLLER_PARAMETERS` / :data:`OBSERVER_PARAMETERS`
+and imported on first use (vswt_common does not import the law packages, they import
+it). The infrastructure nodes (clock, recorder, wind, plant), which have no settings
+dataclass, and the common and launcher settings are :class:`Param` lists here. Turbine
+numbers (``turbine.*``, Table A1) are checked by
 :class:`vswt_common.turbine.TurbineParameters`.
 """
 
 from __future__ import annotations
 
-from .config import Param
-from .schemas_controllers import CONTROLLER_SCHEMAS
-from .schemas_observers import OBSERVER_SCHEMAS
+import importlib
+from collections.abc import Iterator, Mapping
 
-CONTROLLERS = ('swtc',) + tuple(CONTROLLER_SCHEMAS)
+from .config import Param
+from .parameters import schema_of
+
+#: Controller node name (= console script ``vswt-<name>``) -> ``module:Class`` of the
+#: settings dataclass its parameters are generated from.
+CONTROLLER_PARAMETERS = {
+    'swtc': 'vswt_controller.swtc:SwtcParameters',
+    'openloop': 'vswt_controller.openloop:OpenLoopParameters',
+    'qsmc': 'vswt_controller.qsmc:QsmcParameters',
+    'smc': 'vswt_controller.smc:SmcParameters',
+    'pi': 'vswt_controller.pi:PiParameters',
+    'qft': 'vswt_controller.qft:QftParameters',
+    'rosco': 'vswt_controller.discon:RoscoParameters',
+}
+
+#: Observer node name -> ``module:Class`` of its settings dataclass, in pipeline order.
+OBSERVER_PARAMETERS = {
+    'smo': 'vswt_observers.smo:SmoParameters',
+    'nfdo': 'vswt_observers.nfdo:NfdoParameters',
+}
+
+CONTROLLERS = tuple(CONTROLLER_PARAMETERS)
 """Controller nodes the launcher knows, by node name (= console script ``vswt-<name>``)."""
 
-OBSERVERS = tuple(OBSERVER_SCHEMAS)
+OBSERVERS = tuple(OBSERVER_PARAMETERS)
 """Observer nodes a scenario may add (``vswt.observers``), in pipeline order."""
 
 WIND_PROFILES = ('constant', 'step', 'ramp', 'sinusoid', 'csv', 'turbulence', 'eog', 'hh', 'bts')
@@ -143,27 +169,42 @@ PLANT = [
           'derivatives (the paper: all ones)', length=8),
 ]
 
-SWTC = [
-    Param('efficiency', 'float', 1.0, 'eta_g of eq. (84); the model is lossless (eq. 16)',
-          minimum=0.0, exclusive_minimum=True, maximum=1.0),
-    Param('drivetrain_damping', 'float', 0.0, 'D_t of eq. (84): equivalent rotor-side viscous '
-          'damping of the drive train (not the tower damping of Table A1)', 'N m s/rad',
-          minimum=0.0),
-    Param('torque_side', 'str', 'generator', 'side K_opt omega_r^2 is applied on: "generator" '
-          'divides by N_g (physics of eqs 7-9), "rotor" takes (84) literally',
-          choices=('generator', 'rotor')),
-]
+
+def settings_class(node_name: str) -> type:
+    """Return the settings dataclass of controller or observer ``node_name``."""
+    target = {**CONTROLLER_PARAMETERS, **OBSERVER_PARAMETERS}[node_name]
+    module, _, name = target.partition(':')
+    return getattr(importlib.import_module(module), name)
+
+
+class _NodeSchemas(Mapping[str, list]):
+    """Node name -> declared parameters; a law's list is generated when first asked for."""
+
+    def __init__(self, fixed: dict[str, list[Param]], generated: tuple[str, ...]):
+        self._fixed = fixed
+        self._names = tuple(fixed) + generated
+        self._cache: dict[str, list[Param]] = {}
+
+    def __getitem__(self, node_name: str) -> list[Param]:
+        if node_name in self._fixed:
+            return self._fixed[node_name]
+        if node_name not in self._names:
+            raise KeyError(node_name)
+        if node_name not in self._cache:
+            self._cache[node_name] = schema_of(settings_class(node_name))
+        return self._cache[node_name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
 
 #: Node name -> declared parameters (besides COMMON and, where used, turbine.*).
-NODE_SCHEMAS: dict[str, list[Param]] = {
-    'clock': CLOCK,
-    'recorder': RECORDER,
-    'wind': WIND,
-    'plant': PLANT,
-    'swtc': SWTC,
-    **CONTROLLER_SCHEMAS,
-    **OBSERVER_SCHEMAS,
-}
+NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(
+    {'clock': CLOCK, 'recorder': RECORDER, 'wind': WIND, 'plant': PLANT},
+    CONTROLLERS + OBSERVERS)
 
 #: Nodes that read the turbine parameters ``turbine.*``.
 USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS)

@@ -51,12 +51,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ['DisconError', 'DisconLibrary', 'Measurements', 'RoscoController',
+from vswt_common.parameters import param
+
+__all__ = ['RoscoParameters', 'DisconError', 'DisconLibrary', 'Measurements', 'RoscoController',
            'library_path', 'SWAP_SIZE']
 
 #: Length of avrSWAP: above every index ROSCO reads (its extended interface starts at 1001).
 SWAP_SIZE = 3000
 _MSG_LEN = 1024
+
+
+@dataclass(frozen=True)
+class RoscoParameters:
+    """Settings of the ``rosco`` node.
+
+    Each field is a ROS parameter of the node; its doc, unit and range are given by
+    :func:`~vswt_common.parameters.param` (the one definition).
+    """
+
+    discon_file: str = param(
+        '', 'ROSCO DISCON.IN; empty: config/rosco/DISCON.IN, tuned for this plant by vswt '
+        'rosco-tune (from ./config or the installed share)')
+    rosco_period: float = param(
+        0.01, 'time step DT of ROSCO, called on the sim clock every rosco_period (a whole '
+        'multiple of control_period); commands are held in between', unit='s',
+        minimum=1e-4, maximum=1.0)
+    debug_root: str = param(
+        '', 'root name of ROSCO\'s debug files (written when DISCON.IN sets LoggingLevel > '
+        '0); empty: a throw-away directory')
 
 
 class DisconError(RuntimeError):

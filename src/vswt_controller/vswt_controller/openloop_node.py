@@ -4,12 +4,12 @@ It reads ``/rotor_speed`` only to stay in lockstep (the command of step k is pub
 once the plant has reached step k); the command does not depend on it.
 """
 
-from vswt_common.config import sub_mapping
 from vswt_common.lockstep import NodeSetup
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
-from .openloop import Sinusoid
+from .openloop import OpenLoopParameters
 
 
 class OpenLoopNode(ControllerNode):
@@ -19,8 +19,9 @@ class OpenLoopNode(ControllerNode):
 
     def __init__(self, setup: NodeSetup, name: str = 'openloop'):
         super().__init__(setup, name)
-        self.pitch = Sinusoid(**sub_mapping(self.params, 'pitch'))
-        self.torque = Sinusoid(**sub_mapping(self.params, 'torque'))
+        settings = from_parameters(OpenLoopParameters, self.params)
+        self.pitch = settings.pitch
+        self.torque = settings.torque
 
     def compute(self, time_s, inputs):
         """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""

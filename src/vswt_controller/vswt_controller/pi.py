@@ -37,6 +37,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from vswt_common.parameters import param
+
 from .qft import ANTI_WINDUP, ERROR_CONVENTIONS, ERROR_SIDES, PITCH_UNITS, speed_error
 
 __all__ = ['PiParameters', 'PiController', 'KP_PAPER', 'KI_PAPER']
@@ -50,32 +52,34 @@ KI_PAPER = -1.01
 class PiParameters:
     """Settings of the PI law eq. (85).
 
-    Attributes
-    ----------
-    kp : float
-        K_p [pitch unit per rad/s]; the paper: -1.024.
-    ki : float
-        K_i [pitch unit per rad]; the paper: -1.01.
-    error : {'measured_minus_reference', 'reference_minus_measured'}
-        e1 = omega_r - omega_rated as printed, or its negative.
-    error_side : {'rotor', 'generator'}
-        The rotor-shaft error, or the same error times N_g (generator shaft).
-    output_units : {'deg', 'rad'}
-        Unit of K_p e1 + K_i int e1 (the command is sent in degrees).
-    anti_windup : {'clamp', 'none'}
-        Conditional integration at the pitch limits, or none.
-    initial_integral : float
-        int e1 dt at t = 0 [rad].
-
+    Each field is a ROS parameter of the ``pi`` node; its doc, unit and range are given
+    by :func:`~vswt_common.parameters.param` (the one definition). The defaults are the
+    printed gains, read with the paper's own conventions where it is silent (error
+    omega_r - omega_ref as in eqs 59 and 85, rotor-shaft speed, pitch in degrees):
+    the "literal" variant; ``config/variants/corrected/pi.yaml`` holds the documented
+    changes (docs/controllers_linear.md).
     """
 
-    kp: float = KP_PAPER
-    ki: float = KI_PAPER
-    error: str = 'measured_minus_reference'
-    error_side: str = 'rotor'
-    output_units: str = 'deg'
-    anti_windup: str = 'clamp'
-    initial_integral: float = 0.0
+    kp: float = param(
+        KP_PAPER, 'K_p of eq. (85) (pitch per rad/s of e1, in output_units)',
+        unit='output_units per rad/s')
+    ki: float = param(
+        KI_PAPER, 'K_i of eq. (85) (pitch per rad of int e1, in output_units)',
+        unit='output_units per rad')
+    error: str = param(
+        'measured_minus_reference', 'e1 of eq. (85): "measured_minus_reference" is the '
+        'printed omega_r - omega_rated, "reference_minus_measured" its negative',
+        choices=ERROR_CONVENTIONS)
+    error_side: str = param(
+        'rotor', 'shaft the speed error is taken on: "rotor" (omega_r, as printed) or '
+        '"generator" (N_g times the rotor error)', choices=ERROR_SIDES)
+    output_units: str = param(
+        'deg', 'unit of K_p e1 + K_i int e1 (the command is sent in degrees; "rad" '
+        'multiplies by 180/pi)', choices=PITCH_UNITS)
+    anti_windup: str = param(
+        'clamp', 'integral at the pitch limits: "clamp" holds it while the clipped command '
+        'would wind further out, "none" integrates regardless', choices=ANTI_WINDUP)
+    initial_integral: float = param(0.0, 'int e1 dt at t = 0', unit='rad')
 
     def __post_init__(self):
         for key in ('kp', 'ki', 'initial_integral'):

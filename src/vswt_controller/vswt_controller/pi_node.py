@@ -4,19 +4,17 @@ Reads only the measured rotor speed. theta_ref = K_p e1 + K_i int e1 (clipped to
 pitch limits, integral clamped there), T_g,ref held at the rated generator torque
 P_e,nom / omega_g,nom = 40680.17 N m. The law is in :mod:`vswt_controller.pi`; its
 parameters (``kp``, ``ki``, ``error``, ``error_side``, ``output_units``,
-``anti_windup``, ``initial_integral``) are declared in
-``vswt_common/schemas_linear.py``.
+``anti_windup``, ``initial_integral``) are the fields of
+:class:`~vswt_controller.pi.PiParameters`.
 """
 
 from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .pi import PiController, PiParameters
-
-_KEYS = ('kp', 'ki', 'error', 'error_side', 'output_units', 'anti_windup', 'initial_integral')
-
 
 class PiNode(ControllerNode):
     """theta_ref of eq. (85) from /rotor_speed; T_g,ref = rated. Region III only."""
@@ -29,7 +27,7 @@ class PiNode(ControllerNode):
                               f'comparator; set region: 3 (got region: '
                               f'{setup.values["region"]})')
         super().__init__(setup, name)
-        law = PiParameters.from_mapping({k: self.params[k] for k in _KEYS})
+        law = from_parameters(PiParameters, self.params)
         self.law = PiController(self.turbine, self.period_s, law)
 
     def compute(self, time_s, inputs):

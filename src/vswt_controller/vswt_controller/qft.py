@@ -61,6 +61,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy import signal
 
+from vswt_common.parameters import param
+
 __all__ = ['LtiFilter', 'QftParameters', 'QftController', 'REGION2_NUMERATOR',
            'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
            'ERROR_CONVENTIONS', 'ERROR_SIDES', 'PITCH_UNITS', 'speed_error']
@@ -289,35 +291,40 @@ class LtiFilter:
 class QftParameters:
     """Settings of the QFT comparators, eqs (86a) and (86b).
 
-    Attributes
-    ----------
-    region2_numerator, region2_denominator : tuple of float
-        Eq. (86a), T_g,ref [N m] per rotor-speed error [rad/s].
-    region3_numerator, region3_denominator : tuple of float
-        Eq. (86b), theta_ref [`pitch_units`] per rotor-speed error [rad/s].
-    error : {'measured_minus_reference', 'reference_minus_measured'}
-        The filtered error; the paper's printed convention (eqs 59, 85) is
-        ``omega_r - omega_ref``.
-    error_side : {'rotor', 'generator'}
-        Rotor-shaft error, or the same error times N_g (generator shaft).
-    pitch_units : {'deg', 'rad'}
-        Unit of the (86b) output (the command is always sent in degrees).
-    discretization : {'zoh', 'bilinear'}
-        :func:`scipy.signal.cont2discrete` method.
-    anti_windup : {'clamp', 'none'}
-        See :class:`LtiFilter`.
-
+    Each field is a ROS parameter of the ``qft`` node (``region2_numerator`` is
+    ``region2.numerator``, ...); its doc, unit and range are given by
+    :func:`~vswt_common.parameters.param` (the one definition). The filter's
+    ``anti_windup`` is described at :class:`LtiFilter`.
     """
 
-    region2_numerator: tuple = REGION2_NUMERATOR
-    region2_denominator: tuple = REGION2_DENOMINATOR
-    region3_numerator: tuple = REGION3_NUMERATOR
-    region3_denominator: tuple = REGION3_DENOMINATOR
-    error: str = 'measured_minus_reference'
-    error_side: str = 'rotor'
-    pitch_units: str = 'deg'
-    discretization: str = 'zoh'
-    anti_windup: str = 'clamp'
+    region2_numerator: tuple = param(
+        REGION2_NUMERATOR, 'numerator of eq. (86a), descending powers of s (T_g,ref per '
+        'rad/s of error)', unit='N m per rad/s', name='region2.numerator')
+    region2_denominator: tuple = param(
+        REGION2_DENOMINATOR, 'denominator of eq. (86a), descending powers of s',
+        name='region2.denominator')
+    region3_numerator: tuple = param(
+        REGION3_NUMERATOR, 'numerator of eq. (86b), descending powers of s (theta_ref per '
+        'rad/s of error)', unit='pitch_units per rad/s', name='region3.numerator')
+    region3_denominator: tuple = param(
+        REGION3_DENOMINATOR, 'denominator of eq. (86b), descending powers of s',
+        name='region3.denominator')
+    error: str = param(
+        'measured_minus_reference', 'filtered error: "measured_minus_reference" = omega_r - '
+        'omega_ref (the paper\'s convention of eqs 59, 85), "reference_minus_measured" = '
+        'omega_ref - omega_r', choices=ERROR_CONVENTIONS)
+    error_side: str = param(
+        'rotor', 'shaft the speed error is taken on: "rotor" or "generator" (N_g times the '
+        'rotor error)', choices=ERROR_SIDES)
+    pitch_units: str = param(
+        'deg', 'unit of the (86b) output (the command is sent in degrees)',
+        choices=PITCH_UNITS)
+    discretization: str = param(
+        'zoh', 'scipy.signal.cont2discrete method at the control period',
+        choices=DISCRETIZATIONS)
+    anti_windup: str = param(
+        'clamp', 'integrator mode at the actuator limits: "clamp" (conditional '
+        'integration) or "none"', choices=ANTI_WINDUP)
 
     def __post_init__(self):
         for key in ('region2_numerator', 'region2_denominator', 'region3_numerator',

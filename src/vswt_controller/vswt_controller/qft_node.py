@@ -9,15 +9,11 @@ integrator is clamped there.
 """
 
 from vswt_common.lockstep import NodeSetup
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
 from .qft import QftController, QftParameters
-
-_KEYS = ('region2.numerator', 'region2.denominator', 'region3.numerator',
-         'region3.denominator', 'error', 'error_side', 'pitch_units', 'discretization',
-         'anti_windup')
-
 
 class QftNode(ControllerNode):
     """Eq. (86a) or (86b) as a discrete LTI filter of the rotor-speed error."""
@@ -26,7 +22,7 @@ class QftNode(ControllerNode):
 
     def __init__(self, setup: NodeSetup, name: str = 'qft'):
         super().__init__(setup, name)
-        law = QftParameters.from_mapping({k: self.params[k] for k in _KEYS})
+        law = from_parameters(QftParameters, self.params)
         self.law = QftController(self.turbine, self.params['region'], self.period_s, law)
 
     def compute(self, time_s, inputs):

@@ -49,33 +49,36 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .smc import SlidingBase, SmcParameters
+from vswt_common.parameters import param
+
+from .smc import SlidingBase, SlidingParameters
 
 __all__ = ['QsmcParameters', 'QsmcController']
 
 
 @dataclass(frozen=True)
-class QsmcParameters(SmcParameters):
-    """Settings of the QSMC law (68); fields of :class:`SmcParameters` plus these.
+class QsmcParameters(SlidingParameters):
+    """Settings of the QSMC law (68): :class:`~.smc.SlidingParameters` plus these.
 
-    Attributes
-    ----------
-    lam_bar : float
-        λ̄ of eq. (65) [1/s].
-    eta_c : float
-        Learning rate of RBFNN-3 in eq. (72).
-    neurons_c : int
-        Neurons of RBFNN-3 (paper: 11).
-
-    Notes
-    -----
-    ``switching_gain`` is K̄_r [rad/s^5] and ``boundary_layer`` is in units of
-    S̄ [rad/s^4].
+    Each field is a ROS parameter of the ``qsmc`` node (``lam_bar`` is ``lambda_bar``,
+    ``eta_c`` is ``rbfnn.eta_c``, ...); its doc, unit and range are given by
+    :func:`~vswt_common.parameters.param` (the one definition). ``switching_gain`` is
+    K_bar_r [rad/s^5] and ``boundary_layer`` is in units of S_bar [rad/s^4].
     """
 
-    lam_bar: float = 50.0
-    eta_c: float = 0.001
-    neurons_c: int = 11
+    PARAM_TEXT = {'surface': 'S_bar', 'surface_units': 'rad/s^4', 'networks': 3}
+
+    eta_c: float = param(0.001, 'learning rate of RBFNN-3 (Upsilon_c) in eq. (72) (paper: '
+                         '0.001)', minimum=0.0, name='rbfnn.eta_c')
+    neurons_c: int = param(11, 'neurons of RBFNN-3 (Upsilon_c) (paper: 11)', minimum=1,
+                           maximum=1000, name='rbfnn.neurons_c')
+    lam_bar: float = param(
+        50.0, 'lambda_bar of S_bar = S\' + lambda_bar S, eq. (65) (paper: 50 in Region II, '
+        '75 in Region III)', unit='1/s', minimum=0.0, exclusive_minimum=True,
+        name='lambda_bar')
+    switching_gain: float = param(
+        15.0, 'K_bar_r of u_bar_r = -K_bar_r sgn(S_bar), eq. (68) (paper: 15 in Region II, '
+        '81 in Region III)', unit='rad/s^5', minimum=0.0, exclusive_minimum=True)
 
     def __post_init__(self):
         super().__post_init__()
@@ -185,15 +188,15 @@ def settings_from_files(controller: str, files, overrides=None):
     QsmcParameters or SmcParameters
     """
     from vswt_common.config import ParamsFile, load_params_file, validate_node_parameters
-    from vswt_common.schemas_sliding import SLIDING_SCHEMAS
+    from vswt_common.parameters import from_parameters, schema_of
 
     from .smc import SmcParameters
     sources = [load_params_file(f) for f in files]
     if overrides:
         sources.append(ParamsFile('<overrides>', {controller: dict(overrides)}))
-    values = validate_node_parameters(controller, sources, SLIDING_SCHEMAS[controller])
     cls = QsmcParameters if controller == 'qsmc' else SmcParameters
-    return cls.from_values(values)
+    values = validate_node_parameters(controller, sources, schema_of(cls))
+    return from_parameters(cls, values)
 
 
 def make_controller(params, controller, region, settings=None, period=0.01):

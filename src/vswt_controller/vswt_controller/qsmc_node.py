@@ -13,6 +13,7 @@ import numpy as np
 
 from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_common.state import state_from_message
 
@@ -30,7 +31,7 @@ class SlidingNode(ControllerNode):
     def __init__(self, setup: NodeSetup, name: str):
         super().__init__(setup, name)
         try:
-            settings = self.settings_class.from_values(self.params)
+            settings = from_parameters(self.settings_class, self.params)
             self.law = self.law_class(self.turbine, self.params['region'], settings,
                                       self.period_s)
         except ValueError as exc:       # a combination the schema alone cannot reject

@@ -52,6 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vswt_common.parameters import param
+
 __all__ = ['RbfNetwork', 'RbfSettings', 'LAYOUTS']
 
 LAYOUTS = ('diagonal', 'random')
@@ -61,25 +63,23 @@ LAYOUTS = ('diagonal', 'random')
 class RbfSettings:
     """Shape and learning settings shared by the networks of one controller.
 
-    Attributes
-    ----------
-    width : float
-        Width factor: psi = width * sqrt(number of inputs), in scaled units (> 0).
-    layout : {'diagonal', 'random'}
-        Where the centres sit (module notes).
-    seed : int
-        Seed of the initial weights (and of random centres).
-    initial_weights : tuple of float
-        Values each initial weight is drawn from, with equal probability.
-    rho : float
-        Damping coefficient rho of eq. (72) (>= 0).
+    Each field is a ROS parameter ``rbfnn.<field>`` of the sliding-mode nodes (nested in
+    :class:`~vswt_controller.smc.SmcParameters`); its doc, unit and range are given by
+    :func:`~vswt_common.parameters.param` (the one definition). Widths are in scaled
+    units, the inputs scaled to their nominal ranges (module notes).
     """
 
-    width: float = 1.0
-    layout: str = 'diagonal'
-    seed: int = 0
-    initial_weights: tuple = (0.1, 0.2)
-    rho: float = 0.1
+    rho: float = param(0.1, 'damping coefficient rho of the adaptation law (72)', minimum=0.0)
+    width: float = param(
+        1.0, 'RBF width factor: psi = width sqrt(number of inputs), inputs scaled to their '
+        'nominal ranges (eq. 21)', minimum=0.0, exclusive_minimum=True)
+    layout: str = param(
+        'diagonal', 'where the RBF centres sit: "diagonal" = evenly along the diagonal of the '
+        'scaled input box, "random" = uniform in it', choices=LAYOUTS)
+    seed: int = param(0, 'seed of the initial weights (and random centres)', minimum=0)
+    initial_weights: tuple = param(
+        (0.1, 0.2), 'each initial weight is drawn from these values with equal probability '
+        '(paper: "randomly 0.1 or 0.2")')
 
     def __post_init__(self):
         if not (isinstance(self.width, (int, float)) and math.isfinite(self.width)

@@ -27,10 +27,11 @@ import math
 
 from vswt_common.config import ConfigError, find_config
 from vswt_common.lockstep import NodeSetup, period_to_ns
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
-from .discon import DisconError, Measurements, RoscoController
+from .discon import DisconError, Measurements, RoscoController, RoscoParameters
 
 
 def resolve_discon_file(value: str) -> str:
@@ -47,17 +48,18 @@ class RoscoNode(ControllerNode):
 
     def __init__(self, setup: NodeSetup, name: str = 'rosco'):
         values = setup.values
+        settings = from_parameters(RoscoParameters, values)
         control_ns = period_to_ns(values['control_period'])
-        rosco_ns = period_to_ns(values['rosco_period'])
+        rosco_ns = period_to_ns(settings.rosco_period)
         if rosco_ns % control_ns:
-            raise ConfigError(f'node {name!r}: rosco_period {values["rosco_period"]:g} s is '
+            raise ConfigError(f'node {name!r}: rosco_period {settings.rosco_period:g} s is '
                               f'not a whole multiple of control_period '
                               f'{values["control_period"]:g} s; set rosco_period to k * '
                               f'control_period')
-        discon = resolve_discon_file(values['discon_file'])
+        discon = resolve_discon_file(settings.discon_file)
         try:
             self.rosco = RoscoController(discon, rosco_ns * 1e-9,
-                                         debug_root=values['debug_root'] or None)
+                                         debug_root=settings.debug_root or None)
         except DisconError as exc:
             raise ConfigError(f'node {name!r}: {exc}') from None
         try:

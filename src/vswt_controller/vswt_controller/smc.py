@@ -54,17 +54,17 @@ Choices the paper leaves open (each a parameter, see ``docs/controllers_sliding.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
-from typing import Any
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from vswt_common.parameters import nested, param
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 
 from .normal_form import NormalForm, region_input_index
 from .rbfnn import RbfNetwork, RbfSettings
 
-__all__ = ['PolynomialDifferentiator', 'SmcParameters', 'SmcController', 'SlidingBase',
+__all__ = ['PolynomialDifferentiator', 'SlidingParameters', 'SmcParameters', 'SmcController', 'SlidingBase',
            'ESTIMATORS', 'SWITCHINGS', 'rbf_input_ranges', 'rbf_inputs']
 
 ESTIMATORS = ('model_rbfnn', 'model', 'rbfnn')
@@ -171,73 +171,66 @@ def rbf_inputs(which: str, y: float, xhat, v: float, uc: float) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class SmcParameters:
-    """Settings of the SMC law (63) (names as the ROS parameters of ``smc``).
+class SlidingParameters:
+    """Settings SMC (63) and QSMC (68) share (names as the ROS parameters of the nodes).
 
-    Attributes
-    ----------
-    lam : float
-        λ of eq. (59) [1/s].
-    switching_gain : float
-        K_r of u_r = -K_r sgn(S) [rad/s^4].
-    reaching_gain : float
-        k of a proportional reaching term, u_r = -K_r sgn(S) - k S [1/s]; 0 (the
-        paper) reaches S = 0 at the constant rate K_r only.
-    switching : {'sign', 'saturation'}
-        How sgn(S) is realised (module notes).
-    boundary_layer : float
-        Width of sat(S / boundary_layer) [rad/s^3] when ``switching='saturation'``.
-    estimator : {'model_rbfnn', 'model', 'rbfnn'}
-        How Υ̂_a, Υ̂_b are formed (module notes).
-    use_disturbance_estimate : bool
-        Add the NFDO estimate of T_Fd to the vector field of the normal form.
-    wind_rate_terms : bool
-        Include the wind's time derivatives (from its samples) in Z3, b̄, Υ_c; off,
-        the normal form is eq. (53)'s, with v_w held constant.
-    eta_a, eta_b : float
-        Learning rates of (72) for RBFNN-1 and -2.
-    neurons_a, neurons_b : int
-        Neurons of RBFNN-1 and -2 (paper: 5 and 10).
-    authority : float
-        Largest total RBFNN correction of the sliding dynamics (weights at the
-        bound of (72)) as a fraction of K_r, shared equally by the networks
-        (sets the output scales; ignored by ``estimator='rbfnn'``).
-    rbf : RbfSettings
-        Widths, layout, seed, initial weights, rho.
-    reference_window : float
-        Window of the reference differentiator [s].
-    reference_degree : int
-        Degree of its polynomial fit.
-    gain_floor : float
-        Smallest |Υ̂_a| divided by (sign kept), a numerical guard.
+    Each field is a ROS parameter of the ``smc`` and ``qsmc`` nodes (``lam`` is
+    ``lambda``, ``eta_a`` is ``rbfnn.eta_a``, ``rbf`` holds ``rbfnn.width`` ...); its doc,
+    unit and range are given by :func:`~vswt_common.parameters.param` (the one
+    definition). ``PARAM_TEXT`` of the subclass names the switched variable in the docs.
+    Use :class:`SmcParameters` or :class:`~vswt_controller.qsmc.QsmcParameters`; this
+    base has no ``switching_gain``.
     """
 
-    lam: float = 50.0
-    switching_gain: float = 15.0
-    reaching_gain: float = 0.0
-    switching: str = 'sign'
-    boundary_layer: float = 1.0
-    estimator: str = 'model_rbfnn'
-    use_disturbance_estimate: bool = True
-    wind_rate_terms: bool = True
-    eta_a: float = 0.001
-    eta_b: float = 0.001
-    neurons_a: int = 5
-    neurons_b: int = 10
-    authority: float = 0.5
-    rbf: RbfSettings = field(default_factory=RbfSettings)
-    reference_window: float = 0.5
-    reference_degree: int = 4
-    gain_floor: float = 1e-9
-
-    #: ROS parameter name -> field name (the rest map by the same name).
-    PARAM_NAMES = {'lambda': 'lam', 'rbfnn.eta_a': 'eta_a', 'rbfnn.eta_b': 'eta_b',
-                   'rbfnn.eta_c': 'eta_c', 'rbfnn.neurons_a': 'neurons_a',
-                   'rbfnn.neurons_b': 'neurons_b', 'rbfnn.neurons_c': 'neurons_c',
-                   'rbfnn.authority': 'authority', 'reference.window': 'reference_window',
-                   'reference.degree': 'reference_degree', 'lambda_bar': 'lam_bar'}
-    RBF_KEYS = {'rbfnn.width': 'width', 'rbfnn.layout': 'layout', 'rbfnn.seed': 'seed',
-                'rbfnn.initial_weights': 'initial_weights', 'rbfnn.rho': 'rho'}
+    lam: float = param(
+        50.0, 'lambda of the sliding surface S = e\'\' + 2 lambda e\' + lambda^2 e, eq. (59) '
+        '(paper: 50 in Region II, 80 in Region III)', unit='1/s', minimum=0.0,
+        exclusive_minimum=True, name='lambda')
+    switching: str = param(
+        'sign', 'realisation of sgn({surface}): "sign" sampled at the control instants and '
+        'held over the period, "saturation" = sat({surface} / boundary_layer)',
+        choices=SWITCHINGS)
+    boundary_layer: float = param(
+        1.0, 'width of sat({surface} / boundary_layer) when switching = "saturation"',
+        unit='{surface_units}', minimum=0.0, exclusive_minimum=True)
+    reaching_gain: float = param(
+        0.0, 'k of a proportional reaching term -k {surface} added to the switching term '
+        '(0 = the paper: {surface} reaches 0 only at the constant rate of the switching '
+        'gain)', unit='1/s', minimum=0.0)
+    estimator: str = param(
+        'model_rbfnn', 'how the Upsilon estimates are formed: "model_rbfnn" = normal form of '
+        'the state estimate + RBFNN correction, "model" = normal form only, "rbfnn" = RBFNN '
+        'only, eq. (71) literally', choices=ESTIMATORS)
+    use_disturbance_estimate: bool = param(
+        True, 'add the NFDO estimate of T_Fd (eq. 41) to the vector field the normal form '
+        'is computed from')
+    wind_rate_terms: bool = param(
+        True, 'include the time derivatives of the wind (from its samples) in Z3, b_bar and '
+        'Upsilon_c; false = the Lie derivatives of eq. (53), with v_w held constant as the '
+        'paper derives them')
+    rbf: RbfSettings = nested(RbfSettings, 'rbfnn')
+    authority: float = param(
+        0.5, 'largest total RBFNN correction of the sliding dynamics (weights at the bound '
+        'of (72)) as a fraction of the switching gain, shared equally by the {networks} '
+        'networks; sets their output scales (not used by estimator = "rbfnn")',
+        minimum=0.0, name='rbfnn.authority')
+    reference_window: float = param(
+        0.5, 'window of the least-squares polynomial fit that gives the derivatives of the '
+        'sampled reference', unit='s', minimum=0.0, exclusive_minimum=True,
+        name='reference.window')
+    reference_degree: int = param(4, 'degree of that polynomial fit', minimum=1, maximum=6,
+                                  name='reference.degree')
+    gain_floor: float = param(
+        1e-9, 'smallest |Upsilon_a| the law divides by (its sign kept): a numerical guard',
+        minimum=0.0, exclusive_minimum=True)
+    eta_a: float = param(0.001, 'learning rate of RBFNN-1 (Upsilon_a) in eq. (72) (paper: '
+                         '0.001)', minimum=0.0, name='rbfnn.eta_a')
+    neurons_a: int = param(5, 'neurons of RBFNN-1 (Upsilon_a) (paper: 5)', minimum=1,
+                           maximum=1000, name='rbfnn.neurons_a')
+    eta_b: float = param(0.001, 'learning rate of RBFNN-2 (Upsilon_b) in eq. (72) (paper: '
+                         '0.001)', minimum=0.0, name='rbfnn.eta_b')
+    neurons_b: int = param(10, 'neurons of RBFNN-2 (Upsilon_b) (paper: 10)', minimum=1,
+                           maximum=1000, name='rbfnn.neurons_b')
 
     def __post_init__(self):
         _check_positive(self, ('lam', 'switching_gain', 'boundary_layer', 'reference_window',
@@ -253,24 +246,17 @@ class SmcParameters:
         if not 0.0 <= self.authority:
             raise ValueError(f'rbfnn.authority = {self.authority!r} must be >= 0')
 
-    @classmethod
-    def from_values(cls, values: dict):
-        """Build from ROS parameter values (``lambda``, ``rbfnn.rho``, ...).
 
-        Keys that are not settings of this law (``control_period``, ``region``,
-        ``turbine.*`` ...) are ignored.
-        """
-        known = {f.name for f in fields(cls)}
-        kwargs: dict[str, Any] = {}
-        rbf: dict[str, Any] = {}
-        for key, value in values.items():
-            if key in cls.RBF_KEYS:
-                rbf[cls.RBF_KEYS[key]] = tuple(value) if isinstance(value, list) else value
-                continue
-            name = cls.PARAM_NAMES.get(key, key)
-            if name in known and name != 'rbf':
-                kwargs[name] = value
-        return cls(rbf=RbfSettings(**rbf), **kwargs)
+@dataclass(frozen=True)
+class SmcParameters(SlidingParameters):
+    """Settings of the SMC law (63): :class:`SlidingParameters` plus K_r."""
+
+    PARAM_TEXT = {'surface': 'S', 'surface_units': 'rad/s^3', 'networks': 2}
+
+    switching_gain: float = param(
+        15.0, 'K_r of u_r = -K_r sgn(S), eq. (63); the paper gives none for SMC: the QSMC '
+        'value of the region (15 in Region II, 81 in III)', unit='rad/s^4', minimum=0.0,
+        exclusive_minimum=True)
 
 
 def _check_positive(obj, names):

@@ -38,6 +38,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from vswt_common.parameters import param
+
 __all__ = ['SwtcParameters', 'optimal_gain', 'swtc_torque', 'swtc_command', 'SwtcController']
 
 _SIDES = ('generator', 'rotor')
@@ -47,25 +49,26 @@ _SIDES = ('generator', 'rotor')
 class SwtcParameters:
     """Settings of the SWTC law eq. (84).
 
+    Each field made by :func:`~vswt_common.parameters.param` is a ROS parameter of the
+    ``swtc`` node, its doc, unit and range given there (the one definition).
+
     Attributes
     ----------
-    efficiency : float
-        eta_g in (0, 1]; 1 for the lossless transmission of eq. (16).
-    drivetrain_damping : float
-        D_t [N m s/rad], rotor-side equivalent drive-train damping, >= 0
-        (0 in the nominal model).
-    torque_side : {'generator', 'rotor'}
-        ``'generator'`` divides the rotor-side torque by N_g (physically
-        consistent with eqs 7-9); ``'rotor'`` applies eq. (84) literally.
     optimal_gain : float or None
         K_opt [N m s^2/rad^2]; None computes it from the turbine's C_p,max and
-        lambda_opt (:attr:`TurbineParameters.optimal_gain_k_opt`).
+        lambda_opt (:attr:`TurbineParameters.optimal_gain_k_opt`). Not a ROS parameter.
 
     """
 
-    efficiency: float = 1.0
-    drivetrain_damping: float = 0.0
-    torque_side: str = 'generator'
+    efficiency: float = param(
+        1.0, 'eta_g of eq. (84); the model is lossless (eq. 16)',
+        minimum=0.0, exclusive_minimum=True, maximum=1.0)
+    drivetrain_damping: float = param(
+        0.0, 'D_t of eq. (84): equivalent rotor-side viscous damping of the drive train '
+        '(not the tower damping of Table A1)', unit='N m s/rad', minimum=0.0)
+    torque_side: str = param(
+        'generator', 'side K_opt omega_r^2 is applied on: "generator" divides by N_g '
+        '(physics of eqs 7-9), "rotor" takes (84) literally', choices=_SIDES)
     optimal_gain: float | None = None
 
     def __post_init__(self):

@@ -4,6 +4,7 @@ Reads only the measured rotor speed; pitch stays at 0 deg (torque control region
 """
 
 from vswt_common.lockstep import NodeSetup
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
@@ -17,10 +18,7 @@ class SwtcNode(ControllerNode):
 
     def __init__(self, setup: NodeSetup, name: str = 'swtc'):
         super().__init__(setup, name)
-        v = self.params
-        self.law = SwtcParameters(efficiency=v['efficiency'],
-                                  drivetrain_damping=v['drivetrain_damping'],
-                                  torque_side=v['torque_side'])
+        self.law = from_parameters(SwtcParameters, self.params)
 
     def compute(self, time_s, inputs):
         """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""

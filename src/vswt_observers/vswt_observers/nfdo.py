@@ -54,11 +54,15 @@ estimate at Gamma(x_hat(0)) = 2 x_hat(0) + 0.5, a meaningless value.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-__all__ = ['FrictionDisturbanceObserver', 'theorem1_bound', 'theorem1_sup_bound']
+from vswt_common.parameters import param
+
+__all__ = ['FrictionDisturbanceObserver', 'NfdoParameters', 'theorem1_bound',
+           'theorem1_sup_bound']
 
 NSTATES = 8
 
@@ -253,3 +257,36 @@ class FrictionDisturbanceObserver:
         self._x = x1
         self.time += period
         return self.estimate
+
+
+@dataclass(frozen=True)
+class NfdoParameters:
+    """Settings of the ``nfdo`` node: the arguments of :class:`FrictionDisturbanceObserver`.
+
+    Each field is a ROS parameter of the node; its doc, unit and range are given by
+    :func:`~vswt_common.parameters.param` (the one definition). Defaults are the paper's
+    (Gamma(x_hat) = 2 x_hat + 0.5); docs/observers.md explains every choice.
+    """
+
+    gamma_gain: float = param(
+        2.0, 'c of Gamma(x_hat) = c x_hat + b (the paper: 2), so D_f = dGamma/dx = c I; '
+        'Theorem 1 needs 2 lambda_min(D_f) - 1 > 0', unit='1/s', minimum=0.5,
+        exclusive_minimum=True)
+    gamma_offset: float = param(
+        0.5, 'b of Gamma(x_hat) = c x_hat + b (the paper: 0.5); it cancels out of '
+        'T_hat = X + Gamma')
+    initial_estimate: tuple = param(
+        (0.0,) * NSTATES, 'T_hat_Fd(0) of eq. (41); X(0) = T_hat_Fd(0) - Gamma(x_hat(0))',
+        unit='state-derivative units', length=NSTATES)
+    substeps: int = param(4, 'RK4 steps per control period for X of eq. (42)', minimum=1,
+                          maximum=1000)
+    wind_input: str = param(
+        'relative', 'wind of f in eq. (42): "relative" = v_w - x_hat5 (eq. 14), "free" = '
+        'v_w; use the smo node\'s choice', choices=('relative', 'free'))
+
+    def observer(self, model) -> FrictionDisturbanceObserver:
+        """Return the :class:`FrictionDisturbanceObserver` these settings describe."""
+        return FrictionDisturbanceObserver(
+            model, gamma_gain=self.gamma_gain, gamma_offset=self.gamma_offset,
+            initial_estimate=self.initial_estimate, substeps=self.substeps,
+            wind_input=self.wind_input)

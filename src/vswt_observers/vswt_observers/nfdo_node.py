@@ -17,23 +17,21 @@ import numpy as np
 from vswt_common import topics
 from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_common.state import state_from_message
 from vswt_interfaces.msg import Command, DisturbanceEstimate, StateEstimate, Wind
 from vswt_plant.model import TurbineModel
 
-from .nfdo import FrictionDisturbanceObserver
+from .nfdo import FrictionDisturbanceObserver, NfdoParameters
 from .observer_node import ObserverNode
 
 
 def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
     """Return the :class:`FrictionDisturbanceObserver` the node's parameters describe."""
-    v = setup.values
+    settings = from_parameters(NfdoParameters, setup.values)
     try:
-        return FrictionDisturbanceObserver(
-            TurbineModel(setup.turbine), gamma_gain=v['gamma_gain'],
-            gamma_offset=v['gamma_offset'], initial_estimate=v['initial_estimate'],
-            substeps=v['substeps'], wind_input=v['wind_input'])
+        return settings.observer(TurbineModel(setup.turbine))
     except ValueError as exc:
         raise ConfigError(f'nfdo: {exc}') from None
 

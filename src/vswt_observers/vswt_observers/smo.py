@@ -64,13 +64,16 @@ eigenvalues are -10, -1.496 +- 13.550j (drive train), -0.792 +- 0.384j (pitch) a
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg
 
+from vswt_common.parameters import param
+
 __all__ = ['SWITCHING_FUNCTIONS', 'INJECTION_MODES', 'WIND_INPUTS', 'switching_function',
            'error_matrix_a0', 'reduced_error_matrix', 'lyapunov_certificate',
-           'quasi_sliding_band', 'SlidingModeObserver']
+           'quasi_sliding_band', 'SlidingModeObserver', 'SmoParameters']
 
 #: Forms of the switching function s(sigma_1) replacing sgn in eq. (25).
 SWITCHING_FUNCTIONS = ('sign', 'saturation')
@@ -423,3 +426,56 @@ class SlidingModeObserver:
         self.time += period
         self.innovation = y1 - x[0]
         return np.array(x)
+
+
+#: The 8 states of eq. (22) with their units, in order (docs of the state parameters).
+STATE_UNITS_TEXT = ('omega_r [rad/s], omega_g [rad/s], delta [rad], xi [m], xi_dot [m/s], '
+                    'theta [deg], theta_dot [deg/s], T_g [N m]')
+
+
+@dataclass(frozen=True)
+class SmoParameters:
+    """Settings of the ``smo`` node: the arguments of :class:`SlidingModeObserver`.
+
+    Each field is a ROS parameter of the node; its doc, unit and range are given by
+    :func:`~vswt_common.parameters.param` (the one definition). Defaults are the paper's
+    SMO test (simulation section): x_hat(0) = [0.06, 0.01, 0, ...], K = alpha = 0.1 on
+    every state; docs/observers.md explains every choice.
+    """
+
+    initial_state: tuple = param(
+        (0.06, 0.01, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'x_hat(0) of eq. (25) (the paper\'s SMO '
+        'test: [0.06, 0.01, 0, ...]): ' + STATE_UNITS_TEXT, length=NSTATES)
+    alpha: tuple = param(
+        (0.1,) * NSTATES, 'linear innovation gains alpha_1..alpha_8 of eq. (25): alpha_i '
+        'sigma_1 is added to the derivative of x_hat_i (the paper: 0.1)',
+        unit='(state i units)/s per rad/s', minimum=0.0, length=NSTATES)
+    switching_gain: tuple = param(
+        (0.1,) * NSTATES, 'switching gains K_1..K_8 of eq. (25): K_i s(sigma_1) is added to '
+        'the derivative of x_hat_i (the paper: 0.1)', unit='state-derivative units',
+        minimum=0.0, length=NSTATES)
+    switching: str = param(
+        'sign', 's(sigma_1) replacing sgn in eq. (25): "sign" is the paper\'s sgn, '
+        '"saturation" is sat(sigma_1 / boundary_layer)', choices=SWITCHING_FUNCTIONS)
+    boundary_layer: float = param(
+        0.01, 'phi of switching = "saturation"; must exceed K_1 T / (2 - alpha_1 T) for the '
+        'layer to be stable at period T', unit='rad/s', minimum=0.0, exclusive_minimum=True)
+    injection: str = param(
+        'held', 'how sigma_1 enters over a period: "held" = sigma_1 and s(sigma_1) from '
+        'y(t_{k-1}) held (smooth over the period), "interpolated" = y interpolated linearly '
+        'between y(t_{k-1}) and y(t_k), sigma_1 re-evaluated at every RK4 stage',
+        choices=INJECTION_MODES)
+    substeps: int = param(4, 'RK4 steps per control period', minimum=1, maximum=1000)
+    wind_input: str = param(
+        'relative', 'wind of the observer\'s aerodynamics: "relative" = v_w - x_hat5 '
+        '(eq. 14), "free" = v_w', choices=WIND_INPUTS)
+    disturbance_feedback: bool = param(
+        False, 'add the NFDO estimate T_hat_Fd(t_{k-1}) to f_hat over [t_{k-1}, t_k) (not in '
+        'the paper; needs the nfdo node in the graph)')
+
+    def observer(self, model) -> SlidingModeObserver:
+        """Return the :class:`SlidingModeObserver` these settings describe on ``model``."""
+        return SlidingModeObserver(
+            model, self.initial_state, self.alpha, self.switching_gain,
+            switching=self.switching, boundary_layer=self.boundary_layer,
+            injection=self.injection, substeps=self.substeps, wind_input=self.wind_input)

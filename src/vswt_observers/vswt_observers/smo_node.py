@@ -16,22 +16,20 @@ the run with a fault.
 from vswt_common import topics
 from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
 from vswt_plant.model import TurbineModel
 
 from .observer_node import ObserverNode
-from .smo import SlidingModeObserver
+from .smo import SlidingModeObserver, SmoParameters
 
 
 def observer_from_setup(setup: NodeSetup, period_s: float) -> SlidingModeObserver:
     """Return the :class:`SlidingModeObserver` the node's parameters describe."""
-    v = setup.values
+    settings = from_parameters(SmoParameters, setup.values)
     try:
-        observer = SlidingModeObserver(
-            TurbineModel(setup.turbine), v['initial_state'], v['alpha'], v['switching_gain'],
-            switching=v['switching'], boundary_layer=v['boundary_layer'],
-            injection=v['injection'], substeps=v['substeps'], wind_input=v['wind_input'])
+        observer = settings.observer(TurbineModel(setup.turbine))
         observer.check_period(period_s)
     except ValueError as exc:
         raise ConfigError(f'smo: {exc}') from None
@@ -46,7 +44,7 @@ class SmoNode(ObserverNode):
     def __init__(self, setup: NodeSetup, name: str = 'smo'):
         super().__init__(setup, name)
         self.observer = observer_from_setup(setup, self.period_s)
-        self.feedback = bool(self.params['disturbance_feedback'])
+        self.feedback = from_parameters(SmoParameters, setup.values).disturbance_feedback
         self._pub = self.step_publisher(StateEstimate, topics.STATE_ESTIMATE)
         self._msg = StateEstimate()
         previous = {'command': (Command, topics.COMMAND)}
