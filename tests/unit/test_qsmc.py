@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from vswt_common.parameters import from_parameters
 from vswt_controller.qsmc import (
     QsmcController,
     QsmcParameters,
@@ -49,7 +50,7 @@ def test_variant_files_hold_the_paper_values():
         assert (s.neurons_a, s.neurons_b, s.neurons_c) == (5, 10, 11)
         assert s.rbf.initial_weights == (0.1, 0.2) and s.reaching_gain == 0.0
     assert settings('corrected', 2).reaching_gain > 0.0
-    assert QsmcParameters() == QsmcParameters.from_values({})
+    assert QsmcParameters() == from_parameters(QsmcParameters, {})
 
 
 def test_corrected_tracks_the_optimal_speed_in_region_two(corrected2):

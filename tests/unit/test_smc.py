@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from vswt_common.parameters import from_parameters
 from vswt_controller.qsmc import settings_from_files, simulate_in_process, variant_files
 from vswt_controller.smc import SmcController, SmcParameters
 
@@ -39,7 +40,7 @@ def test_variant_files():
     assert (lit3.lam, lit3.switching_gain) == (80.0, 81.0)
     assert not hasattr(lit2, 'lam_bar')
     assert settings('corrected', 2).reaching_gain > 0.0
-    assert SmcParameters() == SmcParameters.from_values({})
+    assert SmcParameters() == from_parameters(SmcParameters, {})
 
 
 def test_corrected_tracks_the_optimal_speed_in_region_two(corrected2):

@@ -1,6 +1,6 @@
 # PI comparator of eq. (85), "literal" variant: the paper's printed values, and the
 # paper's own conventions where it is silent. These are also the node's defaults
-# (vswt_common/schemas_linear.py); they are restated here so that the variant is explicit.
+# (PiParameters, vswt_controller/pi.py); they are restated here so that the variant is explicit.
 pi:
   ros__parameters:
     kp: -1.024                        # K_p as printed

@@ -1,7 +1,7 @@
 # QFT comparators of eqs (86a)/(86b), "literal" variant: the printed transfer functions,
 # filtering the error with the paper's printed convention e = omega_r - omega_ref
 # (eqs 59, 85, Figs 21-22). These are also the node's defaults
-# (vswt_common/schemas_linear.py); they are restated here so that the variant is explicit.
+# (QftParameters, vswt_controller/qft.py); they are restated here so that the variant is explicit.
 qft:
   ros__parameters:
     region2:                          # (86a): T_g,ref [N m] per rad/s

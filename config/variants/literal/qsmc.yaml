@@ -1,6 +1,6 @@
 # QSMC of eq. (68), "literal" variant, Region II (torque control): the paper's printed
 # design parameters ("Robust observer based adaptive controller" in its simulation
-# section), which are also the node's defaults (vswt_common/schemas_sliding.py), restated
+# section), which are also the node's defaults (QsmcParameters, vswt_controller/qsmc.py), restated
 # so that the variant is explicit, and the normal form as the paper derives it (wind held
 # constant). Region III: qsmc_region3.yaml on top. Choices the paper does not make are
 # the node's defaults (docs/controllers_sliding.md).

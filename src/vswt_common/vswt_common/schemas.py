@@ -178,21 +178,18 @@ def settings_class(node_name: str) -> type:
 
 
 class _NodeSchemas(Mapping[str, list]):
-    """Node name -> declared parameters; a law's list is generated when first asked for."""
+    """Node name -> declared parameters; a law's list is generated from its dataclass."""
 
     def __init__(self, fixed: dict[str, list[Param]], generated: tuple[str, ...]):
         self._fixed = fixed
         self._names = tuple(fixed) + generated
-        self._cache: dict[str, list[Param]] = {}
 
     def __getitem__(self, node_name: str) -> list[Param]:
         if node_name in self._fixed:
             return self._fixed[node_name]
         if node_name not in self._names:
             raise KeyError(node_name)
-        if node_name not in self._cache:
-            self._cache[node_name] = schema_of(settings_class(node_name))
-        return self._cache[node_name]
+        return schema_of(settings_class(node_name))
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._names)

@@ -16,6 +16,7 @@ from vswt_common.runner import run_standalone
 from .controller_node import ControllerNode
 from .pi import PiController, PiParameters
 
+
 class PiNode(ControllerNode):
     """theta_ref of eq. (85) from /rotor_speed; T_g,ref = rated. Region III only."""
 

@@ -15,6 +15,7 @@ from vswt_common.runner import run_standalone
 from .controller_node import ControllerNode
 from .qft import QftController, QftParameters
 
+
 class QftNode(ControllerNode):
     """Eq. (86a) or (86b) as a discrete LTI filter of the rotor-speed error."""
 

@@ -64,8 +64,8 @@ from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 from .normal_form import NormalForm, region_input_index
 from .rbfnn import RbfNetwork, RbfSettings
 
-__all__ = ['PolynomialDifferentiator', 'SlidingParameters', 'SmcParameters', 'SmcController', 'SlidingBase',
-           'ESTIMATORS', 'SWITCHINGS', 'rbf_input_ranges', 'rbf_inputs']
+__all__ = ['PolynomialDifferentiator', 'SlidingParameters', 'SmcParameters', 'SmcController',
+           'SlidingBase', 'ESTIMATORS', 'SWITCHINGS', 'rbf_input_ranges', 'rbf_inputs']
 
 ESTIMATORS = ('model_rbfnn', 'model', 'rbfnn')
 SWITCHINGS = ('sign', 'saturation')

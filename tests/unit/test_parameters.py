@@ -1,0 +1,101 @@
+"""One definition per parameter: declarations, validation and reading from the dataclass."""
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from vswt_common import schemas
+from vswt_common.config import ConfigError, ParamsFile, load_params_file, validate_node_parameters
+from vswt_common.lockstep import NodeSetup
+from vswt_common.parameters import from_parameters, nested, param, schema_of
+from vswt_controller import pi
+from vswt_controller.qsmc import QsmcParameters
+from vswt_controller.smc import SmcParameters
+
+TURBINE_YAML = Path(__file__).resolve().parents[2] / 'config' / 'turbine.yaml'
+
+
+@dataclasses.dataclass(frozen=True)
+class PiWithRateLimit(pi.PiParameters):
+    """PiParameters plus one field: the whole edit that adds a parameter."""
+
+    pitch_rate_limit: float = param(8.0, 'largest |d theta_ref/dt|', unit='deg/s',
+                                    minimum=0.0)
+
+
+def test_an_added_field_is_declared_validated_and_read(monkeypatch):
+    monkeypatch.setattr(pi, 'PiParameters', PiWithRateLimit)
+    assert 'pitch_rate_limit' in {p.name for p in schemas.schema_for('pi')}
+    assert 'pitch_rate_limit' in schemas.all_parameter_names()
+    sources = [load_params_file(TURBINE_YAML),
+               ParamsFile('s.yaml', {'/**': {'region': 3},
+                                     'pi': {'pitch_rate_limit': 5}})]
+    setup = NodeSetup('pi', sources)          # what the node declares: setup.values
+    assert setup.values['pitch_rate_limit'] == 5.0
+    assert isinstance(setup.values['pitch_rate_limit'], float)
+    settings = from_parameters(PiWithRateLimit, setup.values)
+    assert settings.pitch_rate_limit == 5.0 and settings.kp == pi.KP_PAPER
+    bad = ParamsFile('s.yaml', {'pi': {'pitch_rate_limit': -1.0}})
+    with pytest.raises(ConfigError) as err:
+        NodeSetup('pi', [sources[0], bad])
+    assert str(err.value) == ("s.yaml [pi]: pitch_rate_limit = -1.0 is invalid: must be "
+                              ">= 0 [deg/s]")
+
+
+def test_without_the_field_the_key_is_unknown():
+    bad = ParamsFile('s.yaml', {'pi': {'pitch_rate_limit': 5.0}})
+    with pytest.raises(ConfigError, match="unknown parameter 'pitch_rate_limit' for node 'pi'"):
+        validate_node_parameters('pi', [bad], schemas.schema_for('pi'))
+
+
+@pytest.mark.parametrize('node', schemas.CONTROLLERS + schemas.OBSERVERS)
+def test_every_law_field_is_a_declared_parameter(node):
+    cls = schemas.settings_class(node)
+    declared = schema_of(cls)
+    names = [p.name for p in declared]
+    assert len(names) == len(set(names))
+    own = [f for f in dataclasses.fields(cls) if f.metadata]
+    assert len(declared) >= len(own) > 0
+    for p in declared:                       # every default passes its own check
+        assert p.check(p.default, 'default') == p.default
+    # the defaults read back into the dataclass are its defaults
+    assert from_parameters(cls, {p.name: p.default for p in declared}) == cls()
+
+
+def test_nested_settings_are_dotted_and_lists_become_tuples():
+    values = {'rbfnn.width': 2.0, 'rbfnn.initial_weights': [0.3], 'lambda': 60.0,
+              'region': 2, 'turbine.rotor_radius': 63.0}
+    s = from_parameters(SmcParameters, values)
+    assert (s.rbf.width, s.rbf.initial_weights, s.lam) == (2.0, (0.3,), 60.0)
+    assert s.rbf.layout == 'diagonal' and s.switching_gain == 15.0
+
+
+def test_shared_fields_name_their_own_surface():
+    smc = {p.name: p for p in schema_of(SmcParameters)}
+    qsmc = {p.name: p for p in schema_of(QsmcParameters)}
+    assert smc['boundary_layer'].units == 'rad/s^3' and qsmc['boundary_layer'].units == 'rad/s^4'
+    assert 'sgn(S)' in smc['switching'].description
+    assert 'sgn(S_bar)' in qsmc['switching'].description
+    assert 'the 2 networks' in smc['rbfnn.authority'].description
+    assert 'the 3 networks' in qsmc['rbfnn.authority'].description
+    assert set(qsmc) - set(smc) == {'lambda_bar', 'rbfnn.eta_c', 'rbfnn.neurons_c'}
+
+
+def test_kind_is_inferred_and_can_be_given():
+    @dataclasses.dataclass(frozen=True)
+    class Inner:
+        on: bool = param(True, 'switch')
+
+    @dataclasses.dataclass(frozen=True)
+    class Example:
+        count: int = param(3, 'how many', minimum=1)
+        names: tuple = param(['a', 'b'], 'which', choices=('a', 'b', 'c'))
+        gains: tuple = param((1, 2), 'gains', kind='float_list', length=2)
+        inner: Inner = nested(Inner, 'inner')
+        not_a_parameter: float = 0.0
+
+    kinds = {p.name: (p.kind, p.default) for p in schema_of(Example)}
+    assert kinds == {'count': ('int', 3), 'names': ('str_list', ['a', 'b']),
+                     'gains': ('float_list', [1, 2]), 'inner.on': ('bool', True)}
+    assert from_parameters(Example, {'inner.on': False}).inner.on is False
