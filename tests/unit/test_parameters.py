@@ -1,6 +1,8 @@
 """One definition per parameter: declarations, validation and reading from the dataclass."""
 
 import dataclasses
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -99,3 +101,21 @@ def test_kind_is_inferred_and_can_be_given():
     assert kinds == {'count': ('int', 3), 'names': ('str_list', ['a', 'b']),
                      'gains': ('float_list', [1, 2]), 'inner.on': ('bool', True)}
     assert from_parameters(Example, {'inner.on': False}).inner.on is False
+
+
+def test_names_of_every_node_are_known_without_importing_laws_for_common_keys():
+    names = schemas.all_parameter_names()
+    assert {'lambda', 'rbfnn.eta_c', 'region2.numerator', 'gamma_gain', 'horizon'} <= names
+    assert 'no_such_parameter' not in names
+    # a node checking its /** keys (common, infrastructure, turbine.*) imports no law
+    code = ('import sys\n'
+            'from vswt_common.config import load_params_file\n'
+            'from vswt_common.lockstep import NodeSetup\n'
+            f'files = [load_params_file(r"{TURBINE_YAML}"),\n'
+            f'         load_params_file(r"{TURBINE_YAML.parent / "scenarios" / "region2.yaml"}")]\n'
+            'NodeSetup("plant", files)\n'
+            'print(sorted(m for m in sys.modules if m.startswith(("vswt_controller", '
+            '"vswt_observers"))))\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=120, check=True).stdout
+    assert out.strip() == '[]'

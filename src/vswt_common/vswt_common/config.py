@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Container
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -214,7 +215,8 @@ def merged_parameters(files: Sequence[ParamsFile], node_name: str
 
 
 def validate_node_parameters(node_name: str, files: Sequence[ParamsFile],
-                             schema: Iterable[Param], *, known_elsewhere: Iterable[str] = (),
+                             schema: Iterable[Param], *,
+                             known_elsewhere: Container[str] | Iterable[str] = (),
                              prefixes_elsewhere: Iterable[str] = ()) -> dict[str, Any]:
     """Check and complete the parameters of one node.
 
@@ -232,7 +234,8 @@ def validate_node_parameters(node_name: str, files: Sequence[ParamsFile],
     schema = list(schema)
     by_name = {p.name: p for p in schema}
     values, origin = merged_parameters(files, node_name)
-    known_elsewhere = set(known_elsewhere)
+    if not isinstance(known_elsewhere, Container):
+        known_elsewhere = set(known_elsewhere)
     prefixes_elsewhere = tuple(prefixes_elsewhere)
     checked: dict[str, Any] = {}
     for name, value in values.items():
@@ -240,7 +243,7 @@ def validate_node_parameters(node_name: str, files: Sequence[ParamsFile],
         param = by_name.get(name)
         if param is None:
             wildcard = where.endswith(tuple(f'[{w}]' for w in WILDCARD_SECTIONS))
-            if wildcard and (name in known_elsewhere or name.startswith(prefixes_elsewhere)):
+            if wildcard and (name.startswith(prefixes_elsewhere) or name in known_elsewhere):
                 continue
             close = [p.name for p in schema if p.name.split('.')[-1] == name.split('.')[-1]]
             hint = f'; did you mean {close[0]!r}?' if close else ''

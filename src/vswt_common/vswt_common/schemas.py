@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Iterator, Mapping
+from collections.abc import Set as AbstractSet
 
 from .config import Param
 from .parameters import schema_of
@@ -198,10 +199,9 @@ class _NodeSchemas(Mapping[str, list]):
         return len(self._names)
 
 
+_INFRASTRUCTURE = {'clock': CLOCK, 'recorder': RECORDER, 'wind': WIND, 'plant': PLANT}
 #: Node name -> declared parameters (besides COMMON and, where used, turbine.*).
-NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(
-    {'clock': CLOCK, 'recorder': RECORDER, 'wind': WIND, 'plant': PLANT},
-    CONTROLLERS + OBSERVERS)
+NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(_INFRASTRUCTURE, CONTROLLERS + OBSERVERS)
 
 #: Nodes that read the turbine parameters ``turbine.*``.
 USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS)
@@ -216,9 +216,37 @@ def schema_for(node_name: str) -> list[Param]:
     return COMMON + own
 
 
-def all_parameter_names() -> set[str]:
-    """Names any node declares (for checking wildcard sections)."""
-    names = {p.name for p in COMMON}
-    for params in NODE_SCHEMAS.values():
-        names.update(p.name for p in params)
-    return names
+class _ParameterNames(AbstractSet[str]):
+    """Names any node declares, the law modules imported only when first needed.
+
+    A name of the common or infrastructure parameters is found without importing any law,
+    so a node checking the ``/**`` keys of its files does not load every other node's law.
+    """
+
+    def __init__(self) -> None:
+        self._fixed = {p.name for p in COMMON}
+        for params in _INFRASTRUCTURE.values():
+            self._fixed.update(p.name for p in params)
+        self._all: set[str] | None = None
+
+    def _names(self) -> set[str]:
+        if self._all is None:
+            names = set(self._fixed)
+            for params in NODE_SCHEMAS.values():
+                names.update(p.name for p in params)
+            self._all = names
+        return self._all
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._fixed or name in self._names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names())
+
+    def __len__(self) -> int:
+        return len(self._names())
+
+
+def all_parameter_names() -> AbstractSet[str]:
+    """Names any node declares (for checking wildcard sections), a set built when needed."""
+    return _ParameterNames()
