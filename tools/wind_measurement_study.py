@@ -74,7 +74,11 @@ def make_law(params, region):
 
 def run_case(params, wind, region, horizon, estimator_overrides=None,
              anemometer_overrides=None):
-    """Run one case; return arrays t, free wind, relative wind, estimate, anemometer."""
+    """Run one case; return arrays t, free wind, relative wind, estimate, anemometer.
+
+    A rotor that stops (omega_r <= 0, where the plant node's default ``min_rotor_speed``
+    stops a run with a fault) ends the case there: the arrays stop at that step.
+    """
     sim = PlantSimulator(TurbineModel(params), _initial_state())
     est = WindSpeedEstimator(load_wind_estimator_parameters(overrides=estimator_overrides),
                              params, PERIOD)
@@ -87,6 +91,8 @@ def run_case(params, wind, region, horizon, estimator_overrides=None,
     for k in range(n):
         t = k * PERIOD
         x = sim.state
+        if not x[0] > 0.0:
+            return out[:k].T
         v = float(wind(t))
         v_rel = v - float(x[4])
         v_hat = est.step(x[0]) if u is None else est.step(x[0], *u)
@@ -152,8 +158,12 @@ def main(argv=None):
             wind = make_profile('turbulence', {
                 'mean_speed': speed, 'turbulence_class': 'B', 'seed': seed,
                 'duration': max(600.0, a.horizon), 'time_step': PERIOD, 'hub_height': 90.0})
-            m = metrics(*run_case(params, wind, region, a.horizon, overrides))
-            show({'case': f'NTM B {speed:g} m/s seed {seed}', 'speed': speed, 'seed': seed,
+            arrays = run_case(params, wind, region, a.horizon, overrides)
+            m = metrics(*arrays)
+            stalled = arrays[0].size < int(round(a.horizon / PERIOD))
+            show({'case': f'NTM B {speed:g} m/s seed {seed}'
+                  + (f' (rotor stopped at {arrays[0][-1]:.1f} s)' if stalled else ''),
+                  'speed': speed, 'seed': seed, 'stalled': stalled,
                   'law': 'swtc' if region == 2 else 'pi', **m})
     for v1, v2, region in ((7.0, 9.0, 2), (14.0, 16.0, 3)):
         wind = make_profile('step', {'initial_speed': v1, 'final_speed': v2,
@@ -166,7 +176,7 @@ def main(argv=None):
         print(json.dumps(rows, indent=2))
     else:
         for speed in a.speeds:
-            sel = [r for r in rows if r.get('speed') == speed]
+            sel = [r for r in rows if r.get('speed') == speed and not r.get('stalled')]
             if sel:
                 def mean(key):
                     return sum(r[key] for r in sel) / len(sel)
