@@ -70,15 +70,18 @@ def rms(x) -> float:
 
 def tracking_metrics(series: dict[str, Series], turbine, region: int,
                      transient: float = 10.0) -> dict:
-    """RMS of omega_r - omega_ref (whole run and t > transient), power, time at limits."""
-    wind = series[topics.WIND]
+    """RMS of omega_r - omega_ref (whole run and t > transient), power, time at limits.
+
+    omega_ref of Region II is eq. (24) on the true wind (``/truth/plant_state``'s
+    ``wind_speed``), whatever wind the control side got (docs/wind_measurement.md).
+    """
     meas = series[topics.ROTOR_SPEED]
     cmd = series[topics.COMMAND]
     truth = series[topics.PLANT_STATE]
-    n = min(len(wind.time), len(meas.time))
+    n = min(len(truth.time), len(meas.time))
     t = meas.time[:n]
     if region == 2:
-        ref = optimal_rotor_speed(wind['wind_speed'][:n], turbine)
+        ref = optimal_rotor_speed(truth['wind_speed'][:n], turbine)
     else:
         ref = np.full(n, rated_rotor_speed(turbine))
     err = meas['rotor_speed'][:n] - ref

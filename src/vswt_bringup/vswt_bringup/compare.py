@@ -139,6 +139,10 @@ def register(subparsers) -> None:
     p.add_argument('--composed', action='store_true',
                    help='each run\'s nodes in one process (same bags, less wall time)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    p.add_argument('--wind-measurement', default=None, metavar='MODES',
+                   help="comma-separated control-side winds (true, anemometer, estimator; "
+                        "default: the scenario's): every run is made once per value, the "
+                        'outputs of each in <out>/<value>/ (docs/wind_measurement.md)')
     p.set_defaults(func=_cmd_compare)
 
 
@@ -254,8 +258,12 @@ def _fault_reason(run_dir: str) -> str:
 
 def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
              turbine, transient: float, progress, step_timeout: float = 120.0,
-             retries: int = 1, composed: bool = False) -> Case:
-    """Run one case through the graph, then decode its bag and compute its metrics."""
+             retries: int = 1, composed: bool = False,
+             wind_measurement: str | None = None) -> Case:
+    """Run one case through the graph, then decode its bag and compute its metrics.
+
+    ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's).
+    """
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
     overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
@@ -269,12 +277,13 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
         for attempt in range(retries + 1):
             if composed:
                 result = _run_composed(case, scenario, horizon, overrides,
-                                       list(case.files) + list(extra_files))
+                                       list(case.files) + list(extra_files), wind_measurement)
             else:
                 result = run_scenario(RunOptions(
                     scenario=scenario, controller=case.controller, out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
-                    extra_files=list(case.files) + list(extra_files)))
+                    extra_files=list(case.files) + list(extra_files),
+                    wind_measurement=wind_measurement))
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
                     or children.stop_requested():
                 break
@@ -312,7 +321,8 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
     return case
 
 
-def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, files: list):
+def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
+                  wind_measurement: str | None = None):
     """One composed run (all nodes in one process) as a child ``vswt run --composed``.
 
     rclpy allows one composed graph per process at a time, so parallel composed runs each
@@ -330,6 +340,8 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
     vswt = os.path.join(os.path.dirname(sys.executable), 'vswt')
     cmd = [vswt, 'run', '--composed', '--scenario', scenario, '--controller', case.controller,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
+    if wind_measurement is not None:
+        cmd += ['--wind-measurement', wind_measurement]
     for path in list(files) + [params]:
         cmd += ['--params', path]
     proc = children.popen(cmd, death_signal=signal.SIGTERM,    # it closes its own bag
@@ -367,7 +379,7 @@ def case_metrics(series, turbine, region: int, transient: float) -> dict:
     from .analysis import rms, tracking_metrics
     from .loads import load_metrics
     m = tracking_metrics(series, turbine, region, transient)
-    wind = series[topics.WIND]
+    wind = series[topics.PLANT_STATE]        # the true wind, whatever the control side got
     meas = series[topics.ROTOR_SPEED]
     n = min(len(wind.time), len(meas.time))
     if n:
@@ -648,7 +660,7 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
             if not rr:
                 continue
             fig, ax = plt.subplots(figsize=(8, 4.5))
-            t, v = series(rr[0][1], topics.WIND, 'wind_speed')
+            t, v = series(rr[0][1], topics.PLANT_STATE, 'wind_speed')   # true wind
             ref = optimal_rotor_speed(v, turbine) if region == 2 else \
                 np.full_like(t, turbine.rated_rotor_speed)
             ax.plot(t, ref, 'k--', lw=1.2, label='omega_opt' if region == 2 else 'omega_rated')
@@ -724,7 +736,7 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
             fig, ax = plt.subplots(figsize=(8, 4.5))
             for ctrl, c in rr:
                 tt, w = series(c, topics.ROTOR_SPEED, 'rotor_speed')
-                t2, v = series(c, topics.WIND, 'wind_speed')
+                t2, v = series(c, topics.PLANT_STATE, 'wind_speed')   # true wind
                 n = min(len(tt), len(t2))
                 ref = optimal_rotor_speed(v[:n], turbine) if region == 2 else \
                     turbine.rated_rotor_speed
@@ -868,7 +880,37 @@ def _check_run_options(args) -> None:
         raise ConfigError(f'--period {args.period:g} must be in (0, 1] [s]')
 
 
+def wind_measurement_of(args) -> str | None:
+    """Return the control-side wind of these runs (None: the scenario's)."""
+    return getattr(args, 'wind_measurement_mode', None)
+
+
+def _compare_per_wind_measurement(args) -> int:
+    """Run the whole comparison once per ``--wind-measurement`` value, in <out>/<value>."""
+    import copy
+
+    from vswt_common.schemas import WIND_MEASUREMENTS
+    modes = list(dict.fromkeys(_choice_list(args.wind_measurement, WIND_MEASUREMENTS,
+                                            'wind-measurement')))
+    base = args.out or os.path.join('runs', f'compare-{time.strftime("%Y%m%d-%H%M%S")}')
+    code = 0
+    for mode in modes:
+        if children.stop_requested():
+            break
+        sub = copy.copy(args)
+        sub.wind_measurement, sub.wind_measurement_mode = None, mode
+        sub.out = os.path.join(base, mode)
+        print(f'vswt compare: control-side wind {mode}'
+              + (' (an idealisation: the true wind)' if mode == 'true' else '')
+              + f', output {sub.out}', flush=True)
+        result = _cmd_compare(sub)
+        code = code if abs(code) >= abs(result) else result
+    return code
+
+
 def _cmd_compare(args) -> int:
+    if args.wind_measurement is not None:
+        return _compare_per_wind_measurement(args)
     from vswt_common.turbine import load_turbine_parameters
 
     from .launch import find_config
@@ -919,7 +961,7 @@ def _cmd_compare(args) -> int:
 
     wall = run_cases(todo, args.jobs, lambda c, progress: _execute(
         c, scenarios[c.region], args.horizon, extra, turbine, args.transient, progress,
-        args.step_timeout, args.retries, args.composed), describe)
+        args.step_timeout, args.retries, args.composed, wind_measurement_of(args)), describe)
 
     text = format_table2(cases, regions, uncertainties, variants, args.horizon, period)
     notes = []
@@ -976,6 +1018,7 @@ def _cmd_compare(args) -> int:
                 'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
                 'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': args.transient,
                 'composed': args.composed,
+                'wind_measurement': wind_measurement_of(args) or 'scenario',
                 'step_timeout_s': args.step_timeout, 'retries': args.retries,
                 'extra_params_files': extra, 'wall_time_s': wall,
                 'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''}

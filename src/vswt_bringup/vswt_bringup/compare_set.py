@@ -306,6 +306,7 @@ def run_set(args) -> int:
         run_cases,
         scenario_period,
         start_cases,
+        wind_measurement_of,
         write_outputs,
     )
     set_path, data = load_set(args.set)
@@ -346,7 +347,8 @@ def run_set(args) -> int:
 
     wall = run_cases(todo, args.jobs, lambda c, progress: _execute(
         c, scenario, horizon, extra, turbine, args.transient, progress, args.step_timeout,
-        args.retries, args.composed), describe, before_print=keep_little)
+        args.retries, args.composed, wind_measurement_of(args)), describe,
+        before_print=keep_little)
 
     rows = summarise(cases, turbine)
     head, body = table(rows, args.transient)
@@ -377,6 +379,7 @@ def run_set(args) -> int:
                      'horizon_s': horizon, 'control_period_s': period,
                      'transient_s': args.transient, 'jobs': args.jobs,
                      'composed': args.composed, 'wall_time_s': wall,
+                     'wind_measurement': wind_measurement_of(args) or 'scenario',
                      'extra_params_files': extra,
                      'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''},
         'not_available': unavailable,

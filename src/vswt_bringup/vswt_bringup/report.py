@@ -219,10 +219,10 @@ def tracking_signals(run: RunData, region: int, turbine) -> dict | None:
     if speed is None:
         return None
     if region == 2:
-        wind = run.get(topics.WIND)
+        wind = truth                   # the true wind, whatever the control side got
         wind_field = 'wind_speed'
         if wind is None:
-            wind = truth
+            wind = run.get(topics.WIND)
         if wind is None:
             return None
         stamps, i_s, i_w = _aligned(speed, wind)
@@ -496,8 +496,11 @@ def write_plots(run: RunData, turbine, region: int, out: Path,
             ax1.legend(loc='best')
         ax1.set_ylabel('power [MW]')
         ax1.grid(True)
+        if own_plant is not None:
+            ax2.plot(own_plant.time, own_plant['wind_speed'], label='true wind (/truth)')
         if wind is not None:
-            ax2.plot(wind.time, wind['wind_speed'])
+            ax2.plot(wind.time, wind['wind_speed'], '--', label='control side (/wind)')
+        ax2.legend(loc='best')
         ax2.set_ylabel('wind v_w [m/s]')
         ax2.set_xlabel('t [s]')
         ax2.grid(True)
