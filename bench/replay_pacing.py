@@ -78,7 +78,7 @@ def record(horizon: float, out: str) -> str:
 
 def last_clock_ns(run: str) -> int:
     """Log time of the last /wind message of the run's bag (the replay's last /clock)."""
-    from vswt_bringup import bag
+    import vswt_bag as bag
     return max(t for _, _, t, _ in bag.iter_messages(os.path.join(run, 'bag'), '/wind'))
 
 

@@ -32,7 +32,7 @@ def table1_run(tmp_path_factory):
 
 
 def _decoded(bag_dir, topic):
-    from vswt_bringup import bag
+    import vswt_bag as bag
     return [msg for _t, _ns, msg in bag.iter_decoded(bag_dir, topics=[topic])]
 
 

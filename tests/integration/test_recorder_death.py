@@ -38,7 +38,7 @@ def recorded_clock_steps(bag_dir):
     int
         ``/clock`` messages the file holds so far; one per step from step 0.
     """
-    from vswt_bringup import bag
+    import vswt_bag as bag
     if not any(bag_dir.glob('*.mcap')):
         return 0
     try:
@@ -88,7 +88,7 @@ def test_killed_recorder_leaves_a_readable_bag(tmp_path):
     from mcap.records import Message
     from mcap.stream_reader import StreamReader
 
-    from vswt_bringup import bag
+    import vswt_bag as bag
 
     proc, out = _start_run(tmp_path, step_timeout=STEP_TIMEOUT)
     try:

@@ -49,7 +49,7 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
         tmp_path, timeout=240.0):
     from rosbags.highlevel import AnyReader
 
-    from vswt_bringup import bag
+    import vswt_bag as bag
     from vswt_bringup.recorder_node import parse_step_ack
     from vswt_common import topics
     from vswt_interfaces.msg import StepAck

@@ -1,4 +1,4 @@
-"""Tests of vswt_bringup.bag: rosbag2 (Jazzy, MCAP) bags written and read without ROS.
+"""Tests of vswt_bag: rosbag2 (Jazzy, MCAP) bags written and read without ROS.
 
 CDR payloads come from rosbags' type system fed with .msg texts laid out in a temporary
 ``share/<pkg>/msg`` tree; the bags are read back with rosbags and mcap-ros2-support.
@@ -25,8 +25,8 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from vswt_bringup import bag
-from vswt_bringup.bag import (
+import vswt_bag as bag
+from vswt_bag import (
     DURATION_INFINITE_NS,
     BagError,
     BagWriter,
@@ -743,7 +743,7 @@ def test_a_killed_writer_loses_only_the_unflushed_chunk(tmp_path, prefix, typest
     _run_and_kill(
         f"""
         import os, signal
-        from vswt_bringup.bag import BagWriter, QosProfile, message_definition, qos_profiles_yaml
+        from vswt_bag import BagWriter, QosProfile, message_definition, qos_profiles_yaml
         payloads = {payloads!r}
         w = BagWriter({str(bag_dir)!r}, chunk_size=1 << 30, flush_interval_s=None)
         c = w.add_topic("/chatter", "std_msgs/msg/String",
@@ -770,7 +770,7 @@ def test_chunks_closed_by_size_reach_the_file_at_once(tmp_path, prefix, typestor
     payloads = [_string(typestore, f'size{i:04d}') for i in range(203)]
     script = """
         import os, signal, sys
-        from vswt_bringup.bag import BagWriter, QosProfile, message_definition, qos_profiles_yaml
+        from vswt_bag import BagWriter, QosProfile, message_definition, qos_profiles_yaml
         payloads = {payloads!r}
         w = BagWriter({bag!r}, compression="none", chunk_size=256, flush_interval_s=None)
         c = w.add_topic("/chatter", "std_msgs/msg/String",
@@ -812,7 +812,7 @@ def test_chunks_closed_by_size_reach_the_file_at_once(tmp_path, prefix, typestor
     assert [d for _, _, _, d in iter_messages(killed)] == payloads[:expected]
 
 
-class _LimitedFile(bag._DirectFile):
+class _LimitedFile(bag.writer._DirectFile):
     """A _DirectFile on a disk with ``room`` bytes.
 
     Like the kernel, a write that does not fit writes what fits, then the next one fails
@@ -848,7 +848,7 @@ def _failing_bag(bag_dir, prefix, ts, monkeypatch, room_after, errno=28, big=200
         The writer, its BagWriteError and the kept payloads in log-time order.
     """
     limited = type('Limited', (_LimitedFile,), {'errno': errno})
-    monkeypatch.setattr(bag, '_DirectFile', limited)
+    monkeypatch.setattr(bag.writer, '_DirectFile', limited)
     w = BagWriter(bag_dir, compression='none', chunk_size=1 << 30, flush_interval_s=None)
     c = w.add_topic(
         '/chatter',
@@ -969,7 +969,7 @@ def test_a_bag_whose_metadata_cannot_be_written_still_reads(tmp_path, prefix, ty
 def test_a_chunk_closed_by_size_counts_as_kept(tmp_path, prefix, typestore, monkeypatch):
     """Chunks the writer closes by size (not by flush()) are kept after a failure too."""
     limited = type('Limited', (_LimitedFile,), {})
-    monkeypatch.setattr(bag, '_DirectFile', limited)
+    monkeypatch.setattr(bag.writer, '_DirectFile', limited)
     bag_dir = tmp_path / 'bysize'
     w = BagWriter(bag_dir, compression='none', chunk_size=256, flush_interval_s=None)
     c = w.add_topic('/chatter', 'std_msgs/msg/String',

@@ -3,7 +3,7 @@
 ``vswt report`` metrics on a synthetic bag, ``vswt info`` text, and the ROS-free parts of ``vswt
 replay`` (topic selection, comparison of payloads).
 
-The bags are written with vswt_bringup.bag from the project's own .msg files (CDR from
+The bags are written with vswt_bag from the project's own .msg files (CDR from
 rosbags' type system), so the metrics are checked against values known in closed form.
 """
 
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from vswt_bringup import bag as bagmod
+import vswt_bag as bagmod
 from vswt_bringup import info, replay, report
 
 ROOT = Path(__file__).resolve().parents[2]

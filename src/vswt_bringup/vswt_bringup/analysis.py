@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import vswt_bag as bag
 from vswt_common import topics
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 from vswt_common.state import STATE_NAMES
 
-from . import bag
 from .loads import time_at_limits
 
 #: Recorded fields per topic: topic -> (array name prefix, fields)

@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import bag as bagmod
+import vswt_bag as bagmod
 
 #: ros2 bag info's field column: the longest label ("Topic information: ") plus one space.
 _INDENT = 19

@@ -3,7 +3,7 @@
 Like ``ros2 bag record -a``: it discovers topics (polling the graph), subscribes to each
 with the QoS its publishers offer (``raw=True``: bytes are stored as they arrived) and
 stores the offered QoS profiles and the full message definitions in the bag (see
-:mod:`vswt_bringup.bag`). Log times are simulation times: the header stamp for types
+:mod:`vswt_bag`). Log times are simulation times: the header stamp for types
 that begin with one (every vswt message, ``/clock``, ``/rosout``), else the last clock.
 
 In lockstep it also proves completeness: every node lists, in its step acknowledgement,
@@ -14,7 +14,7 @@ and its chunks are flushed every simulated second so a killed recorder loses at 
 
 A bag that cannot be written mid-run (disk full, file size limit: any ``OSError`` of the
 writer) is a recorder fault: the writer finalises the bag at its last complete chunk (see
-:class:`vswt_bringup.bag.BagWriteError`), the recorder sends a FAULT on
+:class:`vswt_bag.BagWriteError`), the recorder sends a FAULT on
 ``/vswt/recorder_ack`` whose text names the file, the cause and its errno, and the clock
 stops the run with that line (exit code 3). Messages arriving after the fault are dropped;
 the recorder process exits with code 6 when the run ends.
@@ -30,12 +30,11 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
+import vswt_bag as bag
 from vswt_common import topics
 from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, watch_run_end
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import StepAck
-
-from . import bag
 
 #: Types whose CDR payload starts with a builtin_interfaces/Time (possibly in a Header).
 STAMPED_PREFIXES = ('vswt_interfaces/', 'rosgraph_msgs/msg/Clock', 'rcl_interfaces/msg/Log',
@@ -113,7 +112,7 @@ def parse_step_ack(data: bytes):
 
 
 class RecorderNode(Node):
-    """Raw subscriptions to every topic, written with :class:`vswt_bringup.bag.BagWriter`."""
+    """Raw subscriptions to every topic, written with :class:`vswt_bag.BagWriter`."""
 
     def __init__(self, setup: NodeSetup, name: str = 'recorder'):
         super().__init__(name)
@@ -288,7 +287,7 @@ class RecorderNode(Node):
         Parameters
         ----------
         exc : Exception
-            The writer's error (a :class:`vswt_bringup.bag.BagWriteError` for a failed
+            The writer's error (a :class:`vswt_bag.BagWriteError` for a failed
             write: the bag is finalised already).
         reason : str, optional
             The fault text; by default the error's own one-line message.

@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
 
+import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.config import ConfigError
 
-from . import bag as bagmod
 from . import children
 
 HANDSHAKE_PREFIX = '/vswt/'

@@ -32,11 +32,10 @@ from rclpy.qos import (
 )
 from rosgraph_msgs.msg import Clock
 
+import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.executor import make_executor
 from vswt_common.lockstep import ns_to_stamp
-
-from . import bag as bagmod
 
 NODE_NAME = 'replay'
 #: Depth of the replay publishers' history (rosbag2 uses 10): a paced replay into a slow

@@ -45,10 +45,10 @@ from typing import Any
 
 import numpy as np
 
+import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.state import STATE_NAMES, STATE_SYMBOLS, STATE_UNITS
 
-from . import bag as bagmod
 from . import loads
 
 #: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.

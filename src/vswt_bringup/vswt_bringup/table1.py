@@ -79,7 +79,7 @@ def load_observer_series(bag_dir) -> dict:
         ``time`` [s]; ``x`` and ``x_hat`` (N, 8); ``innovation`` (N,); ``t_fd`` and
         ``t_fd_hat`` (N, 8); ``t_fd_hat_norm`` (N,) as published.
     """
-    from . import bag
+    import vswt_bag as bag
     rows: dict[str, dict[int, tuple]] = {t: {} for t in TABLE1_TOPICS}
     for topic, _log_ns, msg in bag.iter_decoded(bag_dir, topics=list(TABLE1_TOPICS)):
         stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)

@@ -1,0 +1,105 @@
+"""Reading a bag's messages in log-time order, raw or decoded (ROS-free)."""
+
+from __future__ import annotations
+
+import heapq
+import os
+from pathlib import Path
+from typing import Any, Iterable, Iterator
+
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+
+from .errors import BagError
+from .summary import ChunkScan, file_summary, resolve_bag
+
+
+def _topic_filter(topics: str | Iterable[str] | None) -> set[str] | None:
+    if topics is None:
+        return None
+    if isinstance(topics, str):
+        return {topics}
+    return set(topics)
+
+
+def _file_records(
+    path: Path, wanted: set[str] | None
+) -> Iterator[tuple[int, Schema | None, Channel, Message]]:
+    """(log_time, schema, channel, message) of one file in log-time order."""
+    summary = file_summary(path)
+    if summary is not None and summary.chunk_indexes:
+        with open(path, 'rb') as f:
+            reader = make_reader(f)
+            for schema, channel, message in reader.iter_messages(
+                topics=sorted(wanted) if wanted is not None else None, log_time_order=True
+            ):
+                yield message.log_time, schema, channel, message
+        return
+    # No index (killed writer, or an unchunked file): scan, then sort (holds the file's
+    # messages in memory).
+    records = [
+        (m.log_time, s, c, m)
+        for s, c, m in ChunkScan(path).messages()
+        if wanted is None or c.topic in wanted
+    ]
+    records.sort(key=lambda r: r[0])
+    yield from records
+
+
+def _iter_records(
+    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None
+) -> Iterator[tuple[int, int, Schema | None, Channel, Message]]:
+    _, files, _ = resolve_bag(bag_dir)
+    wanted = _topic_filter(topics)
+    streams = [
+        ((r[0], i, r[1], r[2], r[3]) for r in _file_records(path, wanted))
+        for i, path in enumerate(files)
+    ]
+    if len(streams) == 1:
+        yield from streams[0]
+    else:
+        yield from heapq.merge(*streams, key=lambda r: (r[0], r[1]))
+
+
+def iter_messages(
+    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None = None
+) -> Iterator[tuple[str, str, int, bytes]]:
+    """Yield ``(topic, type_name, log_time_ns, cdr_bytes)`` in log-time order (ROS-free).
+
+    A truncated file yields the messages of its complete chunks.
+    """
+    for log_time, _, schema, channel, message in _iter_records(bag_dir, topics):
+        yield channel.topic, (schema.name if schema is not None else ''), log_time, message.data
+
+
+def iter_decoded(
+    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None = None
+) -> Iterator[tuple[str, int, Any]]:
+    """Yield ``(topic, log_time_ns, message)`` decoded by mcap-ros2-support.
+
+    The decoder uses the bag's own ``ros2msg`` schemas (no ROS install needed).
+    """
+    try:
+        from mcap_ros2.decoder import DecoderFactory
+    except ImportError:
+        raise BagError(
+            'iter_decoded needs the mcap-ros2-support package; install it in this environment'
+        ) from None
+    factories: dict[int, Any] = {}
+    decoders: dict[tuple[int, int], Any] = {}
+    for log_time, file_index, schema, channel, message in _iter_records(bag_dir, topics):
+        key = (file_index, channel.id)
+        decoder = decoders.get(key)
+        if decoder is None:
+            factory = factories.setdefault(file_index, DecoderFactory())
+            decoder = factory.decoder_for(channel.message_encoding, schema)
+            if decoder is None:
+                enc = schema.encoding if schema is not None else '(no schema)'
+                raise BagError(
+                    f'cannot decode topic {channel.topic}: message encoding '
+                    f'{channel.message_encoding!r}, '
+                    f'schema encoding {enc!r}; only cdr with ros2msg schemas is supported'
+                )
+            decoders[key] = decoder
+        yield channel.topic, log_time, decoder(message.data)
+
