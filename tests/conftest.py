@@ -1,15 +1,12 @@
-"""Test configuration: make the packages importable from the source tree."""
+"""Test configuration of the whole suite.
 
-import sys
+The tests import the installed packages (``make setup`` installs src/* into the venv; run
+it again after changing src/), never the source tree. Helper modules shared by tests/unit
+and tests/integration (``wind_files``) sit beside this file: pytest puts its directory on
+the path.
+"""
+
 from pathlib import Path
-
-_SRC = Path(__file__).resolve().parents[1] / 'src'
-for _package in ('vswt_plant', 'vswt_wind', 'vswt_controller', 'vswt_common',
-                 'vswt_observers', 'vswt_bringup'):
-    _path = _SRC / _package
-    if _path.is_dir() and str(_path) not in sys.path:
-        sys.path.insert(0, str(_path))
-
 
 _INTEGRATION = Path(__file__).resolve().parent / 'integration'
 

@@ -18,8 +18,8 @@ setup(
     maintainer='vswt',
     maintainer_email='vswt@example.org',
     description=(
-        'Simulation clock (lockstep), rosbag2-compatible MCAP recorder and the `vswt` launcher and'
-        ' analysis command line.'
+        'The launcher, the simulation clock (lockstep), the recorder and replay nodes, the'
+        ' run/compare/table1 orchestration and the `vswt` command line.'
     ),
     license='Apache-2.0',
     entry_points={

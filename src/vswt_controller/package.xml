@@ -7,13 +7,15 @@
   <maintainer email="vswt@example.org">vswt</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- pip packages (requirements.txt): rosco (ROSCO tuning and its DISCON library) -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>vswt_interfaces</exec_depend>
   <exec_depend>vswt_common</exec_depend>
   <exec_depend>vswt_plant</exec_depend>
-  <exec_depend>python3-sympy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-sympy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

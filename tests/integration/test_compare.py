@@ -95,7 +95,7 @@ def _args(tmp_path, **kw):
 
 def test_unavailable_controller_is_reported_not_run(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
-    from vswt_bringup import compare
+    from vswt_bringup.commands import compare
     monkeypatch.setattr(compare, 'controller_availability',
                         lambda name: (False, f'module vswt_controller.{name}_node is not '
                                              f'installed'))
@@ -134,7 +134,7 @@ def test_variant_files_exist_for_every_linear_controller(monkeypatch):
 
 def test_bad_options(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    from vswt_bringup import compare
+    from vswt_bringup.commands import compare
     from vswt_common.config import ConfigError
     with pytest.raises(ConfigError, match='controllers'):
         compare._cmd_compare(_args(tmp_path, controllers='pi'))        # PI is Region III

@@ -24,8 +24,8 @@ def rosco_compare(tmp_path_factory):
 
 
 def test_rosco_column_and_its_numbers_come_from_the_bag(rosco_compare):
-    from vswt_bringup.analysis import load_series
-    from vswt_bringup.loads import load_metrics
+    from vswt_analysis.loads import load_metrics
+    from vswt_analysis.series import load_series
     from vswt_common.turbine import load_turbine_parameters
     out, proc = rosco_compare
     report = json.loads((out / 'compare.json').read_text())
@@ -91,7 +91,7 @@ def test_set_run_composed_table_and_same_bags_as_distributed(tmp_path):
     for topic in STEP_TOPICS:
         assert padded(composed[topic]) == padded(distributed[topic]), topic
     # and its wind is the seeded turbulence at 14 m/s
-    from vswt_bringup.analysis import load_series
+    from vswt_analysis.series import load_series
     wind = load_series(dist / 'bag')['/wind']['wind_speed']
     assert 9.0 < np.mean(wind) < 19.0 and np.std(wind) > 0.2
 
@@ -115,7 +115,7 @@ def _set_args(tmp_path, set_name, **kw):
 ])
 def test_bad_set_files_are_one_line_errors(tmp_path, monkeypatch, change, message):
     monkeypatch.chdir(ROOT)
-    from vswt_bringup import compare
+    from vswt_bringup.commands import compare
     from vswt_common.config import ConfigError
     data = yaml.safe_load((ROOT / 'config' / 'sets' / 'turbulent.yaml').read_text())
     data.update(change)
@@ -129,7 +129,7 @@ def test_bad_set_files_are_one_line_errors(tmp_path, monkeypatch, change, messag
 
 def test_unknown_set_and_options_that_do_not_apply(tmp_path, monkeypatch):
     monkeypatch.chdir(ROOT)
-    from vswt_bringup import compare
+    from vswt_bringup.commands import compare
     from vswt_common.config import ConfigError
     with pytest.raises(ConfigError, match="unknown scenario set 'windy'.*turbulent"):
         compare._cmd_compare(_set_args(tmp_path, 'windy'))
@@ -140,17 +140,17 @@ def test_unknown_set_and_options_that_do_not_apply(tmp_path, monkeypatch):
 def test_regions_and_seed_combination():
     from types import SimpleNamespace
 
-    from vswt_bringup import compare_set
+    from vswt_analysis import scenario_set
     from vswt_common.turbine import load_turbine_parameters
     turbine = load_turbine_parameters(ROOT / 'config' / 'turbine.yaml')
-    assert [compare_set.region_of(v, turbine) for v in (8.0, 10.7, 11.0, 18.0)] == [2, 2, 3, 3]
+    assert [scenario_set.region_of(v, turbine) for v in (8.0, 10.7, 11.0, 18.0)] == [2, 2, 3, 3]
     cases = [SimpleNamespace(mean_speed=8.0, controller='rosco', region=2, seed=s,
                              status='completed',
                              metrics={'loads_after_transient': {'tower_base_del_Nm': d,
                                                                 'energy_kWh': e},
                                       'max_rotor_speed': w})
              for s, d, e, w in ((1, 1.0, 10.0, 1.2), (2, 2.0, 20.0, 1.4))]
-    row = compare_set.summarise(cases, turbine)[0]
+    row = scenario_set.summarise(cases, turbine)[0]
     assert row['completed'] == 2
     # damage-equivalent combination with m = 4, not the mean of the DELs
     assert row['values']['loads_after_transient.tower_base_del_Nm'] == pytest.approx(

@@ -181,7 +181,6 @@ def _run_with_rogue(tmp_path, torque, from_step, horizon=5.0):
     tuple
         The launcher's exit code, its stderr and the run directory.
     """
-    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
     env = ros_env(reservation.domain_id)

@@ -13,7 +13,6 @@ ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
 
 import os
 import subprocess
-import sys
 import time
 
 import pytest
@@ -64,7 +63,6 @@ def live_graph():
 
     On a reserved domain; yields a probe node on that domain.
     """
-    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
     env = ros_env(reservation.domain_id)

@@ -4,7 +4,6 @@ import json
 import math
 import os
 import subprocess
-import sys
 import time
 
 import numpy as np
@@ -17,10 +16,6 @@ PERIOD = 0.01
 N_STEPS = int(round(HORIZON / PERIOD))
 CASES = ('without_uncertainty', 'with_uncertainty')
 
-for _pkg in ('vswt_bringup', 'vswt_common', 'vswt_plant', 'vswt_observers'):
-    _path = str(ROOT / 'src' / _pkg)
-    if _path not in sys.path:
-        sys.path.insert(0, _path)
 
 
 @pytest.fixture(scope='module')
@@ -50,7 +45,7 @@ def test_every_step_has_one_estimate_of_each_observer(table1_run):
 
 
 def test_estimation_errors_are_finite_and_decrease(table1_run):
-    from vswt_bringup.table1 import errors, load_observer_series
+    from vswt_analysis.table1 import errors, load_observer_series
     out, _ = table1_run
     for case in CASES:
         series = load_observer_series(out / case / 'bag')
@@ -132,7 +127,7 @@ def test_table1_report_is_reproduced_from_the_bags_alone(table1_run):
         assert (out / name).stat().st_size > 10_000, name
     assert len(first['plots']) == 6
     # the same numbers again from the bags alone (what `vswt table1 --analyze-only` does)
-    from vswt_bringup.table1 import analyze
+    from vswt_analysis.table1 import analyze
     (out / 'table1.json').unlink()
     second, _text = analyze(str(out), None, 'vswt table1 --analyze-only', plots=False)
     assert second['ours'] == first['ours']

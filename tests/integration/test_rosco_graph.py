@@ -28,7 +28,7 @@ def _run(scenario, out, *extra):
 
 @pytest.mark.parametrize('region', [2, 3])
 def test_rosco_runs_in_both_regions(tmp_path, region):
-    from vswt_bringup.analysis import load_series
+    from vswt_analysis.series import load_series
     from vswt_common import topics
     summary = _run(_scenario(tmp_path, region, 3.0), tmp_path / 'run')
     assert summary['status'] == 'completed'
@@ -45,7 +45,7 @@ def test_rosco_runs_in_both_regions(tmp_path, region):
 
 
 def test_rosco_commands_change_only_at_its_own_period(tmp_path):
-    from vswt_bringup.analysis import load_series
+    from vswt_analysis.series import load_series
     from vswt_common import topics
     _run(_scenario(tmp_path, 3, 3.0), tmp_path / 'slow', '--params',
          _rosco_period(tmp_path, 0.05))

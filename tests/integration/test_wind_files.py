@@ -1,15 +1,12 @@
 """The wind node process reads .hh and .bts files: the recorded /wind is the file's hub wind."""
 
-import sys
 
 import numpy as np
 import pytest
 import yaml
 
 from conftest import ROOT, run_cli
-
-sys.path.insert(0, str(ROOT / 'tests' / 'unit'))
-from wind_files import smooth_field, write_bts, write_hh  # noqa: E402
+from wind_files import smooth_field, write_bts, write_hh
 
 HORIZON = 2.0          # 200 steps at 0.01 s
 N_STEPS = 200
@@ -25,9 +22,9 @@ def _run_with_wind(tmp_path, wind_parameters):
     out = tmp_path / 'run'
     proc = run_cli(['run', '--scenario', scenario, '--out', out, '--no-progress'])
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    from vswt_bringup.analysis import FIELDS, load_series
+    from vswt_analysis.series import RUN_FIELDS, load_series
     from vswt_common import topics
-    series = load_series(out / 'bag', {topics.WIND: FIELDS[topics.WIND]})[topics.WIND]
+    series = load_series(out / 'bag', {topics.WIND: RUN_FIELDS[topics.WIND]})[topics.WIND]
     return series.time, series['wind_speed']
 
 

@@ -552,7 +552,7 @@ def test_metadata_yaml_and_mcap_records_follow_rosbag2_jazzy(tmp_path, prefix, t
         for _, channel, message in reader.iter_messages(log_time_order=False):
             sequences.setdefault(channel.topic, []).append(message.sequence)
     assert (
-        header.profile == 'ros2' and 'vswt_bringup' in header.library and 'mcap' in header.library
+        header.profile == 'ros2' and 'vswt_bag' in header.library and 'mcap' in header.library
     )
     assert {s.name: s.encoding for s in summary.schemas.values()} == {
         'std_msgs/msg/String': 'ros2msg',

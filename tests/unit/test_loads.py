@@ -1,6 +1,6 @@
-"""Loads and actuator metrics (vswt_bringup.loads) on signals known in closed form.
+"""Loads and actuator metrics (vswt_analysis.loads) on signals known in closed form.
 
-ROS-free: the series are built in memory, as analysis.load_series and report.load_run
+ROS-free: the series are built in memory, as series.load_series and series.load_run
 return them.
 """
 
@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vswt_bringup import analysis, loads, report
+from vswt_analysis import loads
+from vswt_analysis.series import Series
 from vswt_common import topics
 from vswt_plant.aero import aerodynamic_torque
 from vswt_plant.model import TurbineModel
@@ -230,12 +231,12 @@ def run_series(kind, n=2000, transient_at=10.0):
              'generator_torque': 3e4 + 100.0 * t, 'electrical_power': np.where(late, 3e6, 1e6)}
     cmd = {'pitch_ref_deg': np.where(t < 1.0, 0.0, 3.0),
            'generator_torque_ref': np.where(t < 2.0, 7.12656e4, 3e4)}
-    if kind == 'analysis':
-        make = analysis.Series
-        return {topics.PLANT_STATE: make(t, plant), topics.COMMAND: make(t, cmd)}, t
     stamps = np.round(t * 1e9).astype(np.int64)
-    return {topics.PLANT_STATE: report.Series(stamps, plant),
-            topics.COMMAND: report.Series(stamps, cmd)}, t
+    if kind == 'analysis':      # header seconds (series.load_series): time given as is
+        return {topics.PLANT_STATE: Series(stamps, plant, t),
+                topics.COMMAND: Series(stamps, cmd, t)}, t
+    return {topics.PLANT_STATE: Series(stamps, plant),
+            topics.COMMAND: Series(stamps, cmd)}, t
 
 
 @pytest.mark.parametrize('kind', ['analysis', 'report'])
@@ -286,7 +287,7 @@ def test_exponents_and_equivalent_frequency_are_parameters(turbine):
 
 
 def test_missing_or_empty_topics_give_nan(turbine):
-    empty = analysis.Series(np.zeros(0), {f: np.zeros(0) for f in (
+    empty = Series(np.zeros(0, dtype=np.int64), {f: np.zeros(0) for f in (
         'rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
         'pitch_rate_deg', 'generator_torque', 'electrical_power')})
     for series in ({}, {topics.PLANT_STATE: empty, topics.COMMAND: None}):

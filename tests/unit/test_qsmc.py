@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
+from vswt_analysis.simulate import simulate_in_process
 from vswt_controller.qsmc import (
     QsmcController,
     QsmcParameters,
     settings_from_files,
-    simulate_in_process,
     variant_files,
 )
 from vswt_controller.smc import PolynomialDifferentiator

@@ -22,7 +22,9 @@ import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 import vswt_bag as bagmod
-from vswt_bringup import info, replay, report
+from vswt_analysis import report
+from vswt_bringup import replay
+from vswt_bringup.commands import info
 
 ROOT = Path(__file__).resolve().parents[2]
 MSG_DIR = ROOT / 'src' / 'vswt_interfaces' / 'msg'
@@ -346,8 +348,7 @@ def test_report_cli_imports_no_rclpy(tmp_path, synthetic):
         '    cli.main(sys.argv[1:])\n'
         'except SystemExit as e:\n'
         '    sys.exit(e.code)\n')
-    paths = [str(ROOT / 'src' / p) for p in ('vswt_bringup', 'vswt_common')]
-    env = {'PYTHONPATH': ':'.join(paths), 'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path)}
+    env = {'PATH': '/usr/bin:/bin', 'HOME': str(tmp_path)}     # the installed packages
     for args in (['report', str(synthetic), '--out', str(tmp_path / 'r'), '--region', '2',
                   '--turbine', str(ROOT / 'config' / 'turbine.yaml'), '--no-plots'],
                  ['info', str(synthetic)]):

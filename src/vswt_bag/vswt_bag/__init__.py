@@ -84,7 +84,7 @@ from .metadata import DURATION_INFINITE_NS, METADATA_FILENAME
 from .msgdef import message_definition
 from .qos import QosProfile, parse_qos_profiles_yaml, qos_profile_from_rclpy, qos_profiles_yaml
 from .reader import iter_decoded, iter_messages
-from .summary import BagSummary, TopicSummary, read_bag_summary
+from .summary import BagSummary, TopicSummary, read_bag_summary, resolve_bag_arg
 from .writer import BagWriter
 
 __all__ = [
@@ -103,5 +103,6 @@ __all__ = [
     'qos_profile_from_rclpy',
     'qos_profiles_yaml',
     'read_bag_summary',
+    'resolve_bag_arg',
 ]
 

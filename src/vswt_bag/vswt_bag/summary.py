@@ -332,3 +332,10 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
     )
 
 
+def resolve_bag_arg(path: str) -> Path:
+    """Return a bag path as given, or ``DIR/bag`` when DIR is a run directory of ``vswt run``."""
+    p = Path(path)
+    if p.is_dir() and not (p / METADATA_FILENAME).exists() \
+            and not any(p.glob('*.mcap')) and (p / 'bag').is_dir():
+        return p / 'bag'
+    return p

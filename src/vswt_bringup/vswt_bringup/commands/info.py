@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import vswt_bag as bagmod
+from vswt_bag import resolve_bag_arg
 
 #: ros2 bag info's field column: the longest label ("Topic information: ") plus one space.
 _INDENT = 19
@@ -150,15 +151,6 @@ def register(subparsers) -> None:
     p.add_argument('--sort', choices=('name', 'type', 'count'), default='name',
                    help='order of the topic list (default: name)')
     p.set_defaults(func=run)
-
-
-def resolve_bag_arg(path: str) -> Path:
-    """Return a bag path as given, or ``DIR/bag`` when DIR is a run directory of ``vswt run``."""
-    p = Path(path)
-    if p.is_dir() and not (p / bagmod.METADATA_FILENAME).exists() \
-            and not any(p.glob('*.mcap')) and (p / 'bag').is_dir():
-        return p / 'bag'
-    return p
 
 
 def run(args) -> int:

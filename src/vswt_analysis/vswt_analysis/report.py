@@ -38,36 +38,19 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-import vswt_bag as bagmod
 from vswt_common import topics
-from vswt_common.state import STATE_NAMES, STATE_SYMBOLS, STATE_UNITS
+from vswt_common.state import STATE_SYMBOLS, STATE_UNITS
 
 from . import loads
+from .metrics import max_abs, mean, rms
+from .series import STATE_FIELDS, TOPIC_FIELDS, RunData, Series, load_run
 
-#: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.
-STATE_FIELDS = STATE_NAMES
-TOPIC_FIELDS: dict[str, dict[str, int]] = {
-    topics.WIND: {'wind_speed': 1},
-    topics.ROTOR_SPEED: {'rotor_speed': 1},
-    topics.COMMAND: {'pitch_ref_deg': 1, 'generator_torque_ref': 1},
-    topics.PLANT_STATE: {**{f: 1 for f in STATE_FIELDS},
-                         'wind_speed': 1, 'relative_wind_speed': 1, 'tip_speed_ratio': 1,
-                         'power_coefficient': 1, 'aerodynamic_torque': 1,
-                         'aerodynamic_power': 1, 'thrust_force': 1, 'electrical_power': 1,
-                         'disturbance': 8, 'pitch_ref_deg': 1, 'generator_torque_ref': 1,
-                         'command_saturated': 1},
-    topics.STATE_ESTIMATE: {**{f: 1 for f in STATE_FIELDS}, 'innovation': 1},
-    topics.DISTURBANCE_ESTIMATE: {'disturbance': 8, 'norm': 1},
-}
 DEFAULT_TRANSIENT_S = 10.0
-NS = 1_000_000_000
 
 
 class ReportError(Exception):
@@ -75,113 +58,9 @@ class ReportError(Exception):
 
 
 # ------------------------------------------------------------------------------------ data
-@dataclass
-class Series:
-    """One topic: ``stamps`` [ns] (sorted, unique) and one array per field."""
-
-    stamps: np.ndarray
-    values: dict[str, np.ndarray]
-
-    @property
-    def time(self) -> np.ndarray:
-        """Stamps in seconds."""
-        return self.stamps * 1e-9
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.values[name]
-
-    def __len__(self) -> int:
-        return len(self.stamps)
-
-
-@dataclass
-class RunData:
-    """The decoded topics of one bag and what is known about the bag."""
-
-    bag: Path
-    series: dict[str, Series]
-    summary: Any
-    controllers: list[str] = field(default_factory=list)
-
-    def get(self, topic: str) -> Series | None:
-        """Return the series of ``topic``, or None if it has no messages."""
-        s = self.series.get(topic)
-        return s if s is not None and len(s) else None
-
-
-def _stamp_ns(msg) -> int | None:
-    header = getattr(msg, 'header', None)
-    stamp = getattr(header, 'stamp', None) if header is not None else None
-    if stamp is None:
-        return None
-    return int(stamp.sec) * NS + int(stamp.nanosec)
-
-
-def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | None = None
-             ) -> RunData:
-    """Decode the wanted topics of a bag (ROS-free) into :class:`Series`, by header stamp.
-
-    A stamp seen twice on one topic keeps the first message (a bag never holds duplicates
-    unless it was recorded from two graphs). Raises :class:`bagmod.BagError`.
-    """
-    wanted = TOPIC_FIELDS if wanted is None else wanted
-    summary = bagmod.read_bag_summary(bag_dir)
-    present = [t for t in wanted if t in summary.topics and summary.topics[t].message_count]
-    rows: dict[str, dict[int, list]] = {t: {} for t in present}
-    controllers: dict[str, None] = {}
-    if present:
-        for topic, log_ns, msg in bagmod.iter_decoded(bag_dir, topics=present):
-            stamp = _stamp_ns(msg)
-            stamp = log_ns if stamp is None else stamp
-            if stamp in rows[topic]:
-                continue
-            values = []
-            for name, width in wanted[topic].items():
-                v = getattr(msg, name, None)
-                if width == 1:
-                    values.append(float(v) if v is not None else math.nan)
-                else:
-                    arr = list(v) if v is not None else []
-                    arr = (arr + [math.nan] * width)[:width]
-                    values.extend(float(x) for x in arr)
-            rows[topic][stamp] = values
-            if topic == topics.COMMAND:
-                name = getattr(msg, 'controller', '')
-                if name:
-                    controllers.setdefault(str(name))
-    series: dict[str, Series] = {}
-    for topic in wanted:
-        fields = wanted[topic]
-        width = sum(fields.values())
-        data = rows.get(topic, {})
-        stamps = np.array(sorted(data), dtype=np.int64)
-        arr = np.array([data[s] for s in stamps], dtype=float).reshape(-1, width)
-        values: dict[str, np.ndarray] = {}
-        col = 0
-        for name, w in fields.items():
-            values[name] = arr[:, col] if w == 1 else arr[:, col:col + w]
-            col += w
-        series[topic] = Series(stamps, values)
-    return RunData(Path(bag_dir), series, summary, list(controllers))
 
 
 # --------------------------------------------------------------------------------- metrics
-def rms(x) -> float:
-    """Return the root mean square of ``x`` (NaN if empty)."""
-    x = np.asarray(x, dtype=float)
-    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
-
-
-def mean(x) -> float:
-    """Return the mean of ``x`` (NaN if empty)."""
-    x = np.asarray(x, dtype=float)
-    return float(np.mean(x)) if x.size else math.nan
-
-
-def max_abs(x) -> float:
-    """Return the largest absolute value of ``x`` (NaN if empty)."""
-    x = np.asarray(x, dtype=float)
-    return float(np.max(np.abs(x))) if x.size else math.nan
 
 
 def control_period_s(run: RunData) -> float:
@@ -628,31 +507,6 @@ def format_loads(m: dict) -> list[str]:
 
 
 # ------------------------------------------------------------------------------------- CLI
-def register(subparsers) -> None:
-    """Add the ``vswt report`` subcommand to ``subparsers``."""
-    p = subparsers.add_parser(
-        'report', help='metrics, plots and metrics.json of a recorded bag (no ROS needed)',
-        description='Compute the run metrics of a bag (RMS tracking and estimation errors, '
-                    'power, time at limits, pitch travel, torque rate, fatigue loads) and '
-                    'write PNG plots and metrics.json. Reads the bag without ROS.')
-    p.add_argument('bag', help='bag directory, run directory of vswt run, or .mcap file')
-    p.add_argument('--out', default=None,
-                   help='directory for metrics.json and the plots (default: <run dir>/report, '
-                        'or <bag>-report beside a bare bag)')
-    p.add_argument('--region', type=int, choices=(2, 3), default=None,
-                   help='operating region (default: from the run directory, else 2)')
-    p.add_argument('--transient', type=float, default=DEFAULT_TRANSIENT_S,
-                   help='start-up transient excluded from the "after transient" figures [s] '
-                        '(default: %(default)g)')
-    p.add_argument('--truth', default=None,
-                   help='bag whose /truth/plant_state (and recorded estimates) the estimates '
-                        'are compared with, e.g. the original bag of a re-run (default: the '
-                        'source bag named by a re-run\'s summary.json)')
-    p.add_argument('--turbine', default=None,
-                   help='turbine parameter file (default: config/turbine.yaml)')
-    p.add_argument('--no-plots', action='store_true', help='write metrics.json only')
-    p.add_argument('--json', action='store_true', help='print metrics.json to stdout')
-    p.set_defaults(func=run)
 
 
 def _default_out(bag_dir: Path) -> Path:
@@ -667,7 +521,7 @@ def make_report(bag_arg: str, out: str | None = None, region: int | None = None,
                 transient: float = DEFAULT_TRANSIENT_S, truth_arg: str | None = None,
                 turbine_file: str | None = None, plots: bool = True) -> tuple[dict, list[str]]:
     """Compute and write the report; returns (metrics.json content, warnings)."""
-    from .info import resolve_bag_arg
+    from vswt_bag import resolve_bag_arg
     warnings: list[str] = []
     bag_dir = resolve_bag_arg(bag_arg)
     run = load_run(bag_dir)
@@ -720,25 +574,3 @@ def make_report(bag_arg: str, out: str | None = None, region: int | None = None,
         f.write('\n')
     return doc, warnings
 
-
-def run(args) -> int:
-    """Run ``vswt report``; return the exit code."""
-    try:
-        doc, warnings = make_report(args.bag, args.out, args.region, args.transient,
-                                    args.truth, args.turbine, plots=not args.no_plots)
-    except (bagmod.BagError, ReportError) as exc:
-        print(f'vswt report: {exc}', file=sys.stderr)
-        return 2
-    for w in warnings:
-        print(f'vswt report: warning: {w}', file=sys.stderr)
-    if args.json:
-        print(json.dumps(doc, indent=2))
-        return 0
-    m = {k: (math.nan if v is None else v) for k, v in doc['metrics'].items()}
-    print(f"vswt report: {doc['bag']}" + (f" (truth from {doc['truth_bag']})"
-                                         if doc['truth_bag'] else ''))
-    for line in format_metrics(m):
-        print(line)
-    print(f"  wrote {doc['out']}/metrics.json" + (
-        f" and {', '.join(doc['plots'])}" if doc['plots'] else ''))
-    return 0

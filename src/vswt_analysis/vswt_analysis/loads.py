@@ -48,8 +48,8 @@ Conventions for every function here:
   figure that uses it NaN.
 
 Nothing here imports rclpy; :func:`load_metrics` takes the dict of series of
-:func:`vswt_bringup.analysis.load_series` or of :func:`vswt_bringup.report.load_run`
-(anything with ``.time`` [s] and ``[field]``).
+:func:`vswt_analysis.series.load_run` (anything with ``.time`` [s] and ``[field]``);
+:func:`sample_period` and :func:`time_at_limits` are :mod:`vswt_analysis.metrics`'s.
 """
 
 from __future__ import annotations
@@ -62,6 +62,12 @@ import numpy as np
 import rainflow
 
 from vswt_common import topics
+
+from .metrics import (
+    check_same_length,
+    sample_period,
+    time_at_limits,
+)
 
 __all__ = ['TOWER_WOHLER_EXPONENT', 'SHAFT_WOHLER_EXPONENT', 'EQUIVALENT_FREQUENCY_HZ',
            'LOAD_COLUMNS', 'tower_base_moment', 'shaft_torque', 'rainflow_cycles',
@@ -131,7 +137,7 @@ def shaft_torque(shaft_twist, rotor_speed, generator_speed, turbine) -> np.ndarr
     delta = np.asarray(shaft_twist, dtype=float)
     wr = np.asarray(rotor_speed, dtype=float)
     wg = np.asarray(generator_speed, dtype=float)
-    _same_length(delta, wr, wg)
+    check_same_length(delta, wr, wg)
     return (turbine.shaft_stiffness * delta
             + turbine.shaft_damping * (wr - wg / turbine.gear_ratio))
 
@@ -218,22 +224,6 @@ def damage_equivalent_load(signal, wohler_exponent: float, equivalent_cycles: fl
 
 
 # ------------------------------------------------------------------- actuators, energy
-def sample_period(time) -> float:
-    """Return the step of the grid: median difference of the stamps [s] (NaN below 2 samples).
-
-    Raises
-    ------
-    ValueError
-        If the stamps do not increase.
-
-    """
-    t = np.asarray(time, dtype=float)
-    if t.size < 2:
-        return math.nan
-    dt = np.diff(t)
-    if not np.all(dt > 0.0):
-        raise ValueError('the time stamps must increase strictly')
-    return float(np.median(dt))
 
 
 def pitch_travel(time, pitch_rate_deg, period: float | None = None) -> float:
@@ -257,7 +247,7 @@ def pitch_travel(time, pitch_rate_deg, period: float | None = None) -> float:
     """
     t = np.asarray(time, dtype=float)
     rate = np.asarray(pitch_rate_deg, dtype=float)
-    _same_length(t, rate)
+    check_same_length(t, rate)
     dt = sample_period(t) if period is None else float(period)
     return float(np.sum(np.abs(rate)) * dt) if math.isfinite(dt) else math.nan
 
@@ -271,7 +261,7 @@ def rate_rms(time, signal) -> float:
     """
     t = np.asarray(time, dtype=float)
     x = np.asarray(signal, dtype=float)
-    _same_length(t, x)
+    check_same_length(t, x)
     if t.size < 2:
         return math.nan
     sample_period(t)                                    # checks the stamps
@@ -288,51 +278,12 @@ def energy(time, power, period: float | None = None) -> float:
     """
     t = np.asarray(time, dtype=float)
     p = np.asarray(power, dtype=float)
-    _same_length(t, p)
+    check_same_length(t, p)
     dt = sample_period(t) if period is None else float(period)
     return float(np.sum(p) * dt) if math.isfinite(dt) else math.nan
 
 
-#: A command within these of a bound is at the bound (relative for torque, deg for pitch).
-TORQUE_LIMIT_TOLERANCE = 1e-6
-PITCH_LIMIT_TOLERANCE_DEG = 1e-3
-
-
-def time_at_limits(time, generator_torque_ref, pitch_ref_deg, turbine,
-                   period: float | None = None) -> dict[str, float]:
-    """Time the commands spent at the actuator bounds [s].
-
-    A command counts when |T_g,ref| >= max_generator_torque (to 1e-6 of it), theta_ref
-    >= max_pitch_deg or theta_ref <= min_pitch_deg (to 1e-3 deg: a controller that holds
-    its own copy of a limit, e.g. ROSCO's PC_MaxPit printed to 5 digits in radians and
-    passed as float32, sits within 2e-4 deg of it); each sample stands for one step
-    ``period`` (default: :func:`sample_period` of `time`).
-
-    Returns
-    -------
-    dict
-        ``time_at_torque_limit_s``, ``time_at_max_pitch_s``, ``time_at_min_pitch_s``
-        (NaN when the step is unknown).
-
-    """
-    t = np.asarray(time, dtype=float)
-    tq = np.asarray(generator_torque_ref, dtype=float)
-    pitch = np.asarray(pitch_ref_deg, dtype=float)
-    _same_length(t, tq, pitch)
-    dt = sample_period(t) if period is None else float(period)
-    tmax = turbine.max_generator_torque
-    at = {'time_at_torque_limit_s': np.abs(tq) >= tmax - TORQUE_LIMIT_TOLERANCE * tmax,
-          'time_at_max_pitch_s': pitch >= turbine.max_pitch_deg - PITCH_LIMIT_TOLERANCE_DEG,
-          'time_at_min_pitch_s': pitch <= turbine.min_pitch_deg + PITCH_LIMIT_TOLERANCE_DEG}
-    return {k: float(np.count_nonzero(v) * dt) if math.isfinite(dt) else math.nan
-            for k, v in at.items()}
-
-
 # ------------------------------------------------------------------------------ the run
-def _same_length(*arrays) -> None:
-    sizes = {np.shape(a) for a in arrays}
-    if len(sizes) > 1:
-        raise ValueError(f'time series of different shapes: {sorted(sizes)}')
 
 
 def _window(s, names, after):
@@ -362,7 +313,7 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
     ----------
     series : mapping
         Topic -> series (``.time`` [s] and ``[field]``), as returned by
-        :func:`vswt_bringup.analysis.load_series` (or ``report.load_run(...).series``).
+        ``vswt_analysis.series.load_run(...).series``.
         Uses ``/truth/plant_state`` (states, ``electrical_power``) and ``/command``.
     turbine : TurbineParameters
     after : float or None

@@ -1,0 +1,106 @@
+"""A scenario set's table from the bags: every controller per mean wind speed, over seeds.
+
+The computation behind ``vswt compare --set NAME`` (the runs are started by
+:mod:`vswt_bringup.compare_set`): which laws a mean speed runs (:func:`region_of`), the
+per-(mean speed, controller) summary over the seeds (:func:`summarise`; DELs combined by
+damage, (mean DEL^m)^(1/m)) and its table. Nothing here imports rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Table columns: (key in the run's metrics, header, digits, how seeds are combined).
+SET_COLUMNS = (
+    ('rms_error_capped_reference_after_transient', 'RMS e t>T0 rad/s', 4, 'mean'),
+    ('max_rotor_speed', 'max omega_r rad/s', 3, 'max'),
+    ('max_electrical_power', 'max P_e MW', 2, 'max'),
+    ('time_above_rated_power_s', 'P_e>rated s', 1, 'mean'),
+    ('loads_after_transient.tower_base_del_Nm', 'tower DEL MN m', 3, 'del_tower'),
+    ('loads_after_transient.shaft_del_Nm', 'shaft DEL MN m', 3, 'del_shaft'),
+    ('loads_after_transient.pitch_travel_deg', 'pitch travel deg', 1, 'mean'),
+    ('loads_after_transient.torque_rate_rms_Nm_per_s', 'RMS dTg/dt kN m/s', 2, 'mean'),
+    ('loads_after_transient.energy_kWh', 'energy t>T0 kWh', 1, 'mean'),
+    ('loads_after_transient.mean_power_W', 'mean P_e MW', 3, 'mean'),
+    ('time_at_torque_limit_s', 'torque limit s', 1, 'mean'),
+    ('time_at_max_pitch_s', 'pitch max s', 1, 'mean'),
+)
+
+
+_SCALE = {'max_electrical_power': 1e-6,
+          'loads_after_transient.tower_base_del_Nm': 1e-6,
+          'loads_after_transient.shaft_del_Nm': 1e-6,
+          'loads_after_transient.torque_rate_rms_Nm_per_s': 1e-3,
+          'loads_after_transient.mean_power_W': 1e-6}
+
+
+def region_of(mean_speed: float, turbine) -> int:
+    """2 below the rated wind (lower end of the holdable range), else 3."""
+    from vswt_plant.model import holdable_wind_range
+    return 2 if mean_speed < holdable_wind_range(turbine)[0] else 3
+
+
+def _get(metrics: dict, key: str):
+    value = metrics
+    for part in key.split('.'):
+        if not isinstance(value, dict):
+            return None
+        value = value.get(part)
+    return value
+
+
+def summarise(cases, turbine) -> list[dict]:
+    """One row per (mean speed, controller): every SET_COLUMNS figure over the seeds."""
+    from .loads import SHAFT_WOHLER_EXPONENT, TOWER_WOHLER_EXPONENT
+    exponents = {'del_tower': TOWER_WOHLER_EXPONENT, 'del_shaft': SHAFT_WOHLER_EXPONENT}
+    groups: dict = {}
+    for c in cases:
+        groups.setdefault((c.mean_speed, c.controller), []).append(c)
+    rows = []
+    for (v, ctrl), group in sorted(groups.items(), key=lambda kv: kv[0][0]):
+        done = [c for c in group if c.status == 'completed' and c.metrics]
+        row = {'mean_speed': v, 'controller': ctrl, 'region': group[0].region,
+               'seeds': [c.seed for c in group], 'completed': len(done), 'runs': len(group),
+               'statuses': {c.seed: c.status for c in group}, 'values': {}}
+        for key, _, _, how in SET_COLUMNS:
+            vals = np.array([float(_get(c.metrics, key)) for c in done
+                             if _get(c.metrics, key) is not None], dtype=float)
+            vals = vals[np.isfinite(vals)]
+            if not vals.size:
+                value = float('nan')
+            elif how == 'max':
+                value = float(np.max(vals))
+            elif how in exponents:
+                m = exponents[how]
+                value = float(np.mean(vals ** m) ** (1.0 / m))
+            else:
+                value = float(np.mean(vals))
+            row['values'][key] = value
+        rows.append(row)
+    return rows
+
+
+def _fmt(key, value, digits):
+    if value is None or not math.isfinite(value):
+        return '-'
+    return f'{value * _SCALE.get(key, 1.0):.{digits}f}'
+
+
+def table(rows, transient: float) -> tuple[list[str], list[list[str]]]:
+    """Return the header and rows of the run-set table."""
+    head = ['V_hub m/s', 'region', 'controller', 'runs ok'] + [
+        h.replace('T0', f'{transient:g}s') for _, h, _, _ in SET_COLUMNS]
+    out = []
+    for r in rows:
+        out.append([f'{r["mean_speed"]:g}', str(r['region']), r['controller'],
+                    f'{r["completed"]}/{r["runs"]}']
+                   + [_fmt(k, r['values'][k], d) for k, _, d, _ in SET_COLUMNS])
+    return head, out
+
+
+def rated_wind(turbine) -> float:
+    """Return the rated wind [m/s]: the lower end of the holdable range (eq. (3) at rated speed)."""
+    from vswt_plant.model import holdable_wind_range
+    return holdable_wind_range(turbine)[0]

@@ -1,0 +1,162 @@
+"""The one loader of recorded runs: a bag's topics as numpy series (ROS-free).
+
+Every analysis (report, Table 1, Table 2, scenario sets, loads) reads a bag through
+:func:`load_run`, which decodes the wanted fields of each topic with mcap-ros2-support from
+the bag's own message definitions (:func:`vswt_bag.iter_decoded`), by header stamp.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import vswt_bag as bagmod
+from vswt_common import topics
+from vswt_common.state import STATE_NAMES
+
+#: The 8 plant states (vswt_common.state), as decoded from plant_state and state_estimate.
+STATE_FIELDS = STATE_NAMES
+
+#: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.
+TOPIC_FIELDS: dict[str, dict[str, int]] = {
+    topics.WIND: {'wind_speed': 1},
+    topics.ROTOR_SPEED: {'rotor_speed': 1},
+    topics.COMMAND: {'pitch_ref_deg': 1, 'generator_torque_ref': 1},
+    topics.PLANT_STATE: {**{f: 1 for f in STATE_FIELDS},
+                         'wind_speed': 1, 'relative_wind_speed': 1, 'tip_speed_ratio': 1,
+                         'power_coefficient': 1, 'aerodynamic_torque': 1,
+                         'aerodynamic_power': 1, 'thrust_force': 1, 'electrical_power': 1,
+                         'disturbance': 8, 'pitch_ref_deg': 1, 'generator_torque_ref': 1,
+                         'command_saturated': 1},
+    topics.STATE_ESTIMATE: {**{f: 1 for f in STATE_FIELDS}, 'innovation': 1},
+    topics.DISTURBANCE_ESTIMATE: {'disturbance': 8, 'norm': 1},
+}
+
+
+NS = 1_000_000_000
+
+
+@dataclass
+class Series:
+    """One topic: ``stamps`` [ns] (sorted, unique), ``time`` [s] and one array per field.
+
+    ``time`` defaults to ``stamps * 1e-9``; :func:`load_run` with ``seconds='header'`` gives
+    ``sec + nanosec * 1e-9`` of the header instead (the two differ by at most one ulp; the
+    Table 2 and scenario-set figures are computed on the latter, as they always were).
+    """
+
+    stamps: np.ndarray
+    values: dict[str, np.ndarray]
+    time: np.ndarray = field(default=None)  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        if self.time is None:
+            self.time = np.asarray(self.stamps) * 1e-9
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[name]
+
+    def __len__(self) -> int:
+        return len(self.stamps)
+
+
+@dataclass
+class RunData:
+    """The decoded topics of one bag and what is known about the bag."""
+
+    bag: Path
+    series: dict[str, Series]
+    summary: Any
+    controllers: list[str] = field(default_factory=list)
+
+    def get(self, topic: str) -> Series | None:
+        """Return the series of ``topic``, or None if it has no messages."""
+        s = self.series.get(topic)
+        return s if s is not None and len(s) else None
+
+
+def _stamp_ns(msg) -> int | None:
+    header = getattr(msg, 'header', None)
+    stamp = getattr(header, 'stamp', None) if header is not None else None
+    if stamp is None:
+        return None
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | None = None,
+             *, seconds: str = 'ns') -> RunData:
+    """Decode the wanted topics of a bag (ROS-free) into :class:`Series`, by header stamp.
+
+    A stamp seen twice on one topic keeps the first message (a bag never holds duplicates
+    unless it was recorded from two graphs). ``seconds``: ``'ns'`` gives ``time = stamps *
+    1e-9``, ``'header'`` gives ``time = sec + nanosec * 1e-9`` (see :class:`Series`).
+    Raises :class:`vswt_bag.BagError`.
+    """
+    if seconds not in ('ns', 'header'):
+        raise ValueError(f"seconds={seconds!r}: choose 'ns' or 'header'")
+    wanted = TOPIC_FIELDS if wanted is None else wanted
+    summary = bagmod.read_bag_summary(bag_dir)
+    present = [t for t in wanted if t in summary.topics and summary.topics[t].message_count]
+    rows: dict[str, dict[int, list]] = {t: {} for t in present}
+    controllers: dict[str, None] = {}
+    if present:
+        for topic, log_ns, msg in bagmod.iter_decoded(bag_dir, topics=present):
+            stamp = _stamp_ns(msg)
+            stamp = log_ns if stamp is None else stamp
+            if stamp in rows[topic]:
+                continue
+            values = []
+            for name, width in wanted[topic].items():
+                v = getattr(msg, name, None)
+                if width == 1:
+                    values.append(float(v) if v is not None else math.nan)
+                else:
+                    arr = list(v) if v is not None else []
+                    arr = (arr + [math.nan] * width)[:width]
+                    values.extend(float(x) for x in arr)
+            rows[topic][stamp] = values
+            if topic == topics.COMMAND:
+                name = getattr(msg, 'controller', '')
+                if name:
+                    controllers.setdefault(str(name))
+    series: dict[str, Series] = {}
+    for topic in wanted:
+        fields = wanted[topic]
+        width = sum(fields.values())
+        data = rows.get(topic, {})
+        stamps = np.array(sorted(data), dtype=np.int64)
+        arr = np.array([data[s] for s in stamps], dtype=float).reshape(-1, width)
+        values: dict[str, np.ndarray] = {}
+        col = 0
+        for name, w in fields.items():
+            values[name] = arr[:, col] if w == 1 else arr[:, col:col + w]
+            col += w
+        time = (stamps // NS + (stamps % NS) * 1e-9) if seconds == 'header' else None
+        series[topic] = Series(stamps, values, time)
+    return RunData(Path(bag_dir), series, summary, list(controllers))
+
+
+#: Recorded fields per topic: topic -> (array name prefix, fields)
+#: What Table 2, the scenario sets and their plots read (topic -> field -> width).
+RUN_FIELDS: dict[str, dict[str, int]] = {
+    topics.WIND: {'wind_speed': 1},
+    topics.ROTOR_SPEED: {'rotor_speed': 1},
+    topics.COMMAND: {'pitch_ref_deg': 1, 'generator_torque_ref': 1},
+    topics.PLANT_STATE: {f: 1 for f in STATE_NAMES + (
+        'wind_speed', 'power_coefficient', 'tip_speed_ratio', 'aerodynamic_torque',
+        'electrical_power', 'thrust_force')},
+}
+
+
+def load_series(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | None = None
+                ) -> dict[str, Series]:
+    """Topic -> :class:`Series` of :data:`RUN_FIELDS` (or ``wanted``), on header seconds.
+
+    The series of Table 2 and the scenario sets: :func:`load_run` with ``seconds='header'``.
+    """
+    return load_run(bag_dir, RUN_FIELDS if wanted is None else wanted, seconds='header').series
