@@ -359,6 +359,7 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
                                    'tower_displacement', 'pitch_rate_deg',
                                    'generator_torque', 'electrical_power'), after)
     if plant is not None:
+        assert plant_series is not None       # _window gives None for None
         t, v = plant
         # dt of the whole series: one sample left after `after` still has its step.
         dt = sample_period(plant_series.time)
@@ -385,6 +386,7 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
     cmd_series = series.get(topics.COMMAND)
     cmd = _window(cmd_series, ('pitch_ref_deg', 'generator_torque_ref'), after)
     if cmd is not None and cmd[0].size:
+        assert cmd_series is not None
         t, v = cmd
         dt = sample_period(cmd_series.time)
         out.update(time_at_limits(t, v['generator_torque_ref'], v['pitch_ref_deg'], turbine,

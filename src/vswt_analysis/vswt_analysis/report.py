@@ -17,7 +17,7 @@ Metrics (``metrics.json``; NaN is written as null):
   commands, the sum of |delta theta_ref|), RMS generator torque rate dT_g/dt (true x8) and
   RMS commanded torque rate;
 * loads (``loads`` for the whole run, ``loads_after_transient`` for t > transient; the
-  flat dicts of :func:`vswt_bringup.loads.load_metrics`, see docs/loads.md): damage-
+  flat dicts of :func:`vswt_analysis.loads.load_metrics`, see docs/loads.md): damage-
   equivalent loads and largest values of the tower-base moment M_tb = K_t xi H and of the
   shaft torque T_s = K_s delta + D_s (omega_r - omega_g / N_g), pitch travel, torque
   rates, energy, mean power and time at limits, from the plant state (that of ``--truth``
@@ -125,8 +125,10 @@ def compute_metrics(run: RunData, turbine, region: int,
         or run.get(topics.COMMAND)
     n = len(steps_src) if steps_src is not None else 0
     m['steps'] = int(n)
-    m['horizon_s'] = float(steps_src.time[-1] + period) if n and math.isfinite(period) \
-        else (float(steps_src.time[-1]) if n else 0.0)
+    m['horizon_s'] = 0.0
+    if steps_src is not None and n:
+        m['horizon_s'] = float(steps_src.time[-1] + period) if math.isfinite(period) \
+            else float(steps_src.time[-1])
     m['controllers'] = list(run.controllers)
 
     tr = tracking_signals(run, region, turbine)
@@ -162,7 +164,7 @@ def compute_metrics(run: RunData, turbine, region: int,
         m['rms_generator_torque_ref_rate'] = loads.rate_rms(cmd.time, tq)
 
     if own_plant is not None or cmd is not None:
-        # Loads and actuator effort (vswt_bringup.loads), whole run and t > transient.
+        # Loads and actuator effort (vswt_analysis.loads), whole run and t > transient.
         src = {topics.PLANT_STATE: own_plant, topics.COMMAND: cmd}
         m['loads'] = loads.load_metrics(src, turbine)
         m['loads_after_transient'] = loads.load_metrics(src, turbine, after=transient)

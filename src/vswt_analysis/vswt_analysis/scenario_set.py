@@ -9,6 +9,7 @@ damage, (mean DEL^m)^(1/m)) and its table. Nothing here imports rclpy.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -43,7 +44,7 @@ def region_of(mean_speed: float, turbine) -> int:
 
 
 def _get(metrics: dict, key: str):
-    value = metrics
+    value: Any = metrics
     for part in key.split('.'):
         if not isinstance(value, dict):
             return None

@@ -52,7 +52,7 @@ class Series:
 
     stamps: np.ndarray
     values: dict[str, np.ndarray]
-    time: np.ndarray = field(default=None)  # type: ignore[assignment]
+    time: np.ndarray = None  # type: ignore[assignment]  # set by __post_init__
 
     def __post_init__(self) -> None:
         if self.time is None:
@@ -110,16 +110,16 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
             stamp = log_ns if stamp is None else stamp
             if stamp in rows[topic]:
                 continue
-            values = []
+            row: list[float] = []
             for name, width in wanted[topic].items():
                 v = getattr(msg, name, None)
                 if width == 1:
-                    values.append(float(v) if v is not None else math.nan)
+                    row.append(float(v) if v is not None else math.nan)
                 else:
-                    arr = list(v) if v is not None else []
-                    arr = (arr + [math.nan] * width)[:width]
-                    values.extend(float(x) for x in arr)
-            rows[topic][stamp] = values
+                    items = list(v) if v is not None else []
+                    items = (items + [math.nan] * width)[:width]
+                    row.extend(float(x) for x in items)
+            rows[topic][stamp] = row
             if topic == topics.COMMAND:
                 name = getattr(msg, 'controller', '')
                 if name:
@@ -136,12 +136,12 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
         for name, w in fields.items():
             values[name] = arr[:, col] if w == 1 else arr[:, col:col + w]
             col += w
-        time = (stamps // NS + (stamps % NS) * 1e-9) if seconds == 'header' else None
-        series[topic] = Series(stamps, values, time)
+        series[topic] = Series(stamps, values)
+        if seconds == 'header':
+            series[topic].time = stamps // NS + (stamps % NS) * 1e-9
     return RunData(Path(bag_dir), series, summary, list(controllers))
 
 
-#: Recorded fields per topic: topic -> (array name prefix, fields)
 #: What Table 2, the scenario sets and their plots read (topic -> field -> width).
 RUN_FIELDS: dict[str, dict[str, int]] = {
     topics.WIND: {'wind_speed': 1},

@@ -31,6 +31,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from typing import Any
 
 import numpy as np
 
@@ -120,8 +121,10 @@ def case_metrics(series: dict, transient: float) -> dict:
     """RMS of each error over the whole run and for t > transient, plus a few extras."""
     t = series['time']
     late = t > transient
-    out = {'samples': int(t.size), 'horizon_s': float(t[-1] + (t[1] - t[0])) if t.size > 1
-           else 0.0, 'transient_s': float(transient)}
+    out: dict[str, Any] = {
+        'samples': int(t.size),
+        'horizon_s': float(t[-1] + (t[1] - t[0])) if t.size > 1 else 0.0,
+        'transient_s': float(transient)}
     for name, err in errors(series).items():
         out[name] = {'rms': rms(err), 'rms_after_transient': rms(err[late]),
                      'max_abs_after_transient': float(np.max(np.abs(err[late])))
@@ -294,11 +297,11 @@ def analyze(out_dir: str, transient: float | None, command: str,
         transient = default_transient(horizon)
     metrics = {case: case_metrics(all_series[case], transient) for case, _ in CASES}
     text = render_text(metrics, transient)
-    plots = write_plots(all_series, out_dir) if plots else []
+    written = write_plots(all_series, out_dir) if plots else []
     result = {'paper': {k: {'without_uncertainty': v[0], 'with_uncertainty': v[1]}
                         for k, v in PAPER_TABLE1.items()},
               'ours': metrics, 'transient_s': transient, 'command': command,
-              'plots': [os.path.basename(p) for p in plots]}
+              'plots': [os.path.basename(p) for p in written]}
     with open(os.path.join(out_dir, 'table1.json'), 'w', encoding='utf-8') as f:
         json.dump(result, f, indent=2)
     with open(os.path.join(out_dir, 'table1.md'), 'w', encoding='utf-8') as f:

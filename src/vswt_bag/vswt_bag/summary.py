@@ -289,8 +289,8 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
             except (KeyError, TypeError, ValueError):
                 notes.append('metadata.yaml has a malformed topics_with_message_count entry')
                 continue
-            t = topics.get(name)
-            if t is None:
+            known = topics.get(name)
+            if known is None:
                 topics[name] = TopicSummary(
                     name=name,
                     type=typ,
@@ -303,10 +303,10 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
                         f'metadata.yaml counts {count} messages on {name}; '
                         'the .mcap files hold none'
                     )
-            elif t.message_count != count:
+            elif known.message_count != count:
                 notes.append(
                     f'metadata.yaml counts {count} messages on {name}; '
-                    f'the .mcap files hold {t.message_count}'
+                    f'the .mcap files hold {known.message_count}'
                 )
         md_count = info.get('message_count')
         if isinstance(md_count, int) and md_count != total:

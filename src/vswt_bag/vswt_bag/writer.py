@@ -92,8 +92,11 @@ class _Durable:
     mcap_state: tuple | None
 
 
-def _mcap_state(writer: Writer) -> tuple | None:
-    """Return the summary state of an mcap 1.6 Writer (None if this mcap version lacks it)."""
+def _mcap_state(writer: Any) -> tuple | None:
+    """Return the summary state of an mcap 1.6 Writer (None if this mcap version lacks it).
+
+    ``writer`` is an ``mcap.writer.Writer``, typed Any: its private attributes are used.
+    """
     try:
         stats = writer._Writer__statistics
         return (
@@ -109,7 +112,7 @@ def _mcap_state(writer: Writer) -> tuple | None:
         return None
 
 
-def _restore_mcap_state(writer: Writer, state: tuple) -> None:
+def _restore_mcap_state(writer: Any, state: tuple) -> None:
     """Put an mcap Writer back to ``state``, dropping the records it had not written yet."""
     stats, chunks, metadata, attachments, offsets, crc = state
     stats = dataclasses.replace(stats,
@@ -233,7 +236,7 @@ class BagWriter:
         self._failure: BagWriteError | None = None
         self._out = _DirectFile(self.mcap_path)
         self._writer = Writer(
-            self._out,
+            self._out,  # type: ignore[arg-type]  # a binary file-like object (write, tell)
             chunk_size=options['chunk_size'],
             compression=options['compression'],
             index_types=options['index_types'],
@@ -535,8 +538,9 @@ class BagWriter:
                     'rosbag2', {'serialized_metadata': dump_metadata_yaml(self.metadata())}
                 )
             else:   # the index alone: schemas and channels stay in the chunks
-                self._writer._Writer__repeat_schemas = False
-                self._writer._Writer__repeat_channels = False
+                private: Any = self._writer     # mcap 1.6's private summary switches
+                private._Writer__repeat_schemas = False
+                private._Writer__repeat_channels = False
             self._writer.finish()
         self._out.fsync()
 
@@ -610,7 +614,8 @@ class BagWriter:
         with self._lock:
             count = self._message_count
             start = self._start_ns if count else TIME_MAX_NS
-            duration = (self._end_ns - self._start_ns) if count else 0
+            duration = (self._end_ns - self._start_ns) \
+                if count and self._end_ns is not None and self._start_ns is not None else 0
             topics = [
                 {
                     'topic_metadata': {

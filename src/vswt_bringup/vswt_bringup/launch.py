@@ -545,7 +545,8 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     recorded = not (options.only and 'recorder' not in options.only)
     if recorded and os.path.isdir(bag_dir):
         try:
-            from .analysis import load_series, tracking_metrics
+            from vswt_analysis.metrics import tracking_metrics
+            from vswt_analysis.series import load_series
             series = load_series(bag_dir)
             metrics = tracking_metrics(series, setups['plant'].turbine,
                                        setups['plant'].values['region'])
