@@ -3,10 +3,15 @@
 The tests import the installed packages (``make setup`` installs src/* into the venv; run
 it again after changing src/), never the source tree. Helper modules shared by tests/unit
 and tests/integration (``wind_files``) sit beside this file: pytest puts its directory on
-the path.
+the path. Without AMENT_PREFIX_PATH (a bare ``pytest`` outside make), the venv running the
+tests is taken as the install prefix, where the packages find their share/ files.
 """
 
+import os
+import sys
 from pathlib import Path
+
+os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 
 _INTEGRATION = Path(__file__).resolve().parent / 'integration'
 

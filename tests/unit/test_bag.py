@@ -908,6 +908,7 @@ def test_a_full_disk_ends_the_writer_with_a_finished_bag(
     assert (stats.message_count, stats.chunk_count) == (30, 3)
 
 
+@pytest.mark.slow
 def test_the_ending_after_a_failure_is_the_largest_that_fits(tmp_path, prefix, typestore,
                                                              monkeypatch):
     """Read the 30 kept messages back whatever ending fits after the last chunk.

@@ -25,6 +25,14 @@ def _package_dir(name: str) -> Path:
     return Path(list(spec.submodule_search_locations)[0])
 
 
+@functools.lru_cache(maxsize=1)
+def _trees() -> dict[str, ast.Module]:
+    """Return module name -> its parsed source (each file parsed once per session)."""
+    return {m: ast.parse(p.read_text(encoding='utf-8'), filename=str(p))
+            for m, p in _modules().items()}
+
+
+@functools.lru_cache(maxsize=1)
 def _modules() -> dict[str, Path]:
     """Dotted module name -> source file of every module of every vswt package."""
     out = {}
@@ -63,8 +71,7 @@ def import_graph() -> dict[str, set[str]]:
 
     for module, path in modules.items():
         is_package = path.name == '__init__.py'
-        tree = ast.parse(path.read_text(encoding='utf-8'), filename=str(path))
-        for node in ast.walk(tree):
+        for node in ast.walk(_trees()[module]):
             targets: list[str] = []
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
@@ -112,7 +119,7 @@ def test_every_vswt_import_names_an_existing_module():
     missing = []
     for module, path in modules.items():
         is_package = path.name == '__init__.py'
-        for node in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        for node in ast.walk(_trees()[module]):
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):

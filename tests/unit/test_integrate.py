@@ -157,6 +157,7 @@ def relative_error(a, b):
     return float((np.abs(a - b) / scale).max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('substeps', [1, 2, DEFAULT_SUBSTEPS])
 def test_rk4_convergence_halving_step(region_two_runs, substeps):
     change = relative_error(region_two_runs[substeps], region_two_runs[2 * substeps])
@@ -164,6 +165,7 @@ def test_rk4_convergence_halving_step(region_two_runs, substeps):
     assert change < 1e-5          # what RK4 actually achieves here
 
 
+@pytest.mark.slow
 def test_rk4_convergence_order(region_two_runs):
     ref = region_two_runs[32]
     errors = [relative_error(region_two_runs[n], ref) for n in (1, 2, 4)]
@@ -171,6 +173,7 @@ def test_rk4_convergence_order(region_two_runs):
     assert all(3.5 < q < 4.5 for q in orders)
 
 
+@pytest.mark.slow
 def test_region_two_run_is_physical(region_two_runs, params):
     x = region_two_runs[DEFAULT_SUBSTEPS]
     assert np.all(np.isfinite(x))

@@ -269,8 +269,8 @@ def test_whole_run_and_after_the_transient(turbine, kind):
     assert whole['time_at_min_pitch_s'] == pytest.approx(1.0)
     # `after` is the same as cutting the series first.
     keep = t > 10.0
-    cut = {k: type(s)(s.stamps[keep] if kind == 'report' else s.time[keep],
-                      {f: v[keep] for f, v in s.values.items()}) for k, s in series.items()}
+    cut = {k: Series(s.stamps[keep], {f: v[keep] for f, v in s.values.items()},
+                     s.time[keep] if kind == 'analysis' else None) for k, s in series.items()}
     assert loads.load_metrics(cut, turbine) == pytest.approx(after, rel=1e-12)
 
 

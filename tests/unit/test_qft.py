@@ -237,6 +237,7 @@ def _closed_loop(params, region, qft, horizon=60.0):
     return err, False
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('region', [2, 3])
 def test_only_reference_minus_measured_is_negative_feedback(params, region):
     """In-process closed loop on the paper's scenario: the printed-convention error runs away."""

@@ -44,6 +44,7 @@ def nrel5mw_discon(tmp_path_factory):
     return rosco_tune.read_discon(path), rosco_tune.read_discon(shipped)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('key', rosco_tune.GAIN_KEYS)
 def test_nrel5mw_gains_match_shipped_example(nrel5mw_discon, key):
     """Every gain ROSCO's tuning derives equals the shipped NREL-5MW DISCON.IN.
@@ -56,6 +57,7 @@ def test_nrel5mw_gains_match_shipped_example(nrel5mw_discon, key):
     assert _values_close(ours[key], shipped[key], rtol=1e-4), (key, ours[key], shipped[key])
 
 
+@pytest.mark.slow
 def test_nrel5mw_every_entry_matches(nrel5mw_discon):
     ours, shipped = nrel5mw_discon
     assert set(ours) == set(shipped)

@@ -176,7 +176,11 @@ def test_load_round_trip(tmp_path, params):
     assert load_turbine_parameters(path) == params
 
 
-def test_default_file_from_source_tree():
+def test_default_file_from_source_tree(monkeypatch):
+    # the module as it sits in the source tree (src/vswt_common/vswt_common/turbine.py)
+    source = CONFIG.resolve().parents[1] / 'src' / 'vswt_common' / 'vswt_common' / 'turbine.py'
+    monkeypatch.setattr(turbine_module, '__file__', str(source))
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
     assert default_turbine_file() == CONFIG.resolve()
 
 
