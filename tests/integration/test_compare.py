@@ -95,8 +95,9 @@ def _args(tmp_path, **kw):
 
 def test_unavailable_controller_is_reported_not_run(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
+    from vswt_bringup import compare as runs
     from vswt_bringup.commands import compare
-    monkeypatch.setattr(compare, 'controller_availability',
+    monkeypatch.setattr(runs, 'controller_availability',
                         lambda name: (False, f'module vswt_controller.{name}_node is not '
                                              f'installed'))
     assert compare._cmd_compare(_args(tmp_path)) == 0
