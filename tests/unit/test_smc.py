@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from vswt_analysis.simulate import simulate_in_process
-from vswt_controller.qsmc import settings_from_files, variant_files
 from vswt_common.parameters import from_parameters
+from vswt_controller.qsmc import settings_from_files, variant_files
 from vswt_controller.smc import SmcController, SmcParameters
 
 

@@ -79,7 +79,7 @@ def controller_availability(name: str) -> tuple[bool, str]:
     from . import launch
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
-                       f'(vswt_common.schemas_controllers.CONTROLLER_SCHEMAS)')
+                       f'(vswt_common.schemas.CONTROLLER_PARAMETERS)')
     target = launch.NODE_CLASSES.get(name)
     if target is None:
         return False, f'the launcher has no node class for {name!r}'
