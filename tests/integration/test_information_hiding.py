@@ -20,7 +20,6 @@ sources beside it.
 
 import os
 import subprocess
-import sys
 import time
 
 import pytest
@@ -84,7 +83,6 @@ def live_graph():
 
     On a reserved domain; yields a probe node on that domain.
     """
-    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
     env = ros_env(reservation.domain_id)
