@@ -178,7 +178,6 @@ def test_control_wind_comes_from_the_anemometer_or_the_estimator(live_graph):
                                           ('estimator', 'wind_estimator')])
 def test_launcher_wires_the_wind_measurement(mode, source, tmp_path):
     """The launcher's graph of each mode: who gives /wind, and the wind node's setting."""
-    sys.path.insert(0, str(ROOT / 'src' / 'vswt_bringup'))
     from vswt_bringup.launch import Graph, RunOptions
     graph = Graph(RunOptions(scenario=str(ROOT / 'config' / 'scenarios' / 'region2.yaml'),
                              controller='qsmc', wind_measurement=mode))
