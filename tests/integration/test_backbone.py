@@ -15,7 +15,8 @@ STEP_TOPICS = {
     '/truth/plant_state': 'vswt_interfaces/msg/PlantState',
 }
 N_STEPS = 150          # 1.5 s at 0.01 s
-GRAPH_NODES = 3        # wind, plant, swtc acknowledge every step
+#: What a run records besides the step topics: its end, and rclpy's own topics.
+RUN_TOPICS = {'/vswt/run_end', '/rosout', '/parameter_events'}
 
 
 def _run(tmp_path, scenario, name, *extra):
@@ -89,7 +90,9 @@ def test_mcap_ros2_support_decodes_nested_types(distributed_run):
                 assert np.isfinite(msg.rotor_speed) and msg.rotor_speed > 0
     for topic in STEP_TOPICS:
         assert counts[topic] == N_STEPS, topic
-    assert counts['/vswt/step_ack'] == GRAPH_NODES * N_STEPS
+    # the data is the acknowledgement: no per-node step messages, no fault events
+    assert not any(t.startswith('/vswt/step_ack') or t == '/vswt/ready' for t in counts)
+    assert counts.get('/vswt/events', 0) == 0
 
 
 def test_metadata_matches_mcap(distributed_run):
@@ -139,17 +142,6 @@ def test_runs_are_bit_identical(distributed_run):
         assert len(c[topic]) == N_STEPS
         assert all(_same_cdr(x, y) for x, y in zip(a[topic], c[topic])), \
             f'{topic}: composed run differs from distributed'
-    # acknowledgements come from three publishers, so only their order may differ
-    acks_a, acks_b = sorted(a['/vswt/step_ack']), sorted(b['/vswt/step_ack'])
-    assert acks_a == acks_b
-    assert _decoded_acks(acks_a) == _decoded_acks(c['/vswt/step_ack'])
-
-
-def _decoded_acks(payloads):
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    store = get_typestore(Stores.ROS2_JAZZY)
-    text = (ROOT / 'src' / 'vswt_interfaces' / 'msg' / 'StepAck.msg').read_text()
-    store.register(get_types_from_msg(text, 'vswt_interfaces/msg/StepAck'))
-    acks = [store.deserialize_cdr(p, 'vswt_interfaces/msg/StepAck') for p in payloads]
-    return sorted((a.step, a.node, a.kind, tuple(a.topics), tuple(a.counts.tolist()), a.error,
-                   a.header.stamp.sec, a.header.stamp.nanosec) for a in acks)
+    # no step messages besides the data: the data is the acknowledgement
+    for run in (a, b, c):
+        assert set(run) <= set(STEP_TOPICS) | RUN_TOPICS, set(run)

@@ -29,7 +29,7 @@ def _fault_acks(bag_dir):
     from rosbags.highlevel import AnyReader
     faults = []
     with AnyReader([bag_dir]) as reader:
-        conns = [c for c in reader.connections if c.topic == '/vswt/step_ack']
+        conns = [c for c in reader.connections if c.topic == '/vswt/events']
         for conn, _t, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
             if msg.kind == 2:
@@ -146,9 +146,11 @@ def test_non_finite_state_is_a_recorded_fault(tmp_path):
     assert [(f.node, f.step) for f in faults] == [('plant', 6)]
     assert 'state is not finite after step 6' in faults[0].error
     # the bag holds the fault step: its wind (the gust), the finite state the plant
-    # measured, and the finite command it integrated
+    # measured, and the finite command it integrated. The clock sees /command of step 6
+    # when the plant does, so it may have started step 7 (/clock, /wind) before the fault
+    # reached it; nothing the plant would publish after the fault exists.
     wind = _step_messages(out / 'bag', '/wind')
-    assert sorted(wind) == list(range(7))
+    assert sorted(wind) in (list(range(7)), list(range(8)))
     assert [wind[k].wind_speed for k in range(7)] == [7.0] * 6 + [1.0e6]
     truth = _step_messages(out / 'bag', '/truth/plant_state')
     assert sorted(truth) == list(range(7))

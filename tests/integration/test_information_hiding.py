@@ -4,7 +4,7 @@ The expected topic sets are written out literally (derived from the node classes
 :mod:`vswt_common.lockstep`), so a node that gains a subscription, or a plant that gains a
 publisher, fails here until the set is reviewed. Every node subscribes to
 ``/vswt/run_end`` (the run's end, :func:`vswt_common.lockstep.watch_run_end`) and
-publishes ``/vswt/step_ack`` and ``/vswt/ready``; no controller or observer reads
+publishes ``/vswt/events`` (its faults); no controller or observer reads
 ``/clock``: their lockstep inputs carry the step's stamp and move their sim-time clock, and
 rclpy's own ``/clock`` subscription is removed (``_take_over_sim_time``). The only topics
 ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
@@ -25,8 +25,8 @@ from conftest import BIN, ROOT, ros_env
 #: Topics every rclpy node publishes by itself (logging and parameter changes).
 RCLPY_TOPICS = {'/rosout', '/parameter_events'}
 
-#: What the plant publishes: the measurement, the ground truth and its lockstep topics.
-PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/step_ack', '/vswt/ready'}
+#: What the plant publishes: the measurement, the ground truth and its fault events.
+PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/events'}
 
 #: What each controller and observer subscribes to, with the parameters of
 #: ``config/scenarios/region2.yaml`` (the SMO without ``disturbance_feedback``).

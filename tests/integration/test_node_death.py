@@ -1,14 +1,12 @@
 """A node that dies mid-run: the clock names it and the step, the bag stays readable.
 
-What the bag must hold follows from the lockstep protocol (``vswt_common.lockstep``) and
-the recorder: the launcher reports the last step K every node acknowledged, so the clock
-has published ``/clock`` for steps 0 .. K + 1 (it starts K + 1 only once K is done) and
-never K + 2. Every node published each output of steps 0 .. K before acknowledging them,
-and the recorder, alive throughout, holds every message the graph published. Of step
-K + 1 the bag holds exactly what the live nodes could compute from the inputs they got:
-an output of a live node whose inputs of K + 1 all certainly exist certainly exists; an
-output of the victim, or of a node fed by one, may exist (it depends on where in the step
-the kill lands); nothing downstream of a missing input exists.
+What the bag must hold follows from the lockstep contract (``vswt_common.lockstep``) and
+the recorder: the launcher reports the last step K of which the recorder holds every
+expected message. Every topic holds each of its steps 0 .. K exactly once, and no more
+than ``recorder_window`` steps beyond (the clock never lets the recorder lag further). Of
+step K + 1 some topic is missing, and the clock names exactly the nodes that publish the
+missing topics (found through the ROS graph; a dead one as "no node publishes ... any
+more"): the victim and the nodes it left without inputs.
 """
 
 import json
@@ -37,32 +35,18 @@ STOP_TIMEOUT = 60.0
 #: Control period of every scenario here [ns].
 PERIOD_NS = 10_000_000
 
-#: topic -> (node publishing it, the topics of step k that node waits for before it
-#: publishes it at step k); ``/command`` is the controller's, see CONTROLLER_INPUTS.
+#: topic -> node publishing it; ``/command`` is the controller's
 PRODUCERS = {
-    '/clock': ('clock', ()),
-    '/wind': ('wind', ('/clock',)),
-    '/rotor_speed': ('plant', ('/wind',)),
-    '/truth/plant_state': ('plant', ('/wind',)),
-    '/state_estimate': ('smo', ('/rotor_speed', '/wind')),
-    '/disturbance_estimate': ('nfdo', ('/state_estimate', '/wind')),
+    '/clock': 'clock',
+    '/wind': 'wind',
+    '/rotor_speed': 'plant',
+    '/truth/plant_state': 'plant',
+    '/state_estimate': 'smo',
+    '/disturbance_estimate': 'nfdo',
 }
 
-#: controller -> the topics of step k it computes the command of step k from
-CONTROLLER_INPUTS = {
-    'swtc': ('/rotor_speed',),
-    'openloop': ('/rotor_speed',),
-    'qsmc': ('/rotor_speed', '/wind', '/state_estimate', '/disturbance_estimate'),
-}
-
-#: node -> the topics of step k it waits for before acknowledging step k (the plant
-#: acknowledges only after integrating the command; the controllers' are theirs)
-ACK_INPUTS = {
-    'wind': ('/clock',),
-    'plant': ('/wind', '/command'),
-    'smo': ('/rotor_speed', '/wind'),
-    'nfdo': ('/state_estimate', '/wind'),
-}
+#: Steps the recorder may lag the clock by (the clock's default ``recorder_window``).
+RECORDER_WINDOW = 10
 
 #: case -> (scenario file, controller, observers, extra parameter files)
 GRAPHS = {
@@ -71,8 +55,6 @@ GRAPHS = {
     'region3-qsmc': ('region3', 'qsmc', ('smo', 'nfdo'),
                      ('config/variants/corrected/qsmc_region3.yaml',)),
 }
-
-YES, MAYBE, NO = 'present', 'may be present', 'absent'
 
 
 def _start_run(tmp_path, graph):
@@ -107,86 +89,19 @@ def _wait_for_steps(out, proc, timeout=START_TIMEOUT):
     pytest.fail('the run did not start stepping')
 
 
-def next_step_expectations(graph, victim):
-    """Return what the bag holds of step K + 1 when ``victim`` died during it.
-
-    Parameters
-    ----------
-    graph : str
-        Key of :data:`GRAPHS`.
-    victim : str
-        Node killed during step K + 1.
-
-    Returns
-    -------
-    topics : dict
-        Recorded step topic -> ``YES``, ``MAYBE`` or ``NO`` (its message of K + 1).
-    acks : dict
-        Node -> ``YES``, ``MAYBE`` or ``NO`` (its ``STEP_DONE`` of K + 1); the victim's is
-        ``NO``, as the clock reports it did not finish the step.
-    """
-    _scenario, controller, observers, _params = GRAPHS[graph]
-    nodes = {'wind', 'plant', controller, *observers}
-    producers = {t: p for t, p in PRODUCERS.items() if p[0] in nodes | {'clock'}}
-    producers['/command'] = (controller, CONTROLLER_INPUTS[controller])
-
-    def combine(node, inputs):
-        got = [topic_status(t) for t in inputs]
-        if NO in got:
-            return NO
-        return MAYBE if node == victim or MAYBE in got else YES
-
-    def topic_status(topic):
-        node, inputs = producers[topic]
-        return YES if node == 'clock' else combine(node, inputs)
-
-    topics = {t: topic_status(t) for t in producers}
-    ack_inputs = {**ACK_INPUTS, controller: CONTROLLER_INPUTS[controller]}
-    acks = {n: NO if n == victim else combine(n, ack_inputs[n]) for n in nodes}
-    return topics, acks
-
-
-def test_next_step_expectations_follow_the_data_flow():
-    """The expectations of step K + 1 for a few victims, written out by hand."""
-    topics, acks = next_step_expectations('region2', 'plant')
-    assert topics == {'/clock': YES, '/wind': YES, '/rotor_speed': MAYBE,
-                      '/truth/plant_state': MAYBE, '/command': MAYBE}
-    assert acks == {'wind': YES, 'plant': NO, 'swtc': MAYBE}
-    topics, acks = next_step_expectations('table1', 'smo')
-    assert topics == {'/clock': YES, '/wind': YES, '/rotor_speed': YES,
-                      '/truth/plant_state': YES, '/command': YES, '/state_estimate': MAYBE,
-                      '/disturbance_estimate': MAYBE}
-    assert acks == {'wind': YES, 'plant': YES, 'openloop': YES, 'smo': NO, 'nfdo': MAYBE}
-    topics, acks = next_step_expectations('region3-qsmc', 'qsmc')
-    assert topics['/command'] == MAYBE and topics['/disturbance_estimate'] == YES
-    assert acks == {'wind': YES, 'plant': MAYBE, 'smo': YES, 'nfdo': YES, 'qsmc': NO}
-
-
 def _bag_steps(bag_dir):
-    """Return the steps of every message per topic and of the STEP_DONE acknowledgements.
-
-    Steps from the log time, which the recorder takes from the header stamp; the acknowledgements as
-    ``{node: [steps]}``.
-    """
+    """Return the steps of every message per step topic (from the log time = header stamp)."""
     from rosbags.highlevel import AnyReader
-    steps, acks = {}, {}
+    steps = {}
     with AnyReader([bag_dir]) as reader:
         for conn, log_ns, raw in reader.messages():
-            if conn.topic == '/vswt/step_ack':
+            if conn.topic == '/vswt/events':
                 msg = reader.deserialize(raw, conn.msgtype)
-                assert msg.kind == 1, msg            # STEP_DONE: no node reported a FAULT
-                acks.setdefault(msg.node, []).append(int(msg.step))
-            elif conn.topic in PRODUCERS or conn.topic == '/command':
+                raise AssertionError(f'a node reported a fault: {msg}')
+            if conn.topic in PRODUCERS or conn.topic == '/command':
                 assert log_ns % PERIOD_NS == 0, (conn.topic, log_ns)
                 steps.setdefault(conn.topic, []).append(log_ns // PERIOD_NS)
-    return steps, acks
-
-
-def _assert_steps(what, got, last, status):
-    """``got`` is steps 0 .. last, plus last + 1 as ``status`` allows, each once."""
-    allowed = {YES: [last + 1], NO: [last], MAYBE: [last, last + 1]}[status]
-    assert sorted(got) in [list(range(end + 1)) for end in allowed], \
-        (what, status, last, sorted(got)[-3:], len(got))
+    return steps
 
 
 @pytest.mark.parametrize('victim, graph', [('plant', 'region2'), ('wind', 'region2'),
@@ -229,16 +144,17 @@ def test_killed_node_stops_the_run(tmp_path, victim, graph):
     for name, pid in json.loads((out / 'processes.json').read_text()).items():
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
-    # the bag was closed cleanly and holds every step up to the last completed one, and of
-    # the next exactly what the live nodes could compute (module docstring)
+    # the bag was closed cleanly; every topic holds each step 0 .. last once, and at most
+    # the recorder window beyond
     assert (out / 'bag' / 'metadata.yaml').exists()
-    steps, acks = _bag_steps(out / 'bag')
-    topics, next_acks = next_step_expectations(graph, victim)
-    assert set(steps) == set(topics)
-    for topic, status in topics.items():
-        _assert_steps(topic, steps[topic], last, status)
-    assert set(acks) == set(next_acks)
-    for node, status in next_acks.items():
-        _assert_steps(f'STEP_DONE of {node}', acks[node], last, status)
-    # the bag and the clock agree on who did not finish step K + 1
-    assert late == {n for n in next_acks if last + 1 not in acks[n]}, (clock, acks)
+    steps = _bag_steps(out / 'bag')
+    producers = {**PRODUCERS, '/command': controller}
+    nodes = {'wind', 'plant', controller, *observers}
+    assert set(steps) == {t for t, n in producers.items() if n in nodes | {'clock'}}
+    for topic, got in steps.items():
+        assert sorted(got) == list(range(len(got))), (topic, sorted(got)[-3:])
+        assert last + 1 <= len(got) <= last + 2 + RECORDER_WINDOW, (topic, len(got), last)
+    # the bag and the clock agree on who did not publish for step K + 1
+    missing = {t for t, got in steps.items() if len(got) == last + 1}
+    assert missing, steps
+    assert late == {producers[t] for t in missing}, (clock, missing)

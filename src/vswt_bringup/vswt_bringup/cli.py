@@ -22,7 +22,15 @@ def _add_run_parser(sub):
     p.add_argument('--scenario', default=None,
                    help='scenario parameter file (default: config/scenarios/region2.yaml)')
     p.add_argument('--controller', default=None,
-                   help='controller node to run (overrides the scenario), e.g. swtc')
+                   help='controller node to run (overrides the scenario), e.g. swtc; '
+                        '"external": start everything else and wait for a node publishing '
+                        '/command that you start yourself (docs/writing-a-controller.md)')
+    p.add_argument('--controller-cmd', default=None, metavar='"CMD ..."',
+                   help='start CMD as the controller process (your own node, any language); '
+                        'it gets the run\'s environment and --ros-args --params-file <the '
+                        'run\'s parameter files> appended')
+    p.add_argument('--controller-name', default=None, metavar='NAME',
+                   help='name of that controller in the summary (default: external)')
     p.add_argument('--out', default=None,
                    help='run directory to create (default: runs/<scenario>-<time>)')
     p.add_argument('--composed', action='store_true',
@@ -46,7 +54,9 @@ def _add_run_parser(sub):
 
 def _cmd_run(args) -> int:
     from .launch import RunOptions, run_scenario
-    options = RunOptions(scenario=args.scenario, controller=args.controller, out=args.out,
+    options = RunOptions(scenario=args.scenario, controller=args.controller,
+                         controller_cmd=args.controller_cmd,
+                         controller_label=args.controller_name, out=args.out,
                          composed=args.composed, turbine=args.turbine, horizon=args.horizon,
                          domain_id=args.domain_id,
                          only=[n for n in (args.only or '').split(',') if n] or None,

@@ -1,18 +1,31 @@
-"""Simulation clock: steps the whole graph in lockstep on ``/clock``.
+"""Simulation clock: steps the whole graph in lockstep on ``/clock``, seeing progress in the data.
 
-It waits until every expected node has announced itself ready (``/vswt/ready``), then
+Before step 0 it waits until the ROS graph shows every expected endpoint: a publisher of
+each step topic (a named node, or any node for an external one) and each expected
+subscription (the nodes' inputs, the recorder's), and its own endpoints matched. Then it
 publishes ``/clock`` = ``t_k = k * control_period`` for ``k = 0 .. N-1`` with
-``N = round(horizon / control_period)``. Step ``k + 1`` is published only when every
-expected node has acknowledged step ``k`` on ``/vswt/step_ack`` and the recorder has
-recorded every message up to step ``k + 1 - recorder_window``. A node that does not
-acknowledge within ``step_timeout`` (wall seconds) stops the run with one line naming
-it and the step; a FAULT acknowledgement stops it with the node's reason. Exit codes:
-0 done, 3 fault, 4 step timeout, 5 discovery timeout, 128 + N stopped by signal N
-(SIGINT, SIGTERM or SIGHUP; the run end is still sent to every node).
+``N = round(horizon / control_period)``. Step ``k + 1`` is published when the gate topic
+(``/command``, the last of the chain) of ``t_k`` has arrived and the recorder holds every
+expected message up to step ``k + 1 - recorder_window`` (its ``/vswt/recorder_ack``).
+
+Start-up: a volatile reader gets nothing published before its writer's side of the match
+completes, and a graph view does not prove that it has. If step 0 or 1 makes no progress
+for ``reoffer_period``, the clock publishes ``/clock`` of those steps again; vswt nodes
+answer a repeated stamp by sending their outputs of it again, plain nodes compute again,
+and the recorder and every vswt input drop what they already have (by stamp).
+
+Failure: a step that does not complete within ``step_timeout`` (wall seconds) stops the
+run with one line naming the publishers of the missing topics (from the recorder's status
+and the ROS graph: ``get_publishers_info_by_topic``; a topic whose publisher is gone is
+"no node publishes it any more"). A FAULT on ``/vswt/events`` stops it with the node's
+reason once the recorder has it. Exit codes: 0 done, 3 fault, 4 step timeout, 5 discovery
+timeout, 128 + N stopped by signal N (SIGINT, SIGTERM or SIGHUP; the run end is still sent
+to every node).
 """
 
 import json
 import signal
+import struct
 import sys
 import time
 
@@ -24,13 +37,34 @@ from rosgraph_msgs.msg import Clock
 from vswt_common import topics
 from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns
 from vswt_common.runner import run_standalone
-from vswt_interfaces.msg import StepAck
+from vswt_interfaces.msg import Command, StepAck
 
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = 0, 3, 4, 5
 
+#: A publisher entry naming no node in particular (an external node).
+ANY_NODE = '*'
+
+#: Steps the clock re-offers when the start makes no progress (lost at discovery).
+REOFFERED_STEPS = 2
+
+
+def parse_endpoints(entries) -> list[tuple[str, str]]:
+    """``["/wind=plant", ...]`` -> ``[("/wind", "plant"), ...]`` (node ``*``: any node)."""
+    out = []
+    for entry in entries:
+        topic, sep, node = entry.partition('=')
+        out.append((topic, node if sep and node else ANY_NODE))
+    return out
+
+
+def topic_period(entry: str) -> tuple[str, int]:
+    """``"/topic"`` -> (``/topic``, 1); ``"/topic@N"`` -> (``/topic``, N): expected every N steps."""
+    topic, sep, every = entry.partition('@')
+    return topic, (int(every) if sep else 1)
+
 
 class ClockNode(Node):
-    """Publishes ``/clock`` one step at a time, as soon as the graph has finished the last."""
+    """Publishes ``/clock`` one step at a time, as soon as the data shows the last is done."""
 
     def __init__(self, setup: NodeSetup, name: str = 'clock'):
         super().__init__(name)
@@ -40,78 +74,104 @@ class ClockNode(Node):
             self.declare_parameter(pname, value, ignore_override=True)
         self.period_ns = period_to_ns(v['control_period'])
         self.n_steps = max(1, int(round(v['horizon'] * 1e9 / self.period_ns)))
-        self.expected = list(dict.fromkeys(v['expected_nodes']))
+        self.step_topics = [topic_period(t)[0] for t in v['step_topics']]
+        self.publishers_expected = parse_endpoints(v['publishers'])
+        self.subscribers_expected = parse_endpoints(v['subscribers'])
+        self.gate = v['gate_topic']
         self.recorder = v['recorder']
         self.window = v['recorder_window']
         self.finished = False
         self.exit_code = EXIT_OK
         self.message = ''
-        self._ready: set[str] = set()
-        self._acked: dict[int, set[str]] = {}
-        self._recorded = -1          # last step the recorder has fully recorded
+        self._recorded = -1          # last step the recorder holds completely
+        self._status: dict[str, int] = {}   # recorder status: topic -> steps held (contiguous)
         self._step = -1              # last step published
-        self._graph_done = -1        # last step every node acknowledged
+        self._gate_done = -1         # last step whose gate topic arrived
         self._t_step = time.monotonic()
+        self._t_moved = time.monotonic()    # last progress (gate or recorder)
+        self._t_reoffer = 0.0
         self._t_start = None
         self._t_end = None
         self._last_progress = 0.0
+        self._seen_publishers: dict[str, set] = {}   # topic -> nodes seen publishing it
         self._tty = sys.stderr.isatty()
         self._pub = self.create_publisher(Clock, topics.CLOCK, topics.step_qos())
-        self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.step_qos())
+        self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.event_qos())
         self._fault = None           # (time, message) of a fault waiting to be recorded
         self._fault_recorded = False  # the recorder confirmed a fault before it reached us
+        self._fault_step = self.n_steps   # the first step a node faulted at
         self._msg = Clock()
-        self._ack_sub = self.create_subscription(StepAck, topics.STEP_ACK, self._on_ack,
-                                                 topics.step_qos())
-        self.create_subscription(StepAck, topics.READY, self._on_ready, topics.ready_qos())
+        self._gate_sub = None
+        if self.gate:   # raw: only the stamp at the head of the CDR payload is read
+            self._gate_sub = self.create_subscription(Command, self.gate, self._on_gate,
+                                                      topics.input_qos(), raw=True)
+        self.create_subscription(StepAck, topics.EVENTS, self._on_event, topics.event_qos())
         self._recorder_sub = None
         if self.recorder:
             self._recorder_sub = self.create_subscription(
-                StepAck, topics.RECORDER_ACK, self._on_recorder, topics.step_qos())
+                StepAck, topics.RECORDER_ACK, self._on_recorder, topics.event_qos())
         self._t_discovery = time.monotonic()
         self.create_timer(0.05, self._watchdog, clock=RclClock(clock_type=ClockType.STEADY_TIME))
 
-    # -- handshake ------------------------------------------------------------------------
-    def _waiting_for(self):
-        needed = self.expected + ([self.recorder] if self.recorder else [])
-        waiting = [n for n in needed if n not in self._ready]
-        # the clock's own inputs must be matched too: every node's acknowledgements ...
-        if not waiting and self._ack_sub.get_publisher_count() < len(self.expected):
-            waiting.append(f'{topics.STEP_ACK} publishers')
-        # ... and the recorder's
+    # -- readiness ------------------------------------------------------------------------
+    def _waiting_for(self) -> list[str]:
+        """Return what the graph still lacks before step 0 (empty: ready)."""
+        waiting = []
+        for topic, node in self.publishers_expected:
+            names = {i.node_name for i in self.get_publishers_info_by_topic(topic)}
+            if node == ANY_NODE and not names:
+                waiting.append(f'a node publishing {topic}')
+            elif node != ANY_NODE and node not in names:
+                waiting.append(f"'{node}' (publisher of {topic})")
+            else:
+                self._seen_publishers.setdefault(topic, set()).update(names)
+        for topic, node in self.subscribers_expected:
+            names = {i.node_name for i in self.get_subscriptions_info_by_topic(topic)}
+            if node not in names and not (node == ANY_NODE and names):
+                waiting.append(f"'{node}' (subscriber of {topic})")
+        readers = sum(1 for t, _n in self.subscribers_expected if t == topics.CLOCK)
+        if not waiting and self._pub.get_subscription_count() < readers:
+            waiting.append(f'{topics.CLOCK} subscribers matched')
+        if not waiting and self._gate_sub is not None and \
+                self._gate_sub.get_publisher_count() < 1:
+            waiting.append(f'{self.gate} publisher matched')
         if not waiting and self._recorder_sub is not None and \
                 self._recorder_sub.get_publisher_count() < 1:
-            waiting.append(f'{topics.RECORDER_ACK} publisher')
+            waiting.append(f'{topics.RECORDER_ACK} publisher matched')
         return waiting
-
-    def _on_ready(self, msg: StepAck) -> None:
-        if self._step >= 0 or self.finished:
-            return
-        self._ready.add(msg.node)
-        self._maybe_start()
 
     def _maybe_start(self) -> None:
         if self._step < 0 and not self.finished and not self._waiting_for():
             self._t_start = time.monotonic()
+            self._t_moved = self._t_start
             self._publish(0)
 
-    def _on_ack(self, msg: StepAck) -> None:
-        if self.finished:
+    # -- progress -------------------------------------------------------------------------
+    def _on_gate(self, data: bytes) -> None:
+        if self.finished or len(data) < 12:
             return
-        if msg.kind == StepAck.FAULT:
-            text = (f'run stopped at step {msg.step} (t = '
-                    f'{msg.step * self.period_ns * 1e-9:.3f} s) by {msg.node}: {msg.error}')
-            if self.recorder and self._fault is None and not self._fault_recorded:
-                self._fault = (time.monotonic(), text)   # stop once the bag holds it
-            elif self._fault is None:
-                self._stop(EXIT_FAULT, text)             # no recorder, or it holds it already
+        sec, nsec = struct.unpack_from('<iI' if data[1] in (1, 3) else '>iI', data, 4)
+        k = (sec * 1_000_000_000 + nsec) // self.period_ns
+        if k > self._gate_done and k <= self._step:
+            self._gate_done = k
+            self._t_moved = time.monotonic()
+            self._try_advance()
+
+    def _on_event(self, msg: StepAck) -> None:
+        if self.finished or msg.kind != StepAck.FAULT:
             return
-        if msg.kind != StepAck.STEP_DONE:
-            return
-        self._acked.setdefault(int(msg.step), set()).add(msg.node)
-        self._try_advance()
+        # the faulted step is not completed, whatever the data of it that arrived
+        self._fault_step = min(self._fault_step, int(msg.step))
+        text = (f'run stopped at step {msg.step} (t = '
+                f'{msg.step * self.period_ns * 1e-9:.3f} s) by {msg.node}: {msg.error}')
+        if self.recorder and self._fault is None and not self._fault_recorded:
+            self._fault = (time.monotonic(), text)   # stop once the bag holds it
+        elif self._fault is None:
+            self._stop(EXIT_FAULT, text)             # no recorder, or it holds it already
 
     def _on_recorder(self, msg: StepAck) -> None:
+        if self.finished:
+            return
         if msg.kind == StepAck.FAULT:
             if msg.node == self.recorder:
                 self._stop(EXIT_FAULT, f'recorder failed at step {msg.step}: {msg.error}')
@@ -121,19 +181,25 @@ class ClockNode(Node):
                 # the recorder saw the fault before the clock did: remember its word
                 self._fault_recorded = True
             return
-        self._recorded = max(self._recorded, int(msg.step))
-        self._try_advance()
+        if msg.topics:
+            self._status = dict(zip(msg.topics, msg.counts))
+        step = int(msg.step) - 1        # msg.step: steps recorded completely
+        if step > self._recorded:
+            self._recorded = step
+            self._t_moved = time.monotonic()
+            self._try_advance()
+
+    def _done(self) -> int:
+        """Return the last completed step: every expected message of it is in (or seen)."""
+        done = self._recorded if self.recorder else self._gate_done
+        return min(done, self._fault_step - 1)
 
     def _try_advance(self) -> None:
         k = self._step
         if k < 0 or self.finished or self._fault is not None:
             return
-        if self._graph_done < k:
-            got = self._acked.get(k, set())
-            if any(n not in got for n in self.expected):
-                return
-            self._acked.pop(k, None)
-            self._graph_done = k
+        if self.gate and self._gate_done < k:
+            return
         if k + 1 < self.n_steps:
             if self.recorder and self._recorded < k + 1 - self.window:
                 return
@@ -148,6 +214,14 @@ class ClockNode(Node):
         self._t_step = time.monotonic()
         ns_to_stamp(k * self.period_ns, self._msg.clock)
         self._pub.publish(self._msg)
+
+    def _reoffer(self) -> None:
+        """Publish ``/clock`` of the start-up steps again (a sample lost to discovery)."""
+        msg = Clock()
+        for k in range(0, min(self._step, REOFFERED_STEPS - 1) + 1):
+            ns_to_stamp(k * self.period_ns, msg.clock)
+            self._pub.publish(msg)
+        self._t_reoffer = time.monotonic()
 
     # -- supervision ----------------------------------------------------------------------
     def _watchdog(self) -> None:
@@ -164,27 +238,74 @@ class ClockNode(Node):
             if self._step >= 0:
                 return
             if now - self._t_discovery > self.params['discovery_timeout']:
-                missing = ', '.join(repr(n) for n in self._waiting_for())
+                missing = ', '.join(self._waiting_for())
                 self._stop(EXIT_DISCOVERY_TIMEOUT,
-                           f'node(s) {missing} not ready within '
-                           f'{self.params["discovery_timeout"]:g} s; check that they started '
-                           f'(their logs) and share ROS_DOMAIN_ID')
+                           f'not ready within {self.params["discovery_timeout"]:g} s: waiting '
+                           f'for {missing}; check that they started (their logs) and share '
+                           f'ROS_DOMAIN_ID')
             return
         self._progress()
-        if now - self._t_step > self.params['step_timeout']:
-            k = self._step
-            if self._graph_done < k:
-                got = self._acked.get(k, set())
-                late = [n for n in self.expected if n not in got]
-                what = f'node(s) {", ".join(repr(n) for n in late)} did not finish'
+        if self._done() < REOFFERED_STEPS - 1 and now - max(
+                self._t_moved, self._t_reoffer) > self.params['reoffer_period']:
+            self._reoffer()
+        if now - max(self._t_step, self._t_moved) > self.params['step_timeout']:
+            self._step_timeout()
+
+    def _step_timeout(self) -> None:
+        """Stop the run: one line naming the step and who did not publish for it."""
+        done = self._done()
+        k = done + 1
+        recorder_gone = bool(self.recorder) and (
+            self._recorder_sub.get_publisher_count() == 0)
+        missing = self._missing_topics(k)
+        if recorder_gone or (self.recorder and not missing and self._gate_done >= k):
+            what = f'recorder {self.recorder!r} did not record'
+            detail = ''
+        else:
+            late, detail = self._late_publishers(missing or [self.gate])
+            what = f'node(s) {", ".join(repr(n) for n in late) or "(none)"} did not finish'
+            detail = f'{detail}; '
+        self._stop(EXIT_STEP_TIMEOUT,
+                   f'{what} step {k} (t = {k * self.period_ns * 1e-9:.3f} s) within '
+                   f'{self.params["step_timeout"]:g} s; last completed step: {done}; '
+                   f'{detail}stopping the run')
+
+    def _missing_topics(self, k: int) -> list[str]:
+        """Return the step topics the recorder does not hold for step ``k``."""
+        missing = []
+        for entry in self.params['step_topics'] if self.recorder else ():
+            topic, every = topic_period(entry)
+            if k % every:
+                continue
+            held = self._status.get(topic)
+            if held is None or held <= k:
+                missing.append(topic)
+        if self.gate and self._gate_done < k and self.gate not in missing:
+            missing.append(self.gate)
+        return missing
+
+    def _late_publishers(self, missing: list[str]) -> tuple[list[str], str]:
+        """Return the nodes that publish the ``missing`` topics, and one clause saying so.
+
+        From the ROS graph (``get_publishers_info_by_topic``); a topic no node publishes any
+        more names the nodes that published it at the start.
+        """
+        late: list[str] = []
+        parts = []
+        for topic in missing:
+            if topic == topics.CLOCK:
+                continue
+            now = sorted({i.node_name for i in self.get_publishers_info_by_topic(topic)}
+                         - {self.get_name()})
+            if now:
+                parts.append(f'no {topic} (published by {", ".join(repr(n) for n in now)})')
+                late += now
             else:
-                late_step = k + 1 - self.window if k + 1 < self.n_steps else k
-                what = f'recorder {self.recorder!r} did not record'
-                k = max(late_step, 0)
-            self._stop(EXIT_STEP_TIMEOUT,
-                       f'{what} step {k} (t = {k * self.period_ns * 1e-9:.3f} s) within '
-                       f'{self.params["step_timeout"]:g} s; last completed step: '
-                       f'{self._graph_done}; stopping the run')
+                before = sorted(self._seen_publishers.get(topic, ()))
+                was = f' (it was {", ".join(repr(n) for n in before)})' if before else ''
+                parts.append(f'no node publishes {topic} any more{was}')
+                late += before
+        return list(dict.fromkeys(late)), '; '.join(parts)
 
     def interrupted(self, signum: int) -> None:
         """Handle a stop signal ending the clock's process: end the run, saying where it stopped.
@@ -202,7 +323,7 @@ class ClockNode(Node):
             where = 'before step 0'
         else:
             where = (f'at step {self._step} (t = {self._step * self.period_ns * 1e-9:.3f} s) '
-                     f'of {self.n_steps}; last completed step: {self._graph_done}')
+                     f'of {self.n_steps}; last completed step: {self._done()}')
         self._stop(128 + signum, f'stopped by {name} {where}')
 
     def _stop(self, code: int, message: str) -> None:
@@ -212,7 +333,7 @@ class ClockNode(Node):
         end = StepAck()
         end.kind = StepAck.RUN_END
         end.node = self.get_name()
-        end.step = max(self._graph_done, 0)
+        end.step = max(self._done(), 0)
         end.error = message
         self._end_pub.publish(end)
         if message:
@@ -227,7 +348,7 @@ class ClockNode(Node):
         if not force and now - self._last_progress < (0.25 if self._tty else 10.0):
             return
         self._last_progress = now
-        done = self._graph_done + 1
+        done = self._done() + 1
         frac = done / self.n_steps
         elapsed = max(now - self._t_start, 1e-9)
         rate = done / elapsed
@@ -244,8 +365,9 @@ class ClockNode(Node):
         """Return the steps done and wall time of the stepping phase (after discovery)."""
         end = self._t_end or time.monotonic()
         wall = (end - self._t_start) if self._t_start else 0.0
-        return {'steps': self._graph_done + 1, 'wall_time': wall,
-                'steps_per_second': (self._graph_done + 1) / wall if wall > 0 else 0.0}
+        done = self._done() + 1
+        return {'steps': done, 'wall_time': wall,
+                'steps_per_second': done / wall if wall > 0 else 0.0}
 
     def close(self) -> None:
         """Let the run end reach every node, and write the stats file if one was asked for."""

@@ -63,7 +63,33 @@ def node_class(name: str):
 
 #: Topics every run records (and the recorder waits for before step 0).
 RECORDED_TOPICS = [topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
-                   topics.PLANT_STATE, topics.STEP_ACK]
+                   topics.PLANT_STATE]
+
+#: Process name (and log name) of a controller started with ``--controller-cmd``.
+CONTROLLER_PROCESS = 'controller'
+
+
+def node_endpoints(name: str, values: dict) -> tuple[list[str], list[str]]:
+    """Return the step topics vswt node ``name`` publishes and those it subscribes to.
+
+    From the node classes (a controller's ``inputs``) and its parameters (the SMO's
+    ``disturbance_feedback``): what the clock waits for in the ROS graph before step 0 and
+    what the recorder counts at every step.
+    """
+    if name == 'wind':
+        return [topics.WIND], [topics.CLOCK]
+    if name == 'plant':
+        return [topics.ROTOR_SPEED, topics.PLANT_STATE], [topics.WIND, topics.COMMAND]
+    if name == 'smo':
+        subs = [topics.ROTOR_SPEED, topics.WIND, topics.COMMAND]
+        if values.get('disturbance_feedback'):
+            subs.append(topics.DISTURBANCE_ESTIMATE)
+        return [topics.STATE_ESTIMATE], subs
+    if name == 'nfdo':
+        return [topics.DISTURBANCE_ESTIMATE], [topics.STATE_ESTIMATE, topics.WIND,
+                                               topics.COMMAND]
+    from vswt_controller.controller_node import INPUTS
+    return [topics.COMMAND], [INPUTS[i][1] for i in getattr(node_class(name), 'inputs', ())]
 
 DOMAIN_RANGE = range(1, 101)
 
@@ -135,6 +161,8 @@ class RunOptions:
 
     scenario: str | None = None
     controller: str | None = None
+    controller_cmd: str | None = None   # the user's controller: a command line to start
+    controller_label: str | None = None  # its name in the summary (default: the controller)
     out: str | None = None
     composed: bool = False
     turbine: str | None = None
@@ -202,16 +230,35 @@ class Graph:
             'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
             known_elsewhere=schemas.all_parameter_names(), prefixes_elsewhere=('turbine.',))
         controller = options.controller or self.launcher['controller']
-        if controller not in schemas.CONTROLLERS:
+        self.controller_cmd = None
+        if options.controller_cmd is not None:
+            import shlex
+            try:
+                self.controller_cmd = shlex.split(options.controller_cmd)
+            except ValueError as exc:
+                raise ConfigError(f'--controller-cmd: {exc}; quote it like a shell command') \
+                    from None
+            if not self.controller_cmd:
+                raise ConfigError('--controller-cmd is empty; give the command that starts '
+                                  'your controller node')
+            if options.controller not in (None, schemas.EXTERNAL):
+                raise ConfigError(f'--controller {options.controller} and --controller-cmd '
+                                  f'both name the controller; give one of them')
+            controller = schemas.EXTERNAL
+        if controller not in schemas.CONTROLLERS + (schemas.EXTERNAL,):
             raise ConfigError(f'unknown controller {controller!r}; choose one of '
-                              f'{", ".join(schemas.CONTROLLERS)}')
+                              f'{", ".join(schemas.CONTROLLERS + (schemas.EXTERNAL,))}')
         self.controller = controller
+        self.external = controller == schemas.EXTERNAL
+        self.external_topics = list(self.launcher['external_publishes']) if self.external \
+            else []
         from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
         self.observers = list(self.launcher['observers'])
         for name in REQUIRED_OBSERVERS.get(controller, ()):
             if name not in self.observers:
                 self.observers.append(name)
-        self.control_nodes = ['wind', 'plant'] + self.observers + [controller]
+        self.control_nodes = ['wind', 'plant'] + self.observers + \
+            ([] if self.external else [controller])
         self.name = os.path.splitext(os.path.basename(self.scenario_file))[0]
 
     #: What every scenario file must name itself (a default would hide a forgotten line):
@@ -245,17 +292,51 @@ class Graph:
         """Return the parameters the launcher adds: graph wiring and command-line overrides."""
         sections = {name: {'ros__parameters': dict(values)}
                     for name, values in self.overrides.items()}
+        given = params_from_data(sections, '<launcher>')
+        clock = NodeSetup('clock', self.sources + [given]).values
+        step_topics, publishers, subscribers = self.endpoints(given)
+        steps = max(1, int(round(clock['horizon'] * 1e9 / period_to_ns(
+            clock['control_period']))))
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
-            expected_nodes=self.control_nodes, recorder='recorder', progress=progress,
+            step_topics=step_topics, publishers=publishers,
+            subscribers=subscribers + [f'{t.split("@")[0]}=recorder' for t in step_topics],
+            gate_topic=topics.COMMAND, recorder='recorder', progress=progress,
             stats_file=stats_file)
         recorded = list(RECORDED_TOPICS)
-        if 'smo' in self.observers:
-            recorded.append(topics.STATE_ESTIMATE)
-        if 'nfdo' in self.observers:
-            recorded.append(topics.DISTURBANCE_ESTIMATE)
+        for topic in [t.split('@')[0] for t in step_topics]:
+            if topic not in recorded:
+                recorded.append(topic)
         sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
-            bag_dir=bag_dir, topics=recorded, expected_nodes=self.control_nodes)
+            bag_dir=bag_dir, topics=recorded, step_topics=step_topics, steps=steps,
+            ack_every=max(1, clock['recorder_window'] // 2))
         return sections
+
+    def endpoints(self, given: ParamsFile) -> tuple[list[str], list[str], list[str]]:
+        """Return the step topics of the graph, and its expected publishers and subscribers.
+
+        Step topics: ``/clock`` and what every node of the run publishes (an external
+        controller: the scenario's ``vswt.external_publishes``, each optionally
+        ``/topic@N``, every N steps). Publishers and subscribers as ``topic=node``
+        (``topic=*``: any node, for the external one), what the clock waits for in the
+        ROS graph before step 0.
+        """
+        step_topics = [topics.CLOCK]
+        publishers, subscribers = [], [f'{topics.COMMAND}=clock']
+        for name in self.control_nodes:
+            values = NodeSetup(name, self.sources + [given]).values
+            pubs, subs = node_endpoints(name, values)
+            step_topics += [t for t in pubs if t not in step_topics]
+            publishers += [f'{t}={name}' for t in pubs]
+            subscribers += [f'{t}={name}' for t in subs]
+        for entry in self.external_topics:
+            topic = entry.split('@')[0]
+            if not topic.startswith('/'):
+                raise ConfigError(f'vswt.external_publishes: {entry!r} is not an absolute '
+                                  f'topic name; write "/topic" or "/topic@N"')
+            if topic not in [t.split('@')[0] for t in step_topics]:
+                step_topics.append(entry)
+            publishers.append(f'{topic}=*')
+        return step_topics, publishers, subscribers
 
     def setups(self, launch: ParamsFile) -> dict[str, NodeSetup]:
         """Return the node setups of the run, with the launcher's parameters last."""
@@ -375,18 +456,26 @@ def _stop(procs: dict, grace: float = 10.0) -> None:
         _wait(live, wait)
 
 
-def _start(name: str, args: list, log_path: str, env: dict, keep_fds) -> subprocess.Popen:
-    """Start node ``name`` (its ``vswt-<name>`` console script), dying with the launcher."""
+def _start(name: str, args: list, log_path: str, env: dict, keep_fds,
+           command: list | None = None) -> subprocess.Popen:
+    """Start node ``name`` (its ``vswt-<name>`` console script, or ``command``), dying with the launcher."""
     with open(log_path, 'w', encoding='utf-8') as log:
         stderr = None if name == 'clock' else subprocess.STDOUT
         death = signal.SIGTERM if name == 'recorder' else signal.SIGKILL  # bag closed
-        return children.popen([_program(name)] + args, death_signal=death, keep_fds=keep_fds,
-                              stdout=log, stderr=stderr, stdin=subprocess.DEVNULL, env=env)
+        program = list(command) if command is not None else [_program(name)]
+        try:
+            return children.popen(program + args, death_signal=death, keep_fds=keep_fds,
+                                  stdout=log, stderr=stderr, stdin=subprocess.DEVNULL, env=env)
+        except OSError as exc:
+            raise ConfigError(f'--controller-cmd: cannot start {program[0]}: '
+                              f'{exc.strerror or exc}; give a command that runs here') from None
 
 
 def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                      only: list | None, keep_fds=()) -> tuple[int, str]:
     names = graph.control_nodes + ['recorder', 'clock']
+    if graph.controller_cmd:
+        names.insert(len(graph.control_nodes), CONTROLLER_PROCESS)
     if only:
         unknown = [n for n in only if n not in names]
         if unknown:
@@ -402,7 +491,8 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                 if children.stop_requested():
                     break
                 logs[name] = os.path.join(out, 'logs', f'{name}.log')
-                procs[name] = _start(name, args, logs[name], env, keep_fds)
+                command = graph.controller_cmd if name == CONTROLLER_PROCESS else None
+                procs[name] = _start(name, args, logs[name], env, keep_fds, command)
             with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
                 json.dump({name: p.pid for name, p in procs.items()}, f)
             # without the clock here (it runs elsewhere), the nodes end with the run
@@ -443,7 +533,8 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
             _stop(procs)
 
 
-def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, dict]:
+def _run_composed(graph: Graph, launch_file: str, env: dict, out: str,
+                  keep_fds=()) -> tuple[int, str, dict]:
     os.environ.update(env)
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -455,8 +546,13 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
     rclpy.init(args=['vswt'] + graph.param_args(launch_file),
                signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
+    user = None
     with children.supervising():
         try:
+            if graph.controller_cmd:     # the user's controller: its own process
+                user = _start(CONTROLLER_PROCESS, graph.param_args(launch_file),
+                              os.path.join(out, 'logs', f'{CONTROLLER_PROCESS}.log'), env,
+                              keep_fds, graph.controller_cmd)
             for name in ['recorder'] + graph.control_nodes + ['clock']:
                 nodes.append(node_class(name)(setups[name]))
             clock = nodes[-1]
@@ -474,6 +570,8 @@ def _run_composed(graph: Graph, launch_file: str, env: dict) -> tuple[int, str, 
             close_nodes(reversed(nodes))
             if rclpy.ok():
                 rclpy.shutdown()
+            if user is not None:
+                _stop({CONTROLLER_PROCESS: user})
 
 
 def run_status(code: int, message: str, steps_done: int | None,
@@ -519,8 +617,15 @@ def run_scenario(options: RunOptions) -> RunResult:
         env = ros_environment(reservation.domain_id)
         t0 = time.monotonic()
         try:
+            if graph.external and not graph.controller_cmd:
+                print(f'vswt run: waiting up to {clock["discovery_timeout"]:g} s for your '
+                      f'controller: a node publishing {", ".join(graph.external_topics)} on '
+                      f'ROS_DOMAIN_ID {reservation.domain_id} (ROS_AUTOMATIC_DISCOVERY_RANGE='
+                      f'LOCALHOST); its parameters: {" ".join(graph.param_args(launch_file))}',
+                      file=sys.stderr, flush=True)
             if options.composed:
-                code, message, stats = _run_composed(graph, launch_file, env)
+                code, message, stats = _run_composed(graph, launch_file, env, out,
+                                                     reservation.fds)
             else:
                 code, message = _run_distributed(graph, launch_file, out, env, options.only,
                                                  reservation.fds)
@@ -572,7 +677,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     summary = {
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
         'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
-        'controller': graph.controller, 'mode': 'composed' if options.composed else 'distributed',
+        'controller': options.controller_label or graph.controller, 'mode': 'composed' if options.composed else 'distributed',
         'domain_id': domain_id, 'exit_code': code,
         'status': status + bag_problem,
         'control_period': period,

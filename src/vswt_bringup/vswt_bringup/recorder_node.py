@@ -6,11 +6,16 @@ stores the offered QoS profiles and the full message definitions in the bag (see
 :mod:`vswt_bringup.bag`). Log times are simulation times: the header stamp for types
 that begin with one (every vswt message, ``/clock``, ``/rosout``), else the last clock.
 
-In lockstep it also proves completeness: every node lists, in its step acknowledgement,
-how many messages it published on which topic; the recorder acknowledges step ``k`` on
-``/vswt/recorder_ack`` only once it holds all of them, and the clock never lets it fall
-more than ``recorder_window`` steps behind. The bag is closed cleanly on SIGINT/SIGTERM,
-and its chunks are flushed every simulated second so a killed recorder loses at most that.
+In lockstep it also proves completeness: it knows the step topics expected (from the
+graph and the scenario, each every step or every N steps) and counts them by header stamp,
+dropping a stamp it already holds (the clock re-offers start-up steps). Step ``k`` is
+recorded when every step topic has its message of ``t_k``; the recorder says so on
+``/vswt/recorder_ack`` every ``ack_every`` steps and at the last one (``StepAck.step`` =
+steps recorded), sends a status with the steps held per topic twice a second (the clock
+names the publishers of a missing topic from it), and the clock never lets it fall more
+than ``recorder_window`` steps behind. A FAULT on ``/vswt/events`` is confirmed once it is
+in the bag. The bag is closed cleanly on SIGINT/SIGTERM, and its chunks are flushed every
+simulated second so a killed recorder loses at most that.
 
 A bag that cannot be written mid-run (disk full, file size limit: any ``OSError`` of the
 writer) is a recorder fault: the writer finalises the bag at its last complete chunk (see
@@ -53,65 +58,6 @@ def leading_stamp_ns(data: bytes):
     return sec * 1_000_000_000 + nsec
 
 
-class _Ack:
-    """The fields of a StepAck the recorder reads (see :func:`parse_step_ack`)."""
-
-    __slots__ = ('kind', 'step', 'node', 'topics', 'counts')
-
-    def __init__(self, kind, step, node, topics_, counts):
-        self.kind, self.step, self.node = kind, step, node
-        self.topics, self.counts = topics_, counts
-
-
-def parse_step_ack(data: bytes):
-    """kind, step, node, topics and counts of a serialized StepAck (plain CDR), or None.
-
-    What ``deserialize_message(data, StepAck)`` gives for those fields, without building
-    the Python message (a header, a time and two arrays per acknowledgement); any layout
-    it does not expect returns None and the caller deserializes the usual way.
-    """
-    try:
-        if data[0] != 0 or data[1] not in (0, 1):
-            return None
-        e = '<' if data[1] == 1 else '>'
-        u32 = struct.Struct(e + 'I').unpack_from
-        base = 4
-        pos = 8                                  # header.stamp (sec, nanosec)
-        n = u32(data, base + pos)[0]             # header.frame_id
-        pos += 4 + n
-        kind = data[base + pos]
-        pos += 1
-        pos += -pos % 8
-        step = struct.unpack_from(e + 'Q', data, base + pos)[0]
-        pos += 8
-
-        def string(pos):
-            pos += -pos % 4
-            n = u32(data, base + pos)[0]
-            if n == 0:
-                return '', pos + 4
-            text = data[base + pos + 4:base + pos + 3 + n].decode()
-            return text, pos + 4 + n
-
-        node, pos = string(pos)
-        pos += -pos % 4
-        count = u32(data, base + pos)[0]
-        pos += 4
-        names = []
-        for _ in range(count):
-            name, pos = string(pos)
-            names.append(name)
-        pos += -pos % 4
-        count = u32(data, base + pos)[0]
-        pos += 4
-        counts = struct.unpack_from(e + f'{count}I', data, base + pos)
-        if base + pos + 4 * count > len(data):
-            return None
-        return _Ack(kind, step, node, names, counts)
-    except (IndexError, struct.error, UnicodeDecodeError):
-        return None
-
-
 class RecorderNode(Node):
     """Raw subscriptions to every topic, written with :class:`vswt_bringup.bag.BagWriter`."""
 
@@ -124,7 +70,12 @@ class RecorderNode(Node):
         self.period_ns = period_to_ns(v['control_period'])
         self.required = list(dict.fromkeys(v['topics']))
         self.exclude = set(v['exclude']) | {topics.RECORDER_ACK}
-        self.expected = list(dict.fromkeys(v['expected_nodes']))
+        self.every = {}            # step topic -> expected every N steps
+        for entry in v['step_topics']:
+            topic, _sep, every = entry.partition('@')
+            self.every[topic] = int(every) if every else 1
+        self.ack_every = v['ack_every']
+        self.n_steps = v['steps']
         self.finished = False
         self.exit_code = 0
         self.write_error = None    # the BagError that ended the recording, if any
@@ -134,21 +85,18 @@ class RecorderNode(Node):
         self._subs = {}            # topic -> (subscription, channel)
         self._received = {}        # topic -> messages received
         self._clock_ns = 0
-        # completeness bookkeeping
-        self._acks = {}            # step -> set(nodes)
-        self._declared = {}        # step -> {topic: count}
-        self._cumulative = {}      # topic -> declared through self._recorded
-        self._recorded = -1
+        # completeness bookkeeping, by stamp
+        self._held = dict.fromkeys(self.every, 0)   # topic -> steps covered from step 0
+        self._ahead = {t: set() for t in self.every}  # topic -> steps held beyond that
+        self._complete = 0         # steps every step topic covers
         self._last_flush_ns = 0
-        self._started = False
-        self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.step_qos())
+        self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.event_qos())
         self._recorded_msg = StepAck(kind=StepAck.STEP_DONE, node=self.get_name())
-        self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
         watch_run_end(self)
         steady = RclClock(clock_type=ClockType.STEADY_TIME)
         self._discover()
         self.create_timer(0.1, self._discover, clock=steady)
-        self._ready_timer = self.create_timer(0.2, self._announce_ready, clock=steady)
+        self.create_timer(0.5, self._send_status, clock=steady)
 
     # -- discovery ------------------------------------------------------------------------
     def _discover(self) -> None:
@@ -184,8 +132,11 @@ class RecorderNode(Node):
         channel = self.writer.add_topic(topic, type_name, definition, offered_yaml,
                                         type_description_hash=type_hash)
         stamped = type_name.startswith(STAMPED_PREFIXES)
-        is_ack = topic == topics.STEP_ACK
         is_clock = topic == topics.CLOCK
+        is_event = topic == topics.EVENTS
+        every = self.every.get(topic) if stamped else None
+        held, ahead = self._held, self._ahead.get(topic)
+        period = self.period_ns
         self._received[topic] = 0
 
         def on_message(data: bytes) -> None:
@@ -194,6 +145,13 @@ class RecorderNode(Node):
             stamp = leading_stamp_ns(data) if stamped else None
             if is_clock and stamp is not None:
                 self._clock_ns = stamp
+            step = None
+            if every is not None and stamp is not None and stamp % period == 0:
+                step = stamp // period
+                if step % every:
+                    step = None                    # not one of the topic's steps
+                elif step < held[topic] or step in ahead:
+                    return                         # a repeat (a re-offered start-up step)
             log_ns = self._clock_ns if stamp is None else stamp
             try:
                 self.writer.write(channel, log_ns, data, publish_time_ns=log_ns)
@@ -204,83 +162,61 @@ class RecorderNode(Node):
                 self._write_failed(exc, f'cannot record {topic}: {exc}')
                 return
             self._received[topic] += 1
-            if is_ack:
-                self._on_ack(parse_step_ack(data) or deserialize_message(data, StepAck))
-            else:
-                # a message may be the last missing piece of a step whose acknowledgements
-                # came first (a late match delivers the history afterwards)
-                self._check_complete()
+            if step is not None:
+                if step == held[topic]:
+                    covered = step + every
+                    while covered in ahead:
+                        ahead.discard(covered)
+                        covered += every
+                    held[topic] = covered
+                    self._check_complete()
+                else:
+                    ahead.add(step)
+            elif is_event:
+                self._on_event(deserialize_message(data, StepAck))
 
         sub = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
         self._subs[topic] = (sub, channel)
 
-    # -- readiness and completeness -------------------------------------------------------
-    def _announce_ready(self) -> None:
-        if self._started:
-            self._ready_timer.cancel()
-            return
-        if all(t in self._subs and self._subs[t][0].get_publisher_count() > 0
-               for t in self.required):
-            msg = StepAck()
-            msg.kind = StepAck.READY
-            msg.node = self.get_name()
-            self._ready_pub.publish(msg)
-
-    def _on_ack(self, ack) -> None:
-        if ack.kind == StepAck.FAULT:
+    # -- completeness -----------------------------------------------------------------
+    def _on_event(self, event) -> None:
+        if event.kind == StepAck.FAULT:
             # the fault is in the bag now: tell the clock it may stop the run
             confirm = StepAck()
             confirm.kind = StepAck.FAULT
-            confirm.node = ack.node
-            confirm.step = ack.step
+            confirm.node = event.node
+            confirm.step = event.step
             confirm.error = 'recorded'
             self._ack_pub.publish(confirm)
-            return
-        if ack.kind != StepAck.STEP_DONE:
-            return
-        self._started = True
-        step = int(ack.step)
-        self._acks.setdefault(step, set()).add(ack.node)
-        declared = self._declared.setdefault(step, {})
-        for topic, count in zip(ack.topics, ack.counts):
-            if topic not in self.exclude:
-                declared[topic] = declared.get(topic, 0) + int(count)
-        self._check_complete()
 
     def _check_complete(self) -> None:
-        progressed = False
-        while True:
-            step = self._recorded + 1
-            acks = self._acks.get(step)
-            if acks is None or any(n not in acks for n in self.expected):
-                break
-            if self._received.get(topics.CLOCK, 0) < step + 1:
-                break
-            # topics not declared in this step were complete through the last one already
-            declared = self._declared.get(step, {})
-            cumulative = self._cumulative
-            received = self._received
-            if any(received.get(t, 0) < cumulative.get(t, 0) + c for t, c in declared.items()):
-                break
-            for topic, count in declared.items():
-                cumulative[topic] = cumulative.get(topic, 0) + count
-            self._acks.pop(step, None)
-            self._declared.pop(step, None)
-            self._recorded = step
-            progressed = True
-        if progressed:
-            stamp_ns = self._recorded * self.period_ns
-            if stamp_ns - self._last_flush_ns >= FLUSH_EVERY_NS:
-                try:
-                    self.writer.flush()
-                except bag.BagError as exc:
-                    self._write_failed(exc)
-                    return
-                self._last_flush_ns = stamp_ns
+        complete = min(self._held.values()) if self._held else 0
+        if complete <= self._complete:
+            return
+        self._complete = complete
+        stamp_ns = (complete - 1) * self.period_ns
+        if stamp_ns - self._last_flush_ns >= FLUSH_EVERY_NS:
+            try:
+                self.writer.flush()
+            except bag.BagError as exc:
+                self._write_failed(exc)
+                return
+            self._last_flush_ns = stamp_ns
+        if complete % self.ack_every == 0 or not self.n_steps or complete >= self.n_steps:
             msg = self._recorded_msg
-            msg.step = self._recorded
+            msg.step = complete
             ns_to_stamp(stamp_ns, msg.header.stamp)
             self._ack_pub.publish(msg)
+
+    def _send_status(self) -> None:
+        """Publish the steps recorded and, per step topic, the steps it covers (2 Hz)."""
+        if self.write_error is not None or self.finished:
+            return
+        msg = StepAck(kind=StepAck.STEP_DONE, node=self.get_name())
+        msg.step = self._complete
+        msg.topics = list(self._held)
+        msg.counts = [min(int(v), 2**32 - 1) for v in self._held.values()]
+        self._ack_pub.publish(msg)
 
     def _write_failed(self, exc: Exception, reason: str | None = None) -> None:
         """End the recording after the writer refused a message or a flush.

@@ -1,23 +1,27 @@
-"""The lockstep handshake every vswt node takes part in: the node base.
+"""The lockstep contract every vswt node follows: the data is the acknowledgement.
 
 One simulation step ``k`` (time ``t_k = k * control_period``) goes like this:
 
 1. the clock publishes ``/clock`` = ``t_k``;
 2. each node, once it has every input it needs for step ``k`` (matched by header stamp,
-   never by arrival time), computes, publishes its outputs stamped ``t_k`` and then a
-   :class:`StepAck` ``STEP_DONE`` on ``/vswt/step_ack`` that lists how many messages it
-   published on which topic;
-3. the clock starts step ``k + 1`` only when every expected node has acknowledged ``k``
-   (and the recorder has caught up to within its window).
+   never by arrival time), computes and publishes its outputs stamped ``t_k``. That is all
+   a node does: no acknowledgement, no count, nothing vswt-specific, so any ROS 2 node
+   that answers inputs stamped ``t_k`` with outputs stamped ``t_k`` takes part;
+3. the clock starts step ``k + 1`` when the last topic of the chain, ``/command`` of
+   ``t_k``, has arrived (the plant cannot publish ``/rotor_speed`` of ``t_{k+1}`` before it
+   integrated that command) and the recorder holds every expected message up to step
+   ``k + 1 - recorder_window``.
 
 Work is driven by messages, never by sim-time timers, so a run's results do not depend on
-machine load, scheduling or where the processes run. Before step 0 each node announces
-itself on ``/vswt/ready`` (a wall-clock timer, as sim time does not move yet) once each of
-its subscriptions is matched to a publisher; the clock waits for all of them.
+machine load, scheduling or where the processes run. Readiness before step 0 is judged by
+the clock from the ROS graph (matched endpoints), so a node announces nothing.
 
-The rest of the machinery lives beside it: :mod:`.runner` (a node in its own process,
-``vswt-*`` console scripts), :mod:`.executor` (the executor and its spin loop) and
-:mod:`.local_bus` (delivery between the nodes of one process, composed runs).
+This module is what the contract needs of a vswt node (:class:`LockstepMixin`): volatile
+subscriptions that drop a repeated stamp, publishers that keep the first steps' outputs
+to answer the clock's re-offer of a start-up step (:meth:`LockstepMixin.publish_step`),
+and faults on ``/vswt/events``. The rest lives beside it: :mod:`.runner` (a node in its own
+process, ``vswt-*`` console scripts), :mod:`.executor` (the executor and its spin loop)
+and :mod:`.local_bus` (delivery between the nodes of one process, composed runs).
 """
 
 from __future__ import annotations
@@ -89,64 +93,69 @@ def _with_origin(message: str, origin: dict[str, str]) -> str:
     return message
 
 
+#: Steps whose outputs a node keeps to send again when an input of theirs comes again: the
+#: clock re-offers steps 0 and 1 if start-up discovery lost a sample (see the clock).
+REOFFERED_STEPS = 2
+
+
 class LockstepMixin:
-    """Step bookkeeping for an rclpy Node: counted publishing, acks, readiness, faults."""
+    """What the lockstep contract needs of an rclpy Node: stamped inputs, outputs, faults."""
 
     def init_lockstep(self, setup: NodeSetup):
         """Set up the step bookkeeping of the node from its ``setup``."""
-        from rclpy.clock import Clock, ClockType
-
         from vswt_interfaces.msg import StepAck
         self.setup = setup
         self.params = setup.values
         self.period_ns = period_to_ns(self.params['control_period'])
         self._step_ack_type = StepAck
-        self._ack_pub = self.create_publisher(StepAck, topics.STEP_ACK, topics.step_qos())
-        self._ready_pub = self.create_publisher(StepAck, topics.READY, topics.ready_qos())
-        self._ack_msg = StepAck()          # filled in place for every acknowledgement
+        self._event_pub = self.create_publisher(StepAck, topics.EVENTS, topics.event_qos())
         self._node_name = self.get_name()
-        self._topic_names: dict = {}       # publisher -> its topic name
-        self._counts: dict[str, int] = {}
         self._sim_ns = -1                  # latest step stamp seen (sim time)
         self._sim_set_ns = -1              # what the ROS clock was last set to
         self._sim_clocks = _take_over_sim_time(self)
-        self._required_subs: list = []
-        self._started = False
+        self._kept: dict[int, list] = {}   # stamp -> [(publisher, copy)] of the first steps
+        self._keep_below_ns = REOFFERED_STEPS * self.period_ns
+        self._copiers: dict = {}
         self.finished = False
         self.exit_code = 0
         for name, value in self.params.items():
             self.declare_parameter(name, value, ignore_override=True)
         watch_run_end(self)
-        self._ready_timer = self.create_timer(0.2, self._announce_ready,
-                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     # -- inputs ---------------------------------------------------------------------
     def step_subscription(self, msg_type, topic: str, callback: Callable):
-        """Subscribe a lockstep input: reliable, transient-local, and waited for before step 0.
+        """Subscribe a lockstep input: reliable, volatile (any reliable publisher matches).
 
-        On a node on sim time (``use_sim_time``), the input's stamp also moves the node's
-        ROS clock: ``get_clock().now()`` reads ``t_k`` from the first input of step ``k``
-        on (what a ``/clock`` subscription of rclpy's TimeSource would give, without one
-        more ``/clock`` reader per node; the clock is set when it is asked for, as setting
-        it costs tens of microseconds and nothing in the step needs it).
+        A message whose stamp is not newer than the last one of this input is a repeat
+        (the clock re-offered a start-up step): it is not passed on, and the node sends
+        again what it published for that stamp (except on ``/command``, which closes the
+        loop: answering it would ping-pong). On a node on sim time (``use_sim_time``) the
+        input's stamp also moves the node's ROS clock: ``get_clock().now()`` reads ``t_k``
+        from the first input of step ``k`` on (set when asked for: it costs tens of
+        microseconds and nothing in the step needs it).
         """
-        if self._sim_clocks:
-            inner = callback
-            stamp_of = _clock_stamp if topic == topics.CLOCK else _header_stamp
+        stamp_of = _clock_stamp if topic == topics.CLOCK else _header_stamp
+        answer = topic != topics.COMMAND
+        last = [-1]
+        inner = callback
 
-            def callback(msg):
-                stamp = stamp_of(msg)
-                ns = stamp.sec * NS_PER_S + stamp.nanosec
-                if ns > self._sim_ns:
-                    self._sim_ns = ns
-                inner(msg)
-        sub = self.create_subscription(msg_type, topic, callback, topics.step_qos())
-        self._required_subs.append(sub)
-        return sub
+        def on_message(msg):
+            stamp = stamp_of(msg)
+            ns = stamp.sec * NS_PER_S + stamp.nanosec
+            if ns <= last[0]:
+                if answer and ns in self._kept:
+                    self._send_again(ns)
+                return
+            last[0] = ns
+            if ns > self._sim_ns:
+                self._sim_ns = ns
+            inner(msg)
+
+        return self.create_subscription(msg_type, topic, on_message, topics.input_qos())
 
     def get_clock(self):
         """Return the node's clock; on sim time, first brought to the latest step's stamp."""
-        if getattr(self, '_sim_ns', -1) > getattr(self, '_sim_set_ns', -1):
+        if getattr(self, '_sim_clocks', None) and self._sim_ns > self._sim_set_ns:
             from rclpy.clock_type import ClockType
             from rclpy.time import Time
             self._sim_set_ns = self._sim_ns
@@ -164,49 +173,30 @@ class LockstepMixin:
         return stamp_ns // self.period_ns
 
     # -- outputs --------------------------------------------------------------------
-    def publish_counted(self, publisher, msg) -> None:
-        """Publish ``msg`` and count it for the step acknowledgement."""
+    def publish_step(self, publisher, msg, stamp_ns: int) -> None:
+        """Publish ``msg``, an output of step ``stamp_ns`` (kept for a re-offer if early)."""
         publisher.publish(msg)
-        name = self._topic_names.get(publisher)
-        if name is None:
-            name = self._topic_names[publisher] = publisher.topic_name
-        counts = self._counts
-        counts[name] = counts.get(name, 0) + 1
+        if stamp_ns < self._keep_below_ns:
+            copier = self._copiers.get(type(msg))
+            if copier is None:
+                from .local_bus import message_copier
+                copier = self._copiers[type(msg)] = message_copier(type(msg))
+            self._kept.setdefault(stamp_ns, []).append((publisher, copier(msg)))
 
-    def _ack(self, kind: int, stamp_ns: int, error: str = '', publisher=None):
-        msg = self._ack_msg
-        stamp = msg.header.stamp
-        stamp.sec, stamp.nanosec = divmod(stamp_ns, NS_PER_S)
-        msg.kind = kind
-        msg.step = max(0, stamp_ns // self.period_ns)
-        msg.node = self._node_name
-        msg.topics = list(self._counts)
-        msg.counts = list(self._counts.values())
-        msg.error = error
-        (publisher or self._ack_pub).publish(msg)
-
-    def step_done(self, stamp_ns: int) -> None:
-        """Acknowledge step ``stamp_ns`` with the counts published during it."""
-        self._started = True
-        self._ack(self._step_ack_type.STEP_DONE, stamp_ns)
-        self._counts.clear()
+    def _send_again(self, stamp_ns: int) -> None:
+        for publisher, msg in self._kept.get(stamp_ns, ()):
+            publisher.publish(msg)
 
     def fault(self, stamp_ns: int, reason: str) -> None:
-        """Stop the run: publish a FAULT naming ``reason`` and log it."""
+        """Stop the run: publish a FAULT naming ``reason`` on ``/vswt/events`` and log it."""
         self.get_logger().error(reason)
-        self._ack(self._step_ack_type.FAULT, stamp_ns, reason)
-        self._counts.clear()
-
-    def inputs_matched(self) -> bool:
-        """Tell whether every required input has a publisher."""
-        return all(sub.get_publisher_count() > 0 for sub in self._required_subs)
-
-    def _announce_ready(self):
-        if self._started:
-            self._ready_timer.cancel()
-            return
-        if self.inputs_matched():
-            self._ack(self._step_ack_type.READY, 0, publisher=self._ready_pub)
+        msg = self._step_ack_type()
+        ns_to_stamp(max(stamp_ns, 0), msg.header.stamp)
+        msg.kind = self._step_ack_type.FAULT
+        msg.step = max(0, stamp_ns // self.period_ns)
+        msg.node = self._node_name
+        msg.error = reason
+        self._event_pub.publish(msg)
 
 
 def _clock_stamp(msg):
@@ -241,7 +231,7 @@ def watch_run_end(node) -> None:
     def on_run_end(msg) -> None:
         node.finished = True
 
-    node.create_subscription(StepAck, topics.RUN_END, on_run_end, topics.step_qos())
+    node.create_subscription(StepAck, topics.RUN_END, on_run_end, topics.event_qos())
 
 
 def sim_time_overrides():

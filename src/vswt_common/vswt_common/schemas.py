@@ -15,6 +15,10 @@ from .schemas_observers import OBSERVER_SCHEMAS
 CONTROLLERS = ('swtc',) + tuple(CONTROLLER_SCHEMAS)
 """Controller nodes the launcher knows, by node name (= console script ``vswt-<name>``)."""
 
+EXTERNAL = 'external'
+"""The controller name of a run whose controller the user brings (``--controller external``,
+``--controller-cmd``)."""
+
 OBSERVERS = tuple(OBSERVER_SCHEMAS)
 """Observer nodes a scenario may add (``vswt.observers``), in pipeline order."""
 
@@ -31,7 +35,10 @@ COMMON = [
 
 #: Launcher-only settings, in the scenario's ``vswt`` section (no node has that name).
 LAUNCHER = [
-    Param('controller', 'str', 'swtc', 'controller node of the run', choices=CONTROLLERS),
+    Param('controller', 'str', 'swtc', 'controller node of the run; "external": a node the '
+          'user starts (any language) publishing /command', choices=CONTROLLERS + (EXTERNAL,)),
+    Param('external_publishes', 'str_list', ['/command'], 'step topics an external controller '
+          'publishes, each every step (or "/topic@N": every N steps); expected and recorded'),
     Param('observers', 'str_list', [], 'observer nodes of the run, in pipeline order '
           '(smo, nfdo)', choices=OBSERVERS),
     Param('description', 'str', '', 'one line shown in the run summary'),
@@ -44,7 +51,16 @@ CLOCK = [
           'the run is aborted', 's', minimum=0.0, exclusive_minimum=True),
     Param('discovery_timeout', 'float', 60.0, 'wall time to wait for every node to be '
           'ready before step 0', 's', minimum=0.0, exclusive_minimum=True),
-    Param('expected_nodes', 'str_list', [], 'nodes that must acknowledge every step'),
+    Param('step_topics', 'str_list', [], 'topics expected at every step ("/topic@N": every '
+          'N steps); the recorder must hold them all'),
+    Param('gate_topic', 'str', '/command', 'the last topic of the chain: its message of t_k '
+          'ends step k for the graph (empty: none)'),
+    Param('publishers', 'str_list', [], 'expected publishers before step 0, "topic=node" '
+          '("topic=*": any node)'),
+    Param('subscribers', 'str_list', [], 'expected subscriptions before step 0, "topic=node"'),
+    Param('reoffer_period', 'float', 1.0, 'wall time without progress at steps 0-1 after '
+          'which /clock of those steps is published again (a sample lost at discovery)', 's',
+          minimum=0.0, exclusive_minimum=True),
     Param('recorder', 'str', '', 'node name of the recorder, empty for none'),
     Param('recorder_window', 'int', 10, 'steps the recorder may lag behind the graph',
           minimum=1, maximum=50),
@@ -59,8 +75,12 @@ RECORDER = [
     Param('all_topics', 'bool', True, 'also record every other topic that appears'),
     Param('exclude', 'str_list', ['/vswt/recorder_ack'], 'topics never recorded'),
     Param('compression', 'str', 'zstd', 'MCAP chunk compression', choices=('zstd', 'lz4', 'none')),
-    Param('expected_nodes', 'str_list', [], 'nodes whose step acknowledgements the '
-          'recorder checks its message counts against'),
+    Param('step_topics', 'str_list', [], 'topics expected at every step ("/topic@N": every '
+          'N steps), counted by stamp: a step is recorded when each has its message'),
+    Param('ack_every', 'int', 5, 'acknowledge every n-th completely recorded step (and the '
+          'last) on /vswt/recorder_ack', minimum=1),
+    Param('steps', 'int', 0, 'steps of the run (the last is always acknowledged); 0: '
+          'acknowledge every step', minimum=0),
 ]
 
 WIND = [

@@ -13,9 +13,11 @@ STATE_ESTIMATE = '/state_estimate'
 DISTURBANCE_ESTIMATE = '/disturbance_estimate'
 PLANT_STATE = '/truth/plant_state'
 
-STEP_ACK = '/vswt/step_ack'
-READY = '/vswt/ready'
+#: Rare events: a node's FAULT (kind FAULT of vswt_interfaces/StepAck); nothing per step.
+EVENTS = '/vswt/events'
+#: The recorder's progress: every few recorded steps, and a status twice a second.
 RECORDER_ACK = '/vswt/recorder_ack'
+#: The clock's end of the run (kind RUN_END), to every vswt node.
 RUN_END = '/vswt/run_end'
 
 #: Topics only the evaluation side may read.
@@ -27,11 +29,11 @@ STEP_HISTORY_DEPTH = 100
 
 
 def step_qos():
-    """QoS of every lockstep data topic: reliable, transient-local, keep-last 100.
+    """QoS of what vswt publishes on a step topic: reliable, transient-local, keep-last 100.
 
-    Transient-local durability means a subscription that matches a publisher a little
-    after the publisher's first message still receives it: discovery in DDS is not
-    symmetric, and the first step must never be lost to it.
+    Transient-local offers a reader that asks for it (the recorder, which subscribes with
+    the QoS offered) the last 100 samples when it matches late; a volatile reader (plain
+    rclpy defaults: ``create_subscription(T, topic, cb, 10)``) matches it as well.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STEP_HISTORY_DEPTH,
@@ -39,9 +41,21 @@ def step_qos():
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def ready_qos():
-    """QoS of the readiness announcements: reliable, volatile, shallow."""
+def input_qos():
+    """QoS of every vswt subscription to a step topic: reliable, volatile, keep-last 100.
+
+    Volatile so that it matches any reliable publisher, also one with the plain rclpy
+    defaults (``create_publisher(T, topic, 10)``: reliable, volatile); a transient-local
+    reader would not match a volatile writer. What volatility can lose at start-up (a sample
+    written before the writer's side of a match completed) is re-offered by the clock
+    (see :mod:`vswt_common.lockstep`).
+    """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=STEP_HISTORY_DEPTH,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+
+
+def event_qos():
+    """QoS of the run's own messages (events, recorder progress, run end): as :func:`step_qos`."""
+    return step_qos()

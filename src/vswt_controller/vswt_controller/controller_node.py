@@ -65,8 +65,7 @@ class ControllerNode(LockstepMixin, Node):
         msg.pitch_ref_deg = float(min(max(pitch_ref_deg, t.min_pitch_deg), t.max_pitch_deg))
         msg.generator_torque_ref = float(min(max(torque_ref, -t.max_generator_torque),
                                              t.max_generator_torque))
-        self.publish_counted(self._pub, msg)
-        self.step_done(stamp_ns)
+        self.publish_step(self._pub, msg, stamp_ns)
 
     def compute(self, time_s: float, inputs: dict) -> tuple[float, float]:
         """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""

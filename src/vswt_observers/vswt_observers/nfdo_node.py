@@ -9,7 +9,7 @@ Step k: at k = 0 set X(0) = T_hat_0 - Gamma(x_hat(0)) and publish T_hat_0; at k 
 integrate X from t_{k-1} to t_k with x_hat interpolated linearly between the two
 estimates (:meth:`FrictionDisturbanceObserver.advance`) and publish
 ``/disturbance_estimate`` stamped t_k: the 8 components of T_hat_Fd = X + Gamma(x_hat)
-and their Euclidean norm; then acknowledge the step.
+and their Euclidean norm.
 """
 
 import numpy as np
@@ -65,12 +65,12 @@ class NfdoNode(ObserverNode):
                                      self.wind_prev, self.period_s)
 
     def publish_estimate(self, stamp_ns, estimate):
-        """Publish the estimate of step ``stamp_ns`` (counted)."""
+        """Publish the estimate of step ``stamp_ns`` (with ``publish_step``)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.disturbance = [float(v) for v in estimate]
         msg.norm = float(np.linalg.norm(estimate))
-        self.publish_counted(self._pub, msg)
+        self.publish_step(self._pub, msg, stamp_ns)
 
 
 def main(argv=None):

@@ -4,8 +4,8 @@ An observer node needs, for step t_k, some inputs stamped t_k (``current``) and,
 k >= 1, some stamped t_{k-1} (``previous``: always the ``/command`` the plant held over
 [t_{k-1}, t_k), saturated here exactly as the plant does). Once they are all there it
 calls :meth:`ObserverNode.start` (k = 0) or :meth:`ObserverNode.advance` (k >= 1), checks
-the estimate is finite (else the run stops with a fault), publishes it with
-:meth:`ObserverNode.publish_estimate` and acknowledges the step. Inputs are matched by
+the estimate is finite (else the run stops with a fault) and publishes it with
+:meth:`ObserverNode.publish_estimate`. Inputs are matched by
 header stamp, never by arrival.
 """
 
@@ -81,7 +81,6 @@ class ObserverNode(LockstepMixin, Node):
                 return
             self.publish_estimate(stamp, estimate)
             self._next_ns = stamp + self.period_ns
-            self.step_done(stamp)
 
     # ------------------------------------------------------------------ hooks
     def start(self, now: dict) -> np.ndarray:
@@ -93,5 +92,5 @@ class ObserverNode(LockstepMixin, Node):
         raise NotImplementedError
 
     def publish_estimate(self, stamp_ns: int, estimate: np.ndarray) -> None:
-        """Publish the estimate of step ``stamp_ns`` (counted)."""
+        """Publish the estimate of step ``stamp_ns`` (with :meth:`publish_step`)."""
         raise NotImplementedError

@@ -9,7 +9,7 @@ reads ``/truth/*``.
 Step k: at k = 0 publish x_hat(0) with sigma_1 = y(0) - x_hat1(0); at k >= 1 integrate
 x_hat from t_{k-1} to t_k (:meth:`SlidingModeObserver.advance`, wind v(t_{k-1}) and
 command u(t_{k-1}) held) and publish ``/state_estimate`` stamped t_k with the innovation
-sigma_1 = y(t_k) - x_hat1(t_k); then acknowledge the step. A non-finite estimate stops
+sigma_1 = y(t_k) - x_hat1(t_k). A non-finite estimate stops
 the run with a fault.
 """
 
@@ -68,14 +68,14 @@ class SmoNode(ObserverNode):
         return self.observer.state
 
     def publish_estimate(self, stamp_ns, x_hat):
-        """Publish the estimate of step ``stamp_ns`` (counted)."""
+        """Publish the estimate of step ``stamp_ns`` (with ``publish_step``)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         (msg.rotor_speed, msg.generator_speed, msg.shaft_twist, msg.tower_displacement,
          msg.tower_velocity, msg.pitch_deg, msg.pitch_rate_deg,
          msg.generator_torque) = (float(v) for v in x_hat)
         msg.innovation = float(self.observer.innovation)
-        self.publish_counted(self._pub, msg)
+        self.publish_step(self._pub, msg, stamp_ns)
 
 
 def main(argv=None):

@@ -6,7 +6,7 @@ Step ``k`` of the plant has two halves:
    thing the control side ever sees) and the ground truth ``/truth/plant_state``;
 2. on ``/command`` stamped ``t_k``: saturate it to the actuator limits and integrate
    x(t_k) -> x(t_k + T) with fixed-step RK4, command and wind held over the period
-   (zero-order hold); then acknowledge the step.
+   (zero-order hold). Its next ``/rotor_speed`` is the proof it did.
 
 A state that is not finite stops the run with a fault naming the step.
 """
@@ -144,7 +144,6 @@ class PlantNode(LockstepMixin, Node):
                                   f'rad/s < min_rotor_speed = {self._min_speed:g} rad/s (the '
                                   f'generator torque exceeds what the wind gives)')
                 return
-            self.step_done(stamp)
 
     def _saturate(self, p0: float, p1: float):
         """Apply :func:`~vswt_plant.model.saturate_command` to two finite floats.
@@ -163,7 +162,7 @@ class PlantNode(LockstepMixin, Node):
         speed = self._speed_msg
         ns_to_stamp(stamp_ns, speed.header.stamp)
         speed.rotor_speed = x[0]
-        self.publish_counted(self._speed_pub, speed)
+        self.publish_step(self._speed_pub, speed, stamp_ns)
 
         truth = self._truth_msg
         truth.header.stamp = speed.header.stamp
@@ -184,7 +183,7 @@ class PlantNode(LockstepMixin, Node):
         truth.pitch_ref_deg = float(self._applied[0])
         truth.generator_torque_ref = float(self._applied[1])
         truth.command_saturated = self._saturated
-        self.publish_counted(self._truth_pub, truth)
+        self.publish_step(self._truth_pub, truth, stamp_ns)
 
     def _outputs(self, x, wind_speed):
         """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.

@@ -2,7 +2,7 @@
 
 Driven by ``/clock``: for every clock tick ``t_k`` it publishes one ``vswt_interfaces/Wind``
 stamped ``t_k`` with ``v_w(t_k)`` from the configured profile (see
-:mod:`vswt_wind.profiles`), then acknowledges the step. The plant holds this value over
+:mod:`vswt_wind.profiles`). The plant holds this value over
 the control period (zero-order hold).
 """
 
@@ -49,8 +49,7 @@ class WindNode(LockstepMixin, Node):
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
         out.wind_speed = float(self.profile(stamp_ns * 1e-9))
-        self.publish_counted(self._pub, out)
-        self.step_done(stamp_ns)
+        self.publish_step(self._pub, out, stamp_ns)
 
 
 def main(argv=None):
