@@ -6,7 +6,7 @@ time at ``--rate``. ``--clock`` publishes ``/clock`` from the recorded stamps (t
 own ``/clock`` is then not replayed). ``--rate 0`` (or ``--lockstep``) plays as fast as
 the subscribers acknowledge: the DDS acknowledgements of every reliable sample, or, with
 ``--expect NODE ...``, the project's lockstep handshake, in which the player takes the
-part of the clock and of the upstream nodes and waits for each node's ``/vswt/step_ack``
+part of the clock and of the upstream nodes and waits for each node's outputs of the step
 of every step.
 
 Re-run: ``--rerun NODE[,NODE]`` starts fresh observer/controller nodes (``vswt-NODE``)
@@ -328,11 +328,12 @@ def _init_rclpy():
     return rclpy
 
 
-def _player(plan: Plan, args, *, expect=(), recorder='', watch=None):
+def _player(plan: Plan, args, *, expect=(), expect_topics=(), recorder='', watch=None):
     from .replay_node import Player
     try:
         return Player(plan.types, plan.offers, clock=plan.clock, clock_hz=plan.clock_hz,
                       clock_offers=plan.clock_offers, rate=args.rate, expect=expect,
+                      expect_topics=expect_topics,
                       recorder=recorder, period_ns=plan.period_ns,
                       step_timeout=args.step_timeout, discovery_timeout=args.discovery_timeout,
                       wait_for_subscribers=args.wait_for_subscribers,
@@ -539,11 +540,10 @@ def rerun(args) -> int:
                                            f'{time.strftime("%Y%m%d-%H%M%S")}')
     out = os.path.abspath(out)
     bag_out = os.path.join(out, 'bag')
-    required = [topics.CLOCK] + list(plan.types) + outputs + [topics.STEP_ACK]
+    required = list(dict.fromkeys([topics.CLOCK] + list(plan.types) + outputs))
     launch_params = {
         RECORDER_NAME: {'ros__parameters': {
-            'bag_dir': bag_out, 'topics': list(dict.fromkeys(required)),
-            'expected_nodes': nodes + ['replay']}},
+            'bag_dir': bag_out, 'topics': required, 'step_topics': required}},
     }
     launch_file = os.path.join(out, 'launch.yaml')
     node_files = [turbine_file, scenario_file] + recorded_files + extra
@@ -600,7 +600,8 @@ def rerun(args) -> int:
 
         steps = _complete_steps(plan)          # while the nodes start
         rclpy = _init_rclpy()
-        player = _player(plan, args, expect=nodes, recorder=RECORDER_NAME, watch=watch)
+        player = _player(plan, args, expect=nodes, expect_topics=outputs,
+                         recorder=RECORDER_NAME, watch=watch)
         print(f'vswt replay: re-running {", ".join(nodes)} on {len(steps)} steps of '
               f'{plan.bag_dir} (inputs {", ".join(plan.types)}; ROS_DOMAIN_ID {domain})',
               file=sys.stderr, flush=True)
@@ -686,8 +687,8 @@ def register(subparsers) -> None:
     p.add_argument('--wait-for-subscribers', action='store_true',
                    help='start only when every replayed topic has a subscriber')
     p.add_argument('--expect', nargs='+', default=[], metavar='NODE',
-                   help='lockstep: nodes (already running) whose /vswt/ready and '
-                        '/vswt/step_ack to wait for at every step')
+                   help='lockstep: nodes (already running) to wait for, and whose outputs '
+                        'of each step to wait for before the next')
     p.add_argument('--rerun', default=None, metavar='NODE[,NODE]',
                    help='start these observer/controller nodes fresh, feed them the recorded '
                         'inputs in lockstep, record them into --out and compare their outputs '

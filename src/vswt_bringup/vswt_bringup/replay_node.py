@@ -3,11 +3,12 @@
 :class:`Player` publishes the serialized messages of a bag, step by step (one step = the
 messages of one log time, in recorded order), on their topics with the QoS their
 publishers offered when recorded. It is paced by sim time at a rate, or, in lockstep, it
-takes the part of the clock and of the upstream nodes of the lockstep handshake
-(:mod:`vswt_common.lockstep`): it waits for every expected node's ``/vswt/ready``,
-publishes ``/clock`` and the recorded inputs of step ``k`` followed by its own StepAck
-(named ``replay``, listing what it published), and starts step ``k + 1`` only when every
-expected node has acknowledged ``k`` (and the recorder, if any, is within its window).
+takes the part of the clock and of the upstream nodes (:mod:`vswt_common.lockstep`): it
+waits until the expected nodes are in the ROS graph and matched, publishes ``/clock`` and
+the recorded inputs of step ``k``, and starts step ``k + 1`` only when every output topic
+of the expected nodes has its message of ``t_k`` (the data is the acknowledgement) and the
+recorder, if any, is within its window. A start-up step that makes no progress is
+published again (``REOFFER_S``), as the clock does.
 
 rclpy is initialised by the caller (:mod:`vswt_bringup.replay`), without rclpy's signal
 handlers: SIGINT, SIGTERM and SIGHUP are a KeyboardInterrupt (``children.Stopped``),
@@ -43,6 +44,10 @@ NODE_NAME = 'replay'
 #: subscriber, and a late-joining transient-local one, lose nothing within it.
 HISTORY_DEPTH = topics.STEP_HISTORY_DEPTH
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT, EXIT_INTERRUPTED = 0, 3, 4, 5, 130
+#: Wall seconds without progress at steps 0-1 after which the player publishes them again.
+REOFFER_S = 1.0
+#: Topics of a node that are not its step outputs.
+NOT_OUTPUTS = ('/rosout', '/parameter_events', '/vswt/')
 
 _RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
                 'best_effort': ReliabilityPolicy.BEST_EFFORT,
@@ -142,7 +147,10 @@ class Player:
         Sim seconds per wall second; 0: no pacing (each step waits for the DDS
         acknowledgements of its reliable samples, or for the lockstep acks).
     expect : list of node names
-        Lockstep: nodes whose ``/vswt/ready`` and ``/vswt/step_ack`` the player waits for.
+        Lockstep: nodes the player waits for (in the ROS graph) and steps.
+    expect_topics : list of topics
+        Their step outputs, whose message of ``t_k`` ends step ``k``; default: what the
+        expected nodes publish, found in the ROS graph.
     recorder : str
         Node name of a recorder whose ``/vswt/recorder_ack`` is waited for ('' for none).
     period_ns : int
@@ -152,7 +160,8 @@ class Player:
     """
 
     def __init__(self, topic_types: dict, topic_offers: dict, *, clock=None, clock_hz=0.0,
-                 clock_offers=(), rate=1.0, expect: Sequence[str] = (), recorder: str = '',
+                 clock_offers=(), rate=1.0, expect: Sequence[str] = (),
+                 expect_topics: Sequence[str] = (), recorder: str = '',
                  period_ns: int | None = None, step_timeout=10.0, discovery_timeout=60.0,
                  recorder_window=10, wait_for_subscribers=False, progress=True,
                  span_ns: tuple[int, int] = (0, 0), watch: Callable[[], str | None] | None = None):
@@ -161,6 +170,7 @@ class Player:
         self.clock_mode = clock
         self.clock_hz = float(clock_hz)
         self.expect = list(dict.fromkeys(expect))
+        self._explicit_outputs = list(expect_topics)
         self.recorder = recorder
         self.handshake = bool(self.expect or self.recorder)
         self.period_ns = period_ns
@@ -186,8 +196,8 @@ class Player:
             self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, qos)
             self.reliable[topics.CLOCK] = qos.reliability == ReliabilityPolicy.RELIABLE
         self._clock_msg = Clock()
-        self._ready: set[str] = set()
-        self._acks: dict[int, set[str]] = {}
+        self._outs: dict[str, int] = {}      # expected output topic -> latest stamp
+        self._early: dict[int, list] = {}   # start-up steps, kept to publish again
         self._faults: list[str] = []
         self._recorded = -1
         self._nodes_done = -1        # last step every expected node has acknowledged
@@ -196,38 +206,65 @@ class Player:
         if self.handshake:
             from vswt_interfaces.msg import StepAck
             self._StepAck = StepAck
-            self._ack_pub = self.node.create_publisher(StepAck, topics.STEP_ACK,
-                                                       topics.step_qos())
-            if hasattr(StepAck, 'RUN_END') and hasattr(topics, 'RUN_END'):
-                self._end_pub = self.node.create_publisher(StepAck, topics.RUN_END,
-                                                           topics.step_qos())
+            self._end_pub = self.node.create_publisher(StepAck, topics.RUN_END,
+                                                       topics.event_qos())
             self._subs.append(self.node.create_subscription(
-                StepAck, topics.READY, self._on_ready, topics.ready_qos()))
-            self._subs.append(self.node.create_subscription(
-                StepAck, topics.STEP_ACK, self._on_ack, topics.step_qos()))
+                StepAck, topics.EVENTS, self._on_event, topics.event_qos()))
             if self.recorder:
-                self._subs.append(self.node.create_subscription(
-                    StepAck, topics.RECORDER_ACK, self._on_recorder, topics.step_qos()))
+                self._recorder_sub = self.node.create_subscription(
+                    StepAck, topics.RECORDER_ACK, self._on_recorder, topics.event_qos())
+                self._subs.append(self._recorder_sub)
         self.executor = make_executor([self.node])
 
     # -- handshake callbacks ----------------------------------------------------------------
-    def _on_ready(self, msg) -> None:
-        if msg.kind == self._StepAck.READY:
-            self._ready.add(msg.node)
-
-    def _on_ack(self, msg) -> None:
-        if msg.node == NODE_NAME:
+    def _watch_output(self, topic: str, type_name: str) -> None:
+        """Subscribe (raw, volatile) to an expected node's output; keep its latest stamp."""
+        import struct
+        if topic in self._outs:
             return
+        self._outs[topic] = -1
+
+        def on_output(data: bytes) -> None:
+            if len(data) >= 12:
+                sec, nsec = struct.unpack_from('<iI' if data[1] in (1, 3) else '>iI', data, 4)
+                ns = sec * 1_000_000_000 + nsec
+                if ns > self._outs[topic]:
+                    self._outs[topic] = ns
+
+        self._subs.append(self.node.create_subscription(
+            import_type(type_name), topic, on_output, topics.input_qos(), raw=True))
+
+    def _resolve_outputs(self) -> list[str]:
+        """Return the expected nodes not in the graph; watch what the others publish."""
+        missing = []
+        names = {n for n, _ns in self.node.get_node_names_and_namespaces()}
+        for node in self.expect:
+            if node not in names:
+                missing.append(node)
+                continue
+            if self._explicit_outputs:
+                continue
+            for topic, types in self.node.get_publisher_names_and_types_by_node(node, '/'):
+                if not topic.startswith(NOT_OUTPUTS):
+                    self._watch_output(topic, types[0])
+        if self._explicit_outputs:
+            known = dict(self.node.get_topic_names_and_types())
+            for topic in self._explicit_outputs:
+                if topic in known:
+                    self._watch_output(topic, known[topic][0])
+                elif topic not in self._outs:
+                    missing.append(f'a publisher of {topic}')
+        return missing
+
+    def _on_event(self, msg) -> None:
         if msg.kind == self._StepAck.FAULT:
             self._faults.append(f'{msg.node} stopped the replay at step {msg.step}: {msg.error}')
-        elif msg.kind == self._StepAck.STEP_DONE:
-            self._acks.setdefault(int(msg.step), set()).add(msg.node)
 
     def _on_recorder(self, msg) -> None:
         if msg.kind == self._StepAck.FAULT:
             self._faults.append(f'recorder failed at step {msg.step}: {msg.error}')
         else:
-            self._recorded = max(self._recorded, int(msg.step))
+            self._recorded = max(self._recorded, int(msg.step) - 1)
 
     # -- waiting ----------------------------------------------------------------------------
     def _spin(self, timeout: float) -> None:
@@ -246,10 +283,18 @@ class Player:
 
     def _wait_ready(self) -> None:
         deadline = time.monotonic() + self.discovery_timeout
-        needed = self.expect + ([self.recorder] if self.recorder else [])
         while True:
             self._check()
-            missing = [n for n in needed if n not in self._ready]
+            missing = self._resolve_outputs() if self.handshake else []
+            if not missing and self.handshake:
+                missing += [f'a publisher of {t}' for t, sub in self._out_subs()
+                            if sub.get_publisher_count() == 0]
+                if self.recorder and self._recorder_sub.get_publisher_count() == 0:
+                    missing.append(self.recorder)
+                missing += [f'the subscribers of {t}' for t in self._inputs_of_expected()
+                            if self.pubs[t].get_subscription_count() == 0]
+                if self.expect and not self._outs:
+                    missing.append('their outputs')
             unmatched = [t for t, p in self.pubs.items() if p.get_subscription_count() == 0] \
                 if self.wait_for_subscribers else []
             if self.wait_for_subscribers and self.clock_pub is not None \
@@ -260,7 +305,7 @@ class Player:
             if time.monotonic() > deadline:
                 what = []
                 if missing:
-                    what.append(f'node(s) {", ".join(repr(n) for n in missing)} not ready')
+                    what.append(f'{", ".join(repr(n) for n in missing)} not ready')
                 if unmatched:
                     what.append(f'no subscriber on {", ".join(unmatched)}')
                 raise StopPlayback(EXIT_DISCOVERY_TIMEOUT,
@@ -268,24 +313,45 @@ class Player:
                                    f'check that they run on ROS_DOMAIN_ID {_domain()}')
             self._spin(0.05)
 
+    def _out_subs(self):
+        return [(s.topic_name, s) for s in self._subs if s.topic_name in self._outs]
+
+    def _inputs_of_expected(self) -> list[str]:
+        """Return the replayed topics some expected node subscribes to."""
+        wanted = set()
+        names = {n for n, _ns in self.node.get_node_names_and_namespaces()}
+        for node in self.expect:
+            if node in names:
+                wanted.update(t for t, _ty in
+                              self.node.get_subscriber_names_and_types_by_node(node, '/'))
+        return [t for t in self.pubs if t in wanted]
+
     def _wait_step(self, step: int, last: bool) -> None:
-        t0 = time.monotonic()
+        t0 = t_moved = time.monotonic()
+        stamp = step * (self.period_ns or 0)
         while True:
             self._check()
-            got = self._acks.get(step, set())
-            nodes_done = step <= self._nodes_done or all(n in got for n in self.expect)
+            late = [t for t, ns in self._outs.items() if ns < stamp]
+            nodes_done = step <= self._nodes_done or not late
             need_rec = step if last else step + 1 - self.window
             rec_done = not self.recorder or self._recorded >= need_rec
             if nodes_done:
                 self._nodes_done = max(self._nodes_done, step)
-                self._acks.pop(step, None)
             if nodes_done and rec_done:
                 return
-            if time.monotonic() - t0 > self.step_timeout:
+            now = time.monotonic()
+            if step in self._early and now - t_moved > REOFFER_S:
+                for k in sorted(self._early):         # a start-up sample lost: again
+                    for pub, data in self._early[k]:
+                        pub.publish(data)
+                t_moved = now
+            if now - t0 > self.step_timeout:
                 t = step * (self.period_ns or 0) * 1e-9
                 if not nodes_done:
-                    late = [n for n in self.expect if n not in got]
-                    what = f'node(s) {", ".join(repr(n) for n in late)} did not finish'
+                    who = sorted({i.node_name for topic in late for i in
+                                  self.node.get_publishers_info_by_topic(topic)} or
+                                 set(self.expect))
+                    what = f'node(s) {", ".join(repr(n) for n in who)} did not finish'
                 else:
                     what = f'recorder {self.recorder!r} did not record'
                     step = max(need_rec, 0)
@@ -410,14 +476,15 @@ class Player:
             result.last_ns = log_ns
             if self.handshake:
                 step = log_ns // self.period_ns
-                ack = self._StepAck()
-                ns_to_stamp(log_ns, ack.header.stamp)
-                ack.kind = self._StepAck.STEP_DONE
-                ack.step = step
-                ack.node = NODE_NAME
-                ack.topics = list(counts)
-                ack.counts = list(counts.values())
-                self._ack_pub.publish(ack)
+                if step < 2:
+                    sent = [(self.pubs[t], d) for t, d in msgs]
+                    if self.clock_mode == 'stamps':
+                        clock = Clock()
+                        ns_to_stamp(log_ns, clock.clock)
+                        sent.insert(0, (self.clock_pub, clock))
+                    self._early[step] = sent
+                else:
+                    self._early.clear()
                 self._wait_step(step, last=False)
             elif self.rate == 0:
                 self._wait_acked(used)
