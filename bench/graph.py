@@ -57,12 +57,18 @@ def _result(out: str, horizon: float, wall: float, rc: int, text: str) -> dict:
 
 def run_graph(horizon: float, composed: bool = False, scenario: str | None = None,
               controller: str | None = None, env: dict | None = None,
-              keep: str | None = None) -> dict:
-    """One ``vswt run`` (Region II by default); steps/s of its stepping phase."""
+              keep: str | None = None, params: tuple = (), vswt: str | None = None) -> dict:
+    """One ``vswt run`` (Region II by default); steps/s of its stepping phase.
+
+    ``params``: extra parameter files (``--params``); ``vswt``: the ``vswt`` program of
+    another install (the protocol before, for the before/after table).
+    """
     tmp = tempfile.mkdtemp(prefix='vswt-bench-')
     out = keep or os.path.join(tmp, 'run')
-    cmd = [os.path.join(BIN, 'vswt'), 'run', '--horizon', str(horizon), '--out', out,
+    cmd = [vswt or os.path.join(BIN, 'vswt'), 'run', '--horizon', str(horizon), '--out', out,
            '--no-progress']
+    for path in params:
+        cmd += ['--params', path]
     if scenario:
         cmd += ['--scenario', scenario]
     if controller:
@@ -71,6 +77,8 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
         cmd.append('--composed')
     penv = dict(os.environ if env is None else env)
     penv.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    if vswt:                          # that install's own prefix
+        penv['AMENT_PREFIX_PATH'] = os.path.dirname(os.path.dirname(vswt))
     t0 = time.monotonic()
     proc = subprocess.run(cmd, cwd=ROOT, env=penv, capture_output=True, text=True,
                           stdin=subprocess.DEVNULL, timeout=max(600.0, horizon * 20))
@@ -96,9 +104,13 @@ def run_parallel_controllers(n_controllers: int, horizon: float,
     stats_file = os.path.join(out, 'clock_stats.json')
     params = graph.launch_params(bag_dir, False, stats_file)
     extra = [f'{graph.controller}{i}' for i in range(2, n_controllers + 1)]
-    for section in ('clock', 'recorder'):
-        p = params[section]['ros__parameters']
-        p['expected_nodes'] = list(p['expected_nodes']) + extra
+    clock = params['clock']['ros__parameters']
+    for name in extra:                # each extra command topic: expected and recorded
+        topic = f'/bench/command_{name}'
+        for section in ('clock', 'recorder'):
+            params[section]['ros__parameters']['step_topics'].append(topic)
+        clock['publishers'].append(f'{topic}={name}')
+        clock['subscribers'].append(f'{topic}=recorder')
     launch_file = os.path.join(out, 'launch.yaml')
     with open(launch_file, 'w', encoding='utf-8') as f:
         yaml.dump(params, f, Dumper=L._NoAliasDumper, sort_keys=False)

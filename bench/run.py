@@ -20,7 +20,8 @@ of them alike):
 Then the executor and QoS checks (SingleThreadedExecutor, volatile QoS, composed without
 the local bus), the scaling figure (1, 2, 4 SWTC controllers on the same inputs, and bag
 size per simulated second) and, once its nodes exist, the paper's 100 s QSMC scenario.
-The last line printed is ``ratio distributed/ring: X.XX``.
+The last two lines printed are ``ratio distributed/ring: X.XX`` and
+``ratio distributed/bare-graph: X.XX``.
 
     python bench/run.py [--horizon 100] [--repeats 3] [--quick] [--json FILE]
 """
@@ -39,9 +40,35 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
+import bare_graph  # noqa: E402
 import core  # noqa: E402
 import graph  # noqa: E402
 import ring  # noqa: E402
+
+#: The install of the protocol before (per-node StepAcks), for the before/after table.
+BEFORE_VSWT = os.environ.get('VSWT_BENCH_BEFORE', '/work/main/.venv/bin/vswt')
+
+#: Control periods of the QSMC table [s].
+QSMC_PERIODS = (0.01, 0.005, 0.002, 0.001)
+
+
+def deliveries(controller: str | None = None) -> dict:
+    """DDS deliveries per step of our graph, now and with per-node StepAcks (before).
+
+    One delivery per (step topic, subscription) pair, from the launcher's wiring
+    (``subscribers`` of the clock's parameters), plus the recorder's acknowledgement every
+    ``ack_every`` steps. Before: the same data deliveries without the clock's ``/command``
+    reader, plus a StepAck per control node to the clock and the recorder, plus the
+    recorder's acknowledgement every step.
+    """
+    from vswt_bringup.launch import Graph, RunOptions
+    g = Graph(RunOptions(controller=controller))
+    p = g.launch_params('/tmp/unused', False, '')
+    clock, rec = p['clock']['ros__parameters'], p['recorder']['ros__parameters']
+    data = len(clock['subscribers'])
+    now = data + 1.0 / rec['ack_every']
+    before = (data - 1) + 2 * len(g.control_nodes) + 1
+    return {'now': now, 'data': data, 'before': before}
 
 ESTIMATE_INPUTS = ('state_estimate', 'disturbance_estimate')
 
@@ -122,7 +149,12 @@ def main(argv=None) -> int:
     ap.add_argument('--scaling-horizon', type=float, default=20.0)
     ap.add_argument('--quick', action='store_true',
                     help='20 s runs, 2 repeats, short scaling (a look, not a record)')
-    ap.add_argument('--skip', default='', help='comma list: checks,scaling,qsmc')
+    ap.add_argument('--skip', default='', help='comma list: graphs (the interleaved table '
+                    'and the core), checks, scaling, qsmc, before')
+    ap.add_argument('--qsmc-horizon', type=float, default=100.0,
+                    help='simulated seconds of each QSMC run (the paper: 100)')
+    ap.add_argument('--qsmc-periods', type=lambda t: [float(x) for x in t.split(',')],
+                    default=list(QSMC_PERIODS), help='control periods of the QSMC table [s]')
     ap.add_argument('--json', default='', help='also write every figure to this file')
     a = ap.parse_args(argv)
     if a.quick:
@@ -143,27 +175,47 @@ def main(argv=None) -> int:
     figures['critical_path'] = path
     print(f'critical path per step: {" -> ".join(path)} = {hops} hops', flush=True)
 
+    dl = deliveries()
+    figures['deliveries'] = dl
+    print(f'deliveries per step (SWTC): {dl["now"]:.1f} now ({dl["data"]} data + the '
+          f'recorder\'s acknowledgement every few steps), {dl["before"]} with per-node '
+          f'StepAcks, {bare_graph.DELIVERIES} bare graph, {hops} ring', flush=True)
+    before = BEFORE_VSWT if os.path.exists(BEFORE_VSWT) and 'before' not in skip else None
     t_bench = time.monotonic()
-    ring_r, dist_r, comp_r = [], [], []
+    ring_r, dist_r, comp_r, bare_r, before_r, before_c = [], [], [], [], [], []
     bag_bytes = []
-    for i in range(a.repeats):
+    for i in range(a.repeats if 'graphs' not in skip else 0):
         print(f'repeat {i + 1}/{a.repeats}: ring ...', end='', flush=True)
         try:
             ring_r.append({'rc': 0, **ring.run_ring(hops, a.ring_steps)})
         except Exception as exc:
             ring_r.append({'rc': 1, 'error': repr(exc), 'steps_per_second': 0})
+        print(' bare graph ...', end='', flush=True)
+        try:
+            bare_r.append({'rc': 0, **bare_graph.run_bare(int(round(a.horizon / period)))})
+        except Exception as exc:
+            bare_r.append({'rc': 1, 'error': repr(exc), 'steps_per_second': 0})
         print(' distributed ...', end='', flush=True)
         r = graph.run_graph(a.horizon)
         dist_r.append(r)
         if r['rc'] == 0:
             bag_bytes.append(r['bag_bytes'] / a.horizon)
+        if before:
+            print(' before ...', end='', flush=True)
+            before_r.append(graph.run_graph(a.horizon, vswt=before))
         print(' composed ...', end='', flush=True)
         comp_r.append(graph.run_graph(a.horizon, composed=True))
+        if before:
+            print(' before composed ...', end='', flush=True)
+            before_c.append(graph.run_graph(a.horizon, composed=True, vswt=before))
         print(f' load {graph.loadavg():.1f}', flush=True)
     print('core ...', flush=True)
-    core_r = core.measure(a.core_steps, a.repeats)
-    figures.update(ring=ring_r, distributed=dist_r, composed=comp_r, core=core_r)
-    for name, res in (('ring', ring_r), ('distributed', dist_r), ('composed', comp_r)):
+    core_r = core.measure(a.core_steps, a.repeats) if 'graphs' not in skip else {}
+    figures.update(ring=ring_r, distributed=dist_r, composed=comp_r, core=core_r,
+                   bare_graph=bare_r, before_distributed=before_r, before_composed=before_c)
+    for name, res in (('ring', ring_r), ('distributed', dist_r), ('composed', comp_r),
+                      ('bare graph', bare_r), ('before', before_r),
+                      ('before composed', before_c)):
         _note_failures(name, res)
 
     checks = {}
@@ -195,10 +247,21 @@ def main(argv=None) -> int:
 
     qsmc = None
     if 'qsmc' not in skip and importlib.util.find_spec('vswt_controller.qsmc_node') is not None:
-        print('the paper\'s Region II QSMC scenario, distributed ...', flush=True)
+        print('the paper\'s Region II QSMC scenario, 100 s, distributed, control periods '
+              f'{", ".join(f"{p * 1e3:g}" for p in a.qsmc_periods)} ms ...', flush=True)
         qpath = critical_path('qsmc')
-        qsmc = {'path': qpath, 'horizon': a.horizon,
-                'runs': [graph.run_graph(a.horizon, controller='qsmc')]}
+        qsmc = {'path': qpath, 'horizon': a.qsmc_horizon, 'runs': {}}
+        tmp = os.path.join(os.environ.get('TMPDIR', '/tmp'), f'vswt-bench-{os.getpid()}')
+        os.makedirs(tmp, exist_ok=True)
+        for period_s in a.qsmc_periods:
+            pfile = os.path.join(tmp, f'period_{period_s:g}.yaml')
+            with open(pfile, 'w', encoding='utf-8') as f:
+                f.write(f'/**:\n  ros__parameters:\n    control_period: {period_s!r}\n')
+            keep = os.path.join(tmp, f'qsmc_{period_s:g}')
+            r = graph.run_graph(a.qsmc_horizon, controller='qsmc', params=(pfile,), keep=keep)
+            r['metrics'] = _metrics(keep)
+            qsmc['runs'][period_s] = r
+            print(f'  {period_s * 1e3:g} ms: rc {r["rc"]}, {r["wall_s"]:.1f} s wall', flush=True)
         figures['qsmc'] = qsmc
     figures['load']['end'] = graph.loadavg()
     figures['bench_wall_s'] = time.monotonic() - t_bench
@@ -254,21 +317,36 @@ def main(argv=None) -> int:
                    if ok else 0.0)
             print(row(f'  {n_ctl} controller(s), {procs + n_ctl - 1} processes', _ok(res))
                   + f'   bag {kib:6.1f} KiB per simulated s')
+    if bare_r or before_r:
+        print()
+        print(row(f'(6) bare rclpy graph, same topology, {bare_graph.DELIVERIES} deliveries/step',
+                  _ok(bare_r)))
+        if before_r:
+            print(row(f'(7) before: per-node StepAcks, distributed, {dl["before"]} '
+                      'deliveries/step', _ok(before_r)))
+            print(row('(7) before: per-node StepAcks, composed', _ok(before_c)))
+            b, d = _ok(before_r), dist_sps
+            if b and d:
+                print(f'    after/before: distributed '
+                      f'{statistics.median(d) / statistics.median(b):.2f}, composed '
+                      f'{statistics.median(comp_sps) / max(statistics.median(_ok(before_c) or [1]), 1e-9):.2f}')
     if qsmc is not None:
-        r = qsmc['runs'][0]
         h = qsmc['horizon']
         print()
-        print(f'QSMC, Region II, distributed, {len(qsmc["path"]) - 1} hops '
+        print(f'QSMC, Region II, distributed, {h:g} s, {len(qsmc["path"]) - 1} hops '
               f'({" -> ".join(qsmc["path"])}):')
-        if r['rc'] == 0:
-            start = r['wall_s'] - r['stepping_s']
-            wall_100 = start + r['stepping_s'] * 100.0 / h
-            print(f'  {h:g} s simulated: {r["wall_s"]:.1f} s wall ({r["stepping_s"]:.1f} s '
-                  f'stepping, {r["steps_per_second"]:.0f} steps/s, {start:.1f} s start-up and '
-                  f'analysis); 100 s {"measured" if h == 100.0 else "projected"}: '
-                  f'{wall_100:.1f} s wall, target <= 60 s')
-        else:
-            print(f'  failed: {r["error"]}')
+        print(f'  {"period":>8s} {"steps":>7s} {"wall s":>8s} {"stepping s":>10s} '
+              f'{"steps/s":>8s} {"RMS t>10 s":>11s} {"RMS whole":>10s}  rad/s')
+        for period_s, r in qsmc['runs'].items():
+            met = r.get('metrics') or {}
+            if r['rc'] != 0:
+                print(f'  {period_s * 1e3:6g} ms  failed: {r["error"]}')
+                continue
+            print(f'  {period_s * 1e3:6g} ms {r["steps"] or 0:7d} {r["wall_s"]:8.1f} '
+                  f'{r["stepping_s"] or 0:10.1f} {r["steps_per_second"]:8.0f} '
+                  f'{met.get("rms_tracking_error_after_transient", float("nan")):11.3e} '
+                  f'{met.get("rms_tracking_error", float("nan")):10.3e}')
+        print('  target: 100 s at 2 ms <= 60 s wall')
     print()
     print(f'load average: {figures["load"]["start"]:.2f} at start, {figures["load"]["end"]:.2f} '
           f'at end ({m["nproc"]} cores); bench took {figures["bench_wall_s"]:.0f} s')
@@ -276,7 +354,20 @@ def main(argv=None) -> int:
         with open(a.json, 'w', encoding='utf-8') as f:
             json.dump(figures, f, indent=1, default=str)
     print(f'ratio distributed/ring: {ratio:.2f}')
+    bare_sps = _ok(bare_r)
+    bare_ratio = (statistics.median(dist_sps) / statistics.median(bare_sps)
+                  if dist_sps and bare_sps else 0.0)
+    print(f'ratio distributed/bare-graph: {bare_ratio:.2f}')
     return 0
+
+
+def _metrics(run_dir: str) -> dict:
+    """The run's tracking metrics from its summary.json (empty if none)."""
+    path = os.path.join(run_dir, 'summary.json')
+    if not os.path.exists(path):
+        return {}
+    with open(path, encoding='utf-8') as f:
+        return json.load(f).get('metrics') or {}
 
 
 if __name__ == '__main__':

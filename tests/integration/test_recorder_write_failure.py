@@ -50,9 +50,7 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
     from rosbags.highlevel import AnyReader
 
     from vswt_bringup import bag
-    from vswt_bringup.recorder_node import parse_step_ack
     from vswt_common import topics
-    from vswt_interfaces.msg import StepAck
 
     proc, out = _start_limited_run(tmp_path)
     try:
@@ -110,29 +108,25 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
     # consistency. The file is a prefix of what the recorder received, and the clock
     # publishes step k only after the recorder has recorded every message of step
     # k - recorder_window; so if the bag holds /clock of steps 0..K, it holds every
-    # step message (wind, rotor speed, command, plant state, each node's acknowledgement)
-    # of steps 0..K - recorder_window, and none of a step after K + recorder_window.
+    # step message (wind, rotor speed, command, plant state) of steps 0..K -
+    # recorder_window, each once, and none of a step after K + recorder_window.
     launch = yaml.safe_load((out / 'launch.yaml').read_text())
-    nodes = launch['clock']['ros__parameters']['expected_nodes']
+    assert set(launch['recorder']['ros__parameters']['step_topics']) == {
+        topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE}
     window = RECORDER_WINDOW
     clock_times = [t for topic, _, t, _ in messages if topic == topics.CLOCK]
     period_ns = clock_times[1] - clock_times[0]
     step_topics = (topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
                    topics.PLANT_STATE)
     steps = {}
-    acks = set()
     others = set()
-    for topic, _, log_time, data in messages:
-        if topic == topics.STEP_ACK:
-            ack = parse_step_ack(data)
-            if ack.kind == StepAck.STEP_DONE:
-                acks.add((ack.node, int(ack.step)))
-        elif topic in step_topics:
+    for topic, _, log_time, _data in messages:
+        if topic in step_topics:
             steps.setdefault(topic, []).append(_step_of(topic, log_time, period_ns))
         else:
             others.add(topic)
-    # besides the step topics, only the graph's own bookkeeping and logs
-    assert others <= {topics.READY, '/rosout', '/parameter_events'}, others
+    # besides the step topics, only the run's own rare messages and logs
+    assert others <= {topics.EVENTS, topics.RUN_END, '/rosout', '/parameter_events'}, others
     clock_steps = steps[topics.CLOCK]
     last = clock_steps[-1]
     assert clock_steps == list(range(last + 1))
@@ -144,8 +138,7 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
         assert len(got) == len(set(got)), f'{topic}: a step recorded twice'
         assert complete <= set(got), f'{topic}: steps {sorted(complete - set(got))[:5]} missing'
         assert max(got) <= last + window, topic
-    for node in nodes:
-        done = {k for n, k in acks if n == node}
-        assert complete <= done, f'{node}: acknowledgements missing'
-    # the clock stopped within the recorder's window of the failed step
-    assert last <= fault_step <= last_step + 1 <= fault_step + window + 1
+    # the clock stopped within the recorder's window of the failed step: it had started
+    # step S >= fault_step only once the recorder held every message of S - window
+    assert last <= fault_step
+    assert fault_step - window <= last_step < fault_step

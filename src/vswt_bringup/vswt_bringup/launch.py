@@ -307,7 +307,7 @@ class Graph:
             if topic not in recorded:
                 recorded.append(topic)
         sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
-            bag_dir=bag_dir, topics=recorded, step_topics=step_topics, steps=steps,
+            bag_dir=bag_dir, topics=recorded, step_topics=list(step_topics), steps=steps,
             ack_every=max(1, clock['recorder_window'] // 2))
         return sections
 
