@@ -160,3 +160,19 @@ def test_controller_cmd_that_cannot_start_is_one_line(tmp_path):
     assert proc.returncode == 2, proc.stderr
     lines = [ln for ln in proc.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and 'no-such-program' in lines[0], proc.stderr
+
+
+def test_compare_gives_the_users_controller_a_column(tmp_path):
+    """``vswt compare --controller-cmd mine=CMD``: the example beside SWTC, the same law."""
+    out = tmp_path / 'cmp'
+    proc = run_cli(['compare', '--region', '2', '--uncertainty', 'off', '--variant',
+                    'corrected', '--controllers', 'swtc,mine', '--horizon', 2.0, '--jobs', '2',
+                    '--no-plots', '--out', out, '--controller-cmd',
+                    f'mine={sys.executable} {EXAMPLE}'], timeout=RUN_TIMEOUT)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    runs = {r['controller']: r for r in json.loads((out / 'compare.json').read_text())['runs']}
+    assert set(runs) == {'swtc', 'mine'}
+    assert runs['mine']['status'] == 'completed', runs['mine']
+    assert runs['mine']['metrics']['rms_tracking_error'] == \
+        runs['swtc']['metrics']['rms_tracking_error']
+    assert 'MINE' in proc.stdout or 'mine' in proc.stdout

@@ -65,6 +65,24 @@ REFERENCE_VARIANT = 'tuned'
 #: Columns of each region: the paper's controllers, then ROSCO.
 REGION_CONTROLLERS = {r: c + REFERENCE_CONTROLLERS for r, c in PAPER_CONTROLLERS.items()}
 
+#: The user's own controllers of this invocation (``--controller-cmd NAME=CMD``): name ->
+#: command line. Each runs through ``vswt run --controller-cmd`` and gets a column.
+USER_CONTROLLERS: dict[str, str] = {}
+
+
+def add_user_controllers(specs) -> None:
+    """Register ``NAME=CMD`` controllers, each as a column of every region."""
+    for spec in specs or ():
+        name, sep, cmd = spec.partition('=')
+        name = name.strip()
+        if not sep or not name or not cmd.strip() or not name.isidentifier():
+            raise ConfigError(f'--controller-cmd {spec!r}: write NAME="CMD ...", e.g. '
+                              f'mine="python examples/swtc_controller.py"')
+        USER_CONTROLLERS[name] = cmd
+        for region, names in REGION_CONTROLLERS.items():
+            if name not in names:
+                REGION_CONTROLLERS[region] = names + (name,)
+
 #: The paper's Table 2 [rad/s]: (region, uncertainty) -> controller -> RMS.
 PAPER_TABLE2 = {
     (2, True): {'swtc': 0.3904, 'qft': 0.0959, 'smc': 0.0120, 'qsmc': 0.0113},
@@ -112,6 +130,9 @@ def register(subparsers) -> None:
     p.add_argument('--controllers', default=None,
                    help='comma-separated subset, e.g. swtc,qft (default: every controller '
                         'of the region)')
+    p.add_argument('--controller-cmd', action='append', default=[], metavar='NAME="CMD"',
+                   help='also run your own controller node, started by CMD (see vswt run '
+                        '--controller-cmd), as column NAME; repeatable')
     p.add_argument('--set', default=None, metavar='NAME',
                    help='run a scenario set instead of Table 2: config/sets/NAME.yaml, e.g. '
                         'turbulent (every controller x mean speed x seed, tracking and loads)')
@@ -189,6 +210,8 @@ def controller_availability(name: str) -> tuple[bool, str]:
     from vswt_common import schemas
 
     from . import launch
+    if name in USER_CONTROLLERS:
+        return True, ''
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
                        f'(vswt_common.schemas_*)')
@@ -271,8 +294,11 @@ def _execute(case: Case, scenario: str, horizon: float, extra_files: list,
                 result = _run_composed(case, scenario, horizon, overrides,
                                        list(case.files) + list(extra_files))
             else:
+                user = USER_CONTROLLERS.get(case.controller)
                 result = run_scenario(RunOptions(
-                    scenario=scenario, controller=case.controller, out=case.out,
+                    scenario=scenario, controller=None if user else case.controller,
+                    controller_cmd=user, controller_label=case.controller if user else None,
+                    out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
                     extra_files=list(case.files) + list(extra_files)))
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
@@ -328,7 +354,10 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
         yaml.safe_dump({section: {'ros__parameters': values}
                         for section, values in overrides.items()}, f)
     vswt = os.path.join(os.path.dirname(sys.executable), 'vswt')
-    cmd = [vswt, 'run', '--composed', '--scenario', scenario, '--controller', case.controller,
+    user = USER_CONTROLLERS.get(case.controller)
+    who = ['--controller-cmd', user, '--controller-name', case.controller] if user else \
+        ['--controller', case.controller]
+    cmd = [vswt, 'run', '--composed', '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
     for path in list(files) + [params]:
         cmd += ['--params', path]
@@ -873,6 +902,7 @@ def _cmd_compare(args) -> int:
 
     from .launch import find_config
 
+    add_user_controllers(getattr(args, 'controller_cmd', ()))
     args.horizon_given = args.horizon is not None
     if args.horizon_given and not args.horizon > 0.0:
         raise ConfigError(f'--horizon {args.horizon:g} must be > 0 [s]')

@@ -137,6 +137,7 @@ def plan(data: dict, turbine):
     from .compare import (
         REFERENCE_CONTROLLERS,
         REFERENCE_VARIANT,
+        USER_CONTROLLERS,
         Case,
         controller_availability,
         variant_files,
@@ -147,7 +148,8 @@ def plan(data: dict, turbine):
     for v in data['mean_speeds']:
         region = region_of(float(v), turbine)
         for seed in data['seeds']:
-            for ctrl in data['controllers'][f'region{region}']:
+            for ctrl in list(data['controllers'][f'region{region}']) + [
+                    u for u in USER_CONTROLLERS if u not in data['controllers'][f'region{region}']]:
                 if ctrl not in unavailable:
                     ok, why = controller_availability(ctrl)
                     if not ok:
