@@ -325,11 +325,11 @@ def main(argv=None) -> int:
             print(row(f'(7) before: per-node StepAcks, distributed, {dl["before"]} '
                       'deliveries/step', _ok(before_r)))
             print(row('(7) before: per-node StepAcks, composed', _ok(before_c)))
-            b, d = _ok(before_r), dist_sps
-            if b and d:
+            b, d, bc = _ok(before_r), dist_sps, _ok(before_c)
+            if b and d and bc and comp_sps:
                 print(f'    after/before: distributed '
                       f'{statistics.median(d) / statistics.median(b):.2f}, composed '
-                      f'{statistics.median(comp_sps) / max(statistics.median(_ok(before_c) or [1]), 1e-9):.2f}')
+                      f'{statistics.median(comp_sps) / statistics.median(bc):.2f}')
     if qsmc is not None:
         h = qsmc['horizon']
         print()
@@ -362,7 +362,7 @@ def main(argv=None) -> int:
 
 
 def _metrics(run_dir: str) -> dict:
-    """The run's tracking metrics from its summary.json (empty if none)."""
+    """Return the run's tracking metrics from its summary.json (empty if none)."""
     path = os.path.join(run_dir, 'summary.json')
     if not os.path.exists(path):
         return {}

@@ -38,6 +38,7 @@ class SwtcController(Node):
         self.create_subscription(StepAck, '/vswt/run_end', self.on_run_end, 10)
 
     def on_rotor_speed(self, msg):
+        """Publish the command of the measurement's step, stamped like it."""
         w = msg.rotor_speed                                          # omega_r [rad/s]
         torque = (self.k_opt * w * w - self.damping * w) / self.efficiency / self.gear_ratio
         cmd = Command()
@@ -48,10 +49,12 @@ class SwtcController(Node):
         self.pub.publish(cmd)
 
     def on_run_end(self, msg):
-        self.finished = True                                         # the clock ended the run
+        """Stop spinning: the clock ended the run."""
+        self.finished = True
 
 
 def main():
+    """Spin the controller until the run ends."""
     rclpy.init()
     node = SwtcController()
     try:

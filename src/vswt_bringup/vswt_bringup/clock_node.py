@@ -58,7 +58,7 @@ def parse_endpoints(entries) -> list[tuple[str, str]]:
 
 
 def topic_period(entry: str) -> tuple[str, int]:
-    """``"/topic"`` -> (``/topic``, 1); ``"/topic@N"`` -> (``/topic``, N): expected every N steps."""
+    """``"/topic"`` -> (``/topic``, 1); ``"/topic@N"`` -> (``/topic``, N): every N steps."""
     topic, sep, every = entry.partition('@')
     return topic, (int(every) if sep else 1)
 

@@ -458,7 +458,7 @@ def _stop(procs: dict, grace: float = 10.0) -> None:
 
 def _start(name: str, args: list, log_path: str, env: dict, keep_fds,
            command: list | None = None) -> subprocess.Popen:
-    """Start node ``name`` (its ``vswt-<name>`` console script, or ``command``), dying with the launcher."""
+    """Start node ``name`` (``vswt-<name>``, or ``command``), dying with the launcher."""
     with open(log_path, 'w', encoding='utf-8') as log:
         stderr = None if name == 'clock' else subprocess.STDOUT
         death = signal.SIGTERM if name == 'recorder' else signal.SIGKILL  # bag closed
@@ -677,7 +677,8 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     summary = {
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
         'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
-        'controller': options.controller_label or graph.controller, 'mode': 'composed' if options.composed else 'distributed',
+        'controller': options.controller_label or graph.controller,
+        'mode': 'composed' if options.composed else 'distributed',
         'domain_id': domain_id, 'exit_code': code,
         'status': status + bag_problem,
         'control_period': period,
