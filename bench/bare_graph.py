@@ -7,7 +7,10 @@ the ``/command`` of the step before; ``swtc`` answers ``/rotor_speed`` with ``/c
 ``recorder`` subscribes (raw) to all five. Each node publishes its outputs when its inputs
 of the step are in, matched by stamp; nothing is computed, nothing written. Publishers
 reliable, transient-local, depth 100, subscriptions reliable, volatile, depth 100 (vswt's
-QoS), rclpy's EventsExecutor turned by ``spin_once``. Deliveries per step: 10.
+QoS), rclpy's EventsExecutor turned by ``spin_once``. Like vswt's clock it offers
+``/clock`` of steps 0 and 1 again when the start makes no progress for 1 s (a volatile
+reader loses what was written before its match completed); wind and swtc answer every
+input, the plant answers a repeated ``/wind``. Deliveries per step: 10.
 
     python bench/bare_graph.py --steps 5000 [--repeats 3]
 """
@@ -77,6 +80,10 @@ def member(role: str, steps: int, result: str) -> int:
 
     def plant_try():
         k = state['k']
+        for j in [j for j in state['wind'] if j < k]:   # a repeated start step: again
+            del state['wind'][j]
+            out('/rotor_speed', j * PERIOD_NS)
+            out('/truth/plant_state', j * PERIOD_NS)
         if k in state['wind'] and state['cmd'] >= k - 1:
             del state['wind'][k]
             out('/rotor_speed', k * PERIOD_NS)
@@ -133,13 +140,18 @@ def member(role: str, steps: int, result: str) -> int:
         if role == 'clock':
             if state['k'] != seen:
                 seen, last = state['k'], time.monotonic()
+            elif state['k'] <= 1 and time.monotonic() - last > 1.0:
+                for j in range(state['k'] + 1):   # a start-up sample lost: offer again
+                    out('/clock', j * PERIOD_NS)
+                last = time.monotonic()
             elif time.monotonic() - last > 30.0:
                 break
     if role == 'clock':
         done = state['k'] + 1 if state['t1'] else state['k']
         wall = (state['t1'] or time.perf_counter()) - state['t0']
         with open(result, 'w', encoding='utf-8') as f:
-            json.dump({'steps': done, 'wall_s': wall, 'steps_per_second': done / wall}, f)
+            json.dump({'steps': done, 'wall_s': wall, 'steps_per_second': done / wall,
+                       'rc': 0 if done >= steps else 1}, f)
     else:
         time.sleep(0.5)               # the last samples reach their readers
     node.destroy_node()

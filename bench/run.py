@@ -193,6 +193,8 @@ def main(argv=None) -> int:
         print(' bare graph ...', end='', flush=True)
         try:
             bare_r.append({'rc': 0, **bare_graph.run_bare(int(round(a.horizon / period)))})
+            if not bare_r[-1]['steps_per_second']:
+                bare_r[-1]['rc'] = 1
         except Exception as exc:
             bare_r.append({'rc': 1, 'error': repr(exc), 'steps_per_second': 0})
         print(' distributed ...', end='', flush=True)
