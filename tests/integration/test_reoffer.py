@@ -35,9 +35,16 @@ def _callback(node, topic):
 
 
 def _capture(node, *publishers):
+    """Replace the publishers' ``publish``: ``[(topic, step, message, copy of it)]``."""
+    import copy
     sent = []
+
+    def record(msg, topic):
+        step = (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) // PERIOD_NS
+        sent.append((topic, step, msg, copy.deepcopy(msg)))
+
     for pub in publishers:
-        pub.publish = lambda msg, topic=pub.topic_name: sent.append((topic, msg))
+        pub.publish = lambda msg, topic=pub.topic_name: record(msg, topic)
     return sent
 
 
@@ -57,10 +64,9 @@ def test_wind_answers_a_repeated_start_step_with_the_same_message(ros):
         on_clock = _callback(node, '/clock')
         for k in (0, 0, 1, 1, 2, 2):
             on_clock(_stamp(Clock(), k))
-        stamps = [m.header.stamp.nanosec // PERIOD_NS for _t, m in sent]
-        assert stamps == [0, 0, 1, 1, 2]          # steps 0 and 1 answered again, 2 dropped
-        assert sent[0][1].wind_speed == sent[1][1].wind_speed
-        assert sent[0][1] is not sent[1][1]       # a kept copy, not the reused message
+        assert [k for _t, k, _m, _c in sent] == [0, 0, 1, 1, 2]   # 0, 1 again; 2 dropped
+        assert sent[0][3] == sent[1][3]           # the same content ...
+        assert sent[1][2] is not sent[0][2]       # ... from a kept copy, not the reused one
     finally:
         node.destroy_node()
 
@@ -75,16 +81,18 @@ def test_plant_answers_a_repeated_wind_but_never_a_repeated_command(ros):
         wind = _stamp(Wind(), 0)
         wind.wind_speed = 7.0
         on_wind(wind)
-        assert [t for t, _m in sent] == ['/rotor_speed', '/truth/plant_state']
+        assert [(t, k) for t, k, _m, _c in sent] == [('/rotor_speed', 0),
+                                                     ('/truth/plant_state', 0)]
         command = _stamp(Command(), 0)
         on_command(command)
         state = node.sim.state.tolist()
         on_command(command)                       # a repeat: not integrated twice, no answer
         assert node.sim.state.tolist() == state and len(sent) == 2
         on_wind(_stamp(Wind(wind_speed=7.0), 0))  # a repeat of an input: answered again
-        assert [t for t, _m in sent[2:]] == ['/rotor_speed', '/truth/plant_state']
-        assert sent[2][1].rotor_speed == sent[0][1].rotor_speed
+        assert [(t, k) for t, k, _m, _c in sent[2:]] == [('/rotor_speed', 0),
+                                                         ('/truth/plant_state', 0)]
+        assert sent[2][3] == sent[0][3] and sent[3][3] == sent[1][3]
         on_wind(_stamp(Wind(wind_speed=7.0), 1))  # the next step goes on from one integration
-        assert sent[4][1].rotor_speed == state[0]
+        assert sent[4][1] == 1 and sent[4][3].rotor_speed == state[0]
     finally:
         node.destroy_node()
