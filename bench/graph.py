@@ -65,8 +65,8 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
     """
     tmp = tempfile.mkdtemp(prefix='vswt-bench-')
     out = keep or os.path.join(tmp, 'run')
-    cmd = [vswt or os.path.join(BIN, 'vswt'), 'run', '--horizon', str(horizon), '--out', out,
-           '--no-progress']
+    program = [vswt] if vswt else [sys.executable, os.path.join(BIN, 'vswt')]
+    cmd = program + ['run', '--horizon', str(horizon), '--out', out, '--no-progress']
     for path in params:
         cmd += ['--params', path]
     if scenario:

@@ -252,7 +252,11 @@ def main(argv=None) -> int:
         print('the paper\'s Region II QSMC scenario, 100 s, distributed, control periods '
               f'{", ".join(f"{p * 1e3:g}" for p in a.qsmc_periods)} ms ...', flush=True)
         qpath = critical_path('qsmc')
-        qsmc = {'path': qpath, 'horizon': a.qsmc_horizon, 'runs': {}}
+        from vswt_bringup.compare import variant_files
+        from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+        # the corrected laws (config/variants/corrected/): the literal ones run away
+        corrected = variant_files('corrected', ['qsmc', *REQUIRED_OBSERVERS['qsmc']], 2)
+        qsmc = {'path': qpath, 'horizon': a.qsmc_horizon, 'runs': {}, 'files': corrected}
         tmp = os.path.join(os.environ.get('TMPDIR', '/tmp'), f'vswt-bench-{os.getpid()}')
         os.makedirs(tmp, exist_ok=True)
         for period_s in a.qsmc_periods:
@@ -260,7 +264,8 @@ def main(argv=None) -> int:
             with open(pfile, 'w', encoding='utf-8') as f:
                 f.write(f'/**:\n  ros__parameters:\n    control_period: {period_s!r}\n')
             keep = os.path.join(tmp, f'qsmc_{period_s:g}')
-            r = graph.run_graph(a.qsmc_horizon, controller='qsmc', params=(pfile,), keep=keep)
+            r = graph.run_graph(a.qsmc_horizon, controller='qsmc', params=(*corrected, pfile),
+                                keep=keep)
             r['metrics'] = _metrics(keep)
             qsmc['runs'][period_s] = r
             print(f'  {period_s * 1e3:g} ms: rc {r["rc"]}, {r["wall_s"]:.1f} s wall', flush=True)
@@ -277,7 +282,7 @@ def main(argv=None) -> int:
     print(row(f'(2) distributed graph, Region II, {procs} processes', dist_sps))
     print(row('(3) composed graph, one process', comp_sps))
     core_sps = []
-    for name in ('swtc', 'qsmc'):
+    for name in ('swtc', 'qsmc') if core_r else ():
         c = core_r.get(name, {})
         if 'skipped' in c:
             print(f'(4) core, {name}: skipped ({c["skipped"]})')

@@ -90,6 +90,7 @@ class ClockNode(Node):
         self._t_step = time.monotonic()
         self._t_moved = time.monotonic()    # last progress (gate or recorder)
         self._t_reoffer = 0.0
+        self._t_status = time.monotonic()   # last word of the recorder
         self._t_start = None
         self._t_end = None
         self._last_progress = 0.0
@@ -181,6 +182,7 @@ class ClockNode(Node):
                 # the recorder saw the fault before the clock did: remember its word
                 self._fault_recorded = True
             return
+        self._t_status = time.monotonic()
         if msg.topics:
             self._status = dict(zip(msg.topics, msg.counts))
         step = int(msg.step) - 1        # msg.step: steps recorded completely
@@ -201,7 +203,11 @@ class ClockNode(Node):
         if self.gate and self._gate_done < k:
             return
         if k + 1 < self.n_steps:
-            if self.recorder and self._recorded < k + 1 - self.window:
+            # the start-up steps in strict lockstep: a node on a side branch (an observer
+            # nothing downstream waits for) has received a sample on every input, so every
+            # match is complete, before anything can run ahead of it (and be lost to it)
+            window = self.window if k + 1 > REOFFERED_STEPS else 1
+            if self.recorder and self._recorded < k + 1 - window:
                 return
             self._publish(k + 1)
         elif not self.recorder or self._recorded >= k:
@@ -255,8 +261,11 @@ class ClockNode(Node):
         """Stop the run: one line naming the step and who did not publish for it."""
         done = self._done()
         k = done + 1
+        # a recorder that is gone, or silent although it reports twice a second (a killed
+        # process stays in the graph until DDS notices its lease has expired)
+        silent = time.monotonic() - self._t_status > min(5.0, self.params['step_timeout'] / 2)
         recorder_gone = bool(self.recorder) and (
-            self._recorder_sub.get_publisher_count() == 0)
+            self._recorder_sub.get_publisher_count() == 0 or silent)
         missing = self._missing_topics(k)
         if recorder_gone or (self.recorder and not missing and self._gate_done >= k):
             what = f'recorder {self.recorder!r} did not record'

@@ -48,6 +48,9 @@ STAMPED_PREFIXES = ('vswt_interfaces/', 'rosgraph_msgs/msg/Clock', 'rcl_interfac
 
 FLUSH_EVERY_NS = 1_000_000_000
 
+#: Steps acknowledged one by one at the start (the clock runs them in strict lockstep).
+START_STEPS = 3
+
 
 def leading_stamp_ns(data: bytes):
     """Sim time at the start of a CDR payload (encapsulation, then int32 sec, uint32 ns)."""
@@ -202,7 +205,8 @@ class RecorderNode(Node):
                 self._write_failed(exc)
                 return
             self._last_flush_ns = stamp_ns
-        if complete % self.ack_every == 0 or not self.n_steps or complete >= self.n_steps:
+        if complete % self.ack_every == 0 or not self.n_steps or complete >= self.n_steps \
+                or complete <= START_STEPS:
             msg = self._recorded_msg
             msg.step = complete
             ns_to_stamp(stamp_ns, msg.header.stamp)
