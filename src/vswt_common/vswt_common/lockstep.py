@@ -116,6 +116,7 @@ class LockstepMixin:
         self._kept: dict[int, list] = {}   # stamp -> [(publisher, copy)] of the first steps
         self._keep_below_ns = REOFFERED_STEPS * self.period_ns
         self._copiers: dict = {}
+        self.faulted = False               # after a fault the node takes no more input
         self.finished = False
         self.exit_code = 0
         for name, value in self.params.items():
@@ -140,6 +141,8 @@ class LockstepMixin:
         inner = callback
 
         def on_message(msg):
+            if self.faulted:
+                return                     # the run is stopping: nothing more from here
             stamp = stamp_of(msg)
             ns = stamp.sec * NS_PER_S + stamp.nanosec
             if ns <= last[0]:
@@ -188,8 +191,13 @@ class LockstepMixin:
             publisher.publish(msg)
 
     def fault(self, stamp_ns: int, reason: str) -> None:
-        """Stop the run: publish a FAULT naming ``reason`` on ``/vswt/events`` and log it."""
+        """Stop the run: publish a FAULT naming ``reason`` on ``/vswt/events`` and log it.
+
+        The node takes no more input after it (the clock may have started the next step
+        before the fault reached it; nothing computed from a faulted state goes out).
+        """
         self.get_logger().error(reason)
+        self.faulted = True
         msg = self._step_ack_type()
         ns_to_stamp(max(stamp_ns, 0), msg.header.stamp)
         msg.kind = self._step_ack_type.FAULT
