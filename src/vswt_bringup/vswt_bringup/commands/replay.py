@@ -45,8 +45,8 @@ def register(subparsers) -> None:
     p.add_argument('--wait-for-subscribers', action='store_true',
                    help='start only when every replayed topic has a subscriber')
     p.add_argument('--expect', nargs='+', default=[], metavar='NODE',
-                   help='lockstep: nodes (already running) whose /vswt/ready and '
-                        '/vswt/step_ack to wait for at every step')
+                   help='lockstep: nodes (already running) to wait for, and whose outputs '
+                        'of each step to wait for before the next')
     p.add_argument('--rerun', default=None, metavar='NODE[,NODE]',
                    help='start these observer/controller nodes fresh, feed them the recorded '
                         'inputs in lockstep, record them into --out and compare their outputs '
