@@ -91,6 +91,18 @@ def install() -> None:
         signal.signal(sig, _handler)
 
 
+def request_stop(signum: int = signal.SIGINT) -> None:
+    """Set the stop request as signal ``signum`` would, without raising (any thread).
+
+    For a process whose stop comes from elsewhere than a signal (a campaign's worker
+    told by its client): the supervising loops then stop their runs as on Ctrl-C.
+    """
+    with _lock:
+        if _state['signum'] is None:
+            _state['signum'] = int(signum)
+        _stop.set()
+
+
 def stop_requested() -> bool:
     """Whether a stop signal has been received."""
     return _stop.is_set()

@@ -62,7 +62,8 @@ def _cmd_run(args) -> int:
 
 #: Modules that add a subcommand: each has ``register(subparsers)`` which adds its parser
 #: and sets ``func`` (taking the parsed args, returning the exit code).
-SUBCOMMAND_MODULES = ('table1', 'compare', 'info', 'report', 'replay', 'rosco_tune_cmd')
+SUBCOMMAND_MODULES = ('table1', 'compare', 'campaign', 'info', 'report', 'replay',
+                      'rosco_tune_cmd')
 
 
 def build_parser() -> argparse.ArgumentParser:
