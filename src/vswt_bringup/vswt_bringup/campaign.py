@@ -578,9 +578,10 @@ def run_campaign(todo: list, out: str, client, bags: str, retries: int,
                 result = {'id': case['id'], 'dir': case['dir'], 'status': 'failed',
                           'exit_code': None, 'wall_time_s': 0.0,
                           'reason': f'{type(exc).__name__}: {str(exc)[:300]}'}
+            # after a stop, a case that did not finish on its own is not a result: the
+            # stop reached its run (or its start), and --resume runs it again
             if result['status'] == 'interrupted' or (
-                    children.stop_requested() and result['status'] not in FINAL_STATUSES
-                    and result.get('exit_code') in _STOP_CODES):
+                    children.stop_requested() and result['status'] not in FINAL_STATUSES):
                 progress.running.discard(case['id'])
                 continue
             result['case'] = case
@@ -597,9 +598,6 @@ def run_campaign(todo: list, out: str, client, bags: str, retries: int,
     if pending:
         client.cancel(list(pending))
     return results
-
-
-_STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
 
 
 # ------------------------------------------------------------------------- the report
@@ -1020,7 +1018,8 @@ def _cmd_campaign(args) -> int:
         manifest = {'name': campaign.name, 'file': campaign.path, 'campaign': campaign.data,
                     'scenario': campaign.scenario, 'cases': cases}
         write_json_atomic(os.path.join(out, 'manifest.json'), manifest)
-        engine = (f'scheduler {args.scheduler}' if args.scheduler else
+        engine = ('nothing (no cluster started)' if not todo else
+                  f'scheduler {args.scheduler}' if args.scheduler else
                   f'{workers} local worker process{"es" if workers > 1 else ""}')
         print(f'vswt campaign {campaign.name}: {len(cases)} cases, {len(results)} already '
               f'done, {len(todo)} to run on {engine}; output {out}', flush=True)
