@@ -187,7 +187,7 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
                                  '--local-directory', str(tmp_path / f'w{i}')],
                                 tmp_path, f'worker{i}'))
         campaign = start_vswt(['campaign', SMOKE, '--scheduler', address, '--out', out,
-                               '--no-plots'])
+                               '--no-plots', '--bags', 'failed'])
         # both workers busy: kill the first (SIGKILL, no clean-up) in the middle of its case
         _wait_until(lambda: len(list((out / 'cases').glob('*/run/logs'))) >= 2
                     if (out / 'cases').is_dir() else None, 300, 'two cases running')
@@ -216,6 +216,10 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
         assert got[cid]['metrics'] == ref[cid]['metrics'], cid
         assert got[cid]['channels'] == ref[cid]['channels'], cid
     assert not _dask_processes(str(tmp_path))
+    # --bags failed: the bags of completed cases are gone after their analysis, logs stay
+    for r in got.values():
+        assert not (out / r['run_dir'] / 'bag').exists()
+        assert (out / r['run_dir'] / 'summary.json').is_file()
 
 
 def _bad_campaign(tmp_path, **changes):
