@@ -53,6 +53,7 @@ def main() -> int:
     os.chdir(ROOT)
     import yaml
 
+    from vswt_analysis.campaign_report import nan_to_none
     from vswt_bringup import campaign as cp
     from vswt_common.config import find_config
     from vswt_common.turbine import load_turbine_parameters
@@ -102,7 +103,7 @@ def main() -> int:
         walls.append(r['wall_time_s'])
     same = all(
         json.load(open(os.path.join(out, c['dir'], 'result.json'), encoding='utf-8'))['metrics']
-        == json.loads(json.dumps(cp._nan_to_none(s['metrics'])))
+        == json.loads(json.dumps(nan_to_none(s['metrics'])))
         for c, s in zip(cases, seq))
     busiest = max(busy.values())
     seq_sum = sum(r['wall_time_s'] for r in seq)

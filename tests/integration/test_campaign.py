@@ -98,7 +98,7 @@ def test_two_workers_run_every_case_and_write_the_tables(two_workers):
     assert 'done 4, failed 0, running 0, left 0' in proc.stderr
     assert 'ETA' in proc.stderr
     # the per-controller table agrees with the bins table through campaign_stats
-    from vswt_bringup import campaign_stats as cs
+    from vswt_analysis import campaign_stats as cs
     with open(out / 'results' / 'bins.csv') as f:
         bins = list(csv.DictReader(f))
     with open(out / 'results' / 'controllers.csv') as f:

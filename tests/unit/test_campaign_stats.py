@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from vswt_bringup import campaign_stats as cs
+from vswt_analysis import campaign_stats as cs
 
 
 def test_rayleigh_scale_and_cdf_by_hand():

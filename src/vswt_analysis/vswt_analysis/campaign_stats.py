@@ -207,7 +207,7 @@ def lifetime_del(probabilities, bin_dels, wohler_exponent: float,
     reference_cycles : float or None
         N_ref (default 1e7); None: the lifetime's own cycles L H 3600 f_eq.
     equivalent_frequency_hz : float
-        f_eq of the bin DELs (default 1 Hz, as :func:`vswt_bringup.loads.load_metrics`).
+        f_eq of the bin DELs (default 1 Hz, as :func:`vswt_analysis.loads.load_metrics`).
     hours_per_year : float
         H (default 8766 h).
 
