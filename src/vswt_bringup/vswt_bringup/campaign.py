@@ -393,6 +393,11 @@ class Progress:
         with self.lock:
             self.running.add(cid)
 
+    def dropped(self, cid: str) -> None:
+        """Stop counting case ``cid`` as running (it ended without a result)."""
+        with self.lock:
+            self.running.discard(cid)
+
     def line(self) -> str:
         """Return the counts and the ETA as one line."""
         finished = self.done + self.failed
@@ -527,7 +532,7 @@ def run_campaign(todo: list, out: str, client, bags: str, retries: int,
             # stop reached its run (or its start), and --resume runs it again
             if result['status'] == 'interrupted' or (
                     children.stop_requested() and result['status'] not in FINAL_STATUSES):
-                progress.running.discard(case['id'])
+                progress.dropped(case['id'])
                 continue
             result['case'] = case
             write_json_atomic(os.path.join(out, case['dir'], 'result.json'), result)
