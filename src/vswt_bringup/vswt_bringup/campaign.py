@@ -1,0 +1,550 @@
+"""``vswt campaign``: controller x wind speed x seed sweeps on Dask, resumable, with AEP and DELs.
+
+A campaign file (``config/campaigns/<name>.yaml``, keys in :data:`CAMPAIGN_KEYS`) names
+the controllers, the mean wind speeds, the number of turbulence seeds per speed, the
+turbulence category, the wind turbine class of the AEP, the horizon and transient, and a
+base scenario with parameter overrides: an IEC 61400-1 DLC 1.2-style sweep.
+
+* Expansion (:func:`expand`) is deterministic: one case per (mean speed, seed index,
+  controller), in that order. The turbulence seed is derived from (campaign seed, mean
+  speed, seed index), the same for every controller (paired comparison), and a case's id
+  is a hash of everything that decides its result (controller, region, variant, speed,
+  seed, horizon, period, transient, overrides, and the contents of the scenario and
+  parameter files). ``manifest.json`` lists every case.
+* Engine: ``dask.distributed``. ``--workers N`` starts a ``LocalCluster`` of N
+  single-threaded worker processes (default: the number of cores, no dashboard);
+  ``--scheduler ADDRESS`` uses an existing cluster. Each case runs in a worker as its own
+  ``vswt run --composed`` child process (:func:`vswt_bringup.compare.execute`, the case
+  runner of ``vswt compare``), in its own ROS domain and its own directory
+  ``cases/<dir>/run`` under ``--out`` (on a cluster: a shared file system); the worker
+  returns the summary, metrics and channel statistics, and the client writes
+  ``cases/<dir>/result.json`` atomically (a temporary file renamed last).
+* A failed case is a row with its reason; a lost worker's case is run again elsewhere
+  (the scheduler's ``allowed-failures``), task errors are retried ``--retries`` times.
+  ``--resume`` runs only the cases without a result or whose result is ``failed``.
+* A stop signal (Ctrl-C, SIGTERM, SIGHUP) starts no further case: the client writes
+  ``<out>/.stop``, which every worker polls, the runs in flight stop cleanly within
+  seconds, and no result file is written for them (``--resume`` runs them again).
+* Results (:func:`vswt_analysis.campaign_report.write_report`, also ``vswt campaign
+  --report DIR`` from the stored cases): ``results/cases.csv``, ``results/bins.csv``,
+  ``results/controllers.csv``, ``summary.md``, ``campaign.json`` and plots under
+  ``plots/``, with the statistics of :mod:`vswt_analysis.campaign_stats` (seeds combined
+  per bin, Weibull AEP, 20-year DELs). The command line is
+  :mod:`vswt_bringup.commands.campaign`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+import yaml
+
+from vswt_analysis import campaign_stats as cs
+from vswt_analysis.campaign_report import case_label, channel_stats, write_json_atomic
+from vswt_common.config import ConfigError, find_config
+
+from . import children
+
+#: Keys of a campaign file: required ones first.
+REQUIRED_KEYS = ('scenario', 'controllers', 'mean_speeds', 'seeds_per_speed', 'horizon')
+OPTIONAL_KEYS = {
+    'name': None, 'description': '', 'seed': 0, 'turbulence_class': 'B', 'wind_class': 'I',
+    'transient': 10.0, 'variant': 'corrected', 'uncertainty': False, 'overrides': {},
+    'control_period': None, 'cut_in': None, 'cut_out': None,
+    'lifetime_years': cs.LIFETIME_YEARS, 'weibull_shape': 2.0,
+    'step_timeout': 120.0, 'retries': 1,
+}
+CAMPAIGN_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
+#: Statuses of a case that are its final result (``--resume`` does not run it again):
+#: ``completed``, and ``stopped`` (the plant stopped the run with a recorded fault, which a
+#: rerun repeats step for step).
+FINAL_STATUSES = ('completed', 'stopped')
+STOP_FILE = '.stop'
+BAG_POLICIES = ('all', 'failed', 'none')
+
+
+
+# ------------------------------------------------------------------------- campaign file
+@dataclass
+class Campaign:
+    """A campaign file, checked; ``data`` holds every key with its default filled in."""
+
+    path: str
+    data: dict
+    scenario: str                               # absolute path of the base scenario
+    controllers: dict = field(default_factory=dict)   # region -> [names]
+
+    @property
+    def name(self) -> str:
+        """The ``name`` key, else the file's base name."""
+        return self.data['name'] or os.path.splitext(os.path.basename(self.path))[0]
+
+
+def _fail(path: str, text: str) -> ConfigError:
+    return ConfigError(f'{path}: {text}')
+
+
+def load_campaign(path: str) -> Campaign:
+    """Read and check a campaign file (a path, or a name in ``config/campaigns/``).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the problem and the fix: unknown or missing keys, an
+        unknown controller, an empty speed list, a seed count below 1, ...
+    """
+    from vswt_common import schemas
+    if not os.path.exists(path) and os.sep not in path and not path.endswith('.yaml'):
+        try:
+            path = find_config(os.path.join('campaigns', f'{path}.yaml'))
+        except ConfigError:
+            raise ConfigError(f'unknown campaign {path!r}: no such file and no '
+                              f'config/campaigns/{path}.yaml') from None
+    try:
+        with open(path, encoding='utf-8') as f:
+            data = yaml.safe_load(f)
+    except OSError as exc:
+        raise ConfigError(f'cannot read campaign file {path}: {exc.strerror or exc}') from None
+    except yaml.YAMLError as exc:
+        raise _fail(path, f'not valid YAML ({str(exc).splitlines()[0]}); fix the file') \
+            from None
+    if not isinstance(data, dict):
+        raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
+    unknown = sorted(set(data) - set(CAMPAIGN_KEYS))
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if unknown or missing:
+        raise _fail(path, '; '.join(
+            ([f'unknown key(s) {", ".join(unknown)}'] if unknown else [])
+            + ([f'missing key(s) {", ".join(missing)}'] if missing else []))
+            + f' (a campaign has {", ".join(CAMPAIGN_KEYS)})')
+    full = {**OPTIONAL_KEYS, **data}
+
+    def number(key, positive=True, allow_none=False):
+        v = full[key]
+        if v is None and allow_none:
+            return None
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or (positive and not v > 0):
+            raise _fail(path, f'{key} must be a number{" > 0" if positive else ""}, got {v!r}')
+        return float(v)
+
+    speeds = full['mean_speeds']
+    if not isinstance(speeds, list) or not speeds:
+        raise _fail(path, 'mean_speeds is empty: list at least one mean wind speed [m/s], '
+                          'e.g. [8.0, 14.0]')
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+               for v in speeds):
+        raise _fail(path, f'mean_speeds must be numbers > 0 [m/s], got {speeds!r}')
+    if sorted(set(float(v) for v in speeds)) != [float(v) for v in speeds]:
+        raise _fail(path, f'mean_speeds must increase strictly, got {speeds!r}')
+    n = full['seeds_per_speed']
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise _fail(path, f'seeds_per_speed must be an integer >= 1, got {n!r}')
+    seed = full['seed']
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise _fail(path, f'seed must be an integer >= 0, got {seed!r}')
+    for key in ('horizon', 'lifetime_years', 'weibull_shape', 'step_timeout'):
+        full[key] = number(key)
+    full['transient'] = number('transient', positive=False)
+    if full['transient'] < 0 or full['transient'] >= full['horizon']:
+        raise _fail(path, f'transient must be in [0, horizon = {full["horizon"]:g}) [s]')
+    for key in ('control_period', 'cut_in', 'cut_out'):
+        full[key] = number(key, allow_none=True)
+    retries = full['retries']
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise _fail(path, f'retries must be an integer >= 0, got {retries!r}')
+    if full['turbulence_class'] not in ('A', 'B', 'C'):
+        raise _fail(path, f'turbulence_class must be A, B or C, got {full["turbulence_class"]!r}')
+    if full['wind_class'] not in cs.CLASS_MEAN_SPEED_MPS:
+        raise _fail(path, f'wind_class must be I, II or III (annual mean 10, 8.5, 7.5 m/s), '
+                          f'got {full["wind_class"]!r}')
+    if full['variant'] not in ('literal', 'corrected'):
+        raise _fail(path, f'variant must be literal or corrected, got {full["variant"]!r}')
+    if not isinstance(full['uncertainty'], bool):
+        raise _fail(path, 'uncertainty must be true or false')
+    if not isinstance(full['overrides'], dict) or not all(
+            isinstance(v, dict) for v in full['overrides'].values()):
+        raise _fail(path, 'overrides must map node sections to parameters, e.g. '
+                          '{plant: {substeps: 4}}')
+    try:
+        cs.bin_edges([float(v) for v in speeds], full['cut_in'], full['cut_out'])
+    except ValueError as exc:
+        raise _fail(path, f'{exc}; fix cut_in / cut_out') from None
+
+    ctrls = full['controllers']
+    if isinstance(ctrls, list):
+        by_region = {'region2': list(ctrls), 'region3': list(ctrls)}
+    elif isinstance(ctrls, dict) and set(ctrls) <= {'region2', 'region3'} and ctrls:
+        by_region = {r: list(ctrls.get(r) or []) for r in ('region2', 'region3')}
+    else:
+        raise _fail(path, 'controllers must be a list of controller names, or map region2 '
+                          'and region3 to lists')
+    names = [c for r in by_region.values() for c in r]
+    if not names:
+        raise _fail(path, 'controllers is empty: name at least one, e.g. [rosco]')
+    bad = sorted({str(c) for c in names if c not in schemas.CONTROLLERS})
+    if bad:
+        raise _fail(path, f'unknown controller(s) {", ".join(bad)}; choose from '
+                          f'{", ".join(schemas.CONTROLLERS)}')
+    from .compare import controller_availability
+    for c in dict.fromkeys(names):
+        ok, why = controller_availability(c)
+        if not ok:
+            raise _fail(path, f'controller {c} cannot run here: {why}')
+    try:
+        scenario = find_config(full['scenario'])
+    except ConfigError:
+        raise _fail(path, f'scenario {full["scenario"]!r} not found (a path, or one under '
+                          f'config/, e.g. scenarios/turbulent.yaml)') from None
+    return Campaign(path=os.path.abspath(path), data=full, scenario=os.path.abspath(scenario),
+                    controllers={2: by_region['region2'], 3: by_region['region3']})
+
+
+def turbulence_seed(campaign_seed: int, mean_speed: float, index: int) -> int:
+    """Seed of the turbulence of seed ``index`` at ``mean_speed``: a hash, 0 <= seed < 2^31.
+
+    The same for every controller; different for every speed and index (practically: a
+    collision within a campaign is refused by :func:`expand`).
+    """
+    text = f'vswt-campaign:{int(campaign_seed)}:{float(mean_speed)!r}:{int(index)}'
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:4], 'big') & 0x7FFFFFFF
+
+
+def _file_digest(path: str) -> str:
+    with open(path, 'rb') as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def expand(campaign: Campaign, turbine) -> list[dict]:
+    """Every case of the campaign, in a fixed order: speed, seed index, controller.
+
+    Each case is a plain dict (what a worker gets): ``id``, ``dir`` (relative to
+    ``--out``), controller, region, variant, mean speed, seed index and seed, and what
+    the run needs (scenario, parameter files, overrides, horizon, period, ...).
+    """
+    from vswt_analysis.scenario_set import region_of
+    from vswt_analysis.table2 import REFERENCE_CONTROLLERS, REFERENCE_VARIANT
+    from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+
+    from .compare import scenario_period, variant_files
+    d = campaign.data
+    period = d['control_period'] or scenario_period(campaign.scenario)
+    scenario_digest = _file_digest(campaign.scenario)
+    cases, seeds = [], {}
+    for v in (float(x) for x in d['mean_speeds']):
+        region = region_of(v, turbine)
+        for index in range(d['seeds_per_speed']):
+            seed = turbulence_seed(d['seed'], v, index)
+            if seeds.setdefault((v, seed), index) != index:
+                raise ConfigError(f'{campaign.path}: seeds {seeds[(v, seed)]} and {index} at '
+                                  f'{v:g} m/s collide; choose another campaign seed')
+            for ctrl in campaign.controllers[region]:
+                variant = REFERENCE_VARIANT if ctrl in REFERENCE_CONTROLLERS else d['variant']
+                nodes = [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
+                files = variant_files(variant, nodes, region)
+                identity = {
+                    'controller': ctrl, 'region': region, 'variant': variant,
+                    'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed': seed,
+                    'turbulence_class': d['turbulence_class'], 'horizon': d['horizon'],
+                    'control_period': period, 'transient': d['transient'],
+                    'overrides': d['overrides'], 'scenario': scenario_digest,
+                    'params_files': [_file_digest(f) for f in files]}
+                digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode())
+                cid = digest.hexdigest()[:16]
+                cases.append({
+                    'id': cid, 'dir': f'cases/v{v:05.2f}_s{index}_{ctrl}_{cid[:8]}',
+                    'controller': ctrl, 'region': region, 'variant': variant,
+                    'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed_index': index,
+                    'seed': seed, 'turbulence_class': d['turbulence_class'],
+                    'horizon': d['horizon'], 'control_period': period,
+                    'transient': d['transient'], 'overrides': d['overrides'],
+                    'scenario': campaign.scenario, 'params_files': files,
+                    'step_timeout': d['step_timeout'], 'retries': d['retries']})
+    return cases
+
+
+# ------------------------------------------------------------------------- in the worker
+def _clear_run_dir(case_dir: str) -> None:
+    """Move an earlier attempt's run out of the way, then delete it.
+
+    A worker lost mid-case leaves a run directory; its ``vswt run`` child may still be
+    closing its bag (it got SIGTERM from the kernel), so the directory is renamed first
+    (atomic, the child's open files follow it) and removed after.
+    """
+    for name in sorted(os.listdir(case_dir)) if os.path.isdir(case_dir) else []:
+        if name == 'run' or name.startswith('run.'):
+            aside = os.path.join(case_dir, f'.old-{time.time_ns()}-{name}')
+            os.rename(os.path.join(case_dir, name), aside)
+            shutil.rmtree(aside, ignore_errors=True) if os.path.isdir(aside) else \
+                os.unlink(aside)
+
+
+def _watch_stop(stop_path: str, finished: threading.Event, poll_s: float) -> None:
+    while not finished.wait(poll_s):
+        if os.path.exists(stop_path):
+            children.request_stop()
+            return
+
+
+def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) -> dict:
+    """Run one case in this (worker) process; return its result (a JSON-able dict).
+
+    The run is :func:`vswt_bringup.compare.execute` with ``composed=True``: a child
+    ``vswt run --composed`` process (parent-death signal, own ROS domain) writing into
+    ``<out>/<case dir>/run``. Its bag is decoded here; the result holds the metrics of
+    ``vswt compare`` (tracking, loads whole run and after the transient) and the
+    statistics of :data:`vswt_analysis.campaign_report.CHANNELS` after the transient.
+    ``<out>/.stop`` appearing stops the run as Ctrl-C would (status ``interrupted``).
+    ``bags``: ``none`` deletes every bag after its analysis, ``failed`` keeps only those
+    of cases not completed.
+    """
+    from vswt_analysis.cases import Case
+    from vswt_common.turbine import load_turbine_parameters
+
+    from .compare import execute
+    t0 = time.monotonic()
+    stop_path = os.path.join(out, STOP_FILE)
+    base = {'id': case['id'], 'dir': case['dir'], 'host': os.uname().nodename,
+            'pid': os.getpid()}
+    try:                                  # a long-lived worker: an earlier stop is gone
+        from distributed import get_worker
+        get_worker().log_event('vswt-campaign', {'id': case['id'], 'event': 'start'})
+    except (ImportError, ValueError):
+        pass
+    if os.path.exists(stop_path):
+        return {**base, 'status': 'interrupted', 'reason': 'campaign stopped before it ran',
+                'exit_code': None, 'wall_time_s': 0.0}
+    children.reset()
+    case_dir = os.path.join(out, case['dir'])
+    os.makedirs(case_dir, exist_ok=True)
+    _clear_run_dir(case_dir)
+    params = os.path.join(case_dir, 'campaign.params.yaml')
+    sections = {sec: dict(values) for sec, values in case['overrides'].items()}
+    sections.setdefault('wind', {})['turbulence.turbulence_class'] = case['turbulence_class']
+    with open(params, 'w', encoding='utf-8') as f:
+        yaml.safe_dump({sec: {'ros__parameters': values} for sec, values in sections.items()},
+                       f, sort_keys=True)
+    turbine = load_turbine_parameters(find_config('turbine.yaml'))
+    c = Case(case['region'], case['uncertainty'], case['variant'], case['controller'],
+             case['control_period'], files=list(case['params_files']),
+             mean_speed=case['mean_speed'], seed=case['seed'])
+    c.out = os.path.join(case_dir, 'run')
+    finished = threading.Event()
+    watcher = threading.Thread(target=_watch_stop, args=(stop_path, finished, stop_poll_s),
+                               daemon=True)
+    watcher.start()
+    try:
+        execute(c, case['scenario'], case['horizon'], [params], turbine, case['transient'],
+                 lambda _case: None, case['step_timeout'], case['retries'], composed=True)
+    finally:
+        finished.set()
+        watcher.join()
+    channels = None
+    if c.series is not None:
+        try:
+            channels = channel_stats(c.series, turbine, case['transient'])
+        except Exception as exc:  # a bag without a channel leaves the case without them
+            c.reason = (c.reason + '; ' if c.reason else '') + f'channels not computed: {exc}'
+    c.series = None
+    bag = os.path.join(c.out, 'bag')
+    if os.path.isdir(bag) and (bags == 'none' or (bags == 'failed' and c.status == 'completed')):
+        shutil.rmtree(bag, ignore_errors=True)
+    summary = {}
+    try:
+        with open(os.path.join(c.out, 'summary.json'), encoding='utf-8') as f:
+            summary = json.load(f)
+    except (OSError, ValueError):
+        pass
+    return {**base, 'status': c.status, 'exit_code': c.exit_code, 'reason': c.reason,
+            'timed_out_attempts': c.attempts, 'wall_time_s': time.monotonic() - t0,
+            'run_dir': os.path.join(case['dir'], 'run'), 'summary': summary,
+            'metrics': c.metrics, 'channels': channels}
+
+
+# ------------------------------------------------------------------------- the client
+def _fmt_duration(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return '?'
+    seconds = int(round(seconds))
+    return f'{seconds // 60} min {seconds % 60:02d} s' if seconds >= 60 else f'{seconds} s'
+
+
+class Progress:
+    """Live counts on stderr: done, failed, running, left and an ETA (by throughput)."""
+
+    def __init__(self, total: int, workers_hint: int, stream=None):
+        self.total, self.workers_hint = total, workers_hint
+        self.done = self.failed = 0
+        self.running: set = set()
+        self.t0 = time.monotonic()
+        self.stream = stream or sys.stderr
+        self.lock = threading.Lock()
+
+    def started(self, cid: str) -> None:
+        """Count case ``cid`` as running (a worker's start event)."""
+        with self.lock:
+            self.running.add(cid)
+
+    def dropped(self, cid: str) -> None:
+        """Stop counting case ``cid`` as running (it ended without a result)."""
+        with self.lock:
+            self.running.discard(cid)
+
+    def line(self) -> str:
+        """Return the counts and the ETA as one line."""
+        finished = self.done + self.failed
+        left = self.total - finished
+        elapsed = time.monotonic() - self.t0
+        eta = elapsed / finished * left if finished else math.nan
+        return (f'done {self.done}, failed {self.failed}, running {len(self.running)}, '
+                f'left {left}, elapsed {_fmt_duration(elapsed)}, ETA {_fmt_duration(eta)}')
+
+    def finished(self, case: dict, result: dict) -> None:
+        """Count a finished case and print its line."""
+        with self.lock:
+            self.running.discard(case['id'])
+            if result['status'] == 'completed':
+                self.done += 1
+            else:
+                self.failed += 1
+            why = f' ({result["reason"]})' if result.get('reason') else ''
+            n = self.done + self.failed
+            print(f'vswt campaign: [{n}/{self.total}] {case_label(case)} {result["status"]}'
+                  f' in {result.get("wall_time_s", 0.0):.1f} s{why} | {self.line()}',
+                  file=self.stream, flush=True)
+
+    def heartbeat(self) -> None:
+        """Print the counts alone."""
+        with self.lock:
+            print(f'vswt campaign: {self.line()}', file=self.stream, flush=True)
+
+
+def connect(scheduler: str | None, workers: int, timeout_s: float):
+    """``(client, cluster)``: a new LocalCluster of ``workers`` processes, or a connection.
+
+    Raises
+    ------
+    ConfigError
+        If the scheduler cannot be reached within ``timeout_s``.
+    """
+    import signal
+
+    import dask
+    from distributed import Client, LocalCluster
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout=timeout_s, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ConfigError(f'cannot reach the Dask scheduler at {scheduler} within '
+                              f'{timeout_s:g} s ({text[:160]}); start one (`dask scheduler`, '
+                              f'docs/campaigns.md) or fix --scheduler') from None
+        return client, None
+    dask.config.set({'distributed.scheduler.worker-saturation': 1.0,
+                     'distributed.worker.daemon': True,
+                     'distributed.admin.system-monitor.gil.enabled': False})
+    # Workers start with SIGINT ignored: Ctrl-C in a terminal reaches the whole process
+    # group, and the campaign (not each worker) decides how its runs stop. The runs'
+    # `vswt run` children handle SIGINT themselves all the same (children.install).
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    return Client(cluster, set_as_default=False), cluster
+
+
+def close(client, cluster) -> None:
+    """Close the client, and the LocalCluster if this campaign started one."""
+    try:
+        client.close(timeout=30)
+    except Exception:  # closing a connection to a cluster that went away
+        pass
+    if cluster is not None:
+        try:
+            cluster.close(timeout=30)
+        except Exception:  # a worker that is already gone
+            pass
+
+
+def run_campaign(todo: list, out: str, client, bags: str, retries: int,
+                 progress: Progress, grace_s: float = 60.0,
+                 heartbeat_s: float = 30.0) -> dict:
+    """Submit every case of ``todo`` and write each result as it arrives.
+
+    Returns ``{case id: result}`` of the cases that finished (interrupted ones excluded).
+    A stop signal writes ``<out>/.stop`` and waits up to ``grace_s`` for the runs in
+    flight to stop cleanly.
+    """
+    from distributed import Future
+    nonce = f'{os.getpid()}-{time.time_ns()}'
+    by_key: dict[str, dict] = {}
+
+    def on_event(event):
+        msg = event[1] if isinstance(event, tuple) else event
+        if isinstance(msg, dict) and msg.get('event') == 'start':
+            progress.started(msg['id'])
+    try:
+        client.subscribe_topic('vswt-campaign', on_event)
+    except Exception:  # an older scheduler: no running count, the rest works
+        pass
+    futures: list[Future] = []
+    for case in todo:
+        key = f'vswt-case-{case["id"]}-{nonce}'
+        by_key[key] = case
+        futures.append(client.submit(run_case, case, os.path.abspath(out), bags, key=key,
+                                     pure=False, retries=retries))
+    results: dict[str, dict] = {}
+    pending = set(futures)
+    last_beat = time.monotonic()
+    stop_deadline = None
+    while pending:
+        if children.stop_requested() and stop_deadline is None:
+            with open(os.path.join(out, STOP_FILE), 'w', encoding='utf-8') as f:
+                f.write(f'stopped by {children.signal_name(children.stop_signal() or 2)}\n')
+            print(f'vswt campaign: stopped by '
+                  f'{children.signal_name(children.stop_signal() or 2)}: no further case '
+                  f'starts; stopping the runs in flight (up to {grace_s:g} s)',
+                  file=sys.stderr, flush=True)
+            stop_deadline = time.monotonic() + grace_s
+        if stop_deadline is not None and time.monotonic() > stop_deadline:
+            break
+        finished = [f for f in pending if f.done()]
+        for fut in finished:
+            pending.discard(fut)
+            case = by_key[fut.key]
+            try:
+                result = fut.result()
+            except Exception as exc:  # the task raised or its workers kept dying
+                result = {'id': case['id'], 'dir': case['dir'], 'status': 'failed',
+                          'exit_code': None, 'wall_time_s': 0.0,
+                          'reason': f'{type(exc).__name__}: {str(exc)[:300]}'}
+            # after a stop, a case that did not finish on its own is not a result: the
+            # stop reached its run (or its start), and --resume runs it again
+            if result['status'] == 'interrupted' or (
+                    children.stop_requested() and result['status'] not in FINAL_STATUSES):
+                progress.dropped(case['id'])
+                continue
+            result['case'] = case
+            write_json_atomic(os.path.join(out, case['dir'], 'result.json'), result)
+            results[case['id']] = result
+            progress.finished(case, result)
+        if not finished:
+            if time.monotonic() - last_beat > heartbeat_s:
+                progress.heartbeat()
+                last_beat = time.monotonic()
+            children.wait_for_stop(0.2) if not children.stop_requested() else time.sleep(0.2)
+        else:
+            last_beat = time.monotonic()
+    if pending:
+        client.cancel(list(pending))
+    return results
