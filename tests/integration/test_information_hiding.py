@@ -4,7 +4,7 @@ The expected topic sets are written out literally (derived from the node classes
 :mod:`vswt_common.lockstep`), so a node that gains a subscription, or a plant that gains a
 publisher, fails here until the set is reviewed. Every node subscribes to
 ``/vswt/run_end`` (the run's end, :func:`vswt_common.lockstep.watch_run_end`) and
-publishes ``/vswt/step_ack`` and ``/vswt/ready``; no controller or observer reads
+publishes ``/vswt/events`` (its faults); no controller or observer reads
 ``/clock``: their lockstep inputs carry the step's stamp and move their sim-time clock, and
 rclpy's own ``/clock`` subscription is removed (``_take_over_sim_time``). The only topics
 ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
@@ -31,14 +31,14 @@ from conftest import BIN, ROOT, ros_env
 #: Topics every rclpy node publishes by itself (logging and parameter changes).
 RCLPY_TOPICS = {'/rosout', '/parameter_events'}
 
-#: What the plant publishes: the measurement, the ground truth and its lockstep topics.
-PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/step_ack', '/vswt/ready'}
+#: What the plant publishes: the measurement, the ground truth and its fault events.
+PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/events'}
 
 #: The truth side's wind: the plant reads the true wind, never the control side's /wind.
 PLANT_SUBSCRIBES = {'/truth/wind', '/command', '/vswt/run_end'}
 
 #: The wind node of an anemometer or estimator run: the true wind only.
-WIND_PUBLISHES = {'/truth/wind', '/vswt/step_ack', '/vswt/ready'}
+WIND_PUBLISHES = {'/truth/wind', '/vswt/events'}
 
 #: The nacelle anemometer: a turbine sensor on the plant's side (it may read the truth).
 ANEMOMETER_SUBSCRIBES = {'/truth/plant_state', '/vswt/run_end'}
@@ -169,7 +169,7 @@ def test_control_wind_comes_from_the_anemometer_or_the_estimator(live_graph):
         live_graph, 'publishers', ['wind', 'plant', 'anemometer'] + CONTROL_SIDE).items()
         if '/wind' in topics}
     assert publishers == CONTROL_WIND_PUBLISHERS
-    assert seen['wind_estimator'] - {'/wind'} == {'/vswt/step_ack', '/vswt/ready'}
+    assert seen['wind_estimator'] - {'/wind'} == {'/vswt/events'}
     sensor = _discover(live_graph, 'subscriptions', {'anemometer': ANEMOMETER_SUBSCRIBES})
     assert sensor['anemometer'] == ANEMOMETER_SUBSCRIBES
 

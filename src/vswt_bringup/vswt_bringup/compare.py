@@ -65,6 +65,24 @@ from . import children
 RETRY_EXIT_CODES = (4, 5)
 DEFAULT_HORIZON = 100.0
 
+#: The user's own controllers of this invocation (``--controller-cmd NAME=CMD``): name ->
+#: command line. Each runs through ``vswt run --controller-cmd`` and gets a column.
+USER_CONTROLLERS: dict[str, str] = {}
+
+
+def add_user_controllers(specs) -> None:
+    """Register ``NAME=CMD`` controllers, each as a column of every region."""
+    for spec in specs or ():
+        name, sep, cmd = spec.partition('=')
+        name = name.strip()
+        if not sep or not name or not cmd.strip() or not name.isidentifier():
+            raise ConfigError(f'--controller-cmd {spec!r}: write NAME="CMD ...", e.g. '
+                              f'mine="python examples/swtc_controller.py"')
+        USER_CONTROLLERS[name] = cmd
+        for region, names in REGION_CONTROLLERS.items():
+            if name not in names:
+                REGION_CONTROLLERS[region] = names + (name,)
+
 
 # ----------------------------------------------------------------------------- command line
 
@@ -77,6 +95,8 @@ def controller_availability(name: str) -> tuple[bool, str]:
     from vswt_common import schemas
 
     from . import launch
+    if name in USER_CONTROLLERS:
+        return True, ''
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
                        f'(vswt_common.schemas.CONTROLLER_PARAMETERS)')
@@ -168,8 +188,11 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
                 result = _run_composed(case, scenario, horizon, overrides,
                                        list(case.files) + list(extra_files), wind_measurement)
             else:
+                user = USER_CONTROLLERS.get(case.controller)
                 result = run_scenario(RunOptions(
-                    scenario=scenario, controller=case.controller, out=case.out,
+                    scenario=scenario, controller=None if user else case.controller,
+                    controller_cmd=user, controller_label=case.controller if user else None,
+                    out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
                     extra_files=list(case.files) + list(extra_files),
                     wind_measurement=wind_measurement))
@@ -226,7 +249,10 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
         yaml.safe_dump({section: {'ros__parameters': values}
                         for section, values in overrides.items()}, f)
     vswt = os.path.join(os.path.dirname(sys.executable), 'vswt')
-    cmd = [vswt, 'run', '--composed', '--scenario', scenario, '--controller', case.controller,
+    user = USER_CONTROLLERS.get(case.controller)
+    who = ['--controller-cmd', user, '--controller-name', case.controller] if user else \
+        ['--controller', case.controller]
+    cmd = [vswt, 'run', '--composed', '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
     if wind_measurement is not None:
         cmd += ['--wind-measurement', wind_measurement]

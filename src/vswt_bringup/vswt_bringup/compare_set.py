@@ -37,6 +37,7 @@ from vswt_common.config import ConfigError, find_config
 
 from . import children
 from .compare import (
+    USER_CONTROLLERS,
     controller_availability,
     execute,
     extra_params_files,
@@ -131,7 +132,8 @@ def plan(data: dict, turbine):
     for v in data['mean_speeds']:
         region = region_of(float(v), turbine)
         for seed in data['seeds']:
-            for ctrl in data['controllers'][f'region{region}']:
+            for ctrl in list(data['controllers'][f'region{region}']) + [
+                    u for u in USER_CONTROLLERS if u not in data['controllers'][f'region{region}']]:
                 if ctrl not in unavailable:
                     ok, why = controller_availability(ctrl)
                     if not ok:

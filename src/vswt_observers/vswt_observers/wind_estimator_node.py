@@ -54,11 +54,11 @@ class WindEstimatorNode(ObserverNode):
                                              float(command[0]), float(command[1]))])
 
     def publish_estimate(self, stamp_ns, estimate):
-        """Publish v_hat of step ``stamp_ns`` on ``/wind`` (counted)."""
+        """Publish v_hat of step ``stamp_ns`` on ``/wind`` (with ``publish_step``)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
         msg.wind_speed = float(estimate[0])
-        self.publish_counted(self._pub, msg)
+        self.publish_step(self._pub, msg, stamp_ns)
 
 
 def main(argv=None):

@@ -55,9 +55,8 @@ class AnemometerNode(LockstepMixin, Node):
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
         out.wind_speed = float(reading)
-        self.publish_counted(self._pub, out)
         self._next_ns = stamp_ns + self.period_ns
-        self.step_done(stamp_ns)
+        self.publish_step(self._pub, out, stamp_ns)
 
 
 def main(argv=None):

@@ -53,10 +53,9 @@ class WindNode(LockstepMixin, Node):
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
         out.wind_speed = float(self.profile(stamp_ns * 1e-9))
-        self.publish_counted(self._truth_pub, out)
+        self.publish_step(self._truth_pub, out, stamp_ns)
         if self._pub is not None:
-            self.publish_counted(self._pub, out)
-        self.step_done(stamp_ns)
+            self.publish_step(self._pub, out, stamp_ns)
 
 
 def main(argv=None):

@@ -31,6 +31,7 @@ from vswt_plant.model import holdable_wind_range
 from .. import children
 from ..compare import (
     DEFAULT_HORIZON,
+    add_user_controllers,
     execute,
     extra_params_files,
     output_dir,
@@ -68,6 +69,9 @@ def register(subparsers) -> None:
     p.add_argument('--controllers', default=None,
                    help='comma-separated subset, e.g. swtc,qft (default: every controller '
                         'of the region)')
+    p.add_argument('--controller-cmd', action='append', default=[], metavar='NAME="CMD"',
+                   help='also run your own controller node, started by CMD (see vswt run '
+                        '--controller-cmd), as column NAME; repeatable')
     p.add_argument('--set', default=None, metavar='NAME',
                    help='run a scenario set instead of Table 2: config/sets/NAME.yaml, e.g. '
                         'turbulent (every controller x mean speed x seed, tracking and loads)')
@@ -144,6 +148,7 @@ def _cmd_compare(args) -> int:
 
     from ..launch import find_config
 
+    add_user_controllers(getattr(args, 'controller_cmd', ()))
     args.horizon_given = args.horizon is not None
     if args.horizon_given and not args.horizon > 0.0:
         raise ConfigError(f'--horizon {args.horizon:g} must be > 0 [s]')

@@ -1,0 +1,399 @@
+"""Tables, summary and plots of a ``vswt campaign`` from its stored case results.
+
+ROS-free: everything here reads the campaign directory (``manifest.json`` and
+``cases/<dir>/result.json``) or the decoded series of one case; the statistics are
+:mod:`vswt_analysis.campaign_stats`. Written by the campaign itself at its end and by
+``vswt campaign --report DIR`` (docs/campaigns.md):
+
+* ``results/cases.csv``: one row per case (status, tracking, DELs, channel statistics);
+* ``results/bins.csv``: one row per controller and mean speed bin, seeds combined;
+* ``results/controllers.csv``: AEP over the bins with data, their coverage, lifetime DELs;
+* ``summary.md`` and ``campaign.json``; ``plots/power_curve.png``, ``plots/del_per_bin.png``
+  and ``plots/aep_vs_tower_del.png``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import threading
+
+from vswt_common.config import ConfigError
+
+from . import campaign_stats as cs
+from .table2 import nan_to_none
+
+#: Channels summarised per case after the transient: (name, unit).
+CHANNELS = (('wind_speed', 'm/s'), ('rotor_speed', 'rad/s'), ('electrical_power', 'W'),
+            ('pitch_deg', 'deg'), ('generator_torque', 'N m'),
+            ('tower_base_moment', 'N m'), ('shaft_torque', 'N m'))
+
+
+def case_label(case: dict) -> str:
+    """``'14 m/s seed 0 rosco'``: a case in progress lines and notes."""
+    return f'{case["mean_speed"]:g} m/s seed {case["seed_index"]} {case["controller"]}'
+
+
+def channel_stats(series, turbine, after: float) -> dict:
+    """Per-channel statistics (:func:`campaign_stats.channel_summary`) for t > ``after``."""
+    import numpy as np
+
+    from vswt_common import topics
+
+    from .loads import shaft_torque, tower_base_moment
+    s = series.get(topics.PLANT_STATE)
+    if s is None or not len(s.time):
+        return {name: cs.channel_summary([]) for name, _ in CHANNELS}
+    keep = np.asarray(s.time) > after
+    values = {name: np.asarray(s[name])[keep] for name in
+              ('wind_speed', 'rotor_speed', 'electrical_power', 'pitch_deg',
+               'generator_torque')}
+    values['tower_base_moment'] = tower_base_moment(np.asarray(s['tower_displacement'])[keep],
+                                                    turbine)
+    values['shaft_torque'] = shaft_torque(np.asarray(s['shaft_twist'])[keep],
+                                          np.asarray(s['rotor_speed'])[keep],
+                                          np.asarray(s['generator_speed'])[keep], turbine)
+    return {name: cs.channel_summary(values[name]) for name, _ in CHANNELS}
+
+
+def write_json_atomic(path: str, data) -> None:
+    """Write ``data`` as JSON to ``path`` through a temporary file renamed last."""
+    tmp = f'{path}.tmp-{os.getpid()}-{threading.get_ident()}'
+    with open(tmp, 'w', encoding='utf-8') as f:
+        json.dump(nan_to_none(data), f, indent=1, sort_keys=True)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def read_result(out: str, case: dict) -> dict | None:
+    """Read the stored result of a case (None if there is none or it cannot be read)."""
+    try:
+        with open(os.path.join(out, case['dir'], 'result.json'), encoding='utf-8') as f:
+            result = json.load(f)
+    except (OSError, ValueError):
+        return None
+    return result if result.get('id') == case['id'] else None
+
+
+def _get(metrics: dict, key: str):
+    value: object = metrics
+    for part in key.split('.'):
+        if not isinstance(value, dict):
+            return None
+        value = value.get(part)
+    return value
+
+
+def _num(value) -> float:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
+        else math.nan
+
+
+def summarise(manifest: dict, results: dict) -> dict:
+    """Compute the per-bin and per-controller figures from the stored results.
+
+    The math is :mod:`campaign_stats` (ROS-free). Returns ``{'bins': [...],
+    'controllers': [...], 'probabilities': {...}, ...}``: per
+    (controller, speed) the combined channel statistics over the completed seeds and the
+    DELs combined by damage; per controller the AEP over the bins it ran (the Weibull of
+    the wind class, k = ``weibull_shape``) and the lifetime tower and shaft DELs.
+    """
+    d = manifest['campaign']
+    speeds = [float(v) for v in d['mean_speeds']]
+    edges = cs.bin_edges(speeds, d['cut_in'], d['cut_out'])
+    v_ave = cs.CLASS_MEAN_SPEED_MPS[d['wind_class']]
+    probs = cs.bin_probabilities(edges, v_ave, d['weibull_shape'])
+    prob = dict(zip(speeds, probs.tolist()))
+    cases = manifest['cases']
+    ctrls = list(dict.fromkeys(c['controller'] for c in cases))
+    bins = []
+    for ctrl in ctrls:
+        for v in speeds:
+            group = [c for c in cases if c['controller'] == ctrl and c['mean_speed'] == v]
+            if not group:
+                continue
+            res = [results.get(c['id']) for c in group]
+            ok = [r for r in res if r and r['status'] == 'completed' and r.get('metrics')]
+            row = {'controller': ctrl, 'mean_speed': v, 'region': group[0]['region'],
+                   'probability': prob[v], 'runs': len(group), 'completed': len(ok),
+                   'failed': sum(1 for r in res if r and r['status'] != 'completed'),
+                   'missing': sum(1 for r in res if r is None)}
+            for name, _ in CHANNELS:
+                row[name] = cs.combine_channel_stats(
+                    [r['channels'][name] for r in ok if r.get('channels')])
+            for key, m_key, out_key in (
+                    ('loads_after_transient.tower_base_del_Nm',
+                     'loads_after_transient.tower_del_wohler_exponent', 'tower_del_Nm'),
+                    ('loads_after_transient.shaft_del_Nm',
+                     'loads_after_transient.shaft_del_wohler_exponent', 'shaft_del_Nm')):
+                m = _num(_get(ok[0]['metrics'], m_key)) if ok else 4.0
+                row[out_key] = cs.combine_dels([_num(_get(r['metrics'], key)) for r in ok],
+                                               m)
+                row[out_key.replace('_Nm', '_wohler_exponent')] = m
+            row['rms_error_capped_reference_after_transient'] = (
+                _mean([_num(r['metrics'].get('rms_error_capped_reference_after_transient'))
+                       for r in ok]))
+            bins.append(row)
+    controllers = []
+    for ctrl in ctrls:
+        rows = [b for b in bins if b['controller'] == ctrl]
+        p = [b['probability'] for b in rows]
+        power = [b['electrical_power']['mean'] for b in rows]
+        covered = [b['probability'] for b in rows if math.isfinite(b['electrical_power']['mean'])]
+        entry = {'controller': ctrl, 'bins': len(rows),
+                 'bins_with_data': len(covered), 'bins_in_campaign': len(speeds),
+                 'coverage': float(sum(covered)),
+                 'aep_MWh': cs.annual_energy_kwh(p, power) / 1000.0}
+        for key in ('tower_del_Nm', 'shaft_del_Nm'):
+            m = rows[0][key.replace('_Nm', '_wohler_exponent')] if rows else 4.0
+            entry[f'lifetime_{key}'] = cs.lifetime_del(
+                p, [b[key] for b in rows], m, lifetime_years=d['lifetime_years'])
+        controllers.append(entry)
+    return {'bins': bins, 'controllers': controllers,
+            'probabilities': {f'{v:g}': pv for v, pv in prob.items()},
+            'bin_edges_mps': edges.tolist(), 'class_mean_speed_mps': v_ave,
+            'coverage': float(probs.sum())}
+
+
+def _mean(values) -> float:
+    vals = [v for v in values if math.isfinite(v)]
+    return sum(vals) / len(vals) if vals else math.nan
+
+
+CASE_COLUMNS = (
+    ('rms_error_capped_reference_after_transient', 'rms_error_capped_after_transient_rad_s'),
+    ('max_rotor_speed', 'max_rotor_speed_rad_s'),
+    ('max_electrical_power', 'max_electrical_power_W'),
+    ('loads_after_transient.tower_base_del_Nm', 'tower_del_after_transient_Nm'),
+    ('loads_after_transient.shaft_del_Nm', 'shaft_del_after_transient_Nm'),
+    ('loads_after_transient.pitch_travel_deg', 'pitch_travel_after_transient_deg'),
+    ('loads_after_transient.mean_power_W', 'mean_power_after_transient_W'),
+    ('loads_after_transient.energy_kWh', 'energy_after_transient_kWh'),
+    ('loads.tower_base_del_Nm', 'tower_del_whole_run_Nm'),
+    ('loads.shaft_del_Nm', 'shaft_del_whole_run_Nm'),
+)
+
+
+def _csv_value(v):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return ''
+    return repr(v) if isinstance(v, float) else v
+
+
+def _write_csv(path: str, head: list, rows: list) -> None:
+    tmp = f'{path}.tmp'
+    with open(tmp, 'w', encoding='utf-8', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(head)
+        for r in rows:
+            w.writerow([_csv_value(v) for v in r])
+    os.replace(tmp, path)
+
+
+def _md_table(head, rows) -> str:
+    out = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    out += ['| ' + ' | '.join(str(c) for c in r) + ' |' for r in rows]
+    return '\n'.join(out)
+
+
+def _f(v, digits=3, scale=1.0) -> str:
+    return '-' if v is None or not math.isfinite(v) else f'{v * scale:.{digits}f}'
+
+
+def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
+                 wall_time_s: float | None = None) -> dict:
+    """Write the tables, ``summary.md``, ``campaign.json`` and the plots; return the summary."""
+    os.makedirs(os.path.join(out, 'results'), exist_ok=True)
+    summary = summarise(manifest, results)
+    cases = manifest['cases']
+    head = ['id', 'controller', 'mean_speed_mps', 'seed_index', 'seed', 'region', 'variant',
+            'status', 'reason', 'wall_time_s'] + [h for _, h in CASE_COLUMNS] + \
+        [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
+    rows = []
+    for c in cases:
+        r = results.get(c['id']) or {}
+        m = r.get('metrics') or {}
+        ch = r.get('channels') or {}
+        rows.append([c['id'], c['controller'], c['mean_speed'], c['seed_index'], c['seed'],
+                     c['region'], c['variant'], r.get('status', 'not run'),
+                     r.get('reason', ''), r.get('wall_time_s')]
+                    + [_get(m, k) for k, _ in CASE_COLUMNS]
+                    + [(ch.get(name) or {}).get(stat) for name, _ in CHANNELS
+                       for stat in ('mean', 'std', 'min', 'max')])
+    _write_csv(os.path.join(out, 'results', 'cases.csv'), head, rows)
+    bhead = ['controller', 'mean_speed_mps', 'region', 'probability', 'runs', 'completed',
+             'failed', 'missing', 'tower_del_Nm', 'shaft_del_Nm',
+             'rms_error_capped_after_transient_rad_s'] + \
+        [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
+    _write_csv(os.path.join(out, 'results', 'bins.csv'), bhead, [
+        [b['controller'], b['mean_speed'], b['region'], b['probability'], b['runs'],
+         b['completed'], b['failed'], b['missing'], b['tower_del_Nm'], b['shaft_del_Nm'],
+         b['rms_error_capped_reference_after_transient']]
+        + [b[name][stat] for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
+        for b in summary['bins']])
+    chead = ['controller', 'bins_with_data', 'bins_in_campaign', 'coverage', 'aep_MWh',
+             'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
+    _write_csv(os.path.join(out, 'results', 'controllers.csv'), chead,
+               [[e[k] for k in chead] for e in summary['controllers']])
+
+    d = manifest['campaign']
+    n_done = sum(1 for r in results.values() if r['status'] == 'completed')
+    n_missing = sum(1 for c in cases if c['id'] not in results)
+    md = [f'# vswt campaign {manifest["name"]}', '',
+          f'{len(cases)} cases: {len(d["mean_speeds"])} mean speeds x {d["seeds_per_speed"]} '
+          f'seeds x controllers, {d["horizon"]:g} s each (statistics after t > '
+          f'{d["transient"]:g} s), IEC NTM category {d["turbulence_class"]}, wind class '
+          f'{d["wind_class"]} (Weibull k = {d["weibull_shape"]:g}, annual mean '
+          f'{summary["class_mean_speed_mps"]:g} m/s); {n_done} completed, '
+          f'{len(results) - n_done} failed or stopped, {n_missing} not run.', '',
+          '## Per controller: AEP and lifetime DELs', '',
+          _md_table(['controller', 'bins', 'coverage', 'AEP MWh', 'lifetime tower DEL MN m',
+                     'lifetime shaft DEL MN m'],
+                    [[e['controller'].upper(), f'{e["bins_with_data"]}/{e["bins_in_campaign"]}',
+                      _f(e['coverage'], 3), _f(e['aep_MWh'], 0),
+                      _f(e['lifetime_tower_del_Nm'], 2, 1e-6),
+                      _f(e['lifetime_shaft_del_Nm'], 3, 1e-6)]
+                     for e in summary['controllers']]), '',
+          f'- AEP = sum_b p_b P_b 8766 h over the bins the controller ran; p_b from the '
+          f'Weibull CDF over the bin edges {", ".join(f"{e:g}" for e in summary["bin_edges_mps"])}'
+          f' m/s (coverage: the share of the year they represent, '
+          f'{summary["coverage"]:.3f} for all bins).',
+          f'- Lifetime DEL: {d["lifetime_years"]:g} years of the same distribution, '
+          f'referenced to 1e7 cycles, m = 4; bins without data count as no damage '
+          f'(docs/campaigns.md).', '',
+          '## Per controller and speed bin (seeds combined)', '',
+          _md_table(['controller', 'V m/s', 'p', 'runs ok', 'omega_r mean/std/max rad/s',
+                     'P_e mean/std/max MW', 'pitch mean/max deg', 'T_g mean kN m',
+                     'M_tb mean/max MN m', 'T_s mean/max MN m', 'tower DEL MN m',
+                     'shaft DEL MN m'],
+                    [[b['controller'].upper(), f'{b["mean_speed"]:g}', _f(b['probability'], 3),
+                      f'{b["completed"]}/{b["runs"]}',
+                      '/'.join(_f(b['rotor_speed'][s], 3) for s in ('mean', 'std', 'max')),
+                      '/'.join(_f(b['electrical_power'][s], 2, 1e-6)
+                               for s in ('mean', 'std', 'max')),
+                      '/'.join(_f(b['pitch_deg'][s], 1) for s in ('mean', 'max')),
+                      _f(b['generator_torque']['mean'], 1, 1e-3),
+                      '/'.join(_f(b['tower_base_moment'][s], 2, 1e-6) for s in ('mean', 'max')),
+                      '/'.join(_f(b['shaft_torque'][s], 3, 1e-6) for s in ('mean', 'max')),
+                      _f(b['tower_del_Nm'], 3, 1e-6), _f(b['shaft_del_Nm'], 3, 1e-6)]
+                     for b in summary['bins']]), '',
+          '- Channel statistics pool every completed seed of the bin; DELs are combined by '
+          'damage, (mean DEL^m)^(1/m), m = 4, 1 Hz equivalent cycles.', '']
+    failed = [(c, results[c['id']]) for c in cases
+              if c['id'] in results and results[c['id']]['status'] != 'completed']
+    if failed:
+        md += ['## Cases not completed', ''] + [
+            f'- {case_label(c)}: {r["status"]}: {r.get("reason", "")}' for c, r in failed] + ['']
+    written = []
+    if plots:
+        written = make_plots(out, summary)
+        md += ['## Plots', ''] + [f'- {os.path.relpath(p, out)}' for p in written] + ['']
+    with open(os.path.join(out, 'summary.md'), 'w', encoding='utf-8') as f:
+        f.write('\n'.join(md))
+    report = {'name': manifest['name'], 'campaign': d, 'cases': len(cases),
+              'completed': n_done, 'not_completed': len(results) - n_done,
+              'not_run': n_missing, 'summary': summary, 'plots': written}
+    if wall_time_s is not None:
+        report['wall_time_s'] = wall_time_s
+    write_json_atomic(os.path.join(out, 'campaign.json'), report)
+    return summary
+
+
+def make_plots(out: str, summary: dict) -> list[str]:
+    """Power curve with spread, DEL per bin, AEP against the lifetime tower DEL."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .plots import COLORS as _COLORS
+    plot_dir = os.path.join(out, 'plots')
+    os.makedirs(plot_dir, exist_ok=True)
+    written = []
+    ctrls = [e['controller'] for e in summary['controllers']]
+
+    def save(fig, name):
+        path = os.path.join(plot_dir, name)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for i, ctrl in enumerate(ctrls):
+        rows = [b for b in summary['bins'] if b['controller'] == ctrl and b['completed']]
+        if not rows:
+            continue
+        x = np.array([b['wind_speed']['mean'] for b in rows]) + 0.08 * (i - len(ctrls) / 2)
+        p = np.array([b['electrical_power']['mean'] for b in rows]) / 1e6
+        sd = np.array([b['electrical_power']['std'] for b in rows]) / 1e6
+        lo = np.array([b['electrical_power']['min'] for b in rows]) / 1e6
+        hi = np.array([b['electrical_power']['max'] for b in rows]) / 1e6
+        color = _COLORS.get(ctrl)
+        ax.errorbar(x, p, yerr=sd, fmt='o-', color=color, capsize=4, label=ctrl.upper())
+        ax.vlines(x, lo, hi, color=color, lw=0.8, alpha=0.5)
+    ax.set(xlabel='mean hub wind after the transient [m/s]', ylabel='P_e [MW]',
+           title='Power curve: mean ± std (bars), min-max (thin lines), seeds pooled')
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    save(fig, 'power_curve.png')
+
+    speeds = sorted({b['mean_speed'] for b in summary['bins']})
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    width = 0.8 / max(1, len(ctrls))
+    for ax, key, title in ((axes[0], 'tower_del_Nm', 'tower-base fore-aft DEL'),
+                           (axes[1], 'shaft_del_Nm', 'shaft torque DEL')):
+        for i, ctrl in enumerate(ctrls):
+            vals = []
+            for v in speeds:
+                match = [b for b in summary['bins']
+                         if b['mean_speed'] == v and b['controller'] == ctrl]
+                vals.append(match[0][key] / 1e6 if match else float('nan'))
+            ax.bar(np.arange(len(speeds)) + (i - (len(ctrls) - 1) / 2) * width, vals,
+                   width, color=_COLORS.get(ctrl), label=ctrl.upper())
+        ax.set_xticks(np.arange(len(speeds)), [f'{v:g} m/s' for v in speeds])
+        ax.set(ylabel='DEL [MN m] (m = 4, 1 Hz, seeds combined)', title=title)
+        ax.grid(alpha=0.3, axis='y')
+    axes[0].legend(fontsize=8)
+    save(fig, 'del_per_bin.png')
+
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    for e in summary['controllers']:
+        if math.isfinite(e['aep_MWh']) and math.isfinite(e['lifetime_tower_del_Nm']):
+            ax.plot(e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh'], 'o', ms=8,
+                    color=_COLORS.get(e['controller']))
+            ax.annotate(f'{e["controller"].upper()} ({e["bins_with_data"]}/'
+                        f'{e["bins_in_campaign"]} bins)',
+                        (e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh']),
+                        textcoords='offset points', xytext=(6, 4), fontsize=8)
+    ax.set(xlabel='lifetime tower-base DEL [MN m] (20 years, 1e7 cycles)',
+           ylabel='AEP [MWh]', title='Energy against tower fatigue, per controller')
+    ax.grid(alpha=0.3)
+    save(fig, 'aep_vs_tower_del.png')
+    return written
+
+
+def load_stored(out: str) -> tuple[dict, dict]:
+    """``(manifest, {id: result})`` of a campaign directory.
+
+    Raises
+    ------
+    ConfigError
+        If ``out`` holds no campaign manifest.
+    """
+    path = os.path.join(out, 'manifest.json')
+    try:
+        with open(path, encoding='utf-8') as f:
+            manifest = json.load(f)
+    except (OSError, ValueError):
+        raise ConfigError(f'{out} holds no campaign (no readable manifest.json); give the '
+                          f'--out directory of a `vswt campaign` run') from None
+    results = {}
+    for case in manifest['cases']:
+        r = read_result(out, case)
+        if r is not None:
+            results[case['id']] = r
+    return manifest, results
