@@ -71,7 +71,7 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
             if not rr:
                 continue
             fig, ax = plt.subplots(figsize=(8, 4.5))
-            t, v = series(rr[0][1], topics.WIND, 'wind_speed')
+            t, v = series(rr[0][1], topics.PLANT_STATE, 'wind_speed')   # true wind
             ref = optimal_rotor_speed(v, turbine) if region == 2 else \
                 np.full_like(t, turbine.rated_rotor_speed)
             ax.plot(t, ref, 'k--', lw=1.2, label='omega_opt' if region == 2 else 'omega_rated')
@@ -147,7 +147,7 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
             fig, ax = plt.subplots(figsize=(8, 4.5))
             for ctrl, c in rr:
                 tt, w = series(c, topics.ROTOR_SPEED, 'rotor_speed')
-                t2, v = series(c, topics.WIND, 'wind_speed')
+                t2, v = series(c, topics.PLANT_STATE, 'wind_speed')   # true wind
                 n = min(len(tt), len(t2))
                 ref = optimal_rotor_speed(v[:n], turbine) if region == 2 else \
                     turbine.rated_rotor_speed

@@ -73,7 +73,7 @@ def case_metrics(series, turbine, region: int, transient: float) -> dict:
     from .loads import load_metrics
     from .metrics import rms, tracking_metrics
     m = tracking_metrics(series, turbine, region, transient)
-    wind = series[topics.WIND]
+    wind = series[topics.PLANT_STATE]        # the true wind, whatever the control side got
     meas = series[topics.ROTOR_SPEED]
     n = min(len(wind.time), len(meas.time))
     if n:

@@ -160,10 +160,19 @@ def _fault_reason(run_dir: str) -> str:
     return best
 
 
+def wind_measurement_of(args) -> str | None:
+    """Return the control-side wind of these runs (None: the scenario's)."""
+    return getattr(args, 'wind_measurement_mode', None)
+
+
 def execute(case: Case, scenario: str, horizon: float, extra_files: list,
-             turbine, transient: float, progress, step_timeout: float = 120.0,
-             retries: int = 1, composed: bool = False) -> Case:
-    """Run one case through the graph, then decode its bag and compute its metrics."""
+            turbine, transient: float, progress, step_timeout: float = 120.0,
+            retries: int = 1, composed: bool = False,
+            wind_measurement: str | None = None) -> Case:
+    """Run one case through the graph, then decode its bag and compute its metrics.
+
+    ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's).
+    """
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
     overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
@@ -177,7 +186,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
         for attempt in range(retries + 1):
             if composed:
                 result = _run_composed(case, scenario, horizon, overrides,
-                                       list(case.files) + list(extra_files))
+                                       list(case.files) + list(extra_files), wind_measurement)
             else:
                 user = USER_CONTROLLERS.get(case.controller)
                 result = run_scenario(RunOptions(
@@ -185,7 +194,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
                     controller_cmd=user, controller_label=case.controller if user else None,
                     out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
-                    extra_files=list(case.files) + list(extra_files)))
+                    extra_files=list(case.files) + list(extra_files),
+                    wind_measurement=wind_measurement))
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
                     or children.stop_requested():
                 break
@@ -222,7 +232,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     return case
 
 
-def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, files: list):
+def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
+                  wind_measurement: str | None = None):
     """One composed run (all nodes in one process) as a child ``vswt run --composed``.
 
     rclpy allows one composed graph per process at a time, so parallel composed runs each
@@ -243,6 +254,8 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
         ['--controller', case.controller]
     cmd = [vswt, 'run', '--composed', '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
+    if wind_measurement is not None:
+        cmd += ['--wind-measurement', wind_measurement]
     for path in list(files) + [params]:
         cmd += ['--params', path]
     proc = children.popen(cmd, death_signal=signal.SIGTERM,    # it closes its own bag

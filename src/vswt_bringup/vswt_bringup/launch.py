@@ -52,6 +52,8 @@ NODE_CLASSES = {
     'rosco': 'vswt_controller.rosco_node:RoscoNode',
     'smo': 'vswt_observers.smo_node:SmoNode',
     'nfdo': 'vswt_observers.nfdo_node:NfdoNode',
+    'anemometer': 'vswt_plant.anemometer_node:AnemometerNode',
+    'wind_estimator': 'vswt_observers.wind_estimator_node:WindEstimatorNode',
 }
 
 
@@ -62,8 +64,8 @@ def node_class(name: str):
     return getattr(importlib.import_module(module), cls)
 
 #: Topics every run records (and the recorder waits for before step 0).
-RECORDED_TOPICS = [topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
-                   topics.PLANT_STATE]
+RECORDED_TOPICS = [topics.CLOCK, topics.TRUE_WIND, topics.WIND, topics.ROTOR_SPEED,
+                   topics.COMMAND, topics.PLANT_STATE]
 
 #: Process name (and log name) of a controller started with ``--controller-cmd``.
 CONTROLLER_PROCESS = 'controller'
@@ -76,10 +78,15 @@ def node_endpoints(name: str, values: dict) -> tuple[list[str], list[str]]:
     ``disturbance_feedback``): what the clock waits for in the ROS graph before step 0 and
     what the recorder counts at every step.
     """
-    if name == 'wind':
-        return [topics.WIND], [topics.CLOCK]
+    if name == 'wind':      # /wind too only with wind_measurement "true"
+        return ([topics.TRUE_WIND] + ([topics.WIND] if values.get('publish_control_wind', True)
+                                      else [])), [topics.CLOCK]
     if name == 'plant':
-        return [topics.ROTOR_SPEED, topics.PLANT_STATE], [topics.WIND, topics.COMMAND]
+        return [topics.ROTOR_SPEED, topics.PLANT_STATE], [topics.TRUE_WIND, topics.COMMAND]
+    if name == 'anemometer':
+        return [topics.WIND], [topics.PLANT_STATE]
+    if name == 'wind_estimator':
+        return [topics.WIND], [topics.ROTOR_SPEED, topics.COMMAND]
     if name == 'smo':
         subs = [topics.ROTOR_SPEED, topics.WIND, topics.COMMAND]
         if values.get('disturbance_feedback'):
@@ -172,6 +179,7 @@ class RunOptions:
     progress: bool = True
     extra_params: dict = field(default_factory=dict)   # section -> {name: value}
     extra_files: list = field(default_factory=list)    # params files after the scenario
+    wind_measurement: str | None = None                # overrides the scenario's
 
 
 @dataclass
@@ -185,6 +193,11 @@ class RunResult:
         """Return the summary as the lines ``vswt run`` prints."""
         s = self.summary
         lines = [f"vswt run: {s['scenario']} with {s['controller']}: {s['status']}"]
+        wm = s.get('wind_measurement')
+        if wm:
+            lines.append(f"  control-side wind: {wm}"
+                         + (' (an idealisation: the control side gets the true wind)'
+                            if wm == 'true' else ''))
         m = s.get('metrics')
         if m:
             tr = m['transient_s']
@@ -217,14 +230,19 @@ class Graph:
         self.turbine_file = options.turbine or find_config('turbine.yaml')
         self.scenario_file = options.scenario or find_config('scenarios/region2.yaml')
         self.extra_files = [os.fspath(f) for f in options.extra_files]
-        sources = [load_params_file(self.turbine_file), load_params_file(self.scenario_file)]
+        # config/wind_measurement.yaml: the anemometer's and the estimator's values, before
+        # the scenario so that a scenario may override them.
+        self.wind_measurement_file = find_config('wind_measurement.yaml')
+        sources = [load_params_file(self.turbine_file),
+                   load_params_file(self.wind_measurement_file),
+                   load_params_file(self.scenario_file)]
         sources += [load_params_file(f) for f in self.extra_files]
         overrides: dict[str, dict] = {k: dict(v) for k, v in options.extra_params.items()}
         if options.horizon is not None:
             overrides.setdefault('clock', {})['horizon'] = options.horizon
         self.overrides = overrides
         self.sources = sources
-        self._check_scenario(sources[1])
+        self._check_scenario(sources[2])
         self._check_sections()
         self.launcher = validate_node_parameters(
             'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
@@ -257,7 +275,14 @@ class Graph:
         for name in REQUIRED_OBSERVERS.get(controller, ()):
             if name not in self.observers:
                 self.observers.append(name)
-        self.control_nodes = ['wind', 'plant'] + self.observers + \
+        self.wind_measurement = options.wind_measurement or self.launcher['wind_measurement']
+        if self.wind_measurement not in schemas.WIND_MEASUREMENTS:
+            raise ConfigError(f'unknown wind measurement {self.wind_measurement!r}; choose one '
+                              f'of {", ".join(schemas.WIND_MEASUREMENTS)}')
+        from vswt_common.schemas_wind_measurement import WIND_MEASUREMENT_NODES
+        source = WIND_MEASUREMENT_NODES[self.wind_measurement]
+        measuring = [] if source == 'wind' else [source]
+        self.control_nodes = ['wind', 'plant'] + measuring + self.observers + \
             ([] if self.external else [controller])
         self.name = os.path.splitext(os.path.basename(self.scenario_file))[0]
 
@@ -292,6 +317,8 @@ class Graph:
         """Return the parameters the launcher adds: graph wiring and command-line overrides."""
         sections = {name: {'ros__parameters': dict(values)}
                     for name, values in self.overrides.items()}
+        sections.setdefault('wind', {'ros__parameters': {}})['ros__parameters'].update(
+            publish_control_wind=self.wind_measurement == 'true')
         given = params_from_data(sections, '<launcher>')
         clock = NodeSetup('clock', self.sources + [given]).values
         step_topics, publishers, subscribers = self.endpoints(given)
@@ -347,7 +374,8 @@ class Graph:
     def param_args(self, launch_file: str) -> list[str]:
         """Return the ``--ros-args`` with every parameter file of the run."""
         args = ['--ros-args']
-        for path in [self.turbine_file, self.scenario_file, *self.extra_files, launch_file]:
+        for path in [self.turbine_file, self.wind_measurement_file, self.scenario_file,
+                     *self.extra_files, launch_file]:
             args += ['--params-file', path]
         return args
 
@@ -680,6 +708,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
         'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
         'controller': options.controller_label or graph.controller,
         'mode': 'composed' if options.composed else 'distributed',
+        'wind_measurement': graph.wind_measurement,
         'domain_id': domain_id, 'exit_code': code,
         'status': status + bag_problem,
         'control_period': period,

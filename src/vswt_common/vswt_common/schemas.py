@@ -20,6 +20,7 @@ from collections.abc import Set as AbstractSet
 
 from .config import Param
 from .parameters import schema_of
+from .schemas_wind_measurement import WIND_MEASUREMENT_SCHEMAS, WIND_MEASUREMENTS
 
 #: Controller node name (= console script ``vswt-<name>``) -> ``module:Class`` of the
 #: settings dataclass its parameters are generated from.
@@ -69,6 +70,10 @@ LAUNCHER = [
     Param('observers', 'str_list', [], 'observer nodes of the run, in pipeline order '
           '(smo, nfdo)', choices=OBSERVERS),
     Param('description', 'str', '', 'one line shown in the run summary'),
+    Param('wind_measurement', 'str', 'true', 'the control side\'s /wind: "true" the free '
+          'wind (the paper\'s idealisation), "anemometer" a nacelle anemometer, "estimator" '
+          'a rotor-effective wind estimate (docs/wind_measurement.md)',
+          choices=WIND_MEASUREMENTS),
 ]
 
 CLOCK = [
@@ -112,6 +117,8 @@ RECORDER = [
 
 WIND = [
     Param('profile', 'str', 'sinusoid', 'wind profile', choices=WIND_PROFILES),
+    Param('publish_control_wind', 'bool', True, 'also publish the true wind on /wind for '
+          'the control side (set by the launcher: wind_measurement "true")'),
     Param('constant.speed', 'float', 7.0, 'constant wind speed', 'm/s', minimum=0.0),
     Param('step.initial_speed', 'float', 7.0, 'wind speed before the step', 'm/s', minimum=0.0),
     Param('step.final_speed', 'float', 9.0, 'wind speed after the step', 'm/s', minimum=0.0),
@@ -221,10 +228,11 @@ class _NodeSchemas(Mapping[str, list]):
 
 _INFRASTRUCTURE = {'clock': CLOCK, 'recorder': RECORDER, 'wind': WIND, 'plant': PLANT}
 #: Node name -> declared parameters (besides COMMON and, where used, turbine.*).
-NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(_INFRASTRUCTURE, CONTROLLERS + OBSERVERS)
+NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(
+    {**_INFRASTRUCTURE, **WIND_MEASUREMENT_SCHEMAS}, CONTROLLERS + OBSERVERS)
 
 #: Nodes that read the turbine parameters ``turbine.*``.
-USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS)
+USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS) | set(WIND_MEASUREMENT_SCHEMAS)
 
 
 def schema_for(node_name: str) -> list[Param]:

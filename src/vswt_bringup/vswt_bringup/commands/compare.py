@@ -39,6 +39,7 @@ from ..compare import (
     run_cases,
     scenario_period,
     start_cases,
+    wind_measurement_of,
     write_outputs,
 )
 
@@ -98,6 +99,10 @@ def register(subparsers) -> None:
     p.add_argument('--composed', action='store_true',
                    help='each run\'s nodes in one process (same bags, less wall time)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    p.add_argument('--wind-measurement', default=None, metavar='MODES',
+                   help="comma-separated control-side winds (true, anemometer, estimator; "
+                        "default: the scenario's): every run is made once per value, the "
+                        'outputs of each in <out>/<value>/ (docs/wind_measurement.md)')
     p.set_defaults(func=_cmd_compare)
 
 
@@ -112,7 +117,33 @@ def _check_run_options(args) -> None:
         raise ConfigError(f'--period {args.period:g} must be in (0, 1] [s]')
 
 
+def _compare_per_wind_measurement(args) -> int:
+    """Run the whole comparison once per ``--wind-measurement`` value, in <out>/<value>."""
+    import copy
+    import time
+
+    from vswt_common.schemas import WIND_MEASUREMENTS
+    modes = list(dict.fromkeys(_choice_list(args.wind_measurement, WIND_MEASUREMENTS,
+                                            'wind-measurement')))
+    base = args.out or os.path.join('runs', f'compare-{time.strftime("%Y%m%d-%H%M%S")}')
+    code = 0
+    for mode in modes:
+        if children.stop_requested():
+            break
+        sub = copy.copy(args)
+        sub.wind_measurement, sub.wind_measurement_mode = None, mode
+        sub.out = os.path.join(base, mode)
+        print(f'vswt compare: control-side wind {mode}'
+              + (' (an idealisation: the true wind)' if mode == 'true' else '')
+              + f', output {sub.out}', flush=True)
+        result = _cmd_compare(sub)
+        code = code if abs(code) >= abs(result) else result
+    return code
+
+
 def _cmd_compare(args) -> int:
+    if args.wind_measurement is not None:
+        return _compare_per_wind_measurement(args)
     from vswt_common.turbine import load_turbine_parameters
 
     from ..launch import find_config
@@ -164,7 +195,7 @@ def _cmd_compare(args) -> int:
 
     wall = run_cases(todo, args.jobs, lambda c, progress: execute(
         c, scenarios[c.region], args.horizon, extra, turbine, args.transient, progress,
-        args.step_timeout, args.retries, args.composed), describe)
+        args.step_timeout, args.retries, args.composed, wind_measurement_of(args)), describe)
 
     text = format_table2(cases, regions, uncertainties, variants, args.horizon, period)
     notes = []
@@ -221,6 +252,7 @@ def _cmd_compare(args) -> int:
                 'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
                 'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': args.transient,
                 'composed': args.composed,
+                'wind_measurement': wind_measurement_of(args) or 'scenario',
                 'step_timeout_s': args.step_timeout, 'retries': args.retries,
                 'extra_params_files': extra, 'wall_time_s': wall,
                 'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''}
