@@ -95,11 +95,11 @@ class TimingSummary:
     overrun_share: float
 
     def as_dict(self) -> dict:
-        """The figures as a JSON-ready mapping (the ``realtime`` entry of summary.json)."""
+        """Return the figures as a JSON-ready mapping (the ``realtime`` entry of summary.json)."""
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
     def lines(self) -> list[str]:
-        """The printed summary lines."""
+        """Return the printed summary lines."""
         return [
             f'real time: factor {self.factor:g} asked, {self.achieved_factor:.4f} achieved; '
             f'{self.steps} steps',
@@ -211,7 +211,7 @@ class Pacer:
         return self._lateness[:n].copy(), self._finished[:n] > deadlines_next
 
     def summary(self) -> TimingSummary:
-        """The figures over every finished step."""
+        """Return the figures over every finished step."""
         late, over = self.timings()
         n = len(late)
         if n == 0:
