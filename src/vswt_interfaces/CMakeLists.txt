@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StepAck.msg"
   "msg/StateEstimate.msg"
   "msg/DisturbanceEstimate.msg"
+  "msg/StepTiming.msg"
   DEPENDENCIES std_msgs
 )
 

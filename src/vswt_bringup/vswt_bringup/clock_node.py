@@ -37,7 +37,7 @@ from rosgraph_msgs.msg import Clock
 from vswt_common import topics
 from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns
 from vswt_common.runner import run_standalone
-from vswt_interfaces.msg import Command, StepAck
+from vswt_interfaces.msg import Command, StepAck, StepTiming
 
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = 0, 3, 4, 5
 
@@ -102,6 +102,14 @@ class ClockNode(Node):
         self._fault_recorded = False  # the recorder confirmed a fault before it reached us
         self._fault_step = self.n_steps   # the first step a node faulted at
         self._msg = Clock()
+        self._pacer = None            # real-time pacing (vswt run --realtime)
+        self._timed = -1              # last step whose timing was recorded
+        if v['realtime_factor'] > 0.0:
+            from .pacing import Pacer
+            self._pacer = Pacer(self.period_ns, v['realtime_factor'], capacity=self.n_steps)
+            self._timing_pub = self.create_publisher(StepTiming, v['timing_topic'],
+                                                     topics.step_qos())
+            self._timing = StepTiming()
         self._gate_sub = None
         if self.gate:   # raw: only the stamp at the head of the CDR payload is read
             self._gate_sub = self.create_subscription(Command, self.gate, self._on_gate,
@@ -156,6 +164,8 @@ class ClockNode(Node):
         if k > self._gate_done and k <= self._step:
             self._gate_done = k
             self._t_moved = time.monotonic()
+            if self._pacer is not None:
+                self._finished_upto(k)
             self._try_advance()
 
     def _on_event(self, msg: StepAck) -> None:
@@ -189,6 +199,8 @@ class ClockNode(Node):
         if step > self._recorded:
             self._recorded = step
             self._t_moved = time.monotonic()
+            if self._pacer is not None and not self.gate:
+                self._finished_upto(min(step, self._step))
             self._try_advance()
 
     def _done(self) -> int:
@@ -211,11 +223,31 @@ class ClockNode(Node):
                 return
             self._publish(k + 1)
         elif not self.recorder or self._recorded >= k:
+            if self._pacer is not None:
+                self._pacer.wait(self.n_steps)     # a paced run lasts its horizon / factor
             self._t_end = time.monotonic()
             self._progress(force=True)
             self._stop(EXIT_OK, '')
 
+    def _finished_upto(self, k: int) -> None:
+        """Record the end of every step up to ``k`` and publish its timing (paced runs)."""
+        pacer, msg = self._pacer, self._timing
+        while self._timed < k:
+            self._timed += 1
+            j = self._timed
+            pacer.step_finished(j)
+            late, duration, overrun = pacer.step_record(j)
+            ns_to_stamp(j * self.period_ns, msg.header.stamp)
+            msg.step = j
+            msg.lateness_ms = late * 1e-6
+            msg.duration_ms = duration * 1e-6
+            msg.overrun = overrun
+            self._timing_pub.publish(msg)
+
     def _publish(self, k: int) -> None:
+        if self._pacer is not None:
+            self._pacer.wait(k)                 # never before t0 + k T / factor
+            self._pacer.step_started(k)
         self._step = k
         self._t_step = time.monotonic()
         ns_to_stamp(k * self.period_ns, self._msg.clock)
@@ -375,8 +407,11 @@ class ClockNode(Node):
         end = self._t_end or time.monotonic()
         wall = (end - self._t_start) if self._t_start else 0.0
         done = self._done() + 1
-        return {'steps': done, 'wall_time': wall,
-                'steps_per_second': done / wall if wall > 0 else 0.0}
+        stats = {'steps': done, 'wall_time': wall,
+                 'steps_per_second': done / wall if wall > 0 else 0.0}
+        if self._pacer is not None:
+            stats['realtime'] = self._pacer.summary().as_dict()
+        return stats
 
     def close(self) -> None:
         """Let the run end reach every node, and write the stats file if one was asked for."""

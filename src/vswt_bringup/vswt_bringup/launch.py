@@ -171,6 +171,9 @@ class RunOptions:
     only: list | None = None
     progress: bool = True
     extra_params: dict = field(default_factory=dict)   # section -> {name: value}
+    realtime: float | None = None        # pace at this real-time factor (None: unpaced)
+    live_port: int | None = None         # serve the live Foxglove view here (None: no view)
+    live_rate: float = 20.0              # highest streamed rate per topic [Hz, sim time]
     extra_files: list = field(default_factory=list)    # params files after the scenario
 
 
@@ -205,6 +208,16 @@ class RunResult:
                          f"{s['stepping_time_s']:.2f} s): {s['steps_per_second']:.0f} steps/s,"
                          f" real-time factor {rtf:.1f}, {s['mode']}, "
                          f"ROS_DOMAIN_ID {s['domain_id']}")
+        rt = s.get('realtime')
+        if rt and rt.get('steps'):
+            from .pacing import TimingSummary
+            lines += ['  ' + line for line in TimingSummary(**rt).lines()]
+        lv = s.get('live')
+        if lv:
+            lines.append(f"  live view {lv['url']}: {lv['streamed']} messages streamed, "
+                         f"{lv['decimated']} decimated at {lv['rate_hz']:g} Hz, "
+                         f"{lv['unwatched']} with no client, {lv['overflows']} client "
+                         f"queue overflows")
         if s.get('bag'):
             lines.append(f"  bag {s['bag']}   logs {s['logs']}")
         return '\n'.join(lines)
@@ -222,6 +235,23 @@ class Graph:
         overrides: dict[str, dict] = {k: dict(v) for k, v in options.extra_params.items()}
         if options.horizon is not None:
             overrides.setdefault('clock', {})['horizon'] = options.horizon
+        self.realtime = None
+        if options.realtime is not None:
+            from .pacing import parse_factor
+            try:
+                self.realtime = parse_factor(options.realtime)
+            except ValueError as exc:
+                raise ConfigError(str(exc)) from None
+            overrides.setdefault('clock', {})['realtime_factor'] = self.realtime
+        self.live_port = None
+        if options.live_port is not None:
+            from . import live
+            try:
+                live.require_sdk()
+                live.check_rate(options.live_rate)
+                self.live_port = live.check_port(options.live_port)
+            except live.LiveError as exc:
+                raise ConfigError(str(exc)) from None
         self.overrides = overrides
         self.sources = sources
         self._check_scenario(sources[1])
@@ -288,13 +318,22 @@ class Graph:
                 raise ConfigError(f'{source.path}: unknown node section {section!r}; known: '
                                   f'/**, {", ".join(sorted(known))}')
 
-    def launch_params(self, bag_dir: str, progress: bool, stats_file: str) -> dict:
+    def launch_params(self, bag_dir: str, progress: bool, stats_file: str,
+                      live_rate: float = 20.0) -> dict:
         """Return the parameters the launcher adds: graph wiring and command-line overrides."""
         sections = {name: {'ros__parameters': dict(values)}
                     for name, values in self.overrides.items()}
         given = params_from_data(sections, '<launcher>')
         clock = NodeSetup('clock', self.sources + [given]).values
         step_topics, publishers, subscribers = self.endpoints(given)
+        if clock['realtime_factor'] > 0.0:      # the clock's per-step timings: recorded, and
+            step_topics = list(step_topics) + [clock['timing_topic']]   # counted complete
+        if self.live_port is not None:
+            run_dir = os.path.dirname(bag_dir)
+            sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
+                live_port=self.live_port, live_rate=float(live_rate),
+                live_stats_file=os.path.join(run_dir, 'live_stats.json'),
+                live_turbine_file=os.path.abspath(os.fspath(self.turbine_file)))
         steps = max(1, int(round(clock['horizon'] * 1e9 / period_to_ns(
             clock['control_period']))))
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
@@ -602,7 +641,7 @@ def run_scenario(options: RunOptions) -> RunResult:
     bag_dir = os.path.join(out, 'bag')
     stats_file = os.path.join(out, 'clock_stats.json')
     launch_file = os.path.join(out, 'launch.yaml')
-    launch = graph.launch_params(bag_dir, options.progress, stats_file)
+    launch = graph.launch_params(bag_dir, options.progress, stats_file, options.live_rate)
     setups = graph.setups(params_from_data(launch, launch_file))   # all checked before start
     clock = setups['clock'].values
     period_ns = period_to_ns(clock['control_period'])
@@ -695,6 +734,15 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
             summary['stopped_at_s'] = (steps_done - 1) * period
     if metrics is not None:
         summary['metrics'] = metrics
+    if stats.get('realtime'):
+        summary['realtime'] = stats['realtime']
+    live_file = os.path.join(out, 'live_stats.json')
+    if os.path.exists(live_file):
+        try:
+            with open(live_file, encoding='utf-8') as f:
+                summary['live'] = json.load(f)
+        except (OSError, ValueError):
+            pass
     path = os.path.join(out, 'summary.json')
     try:
         with open(path, 'w', encoding='utf-8') as f:

@@ -232,6 +232,7 @@ class LiveServer:
             capabilities=[foxglove.Capability.Time], supported_encodings=['cdr'],
             message_backlog_size=int(backlog))
         self.host = host
+        self._port = int(self._server.port)
         self._channels: dict[str, Any] = {}
         self._last_time_ns = -1
         self.offered = 0        # messages offered (every recorded message of a topic)
@@ -246,7 +247,7 @@ class LiveServer:
     @property
     def port(self) -> int:
         """The TCP port the server listens on."""
-        return int(self._server.port)
+        return self._port
 
     @property
     def url(self) -> str:

@@ -202,6 +202,14 @@ class Pacer:
         self._done = max(self._done, k)
         return bool(now > self.deadline_ns(k + 1))
 
+    def step_record(self, k: int) -> tuple[int, int, bool]:
+        """Return (lateness [ns], duration [ns], overrun) of finished step ``k``."""
+        if not 0 <= k <= self._done:
+            raise ValueError(f'step {k} has not finished')
+        start = self.deadline_ns(k) + int(self._lateness[k])
+        finished = int(self._finished[k])
+        return int(self._lateness[k]), finished - start, finished > self.deadline_ns(k + 1)
+
     def timings(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-step lateness [ns] and overrun flags of the finished steps."""
         n = self._done + 1

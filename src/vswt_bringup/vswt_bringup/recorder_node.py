@@ -25,6 +25,7 @@ stops the run with that line (exit code 3). Messages arriving after the fault ar
 the recorder process exits with code 6 when the run ends.
 """
 
+import json
 import os
 import struct
 import sys
@@ -92,6 +93,7 @@ class RecorderNode(Node):
         self._ahead = {t: set() for t in self.every}  # topic -> steps held beyond that
         self._complete = 0         # steps every step topic covers
         self._last_flush_ns = 0
+        self.live = self._start_live(v)
         self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.event_qos())
         self._recorded_msg = StepAck(kind=StepAck.STEP_DONE, node=self.get_name())
         watch_run_end(self)
@@ -99,6 +101,22 @@ class RecorderNode(Node):
         self._discover()
         self.create_timer(0.1, self._discover, clock=steady)
         self.create_timer(0.5, self._send_status, clock=steady)
+
+    def _start_live(self, v):
+        """Start the live Foxglove view (``live_port`` >= 0), or return None."""
+        if v['live_port'] < 0:
+            return None
+        from .live import LiveServer, RotorSpeedReference
+        reference = None
+        if v['live_turbine_file']:
+            from vswt_common.turbine import load_turbine_parameters
+            reference = RotorSpeedReference(v['region'],
+                                            load_turbine_parameters(v['live_turbine_file']))
+        server = LiveServer(port=v['live_port'], rate_hz=v['live_rate'], host=v['live_host'],
+                            reference=reference)
+        print(f'vswt-recorder: live view on {server.url} (Foxglove: Open connection)',
+              file=sys.stderr, flush=True)
+        return server
 
     # -- discovery ------------------------------------------------------------------------
     def _discover(self) -> None:
@@ -133,6 +151,9 @@ class RecorderNode(Node):
         offered_yaml = bag.qos_profiles_yaml([bag.qos_profile_from_rclpy(q) for q in offered])
         channel = self.writer.add_topic(topic, type_name, definition, offered_yaml,
                                         type_description_hash=type_hash)
+        live = self.live
+        if live is not None:
+            live.advertise(topic, type_name, definition)
         stamped = type_name.startswith(STAMPED_PREFIXES)
         is_clock = topic == topics.CLOCK
         is_event = topic == topics.EVENTS
@@ -164,6 +185,10 @@ class RecorderNode(Node):
                 self._write_failed(exc, f'cannot record {topic}: {exc}')
                 return
             self._received[topic] += 1
+            if live is not None:                   # decimated; never blocks on a client
+                live.offer(topic, log_ns, data)
+                if is_clock:
+                    live.broadcast_time(log_ns)
             if step is not None:
                 if step == held[topic]:
                     covered = step + every
@@ -263,6 +288,17 @@ class RecorderNode(Node):
         A bag that cannot be finished (disk full at the end) is finalised as far as
         possible by the writer; the reason is printed as one line on stderr.
         """
+        if self.live is not None:
+            live, self.live = self.live, None
+            live.close()
+            path = self.params['live_stats_file']
+            if path:
+                try:
+                    with open(path, 'w', encoding='utf-8') as f:
+                        json.dump(live.stats(), f)
+                except OSError as exc:
+                    print(f'vswt-recorder: cannot write {path}: {exc.strerror}',
+                          file=sys.stderr, flush=True)
         if self.writer is not None:
             writer, self.writer = self.writer, None
             try:

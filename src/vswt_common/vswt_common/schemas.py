@@ -94,6 +94,11 @@ CLOCK = [
     Param('progress', 'bool', True, 'print a progress bar on stderr'),
     Param('stats_file', 'str', '', 'JSON file the clock writes its step count and wall time '
           'to when it stops (empty: none)'),
+    Param('realtime_factor', 'float', 0.0, 'pace the steps against the wall clock: step k '
+          'starts no earlier than t0 + k T / factor (0: as fast as the graph goes)',
+          minimum=0.0),
+    Param('timing_topic', 'str', '/vswt/step_timing', 'topic of the per-step timings of a '
+          'paced run (lateness, overrun), recorded in the bag'),
 ]
 
 RECORDER = [
@@ -108,6 +113,16 @@ RECORDER = [
           'last) on /vswt/recorder_ack', minimum=1),
     Param('steps', 'int', 0, 'steps of the run (the last is always acknowledged); 0: '
           'acknowledge every step', minimum=0),
+    Param('live_port', 'int', -1, 'TCP port of the live Foxglove WebSocket view (0: any free '
+          'port, -1: no live view)', minimum=-1, maximum=65535),
+    Param('live_host', 'str', '127.0.0.1', 'address the live view binds to'),
+    Param('live_rate', 'float', 20.0, 'highest rate streamed per topic to the live view '
+          '(simulated time; the bag keeps every message)', 'Hz', minimum=0.0,
+          exclusive_minimum=True),
+    Param('live_stats_file', 'str', '', 'JSON file the recorder writes the live view\'s '
+          'counts to when it stops (empty: none)'),
+    Param('live_turbine_file', 'str', '', 'turbine file for the live rotor-speed reference '
+          '(empty: no reference channel)'),
 ]
 
 WIND = [

@@ -39,6 +39,19 @@ def register(sub) -> None:
     p.add_argument('--params', action='append', default=[], metavar='FILE',
                    help='extra ROS 2 parameter file for every node, after the scenario '
                         '(later files win; repeatable)')
+    p.add_argument('--realtime', type=str, nargs='?', const='1.0', default=None,
+                   metavar='FACTOR',
+                   help='pace the run against the wall clock: step k starts no earlier than '
+                        't0 + k T / FACTOR (default 1.0: real time); reports lateness and '
+                        'overruns; the results are those of an unpaced run')
+    p.add_argument('--live', action='store_true',
+                   help='serve a live Foxglove view of every recorded topic (WebSocket, '
+                        'ws://127.0.0.1:PORT; layout config/foxglove/vswt.json)')
+    p.add_argument('--live-port', type=str, default='8765', metavar='P',
+                   help='TCP port of the live view (default 8765; 0: any free port)')
+    p.add_argument('--live-rate', type=str, default='20', metavar='HZ',
+                   help='highest rate streamed per topic [Hz of simulated time] (default 20; '
+                        'the bag keeps every message)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.add_argument('--json', action='store_true', help='print the summary as JSON')
     p.set_defaults(func=_cmd_run)
@@ -53,6 +66,9 @@ def _cmd_run(args) -> int:
                          domain_id=args.domain_id,
                          only=[n for n in (args.only or '').split(',') if n] or None,
                          progress=not args.no_progress,
+                         realtime=args.realtime,
+                         live_port=args.live_port if args.live else None,
+                         live_rate=args.live_rate,
                          extra_files=[os.path.abspath(f) for f in args.params])
     result = run_scenario(options)
     if args.json:
