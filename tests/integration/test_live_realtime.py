@@ -88,7 +88,8 @@ def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp
     bag = payloads(tmp_path / 'run' / 'bag')
     for topic in ('/rotor_speed', '/command'):
         received = got.messages.get(topic, [])
-        assert len(received) >= 10, f'{topic}: only {len(received)} messages reached the client'
+        assert len(received) >= 10, (f'{topic}: only {len(received)} messages reached the '
+                                     f'client; channels {sorted(got.channels)}; live {stdout}')
         recorded = dict(bag[topic])
         for stamp, data in received:
             assert recorded[stamp] == data, f'{topic} at {stamp}: not the recorded bytes'
