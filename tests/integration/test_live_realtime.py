@@ -16,7 +16,7 @@ pytestmark = pytest.mark.integration
 pytest.importorskip('foxglove')
 pytest.importorskip('websockets')
 
-STEP_TOPICS = ('/clock', '/wind', '/rotor_speed', '/command', '/truth/plant_state')
+STEP_TOPICS = ('/clock', '/wind', '/truth/wind', '/rotor_speed', '/command', '/truth/plant_state')
 TIMING = '/vswt/step_timing'
 
 

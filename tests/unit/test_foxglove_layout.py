@@ -16,7 +16,7 @@ LAYOUT = ROOT / 'config' / 'foxglove' / 'vswt.json'
 TOPIC_TYPES = {
     topics.WIND: 'Wind', topics.ROTOR_SPEED: 'RotorSpeed', topics.COMMAND: 'Command',
     topics.STATE_ESTIMATE: 'StateEstimate', topics.DISTURBANCE_ESTIMATE: 'DisturbanceEstimate',
-    topics.PLANT_STATE: 'PlantState',
+    topics.PLANT_STATE: 'PlantState', topics.TRUE_WIND: 'Wind',
 }
 
 
@@ -65,6 +65,7 @@ def test_layout_panels_are_all_placed_and_every_path_resolves():
 
 @pytest.mark.parametrize('path', ['/command.pitch_ref_deg', '/rotor_speed.rotor_speed',
                                   '/truth/plant_state.electrical_power', '/wind.wind_speed',
+                                  '/truth/wind.wind_speed',
                                   '/live/rotor_speed_ref.rotor_speed'])
 def test_the_view_shows_the_loop(path):
     assert path in [p for _, p in plot_paths(json.loads(LAYOUT.read_text()))]

@@ -134,14 +134,14 @@ def test_reference_channel_follows_the_wind(turbine):
     server = LiveServer(port=0, rate_hz=100.0, reference=RotorSpeedReference(2, turbine))
     client = None
     try:
-        server.advertise('/wind', 'vswt_interfaces/msg/Wind',
+        server.advertise('/truth/wind', 'vswt_interfaces/msg/Wind',
                          SCHEMA.replace('rotor_speed', 'wind_speed'))
-        client = FoxgloveClient(server.url, [REFERENCE_TOPIC, '/wind']).start()
+        client = FoxgloveClient(server.url, [REFERENCE_TOPIC, '/truth/wind']).start()
         assert client.subscribed.wait(20)
         wait_for(lambda: server._channels[REFERENCE_TOPIC].has_sinks()
-                 and server._channels['/wind'].has_sinks())
+                 and server._channels['/truth/wind'].has_sinks())
         for k in range(10):
-            server.offer('/wind', k * 10 * MS, cdr(k * 10 * MS, 7.0 + k))
+            server.offer('/truth/wind', k * 10 * MS, cdr(k * 10 * MS, 7.0 + k))
         wait_for(lambda: len(client.received.messages.get(REFERENCE_TOPIC, [])) >= 10)
         got = client.stop().decoded(REFERENCE_TOPIC)
         assert [t for t, _ in got] == [k * 10 * MS for k in range(10)]

@@ -37,9 +37,11 @@ _SDK_LOSSY_LOGGER = 'foxglove.websocket.connected_client.send_lossy'
 
 #: Channels the live view adds to the recorded ones (never recorded): topic -> type.
 #: ``/live/rotor_speed_ref`` is the rotor-speed reference of the run's region, computed from
-#: each ``/wind`` message by the function the reports use (:mod:`vswt_common.reference`).
+#: each ``/truth/wind`` message by the function the reports use (:mod:`vswt_common.reference`).
 DERIVED_TOPICS = {'/live/rotor_speed_ref': 'vswt_interfaces/msg/RotorSpeed'}
 REFERENCE_TOPIC = '/live/rotor_speed_ref'
+#: The wind the reference is computed from: the true hub-height wind, as the reports do.
+REFERENCE_SOURCE = '/truth/wind'
 _ROTOR_SPEED_SCHEMA = (
     'std_msgs/Header header\nfloat64 rotor_speed\n'
     '================================================================================\n'
@@ -210,7 +212,7 @@ class LiveServer:
     backlog : int
         Messages queued per client before the oldest are dropped.
     reference : RotorSpeedReference, optional
-        If given, ``/live/rotor_speed_ref`` is streamed beside every streamed ``/wind``.
+        If given, ``/live/rotor_speed_ref`` is streamed beside every streamed ``/truth/wind``.
     """
 
     def __init__(self, port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ,
@@ -286,7 +288,7 @@ class LiveServer:
         if not self.decimator.keep(topic, stamp_ns):
             self.decimated += 1
             return False
-        if topic == '/wind' and self._reference is not None:
+        if topic == REFERENCE_SOURCE and self._reference is not None:
             ref = self._channels[REFERENCE_TOPIC]
             if ref.has_sinks():
                 stamp, wind_speed = header_float(data)
