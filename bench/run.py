@@ -46,7 +46,9 @@ import graph  # noqa: E402
 import ring  # noqa: E402
 
 #: The install of the protocol before (per-node StepAcks), for the before/after table.
-BEFORE_VSWT = os.environ.get('VSWT_BENCH_BEFORE', '/work/main/.venv/bin/vswt')
+#: The ``vswt`` of another install to compare against (e.g. a clone of an earlier commit
+#: with its own ``make setup``): ``VSWT_BENCH_BEFORE=/path/to/clone/.venv/bin/vswt``.
+BEFORE_VSWT = os.environ.get('VSWT_BENCH_BEFORE', '')
 
 #: Control periods of the QSMC table [s].
 QSMC_PERIODS = (0.01, 0.005, 0.002, 0.001)
@@ -180,7 +182,8 @@ def main(argv=None) -> int:
     print(f'deliveries per step (SWTC): {dl["now"]:.1f} now ({dl["data"]} data + the '
           f'recorder\'s acknowledgement every few steps), {dl["before"]} with per-node '
           f'StepAcks, {bare_graph.DELIVERIES} bare graph, {hops} ring', flush=True)
-    before = BEFORE_VSWT if os.path.exists(BEFORE_VSWT) and 'before' not in skip else None
+    before = BEFORE_VSWT if BEFORE_VSWT and os.path.exists(BEFORE_VSWT) \
+        and 'before' not in skip else None
     t_bench = time.monotonic()
     ring_r, dist_r, comp_r, bare_r, before_r, before_c = [], [], [], [], [], []
     bag_bytes = []
