@@ -142,7 +142,7 @@ def _compare_per_wind_measurement(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    if args.wind_measurement is not None:
+    if getattr(args, 'wind_measurement', None) is not None:
         return _compare_per_wind_measurement(args)
     from vswt_common.turbine import load_turbine_parameters
 
