@@ -63,6 +63,10 @@ def test_a_paced_run_records_what_an_unpaced_run_records(tmp_path):
     assert 0 <= rt['overruns'] <= 150
     assert 'real time: factor 2 asked' in paced.stdout and 'lateness p50' in paced.stdout
     assert 'realtime' not in json.loads((tmp_path / 'fast' / 'summary.json').read_text())
+    report = run_cli(['report', tmp_path / 'paced', '--out', tmp_path / 'report'])
+    assert report.returncode == 0, report.stderr
+    assert (tmp_path / 'report' / 'lateness.png').stat().st_size > 1000
+    assert not (tmp_path / 'fast-report').exists()
 
 
 def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp_path):

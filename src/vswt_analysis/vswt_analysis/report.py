@@ -415,6 +415,28 @@ def write_plots(run: RunData, turbine, region: int, out: Path,
         for ax in axes[-1]:
             ax.set_xlabel('t [s]')
         save(fig, 'disturbance_estimate.png')
+
+    timing = run.get(topics.STEP_TIMING)
+    if timing is not None:               # a paced run (vswt run --realtime)
+        late = timing['lateness_ms']
+        over = timing['overrun'] > 0.5
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+        ax1.hist(late, bins=60, log=True)
+        for q, style in ((50, '-'), (99, '--')):
+            ax1.axvline(np.percentile(late, q), color='k', linestyle=style,
+                        label=f'p{q} {np.percentile(late, q):.3f} ms')
+        ax1.set_xlabel('step start lateness [ms]')
+        ax1.set_ylabel('steps')
+        ax1.legend(loc='best')
+        ax1.grid(True)
+        ax2.plot(timing.time, late, lw=0.6, label='lateness')
+        ax2.plot(timing.time[over], late[over], 'r.', ms=3,
+                 label=f'overrun ({int(over.sum())} of {len(late)} steps)')
+        ax2.set_xlabel('t [s]')
+        ax2.set_ylabel('lateness [ms]')
+        ax2.legend(loc='best')
+        ax2.grid(True)
+        save(fig, 'lateness.png')
     return written
 
 

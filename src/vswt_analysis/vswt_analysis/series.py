@@ -35,6 +35,7 @@ TOPIC_FIELDS: dict[str, dict[str, int]] = {
                          'command_saturated': 1},
     topics.STATE_ESTIMATE: {**{f: 1 for f in STATE_FIELDS}, 'innovation': 1},
     topics.DISTURBANCE_ESTIMATE: {'disturbance': 8, 'norm': 1},
+    topics.STEP_TIMING: {'lateness_ms': 1, 'duration_ms': 1, 'overrun': 1},
 }
 
 

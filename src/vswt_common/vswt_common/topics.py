@@ -19,6 +19,8 @@ TRUE_WIND = '/truth/wind'
 
 #: Rare events: a node's FAULT (kind FAULT of vswt_interfaces/StepAck); nothing per step.
 EVENTS = '/vswt/events'
+#: Per-step wall-clock timings of a paced run (``vswt run --realtime``).
+STEP_TIMING = '/vswt/step_timing'
 #: The recorder's progress: every few recorded steps, and a status twice a second.
 RECORDER_ACK = '/vswt/recorder_ack'
 #: The clock's end of the run (kind RUN_END), to every vswt node.
