@@ -150,3 +150,29 @@ def test_live_without_the_sdk_is_one_line(tmp_path):
                        env=env, cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and 'needs the foxglove-sdk package' in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_replay_live_streams_the_bags_bytes(tmp_path):
+    made = run_cli(['run', '--horizon', '2', '--no-progress', '--out', tmp_path / 'run'])
+    assert made.returncode == 0, made.stderr
+    client_mod = _client_module()
+    port = free_port()
+    proc = start_vswt(['replay', tmp_path / 'run', '--rate', '1', '--live', '--live-port', port,
+                       '--live-rate', '20', '--no-progress', '--domain-id', '0',
+                       '--topics', '/rotor_speed', '/wind'])
+    client = client_mod.FoxgloveClient(f'ws://127.0.0.1:{port}', ['/rotor_speed'],
+                                       connect_timeout=60).start()
+    try:
+        _out, stderr = proc.communicate(timeout=120)
+    except BaseException:
+        kill_group(proc)
+        raise
+    finally:
+        got = client.stop()
+    assert proc.returncode == 0, stderr
+    assert 'live view' in stderr and 'messages streamed' in stderr
+    recorded = dict(payloads(tmp_path / 'run' / 'bag')['/rotor_speed'])
+    received = got.messages.get('/rotor_speed', [])
+    assert len(received) >= 10, f'{len(received)} messages; channels {sorted(got.channels)}'
+    assert all(recorded[t] == data for t, data in received)
+    assert set(got.channels) == {'/rotor_speed', '/wind'}

@@ -39,6 +39,7 @@ class Received:
     messages: dict[str, list[tuple[int, bytes]]] = field(default_factory=dict)
     times: list[int] = field(default_factory=list)
     subprotocol: str | None = None
+    ops: list[dict] = field(default_factory=list)   # every JSON message, in order
     error: BaseException | None = None
 
     def decoded(self, topic: str) -> list[tuple[int, Any]]:
@@ -74,6 +75,7 @@ class FoxgloveClient:
         self.received = Received()
         self.connected = threading.Event()
         self.subscribed = threading.Event()
+        self.resubscribed = 0     # subscriptions the server refused once and got again
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -121,8 +123,26 @@ class FoxgloveClient:
                     return
                 if isinstance(frame, str):
                     msg = json.loads(frame)
+                    self.received.ops.append(msg)
                     if msg.get('op') == 'serverInfo':
                         self.received.server_info = msg
+                    elif msg.get('op') == 'status' and \
+                            'Unknown channel ID' in msg.get('message', ''):
+                        # foxglove-sdk 0.30 can answer a subscription sent right after an
+                        # advertisement with this while it registers the channel: ask again
+                        channel_id = int(msg['message'].rsplit(':', 1)[1])
+                        topic = next((c['topic'] for c in self.received.channels.values()
+                                      if c['id'] == channel_id), None)
+                        if topic is not None:
+                            await asyncio.sleep(0.05)
+                            old = [k for k, t in sub_topic.items() if t == topic]
+                            for k in old:
+                                del sub_topic[k]
+                            sub_topic[next_sub] = topic
+                            await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                                {'id': next_sub, 'channelId': channel_id}]}))
+                            next_sub += 1
+                            self.resubscribed += 1
                     elif msg.get('op') == 'advertise':
                         subs = []
                         for ch in msg['channels']:

@@ -83,7 +83,7 @@ from .errors import BagError, BagWriteError
 from .metadata import DURATION_INFINITE_NS, METADATA_FILENAME
 from .msgdef import message_definition
 from .qos import QosProfile, parse_qos_profiles_yaml, qos_profile_from_rclpy, qos_profiles_yaml
-from .reader import iter_decoded, iter_messages
+from .reader import iter_decoded, iter_messages, topic_schemas
 from .summary import BagSummary, TopicSummary, read_bag_summary, resolve_bag_arg
 from .writer import BagWriter
 
@@ -104,5 +104,6 @@ __all__ = [
     'qos_profiles_yaml',
     'read_bag_summary',
     'resolve_bag_arg',
+    'topic_schemas',
 ]
 

@@ -103,3 +103,24 @@ def iter_decoded(
             decoders[key] = decoder
         yield channel.topic, log_time, decoder(message.data)
 
+
+
+def topic_schemas(bag_dir: str | os.PathLike) -> dict[str, tuple[str, str]]:
+    """Return topic -> (type name, ``ros2msg`` definition text) as the bag stores them.
+
+    Read from the files' summaries, or by scanning a file that has none (a killed writer).
+    """
+    _, files, _ = resolve_bag(bag_dir)
+    out: dict[str, tuple[str, str]] = {}
+    for path in files:
+        summary = file_summary(path)
+        if summary is not None and summary.channels:
+            for channel in summary.channels.values():
+                schema = summary.schemas.get(channel.schema_id)
+                if schema is not None and channel.topic not in out:
+                    out[channel.topic] = (schema.name, schema.data.decode())
+            continue
+        for schema, channel, _m in ChunkScan(path).messages():
+            if schema is not None and channel.topic not in out:
+                out[channel.topic] = (schema.name, schema.data.decode())
+    return out

@@ -327,12 +327,13 @@ def _init_rclpy():
     return rclpy
 
 
-def _player(plan: Plan, args, *, expect=(), expect_topics=(), recorder='', watch=None):
+def _player(plan: Plan, args, *, expect=(), expect_topics=(), recorder='', watch=None,
+            live=None):
     from .replay_node import Player
     try:
         return Player(plan.types, plan.offers, clock=plan.clock, clock_hz=plan.clock_hz,
                       clock_offers=plan.clock_offers, rate=args.rate, expect=expect,
-                      expect_topics=expect_topics,
+                      expect_topics=expect_topics, live=live,
                       recorder=recorder, period_ns=plan.period_ns,
                       step_timeout=args.step_timeout, discovery_timeout=args.discovery_timeout,
                       wait_for_subscribers=args.wait_for_subscribers,
@@ -371,10 +372,11 @@ def play(args) -> int:
     if not 0 <= domain <= 232:
         raise ReplayError(f'ROS domain {domain} is out of range; use 0..232')
     _ros_env(domain)
+    live = _start_live(plan, args)
     rclpy = _init_rclpy()
     player = None
     try:
-        player = _player(plan, args, expect=args.expect)
+        player = _player(plan, args, expect=args.expect, live=live)
         mode = ('lockstep with ' + ', '.join(args.expect)) if args.expect else (
             'as fast as acknowledged' if args.rate == 0 else f'rate {args.rate:g}')
         print(f'vswt replay: {len(plan.types)} topic(s) of {plan.bag_dir} ({mode}, '
@@ -386,7 +388,31 @@ def play(args) -> int:
             player.close()
         if rclpy.ok():
             rclpy.shutdown()
+        if live is not None:
+            live.close()
+            s = live.stats()
+            print(f'vswt replay: live view {s["url"]}: {s["streamed"]} messages streamed, '
+                  f'{s["decimated"]} decimated at {s["rate_hz"]:g} Hz, {s["unwatched"]} with '
+                  f'no client', file=sys.stderr, flush=True)
     return _finish(result, args)
+
+
+def _start_live(plan: Plan, args):
+    """Return the live Foxglove view of the replayed topics (``--live``), or None."""
+    if not getattr(args, 'live', False):
+        return None
+    from . import live as livemod
+    try:
+        server = livemod.LiveServer(port=args.live_port, rate_hz=args.live_rate)
+    except livemod.LiveError as exc:
+        raise ReplayError(str(exc)) from None
+    schemas = bagmod.topic_schemas(plan.bag_dir)
+    for topic in plan.types:
+        if topic in schemas:
+            server.advertise(topic, *schemas[topic])
+    print(f'vswt replay: live view on {server.url} (Foxglove: Open connection)',
+          file=sys.stderr, flush=True)
+    return server
 
 
 def _finish(result, args, extra_lines=()) -> int:

@@ -163,7 +163,8 @@ class Player:
                  expect_topics: Sequence[str] = (), recorder: str = '',
                  period_ns: int | None = None, step_timeout=10.0, discovery_timeout=60.0,
                  recorder_window=10, wait_for_subscribers=False, progress=True,
-                 span_ns: tuple[int, int] = (0, 0), watch: Callable[[], str | None] | None = None):
+                 span_ns: tuple[int, int] = (0, 0), watch: Callable[[], str | None] | None = None,
+                 live=None):
         self.node = rclpy.create_node(NODE_NAME)
         self.rate = float(rate)
         self.clock_mode = clock
@@ -180,6 +181,7 @@ class Player:
         self.progress_enabled = progress
         self.span_ns = span_ns
         self.watch = watch
+        self.live = live             # a vswt_bringup.live.LiveServer, or None
         self._tty = sys.stderr.isatty()
         self._last_progress = 0.0
         self._t_start: float | None = None
@@ -463,8 +465,13 @@ class Player:
                 self._publish_clock(log_ns)
                 used.append(topics.CLOCK)
             counts: dict[str, int] = {topics.CLOCK: 1} if self.clock_mode == 'stamps' else {}
+            live = self.live
             for topic, data in msgs:
                 self.pubs[topic].publish(data)
+                if live is not None:
+                    live.offer(topic, log_ns, data)
+            if live is not None:
+                live.broadcast_time(log_ns)
                 counts[topic] = counts.get(topic, 0) + 1
                 result.per_topic[topic] = result.per_topic.get(topic, 0) + 1
             used.extend(t for t in counts if t != topics.CLOCK)
