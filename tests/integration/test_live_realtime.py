@@ -63,6 +63,10 @@ def test_a_paced_run_records_what_an_unpaced_run_records(tmp_path):
     assert 0 <= rt['overruns'] <= 150
     assert 'real time: factor 2 asked' in paced.stdout and 'lateness p50' in paced.stdout
     assert 'realtime' not in json.loads((tmp_path / 'fast' / 'summary.json').read_text())
+    report = run_cli(['report', tmp_path / 'paced', '--out', tmp_path / 'report'])
+    assert report.returncode == 0, report.stderr
+    assert (tmp_path / 'report' / 'lateness.png').stat().st_size > 1000
+    assert not (tmp_path / 'fast-report').exists()
 
 
 def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp_path):
@@ -146,3 +150,29 @@ def test_live_without_the_sdk_is_one_line(tmp_path):
                        env=env, cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and 'needs the foxglove-sdk package' in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_replay_live_streams_the_bags_bytes(tmp_path):
+    made = run_cli(['run', '--horizon', '2', '--no-progress', '--out', tmp_path / 'run'])
+    assert made.returncode == 0, made.stderr
+    client_mod = _client_module()
+    port = free_port()
+    proc = start_vswt(['replay', tmp_path / 'run', '--rate', '1', '--live', '--live-port', port,
+                       '--live-rate', '20', '--no-progress', '--domain-id', '0',
+                       '--topics', '/rotor_speed', '/wind'])
+    client = client_mod.FoxgloveClient(f'ws://127.0.0.1:{port}', ['/rotor_speed'],
+                                       connect_timeout=60).start()
+    try:
+        _out, stderr = proc.communicate(timeout=120)
+    except BaseException:
+        kill_group(proc)
+        raise
+    finally:
+        got = client.stop()
+    assert proc.returncode == 0, stderr
+    assert 'live view' in stderr and 'messages streamed' in stderr
+    recorded = dict(payloads(tmp_path / 'run' / 'bag')['/rotor_speed'])
+    received = got.messages.get('/rotor_speed', [])
+    assert len(received) >= 10, f'{len(received)} messages; channels {sorted(got.channels)}'
+    assert all(recorded[t] == data for t, data in received)
+    assert set(got.channels) == {'/rotor_speed', '/wind'}
