@@ -13,6 +13,7 @@ STEP_TOPICS = {
     '/rotor_speed': 'vswt_interfaces/msg/RotorSpeed',
     '/command': 'vswt_interfaces/msg/Command',
     '/truth/plant_state': 'vswt_interfaces/msg/PlantState',
+    '/truth/wind': 'vswt_interfaces/msg/Wind',
 }
 N_STEPS = 150          # 1.5 s at 0.01 s
 #: What a run records besides the step topics: its end, and rclpy's own topics.
