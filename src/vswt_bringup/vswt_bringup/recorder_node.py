@@ -208,7 +208,9 @@ class RecorderNode(Node):
     # -- completeness -----------------------------------------------------------------
     def _on_event(self, event) -> None:
         if event.kind == StepAck.FAULT:
-            # the fault is in the bag now: tell the clock it may stop the run
+            # what the bag holds completely first (the clock names the last step from it,
+            # in order on the same topic), then: the fault is in the bag, stop the run
+            self._send_status()
             confirm = StepAck()
             confirm.kind = StepAck.FAULT
             confirm.node = event.node
