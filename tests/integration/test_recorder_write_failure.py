@@ -112,12 +112,13 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
     # recorder_window, each once, and none of a step after K + recorder_window.
     launch = yaml.safe_load((out / 'launch.yaml').read_text())
     assert set(launch['recorder']['ros__parameters']['step_topics']) == {
-        topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE}
+        topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE,
+        topics.TRUE_WIND}
     window = RECORDER_WINDOW
     clock_times = [t for topic, _, t, _ in messages if topic == topics.CLOCK]
     period_ns = clock_times[1] - clock_times[0]
     step_topics = (topics.CLOCK, topics.WIND, topics.ROTOR_SPEED, topics.COMMAND,
-                   topics.PLANT_STATE)
+                   topics.PLANT_STATE, topics.TRUE_WIND)
     steps = {}
     others = set()
     for topic, _, log_time, _data in messages:
@@ -133,7 +134,8 @@ def test_a_full_bag_file_stops_the_run_with_one_line_and_keeps_what_was_flushed(
     assert last > 300          # several simulated seconds before the limit
     assert last <= fault_step
     complete = set(range(last - window + 1))
-    for topic in (topics.WIND, topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE):
+    for topic in (topics.WIND, topics.ROTOR_SPEED, topics.COMMAND, topics.PLANT_STATE,
+                  topics.TRUE_WIND):
         got = steps[topic]
         assert len(got) == len(set(got)), f'{topic}: a step recorded twice'
         assert complete <= set(got), f'{topic}: steps {sorted(complete - set(got))[:5]} missing'

@@ -77,7 +77,7 @@ def test_plant_answers_a_repeated_wind_but_never_a_repeated_command(ros):
     node = PlantNode(_setup('plant'))
     try:
         sent = _capture(node, node._speed_pub, node._truth_pub)
-        on_wind, on_command = _callback(node, '/wind'), _callback(node, '/command')
+        on_wind, on_command = _callback(node, '/truth/wind'), _callback(node, '/command')
         wind = _stamp(Wind(), 0)
         wind.wind_speed = 7.0
         on_wind(wind)

@@ -8,12 +8,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vswt_common import schemas
-from vswt_common.config import ConfigError, ParamsFile, params_from_data, validate_node_parameters
+from vswt_common.config import (
+    ConfigError,
+    ParamsFile,
+    find_config,
+    load_params_file,
+    params_from_data,
+    validate_node_parameters,
+)
 from vswt_common.turbine import load_turbine_parameters
 from vswt_plant.friction import FrictionParameters
 from vswt_plant.model import TurbineModel, Uncertainty
 
 TURBINE = load_turbine_parameters()
+WIND_MEASUREMENT = load_params_file(find_config('wind_measurement.yaml'))
 MODEL = TurbineModel(TURBINE)
 
 yaml_scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
@@ -29,7 +37,11 @@ def test_any_value_is_accepted_or_a_config_error(node, data):
     """Whatever value a file gives a declared parameter: accepted, or ConfigError naming it."""
     param = data.draw(st.sampled_from(schemas.schema_for(node)))
     value = data.draw(yaml_values)
-    required = {p.name: 'x' for p in schemas.schema_for(node) if p.default is None}
+    # parameters with no default: the wind-measurement nodes' come from their one file
+    # (config/wind_measurement.yaml), the others (paths) are any string
+    given = WIND_MEASUREMENT.sections.get(node, {})
+    required = {p.name: given.get(p.name, 'x') for p in schemas.schema_for(node)
+                if p.default is None}
     source = ParamsFile('f.yaml', {node: {**required, param.name: value}})
     try:
         values = validate_node_parameters(node, [source], schemas.schema_for(node),
