@@ -25,7 +25,6 @@ to every node).
 
 import json
 import signal
-import struct
 import sys
 import time
 
@@ -35,7 +34,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from vswt_common import topics
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns
+from vswt_common.lockstep import NodeSetup, leading_stamp_ns, ns_to_stamp, period_to_ns
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, StepAck, StepTiming
 
@@ -157,10 +156,10 @@ class ClockNode(Node):
 
     # -- progress -------------------------------------------------------------------------
     def _on_gate(self, data: bytes) -> None:
-        if self.finished or len(data) < 12:
+        stamp = leading_stamp_ns(data)
+        if self.finished or stamp is None:
             return
-        sec, nsec = struct.unpack_from('<iI' if data[1] in (1, 3) else '>iI', data, 4)
-        k = (sec * 1_000_000_000 + nsec) // self.period_ns
+        k = stamp // self.period_ns
         if k > self._gate_done and k <= self._step:
             self._gate_done = k
             self._t_moved = time.monotonic()

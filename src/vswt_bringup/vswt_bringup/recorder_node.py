@@ -27,7 +27,6 @@ the recorder process exits with code 6 when the run ends.
 
 import json
 import os
-import struct
 import sys
 
 from rclpy.clock import Clock as RclClock
@@ -38,7 +37,13 @@ from rclpy.serialization import deserialize_message
 
 import vswt_bag as bag
 from vswt_common import topics
-from vswt_common.lockstep import NodeSetup, ns_to_stamp, period_to_ns, watch_run_end
+from vswt_common.lockstep import (
+    NodeSetup,
+    leading_stamp_ns,
+    ns_to_stamp,
+    period_to_ns,
+    watch_run_end,
+)
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import StepAck
 
@@ -50,15 +55,6 @@ FLUSH_EVERY_NS = 1_000_000_000
 
 #: Steps acknowledged one by one at the start (the clock runs them in strict lockstep).
 START_STEPS = 3
-
-
-def leading_stamp_ns(data: bytes):
-    """Sim time at the start of a CDR payload (encapsulation, then int32 sec, uint32 ns)."""
-    if len(data) < 12:
-        return None
-    little = data[1] in (1, 3)
-    sec, nsec = struct.unpack_from('<iI' if little else '>iI', data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 class RecorderNode(Node):

@@ -36,7 +36,7 @@ from rosgraph_msgs.msg import Clock
 import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.executor import make_executor
-from vswt_common.lockstep import ns_to_stamp
+from vswt_common.lockstep import leading_stamp_ns, ns_to_stamp
 
 NODE_NAME = 'replay'
 #: Depth of the replay publishers' history (rosbag2 uses 10): a paced replay into a slow
@@ -220,15 +220,13 @@ class Player:
     # -- handshake callbacks ----------------------------------------------------------------
     def _watch_output(self, topic: str, type_name: str) -> None:
         """Subscribe (raw, volatile) to an expected node's output; keep its latest stamp."""
-        import struct
         if topic in self._outs:
             return
         self._outs[topic] = -1
 
         def on_output(data: bytes) -> None:
-            if len(data) >= 12:
-                sec, nsec = struct.unpack_from('<iI' if data[1] in (1, 3) else '>iI', data, 4)
-                ns = sec * 1_000_000_000 + nsec
+            ns = leading_stamp_ns(data)
+            if ns is not None:
                 if ns > self._outs[topic]:
                     self._outs[topic] = ns
 

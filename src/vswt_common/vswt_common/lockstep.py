@@ -26,6 +26,7 @@ and :mod:`.local_bus` (delivery between the nodes of one process, composed runs)
 
 from __future__ import annotations
 
+import struct
 from typing import Any, Callable, Iterable, Sequence
 
 from . import schemas, topics
@@ -52,6 +53,18 @@ def ns_to_stamp(ns: int, stamp=None):
         stamp = Time()
     stamp.sec, stamp.nanosec = divmod(int(ns), NS_PER_S)
     return stamp
+
+
+def leading_stamp_ns(data: bytes) -> int | None:
+    """Sim time [ns] at the start of a CDR payload (encapsulation, int32 sec, uint32 ns).
+
+    The stamp of a serialized message that begins with a Header or a Time (every vswt
+    message, ``/clock``), read without deserializing it; None for a payload too short.
+    """
+    if len(data) < 12:
+        return None
+    sec, nsec = struct.unpack_from('<iI' if data[1] in (1, 3) else '>iI', data, 4)
+    return sec * NS_PER_S + nsec
 
 
 def period_to_ns(period_s: float) -> int:
