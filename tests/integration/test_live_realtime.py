@@ -69,6 +69,26 @@ def test_a_paced_run_records_what_an_unpaced_run_records(tmp_path):
     assert not (tmp_path / 'fast-report').exists()
 
 
+def test_rt_priority_puts_every_node_under_sched_fifo(tmp_path):
+    """--rt-priority: the clock reports the policy the kernel gave it; the data is unchanged."""
+    from vswt_bringup.pacing import check_rt_priority
+    try:
+        check_rt_priority(10)
+    except ValueError as exc:
+        pytest.skip(str(exc))
+    common = ['run', '--horizon', '1', '--no-progress']
+    plain = run_cli(common + ['--out', tmp_path / 'plain'])
+    rt = run_cli(common + ['--realtime', '4', '--rt-priority', '10', '--out', tmp_path / 'rt'])
+    assert plain.returncode == 0, plain.stderr
+    assert rt.returncode == 0, rt.stderr
+    summary = json.loads((tmp_path / 'rt' / 'summary.json').read_text())
+    assert summary['rt_priority'] == 10 and summary['clock_scheduling'] == 'SCHED_FIFO 10'
+    assert 'every node under SCHED_FIFO priority 10' in rt.stdout
+    a, b = payloads(tmp_path / 'plain' / 'bag'), payloads(tmp_path / 'rt' / 'bag')
+    for topic in STEP_TOPICS:
+        assert len(a[topic]) == 100 and a[topic] == b[topic], topic
+
+
 def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp_path):
     client_mod = _client_module()
     port = free_port()
@@ -117,6 +137,8 @@ def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp
     (['--realtime', '-1'], '--realtime -1 is out of range'),
     (['--realtime', 'fast'], "--realtime 'fast' is not a number"),
     (['--live', '--live-rate', '0'], '--live-rate 0 is out of range'),
+    (['--rt-priority', '50'], '--rt-priority needs --realtime'),
+    (['--realtime', '--rt-priority', '0'], '--rt-priority 0 is out of range'),
 ])
 def test_bad_options_are_one_line_and_start_nothing(tmp_path, args, text):
     out = tmp_path / 'never'

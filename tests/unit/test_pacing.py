@@ -1,11 +1,12 @@
 """Real-time pacing: deadlines, lateness, overruns and the achieved factor (vswt_bringup.pacing)."""
 
 import math
+import os
 
 import numpy as np
 import pytest
 
-from vswt_bringup.pacing import Pacer, parse_factor
+from vswt_bringup.pacing import Pacer, check_rt_priority, parse_factor, scheduling
 
 MS = 1_000_000
 
@@ -125,3 +126,74 @@ def test_real_sleep_is_not_early():
         pacer.wait(k)
         assert pacer.step_started(k) >= 0
         pacer.step_finished(k)
+
+
+class TickingClock(FakeClock):
+    """A fake clock that also moves by ``tick`` on every reading (a spinning caller)."""
+
+    def __init__(self, tick):
+        super().__init__()
+        self.tick = tick
+        self.slept = []
+
+    def __call__(self):
+        self.t += self.tick
+        return self.t
+
+    def sleep(self, seconds):
+        self.slept.append(seconds)
+        super().sleep(seconds)
+
+
+def test_wait_sleeps_to_the_spin_margin_then_spins_to_the_deadline():
+    clock = TickingClock(tick=10_000)                 # 10 us per reading
+    pacer = Pacer(10 * MS, 1.0, now_ns=clock, spin_ns=300_000)
+    pacer.start()
+    pacer.step_started(0)
+    pacer.step_finished(0)
+    pacer.wait(1, sleep=clock.sleep)
+    assert pacer.step_started(1) in range(0, 30_000)   # within a few readings of d_1
+    # one sleep, to 300 us before the deadline; the rest was spent reading the clock
+    assert len(clock.slept) == 1
+    assert clock.slept[0] == pytest.approx(9.7e-3, abs=50e-6)
+
+
+def test_a_negative_spin_is_refused():
+    with pytest.raises(ValueError, match='spin time -1 ns'):
+        Pacer(10 * MS, 1.0, spin_ns=-1)
+
+
+@pytest.mark.parametrize('text, words', [('0', 'out of range'), ('99', 'out of range'),
+                                         ('x', 'not an integer'), ('1.5', 'not an integer')])
+def test_bad_rt_priority_is_one_line_naming_the_value(text, words):
+    with pytest.raises(ValueError) as err:
+        check_rt_priority(text)
+    assert words in str(err.value) and text in str(err.value) and '\n' not in str(err.value)
+
+
+def test_rt_priority_without_the_permission_names_the_fix(monkeypatch):
+    def refuse(*args):
+        raise PermissionError(1, 'Operation not permitted')
+    real = os.sched_setscheduler
+    calls = []
+
+    def setscheduler(pid, policy, param):
+        calls.append(policy)
+        if policy == os.SCHED_FIFO:
+            refuse()
+        real(pid, policy, param)
+    monkeypatch.setattr(os, 'sched_setscheduler', setscheduler)
+    with pytest.raises(ValueError) as err:
+        check_rt_priority(50)
+    assert 'may not use real-time scheduling' in str(err.value)
+    assert 'CAP_SYS_NICE' in str(err.value) and 'without --rt-priority' in str(err.value)
+    assert calls[-1] != os.SCHED_FIFO                 # the policy was put back
+
+
+def test_a_permitted_rt_priority_is_tried_and_put_back():
+    before = scheduling()
+    try:
+        priority = check_rt_priority(10)
+    except ValueError as exc:
+        pytest.skip(f'real-time scheduling not permitted here: {exc}')
+    assert priority == 10 and scheduling() == before

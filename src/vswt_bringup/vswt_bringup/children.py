@@ -143,17 +143,19 @@ def reset() -> None:
         _stop.clear()
 
 
-def _die_with_parent(sig: int, parent: int):
+def _die_with_parent(sig: int, parent: int, rt_priority: int = 0):
     def preexec() -> None:
         if _prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0) != 0:
             raise OSError(ctypes.get_errno(), 'prctl(PR_SET_PDEATHSIG) failed')
         if os.getppid() != parent:          # the parent died before the request took effect
             os.kill(os.getpid(), sig)
+        if rt_priority > 0:                 # before exec: every thread of the child inherits it
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
     return preexec
 
 
-def popen(cmd, *, death_signal: int = signal.SIGKILL, keep_fds=(), **kwargs
-          ) -> subprocess.Popen:
+def popen(cmd, *, death_signal: int = signal.SIGKILL, keep_fds=(), rt_priority: int = 0,
+          **kwargs) -> subprocess.Popen:
     """``subprocess.Popen`` of a child that the kernel signals when this process dies.
 
     Parameters
@@ -165,10 +167,15 @@ def popen(cmd, *, death_signal: int = signal.SIGKILL, keep_fds=(), **kwargs
         such as the recorder closing its bag).
     keep_fds : sequence of int
         File descriptors the child inherits (the run's domain lock).
+    rt_priority : int
+        ``SCHED_FIFO`` priority of the child (0: the parent's scheduling), set before exec
+        (``vswt run --realtime --rt-priority N``; checked by
+        :func:`vswt_bringup.pacing.check_rt_priority`).
     **kwargs
         Passed to :class:`subprocess.Popen`.
     """
-    return subprocess.Popen(cmd, preexec_fn=_die_with_parent(death_signal, os.getpid()),
+    return subprocess.Popen(cmd, preexec_fn=_die_with_parent(death_signal, os.getpid(),
+                                                             int(rt_priority)),
                             pass_fds=tuple(keep_fds), **kwargs)
 
 

@@ -104,8 +104,10 @@ class ClockNode(Node):
         self._pacer = None            # real-time pacing (vswt run --realtime)
         self._timed = -1              # last step whose timing was recorded
         if v['realtime_factor'] > 0.0:
-            from .pacing import Pacer
-            self._pacer = Pacer(self.period_ns, v['realtime_factor'], capacity=self.n_steps)
+            from .pacing import Pacer, set_timer_slack
+            set_timer_slack(1)       # wake up on time, not up to 50 us after it
+            self._pacer = Pacer(self.period_ns, v['realtime_factor'], capacity=self.n_steps,
+                                spin_ns=int(round(v['realtime_spin_us'] * 1e3)))
             self._timing_pub = self.create_publisher(StepTiming, v['timing_topic'],
                                                      topics.step_qos())
             self._timing = StepTiming()
@@ -410,6 +412,8 @@ class ClockNode(Node):
                  'steps_per_second': done / wall if wall > 0 else 0.0}
         if self._pacer is not None:
             stats['realtime'] = self._pacer.summary().as_dict()
+            from .pacing import scheduling
+            stats['scheduling'] = scheduling()      # as the kernel has it, not as asked
         return stats
 
     def close(self) -> None:

@@ -179,6 +179,7 @@ class RunOptions:
     progress: bool = True
     extra_params: dict = field(default_factory=dict)   # section -> {name: value}
     realtime: float | None = None        # pace at this real-time factor (None: unpaced)
+    rt_priority: int | None = None       # SCHED_FIFO priority of every node (None: none)
     live_port: int | None = None         # serve the live Foxglove view here (None: no view)
     live_rate: float = 20.0              # highest streamed rate per topic [Hz, sim time]
     extra_files: list = field(default_factory=list)    # params files after the scenario
@@ -225,6 +226,9 @@ class RunResult:
         if rt and rt.get('steps'):
             from .pacing import TimingSummary
             lines += ['  ' + line for line in TimingSummary(**rt).lines()]
+            if s.get('rt_priority'):
+                lines.append(f"  every node under SCHED_FIFO priority {s['rt_priority']} "
+                             f"(the clock ran under {s.get('clock_scheduling', '?')})")
         lv = s.get('live')
         if lv:
             lines.append(f"  live view {lv['url']}: {lv['streamed']} messages streamed, "
@@ -261,6 +265,16 @@ class Graph:
             except ValueError as exc:
                 raise ConfigError(str(exc)) from None
             overrides.setdefault('clock', {})['realtime_factor'] = self.realtime
+        self.rt_priority = 0
+        if options.rt_priority is not None:
+            if self.realtime is None:
+                raise ConfigError('--rt-priority needs --realtime: real-time scheduling is '
+                                  'for a paced run; add --realtime [FACTOR]')
+            from .pacing import check_rt_priority
+            try:
+                self.rt_priority = check_rt_priority(options.rt_priority)
+            except ValueError as exc:
+                raise ConfigError(str(exc)) from None
         self.live_port = None
         if options.live_port is not None:
             from . import live
@@ -524,7 +538,7 @@ def _stop(procs: dict, grace: float = 10.0) -> None:
 
 
 def _start(name: str, args: list, log_path: str, env: dict, keep_fds,
-           command: list | None = None) -> subprocess.Popen:
+           command: list | None = None, rt_priority: int = 0) -> subprocess.Popen:
     """Start node ``name`` (``vswt-<name>``, or ``command``), dying with the launcher."""
     with open(log_path, 'w', encoding='utf-8') as log:
         stderr = None if name == 'clock' else subprocess.STDOUT
@@ -532,7 +546,8 @@ def _start(name: str, args: list, log_path: str, env: dict, keep_fds,
         program = list(command) if command is not None else [_program(name)]
         try:
             return children.popen(program + args, death_signal=death, keep_fds=keep_fds,
-                                  stdout=log, stderr=stderr, stdin=subprocess.DEVNULL, env=env)
+                                  rt_priority=rt_priority, stdout=log, stderr=stderr,
+                                  stdin=subprocess.DEVNULL, env=env)
         except OSError as exc:
             raise ConfigError(f'--controller-cmd: cannot start {program[0]}: '
                               f'{exc.strerror or exc}; give a command that runs here') from None
@@ -559,7 +574,8 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                     break
                 logs[name] = os.path.join(out, 'logs', f'{name}.log')
                 command = graph.controller_cmd if name == CONTROLLER_PROCESS else None
-                procs[name] = _start(name, args, logs[name], env, keep_fds, command)
+                procs[name] = _start(name, args, logs[name], env, keep_fds, command,
+                                     graph.rt_priority)
             with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
                 json.dump({name: p.pid for name, p in procs.items()}, f)
             # without the clock here (it runs elsewhere), the nodes end with the run
@@ -610,6 +626,10 @@ def _run_composed(graph: Graph, launch_file: str, env: dict, out: str,
     from vswt_common.executor import make_executor, spin_until_finished
     from vswt_common.runner import close_nodes
     setups = graph.setups(load_params_file(launch_file))
+    policy = (os.sched_getscheduler(0), os.sched_getparam(0))
+    if graph.rt_priority:      # before rclpy starts its threads: they inherit it
+        from .pacing import set_rt_priority
+        set_rt_priority(graph.rt_priority)
     rclpy.init(args=['vswt'] + graph.param_args(launch_file),
                signal_handler_options=SignalHandlerOptions.NO)
     nodes = []
@@ -619,7 +639,7 @@ def _run_composed(graph: Graph, launch_file: str, env: dict, out: str,
             if graph.controller_cmd:     # the user's controller: its own process
                 user = _start(CONTROLLER_PROCESS, graph.param_args(launch_file),
                               os.path.join(out, 'logs', f'{CONTROLLER_PROCESS}.log'), env,
-                              keep_fds, graph.controller_cmd)
+                              keep_fds, graph.controller_cmd, graph.rt_priority)
             for name in ['recorder'] + graph.control_nodes + ['clock']:
                 nodes.append(node_class(name)(setups[name]))
             clock = nodes[-1]
@@ -639,6 +659,8 @@ def _run_composed(graph: Graph, launch_file: str, env: dict, out: str,
                 rclpy.shutdown()
             if user is not None:
                 _stop({CONTROLLER_PROCESS: user})
+            if graph.rt_priority:
+                os.sched_setscheduler(0, *policy)
 
 
 def run_status(code: int, message: str, steps_done: int | None,
@@ -765,6 +787,10 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
         summary['metrics'] = metrics
     if stats.get('realtime'):
         summary['realtime'] = stats['realtime']
+    if graph.rt_priority:
+        summary['rt_priority'] = graph.rt_priority
+    if stats.get('scheduling'):
+        summary['clock_scheduling'] = stats['scheduling']
     live_file = os.path.join(out, 'live_stats.json')
     if os.path.exists(live_file):
         try:

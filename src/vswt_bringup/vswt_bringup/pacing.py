@@ -21,11 +21,23 @@ Per step the pacer records
 The figures are those Gazebo, PX4 SITL and ros2_control users ask for: the achieved
 real-time factor (simulated time over wall time), the lateness percentiles and the count
 and share of overruns.
+
+How close to its deadline a step starts depends on the operating system more than on this
+module: the sleep wakes up after the kernel's timer slack (50 us by default; the clock sets
+its own to 1 ns, :func:`set_timer_slack`) and once the scheduler gives the clock a core. The
+pacer sleeps until ``spin_ns`` before the deadline and spins for the rest, so a wake-up late
+by less than that costs nothing. A step that overruns is the graph's doing: on a loaded
+machine the nodes wait for a core. ``vswt run --realtime --rt-priority N`` runs every node
+of the graph under ``SCHED_FIFO`` priority N (:func:`check_rt_priority`,
+:func:`set_rt_priority`), as ros2_control's controller manager does, so that ordinary
+processes can no longer take the cores from it.
 """
 
 from __future__ import annotations
 
+import ctypes
 import math
+import os
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -109,6 +121,92 @@ class TimingSummary:
         ]
 
 
+#: ``prctl`` option of the calling thread's timer slack [ns] (linux/prctl.h).
+_PR_SET_TIMERSLACK = 29
+
+#: Highest ``SCHED_FIFO`` priority allowed (the kernel's range is 1-99; 99 is left to the
+#: kernel's own threads, as ros2_control's guidance does).
+RT_PRIORITY_MAX = 98
+
+
+def set_timer_slack(slack_ns: int = 1) -> bool:
+    """Set the calling thread's timer slack [ns] (``prctl(PR_SET_TIMERSLACK)``).
+
+    The kernel may wake a sleeping thread up to its slack after the requested time (50 us by
+    default). Returns False where the call is not available (not Linux).
+    """
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return False
+    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
+                      ctypes.c_ulong]
+    return prctl(_PR_SET_TIMERSLACK, max(1, int(slack_ns)), 0, 0, 0) == 0
+
+
+def set_rt_priority(priority: int) -> None:
+    """Run the calling thread (and the threads it starts later) under ``SCHED_FIFO``.
+
+    Parameters
+    ----------
+    priority : int
+        1 .. :data:`RT_PRIORITY_MAX`; 0 leaves the scheduling as it is.
+
+    Raises
+    ------
+    PermissionError
+        Where the user may not use real-time scheduling.
+    """
+    if priority > 0:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))
+
+
+def scheduling() -> str:
+    """Return the calling thread's scheduling policy and priority, e.g. ``'SCHED_FIFO 50'``."""
+    policy = os.sched_getscheduler(0)
+    names = {getattr(os, n): n for n in ('SCHED_OTHER', 'SCHED_FIFO', 'SCHED_RR',
+                                         'SCHED_BATCH', 'SCHED_IDLE') if hasattr(os, n)}
+    return f'{names.get(policy, str(policy))} {os.sched_getparam(0).sched_priority}'
+
+
+def check_rt_priority(text: str | int) -> int:
+    """Check ``--rt-priority N`` before anything starts: the range and the permission.
+
+    The permission is tried on the calling thread, which is put back to its policy at once.
+
+    Returns
+    -------
+    int
+        The priority (1 .. :data:`RT_PRIORITY_MAX`).
+
+    Raises
+    ------
+    ValueError
+        With a one-line message naming the problem and the fix.
+    """
+    try:
+        priority = int(text)
+    except (TypeError, ValueError):
+        raise ValueError(f'--rt-priority {text!r} is not an integer; give 1-{RT_PRIORITY_MAX}, '
+                         'e.g. --rt-priority 50') from None
+    if not 1 <= priority <= RT_PRIORITY_MAX:
+        raise ValueError(f'--rt-priority {priority} is out of range; give 1-{RT_PRIORITY_MAX} '
+                         '(SCHED_FIFO priority of every node of the graph)')
+    if not hasattr(os, 'SCHED_FIFO'):
+        raise ValueError('--rt-priority: this system has no SCHED_FIFO scheduling; run '
+                         'without --rt-priority')
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        set_rt_priority(priority)
+    except PermissionError:
+        raise ValueError(f'--rt-priority {priority}: this user may not use real-time '
+                         'scheduling (it needs CAP_SYS_NICE, root, or an rtprio limit in '
+                         '/etc/security/limits.conf); run without --rt-priority') from None
+    finally:
+        os.sched_setscheduler(0, policy, param)
+    return priority
+
+
 class Pacer:
     """Deadlines and timing record of a clock paced against the wall clock.
 
@@ -122,15 +220,23 @@ class Pacer:
         Monotonic wall clock [ns]; ``time.monotonic_ns`` by default (tests pass a fake).
     capacity : int, optional
         Steps to reserve room for (the run's step count); the record grows past it.
+    spin_ns : int, optional
+        :meth:`wait` sleeps until this long before the deadline and spins on the clock for
+        the rest (0: sleep only). It absorbs the sleep's wake-up latency at the cost of a
+        core for that long per step.
     """
 
     def __init__(self, period_ns: int, factor: float = 1.0,
-                 now_ns: Callable[[], int] = time.monotonic_ns, capacity: int = 1024):
+                 now_ns: Callable[[], int] = time.monotonic_ns, capacity: int = 1024,
+                 spin_ns: int = 0):
         if period_ns <= 0:
             raise ValueError(f'control period {period_ns} ns must be > 0')
         self.factor = parse_factor(factor)
         self.period_ns = int(period_ns)
         self._now = now_ns
+        if spin_ns < 0:
+            raise ValueError(f'spin time {spin_ns} ns must be >= 0')
+        self.spin_ns = int(spin_ns)
         self._t0: int | None = None
         n = max(1, int(capacity))
         self._lateness = np.zeros(n, dtype=np.int64)
@@ -160,7 +266,8 @@ class Pacer:
     def wait(self, k: int, sleep: Callable[[float], None] = time.sleep) -> None:
         """Block until step ``k`` is due (a non-drifting sleep to its absolute deadline).
 
-        Waiting for step 0 of a pacer not yet started starts it: step 0 is due at once.
+        Sleeps until ``spin_ns`` before the deadline, then spins. Waiting for step 0 of a
+        pacer not yet started starts it: step 0 is due at once.
         """
         if self._t0 is None and k == 0:
             self.start()
@@ -168,7 +275,8 @@ class Pacer:
             left = self.remaining_ns(k)
             if left <= 0:
                 return
-            sleep(left * 1e-9)
+            if left > self.spin_ns:
+                sleep((left - self.spin_ns) * 1e-9)
 
     def step_started(self, k: int) -> int:
         """Record that step ``k`` starts now; returns its lateness [ns].

@@ -102,6 +102,9 @@ CLOCK = [
     Param('realtime_factor', 'float', 0.0, 'pace the steps against the wall clock: step k '
           'starts no earlier than t0 + k T / factor (0: as fast as the graph goes)',
           minimum=0.0),
+    Param('realtime_spin_us', 'float', 300.0, 'paced runs: sleep until this long before a '
+          "step's deadline, then spin (absorbs the sleep's wake-up latency)",
+          minimum=0.0, maximum=10000.0),
     Param('timing_topic', 'str', '/vswt/step_timing', 'topic of the per-step timings of a '
           'paced run (lateness, overrun), recorded in the bag'),
 ]

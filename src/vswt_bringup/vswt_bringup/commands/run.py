@@ -48,6 +48,10 @@ def register(sub) -> None:
                    help='pace the run against the wall clock: step k starts no earlier than '
                         't0 + k T / FACTOR (default 1.0: real time); reports lateness and '
                         'overruns; the results are those of an unpaced run')
+    p.add_argument('--rt-priority', type=str, default=None, metavar='N',
+                   help='with --realtime: run every node of the graph under SCHED_FIFO '
+                        'priority N (1-98), so that other processes cannot delay a step; '
+                        'needs CAP_SYS_NICE, root or an rtprio limit')
     p.add_argument('--live', action='store_true',
                    help='serve a live Foxglove view of every recorded topic (WebSocket, '
                         'ws://127.0.0.1:PORT; layout config/foxglove/vswt.json)')
@@ -70,7 +74,7 @@ def _cmd_run(args) -> int:
                          domain_id=args.domain_id,
                          only=[n for n in (args.only or '').split(',') if n] or None,
                          progress=not args.no_progress,
-                         realtime=args.realtime,
+                         realtime=args.realtime, rt_priority=args.rt_priority,
                          live_port=args.live_port if args.live else None,
                          live_rate=args.live_rate,
                          extra_files=[os.path.abspath(f) for f in args.params],
