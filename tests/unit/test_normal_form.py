@@ -324,3 +324,29 @@ def test_wind_rate_terms_against_a_trajectory_in_a_varying_wind(nf, model):
           - w7[6]) / (6 * h ** 4)
     assert d4 == pytest.approx(t.upsilon_c, rel=2e-3)
     assert abs(held.upsilon_c - d4) > 10 * abs(t.upsilon_c - d4)
+
+
+# --------------------------------------------------------------------------------------
+# The cache of the generated functions
+# --------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_the_cached_normal_form_is_the_derived_one_bit_for_bit(tmp_path, monkeypatch):
+    """A corrupt cache is derived anew; what is stored and loaded back computes the same."""
+    from vswt_controller import normal_form as mod
+    monkeypatch.setenv('VSWT_CACHE_DIR', str(tmp_path))
+    path = mod.cache_file()
+    assert path.startswith(str(tmp_path))
+    (tmp_path / path.rsplit('/', 1)[1]).write_text('def aero(:\n')      # truncated
+    assert mod._load_cached(path) is None
+    derived = mod._derive()
+    mod._store(path, derived)
+    loaded = mod._load_cached(path)
+    assert loaded is not None and all(fn is not None for fn in loaded)
+    rng = np.random.default_rng(7)
+    n_lie = 34 + len(mod.PARTIAL_ORDERS)
+    for _ in range(20):
+        a = rng.uniform(0.8, 1.5, 6)
+        z = rng.uniform(0.5, 2.0, n_lie)
+        assert loaded[0](*a) == derived[0](*a)
+        assert loaded[1](*z) == derived[1](*z)
+        assert loaded[2](*z) == derived[2](*z)
