@@ -5,6 +5,9 @@ PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 # Per-test wall-clock limit [s] (pytest-timeout): a hung test fails, naming itself.
 TEST_TIMEOUT ?= 900
+# pytest-xdist workers of the unit tests (`auto`: one per core). The integration tests run
+# one at a time: each starts a graph and checks that it leaves no process behind.
+UNIT_WORKERS ?= auto
 
 # Every recipe: discovery on loopback only, an isolated domain, Fast DDS, ament index in the venv.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
@@ -36,7 +39,7 @@ test: setup lint
 # The ROS-free unit tests (tests/unit) without the ones marked slow: no process, no graph.
 test-unit: setup
 	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=5 tests/unit \
-	  -m 'not slow' $(PYTEST_ARGS); rc=$$?; \
+	  -n $(UNIT_WORKERS) -m 'not slow' $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
 
 # The suite while two CPU-bound processes compete for the cores (tools/with_cpu_hogs.sh).

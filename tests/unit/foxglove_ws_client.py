@@ -101,7 +101,8 @@ class FoxgloveClient:
         while True:
             try:
                 return await websockets.connect(self.url, subprotocols=SUBPROTOCOLS,
-                                                max_size=None, open_timeout=5)
+                                                max_size=None, open_timeout=5,
+                                                close_timeout=0.25)
             except (OSError, websockets.exceptions.InvalidHandshake):
                 if time.monotonic() > deadline or self._stop.is_set():
                     raise
@@ -162,7 +163,9 @@ class FoxgloveClient:
                         (log_time, bytes(frame[13:])))
                 elif frame[0] == OP_TIME:
                     self.received.times.append(struct.unpack_from('<Q', frame, 1)[0])
-                if self.read_delay:
-                    await asyncio.sleep(self.read_delay)
+                if self.read_delay:     # a slow reader, but one that stops when told
+                    end = time.monotonic() + self.read_delay
+                    while not self._stop.is_set() and time.monotonic() < end:
+                        await asyncio.sleep(0.02)
         finally:
             await ws.close()
