@@ -1,6 +1,6 @@
 # Turbulent wind: IEC 61400-1 normal turbulence model (Kaimal spectrum), class B
 # (I_ref = 0.14), hub-height series seeded for reproducibility (docs/wind.md). This file is
-# the base case of `vswt compare --set turbulent` (config/sets/turbulent.yaml), which
+# the base case of `vswt compare --set turbulent` (config/campaigns/turbulent.yaml), which
 # overrides the mean speed, the seed and the region per run.
 #
 # Run:  vswt run --scenario config/scenarios/turbulent.yaml [--controller rosco]

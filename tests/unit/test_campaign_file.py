@@ -100,8 +100,96 @@ def test_missing_keys_and_campaign_names(tmp_path, monkeypatch):
     path = tmp_path / 'm.yaml'
     path.write_text(yaml.safe_dump({'scenario': 'scenarios/turbulent.yaml'}))
     with pytest.raises(ConfigError, match='missing key.s. controllers, mean_speeds, '
-                                          'seeds_per_speed, horizon'):
+                                          'horizon'):
         cp.load_campaign(str(path))
     assert cp.load_campaign('smoke').name == 'smoke'
-    with pytest.raises(ConfigError, match="unknown campaign 'nosuch'"):
+    with pytest.raises(ConfigError, match="unknown campaign 'nosuch'.*smoke, turbulent"):
         cp.load_campaign('nosuch')
+
+
+def _write_data(tmp_path, data, name='c.yaml'):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_explicit_seeds_are_those_of_every_speed_and_controller(tmp_path, turbine,
+                                                               monkeypatch):
+    monkeypatch.chdir(ROOT)
+    data = yaml.safe_load(SMOKE.read_text())
+    del data['seeds_per_speed'], data['seed']
+    data['seeds'] = [7, 3]
+    cases = cp.expand(cp.load_campaign(str(_write_data(tmp_path, data))), turbine)
+    assert [(c['mean_speed'], c['seed_index'], c['seed'], c['controller']) for c in cases] == [
+        (v, i, s, ctrl) for v in (8.0, 14.0) for i, s in enumerate((7, 3))
+        for ctrl in ('rosco', 'qft')]
+    assert len({c['id'] for c in cases}) == 8
+    # the turbulent campaign (the README's set) lists seeds 1, 2, 3
+    turbulent = cp.expand(cp.load_campaign('turbulent'), turbine)
+    assert sorted({c['seed'] for c in turbulent}) == [1, 2, 3] and len(turbulent) == 60
+
+
+@pytest.mark.parametrize('changes, drop, expected', [
+    ({'seeds': [1, 2]}, (), 'give either seeds_per_speed'),
+    ({}, ('seeds_per_speed',), 'missing seeds_per_speed or seeds'),
+    ({'seeds': [1, 2]}, ('seeds_per_speed',), 'with a list of seeds drop it'),
+    ({'seeds': []}, ('seeds_per_speed', 'seed'), 'seeds must be a non-empty list'),
+    ({'seeds': [1, 1]}, ('seeds_per_speed', 'seed'), 'seeds must differ'),
+    ({'seeds': [-1]}, ('seeds_per_speed', 'seed'), 'integers >= 0, got [-1]'),
+    ({'wind_measurements': ['lidar']}, (), 'wind_measurements: unknown lidar; choose from '
+                                           'true, anemometer, estimator'),
+    ({'wind_measurements': []}, (), 'wind_measurements: give a non-empty list'),
+    ({'controllers': ['rosco', {'name': 'mine'}]}, (), 'controller mine: cmd is missing'),
+    ({'controllers': ['rosco', {'name': 'mine', 'cmd': 'no-such-program-x a.py'}]}, (),
+     "program 'no-such-program-x'"),
+    ({'controllers': [{'name': 'swtc', 'cmd': 'python3'}]}, (), 'swtc is a built-in name'),
+    ({'controllers': [{'name': 'mine', 'cmd': 'python3', 'colour': 1}]}, (),
+     'a user controller is {name: NAME, cmd: "COMMAND"}'),
+    ({'controllers': ['rosco', 'external']}, (), 'controller external waits for a node'),
+])
+def test_bad_seeds_winds_and_user_controllers(tmp_path, monkeypatch, changes, drop, expected):
+    monkeypatch.chdir(ROOT)
+    data = yaml.safe_load(SMOKE.read_text())
+    data.update(changes)
+    for key in drop:
+        del data[key]
+    with pytest.raises(ConfigError) as err:
+        cp.load_campaign(str(_write_data(tmp_path, data)))
+    assert expected in str(err.value)
+    assert '\n' not in str(err.value)
+
+
+def test_wind_measurements_are_an_axis_of_the_cases(tmp_path, turbine, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    # unquoted YAML true is the mode "true"
+    path = tmp_path / 'w.yaml'
+    path.write_text(SMOKE.read_text() + '\nwind_measurements: [true, estimator]\n')
+    cases = cp.expand(cp.load_campaign(str(path)), turbine)
+    assert [(c['controller'], c['wind_measurement']) for c in cases[:4]] == [
+        ('rosco', 'true'), ('rosco', 'estimator'), ('qft', 'true'), ('qft', 'estimator')]
+    assert len(cases) == 8 and len({c['id'] for c in cases}) == 8
+    assert [c['label'] for c in cases[:2]] == ['rosco/true', 'rosco/estimator']
+    assert all(f"_{c['wind_measurement']}_" in c['dir'] for c in cases)
+    # one wind: the scenario's, named in the case, and the plain controller as its column
+    plain = _expand(tmp_path, turbine)
+    assert {c['wind_measurement'] for c in plain} == {'true'}
+    assert [c['label'] for c in plain[:2]] == ['rosco', 'qft']
+    same = {(c['mean_speed'], c['controller']): c['id'] for c in plain}
+    true = {(c['mean_speed'], c['controller']): c['id'] for c in cases
+            if c['wind_measurement'] == 'true'}
+    assert same == true               # the same case whether named or the scenario's
+
+
+def test_a_user_controller_command_is_a_column(tmp_path, turbine, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    data = yaml.safe_load(SMOKE.read_text())
+    data['controllers'] = {'region2': ['swtc', {'name': 'mine', 'cmd':
+                                                 'python3 examples/swtc_controller.py'}],
+                           'region3': ['pi']}
+    cases = cp.expand(cp.load_campaign(str(_write_data(tmp_path, data))), turbine)
+    mine = [c for c in cases if c['controller'] == 'mine']
+    assert len(mine) == 1 and mine[0]['region'] == 2
+    # relative to the directory vswt runs in, made absolute for the workers
+    assert mine[0]['controller_cmd'] == f'python3 {ROOT / "examples" / "swtc_controller.py"}'
+    assert mine[0]['params_files'] == []                 # no variant files of ours
+    assert all(c['controller_cmd'] is None for c in cases if c['controller'] != 'mine')

@@ -32,8 +32,20 @@ CHANNELS = (('wind_speed', 'm/s'), ('rotor_speed', 'rad/s'), ('electrical_power'
 
 
 def case_label(case: dict) -> str:
-    """``'14 m/s seed 0 rosco'``: a case in progress lines and notes."""
-    return f'{case["mean_speed"]:g} m/s seed {case["seed_index"]} {case["controller"]}'
+    """``'14 m/s seed 0 rosco'`` (or ``rosco/estimator``): a case in progress lines, notes."""
+    return (f'{case["mean_speed"]:g} m/s seed {case["seed_index"]} '
+            f'{case.get("label", case["controller"])}')
+
+
+def label_of(case: dict) -> str:
+    """Return a case's column: its controller, or ``controller/wind`` (several winds)."""
+    return case.get('label') or case['controller']
+
+
+def display(label: str) -> str:
+    """``'QSMC/estimator'``: a column label as the tables print it."""
+    ctrl, sep, mode = label.partition('/')
+    return ctrl.upper() + sep + mode
 
 
 def channel_stats(series, turbine, after: float) -> dict:
@@ -108,16 +120,18 @@ def summarise(manifest: dict, results: dict) -> dict:
     probs = cs.bin_probabilities(edges, v_ave, d['weibull_shape'])
     prob = dict(zip(speeds, probs.tolist()))
     cases = manifest['cases']
-    ctrls = list(dict.fromkeys(c['controller'] for c in cases))
+    ctrls = list(dict.fromkeys(label_of(c) for c in cases))
     bins = []
     for ctrl in ctrls:
         for v in speeds:
-            group = [c for c in cases if c['controller'] == ctrl and c['mean_speed'] == v]
+            group = [c for c in cases if label_of(c) == ctrl and c['mean_speed'] == v]
             if not group:
                 continue
             res = [results.get(c['id']) for c in group]
             ok = [r for r in res if r and r['status'] == 'completed' and r.get('metrics')]
-            row = {'controller': ctrl, 'mean_speed': v, 'region': group[0]['region'],
+            row = {'label': ctrl, 'controller': group[0]['controller'],
+                   'wind_measurement': group[0].get('wind_measurement'),
+                   'mean_speed': v, 'region': group[0]['region'],
                    'probability': prob[v], 'runs': len(group), 'completed': len(ok),
                    'failed': sum(1 for r in res if r and r['status'] != 'completed'),
                    'missing': sum(1 for r in res if r is None)}
@@ -139,11 +153,13 @@ def summarise(manifest: dict, results: dict) -> dict:
             bins.append(row)
     controllers = []
     for ctrl in ctrls:
-        rows = [b for b in bins if b['controller'] == ctrl]
+        rows = [b for b in bins if b['label'] == ctrl]
         p = [b['probability'] for b in rows]
         power = [b['electrical_power']['mean'] for b in rows]
         covered = [b['probability'] for b in rows if math.isfinite(b['electrical_power']['mean'])]
-        entry = {'controller': ctrl, 'bins': len(rows),
+        first = next(c for c in cases if label_of(c) == ctrl)
+        entry = {'label': ctrl, 'controller': first['controller'],
+                 'wind_measurement': first.get('wind_measurement'), 'bins': len(rows),
                  'bins_with_data': len(covered), 'bins_in_campaign': len(speeds),
                  'coverage': float(sum(covered)),
                  'aep_MWh': cs.annual_energy_kwh(p, power) / 1000.0}
@@ -209,50 +225,62 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
     os.makedirs(os.path.join(out, 'results'), exist_ok=True)
     summary = summarise(manifest, results)
     cases = manifest['cases']
-    head = ['id', 'controller', 'mean_speed_mps', 'seed_index', 'seed', 'region', 'variant',
-            'status', 'reason', 'wall_time_s'] + [h for _, h in CASE_COLUMNS] + \
+    head = ['id', 'controller', 'wind_measurement', 'label', 'mean_speed_mps', 'seed_index',
+            'seed', 'region', 'variant', 'status', 'reason', 'wall_time_s'] + \
+        [h for _, h in CASE_COLUMNS] + \
         [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
     rows = []
     for c in cases:
         r = results.get(c['id']) or {}
         m = r.get('metrics') or {}
         ch = r.get('channels') or {}
-        rows.append([c['id'], c['controller'], c['mean_speed'], c['seed_index'], c['seed'],
+        rows.append([c['id'], c['controller'], c.get('wind_measurement'), label_of(c),
+                     c['mean_speed'], c['seed_index'], c['seed'],
                      c['region'], c['variant'], r.get('status', 'not run'),
                      r.get('reason', ''), r.get('wall_time_s')]
                     + [_get(m, k) for k, _ in CASE_COLUMNS]
                     + [(ch.get(name) or {}).get(stat) for name, _ in CHANNELS
                        for stat in ('mean', 'std', 'min', 'max')])
     _write_csv(os.path.join(out, 'results', 'cases.csv'), head, rows)
-    bhead = ['controller', 'mean_speed_mps', 'region', 'probability', 'runs', 'completed',
-             'failed', 'missing', 'tower_del_Nm', 'shaft_del_Nm',
+    bhead = ['controller', 'wind_measurement', 'label', 'mean_speed_mps', 'region',
+             'probability', 'runs', 'completed', 'failed', 'missing', 'tower_del_Nm',
+             'shaft_del_Nm',
              'rms_error_capped_after_transient_rad_s'] + \
         [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
     _write_csv(os.path.join(out, 'results', 'bins.csv'), bhead, [
-        [b['controller'], b['mean_speed'], b['region'], b['probability'], b['runs'],
+        [b['controller'], b['wind_measurement'], b['label'], b['mean_speed'], b['region'],
+         b['probability'], b['runs'],
          b['completed'], b['failed'], b['missing'], b['tower_del_Nm'], b['shaft_del_Nm'],
          b['rms_error_capped_reference_after_transient']]
         + [b[name][stat] for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
         for b in summary['bins']])
-    chead = ['controller', 'bins_with_data', 'bins_in_campaign', 'coverage', 'aep_MWh',
-             'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
+    chead = ['controller', 'wind_measurement', 'label', 'bins_with_data', 'bins_in_campaign',
+             'coverage', 'aep_MWh', 'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
     _write_csv(os.path.join(out, 'results', 'controllers.csv'), chead,
                [[e[k] for k in chead] for e in summary['controllers']])
 
     d = manifest['campaign']
     n_done = sum(1 for r in results.values() if r['status'] == 'completed')
     n_missing = sum(1 for c in cases if c['id'] not in results)
+    n_seeds = len(d['seeds']) if d.get('seeds') else d['seeds_per_speed']
+    modes = list(dict.fromkeys(str(c.get('wind_measurement') or 'scenario') for c in cases))
     md = [f'# vswt campaign {manifest["name"]}', '',
-          f'{len(cases)} cases: {len(d["mean_speeds"])} mean speeds x {d["seeds_per_speed"]} '
-          f'seeds x controllers, {d["horizon"]:g} s each (statistics after t > '
+          f'{len(cases)} cases: {len(d["mean_speeds"])} mean speeds x {n_seeds} '
+          f'seeds x controllers{" x control-side winds" if len(modes) > 1 else ""}, '
+          f'{d["horizon"]:g} s each (statistics after t > '
           f'{d["transient"]:g} s), IEC NTM category {d["turbulence_class"]}, wind class '
           f'{d["wind_class"]} (Weibull k = {d["weibull_shape"]:g}, annual mean '
           f'{summary["class_mean_speed_mps"]:g} m/s); {n_done} completed, '
           f'{len(results) - n_done} failed or stopped, {n_missing} not run.', '',
+          f'Control-side wind: {", ".join(modes)}'
+          + (' ("true": an idealisation, the control side gets the true wind)'
+             if 'true' in modes else '')
+          + (' (a column per controller and wind: CONTROLLER/wind)' if len(modes) > 1 else '')
+          + '; docs/wind_measurement.md.', '',
           '## Per controller: AEP and lifetime DELs', '',
           _md_table(['controller', 'bins', 'coverage', 'AEP MWh', 'lifetime tower DEL MN m',
                      'lifetime shaft DEL MN m'],
-                    [[e['controller'].upper(), f'{e["bins_with_data"]}/{e["bins_in_campaign"]}',
+                    [[display(e['label']), f'{e["bins_with_data"]}/{e["bins_in_campaign"]}',
                       _f(e['coverage'], 3), _f(e['aep_MWh'], 0),
                       _f(e['lifetime_tower_del_Nm'], 2, 1e-6),
                       _f(e['lifetime_shaft_del_Nm'], 3, 1e-6)]
@@ -269,7 +297,7 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
                      'P_e mean/std/max MW', 'pitch mean/max deg', 'T_g mean kN m',
                      'M_tb mean/max MN m', 'T_s mean/max MN m', 'tower DEL MN m',
                      'shaft DEL MN m'],
-                    [[b['controller'].upper(), f'{b["mean_speed"]:g}', _f(b['probability'], 3),
+                    [[display(b['label']), f'{b["mean_speed"]:g}', _f(b['probability'], 3),
                       f'{b["completed"]}/{b["runs"]}',
                       '/'.join(_f(b['rotor_speed'][s], 3) for s in ('mean', 'std', 'max')),
                       '/'.join(_f(b['electrical_power'][s], 2, 1e-6)
@@ -313,7 +341,7 @@ def make_plots(out: str, summary: dict) -> list[str]:
     plot_dir = os.path.join(out, 'plots')
     os.makedirs(plot_dir, exist_ok=True)
     written = []
-    ctrls = [e['controller'] for e in summary['controllers']]
+    ctrls = [e['label'] for e in summary['controllers']]
 
     def save(fig, name):
         path = os.path.join(plot_dir, name)
@@ -324,7 +352,7 @@ def make_plots(out: str, summary: dict) -> list[str]:
 
     fig, ax = plt.subplots(figsize=(8, 5))
     for i, ctrl in enumerate(ctrls):
-        rows = [b for b in summary['bins'] if b['controller'] == ctrl and b['completed']]
+        rows = [b for b in summary['bins'] if b['label'] == ctrl and b['completed']]
         if not rows:
             continue
         x = np.array([b['wind_speed']['mean'] for b in rows]) + 0.08 * (i - len(ctrls) / 2)
@@ -332,8 +360,8 @@ def make_plots(out: str, summary: dict) -> list[str]:
         sd = np.array([b['electrical_power']['std'] for b in rows]) / 1e6
         lo = np.array([b['electrical_power']['min'] for b in rows]) / 1e6
         hi = np.array([b['electrical_power']['max'] for b in rows]) / 1e6
-        color = _COLORS.get(ctrl)
-        ax.errorbar(x, p, yerr=sd, fmt='o-', color=color, capsize=4, label=ctrl.upper())
+        color = _COLORS.get(ctrl.partition('/')[0])
+        ax.errorbar(x, p, yerr=sd, fmt='o-', color=color, capsize=4, label=display(ctrl))
         ax.vlines(x, lo, hi, color=color, lw=0.8, alpha=0.5)
     ax.set(xlabel='mean hub wind after the transient [m/s]', ylabel='P_e [MW]',
            title='Power curve: mean ± std (bars), min-max (thin lines), seeds pooled')
@@ -350,10 +378,10 @@ def make_plots(out: str, summary: dict) -> list[str]:
             vals = []
             for v in speeds:
                 match = [b for b in summary['bins']
-                         if b['mean_speed'] == v and b['controller'] == ctrl]
+                         if b['mean_speed'] == v and b['label'] == ctrl]
                 vals.append(match[0][key] / 1e6 if match else float('nan'))
             ax.bar(np.arange(len(speeds)) + (i - (len(ctrls) - 1) / 2) * width, vals,
-                   width, color=_COLORS.get(ctrl), label=ctrl.upper())
+                   width, color=_COLORS.get(ctrl.partition('/')[0]), label=display(ctrl))
         ax.set_xticks(np.arange(len(speeds)), [f'{v:g} m/s' for v in speeds])
         ax.set(ylabel='DEL [MN m] (m = 4, 1 Hz, seeds combined)', title=title)
         ax.grid(alpha=0.3, axis='y')
@@ -365,7 +393,7 @@ def make_plots(out: str, summary: dict) -> list[str]:
         if math.isfinite(e['aep_MWh']) and math.isfinite(e['lifetime_tower_del_Nm']):
             ax.plot(e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh'], 'o', ms=8,
                     color=_COLORS.get(e['controller']))
-            ax.annotate(f'{e["controller"].upper()} ({e["bins_with_data"]}/'
+            ax.annotate(f'{display(e["label"])} ({e["bins_with_data"]}/'
                         f'{e["bins_in_campaign"]} bins)',
                         (e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh']),
                         textcoords='offset points', xytext=(6, 4), fontsize=8)

@@ -30,18 +30,26 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
     written = []
     groups: dict = {}
     done = [c for c in cases if not c.half and c.series is not None]
+    # several control-side winds: a figure set per wind (the same controllers in each)
+    winds = sorted({c.wind_measurement or '' for c in done})
     for c in done:
         if c.controller not in REFERENCE_CONTROLLERS:
-            groups.setdefault((c.uncertainty, c.variant), {})[(c.region, c.controller)] = c
+            groups.setdefault((c.uncertainty, c.variant, c.wind_measurement or ''),
+                              {})[(c.region, c.controller)] = c
     for c in done:            # ROSCO's one run per case is drawn with every variant
         if c.controller in REFERENCE_CONTROLLERS:
-            keys = [k for k in groups if k[0] == c.uncertainty] or [(c.uncertainty, c.variant)]
+            wind = c.wind_measurement or ''
+            keys = [k for k in groups if k[0] == c.uncertainty and k[2] == wind] or [
+                (c.uncertainty, c.variant, wind)]
             for key in keys:
                 groups.setdefault(key, {})[(c.region, c.controller)] = c
-    for (unc, variant), runs in sorted(groups.items()):
-        sub = os.path.join(plot_dir, f'{"with" if unc else "without"}_uncertainty_{variant}')
+    for (unc, variant, wind), runs in sorted(groups.items()):
+        suffix = f'_{wind}' if len(winds) > 1 else ''
+        sub = os.path.join(plot_dir,
+                           f'{"with" if unc else "without"}_uncertainty_{variant}{suffix}')
         os.makedirs(sub, exist_ok=True)
-        tag = f'{"with" if unc else "without"} uncertainty, {variant}'
+        tag = f'{"with" if unc else "without"} uncertainty, {variant}' + (
+            f', control-side wind {wind}' if suffix else '')
 
         def series(c, topic, name):
             s = c.series[topic]
@@ -179,6 +187,12 @@ def plot_data(case) -> dict | None:
     return {'wind': wind, 'power': power}
 
 
+def _column_title(column: str) -> str:
+    """``'QSMC/estimator'``: a column (controller, or controller/wind) in a legend."""
+    ctrl, sep, mode = column.partition('/')
+    return ctrl.upper() + sep + mode
+
+
 def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
     """Write the run-set plots into ``plot_dir``; return their paths."""
     import matplotlib
@@ -190,12 +204,12 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
     ctrls = list(dict.fromkeys(r['controller'] for r in rows))
     fig, ax = plt.subplots(figsize=(8, 5))
     for ctrl in ctrls:
-        pts = [c.plot for c in cases if c.controller == ctrl and c.status == 'completed'
-               and getattr(c, 'plot', None)]
+        pts = [c.plot for c in cases if (getattr(c, 'column', '') or c.controller) == ctrl
+               and c.status == 'completed' and getattr(c, 'plot', None)]
         if pts:
             ax.plot(np.concatenate([p['wind'] for p in pts]),
                     np.concatenate([p['power'] for p in pts]) / 1e6, '.', ms=2, alpha=0.5,
-                    color=COLORS.get(ctrl), label=ctrl.upper())
+                    color=COLORS.get(ctrl.partition('/')[0]), label=_column_title(ctrl))
     ax.axhline(turbine.nominal_power / 1e6, color='k', ls=':', lw=0.8, label='P_e,nom')
     ax.set(xlabel='hub wind, 1-s mean [m/s]', ylabel='P_e, 1-s mean [MW]',
            title='Power against wind, every completed turbulent run')
@@ -219,7 +233,7 @@ def make_set_plots(cases, rows, plot_dir: str, turbine) -> list[str]:
                 match = [r for r in rows if r['mean_speed'] == v and r['controller'] == ctrl]
                 vals.append(match[0]['values'][key] / 1e6 if match else float('nan'))
             ax.bar(np.arange(len(speeds)) + (i - (len(ctrls) - 1) / 2) * width, vals,
-                   width, color=COLORS.get(ctrl), label=ctrl.upper())
+                   width, color=COLORS.get(ctrl.partition('/')[0]), label=_column_title(ctrl))
         ax.set_xticks(np.arange(len(speeds)), [f'{v:g} m/s' for v in speeds])
         ax.set(ylabel='DEL [MN m] (m = 4, 1 Hz, after the transient)', title=title)
         ax.grid(alpha=0.3, axis='y')

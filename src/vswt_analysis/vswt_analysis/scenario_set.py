@@ -1,6 +1,6 @@
 """A scenario set's table from the bags: every controller per mean wind speed, over seeds.
 
-The computation behind ``vswt compare --set NAME`` (the runs are started by
+The computation behind ``vswt compare --set NAME`` (the runs are the campaign's, started by
 :mod:`vswt_bringup.compare_set`): which laws a mean speed runs (:func:`region_of`), the
 per-(mean speed, controller) summary over the seeds (:func:`summarise`; DELs combined by
 damage, (mean DEL^m)^(1/m)) and its table. Nothing here imports rclpy.
@@ -53,12 +53,17 @@ def _get(metrics: dict, key: str):
 
 
 def summarise(cases, turbine) -> list[dict]:
-    """One row per (mean speed, controller): every SET_COLUMNS figure over the seeds."""
+    """One row per (mean speed, column): every SET_COLUMNS figure over the seeds.
+
+    A case's column is its ``column`` (``controller/wind`` when a set runs several
+    control-side winds), else its controller; the row's ``controller`` is that column.
+    """
     from .loads import SHAFT_WOHLER_EXPONENT, TOWER_WOHLER_EXPONENT
     exponents = {'del_tower': TOWER_WOHLER_EXPONENT, 'del_shaft': SHAFT_WOHLER_EXPONENT}
     groups: dict = {}
     for c in cases:
-        groups.setdefault((c.mean_speed, c.controller), []).append(c)
+        groups.setdefault((c.mean_speed, getattr(c, 'column', '') or c.controller),
+                          []).append(c)
     rows = []
     for (v, ctrl), group in sorted(groups.items(), key=lambda kv: kv[0][0]):
         done = [c for c in group if c.status == 'completed' and c.metrics]

@@ -131,50 +131,71 @@ def _cell(case: Case | None, key: str = 'rms_tracking_error', digits: int = 4) -
     return f'{value:.{digits}f}'
 
 
-def table2_rows(cases: list[Case], regions, uncertainties, variants) -> list[tuple]:
-    """(block title, row label, [cells per region per controller]) rows of Table 2."""
-    index = {(c.region, c.uncertainty, c.variant, c.controller): c
+def region_columns(region: int, modes=None) -> list[str]:
+    """Return Table 2's columns of a region: its controllers (or per controller and wind).
+
+    With several control-side winds (``modes``), one column per controller and wind,
+    ``controller/wind``.
+    """
+    names = list(REGION_CONTROLLERS[region])
+    if not modes or len(modes) < 2:
+        return names
+    return [f'{n}/{m}' for n in names for m in modes]
+
+
+def _column_name(column: str) -> str:
+    ctrl, sep, mode = column.partition('/')
+    return ctrl.upper() + sep + mode
+
+
+def table2_rows(cases: list[Case], regions, uncertainties, variants,
+                modes=None) -> list[tuple]:
+    """(block title, row label, [cells per region per column]) rows of Table 2."""
+    index = {(c.region, c.uncertainty, c.variant, c.column): c
              for c in cases if not c.half}
     rows = []
     for unc in uncertainties:
         block = 'With uncertainty' if unc else 'Without uncertainty'
         paper = []
         for r in regions:
-            paper += [f'{paper_rms(r, unc, c):.4f}' if paper_rms(r, unc, c) is not None
-                      else '-' for c in REGION_CONTROLLERS[r]]
+            for col in region_columns(r, modes):
+                rms = paper_rms(r, unc, col.partition('/')[0])
+                paper.append(f'{rms:.4f}' if rms is not None else '-')
         rows.append((block, 'paper', paper))
         for variant in variants:
             cells = []
             for r in regions:
-                cells += [_cell(index.get((r, unc, REFERENCE_VARIANT if c in
+                cells += [_cell(index.get((r, unc, REFERENCE_VARIANT if c.partition('/')[0] in
                                            REFERENCE_CONTROLLERS else variant, c)))
-                          for c in REGION_CONTROLLERS[r]]
+                          for c in region_columns(r, modes)]
             rows.append((block, f'ours, {variant}', cells))
     return rows
 
 
-def format_table2(cases, regions, uncertainties, variants, horizon, period) -> str:
+def format_table2(cases, regions, uncertainties, variants, horizon, period,
+                  modes=None) -> str:
     """Return the Table 2 layout of the rotor speed tracking errors as text."""
-    width, label = 9, 28
+    width = 9 if not modes or len(modes) < 2 else 17
+    label = 28
     head1 = ' ' * label
     head2 = f'{"Rotor speed tracking error":<{label}}'
     for r in regions:
-        names = REGION_CONTROLLERS[r]
+        names = region_columns(r, modes)
         span = width * len(names) + 1
         head1 += '|' + f'{REGION_TITLE[r]:^{span}}'
-        head2 += '|' + ''.join(f'{n.upper():>{width}}' for n in names) + ' '
+        head2 += '|' + ''.join(f'{_column_name(n):>{width}}' for n in names) + ' '
     lines = [f'Table 2. RMS of omega_r - omega_ref [rad/s] over the whole run '
              f'(horizon {horizon:g} s, control period {period:g} s)', head1.rstrip(),
              head2.rstrip()]
     last_block = None
-    for block, row, cells in table2_rows(cases, regions, uncertainties, variants):
+    for block, row, cells in table2_rows(cases, regions, uncertainties, variants, modes):
         if block != last_block:
             lines.append(block)
             last_block = block
         text = f'  {row:<{label - 2}}'
         i = 0
         for r in regions:
-            k = len(REGION_CONTROLLERS[r])
+            k = len(region_columns(r, modes))
             text += '|' + ''.join(f'{c:>{width}}' for c in cells[i:i + k]) + ' '
             i += k
         lines.append(text.rstrip())
@@ -203,7 +224,7 @@ def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[l
 
         def mw(v):
             return '-' if v is None or not math.isfinite(v) else f'{v / 1e6:.2f}'
-        rows.append([str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant,
+        rows.append([str(c.region), c.column, 'on' if c.uncertainty else 'off', c.variant,
                      c.status, f('horizon_s', 2), f('rms_tracking_error'),
                      f('rms_tracking_error_after_transient'),
                      f('max_abs_tracking_error_after_transient'),
@@ -234,7 +255,7 @@ def loads_rows(cases: list[Case], transient: float) -> tuple[list[str], list[lis
             continue
         whole = c.metrics.get('loads', {})
         late = c.metrics.get('loads_after_transient', {})
-        rows.append([str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant]
+        rows.append([str(c.region), c.column, 'on' if c.uncertainty else 'off', c.variant]
                     + [_load_cell(whole, k, d) for k, _, d in LOAD_COLUMNS]
                     + [_load_cell(late, 'tower_base_del_Nm', 0),
                        _load_cell(late, 'shaft_del_Nm', 0)])
@@ -243,17 +264,17 @@ def loads_rows(cases: list[Case], transient: float) -> tuple[list[str], list[lis
 
 def convergence_rows(cases: list[Case]) -> tuple[list[str], list[list[str]]]:
     """Return the header and rows of the half-period convergence table."""
-    full = {(c.region, c.uncertainty, c.variant, c.controller): c for c in cases if not c.half}
+    full = {(c.region, c.uncertainty, c.variant, c.column): c for c in cases if not c.half}
     head = ['region', 'controller', 'uncertainty', 'variant', 'period s', 'RMS', 'RMS at T/2',
             'change %', 'RMS t>10s', 'at T/2', 'change %', '< 2 %']
     rows = []
     for h in cases:
         if not h.half:
             continue
-        c = full.get((h.region, h.uncertainty, h.variant, h.controller))
+        c = full.get((h.region, h.uncertainty, h.variant, h.column))
         if c is None:
             continue
-        cells = [str(c.region), c.controller, 'on' if c.uncertainty else 'off', c.variant,
+        cells = [str(c.region), c.column, 'on' if c.uncertainty else 'off', c.variant,
                  f'{c.period:g}']
         ok = c.status == 'completed' and h.status == 'completed'
         verdicts = []
@@ -272,11 +293,13 @@ def convergence_rows(cases: list[Case]) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
-def table2_markdown(cases, regions, uncertainties, variants) -> str:
+def table2_markdown(cases, regions, uncertainties, variants, modes=None) -> str:
     """Return the Table 2 layout of the rotor speed tracking errors as Markdown."""
     head = ['Rotor speed tracking error', '']
     for r in regions:
-        head += [f'{c.upper()} (R{"II" if r == 2 else "III"})' for c in REGION_CONTROLLERS[r]]
+        head += [f'{_column_name(c)} (R{"II" if r == 2 else "III"})'
+                 for c in region_columns(r, modes)]
     rows = [[block, label] + cells
-            for block, label, cells in table2_rows(cases, regions, uncertainties, variants)]
+            for block, label, cells in table2_rows(cases, regions, uncertainties, variants,
+                                                   modes)]
     return md_table(head, rows)

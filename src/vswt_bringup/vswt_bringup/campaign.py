@@ -53,14 +53,18 @@ from vswt_common.config import ConfigError, find_config
 
 from . import children
 
-#: Keys of a campaign file: required ones first.
-REQUIRED_KEYS = ('scenario', 'controllers', 'mean_speeds', 'seeds_per_speed', 'horizon')
+#: Keys of a campaign file: required ones first. The turbulence seeds are either derived
+#: (``seeds_per_speed`` and the campaign ``seed``) or listed (``seeds``): exactly one of
+#: ``seeds_per_speed`` and ``seeds``.
+REQUIRED_KEYS = ('scenario', 'controllers', 'mean_speeds', 'horizon')
+SEED_KEYS = ('seeds_per_speed', 'seeds')
 OPTIONAL_KEYS = {
+    'seeds_per_speed': None, 'seeds': None,
     'name': None, 'description': '', 'seed': 0, 'turbulence_class': 'B', 'wind_class': 'I',
     'transient': 10.0, 'variant': 'corrected', 'uncertainty': False, 'overrides': {},
     'control_period': None, 'cut_in': None, 'cut_out': None,
     'lifetime_years': cs.LIFETIME_YEARS, 'weibull_shape': 2.0,
-    'step_timeout': 120.0, 'retries': 1,
+    'step_timeout': 120.0, 'retries': 1, 'wind_measurements': None,
 }
 CAMPAIGN_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
 #: Statuses of a case that are its final result (``--resume`` does not run it again):
@@ -81,6 +85,7 @@ class Campaign:
     data: dict
     scenario: str                               # absolute path of the base scenario
     controllers: dict = field(default_factory=dict)   # region -> [names]
+    commands: dict = field(default_factory=dict)      # a user's controller: name -> command
 
     @property
     def name(self) -> str:
@@ -92,8 +97,20 @@ def _fail(path: str, text: str) -> ConfigError:
     return ConfigError(f'{path}: {text}')
 
 
-def load_campaign(path: str) -> Campaign:
+def available_campaigns() -> list[str]:
+    """Return the names of the campaign files in config/campaigns (empty if none)."""
+    try:
+        folder = os.path.dirname(find_config(os.path.join('campaigns', 'smoke.yaml')))
+    except ConfigError:
+        return []
+    return sorted(f[:-5] for f in os.listdir(folder) if f.endswith('.yaml'))
+
+
+def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     """Read and check a campaign file (a path, or a name in ``config/campaigns/``).
+
+    ``what`` names the file in the error of an unknown name (``vswt compare --set``: a
+    scenario set, which is a campaign file).
 
     Raises
     ------
@@ -101,13 +118,14 @@ def load_campaign(path: str) -> Campaign:
         One line naming the file, the problem and the fix: unknown or missing keys, an
         unknown controller, an empty speed list, a seed count below 1, ...
     """
-    from vswt_common import schemas
+    path = os.fspath(path)
     if not os.path.exists(path) and os.sep not in path and not path.endswith('.yaml'):
         try:
             path = find_config(os.path.join('campaigns', f'{path}.yaml'))
         except ConfigError:
-            raise ConfigError(f'unknown campaign {path!r}: no such file and no '
-                              f'config/campaigns/{path}.yaml') from None
+            raise ConfigError(f'unknown {what} {path!r}: no such file and no '
+                              f'config/campaigns/{path}.yaml; choose one of: '
+                              f'{", ".join(available_campaigns()) or "(none)"}') from None
     try:
         with open(path, encoding='utf-8') as f:
             data = yaml.safe_load(f)
@@ -145,12 +163,32 @@ def load_campaign(path: str) -> Campaign:
         raise _fail(path, f'mean_speeds must be numbers > 0 [m/s], got {speeds!r}')
     if sorted(set(float(v) for v in speeds)) != [float(v) for v in speeds]:
         raise _fail(path, f'mean_speeds must increase strictly, got {speeds!r}')
-    n = full['seeds_per_speed']
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise _fail(path, f'seeds_per_speed must be an integer >= 1, got {n!r}')
+    if (full['seeds_per_speed'] is None) == (full['seeds'] is None):
+        raise _fail(path, ('give either seeds_per_speed (seeds derived from the campaign '
+                           'seed) or seeds (a list), not both' if full['seeds'] is not None
+                           else 'missing seeds_per_speed or seeds: give a seed count per '
+                                'speed (seeds_per_speed: 3) or the seeds (seeds: [1, 2, 3])'))
+    if full['seeds'] is not None:
+        listed = full['seeds']
+        if not isinstance(listed, list) or not listed or not all(
+                isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in listed):
+            raise _fail(path, f'seeds must be a non-empty list of integers >= 0, got {listed!r}')
+        if len(set(listed)) != len(listed):
+            raise _fail(path, f'seeds must differ from each other, got {listed!r}')
+        if 'seed' in data:
+            raise _fail(path, 'seed (the campaign seed) derives the seeds of seeds_per_speed; '
+                              'with a list of seeds drop it')
+    else:
+        n = full['seeds_per_speed']
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise _fail(path, f'seeds_per_speed must be an integer >= 1, got {n!r}')
     seed = full['seed']
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise _fail(path, f'seed must be an integer >= 0, got {seed!r}')
+    try:
+        full['wind_measurements'] = wind_measurement_list(full['wind_measurements'])
+    except ConfigError as exc:
+        raise _fail(path, f'wind_measurements: {exc}') from None
     for key in ('horizon', 'lifetime_years', 'weibull_shape', 'step_timeout'):
         full[key] = number(key)
     full['transient'] = number('transient', positive=False)
@@ -179,33 +217,119 @@ def load_campaign(path: str) -> Campaign:
     except ValueError as exc:
         raise _fail(path, f'{exc}; fix cut_in / cut_out') from None
 
-    ctrls = full['controllers']
-    if isinstance(ctrls, list):
-        by_region = {'region2': list(ctrls), 'region3': list(ctrls)}
-    elif isinstance(ctrls, dict) and set(ctrls) <= {'region2', 'region3'} and ctrls:
-        by_region = {r: list(ctrls.get(r) or []) for r in ('region2', 'region3')}
-    else:
-        raise _fail(path, 'controllers must be a list of controller names, or map region2 '
-                          'and region3 to lists')
-    names = [c for r in by_region.values() for c in r]
-    if not names:
-        raise _fail(path, 'controllers is empty: name at least one, e.g. [rosco]')
-    bad = sorted({str(c) for c in names if c not in schemas.CONTROLLERS})
-    if bad:
-        raise _fail(path, f'unknown controller(s) {", ".join(bad)}; choose from '
-                          f'{", ".join(schemas.CONTROLLERS)}')
-    from .compare import controller_availability
-    for c in dict.fromkeys(names):
-        ok, why = controller_availability(c)
-        if not ok:
-            raise _fail(path, f'controller {c} cannot run here: {why}')
+    by_region, commands = _controllers(path, full['controllers'])
     try:
         scenario = find_config(full['scenario'])
     except ConfigError:
         raise _fail(path, f'scenario {full["scenario"]!r} not found (a path, or one under '
                           f'config/, e.g. scenarios/turbulent.yaml)') from None
     return Campaign(path=os.path.abspath(path), data=full, scenario=os.path.abspath(scenario),
-                    controllers={2: by_region['region2'], 3: by_region['region3']})
+                    controllers={2: by_region['region2'], 3: by_region['region3']},
+                    commands=commands)
+
+
+def wind_measurement_list(values) -> list[str] | None:
+    """``values`` (a list, or None: the scenario's) as control-side wind names, checked.
+
+    YAML reads an unquoted ``true`` as a boolean: it is the mode ``true``.
+
+    Raises
+    ------
+    ConfigError
+        For an empty list or an unknown name (the message names the choices).
+    """
+    from vswt_common.schemas import WIND_MEASUREMENTS
+    if values is None:
+        return None
+    if not isinstance(values, list) or not values:
+        raise ConfigError(f'give a non-empty list of {", ".join(WIND_MEASUREMENTS)}, '
+                          f'got {values!r}')
+    names = ['true' if v is True else str(v) for v in values]
+    bad = [n for n in names if n not in WIND_MEASUREMENTS]
+    if bad:
+        raise ConfigError(f'unknown {", ".join(bad)}; choose from {", ".join(WIND_MEASUREMENTS)}')
+    return list(dict.fromkeys(names))
+
+
+def resolve_command(name: str, cmd, where: str) -> str:
+    """Check a user controller's command line; make its relative file paths absolute.
+
+    Each word of ``cmd`` that names an existing file relative to the current directory
+    (where ``vswt`` runs: the repository root) becomes an absolute path, so that a
+    worker started elsewhere finds it. The program (first word) must be on PATH or a file.
+
+    Raises
+    ------
+    ConfigError
+        One line: an empty or unparsable command, or a program that is not found.
+    """
+    import shlex
+    if not isinstance(cmd, str) or not cmd.strip():
+        raise ConfigError(f'{where}: controller {name}: cmd is missing or empty; give the '
+                          f'command that starts your node, e.g. {{name: {name}, cmd: '
+                          f'"python3 examples/swtc_controller.py"}}')
+    try:
+        words = shlex.split(cmd)
+    except ValueError as exc:
+        raise ConfigError(f'{where}: controller {name}: cmd {cmd!r}: {exc}; quote it like '
+                          f'a shell command') from None
+    words = [os.path.abspath(w) if not os.path.isabs(w) and not w.startswith('-')
+             and os.path.isfile(w) else w for w in words]
+    if shutil.which(words[0]) is None and not os.path.isfile(words[0]):
+        raise ConfigError(f'{where}: controller {name}: program {words[0]!r} of cmd {cmd!r} '
+                          f'is not found (not on PATH, no such file); fix the command')
+    return shlex.join(words)
+
+
+def _controllers(path: str, ctrls) -> tuple[dict, dict]:
+    """``({region2: [names], region3: [names]}, {name: command})`` of ``controllers``."""
+    from vswt_common import schemas
+    if isinstance(ctrls, list):
+        by_region = {'region2': list(ctrls), 'region3': list(ctrls)}
+    elif isinstance(ctrls, dict) and set(ctrls) <= {'region2', 'region3'} and ctrls and all(
+            isinstance(v, list) or v is None for v in ctrls.values()):
+        by_region = {r: list(ctrls.get(r) or []) for r in ('region2', 'region3')}
+    else:
+        raise _fail(path, 'controllers must be a list of controller names, or map region2 '
+                          'and region3 to lists')
+    commands: dict[str, str] = {}
+    for region, entries in by_region.items():
+        names = []
+        for entry in entries:
+            if isinstance(entry, dict):
+                name = entry.get('name')
+                extra = sorted(set(entry) - {'name', 'cmd'})
+                if not isinstance(name, str) or not name.isidentifier() or extra:
+                    raise _fail(path, f'controllers.{region}: {entry!r}: a user controller '
+                                      f'is {{name: NAME, cmd: "COMMAND"}} (NAME a plain word)')
+                if name in schemas.CONTROLLERS or name == schemas.EXTERNAL:
+                    raise _fail(path, f'controllers.{region}: {name} is a built-in name; '
+                                      f'give your controller another name')
+                cmd = resolve_command(name, entry.get('cmd'), path)
+                if commands.setdefault(name, cmd) != cmd:
+                    raise _fail(path, f'controller {name} is given two commands; give one')
+                entry = name
+            names.append(entry)
+        by_region[region] = names
+    names = [c for r in by_region.values() for c in r]
+    if not names:
+        raise _fail(path, 'controllers is empty: name at least one, e.g. [rosco]')
+    if schemas.EXTERNAL in names:
+        raise _fail(path, 'controller external waits for a node started by hand, which a '
+                          'campaign cannot do; name its command: {name: mine, cmd: "..."}')
+    bad = sorted({str(c) for c in names if c not in schemas.CONTROLLERS and c not in commands})
+    if bad:
+        raise _fail(path, f'unknown controller(s) {", ".join(bad)}; choose from '
+                          f'{", ".join(schemas.CONTROLLERS)}, or give your own as '
+                          f'{{name: NAME, cmd: "COMMAND"}}')
+    from .compare import controller_availability
+    for c in dict.fromkeys(names):
+        if c in commands:
+            continue
+        ok, why = controller_availability(c)
+        if not ok:
+            raise _fail(path, f'controller {c} cannot run here: {why}')
+    return by_region, commands
 
 
 def turbulence_seed(campaign_seed: int, mean_speed: float, index: int) -> int:
@@ -223,12 +347,16 @@ def _file_digest(path: str) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def expand(campaign: Campaign, turbine) -> list[dict]:
-    """Every case of the campaign, in a fixed order: speed, seed index, controller.
+def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -> list[dict]:
+    """Every case of the campaign, in a fixed order: speed, seed index, controller, wind.
 
     Each case is a plain dict (what a worker gets): ``id``, ``dir`` (relative to
-    ``--out``), controller, region, variant, mean speed, seed index and seed, and what
+    ``--out``), controller (and the command of a user's one), control-side wind
+    measurement, its ``label`` (``controller``, or ``controller/wind measurement`` when
+    the campaign has several), region, variant, mean speed, seed index and seed, and what
     the run needs (scenario, parameter files, overrides, horizon, period, ...).
+    ``extra_files`` are parameter files after the variant files (part of the id);
+    ``composed=False`` runs each case through the distributed graph (the same bags).
     """
     from vswt_analysis.scenario_set import region_of
     from vswt_analysis.table2 import REFERENCE_CONTROLLERS, REFERENCE_VARIANT
@@ -237,38 +365,61 @@ def expand(campaign: Campaign, turbine) -> list[dict]:
     from .compare import scenario_period, variant_files
     d = campaign.data
     period = d['control_period'] or scenario_period(campaign.scenario)
+    modes = d['wind_measurements'] or [scenario_wind_measurement(campaign.scenario)]
     scenario_digest = _file_digest(campaign.scenario)
-    cases, seeds = [], {}
-    for v in (float(x) for x in d['mean_speeds']):
+    cases = []
+    for v in [float(x) for x in d['mean_speeds']]:
         region = region_of(v, turbine)
-        for index in range(d['seeds_per_speed']):
-            seed = turbulence_seed(d['seed'], v, index)
+        seeds: dict = {}
+        count = len(d['seeds']) if d['seeds'] is not None else d['seeds_per_speed']
+        for index in range(count):
+            seed = d['seeds'][index] if d['seeds'] is not None else \
+                turbulence_seed(d['seed'], v, index)
             if seeds.setdefault((v, seed), index) != index:
                 raise ConfigError(f'{campaign.path}: seeds {seeds[(v, seed)]} and {index} at '
                                   f'{v:g} m/s collide; choose another campaign seed')
             for ctrl in campaign.controllers[region]:
+                cmd = campaign.commands.get(ctrl)
                 variant = REFERENCE_VARIANT if ctrl in REFERENCE_CONTROLLERS else d['variant']
-                nodes = [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
-                files = variant_files(variant, nodes, region)
-                identity = {
-                    'controller': ctrl, 'region': region, 'variant': variant,
-                    'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed': seed,
-                    'turbulence_class': d['turbulence_class'], 'horizon': d['horizon'],
-                    'control_period': period, 'transient': d['transient'],
-                    'overrides': d['overrides'], 'scenario': scenario_digest,
-                    'params_files': [_file_digest(f) for f in files]}
-                digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode())
-                cid = digest.hexdigest()[:16]
-                cases.append({
-                    'id': cid, 'dir': f'cases/v{v:05.2f}_s{index}_{ctrl}_{cid[:8]}',
-                    'controller': ctrl, 'region': region, 'variant': variant,
-                    'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed_index': index,
-                    'seed': seed, 'turbulence_class': d['turbulence_class'],
-                    'horizon': d['horizon'], 'control_period': period,
-                    'transient': d['transient'], 'overrides': d['overrides'],
-                    'scenario': campaign.scenario, 'params_files': files,
-                    'step_timeout': d['step_timeout'], 'retries': d['retries']})
+                nodes = [] if cmd else [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
+                files = variant_files(variant, nodes, region) + list(extra_files)
+                for mode in modes:
+                    identity = {
+                        'controller': ctrl, 'region': region, 'variant': variant,
+                        'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed': seed,
+                        'turbulence_class': d['turbulence_class'], 'horizon': d['horizon'],
+                        'control_period': period, 'transient': d['transient'],
+                        'overrides': d['overrides'], 'scenario': scenario_digest,
+                        'params_files': [_file_digest(f) for f in files],
+                        'wind_measurement': mode, 'controller_cmd': cmd}
+                    digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode())
+                    cid = digest.hexdigest()[:16]
+                    cases.append({
+                        'id': cid,
+                        'dir': f'cases/v{v:05.2f}_s{index}_{ctrl}_{mode}_{cid[:8]}',
+                        'controller': ctrl, 'controller_cmd': cmd, 'wind_measurement': mode,
+                        'label': ctrl if len(modes) == 1 else f'{ctrl}/{mode}',
+                        'region': region, 'variant': variant,
+                        'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed_index': index,
+                        'seed': seed, 'turbulence_class': d['turbulence_class'],
+                        'horizon': d['horizon'], 'control_period': period,
+                        'transient': d['transient'], 'overrides': d['overrides'],
+                        'scenario': campaign.scenario, 'params_files': files,
+                        'step_timeout': d['step_timeout'], 'retries': d['retries'],
+                        'composed': composed})
     return cases
+
+
+def scenario_wind_measurement(scenario: str) -> str:
+    """Return the scenario's control-side wind (its ``vswt`` section, else the default)."""
+    from vswt_common import schemas
+    from vswt_common.config import load_params_file
+    params = load_params_file(scenario)
+    for section in ('vswt', '/vswt'):
+        value = params.sections.get(section, {}).get('wind_measurement')
+        if value is not None:
+            return 'true' if value is True else str(value)
+    return next(p.default for p in schemas.LAUNCHER if p.name == 'wind_measurement')
 
 
 # ------------------------------------------------------------------------- in the worker
@@ -297,16 +448,19 @@ def _watch_stop(stop_path: str, finished: threading.Event, poll_s: float) -> Non
 def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) -> dict:
     """Run one case in this (worker) process; return its result (a JSON-able dict).
 
-    The run is :func:`vswt_bringup.compare.execute` with ``composed=True``: a child
-    ``vswt run --composed`` process (parent-death signal, own ROS domain) writing into
-    ``<out>/<case dir>/run``. Its bag is decoded here; the result holds the metrics of
-    ``vswt compare`` (tracking, loads whole run and after the transient) and the
-    statistics of :data:`vswt_analysis.campaign_report.CHANNELS` after the transient.
+    The run is :func:`vswt_bringup.compare.execute` in a child process: ``vswt run
+    --composed`` (or ``vswt run`` with the case's ``composed`` false; parent-death
+    signal, own ROS domain) writing into ``<out>/<case dir>/run``. Its bag is decoded
+    here; the result holds the metrics of ``vswt compare`` (tracking, loads whole run
+    and after the transient), the statistics of
+    :data:`vswt_analysis.campaign_report.CHANNELS` after the transient and the 1-s means
+    of hub wind and power of the set's power curve (``plot``).
     ``<out>/.stop`` appearing stops the run as Ctrl-C would (status ``interrupted``).
     ``bags``: ``none`` deletes every bag after its analysis, ``failed`` keeps only those
     of cases not completed.
     """
     from vswt_analysis.cases import Case
+    from vswt_analysis.plots import plot_data
     from vswt_common.turbine import load_turbine_parameters
 
     from .compare import execute
@@ -335,7 +489,9 @@ def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) 
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
     c = Case(case['region'], case['uncertainty'], case['variant'], case['controller'],
              case['control_period'], files=list(case['params_files']),
-             mean_speed=case['mean_speed'], seed=case['seed'])
+             mean_speed=case['mean_speed'], seed=case['seed'],
+             controller_cmd=case.get('controller_cmd'),
+             wind_measurement=case.get('wind_measurement'))
     c.out = os.path.join(case_dir, 'run')
     finished = threading.Event()
     watcher = threading.Thread(target=_watch_stop, args=(stop_path, finished, stop_poll_s),
@@ -343,16 +499,21 @@ def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) 
     watcher.start()
     try:
         execute(c, case['scenario'], case['horizon'], [params], turbine, case['transient'],
-                 lambda _case: None, case['step_timeout'], case['retries'], composed=True)
+                lambda _case: None, case['step_timeout'], case['retries'],
+                composed=case.get('composed', True), child=True,
+                wind_measurement=case.get('wind_measurement'))
     finally:
         finished.set()
         watcher.join()
-    channels = None
+    channels = plot = None
     if c.series is not None:
         try:
             channels = channel_stats(c.series, turbine, case['transient'])
         except Exception as exc:  # a bag without a channel leaves the case without them
             c.reason = (c.reason + '; ' if c.reason else '') + f'channels not computed: {exc}'
+        points = plot_data(c)
+        plot = None if points is None else {k: [float(x) for x in v]
+                                            for k, v in points.items()}
     c.series = None
     bag = os.path.join(c.out, 'bag')
     if os.path.isdir(bag) and (bags == 'none' or (bags == 'failed' and c.status == 'completed')):
@@ -366,7 +527,7 @@ def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) 
     return {**base, 'status': c.status, 'exit_code': c.exit_code, 'reason': c.reason,
             'timed_out_attempts': c.attempts, 'wall_time_s': time.monotonic() - t0,
             'run_dir': os.path.join(case['dir'], 'run'), 'summary': summary,
-            'metrics': c.metrics, 'channels': channels}
+            'metrics': c.metrics, 'channels': channels, 'plot': plot}
 
 
 # ------------------------------------------------------------------------- the client
@@ -380,8 +541,9 @@ def _fmt_duration(seconds: float) -> str:
 class Progress:
     """Live counts on stderr: done, failed, running, left and an ETA (by throughput)."""
 
-    def __init__(self, total: int, workers_hint: int, stream=None):
-        self.total, self.workers_hint = total, workers_hint
+    def __init__(self, total: int, workers_hint: int, stream=None,
+                 command: str = 'vswt campaign'):
+        self.total, self.workers_hint, self.command = total, workers_hint, command
         self.done = self.failed = 0
         self.running: set = set()
         self.t0 = time.monotonic()
@@ -417,14 +579,14 @@ class Progress:
                 self.failed += 1
             why = f' ({result["reason"]})' if result.get('reason') else ''
             n = self.done + self.failed
-            print(f'vswt campaign: [{n}/{self.total}] {case_label(case)} {result["status"]}'
+            print(f'{self.command}: [{n}/{self.total}] {case_label(case)} {result["status"]}'
                   f' in {result.get("wall_time_s", 0.0):.1f} s{why} | {self.line()}',
                   file=self.stream, flush=True)
 
     def heartbeat(self) -> None:
         """Print the counts alone."""
         with self.lock:
-            print(f'vswt campaign: {self.line()}', file=self.stream, flush=True)
+            print(f'{self.command}: {self.line()}', file=self.stream, flush=True)
 
 
 def connect(scheduler: str | None, workers: int, timeout_s: float):
@@ -478,7 +640,7 @@ def close(client, cluster) -> None:
 
 def run_campaign(todo: list, out: str, client, bags: str, retries: int,
                  progress: Progress, grace_s: float = 60.0,
-                 heartbeat_s: float = 30.0) -> dict:
+                 heartbeat_s: float = 30.0, command: str = 'vswt campaign') -> dict:
     """Submit every case of ``todo`` and write each result as it arrives.
 
     Returns ``{case id: result}`` of the cases that finished (interrupted ones excluded).
@@ -511,7 +673,7 @@ def run_campaign(todo: list, out: str, client, bags: str, retries: int,
         if children.stop_requested() and stop_deadline is None:
             with open(os.path.join(out, STOP_FILE), 'w', encoding='utf-8') as f:
                 f.write(f'stopped by {children.signal_name(children.stop_signal() or 2)}\n')
-            print(f'vswt campaign: stopped by '
+            print(f'{command}: stopped by '
                   f'{children.signal_name(children.stop_signal() or 2)}: no further case '
                   f'starts; stopping the runs in flight (up to {grace_s:g} s)',
                   file=sys.stderr, flush=True)
@@ -548,3 +710,83 @@ def run_campaign(todo: list, out: str, client, bags: str, retries: int,
     if pending:
         client.cancel(list(pending))
     return results
+
+
+@dataclass
+class Outcome:
+    """What :func:`execute_campaign` did: the manifest, every result, and how it ended."""
+
+    manifest: dict
+    results: dict                 # case id -> result (stored before, and run now)
+    todo: list                    # the cases run now
+    ran: int                      # of them, how many finished with a result
+    wall_s: float
+    stopped: bool
+
+
+def execute_campaign(name: str, cases: list, out: str, *, scheduler: str | None,
+                     workers: int, connect_timeout_s: float, resume: bool, bags: str,
+                     retries: int, stop_grace_s: float, manifest_extra: dict,
+                     command: str = 'vswt campaign') -> Outcome:
+    """Run ``cases`` on Dask into ``out``: the one engine of ``vswt campaign`` and ``--set``.
+
+    ``resume`` keeps the stored results of ``out`` whose status is final (the other cases
+    run); without it ``out`` must not exist or be empty. Nothing is created before the
+    cluster is reached (an unreachable scheduler is a :class:`ConfigError`). Writes
+    ``manifest.json`` (``manifest_extra`` plus the cases) and each case's
+    ``result.json`` as it arrives; prints the progress (``command`` names the lines).
+
+    Raises
+    ------
+    ConfigError
+        ``--resume`` on a directory without a manifest, a non-empty ``out`` without it, or
+        a scheduler that cannot be reached.
+    """
+    from vswt_analysis.campaign_report import load_stored
+
+    from .launch import make_output_dir
+    results: dict[str, dict] = {}
+    if resume:
+        if not os.path.isfile(os.path.join(out, 'manifest.json')):
+            raise ConfigError(f'--resume: {out} holds no campaign (no manifest.json); run '
+                              f'without --resume to start it')
+        _, stored = load_stored(out)
+        results = {c['id']: stored[c['id']] for c in cases if c['id'] in stored
+                   and stored[c['id']]['status'] in FINAL_STATUSES}
+    elif os.path.exists(out) and (not os.path.isdir(out) or os.listdir(out)):
+        raise ConfigError(f'output directory {out} exists and is not empty; choose another '
+                          f'--out, remove it, or add --resume to complete it')
+    todo = [c for c in cases if c['id'] not in results]
+    client = cluster = None
+    if todo:                               # before anything is created: bad address, exit 2
+        client, cluster = connect(scheduler, workers, connect_timeout_s)
+    t0 = time.monotonic()
+    try:
+        make_output_dir(out)
+        if os.path.exists(os.path.join(out, STOP_FILE)):
+            os.unlink(os.path.join(out, STOP_FILE))
+        manifest = {**manifest_extra, 'cases': cases}
+        write_json_atomic(os.path.join(out, 'manifest.json'), manifest)
+        engine = ('nothing (no cluster started)' if not todo else
+                  f'scheduler {scheduler}' if scheduler else
+                  f'{workers} local worker process{"es" if workers > 1 else ""}')
+        print(f'{command} {name}: {len(cases)} cases, {len(results)} already '
+              f'done, {len(todo)} to run on {engine}; output {out}', flush=True)
+        t0 = time.monotonic()
+        if todo:
+            progress = Progress(len(todo), workers, command=command)
+            with children.supervising():
+                results.update(run_campaign(todo, out, client, bags, retries, progress,
+                                            grace_s=stop_grace_s, command=command))
+    finally:
+        if client is not None:
+            close(client, cluster)
+    wall = time.monotonic() - t0
+    ran = sum(1 for c in todo if c['id'] in results)
+    print(f'{command}: {ran} of {len(todo)} cases run in {wall:.1f} s', flush=True)
+    stopped = children.stop_requested()
+    if stopped:
+        print(f'{command}: stopped by {children.signal_name(children.stop_signal() or 2)}; '
+              f'{len(todo) - ran} case(s) not done (no result written; --resume runs them)',
+              file=sys.stderr, flush=True)
+    return Outcome(manifest, results, todo, ran, wall, stopped)

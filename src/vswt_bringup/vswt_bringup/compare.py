@@ -31,9 +31,12 @@ is computed afterwards from the run's bag (:mod:`vswt_analysis.table2`):
 
 Outputs in ``--out``: ``runs/<case>/`` (bag, logs, summary of each run), ``compare.json``,
 ``compare.md`` and PNG plots equivalent to the paper's Figs 15-22 under ``plots/``.
-Controllers whose node is not installed are listed as not available. ``--set NAME`` runs
-a scenario set instead (:mod:`vswt_bringup.compare_set`). This module starts the runs;
-the command line is :mod:`vswt_bringup.commands.compare`.
+Controllers whose node is not installed are listed as not available. A user's controller
+gets a column too: ``--controller-cmd NAME=CMD`` (started by the run) or ``--controller
+external`` (started by hand; each run waits for it). Several ``--wind-measurement`` values
+give one column per (controller, control-side wind). ``--set NAME`` runs a scenario set
+instead, a campaign file on the campaign engine (:mod:`vswt_bringup.compare_set`). This
+module starts the runs; the command line is :mod:`vswt_bringup.commands.compare`.
 """
 
 from __future__ import annotations
@@ -84,6 +87,19 @@ def add_user_controllers(specs) -> None:
                 REGION_CONTROLLERS[region] = names + (name,)
 
 
+def add_external_controller() -> None:
+    """Add the column ``external`` (``--controller external``) to every region.
+
+    Its runs start every node but the controller and wait, within the discovery timeout,
+    for a node publishing ``/command`` that the user starts (like ``vswt run --controller
+    external``; each run prints its ROS_DOMAIN_ID and parameter files on stderr).
+    """
+    from vswt_common.schemas import EXTERNAL
+    for region, names in REGION_CONTROLLERS.items():
+        if EXTERNAL not in names:
+            REGION_CONTROLLERS[region] = names + (EXTERNAL,)
+
+
 # ----------------------------------------------------------------------------- command line
 
 
@@ -95,7 +111,7 @@ def controller_availability(name: str) -> tuple[bool, str]:
     from vswt_common import schemas
 
     from . import launch
-    if name in USER_CONTROLLERS:
+    if name in USER_CONTROLLERS or name == schemas.EXTERNAL:
         return True, ''
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
@@ -160,19 +176,20 @@ def _fault_reason(run_dir: str) -> str:
     return best
 
 
-def wind_measurement_of(args) -> str | None:
-    """Return the control-side wind of these runs (None: the scenario's)."""
-    return getattr(args, 'wind_measurement_mode', None)
-
-
 def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             turbine, transient: float, progress, step_timeout: float = 120.0,
             retries: int = 1, composed: bool = False,
-            wind_measurement: str | None = None) -> Case:
+            wind_measurement: str | None = None, child: bool = False) -> Case:
     """Run one case through the graph, then decode its bag and compute its metrics.
 
-    ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's).
+    ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's,
+    or the case's own). ``composed`` runs all nodes in one process, always a child
+    ``vswt run --composed``; ``child`` runs a distributed graph as a child ``vswt run``
+    too (a campaign's worker, whose thread cannot take signals). The controller is a
+    user's command when the case has one (``case.controller_cmd``, else the
+    ``--controller-cmd`` of this invocation).
     """
+    wind_measurement = wind_measurement or case.wind_measurement
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
     overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
@@ -184,11 +201,12 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
                              'turbulence.seed': case.seed}
     try:
         for attempt in range(retries + 1):
-            if composed:
-                result = _run_composed(case, scenario, horizon, overrides,
-                                       list(case.files) + list(extra_files), wind_measurement)
+            if composed or child:
+                result = _run_child(case, scenario, horizon, overrides,
+                                    list(case.files) + list(extra_files), wind_measurement,
+                                    composed)
             else:
-                user = USER_CONTROLLERS.get(case.controller)
+                user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
                 result = run_scenario(RunOptions(
                     scenario=scenario, controller=None if user else case.controller,
                     controller_cmd=user, controller_label=case.controller if user else None,
@@ -232,9 +250,9 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     return case
 
 
-def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
-                  wind_measurement: str | None = None):
-    """One composed run (all nodes in one process) as a child ``vswt run --composed``.
+def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
+               wind_measurement: str | None = None, composed: bool = True):
+    """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
 
     rclpy allows one composed graph per process at a time, so parallel composed runs each
     get their own process; the overrides go to a parameter file beside the run directory.
@@ -249,10 +267,10 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
         yaml.safe_dump({section: {'ros__parameters': values}
                         for section, values in overrides.items()}, f)
     vswt = os.path.join(os.path.dirname(sys.executable), 'vswt')
-    user = USER_CONTROLLERS.get(case.controller)
+    user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
     who = ['--controller-cmd', user, '--controller-name', case.controller] if user else \
         ['--controller', case.controller]
-    cmd = [vswt, 'run', '--composed', '--scenario', scenario, *who,
+    cmd = [vswt, 'run', *(['--composed'] if composed else []), '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
     if wind_measurement is not None:
         cmd += ['--wind-measurement', wind_measurement]
@@ -287,11 +305,17 @@ def _run_composed(case: Case, scenario: str, horizon: float, overrides: dict, fi
 
 
 # ----------------------------------------------------------------------------- driver
-def plan_cases(regions, uncertainties, variants, controllers, period, convergence):
-    """Every case to run, and the unavailable controllers with their reasons."""
+def plan_cases(regions, uncertainties, variants, controllers, period, convergence,
+               modes=None):
+    """Every case to run, and the unavailable controllers with their reasons.
+
+    ``modes``: the control-side winds (None: the scenario's); with several, every case is
+    made once per wind, in the column ``controller/wind``.
+    """
     from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
     unavailable: dict[str, str] = {}
     cases = []
+    winds = list(modes) if modes else [None]
     for region in regions:
         for ctrl in REGION_CONTROLLERS[region]:
             if controllers is not None and ctrl not in controllers:
@@ -300,18 +324,21 @@ def plan_cases(regions, uncertainties, variants, controllers, period, convergenc
                 ok, why = controller_availability(ctrl)
                 if not ok:
                     unavailable[ctrl] = why
-            for unc in uncertainties:
-                for variant in ([REFERENCE_VARIANT] if ctrl in REFERENCE_CONTROLLERS
-                                else variants):
-                    for half in ((False, True) if convergence else (False,)):
-                        c = Case(region, unc, variant, ctrl,
-                                 period / 2.0 if half else period, half=half)
-                        if ctrl in unavailable:
-                            c.status, c.reason = 'not available', unavailable[ctrl]
-                        else:
-                            nodes = [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
-                            c.files = variant_files(variant, nodes, region)
-                        cases.append(c)
+            for wind in winds:
+                column = f'{ctrl}/{wind}' if len(winds) > 1 else ctrl
+                for unc in uncertainties:
+                    for variant in ([REFERENCE_VARIANT] if ctrl in REFERENCE_CONTROLLERS
+                                    else variants):
+                        for half in ((False, True) if convergence else (False,)):
+                            c = Case(region, unc, variant, ctrl,
+                                     period / 2.0 if half else period, half=half,
+                                     wind_measurement=wind, column=column)
+                            if ctrl in unavailable:
+                                c.status, c.reason = 'not available', unavailable[ctrl]
+                            else:
+                                nodes = [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
+                                c.files = variant_files(variant, nodes, region)
+                            cases.append(c)
     return cases, unavailable
 
 

@@ -7,24 +7,13 @@ the tables, summary and plots :mod:`vswt_analysis.campaign_report`.
 from __future__ import annotations
 
 import os
-import sys
 import time
 
-from vswt_analysis.campaign_report import load_stored, write_json_atomic, write_report
+from vswt_analysis.campaign_report import load_stored, write_report
 from vswt_common.config import ConfigError, find_config
 
 from .. import children
-from ..campaign import (
-    BAG_POLICIES,
-    FINAL_STATUSES,
-    STOP_FILE,
-    Progress,
-    close,
-    connect,
-    expand,
-    load_campaign,
-    run_campaign,
-)
+from ..campaign import BAG_POLICIES, execute_campaign, expand, load_campaign
 
 
 def register(subparsers) -> None:
@@ -60,6 +49,10 @@ def register(subparsers) -> None:
     p.add_argument('--report', default=None, metavar='DIR',
                    help='recompute the tables, summary and plots of a campaign directory '
                         'from its stored cases (runs nothing)')
+    p.add_argument('--wind-measurement', nargs='+', default=None, metavar='MODE',
+                   help="control-side winds to run every case under (true, anemometer, "
+                        "estimator; overrides the file's wind_measurements; default: the "
+                        "file's, else the scenario's)")
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     p.set_defaults(func=_cmd_campaign)
 
@@ -85,8 +78,6 @@ def _check_args(args) -> None:
 
 def _cmd_campaign(args) -> int:
     from vswt_common.turbine import load_turbine_parameters
-
-    from ..launch import make_output_dir
     _check_args(args)
     if args.report is not None:
         manifest, results = load_stored(args.report)
@@ -95,59 +86,38 @@ def _cmd_campaign(args) -> int:
               f'case results ({os.path.join(args.report, "summary.md")})')
         return 0
     campaign = load_campaign(args.file)
+    modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
+    if modes is not None:
+        campaign.data['wind_measurements'] = modes
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
     cases = expand(campaign, turbine)
     out = args.out or os.path.join(
         'runs', f'campaign-{campaign.name}-{time.strftime("%Y%m%d-%H%M%S")}')
-    results: dict[str, dict] = {}
-    if args.resume:
-        if not os.path.isfile(os.path.join(out, 'manifest.json')):
-            raise ConfigError(f'--resume: {out} holds no campaign (no manifest.json); run '
-                              f'without --resume to start it')
-        _, stored = load_stored(out)
-        results = {c['id']: stored[c['id']] for c in cases if c['id'] in stored
-                   and stored[c['id']]['status'] in FINAL_STATUSES}
-    elif os.path.exists(out) and (not os.path.isdir(out) or os.listdir(out)):
-        raise ConfigError(f'output directory {out} exists and is not empty; choose another '
-                          f'--out, remove it, or add --resume to complete it')
-    todo = [c for c in cases if c['id'] not in results]
-    workers = args.workers or os.cpu_count() or 1
-    client = cluster = None
-    if todo:                               # before anything is created: bad address, exit 2
-        client, cluster = connect(args.scheduler, workers, args.connect_timeout)
-    try:
-        make_output_dir(out)
-        if os.path.exists(os.path.join(out, STOP_FILE)):
-            os.unlink(os.path.join(out, STOP_FILE))
-        manifest = {'name': campaign.name, 'file': campaign.path, 'campaign': campaign.data,
-                    'scenario': campaign.scenario, 'cases': cases}
-        write_json_atomic(os.path.join(out, 'manifest.json'), manifest)
-        engine = ('nothing (no cluster started)' if not todo else
-                  f'scheduler {args.scheduler}' if args.scheduler else
-                  f'{workers} local worker process{"es" if workers > 1 else ""}')
-        print(f'vswt campaign {campaign.name}: {len(cases)} cases, {len(results)} already '
-              f'done, {len(todo)} to run on {engine}; output {out}', flush=True)
-        t0 = time.monotonic()
-        if todo:
-            progress = Progress(len(todo), workers)
-            with children.supervising():
-                results.update(run_campaign(todo, out, client, args.bags,
-                                            campaign.data['retries'], progress,
-                                            grace_s=args.stop_grace))
-    finally:
-        if client is not None:
-            close(client, cluster)
-    wall = time.monotonic() - t0
-    stopped = children.stop_requested()
-    ran = sum(1 for c in todo if c['id'] in results)
-    print(f'vswt campaign: {ran} of {len(todo)} cases run in {wall:.1f} s', flush=True)
-    if stopped:
-        left = len(todo) - ran
-        print(f'vswt campaign: stopped by {children.signal_name(children.stop_signal() or 2)}; '
-              f'{left} case(s) not done (no result written; --resume runs them)',
-              file=sys.stderr, flush=True)
+    done = execute_campaign(
+        campaign.name, cases, out, scheduler=args.scheduler,
+        workers=args.workers or os.cpu_count() or 1, connect_timeout_s=args.connect_timeout,
+        resume=args.resume, bags=args.bags, retries=campaign.data['retries'],
+        stop_grace_s=args.stop_grace,
+        manifest_extra={'name': campaign.name, 'file': campaign.path,
+                        'campaign': campaign.data, 'scenario': campaign.scenario})
+    if done.stopped:
         return children.stop_exit_code()
-    write_report(out, manifest, results, plots=not args.no_plots, wall_time_s=wall)
+    write_report(out, done.manifest, done.results, plots=not args.no_plots,
+                 wall_time_s=done.wall_s)
     print(f'wrote {os.path.join(out, "summary.md")}, {os.path.join(out, "results")}/*.csv',
           flush=True)
-    return 1 if any(r['status'] != 'completed' for r in results.values()) else 0
+    return 1 if any(r['status'] != 'completed' for r in done.results.values()) else 0
+
+
+def wind_measurement_arg(values) -> list[str] | None:
+    """``--wind-measurement A [B ...]`` (each may be comma-separated) as a checked list."""
+    from ..campaign import wind_measurement_list
+    if values is None:
+        return None
+    if isinstance(values, str):
+        values = [values]
+    items = [v.strip() for text in values for v in str(text).split(',') if v.strip()]
+    try:
+        return wind_measurement_list(items)
+    except ConfigError as exc:
+        raise ConfigError(f'--wind-measurement {" ".join(map(str, values))}: {exc}') from None

@@ -2,7 +2,8 @@
 
 The command line: options, checks, the printed tables and compare.json/compare.md. The runs
 are started by :mod:`vswt_bringup.compare` (Table 2) and :mod:`vswt_bringup.compare_set`
-(``--set NAME``); every number is :mod:`vswt_analysis.table2` from the bags.
+(``--set NAME``: a campaign file on the campaign engine); every number is
+:mod:`vswt_analysis.table2` from the bags.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from vswt_plant.model import holdable_wind_range
 from .. import children
 from ..compare import (
     DEFAULT_HORIZON,
+    add_external_controller,
     add_user_controllers,
     execute,
     extra_params_files,
@@ -39,7 +41,6 @@ from ..compare import (
     run_cases,
     scenario_period,
     start_cases,
-    wind_measurement_of,
     write_outputs,
 )
 
@@ -62,7 +63,8 @@ def register(subparsers) -> None:
                     'with the paper\'s printed parameters ("literal") and the documented '
                     'corrections ("corrected"), and ROSCO, and print Table 2, the capped-'
                     'reference errors and the loads from the bags; or, with --set NAME, '
-                    'every controller of a scenario set (config/sets/NAME.yaml).')
+                    'every controller of a scenario set (a campaign file, '
+                    'config/campaigns/NAME.yaml) on the campaign engine.')
     p.add_argument('--region', choices=('2', '3', 'both'), default='both')
     p.add_argument('--uncertainty', choices=('on', 'off', 'both'), default='both')
     p.add_argument('--variant', choices=('literal', 'corrected', 'both'), default='both')
@@ -72,9 +74,16 @@ def register(subparsers) -> None:
     p.add_argument('--controller-cmd', action='append', default=[], metavar='NAME="CMD"',
                    help='also run your own controller node, started by CMD (see vswt run '
                         '--controller-cmd), as column NAME; repeatable')
+    p.add_argument('--controller', default=None, choices=('external',),
+                   help='"external": also a column EXTERNAL, whose runs start everything but '
+                        'the controller and wait for a node publishing /command that you '
+                        'start yourself (each run prints its ROS_DOMAIN_ID; see vswt run '
+                        '--controller external)')
     p.add_argument('--set', default=None, metavar='NAME',
-                   help='run a scenario set instead of Table 2: config/sets/NAME.yaml, e.g. '
-                        'turbulent (every controller x mean speed x seed, tracking and loads)')
+                   help='run a scenario set instead of Table 2: a campaign file, '
+                        'config/campaigns/NAME.yaml or a path, e.g. turbulent (every '
+                        'controller x mean speed x seed on the campaign engine, tracking '
+                        'and loads; docs/campaigns.md)')
     p.add_argument('--horizon', type=float, default=None,
                    help='simulated seconds per run (default 100, the paper does not say; '
                         'with --set: the set\'s)')
@@ -82,13 +91,24 @@ def register(subparsers) -> None:
                    help='control period [s] (default: the scenario\'s, 0.01)')
     p.add_argument('--convergence', action='store_true',
                    help='also run every case at half the period and report the RMS change')
-    p.add_argument('--jobs', type=int, default=2, help='runs in parallel (default 2)')
-    p.add_argument('--transient', type=float, default=10.0,
-                   help='start-up transient excluded from the second table [s] (default 10)')
-    p.add_argument('--step-timeout', type=float, default=120.0,
+    p.add_argument('--jobs', '--workers', type=int, default=2, dest='jobs',
+                   help='runs in parallel (default 2); with --set: the local Dask workers')
+    p.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                   help='with --set: run the cases on an existing Dask scheduler, e.g. '
+                        'tcp://head:8786 (docs/campaigns.md)')
+    p.add_argument('--resume', action='store_true',
+                   help='with --set: complete the set of --out DIR, running only the cases '
+                        'without a result or whose result failed')
+    p.add_argument('--bags', choices=('all', 'failed', 'none'), default='all',
+                   help='with --set: bags kept (all, default; failed: only of cases not '
+                        'completed; none)')
+    p.add_argument('--transient', type=float, default=None,
+                   help='start-up transient excluded from the second table [s] (default 10; '
+                        'with --set: the file\'s transient)')
+    p.add_argument('--step-timeout', type=float, default=None,
                    help='wall seconds a node may take for one step before a run is aborted '
                         '(default 120: a batch of parallel runs on a loaded machine)')
-    p.add_argument('--retries', type=int, default=1,
+    p.add_argument('--retries', type=int, default=None,
                    help='runs stopped by a step or discovery timeout are run again up to '
                         'this many times (default 1)')
     p.add_argument('--params', action='append', default=[], metavar='FILE',
@@ -99,17 +119,18 @@ def register(subparsers) -> None:
     p.add_argument('--composed', action='store_true',
                    help='each run\'s nodes in one process (same bags, less wall time)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
-    p.add_argument('--wind-measurement', default=None, metavar='MODES',
-                   help="comma-separated control-side winds (true, anemometer, estimator; "
-                        "default: the scenario's): every run is made once per value, the "
-                        'outputs of each in <out>/<value>/ (docs/wind_measurement.md)')
+    p.add_argument('--wind-measurement', nargs='+', default=None, metavar='MODE',
+                   help="control-side winds (true, anemometer, estimator; default: the "
+                        "scenario's, with --set the file's wind_measurements): every run is "
+                        'made once per value, one column per controller and wind, '
+                        'CONTROLLER/wind, when there are several (docs/wind_measurement.md)')
     p.set_defaults(func=_cmd_compare)
 
 
 def _check_run_options(args) -> None:
-    if not args.step_timeout > 0.0:
+    if args.step_timeout is not None and not args.step_timeout > 0.0:
         raise ConfigError(f'--step-timeout {args.step_timeout:g} must be > 0 [s]')
-    if args.retries < 0:
+    if args.retries is not None and args.retries < 0:
         raise ConfigError(f'--retries {args.retries} must be >= 0')
     if args.jobs < 1:
         raise ConfigError(f'--jobs {args.jobs} must be >= 1')
@@ -117,41 +138,21 @@ def _check_run_options(args) -> None:
         raise ConfigError(f'--period {args.period:g} must be in (0, 1] [s]')
 
 
-def _compare_per_wind_measurement(args) -> int:
-    """Run the whole comparison once per ``--wind-measurement`` value, in <out>/<value>."""
-    import copy
-    import time
-
-    from vswt_common.schemas import WIND_MEASUREMENTS
-    modes = list(dict.fromkeys(_choice_list(args.wind_measurement, WIND_MEASUREMENTS,
-                                            'wind-measurement')))
-    base = args.out or os.path.join('runs', f'compare-{time.strftime("%Y%m%d-%H%M%S")}')
-    code = 0
-    for mode in modes:
-        if children.stop_requested():
-            break
-        sub = copy.copy(args)
-        sub.wind_measurement, sub.wind_measurement_mode = None, mode
-        sub.out = os.path.join(base, mode)
-        print(f'vswt compare: control-side wind {mode}'
-              + (' (an idealisation: the true wind)' if mode == 'true' else '')
-              + f', output {sub.out}', flush=True)
-        result = _cmd_compare(sub)
-        code = code if abs(code) >= abs(result) else result
-    return code
-
-
 def _cmd_compare(args) -> int:
-    if getattr(args, 'wind_measurement', None) is not None:
-        return _compare_per_wind_measurement(args)
     from vswt_common.turbine import load_turbine_parameters
 
     from ..launch import find_config
+    from .campaign import wind_measurement_arg
 
-    add_user_controllers(getattr(args, 'controller_cmd', ()))
+    external = getattr(args, 'controller', None) == 'external'
+    modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
     args.horizon_given = args.horizon is not None
     if args.horizon_given and not args.horizon > 0.0:
         raise ConfigError(f'--horizon {args.horizon:g} must be > 0 [s]')
+    if args.set is None:
+        for name in ('scheduler', 'resume'):
+            if getattr(args, name, None):
+                raise ConfigError(f'--{name} applies to --set only (the campaign engine)')
     if args.set is not None:
         for name, value, default in (('region', args.region, 'both'),
                                      ('uncertainty', args.uncertainty, 'both'),
@@ -161,11 +162,26 @@ def _cmd_compare(args) -> int:
                                   f'its regions, uncertainty and variant)')
         if args.convergence:
             raise ConfigError('--convergence does not apply to --set')
+        if external:
+            raise ConfigError('--controller external does not apply to --set (a set runs '
+                              'on workers, nobody starts your node there); give '
+                              '--controller-cmd NAME="CMD" or {name: NAME, cmd: CMD} in the '
+                              'set file')
         _check_run_options(args)
+        add_user_controllers(getattr(args, 'controller_cmd', ()))
         from ..compare_set import run_set
         return run_set(args)
+    if external and args.composed:
+        raise ConfigError('--controller external runs through the distributed graph: drop '
+                          '--composed (your node joins the run over DDS)')
+    add_user_controllers(getattr(args, 'controller_cmd', ()))
+    if external:
+        add_external_controller()
     if not args.horizon_given:
         args.horizon = DEFAULT_HORIZON
+    transient = 10.0 if args.transient is None else args.transient
+    step_timeout = 120.0 if args.step_timeout is None else args.step_timeout
+    retries = 1 if args.retries is None else args.retries
     regions = [2, 3] if args.region == 'both' else [int(args.region)]
     uncertainties = {'on': [True], 'off': [False], 'both': [True, False]}[args.uncertainty]
     variants = list(VARIANTS) if args.variant == 'both' else [args.variant]
@@ -182,11 +198,13 @@ def _cmd_compare(args) -> int:
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
 
     cases, unavailable = plan_cases(regions, uncertainties, variants, controllers, period,
-                                    args.convergence)
+                                    args.convergence, modes)
     todo = start_cases(cases, out, unavailable, 'cells')
     print(f'vswt compare: {len(todo)} runs, {args.jobs} at a time, horizon {args.horizon:g} s, '
           f'control period {period:g} s' + (f' (and {period / 2:g} s)' if args.convergence
-                                             else '') + f', output {out}', flush=True)
+                                             else '')
+          + (f', control-side wind {", ".join(modes)}' if modes else '')
+          + f', output {out}', flush=True)
     def describe(case):
         if not case.metrics:
             return ''
@@ -194,10 +212,10 @@ def _cmd_compare(args) -> int:
                 f'{case.metrics["rms_tracking_error"]:.4f} rad/s')
 
     wall = run_cases(todo, args.jobs, lambda c, progress: execute(
-        c, scenarios[c.region], args.horizon, extra, turbine, args.transient, progress,
-        args.step_timeout, args.retries, args.composed, wind_measurement_of(args)), describe)
+        c, scenarios[c.region], args.horizon, extra, turbine, transient, progress,
+        step_timeout, retries, args.composed), describe)
 
-    text = format_table2(cases, regions, uncertainties, variants, args.horizon, period)
+    text = format_table2(cases, regions, uncertainties, variants, args.horizon, period, modes)
     notes = []
     if any(c.status == 'not available' for c in cases):
         notes.append('n/a: controller not available here: ' + '; '.join(
@@ -220,8 +238,12 @@ def _cmd_compare(args) -> int:
                      'It holds the rated speed where the paper\'s Region II reference '
                      'lambda_opt v / R exceeds it (v > 8.4 m/s): "RMS vs min(ref,rated)" below '
                      'scores every controller against that capped reference')
-    head, rows = details_rows(cases, args.transient)
-    lhead, lrows = loads_rows(cases, args.transient)
+    if modes and len(modes) > 1:
+        notes.append('a column per controller and control-side wind: CONTROLLER/wind'
+                     + (' ("true": an idealisation, the true wind)' if 'true' in modes
+                        else ''))
+    head, rows = details_rows(cases, transient)
+    lhead, lrows = loads_rows(cases, transient)
     conv = convergence_rows(cases) if args.convergence else None
 
     print()
@@ -229,7 +251,7 @@ def _cmd_compare(args) -> int:
     for n in notes:
         print('  ' + n)
     print()
-    print(f'Per run (t > {args.transient:g} s excludes the start-up transient; times at the '
+    print(f'Per run (t > {transient:g} s excludes the start-up transient; times at the '
           f'actuator limits in s):')
     print(text_table(head, rows))
     print()
@@ -250,10 +272,10 @@ def _cmd_compare(args) -> int:
 
     settings = {'regions': regions, 'uncertainty': uncertainties, 'variants': variants,
                 'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
-                'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': args.transient,
+                'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': transient,
                 'composed': args.composed,
-                'wind_measurement': wind_measurement_of(args) or 'scenario',
-                'step_timeout_s': args.step_timeout, 'retries': args.retries,
+                'wind_measurements': modes or ['scenario'],
+                'step_timeout_s': step_timeout, 'retries': retries,
                 'extra_params_files': extra, 'wall_time_s': wall,
                 'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''}
     report = {
@@ -261,7 +283,9 @@ def _cmd_compare(args) -> int:
         'paper_table2': {f'region{r}_{"with" if u else "without"}_uncertainty': v
                          for (r, u), v in PAPER_TABLE2.items()},
         'not_available': unavailable,
-        'runs': [{'region': c.region, 'controller': c.controller, 'uncertainty': c.uncertainty,
+        'runs': [{'region': c.region, 'controller': c.controller, 'column': c.column,
+                  'wind_measurement': c.wind_measurement or 'scenario',
+                  'uncertainty': c.uncertainty,
                   'variant': c.variant, 'control_period_s': c.period, 'half_period': c.half,
                   'status': c.status, 'exit_code': c.exit_code, 'reason': c.reason,
                   'run_dir': c.out, 'bag': os.path.join(c.out, 'bag') if c.out else '',
@@ -275,8 +299,8 @@ def _cmd_compare(args) -> int:
           f'{len(todo)} runs through the {"composed" if args.composed else "distributed"} '
           f'graph; every number from the bags.', '',
           '## Table 2: RMS of omega_r - omega_ref [rad/s], whole run', '',
-          table2_markdown(cases, regions, uncertainties, variants), '']
-    md += [f'- {n}' for n in notes] + ['', f'## Per run (t > {args.transient:g} s, times at the '
+          table2_markdown(cases, regions, uncertainties, variants, modes), '']
+    md += [f'- {n}' for n in notes] + ['', f'## Per run (t > {transient:g} s, times at the '
                                           f'actuator limits in s)', '', md_table(head, rows), '',
                                           '## Loads and actuators (whole run)', '',
                                           md_table(lhead, lrows), '']
