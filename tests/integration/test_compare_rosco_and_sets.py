@@ -2,6 +2,7 @@
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,10 +53,12 @@ def test_rosco_column_and_its_numbers_come_from_the_bag(rosco_compare):
     assert '## Loads and actuators (whole run)' in md and 'ROSCO (RIII)' in md
 
 
-def _small_set(tmp_path):
+def _small_set(tmp_path, **changes):
+    """A set in the old set-file keys (still a campaign file), 12 s at 14 m/s, seed 5."""
     data = {'scenario': 'scenarios/turbulent.yaml', 'horizon': 12.0, 'mean_speeds': [14.0],
             'seeds': [5], 'variant': 'corrected', 'uncertainty': False,
             'controllers': {'region2': ['swtc', 'rosco'], 'region3': ['pi', 'rosco']}}
+    data.update(changes)
     path = tmp_path / 'small.yaml'
     path.write_text(yaml.safe_dump(data))
     return path
@@ -76,15 +79,22 @@ def test_set_run_composed_table_and_same_bags_as_distributed(tmp_path):
     rosco_run = next(r for r in report['runs'] if r['controller'] == 'rosco')
     tower = rosco_run['metrics']['loads_after_transient']['tower_base_del_Nm']
     assert f'{tower / 1e6:.3f}' in row.split()
+    # one engine: the campaign's (its manifest, progress lines, result files and tables)
+    manifest = json.loads((out / 'manifest.json').read_text())
+    assert [c['seed'] for c in manifest['cases']] == [5, 5]
+    assert 'done 2, failed 0, running 0, left 0' in proc.stderr
+    assert (out / 'results' / 'controllers.csv').is_file()
+    assert len(list((out / 'cases').glob('*/result.json'))) == 2
     # the composed run's bag equals the same case through the distributed graph, message
     # for message (Fast DDS pads a serialized sample to 4 bytes, the in-process bus does not)
-    params = out / 'runs' / 'v14_seed5_rosco.params.yaml'
+    run_dir = Path(rosco_run['run_dir'])
     dist = tmp_path / 'distributed'
     proc = run_cli(['run', '--scenario', ROOT / 'config' / 'scenarios' / 'turbulent.yaml',
-                    '--controller', 'rosco', '--horizon', '12', '--params', params, '--out',
-                    dist, '--no-progress'], timeout=200)
+                    '--controller', 'rosco', '--horizon', '12', '--params',
+                    run_dir.parent / 'campaign.params.yaml', '--params',
+                    f'{run_dir}.params.yaml', '--out', dist, '--no-progress'], timeout=200)
     assert proc.returncode == 0, proc.stderr
-    composed = _payloads(out / 'runs' / 'v14_seed5_rosco' / 'bag')
+    composed = _payloads(run_dir / 'bag')
     distributed = _payloads(dist / 'bag')
     def padded(payloads):
         return [p + b'\0' * (-len(p) % 4) for p in payloads]
@@ -94,12 +104,20 @@ def test_set_run_composed_table_and_same_bags_as_distributed(tmp_path):
     from vswt_analysis.series import load_series
     wind = load_series(dist / 'bag')['/wind']['wind_speed']
     assert 9.0 < np.mean(wind) < 19.0 and np.std(wind) > 0.2
+    # --resume of the finished set runs nothing and writes the same table
+    before = (out / 'compare.json').read_text()
+    proc = run_cli(['compare', '--set', _small_set(tmp_path), '--composed', '--out', out,
+                    '--resume', '--no-plots'], timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert '2 cases, 2 already done, 0 to run' in proc.stdout
+    assert json.loads((out / 'compare.json').read_text())['table'] == json.loads(before)[
+        'table']
 
 
 # --------------------------------------------------------------------- no ROS needed below
 def _set_args(tmp_path, set_name, **kw):
     base = dict(region='both', uncertainty='both', variant='both', controllers=None,
-                horizon=None, period=None, convergence=False, jobs=1, transient=10.0,
+                horizon=None, period=None, convergence=False, jobs=1, transient=None,
                 params=[], step_timeout=120.0, retries=0, set=str(set_name), composed=False,
                 out=str(tmp_path / 'out'), no_plots=True)
     base.update(kw)
@@ -109,15 +127,17 @@ def _set_args(tmp_path, set_name, **kw):
 @pytest.mark.parametrize('change, message', [
     ({'colour': 'red'}, 'unknown key'),
     ({'seeds': []}, 'seeds must be a non-empty list'),
-    ({'mean_speeds': [-3.0]}, 'mean_speeds must be > 0'),
+    ({'mean_speeds': [-3.0]}, 'mean_speeds must be numbers > 0'),
     ({'variant': 'fancy'}, 'variant must be literal or corrected'),
     ({'controllers': {'region2': ['swtc'], 'region3': ['nope']}}, "unknown controller"),
+    ({'seeds_per_speed': 2}, 'give either seeds_per_speed'),
+    ({'wind_measurements': ['lidar']}, 'wind_measurements: unknown lidar'),
 ])
 def test_bad_set_files_are_one_line_errors(tmp_path, monkeypatch, change, message):
     monkeypatch.chdir(ROOT)
     from vswt_bringup.commands import compare
     from vswt_common.config import ConfigError
-    data = yaml.safe_load((ROOT / 'config' / 'sets' / 'turbulent.yaml').read_text())
+    data = yaml.safe_load((ROOT / 'config' / 'campaigns' / 'turbulent.yaml').read_text())
     data.update(change)
     path = tmp_path / 'bad.yaml'
     path.write_text(yaml.safe_dump(data))
@@ -135,6 +155,13 @@ def test_unknown_set_and_options_that_do_not_apply(tmp_path, monkeypatch):
         compare._cmd_compare(_set_args(tmp_path, 'windy'))
     with pytest.raises(ConfigError, match='--region does not apply to --set'):
         compare._cmd_compare(_set_args(tmp_path, 'turbulent', region='2'))
+    with pytest.raises(ConfigError, match='--controller external does not apply to --set'):
+        compare._cmd_compare(_set_args(tmp_path, 'turbulent', controller='external'))
+    with pytest.raises(ConfigError, match=r'--wind-measurement lidar: unknown lidar'):
+        compare._cmd_compare(_set_args(tmp_path, 'turbulent', wind_measurement=['lidar']))
+    with pytest.raises(ConfigError, match=r'transient 10 s must be in \[0, horizon = 5 s\)'):
+        compare._cmd_compare(_set_args(tmp_path, 'turbulent', horizon=5.0))
+    assert not (tmp_path / 'out').exists()                   # nothing created
 
 
 def test_regions_and_seed_combination():
