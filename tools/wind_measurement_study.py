@@ -15,7 +15,7 @@ both with config/wind_measurement.yaml. The table gives each one's error against
 against the relative wind v_w - d(xi)/dt that the rotor feels (eq. 14).
 
 Cases: IEC NTM class B turbulence at 8, 11, 14, 18 m/s, seeds 1-3, 600 s (the turbulent
-set, config/sets/turbulent.yaml), and two steps (7 -> 9 m/s and 14 -> 16 m/s at 50 s, 100 s).
+set, config/campaigns/turbulent.yaml), and two steps (7 -> 9 m/s and 14 -> 16 m/s at 50 s, 100 s).
 
 Run:  .venv/bin/python tools/wind_measurement_study.py [--measurement-noise 0.02] [--json]
 (docs/wind_measurement.md quotes it).

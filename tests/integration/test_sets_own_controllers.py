@@ -154,3 +154,33 @@ def test_bad_wind_measurement_and_external_options_are_one_line(tmp_path):
         assert expected in proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
         assert not out.exists()
+
+
+def test_compare_several_winds_gives_a_column_per_controller_and_wind(tmp_path):
+    out = tmp_path / 'cmp'
+    proc = run_cli(['compare', '--region', '2', '--uncertainty', 'off', '--variant',
+                    'corrected', '--controllers', 'swtc,qsmc', '--horizon', 2.0, '--jobs', '2',
+                    '--composed', '--no-plots', '--out', out, '--wind-measurement', 'true',
+                    'anemometer'], timeout=TIMEOUT)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads((out / 'compare.json').read_text())
+    runs = {r['column']: r for r in report['runs']}
+    assert set(runs) == {'swtc/true', 'swtc/anemometer', 'qsmc/true', 'qsmc/anemometer'}
+    assert len({r['run_dir'] for r in runs.values()}) == 4
+    for column, r in runs.items():
+        assert r['status'] == 'completed', r
+        summary = json.loads((Path(r['run_dir']) / 'summary.json').read_text())
+        assert summary['wind_measurement'] == column.split('/')[1]
+    head = next(ln for ln in proc.stdout.splitlines() if 'SWTC/true' in ln)
+    assert head.split()[-4:] == ['SWTC/true', 'SWTC/anemometer', 'QSMC/true',
+                                 'QSMC/anemometer']
+    row = next(ln for ln in proc.stdout.splitlines() if ln.strip().startswith('ours, corrected'))
+    cells = row.split('|')[1].split()
+    assert cells == [f'{runs[c]["metrics"]["rms_tracking_error"]:.4f}' for c in
+                     ('swtc/true', 'swtc/anemometer', 'qsmc/true', 'qsmc/anemometer')]
+    # SWTC reads no wind; QSMC's reference is built from /wind, so the anemometer's shows
+    assert runs['swtc/true']['metrics']['rms_tracking_error'] == \
+        runs['swtc/anemometer']['metrics']['rms_tracking_error']
+    assert runs['qsmc/true']['metrics']['rms_tracking_error'] != \
+        runs['qsmc/anemometer']['metrics']['rms_tracking_error']
+    assert report['settings']['wind_measurements'] == ['true', 'anemometer']

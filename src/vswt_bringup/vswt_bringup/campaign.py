@@ -1,16 +1,21 @@
 """``vswt campaign``: controller x wind speed x seed sweeps on Dask, resumable, with AEP and DELs.
 
 A campaign file (``config/campaigns/<name>.yaml``, keys in :data:`CAMPAIGN_KEYS`) names
-the controllers, the mean wind speeds, the number of turbulence seeds per speed, the
-turbulence category, the wind turbine class of the AEP, the horizon and transient, and a
-base scenario with parameter overrides: an IEC 61400-1 DLC 1.2-style sweep.
+the controllers (built-in names, or a user's ``{name: NAME, cmd: COMMAND}``), the mean
+wind speeds, the turbulence seeds (``seeds_per_speed``, derived from the campaign ``seed``,
+or a list ``seeds``), the control-side winds (``wind_measurements``), the turbulence
+category, the wind turbine class of the AEP, the horizon and transient, and a base
+scenario with parameter overrides: an IEC 61400-1 DLC 1.2-style sweep. A scenario set of
+``vswt compare --set`` is a campaign file, run by the same engine
+(:func:`execute_campaign`).
 
 * Expansion (:func:`expand`) is deterministic: one case per (mean speed, seed index,
-  controller), in that order. The turbulence seed is derived from (campaign seed, mean
-  speed, seed index), the same for every controller (paired comparison), and a case's id
-  is a hash of everything that decides its result (controller, region, variant, speed,
-  seed, horizon, period, transient, overrides, and the contents of the scenario and
-  parameter files). ``manifest.json`` lists every case.
+  controller, control-side wind), in that order. The turbulence seed is derived from
+  (campaign seed, mean speed, seed index), or listed, the same for every controller and
+  wind (paired comparison), and a case's id is a hash of everything that decides its
+  result (controller and its command, wind measurement, region, variant, speed, seed,
+  horizon, period, transient, overrides, and the contents of the scenario and parameter
+  files). ``manifest.json`` lists every case.
 * Engine: ``dask.distributed``. ``--workers N`` starts a ``LocalCluster`` of N
   single-threaded worker processes (default: the number of cores, no dashboard);
   ``--scheduler ADDRESS`` uses an existing cluster. Each case runs in a worker as its own
