@@ -54,7 +54,7 @@ def test_rosco_column_and_its_numbers_come_from_the_bag(rosco_compare):
 
 
 def _small_set(tmp_path, **changes):
-    """A set in the old set-file keys (still a campaign file), 12 s at 14 m/s, seed 5."""
+    """Write a set in the former set-file keys (a campaign file): 12 s at 14 m/s, seed 5."""
     data = {'scenario': 'scenarios/turbulent.yaml', 'horizon': 12.0, 'mean_speeds': [14.0],
             'seeds': [5], 'variant': 'corrected', 'uncertainty': False,
             'controllers': {'region2': ['swtc', 'rosco'], 'region3': ['pi', 'rosco']}}
