@@ -171,13 +171,17 @@ def test_compare_several_winds_gives_a_column_per_controller_and_wind(tmp_path):
         assert r['status'] == 'completed', r
         summary = json.loads((Path(r['run_dir']) / 'summary.json').read_text())
         assert summary['wind_measurement'] == column.split('/')[1]
+    # Table 2: every Region II controller once per wind, side by side
     head = next(ln for ln in proc.stdout.splitlines() if 'SWTC/true' in ln)
-    assert head.split()[-4:] == ['SWTC/true', 'SWTC/anemometer', 'QSMC/true',
-                                 'QSMC/anemometer']
+    columns = head.split('|')[1].split()
+    assert columns[:2] == ['SWTC/true', 'SWTC/anemometer'] and len(columns) == 10
     row = next(ln for ln in proc.stdout.splitlines() if ln.strip().startswith('ours, corrected'))
-    cells = row.split('|')[1].split()
-    assert cells == [f'{runs[c]["metrics"]["rms_tracking_error"]:.4f}' for c in
-                     ('swtc/true', 'swtc/anemometer', 'qsmc/true', 'qsmc/anemometer')]
+    cells = dict(zip(columns, row.split('|')[1].split()))
+    for c in runs:
+        name, wind = c.split('/')
+        assert cells[f'{name.upper()}/{wind}'] == \
+            f'{runs[c]["metrics"]["rms_tracking_error"]:.4f}', c
+    assert cells['QFT/true'] == cells['QFT/anemometer'] == '-'     # not run
     # SWTC reads no wind; QSMC's reference is built from /wind, so the anemometer's shows
     assert runs['swtc/true']['metrics']['rms_tracking_error'] == \
         runs['swtc/anemometer']['metrics']['rms_tracking_error']
