@@ -59,7 +59,6 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
-from scipy import signal
 
 from vswt_common.parameters import param
 
@@ -209,6 +208,7 @@ class LtiFilter:
         self.method = method
         self.lower, self.upper = float(lower), float(upper)
         self.anti_windup = anti_windup
+        from scipy import signal   # here: importing it costs a node 1.5 s at start-up
         A, B, C, D = signal.tf2ss(num, den)
         A, B, C, self.modal = _modal_form(A, B, C)
         self.continuous = (A, B, C, D)

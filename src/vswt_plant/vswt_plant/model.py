@@ -33,7 +33,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
 
 from vswt_common.state import NSTATES, STATE_NAMES, STATE_UNITS
 
@@ -576,6 +575,7 @@ class TurbineModel:
                     f'no pitch in [{lo:g}, {hi:g}] deg gives the rated generator torque '
                     f'{target:.2f} N m at v_w = {v:g} m/s, omega_r = {wr:g} rad/s '
                     f'(torque at the limits: {glo + target:.1f}, {ghi + target:.1f} N m)')
+            from scipy import optimize   # here: a plant node that never solves skips it
             pitch_deg = optimize.brentq(lambda th: generator_torque(th)[0] - target,
                                         lo, hi, xtol=1e-12, rtol=1e-14)
         theta = float(pitch_deg)
@@ -614,6 +614,8 @@ def holdable_wind_range(turbine) -> tuple[float, float]:
     def excess(v, pitch):
         return float(aerodynamic_torque(w, v, pitch, t.rotor_radius, t.air_density,
                                         t.min_rotor_speed_for_aero)) / t.gear_ratio - target
+
+    from scipy import optimize
 
     def root(pitch):
         grid = np.linspace(1.0, 60.0, 591)
