@@ -4,10 +4,12 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
+from vswt_common.config import ConfigError
+from vswt_common.wind_measurement import default_wind_measurement_file as load_path
 from vswt_plant.aero import power_coefficient, thrust_coefficient
 from vswt_plant.anemometer import (
-    AnemometerParameters,
     NacelleAnemometer,
     induction_from_power,
     induction_from_thrust,
@@ -140,13 +142,16 @@ def test_bad_parameters_name_the_key(key, value, text):
         load_anemometer_parameters(overrides={key: value})
 
 
-def test_unknown_and_missing_keys():
-    good = dict(vars(load_anemometer_parameters()))
-    with pytest.raises(ValueError, match='unknown anemometer parameter'):
-        AnemometerParameters.from_mapping({**good, 'gain': 1.0})
-    del good['seed']
-    with pytest.raises(ValueError, match='missing anemometer parameter.*seed'):
-        AnemometerParameters.from_mapping(good)
+def test_unknown_and_missing_keys(tmp_path):
+    with pytest.raises(ConfigError, match="unknown parameter 'anemometer.gain' for node "
+                       "'anemometer'"):
+        load_anemometer_parameters(overrides={'gain': 1.0})
+    data = yaml.safe_load(load_path().read_text(encoding='utf-8'))
+    del data['anemometer']['ros__parameters']['anemometer']['seed']
+    short = tmp_path / 'wind_measurement.yaml'
+    short.write_text(yaml.safe_dump(data), encoding='utf-8')
+    with pytest.raises(ConfigError, match="required parameter 'anemometer.seed' is missing"):
+        load_anemometer_parameters(short)
 
 
 def test_sample_rate_must_divide_the_period(params):

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from vswt_common import schemas
 from vswt_common.config import ConfigError, ParamsFile, load_params_file, validate_node_parameters
@@ -119,3 +120,50 @@ def test_names_of_every_node_are_known_without_importing_laws_for_common_keys():
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          timeout=120, check=True).stdout
     assert out.strip() == '[]'
+
+
+WIND_MEASUREMENT_YAML = TURBINE_YAML.parent / 'wind_measurement.yaml'
+
+
+def _loader(node):
+    if node == 'anemometer':
+        from vswt_plant.anemometer import load_anemometer_parameters
+        return load_anemometer_parameters
+    from vswt_observers.wind_estimator import load_wind_estimator_parameters
+    return load_wind_estimator_parameters
+
+
+@pytest.mark.parametrize('node', sorted(schemas.WIND_MEASUREMENT_PARAMETERS))
+def test_wind_measurement_fields_are_required_prefixed_parameters(node):
+    cls = schemas.settings_class(node)
+    declared = schema_of(cls)
+    assert [p.name for p in declared] == [f'{node}.{f.name}' for f in dataclasses.fields(cls)]
+    assert all(p.default is None for p in declared)    # the file is their one source
+    assert {p.name for p in schemas.schema_for(node)} >= {p.name for p in declared}
+    # what the node reads of its validated values is what the models' loader reads
+    setup = NodeSetup(node, [load_params_file(TURBINE_YAML),
+                             load_params_file(WIND_MEASUREMENT_YAML)])
+    assert from_parameters(cls, setup.values) == _loader(node)()
+
+
+@pytest.mark.parametrize('node, key, value, says', [
+    ('anemometer', 'noise_std', -0.1, 'must be >= 0 [m/s]'),
+    ('anemometer', 'induction_from', 'lidar',
+     "must be one of 'power_coefficient', 'thrust_coefficient'"),
+    ('anemometer', 'seed', 1.5, 'must be an integer (>= 0)'),
+    ('wind_estimator', 'measurement_noise', 0.0, 'must be > 0 [(rad/s)^2]'),
+    ('wind_estimator', 'initial_variances', [1.0, 2.0], 'must have 3 values, has 2'),
+])
+def test_a_bad_wind_measurement_value_is_one_line_as_for_a_law(tmp_path, node, key, value,
+                                                              says):
+    data = yaml.safe_load(WIND_MEASUREMENT_YAML.read_text(encoding='utf-8'))
+    data[node]['ros__parameters'][node][key] = value
+    bad = tmp_path / 'wind_measurement.yaml'
+    bad.write_text(yaml.safe_dump(data), encoding='utf-8')
+    expected = f'{bad} [{node}]: {node}.{key} = {value!r} is invalid: {says}'
+    with pytest.raises(ConfigError) as err:        # the node's (and the launcher's) check
+        NodeSetup(node, [load_params_file(TURBINE_YAML), load_params_file(bad)])
+    assert str(err.value) == expected
+    with pytest.raises(ConfigError) as err:        # the models' loader says the same
+        _loader(node)(bad)
+    assert str(err.value) == expected

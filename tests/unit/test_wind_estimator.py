@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
+from vswt_common.config import ConfigError
 from vswt_controller.pi import PiController, PiParameters
 from vswt_controller.swtc import SwtcParameters, swtc_command
 from vswt_observers.wind_estimator import (
-    WindEstimatorParameters,
     WindSpeedEstimator,
     load_wind_estimator_parameters,
     power_coefficient_and_slope,
@@ -151,6 +151,6 @@ def test_bad_parameters_name_the_key(key, value):
 
 
 def test_unknown_keys():
-    good = dict(vars(load_wind_estimator_parameters()))
-    with pytest.raises(ValueError, match='unknown wind_estimator parameter'):
-        WindEstimatorParameters.from_mapping({**good, 'wind': 1.0})
+    with pytest.raises(ConfigError, match="unknown parameter 'wind_estimator.wind' for node "
+                       "'wind_estimator'"):
+        load_wind_estimator_parameters(overrides={'wind': 1.0})

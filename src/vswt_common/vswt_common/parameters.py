@@ -14,7 +14,12 @@ A field holding another settings dataclass whose parameters sit under a common p
 :func:`nested`. Fields made with :func:`dataclasses.field` or a plain default are not
 ROS parameters. A dataclass may set a class attribute ``PARAM_TEXT`` (a mapping); its
 values are filled into ``{name}`` placeholders of the docs and units of its fields (the
-sliding-mode laws share fields whose docs name their own switched variable).
+sliding-mode laws share fields whose docs name their own switched variable). A dataclass
+whose ROS parameters all sit under one prefix (``anemometer.distance_constant`` ... of
+:class:`vswt_plant.anemometer.AnemometerParameters`) sets a class attribute
+``PARAM_PREFIX`` (``'anemometer.'``); :func:`schema_of` and :func:`from_parameters` use it
+when no prefix is given. A parameter whose default is ``None`` is required (its value comes
+from a parameter file); such a field needs ``kind=``.
 
 Examples
 --------
@@ -138,7 +143,12 @@ def _items(cls: type, prefix: str):
             yield f, prefix + f.metadata[NESTED_KEY].prefix + '.', None, f.metadata[NESTED_KEY]
 
 
-def schema_of(cls: type, prefix: str = '') -> list[Param]:
+def _prefix(cls: type, prefix: str | None) -> str:
+    """``prefix``, or the class's ``PARAM_PREFIX`` (empty if it has none) when None."""
+    return getattr(cls, 'PARAM_PREFIX', '') if prefix is None else prefix
+
+
+def schema_of(cls: type, prefix: str | None = None) -> list[Param]:
     """Return the declared parameters of settings dataclass ``cls``, in field order.
 
     Parameters
@@ -146,10 +156,11 @@ def schema_of(cls: type, prefix: str = '') -> list[Param]:
     cls : type
         A dataclass whose parameter fields are made by :func:`param` / :func:`nested`.
     prefix : str, optional
-        Prepended to every name (used for nested settings).
+        Prepended to every name (used for nested settings); the class's ``PARAM_PREFIX``
+        (or none) if omitted.
     """
     text = dict(getattr(cls, 'PARAM_TEXT', {}))
-    return _schema(cls, prefix, text)
+    return _schema(cls, _prefix(cls, prefix), text)
 
 
 def _schema(cls: type, prefix: str, text: Mapping[str, Any]) -> list[Param]:
@@ -160,7 +171,7 @@ def _schema(cls: type, prefix: str, text: Mapping[str, Any]) -> list[Param]:
             params.extend(_schema(sub.cls, name, text))
             continue
         default = f.default
-        if spec.kind in _LIST_KINDS:
+        if spec.kind in _LIST_KINDS and default is not None:
             default = list(default)
         params.append(Param(name, spec.kind, default, fill(spec.doc), fill(spec.unit),
                             spec.minimum, spec.maximum, spec.exclusive_minimum, spec.choices,
@@ -168,15 +179,16 @@ def _schema(cls: type, prefix: str, text: Mapping[str, Any]) -> list[Param]:
     return params
 
 
-def from_parameters(cls: type, values: Mapping[str, Any], prefix: str = '') -> Any:
+def from_parameters(cls: type, values: Mapping[str, Any], prefix: str | None = None) -> Any:
     """Return a ``cls`` built from ROS parameter values (dotted names).
 
     Names ``cls`` does not declare (``control_period``, ``region``, ``turbine.*``, ...)
     are ignored; a parameter without a value keeps the field's default. List values
-    become tuples (the settings dataclasses are frozen).
+    become tuples (the settings dataclasses are frozen). ``prefix`` is as in
+    :func:`schema_of`.
     """
     kwargs: dict[str, Any] = {}
-    for f, name, spec, sub in _items(cls, prefix):
+    for f, name, spec, sub in _items(cls, _prefix(cls, prefix)):
         if sub is not None:
             kwargs[f.name] = from_parameters(sub.cls, values, name)
         elif name in values:

@@ -2,14 +2,15 @@
 
 Nodes declare their ROS parameters from these lists and the launcher checks scenario
 files against them before it starts a process, so a parameter is described, typed and
-range-checked exactly once. The parameters of a controller or observer are the fields of
-its law's settings dataclass (:mod:`vswt_common.parameters`: doc, unit, range in the
-field's metadata), named in :data:`CONTROLLER_PARAMETERS` / :data:`OBSERVER_PARAMETERS`
-and imported on first use (vswt_common does not import the law packages, they import
-it). The infrastructure nodes (clock, recorder, wind, plant), which have no settings
-dataclass, and the common and launcher settings are :class:`Param` lists here. Turbine
-numbers (``turbine.*``, Table A1) are checked by
-:class:`vswt_common.turbine.TurbineParameters`.
+range-checked exactly once. The parameters of a controller, an observer or a
+wind-measurement node are the fields of its model's settings dataclass
+(:mod:`vswt_common.parameters`: doc, unit, range in the field's metadata), named in
+:data:`CONTROLLER_PARAMETERS` / :data:`OBSERVER_PARAMETERS` /
+:data:`~.schemas_wind_measurement.WIND_MEASUREMENT_PARAMETERS` and imported on first use
+(vswt_common does not import the law packages, they import it). The infrastructure nodes
+(clock, recorder, wind, plant), which have no settings dataclass, and the common and
+launcher settings are :class:`Param` lists here. Turbine numbers (``turbine.*``, Table
+A1) are checked by :class:`vswt_common.turbine.TurbineParameters`.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from collections.abc import Set as AbstractSet
 
 from .config import Param
 from .parameters import schema_of
-from .schemas_wind_measurement import WIND_MEASUREMENT_SCHEMAS, WIND_MEASUREMENTS
+from .schemas_wind_measurement import WIND_MEASUREMENT_PARAMETERS, WIND_MEASUREMENTS
 
 #: Controller node name (= console script ``vswt-<name>``) -> ``module:Class`` of the
 #: settings dataclass its parameters are generated from.
@@ -214,8 +215,9 @@ PLANT = [
 
 
 def settings_class(node_name: str) -> type:
-    """Return the settings dataclass of controller or observer ``node_name``."""
-    target = {**CONTROLLER_PARAMETERS, **OBSERVER_PARAMETERS}[node_name]
+    """Return the settings dataclass of controller, observer or wind sensor ``node_name``."""
+    target = {**CONTROLLER_PARAMETERS, **OBSERVER_PARAMETERS,
+              **WIND_MEASUREMENT_PARAMETERS}[node_name]
     module, _, name = target.partition(':')
     return getattr(importlib.import_module(module), name)
 
@@ -244,10 +246,11 @@ class _NodeSchemas(Mapping[str, list]):
 _INFRASTRUCTURE = {'clock': CLOCK, 'recorder': RECORDER, 'wind': WIND, 'plant': PLANT}
 #: Node name -> declared parameters (besides COMMON and, where used, turbine.*).
 NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(
-    {**_INFRASTRUCTURE, **WIND_MEASUREMENT_SCHEMAS}, CONTROLLERS + OBSERVERS)
+    _INFRASTRUCTURE, CONTROLLERS + OBSERVERS + tuple(WIND_MEASUREMENT_PARAMETERS))
 
 #: Nodes that read the turbine parameters ``turbine.*``.
-USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS) | set(WIND_MEASUREMENT_SCHEMAS)
+USES_TURBINE = ({'plant'} | set(CONTROLLERS) | set(OBSERVERS)
+                | set(WIND_MEASUREMENT_PARAMETERS))
 
 
 def schema_for(node_name: str) -> list[Param]:

@@ -22,7 +22,8 @@ The parameters of the anemometer and the estimator are in one file,
         wind_estimator:
           ...
 
-This module finds and reads that file (ROS-free); the models check the values.
+This module finds and reads that file (ROS-free), checking the values against the models'
+settings dataclasses as the launcher does.
 """
 
 import os
@@ -30,7 +31,7 @@ from pathlib import Path
 
 from .schemas_wind_measurement import WIND_MEASUREMENTS
 
-__all__ = ['WIND_MEASUREMENTS', 'default_wind_measurement_file', 'load_section']
+__all__ = ['WIND_MEASUREMENTS', 'default_wind_measurement_file', 'load_settings']
 
 _FILE = 'wind_measurement.yaml'
 
@@ -63,45 +64,42 @@ def default_wind_measurement_file():
         + ' (set AMENT_PREFIX_PATH to the install prefix or pass a path)')
 
 
-def load_section(node, path=None):
-    """Return the parameter mapping ``node -> ros__parameters -> node`` of the file.
+def load_settings(cls, node, path=None, overrides=None):
+    """Return the settings dataclass ``cls`` of ``node`` read from the file, checked.
+
+    The values are checked as the launcher checks a run's files (:class:`~.config.Param`
+    of :func:`~.parameters.schema_of`), so a bad value gives the same one line.
 
     Parameters
     ----------
+    cls : type
+        The node's settings dataclass (``PARAM_PREFIX`` ``'<node>.'``), e.g.
+        :class:`vswt_plant.anemometer.AnemometerParameters`.
     node : str
-        ``'anemometer'`` or ``'wind_estimator'``.
+        ``'anemometer'`` or ``'wind_estimator'``: the file's section.
     path : str or os.PathLike, optional
         The parameter file; :func:`default_wind_measurement_file` if omitted.
+    overrides : mapping, optional
+        Values that replace the file's, by field name.
 
     Returns
     -------
-    dict
+    cls
 
     Raises
     ------
-    ValueError
-        If the file cannot be read, is not YAML or lacks the section; the message names
-        the file and the missing key.
+    ConfigError
+        The file cannot be read, or a value is missing, unknown or out of range; the
+        message names the file, the key and the allowed range.
 
     """
-    import yaml
+    from .config import ParamsFile, load_params_file, validate_node_parameters
+    from .parameters import from_parameters, schema_of
 
-    path = Path(default_wind_measurement_file() if path is None else path)
-    try:
-        document = yaml.safe_load(path.read_text(encoding='utf-8'))
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read: {exc.strerror or exc}') from exc
-    except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: not a valid YAML file: {exc}') from exc
-    entry = document
-    trail: list[str] = []
-    for key in (node, 'ros__parameters', node):
-        if not isinstance(entry, dict) or key not in entry:
-            where = ' -> '.join(trail) or 'the top level'
-            raise ValueError(f'{path}: no {key!r} under {where}; expected '
-                             f'{node} -> ros__parameters -> {node}')
-        entry = entry[key]
-        trail.append(key)
-    if not isinstance(entry, dict):
-        raise ValueError(f'{path}: {" -> ".join(trail)} must be a mapping')
-    return dict(entry)
+    files = [load_params_file(default_wind_measurement_file() if path is None else path)]
+    if overrides:
+        prefix = getattr(cls, 'PARAM_PREFIX', '')
+        files.append(ParamsFile('overrides', {node: {prefix + str(k): v
+                                                     for k, v in overrides.items()}}))
+    values = validate_node_parameters(node, files, schema_of(cls))
+    return from_parameters(cls, values)

@@ -39,9 +39,12 @@ disturbance (eq. 19, d(t)) when the scenario has uncertainty.
 """
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from vswt_common.parameters import param
 
 __all__ = ['WindEstimatorParameters', 'WindSpeedEstimator', 'load_wind_estimator_parameters',
            'power_coefficient_and_slope']
@@ -51,85 +54,49 @@ __all__ = ['WindEstimatorParameters', 'WindSpeedEstimator', 'load_wind_estimator
 class WindEstimatorParameters:
     """Settings of the wind-speed EKF (values: config/wind_measurement.yaml).
 
-    Attributes
-    ----------
-    turbulence_length_scale_radii : float
-        L / R [-], > 0 (ROSCO: 6).
-    turbulence_intensity : float
-        Ti [-], > 0 (ROSCO: 0.18).
-    rotor_speed_process_noise : float
-        Q11 [(rad/s)^2/s], >= 0.
-    mean_wind_process_noise : float
-        Q33 [(m/s)^2/s], >= 0.
-    measurement_noise : float
-        R_m [(rad/s)^2], > 0.
-    initial_variances : tuple of 3 float
-        Diagonal of P(0), each >= 0.
-    initial_wind_speed : float
-        v_m(0) [m/s], > 0.
-    min_wind_speed : float
-        Floor of the wind the model is evaluated at [m/s], > 0.
-    actuator_model : bool
-        Run eqs (15), (17) on the commands (True) or take the commands as measured.
-
+    Each field is a ROS parameter ``wind_estimator.<field>`` of the ``wind_estimator`` node,
+    its doc, unit and range given by :func:`~vswt_common.parameters.param` (the one
+    definition); all are required, so the file is their only source. Read them with
+    :func:`load_wind_estimator_parameters`, which checks them as the launcher does.
     """
 
-    turbulence_length_scale_radii: float
-    turbulence_intensity: float
-    rotor_speed_process_noise: float
-    mean_wind_process_noise: float
-    measurement_noise: float
-    initial_variances: tuple
-    initial_wind_speed: float
-    min_wind_speed: float
-    actuator_model: bool
+    PARAM_PREFIX: ClassVar[str] = 'wind_estimator.'
 
-    def __post_init__(self):
-        for key, strict in (('turbulence_length_scale_radii', True),
-                            ('turbulence_intensity', True),
-                            ('rotor_speed_process_noise', False),
-                            ('mean_wind_process_noise', False),
-                            ('measurement_noise', True), ('initial_wind_speed', True),
-                            ('min_wind_speed', True)):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value < 0.0 or (strict and value == 0.0):
-                raise ValueError(f'wind_estimator.{key} = {value!r} is invalid: must be a '
-                                 f'finite number {">" if strict else ">="} 0')
-            object.__setattr__(self, key, float(value))
-        try:
-            variances = tuple(float(v) for v in self.initial_variances)
-        except (TypeError, ValueError):
-            variances = ()
-        if len(variances) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in variances):
-            raise ValueError(f'wind_estimator.initial_variances = {self.initial_variances!r} '
-                             'is invalid: must be 3 finite numbers >= 0')
-        object.__setattr__(self, 'initial_variances', variances)
-        if not isinstance(self.actuator_model, bool):
-            raise ValueError(f'wind_estimator.actuator_model = {self.actuator_model!r} is '
-                             'invalid: must be true or false')
-
-    @classmethod
-    def from_mapping(cls, mapping):
-        """Build from a mapping of every field name; unknown or missing keys raise."""
-        known = tuple(f.name for f in fields(cls))
-        unknown = sorted(str(k) for k in mapping if k not in known)
-        if unknown:
-            raise ValueError(f"unknown wind_estimator parameter(s) {', '.join(unknown)}; "
-                             f"known parameters are: {', '.join(known)}")
-        missing = [k for k in known if k not in mapping]
-        if missing:
-            raise ValueError(f"missing wind_estimator parameter(s) {', '.join(missing)} "
-                             '(config/wind_measurement.yaml holds them all)')
-        return cls(**dict(mapping))
+    turbulence_length_scale_radii: float = param(
+        None, 'L / R of the turbulence model (ROSCO: 6)', minimum=0.0,
+        exclusive_minimum=True, kind='float')
+    turbulence_intensity: float = param(
+        None, 'Ti of the turbulence model (ROSCO: 0.18)', minimum=0.0, exclusive_minimum=True,
+        kind='float')
+    rotor_speed_process_noise: float = param(
+        None, 'Q11 of the EKF', unit='(rad/s)^2/s', minimum=0.0, kind='float')
+    mean_wind_process_noise: float = param(
+        None, 'Q33 of the EKF', unit='(m/s)^2/s', minimum=0.0, kind='float')
+    measurement_noise: float = param(
+        None, 'R_m, variance of the rotor-speed measurement', unit='(rad/s)^2', minimum=0.0,
+        exclusive_minimum=True, kind='float')
+    initial_variances: tuple = param(
+        None, 'diagonal of P(0) (omega_r, v_t, v_m)', minimum=0.0, length=3,
+        kind='float_list')
+    initial_wind_speed: float = param(
+        None, 'v_m(0) of the EKF', unit='m/s', minimum=0.0, exclusive_minimum=True,
+        kind='float')
+    min_wind_speed: float = param(
+        None, 'floor of the wind the model is evaluated at', unit='m/s', minimum=0.0,
+        exclusive_minimum=True, kind='float')
+    actuator_model: bool = param(
+        None, 'run the actuator models of eqs (15), (17) on the commands (true) or take the '
+        'commands as measured', kind='bool')
 
 
 def load_wind_estimator_parameters(path=None, overrides=None):
-    """Read :class:`WindEstimatorParameters` from config/wind_measurement.yaml."""
-    from vswt_common.wind_measurement import load_section
-    values = load_section('wind_estimator', path)
-    values.update(overrides or {})
-    return WindEstimatorParameters.from_mapping(values)
+    """Read :class:`WindEstimatorParameters` from config/wind_measurement.yaml.
+
+    Parameters and errors are those of
+    :func:`vswt_plant.anemometer.load_anemometer_parameters`.
+    """
+    from vswt_common.wind_measurement import load_settings
+    return load_settings(WindEstimatorParameters, 'wind_estimator', path, overrides)
 
 
 def power_coefficient_and_slope(tip_speed_ratio, pitch_deg):

@@ -12,8 +12,9 @@ controllers and observers, then acknowledges the step. Parameters: ``wind_estima
 import numpy as np
 
 from vswt_common import topics
-from vswt_common.config import ConfigError, sub_mapping
+from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, RotorSpeed, Wind
 
@@ -23,9 +24,8 @@ from .wind_estimator import WindEstimatorParameters, WindSpeedEstimator
 
 def estimator_from_setup(setup: NodeSetup) -> WindSpeedEstimator:
     """Return the :class:`WindSpeedEstimator` the node's parameters describe."""
+    params = from_parameters(WindEstimatorParameters, setup.values)
     try:
-        params = WindEstimatorParameters.from_mapping(sub_mapping(setup.values,
-                                                                  'wind_estimator'))
         return WindSpeedEstimator(params, setup.turbine, setup.values['control_period'])
     except ValueError as exc:
         raise ConfigError(f'wind_estimator: {exc}') from None

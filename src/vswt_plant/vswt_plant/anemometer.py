@@ -42,9 +42,12 @@ at t_k); at step 0 the sensor is settled at the first waked wind.
 """
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
+
+from vswt_common.parameters import param
 
 from .aero import MIN_RELATIVE_WIND, power_coefficient, thrust_coefficient
 
@@ -62,65 +65,34 @@ _BETZ_POWER = 16.0 / 27.0
 class AnemometerParameters:
     """Parameters of the nacelle anemometer (values: config/wind_measurement.yaml).
 
-    Attributes
-    ----------
-    distance_downstream : float
-        x, distance of the cups behind the rotor plane [m], >= 0.
-    induction_from : {'power_coefficient', 'thrust_coefficient'}
-        Which rotor coefficient sets the axial induction a (module notes).
-    distance_constant : float
-        l_0, the cup anemometer's distance constant [m], > 0; tau = l_0 / v.
-    min_speed : float
-        Speed [m/s] below which tau stays l_0 / min_speed (a stalled cup), > 0.
-    noise_std : float
-        Standard deviation of the Gaussian reading error [m/s], >= 0.
-    sample_rate : float
-        Readings per second [Hz], > 0; 1 / sample_rate must be a whole number of control
-        periods.
-    seed : int
-        Seed of ``numpy.random.default_rng`` for the reading error, >= 0.
-
+    Each field is a ROS parameter ``anemometer.<field>`` of the ``anemometer`` node, its
+    doc, unit and range given by :func:`~vswt_common.parameters.param` (the one
+    definition); all are required, so the file is their only source. Read them with
+    :func:`load_anemometer_parameters`, which checks them as the launcher does.
     """
 
-    distance_downstream: float
-    induction_from: str
-    distance_constant: float
-    min_speed: float
-    noise_std: float
-    sample_rate: float
-    seed: int
+    PARAM_PREFIX: ClassVar[str] = 'anemometer.'
 
-    def __post_init__(self):
-        for key, low, strict in (('distance_downstream', 0.0, False),
-                                 ('distance_constant', 0.0, True),
-                                 ('min_speed', 0.0, True), ('noise_std', 0.0, False),
-                                 ('sample_rate', 0.0, True)):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value < low or (strict and value == low):
-                raise ValueError(f'anemometer.{key} = {value!r} is invalid: must be a finite '
-                                 f'number {">" if strict else ">="} {low:g}')
-            object.__setattr__(self, key, float(value))
-        if self.induction_from not in INDUCTION_SOURCES:
-            raise ValueError(f'anemometer.induction_from = {self.induction_from!r} is invalid: '
-                             f'must be one of {", ".join(INDUCTION_SOURCES)}')
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f'anemometer.seed = {self.seed!r} is invalid: must be an '
-                             'integer >= 0')
-
-    @classmethod
-    def from_mapping(cls, mapping):
-        """Build from a mapping of every field name; unknown or missing keys raise."""
-        known = tuple(f.name for f in fields(cls))
-        unknown = sorted(str(k) for k in mapping if k not in known)
-        if unknown:
-            raise ValueError(f"unknown anemometer parameter(s) {', '.join(unknown)}; "
-                             f"known parameters are: {', '.join(known)}")
-        missing = [k for k in known if k not in mapping]
-        if missing:
-            raise ValueError(f"missing anemometer parameter(s) {', '.join(missing)} "
-                             '(config/wind_measurement.yaml holds them all)')
-        return cls(**dict(mapping))
+    distance_downstream: float = param(
+        None, 'x, distance of the cups behind the rotor plane (wake deficit k(x) a v, '
+        'k = 1 + x / sqrt(R^2 + x^2))', unit='m', minimum=0.0, kind='float')
+    induction_from: str = param(
+        None, 'rotor coefficient that sets the axial induction a: eq. (3) C_P = 4a(1-a)^2, '
+        'or eq. (6) C_t = 4a(1-a)', choices=INDUCTION_SOURCES, kind='str')
+    distance_constant: float = param(
+        None, 'cup distance constant l_0: lag time constant tau = l_0 / v', unit='m',
+        minimum=0.0, exclusive_minimum=True, kind='float')
+    min_speed: float = param(
+        None, 'speed below which tau stays l_0 / min_speed', unit='m/s', minimum=0.0,
+        exclusive_minimum=True, kind='float')
+    noise_std: float = param(
+        None, 'standard deviation of the Gaussian reading error', unit='m/s', minimum=0.0,
+        kind='float')
+    sample_rate: float = param(
+        None, 'readings per second, held in between (1 / sample_rate a whole number of '
+        'control periods)', unit='Hz', minimum=0.0, exclusive_minimum=True, kind='float')
+    seed: int = param(
+        None, 'seed of numpy.random.default_rng for the reading error', minimum=0, kind='int')
 
 
 def load_anemometer_parameters(path=None, overrides=None):
@@ -131,13 +103,17 @@ def load_anemometer_parameters(path=None, overrides=None):
     path : str or os.PathLike, optional
         The parameter file (default: the repository's or the installed one).
     overrides : mapping, optional
-        Values that replace the file's.
+        Values that replace the file's, by field name.
+
+    Raises
+    ------
+    vswt_common.config.ConfigError
+        A value is missing, unknown or out of range: one line naming the file, the key and
+        the allowed range, as the launcher says it.
 
     """
-    from vswt_common.wind_measurement import load_section
-    values = load_section('anemometer', path)
-    values.update(overrides or {})
-    return AnemometerParameters.from_mapping(values)
+    from vswt_common.wind_measurement import load_settings
+    return load_settings(AnemometerParameters, 'anemometer', path, overrides)
 
 
 def induction_from_power(power_coefficient_value):

@@ -12,7 +12,7 @@ source of their values; docs/wind_measurement.md).
 from rclpy.node import Node
 
 from vswt_common import topics
-from vswt_common.config import ConfigError, sub_mapping
+from vswt_common.config import ConfigError
 from vswt_common.lockstep import (
     LockstepMixin,
     NodeSetup,
@@ -20,6 +20,7 @@ from vswt_common.lockstep import (
     sim_time_overrides,
     stamp_to_ns,
 )
+from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import PlantState, Wind
 
@@ -28,8 +29,8 @@ from .anemometer import AnemometerParameters, NacelleAnemometer
 
 def anemometer_from_setup(setup: NodeSetup) -> NacelleAnemometer:
     """Return the :class:`NacelleAnemometer` the node's parameters describe."""
+    params = from_parameters(AnemometerParameters, setup.values)
     try:
-        params = AnemometerParameters.from_mapping(sub_mapping(setup.values, 'anemometer'))
         return NacelleAnemometer(params, setup.turbine, setup.values['control_period'])
     except ValueError as exc:
         raise ConfigError(f'anemometer: {exc}') from None
