@@ -3,6 +3,7 @@
 import socket
 import struct
 import time
+from functools import partial
 
 import pytest
 
@@ -129,9 +130,10 @@ def test_header_float_round_trip_and_frame_id_padding():
 
 
 def test_reference_channel_follows_the_wind(turbine):
-    from vswt_bringup.live import REFERENCE_TOPIC, RotorSpeedReference
-    from vswt_common.reference import optimal_rotor_speed
-    server = LiveServer(port=0, rate_hz=100.0, reference=RotorSpeedReference(2, turbine))
+    from vswt_bringup.live import REFERENCE_TOPIC
+    from vswt_common.reference import optimal_rotor_speed, reference_rotor_speed
+    server = LiveServer(port=0, rate_hz=100.0,
+                        reference=partial(reference_rotor_speed, region=2, params=turbine))
     client = None
     try:
         server.advertise('/truth/wind', 'vswt_interfaces/msg/Wind',
@@ -147,9 +149,6 @@ def test_reference_channel_follows_the_wind(turbine):
         assert [t for t, _ in got] == [k * 10 * MS for k in range(10)]
         assert [m.rotor_speed for _, m in got] == pytest.approx(
             [optimal_rotor_speed(7.0 + k, turbine) for k in range(10)], rel=1e-15)
-        assert RotorSpeedReference(3, turbine)(20.0) == turbine.rated_rotor_speed
-        with pytest.raises(ValueError, match='region 4'):
-            RotorSpeedReference(4, turbine)
     finally:
         if client:
             client.stop()

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from vswt_common import topics
-from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
+from vswt_common.reference import reference_rotor_speed
 
 from .series import Series
 
@@ -46,10 +46,7 @@ def tracking_metrics(series: dict[str, Series], turbine, region: int,
     truth = series[topics.PLANT_STATE]
     n = min(len(truth.time), len(meas.time))
     t = meas.time[:n]
-    if region == 2:
-        ref = optimal_rotor_speed(truth['wind_speed'][:n], turbine)
-    else:
-        ref = np.full(n, rated_rotor_speed(turbine))
+    ref = reference_rotor_speed(np.asarray(truth['wind_speed'][:n], float), region, turbine)
     err = meas['rotor_speed'][:n] - ref
     late = t > transient
     tq = cmd['generator_torque_ref']

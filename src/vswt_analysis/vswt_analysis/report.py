@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from vswt_common import topics
+from vswt_common.reference import reference_rotor_speed
 from vswt_common.state import STATE_SYMBOLS, STATE_UNITS
 
 from . import loads
@@ -80,14 +81,6 @@ def _aligned(a: Series, b: Series) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return common, ia, ib
 
 
-def reference_speed(wind_speed: np.ndarray, region: int, turbine) -> np.ndarray:
-    """omega_ref: eq. (24) in Region II, the rated rotor speed in Region III."""
-    from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
-    if region == 2:
-        return np.asarray(optimal_rotor_speed(np.asarray(wind_speed, float), turbine), float)
-    return np.full(len(wind_speed), rated_rotor_speed(turbine))
-
-
 def tracking_signals(run: RunData, region: int, turbine) -> dict | None:
     """Time, omega_r, omega_ref and the error on the stamps where both are known."""
     speed = run.get(topics.ROTOR_SPEED)
@@ -105,10 +98,10 @@ def tracking_signals(run: RunData, region: int, turbine) -> dict | None:
         if wind is None:
             return None
         stamps, i_s, i_w = _aligned(speed, wind)
-        ref = reference_speed(wind[wind_field][i_w], 2, turbine)
+        ref = reference_rotor_speed(np.asarray(wind[wind_field][i_w], float), 2, turbine)
     else:
         stamps, i_s = speed.stamps, np.arange(len(speed))
-        ref = reference_speed(np.zeros(len(stamps)), region, turbine)
+        ref = reference_rotor_speed(np.zeros(len(stamps)), region, turbine)
     omega = speed[speed_field][i_s]
     return {'stamps': stamps, 'time': stamps * 1e-9, 'omega': omega, 'ref': ref,
             'error': omega - ref}

@@ -25,6 +25,7 @@ import logging
 import math
 import socket
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -131,28 +132,6 @@ def header_float_cdr(stamp_ns: int, value: float) -> bytes:
             + struct.pack('<d', value))
 
 
-class RotorSpeedReference:
-    """The rotor-speed reference of a region as a function of the wind.
-
-    Region II: omega_r,opt = lambda_opt v_w / R (eq. 24); Region III: the rated rotor speed.
-    It is the reference the reports score tracking against (:mod:`vswt_common.reference`).
-    """
-
-    def __init__(self, region: int, params: Any):
-        from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
-        if region == 2:
-            self._of = lambda v: float(optimal_rotor_speed(v, params))
-        elif region == 3:
-            rated = float(rated_rotor_speed(params))
-            self._of = lambda v: rated
-        else:
-            raise ValueError(f'region {region}: the reference is defined for regions 2 and 3')
-
-    def __call__(self, wind_speed: float) -> float:
-        """omega_ref [rad/s] for the wind speed [m/s]."""
-        return self._of(wind_speed)
-
-
 class _OverflowCounter(logging.Handler):
     """Counts foxglove-sdk's "outbox for client ... full" notices."""
 
@@ -211,13 +190,16 @@ class LiveServer:
         Server name shown by Foxglove.
     backlog : int
         Messages queued per client before the oldest are dropped.
-    reference : RotorSpeedReference, optional
-        If given, ``/live/rotor_speed_ref`` is streamed beside every streamed ``/truth/wind``.
+    reference : callable, optional
+        omega_ref [rad/s] of a wind speed [m/s], e.g. ``functools.partial(
+        vswt_common.reference.reference_rotor_speed, region=2, params=turbine)``. If given,
+        ``/live/rotor_speed_ref`` is streamed beside every streamed ``/truth/wind``.
     """
 
     def __init__(self, port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ,
                  host: str = DEFAULT_HOST, name: str = 'vswt',
-                 backlog: int = DEFAULT_BACKLOG, reference: RotorSpeedReference | None = None):
+                 backlog: int = DEFAULT_BACKLOG,
+                 reference: Callable[[float], float] | None = None):
         foxglove = require_sdk()
         self._fx = foxglove
         self.decimator = Decimator(check_rate(rate_hz))

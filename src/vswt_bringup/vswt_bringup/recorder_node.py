@@ -102,12 +102,15 @@ class RecorderNode(Node):
         """Start the live Foxglove view (``live_port`` >= 0), or return None."""
         if v['live_port'] < 0:
             return None
-        from .live import LiveServer, RotorSpeedReference
+        from .live import LiveServer
         reference = None
         if v['live_turbine_file']:
+            from functools import partial
+
+            from vswt_common.reference import reference_rotor_speed
             from vswt_common.turbine import load_turbine_parameters
-            reference = RotorSpeedReference(v['region'],
-                                            load_turbine_parameters(v['live_turbine_file']))
+            reference = partial(reference_rotor_speed, region=v['region'],
+                                params=load_turbine_parameters(v['live_turbine_file']))
         server = LiveServer(port=v['live_port'], rate_hz=v['live_rate'], host=v['live_host'],
                             reference=reference)
         print(f'vswt-recorder: live view on {server.url} (Foxglove: Open connection)',

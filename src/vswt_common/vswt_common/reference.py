@@ -1,13 +1,14 @@
 """Rotor-speed references of the two control regions.
 
 Region II (torque control) tracks the optimal rotor speed of eq. (24);
-Region III (pitch control) holds the rated rotor speed.
+Region III (pitch control) holds the rated rotor speed; :func:`reference_rotor_speed`
+picks the region's.
 
 """
 
 import numpy as np
 
-__all__ = ['optimal_rotor_speed', 'rated_rotor_speed']
+__all__ = ['optimal_rotor_speed', 'rated_rotor_speed', 'reference_rotor_speed']
 
 
 def optimal_rotor_speed(wind_speed, params, tip_speed_ratio=None):
@@ -52,3 +53,41 @@ def rated_rotor_speed(params):
 
     """
     return float(params.rated_rotor_speed)
+
+
+def reference_rotor_speed(wind_speed, region, params):
+    """Rotor-speed reference omega_ref of a control region as a function of the wind.
+
+    Region II (torque control): omega_ref = omega_r,opt = lambda_opt v_w / R, eq. (24),
+    not capped at the rated rotor speed (the paper's Region II reference exceeds it above
+    8.36 m/s, see :func:`optimal_rotor_speed`). Region III (pitch control): the rated rotor
+    speed omega_r,rated of Table A1, whatever the wind. It is the reference the reports
+    score tracking against and the live view draws.
+
+    Parameters
+    ----------
+    wind_speed : float or array_like
+        Hub-height free-stream wind speed v_w [m/s].
+    region : {2, 3}
+        Control region of the scenario.
+    params : TurbineParameters
+        Supplies R, lambda_opt and omega_r,rated.
+
+    Returns
+    -------
+    float or ndarray
+        omega_ref [rad/s], same shape as `wind_speed`.
+
+    Raises
+    ------
+    ValueError
+        For a region other than 2 or 3.
+
+    """
+    if region == 2:
+        return optimal_rotor_speed(wind_speed, params)
+    if region == 3:
+        result = np.full(np.shape(wind_speed), rated_rotor_speed(params))
+        return float(result) if result.ndim == 0 else result
+    raise ValueError(f'region {region}: the rotor-speed reference is defined for regions 2 '
+                     'and 3')
