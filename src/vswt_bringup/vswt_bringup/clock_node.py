@@ -56,12 +56,6 @@ def parse_endpoints(entries) -> list[tuple[str, str]]:
     return out
 
 
-def topic_period(entry: str) -> tuple[str, int]:
-    """``"/topic"`` -> (``/topic``, 1); ``"/topic@N"`` -> (``/topic``, N): every N steps."""
-    topic, sep, every = entry.partition('@')
-    return topic, (int(every) if sep else 1)
-
-
 class ClockNode(Node):
     """Publishes ``/clock`` one step at a time, as soon as the data shows the last is done."""
 
@@ -73,7 +67,10 @@ class ClockNode(Node):
             self.declare_parameter(pname, value, ignore_override=True)
         self.period_ns = period_to_ns(v['control_period'])
         self.n_steps = max(1, int(round(v['horizon'] * 1e9 / self.period_ns)))
-        self.step_topics = [topic_period(t)[0] for t in v['step_topics']]
+        #: (topic, every N steps) of each expected step topic
+        self.step_periods = [topics.step_topic_period(t, 'clock.step_topics')
+                             for t in v['step_topics']]
+        self.step_topics = [topic for topic, _every in self.step_periods]
         self.publishers_expected = parse_endpoints(v['publishers'])
         self.subscribers_expected = parse_endpoints(v['subscribers'])
         self.gate = v['gate_topic']
@@ -313,8 +310,7 @@ class ClockNode(Node):
     def _missing_topics(self, k: int) -> list[str]:
         """Return the step topics the recorder does not hold for step ``k``."""
         missing = []
-        for entry in self.params['step_topics'] if self.recorder else ():
-            topic, every = topic_period(entry)
+        for topic, every in self.step_periods if self.recorder else ():
             if k % every:
                 continue
             held = self._status.get(topic)

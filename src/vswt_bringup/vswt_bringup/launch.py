@@ -300,6 +300,8 @@ class Graph:
         self.external = controller == schemas.EXTERNAL
         self.external_topics = list(self.launcher['external_publishes']) if self.external \
             else []
+        for entry in self.external_topics:          # one line for a bad entry, exit 2
+            topics.step_topic_period(entry, 'vswt.external_publishes')
         from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
         self.observers = list(self.launcher['observers'])
         for name in REQUIRED_OBSERVERS.get(controller, ()):
@@ -365,11 +367,11 @@ class Graph:
             clock['control_period']))))
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
             step_topics=step_topics, publishers=publishers,
-            subscribers=subscribers + [f'{t.split("@")[0]}=recorder' for t in step_topics],
+            subscribers=subscribers + [f'{_topic_of(t)}=recorder' for t in step_topics],
             gate_topic=topics.COMMAND, recorder='recorder', progress=progress,
             stats_file=stats_file)
         recorded = list(RECORDED_TOPICS)
-        for topic in [t.split('@')[0] for t in step_topics]:
+        for topic in [_topic_of(t) for t in step_topics]:
             if topic not in recorded:
                 recorded.append(topic)
         sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
@@ -395,11 +397,8 @@ class Graph:
             publishers += [f'{t}={name}' for t in pubs]
             subscribers += [f'{t}={name}' for t in subs]
         for entry in self.external_topics:
-            topic = entry.split('@')[0]
-            if not topic.startswith('/'):
-                raise ConfigError(f'vswt.external_publishes: {entry!r} is not an absolute '
-                                  f'topic name; write "/topic" or "/topic@N"')
-            if topic not in [t.split('@')[0] for t in step_topics]:
+            topic = _topic_of(entry, 'vswt.external_publishes')
+            if topic not in [_topic_of(t) for t in step_topics]:
                 step_topics.append(entry)
             publishers.append(f'{topic}=*')
         return step_topics, publishers, subscribers
@@ -417,6 +416,11 @@ class Graph:
                      *self.extra_files, launch_file]:
             args += ['--params-file', path]
         return args
+
+
+def _topic_of(entry: str, where: str = 'step_topics') -> str:
+    """Return the topic of a step-topic entry ``"/topic"`` or ``"/topic@N"``."""
+    return topics.step_topic_period(entry, where)[0]
 
 
 class _NoAliasDumper(yaml.SafeDumper):

@@ -71,8 +71,8 @@ class RecorderNode(Node):
         self.exclude = set(v['exclude']) | {topics.RECORDER_ACK}
         self.every = {}            # step topic -> expected every N steps
         for entry in v['step_topics']:
-            topic, _sep, every = entry.partition('@')
-            self.every[topic] = int(every) if every else 1
+            topic, every = topics.step_topic_period(entry, 'recorder.step_topics')
+            self.every[topic] = every
         self.ack_every = v['ack_every']
         self.n_steps = v['steps']
         self.finished = False

@@ -65,3 +65,46 @@ def input_qos():
 def event_qos():
     """QoS of the run's own messages (events, recorder progress, run end): as :func:`step_qos`."""
     return step_qos()
+
+
+#: Separator of a step-topic entry's period: ``"/topic@N"`` is expected every N steps.
+STEP_PERIOD_SEPARATOR = '@'
+
+
+def step_topic_period(entry: str, where: str = 'step_topics') -> tuple[str, int]:
+    """Return the topic of a step-topic entry and the steps between its messages.
+
+    ``"/topic"`` is expected at every step, ``"/topic@N"`` at the steps ``k % N == 0``
+    (the clock's and recorder's ``step_topics``, the scenario's
+    ``vswt.external_publishes``).
+
+    Parameters
+    ----------
+    entry : str
+        ``"/topic"`` or ``"/topic@N"``.
+    where : str, optional
+        The parameter the entry comes from, named in the error.
+
+    Returns
+    -------
+    topic : str
+    every : int
+        N >= 1 (1 without ``@N``).
+
+    Raises
+    ------
+    vswt_common.config.ConfigError
+        One line: the entry, what is wrong and how to write it.
+
+    """
+    from .config import ConfigError
+    topic, sep, every = str(entry).partition(STEP_PERIOD_SEPARATOR)
+    if not topic.startswith('/') or len(topic) < 2:
+        raise ConfigError(f'{where}: {entry!r} is not an absolute topic name; write "/topic" '
+                          f'or "/topic@N"')
+    if not sep:
+        return topic, 1
+    if not (every.isascii() and every.isdigit()) or int(every) < 1:
+        raise ConfigError(f'{where}: {entry!r}: the period after "@" must be a whole number '
+                          f'of steps >= 1; write "{topic}@N" (every N steps) or "{topic}"')
+    return topic, int(every)
