@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import yaml
 
 from conftest import BIN, ROOT, ros_env, run_cli
@@ -37,7 +38,8 @@ def _fault_acks(bag_dir):
     return faults
 
 
-def _open_loop_plant_fault(tmp_path, name, torque_offset, plant, wind_speed, horizon=None):
+def _open_loop_plant_fault(tmp_path, name, torque_offset, plant, wind_speed, horizon=None,
+                           run_args=()):
     """Run Region II open loop (constant torque, pitch 0) at a constant wind.
 
     With the given plant parameters; returns (the clock's one error line, the FAULT acks of the
@@ -54,7 +56,8 @@ def _open_loop_plant_fault(tmp_path, name, torque_offset, plant, wind_speed, hor
         data['clock']['ros__parameters']['horizon'] = horizon
     scenario = tmp_path / f'{name}.yaml'
     scenario.write_text(yaml.safe_dump(data))
-    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run', '--no-progress'])
+    proc = run_cli(['run', '--scenario', scenario, '--out', tmp_path / 'run', '--no-progress',
+                    *run_args])
     assert proc.returncode == 3, proc.stdout + proc.stderr
     assert 'Traceback' not in proc.stderr
     line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
@@ -251,3 +254,34 @@ def test_command_outside_limits_is_a_fault(tmp_path):
     assert [(f.node, f.step) for f in faults] == [('plant', 0)]
 
 
+
+
+@pytest.mark.parametrize('graph', ['distributed', 'composed'])
+def test_overspeed_in_the_integration_of_the_last_step_is_seen(tmp_path, graph):
+    """The plant integrates the last command after the clock has all of the last step's data.
+
+    The overspeed limit is set between the rotor speed of the last recorded step and the one
+    the plant reaches by integrating its command (computed with the plant's own integrator),
+    so the only fault is the one of the very last integration: the run ends with it named,
+    and the bag holds every step and the fault.
+    """
+    from vswt_common.turbine import load_turbine_parameters
+    from vswt_plant.integrate import PlantSimulator
+    from vswt_plant.model import TurbineModel
+    n_steps, period, wind = 30, 0.01, 11.0
+    initial = [1.26, 122.22] + [0.0] * 6
+    sim = PlantSimulator(TurbineModel(load_turbine_parameters()), initial, substeps=4)
+    speeds = [initial[0]]
+    for _ in range(n_steps):
+        speeds.append(float(sim.advance([0.0, 0.0], wind, period, saturate=False)[0]))
+    assert speeds[-1] > max(speeds[:-1])                    # accelerating without torque
+    limit = 0.5 * (max(speeds[:-1]) + speeds[-1])
+    line, faults = _open_loop_plant_fault(
+        tmp_path, 'last_step', 0.0, {'max_rotor_speed': limit, 'initial_state': initial},
+        wind, horizon=n_steps * period, run_args=['--composed'] if graph == 'composed' else [])
+    last = n_steps - 1
+    assert f'run stopped at step {last} ' in line and 'rotor overspeed' in line, line
+    assert len(faults) == 1 and faults[0].node == 'plant' and faults[0].step == last
+    bag = tmp_path / 'run' / 'bag'
+    for topic in ('/rotor_speed', '/command', '/truth/plant_state'):
+        assert sorted(_step_messages(bag, topic)) == list(range(n_steps)), topic

@@ -75,6 +75,8 @@ class ClockNode(Node):
         self.subscribers_expected = parse_endpoints(v['subscribers'])
         self.gate = v['gate_topic']
         self.recorder = v['recorder']
+        self.last_step_node = v['last_step_node']
+        self._last_step_said = False  # last_step_node said it finished the last step
         self.window = v['recorder_window']
         self.finished = False
         self.exit_code = EXIT_OK
@@ -165,7 +167,17 @@ class ClockNode(Node):
             self._try_advance()
 
     def _on_event(self, msg: StepAck) -> None:
-        if self.finished or msg.kind != StepAck.FAULT:
+        if self.finished:
+            return
+        if msg.kind == StepAck.STEP_DONE:
+            # the word that the last step's work after its data (the plant's integration
+            # of the last command) is over, without a fault
+            if msg.node == self.last_step_node and int(msg.step) == self.n_steps - 1:
+                self._last_step_said = True
+                self._t_moved = time.monotonic()
+                self._try_advance()
+            return
+        if msg.kind != StepAck.FAULT:
             return
         # the faulted step is not completed, whatever the data of it that arrived
         self._fault_step = min(self._fault_step, int(msg.step))
@@ -202,7 +214,13 @@ class ClockNode(Node):
     def _done(self) -> int:
         """Return the last completed step: every expected message of it is in (or seen)."""
         done = self._recorded if self.recorder else self._gate_done
+        if self._awaiting_last_word():
+            done = min(done, self.n_steps - 2)
         return min(done, self._fault_step - 1)
+
+    def _awaiting_last_word(self) -> bool:
+        """Whether the run still needs ``last_step_node``'s word on the last step."""
+        return bool(self.last_step_node) and not self._last_step_said
 
     def _try_advance(self) -> None:
         k = self._step
@@ -218,7 +236,7 @@ class ClockNode(Node):
             if self.recorder and self._recorded < k + 1 - window:
                 return
             self._publish(k + 1)
-        elif not self.recorder or self._recorded >= k:
+        elif (not self.recorder or self._recorded >= k) and not self._awaiting_last_word():
             if self._pacer is not None:
                 self._pacer.wait(self.n_steps)     # a paced run lasts its horizon / factor
             self._t_end = time.monotonic()
@@ -295,7 +313,13 @@ class ClockNode(Node):
         recorder_gone = bool(self.recorder) and (
             self._recorder_sub.get_publisher_count() == 0 or silent)
         missing = self._missing_topics(k)
-        if recorder_gone or (self.recorder and not missing and self._gate_done >= k):
+        last_word = (k == self.n_steps - 1 and not missing and self._awaiting_last_word()
+                     and (not self.recorder or self._recorded >= k))
+        if last_word:
+            what = f'node {self.last_step_node!r} did not finish'
+            detail = ('every message of the step is in, but it did not say it finished its '
+                      'work after them (the plant: integrating the last command); ')
+        elif recorder_gone or (self.recorder and not missing and self._gate_done >= k):
             what = f'recorder {self.recorder!r} did not record'
             detail = ''
         else:

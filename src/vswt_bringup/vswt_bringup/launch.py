@@ -365,6 +365,12 @@ class Graph:
                 live_turbine_file=os.path.abspath(os.fspath(self.turbine_file)))
         steps = max(1, int(round(clock['horizon'] * 1e9 / period_to_ns(
             clock['control_period']))))
+        if 'plant' in self.control_nodes:     # its integration of the last command: the
+            # run ends on its word that it was sound (or on its fault)
+            sections.setdefault('plant', {'ros__parameters': {}})['ros__parameters'].update(
+                steps=steps)
+            sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
+                last_step_node='plant')
         sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
             step_topics=step_topics, publishers=publishers,
             subscribers=subscribers + [f'{_topic_of(t)}=recorder' for t in step_topics],

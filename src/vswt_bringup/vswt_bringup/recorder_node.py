@@ -164,6 +164,11 @@ class RecorderNode(Node):
         def on_message(data: bytes) -> None:
             if self.write_error is not None:
                 return             # the bag is finalised; the clock is stopping the run
+            event = None
+            if is_event:
+                event = deserialize_message(data, StepAck)
+                if event.kind != StepAck.FAULT:
+                    return         # a node's word that its last step is done: not recorded
             stamp = leading_stamp_ns(data) if stamped else None
             if is_clock and stamp is not None:
                 self._clock_ns = stamp
@@ -198,8 +203,8 @@ class RecorderNode(Node):
                     self._check_complete()
                 else:
                     ahead.add(step)
-            elif is_event:
-                self._on_event(deserialize_message(data, StepAck))
+            elif event is not None:
+                self._on_event(event)
 
         sub = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
         self._subs[topic] = (sub, channel)

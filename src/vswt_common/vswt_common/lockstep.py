@@ -220,6 +220,21 @@ class LockstepMixin:
         self._event_pub.publish(msg)
 
 
+    def last_step_done(self, stamp_ns: int) -> None:
+        """Say on ``/vswt/events`` that the work on the run's last step is over (no fault).
+
+        For a node whose work on a step goes on after its last output of it (the plant
+        integrates the last command): the clock's ``last_step_node`` ends the run only
+        after this word, so a fault of that work is still seen. One message per run.
+        """
+        msg = self._step_ack_type()
+        ns_to_stamp(max(stamp_ns, 0), msg.header.stamp)
+        msg.kind = self._step_ack_type.STEP_DONE
+        msg.step = max(0, stamp_ns // self.period_ns)
+        msg.node = self._node_name
+        self._event_pub.publish(msg)
+
+
 def _clock_stamp(msg):
     return msg.clock
 

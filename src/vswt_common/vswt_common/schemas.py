@@ -95,6 +95,9 @@ CLOCK = [
           'which /clock of those steps is published again (a sample lost at discovery)', 's',
           minimum=0.0, exclusive_minimum=True),
     Param('recorder', 'str', '', 'node name of the recorder, empty for none'),
+    Param('last_step_node', 'str', '', 'node whose work on the last step goes on after its '
+          'last output (the plant integrates the last command): the run completes once it '
+          'says on /vswt/events that it finished that step (empty: none)'),
     Param('recorder_window', 'int', 10, 'steps the recorder may lag behind the graph',
           minimum=1, maximum=50),
     Param('progress', 'bool', True, 'print a progress bar on stderr'),
@@ -191,6 +194,9 @@ PLANT = [
           'x(0) of eq. (22): omega_r [rad/s], omega_g [rad/s], delta [rad], xi [m], '
           'xi_dot [m/s], theta [deg], theta_dot [deg/s], T_g [N m]', length=8),
     Param('substeps', 'int', 4, 'RK4 steps per control period', minimum=1, maximum=1000),
+    Param('steps', 'int', 0, 'steps of the run (set by the launcher): once the command of '
+          'the last one is integrated without a fault, the plant says so on /vswt/events '
+          '(0: never)', minimum=0),
     Param('max_rotor_speed', 'float', 2.5, 'overspeed limit: the run stops with a fault '
           'above it (about twice the rated 1.26 rad/s)', 'rad/s', minimum=0.0,
           exclusive_minimum=True),

@@ -8,7 +8,9 @@ Step ``k`` of the plant has two halves:
    truth ``/truth/plant_state``;
 2. on ``/command`` stamped ``t_k``: saturate it to the actuator limits and integrate
    x(t_k) -> x(t_k + T) with fixed-step RK4, command and wind held over the period
-   (zero-order hold). Its next ``/rotor_speed`` is the proof it did.
+   (zero-order hold). Its next ``/rotor_speed`` is the proof it did; after the run's last
+   step (parameter ``steps``, from the launcher) there is none, so the plant says it on
+   ``/vswt/events`` (the clock's ``last_step_node`` waits for that word).
 
 A state that is not finite stops the run with a fault naming the step.
 """
@@ -84,6 +86,7 @@ class PlantNode(LockstepMixin, Node):
             raise ConfigError(f'plant: min_rotor_speed {self._min_speed:g} must be below '
                               f'max_rotor_speed {self._max_speed:g} [rad/s]')
         self._limits_fault = self.params['command_limits'] == 'fault'
+        self._steps = self.params['steps']   # of the run (0: unknown)
         self._truth_msg = PlantState()
         self.step_subscription(Wind, topics.TRUE_WIND, self._on_wind)
         self.step_subscription(Command, topics.COMMAND, self._on_command)
@@ -146,6 +149,8 @@ class PlantNode(LockstepMixin, Node):
                                   f'rad/s < min_rotor_speed = {self._min_speed:g} rad/s (the '
                                   f'generator torque exceeds what the wind gives)')
                 return
+            if k + 1 == self._steps:
+                self.last_step_done(stamp)      # the run's last integration was sound
 
     def _saturate(self, p0: float, p1: float):
         """Apply :func:`~vswt_plant.model.saturate_command` to two finite floats.
