@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from vswt_common.config import ConfigError
-from vswt_common.wind_measurement import default_wind_measurement_file as load_path
+from vswt_common.wind_measurement import default_wind_measurement_file
 from vswt_plant.aero import power_coefficient, thrust_coefficient
 from vswt_plant.anemometer import (
     NacelleAnemometer,
@@ -146,7 +146,7 @@ def test_unknown_and_missing_keys(tmp_path):
     with pytest.raises(ConfigError, match="unknown parameter 'anemometer.gain' for node "
                        "'anemometer'"):
         load_anemometer_parameters(overrides={'gain': 1.0})
-    data = yaml.safe_load(load_path().read_text(encoding='utf-8'))
+    data = yaml.safe_load(default_wind_measurement_file().read_text(encoding='utf-8'))
     del data['anemometer']['ros__parameters']['anemometer']['seed']
     short = tmp_path / 'wind_measurement.yaml'
     short.write_text(yaml.safe_dump(data), encoding='utf-8')
