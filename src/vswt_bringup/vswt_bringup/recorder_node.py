@@ -71,8 +71,8 @@ class RecorderNode(Node):
         self.exclude = set(v['exclude']) | {topics.RECORDER_ACK}
         self.every = {}            # step topic -> expected every N steps
         for entry in v['step_topics']:
-            topic, _sep, every = entry.partition('@')
-            self.every[topic] = int(every) if every else 1
+            topic, every = topics.step_topic_period(entry, 'recorder.step_topics')
+            self.every[topic] = every
         self.ack_every = v['ack_every']
         self.n_steps = v['steps']
         self.finished = False
@@ -102,12 +102,15 @@ class RecorderNode(Node):
         """Start the live Foxglove view (``live_port`` >= 0), or return None."""
         if v['live_port'] < 0:
             return None
-        from .live import LiveServer, RotorSpeedReference
+        from .live import LiveServer
         reference = None
         if v['live_turbine_file']:
+            from functools import partial
+
+            from vswt_common.reference import reference_rotor_speed
             from vswt_common.turbine import load_turbine_parameters
-            reference = RotorSpeedReference(v['region'],
-                                            load_turbine_parameters(v['live_turbine_file']))
+            reference = partial(reference_rotor_speed, region=v['region'],
+                                params=load_turbine_parameters(v['live_turbine_file']))
         server = LiveServer(port=v['live_port'], rate_hz=v['live_rate'], host=v['live_host'],
                             reference=reference)
         print(f'vswt-recorder: live view on {server.url} (Foxglove: Open connection)',
@@ -161,6 +164,11 @@ class RecorderNode(Node):
         def on_message(data: bytes) -> None:
             if self.write_error is not None:
                 return             # the bag is finalised; the clock is stopping the run
+            event = None
+            if is_event:
+                event = deserialize_message(data, StepAck)
+                if event.kind != StepAck.FAULT:
+                    return         # a node's word that its last step is done: not recorded
             stamp = leading_stamp_ns(data) if stamped else None
             if is_clock and stamp is not None:
                 self._clock_ns = stamp
@@ -195,8 +203,8 @@ class RecorderNode(Node):
                     self._check_complete()
                 else:
                     ahead.add(step)
-            elif is_event:
-                self._on_event(deserialize_message(data, StepAck))
+            elif event is not None:
+                self._on_event(event)
 
         sub = self.create_subscription(msg_type, topic, on_message, qos, raw=True)
         self._subs[topic] = (sub, channel)

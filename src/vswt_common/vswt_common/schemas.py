@@ -2,14 +2,15 @@
 
 Nodes declare their ROS parameters from these lists and the launcher checks scenario
 files against them before it starts a process, so a parameter is described, typed and
-range-checked exactly once. The parameters of a controller or observer are the fields of
-its law's settings dataclass (:mod:`vswt_common.parameters`: doc, unit, range in the
-field's metadata), named in :data:`CONTROLLER_PARAMETERS` / :data:`OBSERVER_PARAMETERS`
-and imported on first use (vswt_common does not import the law packages, they import
-it). The infrastructure nodes (clock, recorder, wind, plant), which have no settings
-dataclass, and the common and launcher settings are :class:`Param` lists here. Turbine
-numbers (``turbine.*``, Table A1) are checked by
-:class:`vswt_common.turbine.TurbineParameters`.
+range-checked exactly once. The parameters of a controller, an observer or a
+wind-measurement node are the fields of its model's settings dataclass
+(:mod:`vswt_common.parameters`: doc, unit, range in the field's metadata), named in
+:data:`CONTROLLER_PARAMETERS` / :data:`OBSERVER_PARAMETERS` /
+:data:`~.schemas_wind_measurement.WIND_MEASUREMENT_PARAMETERS` and imported on first use
+(vswt_common does not import the law packages, they import it). The infrastructure nodes
+(clock, recorder, wind, plant), which have no settings dataclass, and the common and
+launcher settings are :class:`Param` lists here. Turbine numbers (``turbine.*``, Table
+A1) are checked by :class:`vswt_common.turbine.TurbineParameters`.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from collections.abc import Set as AbstractSet
 
 from .config import Param
 from .parameters import schema_of
-from .schemas_wind_measurement import WIND_MEASUREMENT_SCHEMAS, WIND_MEASUREMENTS
+from .schemas_wind_measurement import WIND_MEASUREMENT_PARAMETERS, WIND_MEASUREMENTS
 
 #: Controller node name (= console script ``vswt-<name>``) -> ``module:Class`` of the
 #: settings dataclass its parameters are generated from.
@@ -94,6 +95,9 @@ CLOCK = [
           'which /clock of those steps is published again (a sample lost at discovery)', 's',
           minimum=0.0, exclusive_minimum=True),
     Param('recorder', 'str', '', 'node name of the recorder, empty for none'),
+    Param('last_step_node', 'str', '', 'node whose work on the last step goes on after its '
+          'last output (the plant integrates the last command): the run completes once it '
+          'says on /vswt/events that it finished that step (empty: none)'),
     Param('recorder_window', 'int', 10, 'steps the recorder may lag behind the graph',
           minimum=1, maximum=50),
     Param('progress', 'bool', True, 'print a progress bar on stderr'),
@@ -193,6 +197,9 @@ PLANT = [
           'x(0) of eq. (22): omega_r [rad/s], omega_g [rad/s], delta [rad], xi [m], '
           'xi_dot [m/s], theta [deg], theta_dot [deg/s], T_g [N m]', length=8),
     Param('substeps', 'int', 4, 'RK4 steps per control period', minimum=1, maximum=1000),
+    Param('steps', 'int', 0, 'steps of the run (set by the launcher): once the command of '
+          'the last one is integrated without a fault, the plant says so on /vswt/events '
+          '(0: never)', minimum=0),
     Param('max_rotor_speed', 'float', 2.5, 'overspeed limit: the run stops with a fault '
           'above it (about twice the rated 1.26 rad/s)', 'rad/s', minimum=0.0,
           exclusive_minimum=True),
@@ -217,8 +224,9 @@ PLANT = [
 
 
 def settings_class(node_name: str) -> type:
-    """Return the settings dataclass of controller or observer ``node_name``."""
-    target = {**CONTROLLER_PARAMETERS, **OBSERVER_PARAMETERS}[node_name]
+    """Return the settings dataclass of controller, observer or wind sensor ``node_name``."""
+    target = {**CONTROLLER_PARAMETERS, **OBSERVER_PARAMETERS,
+              **WIND_MEASUREMENT_PARAMETERS}[node_name]
     module, _, name = target.partition(':')
     return getattr(importlib.import_module(module), name)
 
@@ -247,10 +255,11 @@ class _NodeSchemas(Mapping[str, list]):
 _INFRASTRUCTURE = {'clock': CLOCK, 'recorder': RECORDER, 'wind': WIND, 'plant': PLANT}
 #: Node name -> declared parameters (besides COMMON and, where used, turbine.*).
 NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(
-    {**_INFRASTRUCTURE, **WIND_MEASUREMENT_SCHEMAS}, CONTROLLERS + OBSERVERS)
+    _INFRASTRUCTURE, CONTROLLERS + OBSERVERS + tuple(WIND_MEASUREMENT_PARAMETERS))
 
 #: Nodes that read the turbine parameters ``turbine.*``.
-USES_TURBINE = {'plant'} | set(CONTROLLERS) | set(OBSERVERS) | set(WIND_MEASUREMENT_SCHEMAS)
+USES_TURBINE = ({'plant'} | set(CONTROLLERS) | set(OBSERVERS)
+                | set(WIND_MEASUREMENT_PARAMETERS))
 
 
 def schema_for(node_name: str) -> list[Param]:
