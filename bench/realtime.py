@@ -8,8 +8,9 @@ Runs the Region II SWTC scenario through the distributed graph once per control 
 real-time priority (0: ordinary scheduling; N: ``--rt-priority N``, every node under
 SCHED_FIFO), paced at FACTOR, and prints the timing summary the run reports (summary.json
 ``realtime``), with the machine's load average before and after. Wrap it in
-``tools/with_cpu_hogs.sh -n 2`` to see the figures on a loaded machine. Targets at 100 Hz for 600 s on the
-2-core machine: achieved factor 1.000 +- 0.001, p99 lateness <= 2 ms, overruns < 0.1 %.
+``tools/with_cpu_hogs.sh -n 2`` to see the figures on a loaded machine. Targets at 100 Hz
+for 600 s on the 2-core machine: achieved factor 1.000 +- 0.001, p99 lateness <= 2 ms,
+overruns < 0.1 %.
 """
 
 import argparse

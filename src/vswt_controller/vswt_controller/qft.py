@@ -208,7 +208,7 @@ class LtiFilter:
         self.method = method
         self.lower, self.upper = float(lower), float(upper)
         self.anti_windup = anti_windup
-        from scipy import signal   # here: importing it costs a node 1.5 s at start-up
+        from scipy import signal  # here: importing it costs a node 1.5 s at start-up
         A, B, C, D = signal.tf2ss(num, den)
         A, B, C, self.modal = _modal_form(A, B, C)
         self.continuous = (A, B, C, D)

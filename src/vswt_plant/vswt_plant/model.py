@@ -575,7 +575,7 @@ class TurbineModel:
                     f'no pitch in [{lo:g}, {hi:g}] deg gives the rated generator torque '
                     f'{target:.2f} N m at v_w = {v:g} m/s, omega_r = {wr:g} rad/s '
                     f'(torque at the limits: {glo + target:.1f}, {ghi + target:.1f} N m)')
-            from scipy import optimize   # here: a plant node that never solves skips it
+            from scipy import optimize  # here: a plant node that never solves skips it
             pitch_deg = optimize.brentq(lambda th: generator_torque(th)[0] - target,
                                         lo, hi, xtol=1e-12, rtol=1e-14)
         theta = float(pitch_deg)
