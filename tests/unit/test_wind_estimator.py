@@ -87,8 +87,14 @@ def test_torque_and_partials_match_the_plant_aerodynamics(params):
                                        rel=1e-5)
 
 
-@pytest.mark.parametrize('speed, region, band', [(7.0, 2, 0.1), (9.0, 2, 0.1),
-                                                 (14.0, 3, 0.3), (18.0, 3, 0.3)])
+# One case per region runs in `make test-unit`; the rest of each sweep (about 1 s of
+# closed-loop simulation each) is marked slow and runs in `make test`.
+SLOW = pytest.mark.slow
+
+
+@pytest.mark.parametrize('speed, region, band', [pytest.param(7.0, 2, 0.1, marks=SLOW),
+                                                 (9.0, 2, 0.1), (14.0, 3, 0.3),
+                                                 pytest.param(18.0, 3, 0.3, marks=SLOW)])
 def test_converges_on_a_constant_wind(params, speed, region, band):
     # Starts at the configured 10.77 m/s; within `band` after 3 s and for the rest of the
     # run (Region III: the tower's fore-aft swing, eq. 14, moves the relative wind the
@@ -100,11 +106,10 @@ def test_converges_on_a_constant_wind(params, speed, region, band):
     assert abs(np.mean(v_hat[t >= 10.0] - speed)) < 0.05
 
 
-@pytest.mark.parametrize('v1, v2, region, settle', [(8.0, 9.0, 2, 2.5), (6.0, 8.0, 2, 2.5),
-                                                    (7.0, 5.0, 2, 6.0),
-                                                    (14.0, 16.0, 3, 2.0),
-                                                    (18.0, 16.0, 3, 2.0),
-                                                    (20.0, 22.0, 3, 2.0)])
+@pytest.mark.parametrize('v1, v2, region, settle', [
+    (8.0, 9.0, 2, 2.5), pytest.param(6.0, 8.0, 2, 2.5, marks=SLOW),
+    pytest.param(7.0, 5.0, 2, 6.0, marks=SLOW), (14.0, 16.0, 3, 2.0),
+    pytest.param(18.0, 16.0, 3, 2.0, marks=SLOW), pytest.param(20.0, 22.0, 3, 2.0, marks=SLOW)])
 def test_follows_a_step_within_its_stated_time(params, v1, v2, region, settle):
     # docs/wind_measurement.md: within 10 % of the step 2.5 s after it in Region II (6 s for
     # the step down to 5 m/s, where the rotor's torque is weak in the wind) and 2 s after it
@@ -119,6 +124,7 @@ def test_follows_a_step_within_its_stated_time(params, v1, v2, region, settle):
     assert np.max(np.abs(v_hat[just_after] - v2)) > 0.5 * abs(v2 - v1)   # it did lag
 
 
+@pytest.mark.slow
 def test_rosco_noise_setting_is_slower(params):
     # The sweep of docs/wind_measurement.md in one point: ROSCO's R_m = 0.02 follows a step
     # more slowly than the configured 1e-5.
