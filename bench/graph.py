@@ -77,10 +77,14 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
         cmd.append('--composed')
     penv = dict(os.environ if env is None else env)
     penv.setdefault('AMENT_PREFIX_PATH', sys.prefix)
-    if vswt:                          # that install's own prefix
-        penv['AMENT_PREFIX_PATH'] = os.path.dirname(os.path.dirname(vswt))
+    cwd = ROOT
+    if vswt:                          # that install's own prefix, and its own config/
+        prefix = os.path.dirname(os.path.dirname(vswt))
+        penv['AMENT_PREFIX_PATH'] = prefix
+        if os.path.isdir(os.path.join(os.path.dirname(prefix), 'config')):
+            cwd = os.path.dirname(prefix)
     t0 = time.monotonic()
-    proc = subprocess.run(cmd, cwd=ROOT, env=penv, capture_output=True, text=True,
+    proc = subprocess.run(cmd, cwd=cwd, env=penv, capture_output=True, text=True,
                           stdin=subprocess.DEVNULL, timeout=max(600.0, horizon * 20))
     res = _result(out, horizon, time.monotonic() - t0, proc.returncode,
                   proc.stdout + proc.stderr)
