@@ -177,3 +177,15 @@ def test_the_ros_free_packages_do_not_import_rclpy():
                           timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.split('\n')[:2] == ['[]', '[]'], f'rclpy imported: {proc.stdout}'
+
+
+def test_every_test_module_has_a_basename_of_its_own():
+    """pytest imports test modules by basename (no packages under tests/): two files of one
+    name in tests/unit and tests/integration stop the whole suite at collection."""
+    tests = Path(__file__).resolve().parents[1]
+    seen: dict[str, list[str]] = {}
+    for path in sorted(tests.rglob('*.py')):
+        seen.setdefault(path.name, []).append(str(path.relative_to(tests)))
+    twice = {name: paths for name, paths in seen.items()
+             if len(paths) > 1 and name != '__init__.py'}
+    assert not twice, f'test modules sharing a basename (rename one): {twice}'
