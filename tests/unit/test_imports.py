@@ -187,5 +187,5 @@ def test_every_test_module_has_a_basename_of_its_own():
     for path in sorted(tests.rglob('*.py')):
         seen.setdefault(path.name, []).append(str(path.relative_to(tests)))
     twice = {name: paths for name, paths in seen.items()
-             if len(paths) > 1 and name != '__init__.py'}
+             if len(paths) > 1 and name not in ('__init__.py', 'conftest.py')}
     assert not twice, f'test modules sharing a basename (rename one): {twice}'
