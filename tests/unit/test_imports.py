@@ -180,8 +180,11 @@ def test_the_ros_free_packages_do_not_import_rclpy():
 
 
 def test_every_test_module_has_a_basename_of_its_own():
-    """pytest imports test modules by basename (no packages under tests/): two files of one
-    name in tests/unit and tests/integration stop the whole suite at collection."""
+    """No two modules under tests/ share a basename.
+
+    pytest imports test modules by basename (there are no packages under tests/): two files
+    of one name in tests/unit and tests/integration stop the whole suite at collection.
+    """
     tests = Path(__file__).resolve().parents[1]
     seen: dict[str, list[str]] = {}
     for path in sorted(tests.rglob('*.py')):
