@@ -114,12 +114,14 @@ class FoxgloveClient:
         self.connected.set()
         next_sub = 1
         sub_topic: dict[int, str] = {}
+        # One receive per frame, no timeout around it (a wait_for per frame costs a task and
+        # a timer, a large share of the client's CPU at hundreds of frames a second); a
+        # watcher closes the socket when stop() is called, which ends the receive.
+        watcher = asyncio.ensure_future(self._close_when_stopped(ws))
         try:
             while not self._stop.is_set():
                 try:
-                    frame = await asyncio.wait_for(ws.recv(), timeout=0.1)
-                except asyncio.TimeoutError:
-                    continue
+                    frame = await ws.recv()
                 except websockets.exceptions.ConnectionClosed:
                     return
                 if isinstance(frame, str):
@@ -168,4 +170,10 @@ class FoxgloveClient:
                     while not self._stop.is_set() and time.monotonic() < end:
                         await asyncio.sleep(0.02)
         finally:
+            watcher.cancel()
             await ws.close()
+
+    async def _close_when_stopped(self, ws) -> None:
+        while not self._stop.is_set():
+            await asyncio.sleep(0.05)
+        await ws.close()

@@ -45,7 +45,7 @@ def test_decimation_is_on_stamps_per_topic():
 
 
 def test_client_receives_decimated_cdr_bytes_and_time():
-    server = LiveServer(port=0, rate_hz=20.0)
+    server = LiveServer(port=0, rate_hz=20.0, flush_interval=0.0)
     client = None
     try:
         assert server.port > 0 and server.url.startswith('ws://127.0.0.1:')
@@ -80,8 +80,32 @@ def test_client_receives_decimated_cdr_bytes_and_time():
         server.close()
 
 
+def test_streamed_messages_are_handed_over_in_bursts_in_order():
+    """Held back until the flush interval or flush(); the same messages, in order."""
+    server = LiveServer(port=0, rate_hz=1e9, flush_interval=3600.0)
+    client = None
+    try:
+        server.advertise('/rotor_speed', TYPE, SCHEMA)
+        client = FoxgloveClient(server.url, ['/rotor_speed']).start()
+        assert client.subscribed.wait(20), 'no advertisement reached the client'
+        wait_for(lambda: server._channels['/rotor_speed'].has_sinks())
+        sent = [(k * 10 * MS, cdr(k * 10 * MS, 0.5 * k)) for k in range(10)]
+        for t, data in sent:
+            assert server.offer('/rotor_speed', t, data)
+        time.sleep(0.3)
+        assert not client.received.messages.get('/rotor_speed')    # held: no hand-over yet
+        server.flush()
+        wait_for(lambda: len(client.received.messages.get('/rotor_speed', [])) >= 10)
+        assert client.stop().messages['/rotor_speed'] == sent
+        assert server.stats()['streamed'] == 10
+    finally:
+        if client:
+            client.stop()
+        server.close()
+
+
 def test_a_client_that_never_reads_does_not_block_the_server():
-    server = LiveServer(port=0, rate_hz=1e9, backlog=16)
+    server = LiveServer(port=0, rate_hz=1e9, backlog=16, flush_interval=0.0)
     client = None
     try:
         server.advertise('/rotor_speed', TYPE, SCHEMA)
@@ -132,7 +156,7 @@ def test_header_float_round_trip_and_frame_id_padding():
 def test_reference_channel_follows_the_wind(turbine):
     from vswt_bringup.live import REFERENCE_TOPIC
     from vswt_common.reference import optimal_rotor_speed, reference_rotor_speed
-    server = LiveServer(port=0, rate_hz=100.0,
+    server = LiveServer(port=0, rate_hz=100.0, flush_interval=0.0,
                         reference=partial(reference_rotor_speed, region=2, params=turbine))
     client = None
     try:

@@ -25,6 +25,7 @@ import logging
 import math
 import socket
 import struct
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -34,6 +35,11 @@ DEFAULT_RATE_HZ = 20.0
 DEFAULT_HOST = '127.0.0.1'
 #: Messages queued per client before the oldest are dropped (foxglove-sdk's backlog).
 DEFAULT_BACKLOG = 4096
+#: Wall seconds between two hand-overs of the streamed messages to the server. A message
+#: handed over at once wakes the server's sending thread, and then the client, once per
+#: message: on two cores each wake-up delays some hop of the lockstep graph. Handed over in
+#: bursts, they wake both once per burst.
+DEFAULT_FLUSH_INTERVAL_S = 0.05
 _SDK_LOSSY_LOGGER = 'foxglove.websocket.connected_client.send_lossy'
 
 #: Channels the live view adds to the recorded ones (never recorded): topic -> type.
@@ -190,6 +196,10 @@ class LiveServer:
         Server name shown by Foxglove.
     backlog : int
         Messages queued per client before the oldest are dropped.
+    flush_interval : float
+        Wall seconds between hand-overs of the messages that passed the decimation
+        (:data:`DEFAULT_FLUSH_INTERVAL_S`; 0: each at once). What is streamed does not
+        depend on it, only when.
     reference : callable, optional
         omega_ref [rad/s] of a wind speed [m/s], e.g. ``functools.partial(
         vswt_common.reference.reference_rotor_speed, region=2, params=turbine)``. If given,
@@ -199,7 +209,8 @@ class LiveServer:
     def __init__(self, port: int = DEFAULT_PORT, rate_hz: float = DEFAULT_RATE_HZ,
                  host: str = DEFAULT_HOST, name: str = 'vswt',
                  backlog: int = DEFAULT_BACKLOG,
-                 reference: Callable[[float], float] | None = None):
+                 reference: Callable[[float], float] | None = None,
+                 flush_interval: float = DEFAULT_FLUSH_INTERVAL_S):
         foxglove = require_sdk()
         self._fx = foxglove
         self.decimator = Decimator(check_rate(rate_hz))
@@ -225,6 +236,10 @@ class LiveServer:
         self.unwatched = 0      # passed the decimation with no client subscribed
         self._closed = False
         self._reference = reference
+        self.flush_interval_ns = int(round(max(0.0, float(flush_interval)) * 1e9))
+        self._pending: list[tuple[Any, bytes, int]] = []   # (channel, CDR bytes, stamp)
+        self._pending_time_ns = -1                          # a time broadcast held back
+        self._last_flush = time.monotonic_ns()
         if reference is not None:
             self.advertise(REFERENCE_TOPIC, DERIVED_TOPICS[REFERENCE_TOPIC], _ROTOR_SPEED_SCHEMA)
 
@@ -274,14 +289,31 @@ class LiveServer:
             ref = self._channels[REFERENCE_TOPIC]
             if ref.has_sinks():
                 stamp, wind_speed = header_float(data)
-                ref.log(header_float_cdr(stamp, self._reference(wind_speed)),
-                        log_time=int(stamp_ns))
+                self._pending.append((ref, header_float_cdr(stamp, self._reference(wind_speed)),
+                                      int(stamp_ns)))
         if not channel.has_sinks():
             self.unwatched += 1
+            self._flush_if_due()
             return False
-        channel.log(bytes(data), log_time=int(stamp_ns))
+        self._pending.append((channel, bytes(data), int(stamp_ns)))
         self.streamed += 1
+        self._flush_if_due()
         return True
+
+    def _flush_if_due(self) -> None:
+        now = time.monotonic_ns()
+        if now - self._last_flush >= self.flush_interval_ns:
+            self.flush()
+            self._last_flush = now
+
+    def flush(self) -> None:
+        """Hand every held message (and the last held time broadcast) to the server."""
+        pending, self._pending = self._pending, []
+        for channel, data, stamp in pending:
+            channel.log(data, log_time=stamp)
+        if self._pending_time_ns >= 0:
+            self._server.broadcast_time(self._pending_time_ns)
+            self._pending_time_ns = -1
 
     def broadcast_time(self, stamp_ns: int) -> None:
         """Tell clients the simulation time, at most at the streaming rate."""
@@ -289,8 +321,9 @@ class LiveServer:
             return
         if self._last_time_ns < 0 or stamp_ns - self._last_time_ns >= \
                 self.decimator.interval_ns:
-            self._server.broadcast_time(int(stamp_ns))
+            self._pending_time_ns = int(stamp_ns)     # sent with the next burst
             self._last_time_ns = stamp_ns
+            self._flush_if_due()
 
     def stats(self) -> dict[str, Any]:
         """Return what was streamed: the ``live`` entry of the run's summary."""
@@ -302,7 +335,10 @@ class LiveServer:
         """Stop the server (clients see the connection close)."""
         if self._closed:
             return
-        self._closed = True
+        try:
+            self.flush()
+        finally:
+            self._closed = True
         try:
             self._server.stop()
         finally:

@@ -97,6 +97,8 @@ class RecorderNode(Node):
         self._discover()
         self.create_timer(0.1, self._discover, clock=steady)
         self.create_timer(0.5, self._send_status, clock=steady)
+        if self.live is not None:    # what the live view holds back goes out within 0.1 s
+            self.create_timer(0.1, self._flush_live, clock=steady)
 
     def _start_live(self, v):
         """Start the live Foxglove view (``live_port`` >= 0), or return None."""
@@ -287,6 +289,10 @@ class RecorderNode(Node):
         ns_to_stamp(self._clock_ns, msg.header.stamp)
         self._ack_pub.publish(msg)
         self.exit_code = 6
+
+    def _flush_live(self) -> None:
+        if self.live is not None:
+            self.live.flush()
 
     def close(self) -> None:
         """Finish the MCAP file and write metadata.yaml (idempotent).
