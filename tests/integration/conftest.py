@@ -98,6 +98,15 @@ def run_cli(args, timeout=240, cwd=ROOT):
     return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
 
 
+def assert_one_line_error(proc: subprocess.CompletedProcess, text: str, out=None) -> None:
+    """Assert a refused command: exit 2, ``text`` in a single stderr line, ``out`` not made."""
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert text in proc.stderr, proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    if out is not None:
+        assert not Path(out).exists(), f'{out} was created'
+
+
 def vswt_processes() -> dict[int, str]:
     """pid -> command line of every live process of this venv's vswt programs."""
     prefix = str(BIN / 'vswt')

@@ -14,7 +14,7 @@ import time
 import pytest
 import yaml
 
-from conftest import BIN, ROOT, kill_group, ros_env, run_cli, start_vswt
+from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
 SMOKE = ROOT / 'config' / 'campaigns' / 'smoke.yaml'
 CASES = 4                                # 2 controllers x 2 speeds x 1 seed
@@ -238,10 +238,7 @@ def _bad_campaign(tmp_path, **changes):
 def test_bad_campaign_is_one_line_exit_2_and_creates_nothing(tmp_path, changes, expected):
     out = tmp_path / 'never'
     proc = run_cli(['campaign', _bad_campaign(tmp_path, **changes), '--out', out], timeout=60)
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert expected in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert not out.exists()
+    assert_one_line_error(proc, expected, out)
 
 
 def test_unreachable_scheduler_is_one_line_exit_2_and_creates_nothing(tmp_path):
@@ -249,8 +246,6 @@ def test_unreachable_scheduler_is_one_line_exit_2_and_creates_nothing(tmp_path):
     t0 = time.monotonic()
     proc = run_cli(['campaign', SMOKE, '--scheduler', 'tcp://127.0.0.1:9', '--out', out,
                     '--connect-timeout', '2'], timeout=60)
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert 'cannot reach the Dask scheduler at tcp://127.0.0.1:9 within 2 s' in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert not out.exists()
+    assert_one_line_error(proc, 'cannot reach the Dask scheduler at tcp://127.0.0.1:9 within 2 s',
+                          out)
     assert time.monotonic() - t0 < 40

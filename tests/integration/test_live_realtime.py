@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from conftest import BIN, ROOT, kill_group, ros_env, run_cli, start_vswt
+from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
 pytestmark = pytest.mark.integration
 pytest.importorskip('foxglove')
@@ -143,9 +143,7 @@ def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp
 def test_bad_options_are_one_line_and_start_nothing(tmp_path, args, text):
     out = tmp_path / 'never'
     r = run_cli(['run', '--horizon', '1', '--out', out] + args, timeout=60)
-    assert r.returncode == 2
-    assert text in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
-    assert not out.exists()
+    assert_one_line_error(r, text, out)
 
 
 def test_a_taken_port_is_one_line_and_starts_nothing(tmp_path):

@@ -6,7 +6,7 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 import yaml
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, assert_one_line_error, run_cli
 from test_backbone import STEP_TOPICS, _payloads
 
 
@@ -100,7 +100,4 @@ def test_rosco_tune_writes_and_rejects_bad_tuning_files(tmp_path):
     bad = tmp_path / 'tuning.yaml'
     bad.write_text(yaml.safe_dump({'controller_params': {}, 'blade_params': {}}))
     proc = run_cli(['rosco-tune', '--tuning', bad, '--out', tmp_path / 'never'])
-    assert proc.returncode == 2
-    assert 'turbine_params and controller_params only' in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1
-    assert not (tmp_path / 'never').exists()
+    assert_one_line_error(proc, 'turbine_params and controller_params only', tmp_path / 'never')

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from conftest import ROOT, kill_group, ros_env, run_cli, start_vswt
+from conftest import ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
 EXAMPLE = ROOT / 'examples' / 'swtc_controller.py'
 
@@ -132,11 +132,7 @@ def test_bad_controllers_are_one_line_exit_2_and_create_nothing(tmp_path, comman
     path = _set_file(tmp_path, controllers)
     out = tmp_path / 'never'
     args = ['campaign', path] if command == 'campaign' else ['compare', '--set', path]
-    proc = run_cli(args + ['--out', out], timeout=60)
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert expected in proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert not out.exists()
+    assert_one_line_error(run_cli(args + ['--out', out], timeout=60), expected, out)
 
 
 def test_bad_wind_measurement_and_external_options_are_one_line(tmp_path):
@@ -149,11 +145,7 @@ def test_bad_wind_measurement_and_external_options_are_one_line(tmp_path):
              '--wind-measurement true lidar: unknown lidar'),
             (['compare', '--region', '2', '--controller', 'external', '--composed'],
              '--controller external runs through the distributed graph')):
-        proc = run_cli(args + ['--out', out], timeout=60)
-        assert proc.returncode == 2, proc.stdout + proc.stderr
-        assert expected in proc.stderr
-        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-        assert not out.exists()
+        assert_one_line_error(run_cli(args + ['--out', out], timeout=60), expected, out)
 
 
 def test_compare_several_winds_gives_a_column_per_controller_and_wind(tmp_path):
