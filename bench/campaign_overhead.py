@@ -21,6 +21,11 @@ Printed figures:
 * the load average before and after (the machine may be busy with other work).
 
     python bench/campaign_overhead.py [--horizon 60] [--seeds 2] [--workers 2] [--keep DIR]
+
+``--campaign-dir DIR`` instead reads a campaign that has run (e.g. ``vswt campaign
+turbulent --out DIR``) and prints its engine overhead and per-controller case times from
+its stored results, with the wall time of its ``campaign.json`` (or ``--wall S``, the
+command's own wall time, measured outside).
 """
 
 from __future__ import annotations
@@ -42,6 +47,47 @@ def _load() -> str:
         return ' '.join(f.read().split()[:3])
 
 
+def stored_figures(out: str, wall: float | None) -> int:
+    """Print the engine overhead and case times of the campaign stored in ``out``."""
+    from vswt_analysis.campaign_report import load_stored
+    manifest, results = load_stored(out)
+    if wall is None:
+        with open(os.path.join(out, 'campaign.json'), encoding='utf-8') as f:
+            wall = json.load(f).get('wall_time_s')
+    if not wall:
+        print(f'{out}: no wall time in campaign.json; give --wall S', file=sys.stderr)
+        return 2
+    busy: dict = {}
+    per_controller: dict = {}
+    for case in manifest['cases']:
+        r = results.get(case['id'])
+        if r is None:
+            continue
+        busy[(r['host'], r['pid'])] = busy.get((r['host'], r['pid']), 0.0) + r['wall_time_s']
+        run = (r.get('summary') or {}).get('wall_time_s') or 0.0
+        per_controller.setdefault(case['label'], []).append((r['wall_time_s'], run,
+                                                             r['status']))
+    total = sum(busy.values())
+    busiest = max(busy.values())
+    print(f'{out}: {len(results)} of {len(manifest["cases"])} cases stored, '
+          f'{sum(len(v) for v in per_controller.values())} with results; '
+          f'{len(busy)} worker processes')
+    print(f'campaign wall {wall:.1f} s ({wall / 60:.1f} min); cases {total:.1f} s in all '
+          f'({total / 60:.1f} min one after another at these case times); busiest worker '
+          f'{busiest:.1f} s')
+    balance = 100 * (busiest / (total / len(busy)) - 1)
+    print(f'engine overhead: {100 * (wall / busiest - 1):.1f} % (campaign wall / busiest '
+          f"worker's case time - 1); the busiest worker {balance:.1f} % above the mean one")
+    print('controller: cases, mean case wall s (of it the run itself, the rest start-up and '
+          'analysis), not completed')
+    for label, rows in sorted(per_controller.items()):
+        n = len(rows)
+        print(f'  {label:>16}: {n}, {sum(r[0] for r in rows) / n:.1f} s '
+              f'({sum(r[1] for r in rows) / n:.1f} s), '
+              f'{sum(1 for r in rows if r[2] != "completed")}')
+    return 0
+
+
 def main() -> int:
     """Run both modes and print the figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -49,7 +95,13 @@ def main() -> int:
     ap.add_argument('--seeds', type=int, default=2, help='seeds per speed')
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--keep', default=None, help='keep the runs in this directory')
+    ap.add_argument('--campaign-dir', default=None, metavar='DIR',
+                    help='print the figures of a campaign that has run (runs nothing)')
+    ap.add_argument('--wall', type=float, default=None, metavar='S',
+                    help="with --campaign-dir: the command's wall time [s]")
     args = ap.parse_args()
+    if args.campaign_dir:
+        return stored_figures(args.campaign_dir, args.wall)
     os.chdir(ROOT)
     import yaml
 

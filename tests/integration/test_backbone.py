@@ -135,8 +135,18 @@ def test_runs_are_bit_identical(distributed_run):
     """Two distributed runs and one composed run: the same payloads, message by message."""
     tmp, scenario, out_a, _ = distributed_run
     out_b, _ = _run(tmp, scenario, 'run_b')
-    out_c, _ = _run(tmp, scenario, 'run_c', '--composed')
+    out_c, _ = _run(tmp, scenario, 'run_c', '--composed', '--series', tmp / 'c.npz')
     a, b, c = (_payloads(o / 'bag') for o in (out_a, out_b, out_c))
+    # --series: the channels the summary was computed from, as the bag gives them
+    from vswt_analysis.series import load_series, read_series
+    written, decoded = read_series(tmp / 'c.npz'), load_series(out_c / 'bag')
+    assert set(written) == set(decoded) and len(decoded['/rotor_speed']) == N_STEPS
+    for topic, s in decoded.items():
+        w = written[topic]
+        assert np.array_equal(w.stamps, s.stamps) and np.array_equal(w.time, s.time)
+        assert set(w.values) == set(s.values)
+        for name, values in s.values.items():
+            assert np.array_equal(w[name], values, equal_nan=True), (topic, name)
     for topic in STEP_TOPICS:
         assert len(a[topic]) == N_STEPS
         assert a[topic] == b[topic], f'{topic}: distributed runs differ'

@@ -7,6 +7,7 @@ the bag's own message definitions (:func:`vswt_bag.iter_decoded`), by header sta
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -161,3 +162,46 @@ def load_series(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | 
     The series of Table 2 and the scenario sets: :func:`load_run` with ``seconds='header'``.
     """
     return load_run(bag_dir, RUN_FIELDS if wanted is None else wanted, seconds='header').series
+
+
+def save_series(path: str | os.PathLike, series: dict[str, Series]) -> None:
+    """Write ``series`` (topic -> :class:`Series`) to ``path`` as one numpy ``.npz`` file.
+
+    :func:`read_series` gives them back bit for bit: stamps, time and every field. The file
+    is written under a temporary name and renamed, so a file that exists is whole.
+    """
+    index: list[list[str]] = []
+    arrays: dict[str, Any] = {'__index__': None}
+    for topic, s in series.items():
+        for name, array in [('__stamps__', s.stamps), ('__time__', s.time),
+                            *s.values.items()]:
+            key = f'a{len(index)}'
+            index.append([topic, name])
+            arrays[key] = np.asarray(array)
+    tmp = f'{os.fspath(path)}.tmp'
+    with open(tmp, 'wb') as f:
+        arrays['__index__'] = np.array(json.dumps(index))
+        np.savez(f, **arrays)
+    os.replace(tmp, path)
+
+
+def read_series(path: str | os.PathLike) -> dict[str, Series]:
+    """Read the series written by :func:`save_series`.
+
+    Raises
+    ------
+    ValueError
+        If the file is not such a file (no index, or an array missing).
+    """
+    with np.load(path, allow_pickle=False) as data:
+        if '__index__' not in data:
+            raise ValueError(f'{os.fspath(path)} holds no series (no __index__)')
+        index = json.loads(str(data['__index__']))
+        columns: dict[str, dict[str, np.ndarray]] = {}
+        for i, (topic, name) in enumerate(index):
+            columns.setdefault(topic, {})[name] = data[f'a{i}']
+    out = {}
+    for topic, cols in columns.items():
+        stamps, time = cols.pop('__stamps__'), cols.pop('__time__')
+        out[topic] = Series(stamps, cols, time)
+    return out

@@ -52,7 +52,7 @@ from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor
 from concurrent.futures import wait as futures_wait
 
 from vswt_analysis.cases import Case
-from vswt_analysis.series import load_series
+from vswt_analysis.series import load_series, read_series
 from vswt_analysis.table2 import (
     REFERENCE_CONTROLLERS,
     REFERENCE_VARIANT,
@@ -199,6 +199,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
         overrides['/**']['region'] = case.region
         overrides['wind'] = {'turbulence.mean_speed': case.mean_speed,
                              'turbulence.seed': case.seed}
+    result = None
     try:
         for attempt in range(retries + 1):
             if composed or child:
@@ -234,7 +235,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     bag_dir = os.path.join(case.out, 'bag')
     if os.path.isdir(bag_dir):                      # every number from the bag
         try:
-            case.series = load_series(bag_dir)
+            decoded = result.series if result is not None else None   # by the run
+            case.series = decoded if decoded is not None else load_series(bag_dir)
             case.metrics = case_metrics(case.series, turbine, case.region, transient)
             simulated = case.metrics.get('horizon_s', 0.0)
             if case.status == 'completed' and simulated < horizon - 0.5 * case.period:
@@ -270,8 +272,12 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
     who = ['--controller-cmd', user, '--controller-name', case.controller] if user else \
         ['--controller', case.controller]
+    series_file = f'{case.out}.series.npz'     # the child's decoded bag: decoded once
+    if os.path.exists(series_file):
+        os.unlink(series_file)
     cmd = [vswt, 'run', *(['--composed'] if composed else []), '--scenario', scenario, *who,
-           '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json']
+           '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json',
+           '--series', series_file]
     if wind_measurement is not None:
         cmd += ['--wind-measurement', wind_measurement]
     for path in list(files) + [params]:
@@ -292,7 +298,14 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     if not summary:
         last = (stderr.strip().splitlines() or [''])[-1]
         summary = {'status': f'vswt run exited {proc.returncode}: {last}'}
-    return RunResult(proc.returncode, summary)
+    series = None
+    if os.path.exists(series_file):
+        try:
+            series = read_series(series_file)
+        except (OSError, ValueError):     # decoded again from the bag
+            series = None
+        os.unlink(series_file)
+    return RunResult(proc.returncode, summary, series)
 
 
 # ----------------------------------------------------------------------------- analysis

@@ -184,14 +184,20 @@ class RunOptions:
     live_rate: float = 20.0              # highest streamed rate per topic [Hz, sim time]
     extra_files: list = field(default_factory=list)    # params files after the scenario
     wind_measurement: str | None = None                # overrides the scenario's
+    series_out: str | None = None      # also write the decoded bag's series here (.npz)
 
 
 @dataclass
 class RunResult:
-    """Exit code and summary (``summary.json``) of a run."""
+    """Exit code and summary (``summary.json``) of a run.
+
+    ``series``: the bag's decoded series (:func:`vswt_analysis.series.load_series`) that the
+    summary was computed from, None if the bag could not be analysed.
+    """
 
     exit_code: int
     summary: dict
+    series: dict | None = field(default=None, repr=False)
 
     def summary_text(self) -> str:
         """Return the summary as the lines ``vswt run`` prints."""
@@ -744,7 +750,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     """Return the run's summary (printed line on failure, ``summary.json``), from the bag."""
     bag_dir = os.path.join(out, 'bag')
     period = setups['clock'].values['control_period']
-    metrics = None
+    metrics = series = None
     bag_problem = ''
     recorded = not (options.only and 'recorder' not in options.only)
     if recorded and os.path.isdir(bag_dir):
@@ -755,6 +761,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
             metrics = tracking_metrics(series, setups['plant'].turbine,
                                        setups['plant'].values['region'])
         except Exception as exc:  # a truncated or empty bag still gets a summary line
+            series = None
             bag_problem = f'; bag not analysed: {exc}'
     steps_done = stats.get('steps')
     if steps_done is None and metrics is not None:
@@ -815,4 +822,12 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     except OSError as exc:       # a full disk: the run's own result still counts
         print(f'vswt run: cannot write {path}: {exc.strerror} (errno {exc.errno}); the '
               f'summary is printed only', file=sys.stderr, flush=True)
-    return RunResult(code, summary)
+    if options.series_out and series is not None:
+        from vswt_analysis.series import save_series
+        try:
+            save_series(options.series_out, series)
+        except OSError as exc:
+            print(f'vswt run: cannot write {options.series_out}: {exc.strerror} '
+                  f'(errno {exc.errno}); the bag holds the same data', file=sys.stderr,
+                  flush=True)
+    return RunResult(code, summary, series)

@@ -304,10 +304,13 @@ class LiveServer:
         now = time.monotonic_ns()
         if now - self._last_flush >= self.flush_interval_ns:
             self.flush()
-            self._last_flush = now
 
     def flush(self) -> None:
-        """Hand every held message (and the last held time broadcast) to the server."""
+        """Hand every held message (and the last held time broadcast) to the server.
+
+        The next burst is due a ``flush_interval`` after this one.
+        """
+        self._last_flush = time.monotonic_ns()
         pending, self._pending = self._pending, []
         for channel, data, stamp in pending:
             channel.log(data, log_time=stamp)

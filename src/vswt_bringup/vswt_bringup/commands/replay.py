@@ -9,6 +9,7 @@ from vswt_common.config import ConfigError
 
 from .. import children
 from ..replay import EXIT_BAD_INPUT, ReplayError, play, rerun
+from . import add_live_arguments
 
 
 def register(subparsers) -> None:
@@ -70,13 +71,7 @@ def register(subparsers) -> None:
                    help='lockstep: wall seconds a node may take for one step (default 10)')
     p.add_argument('--discovery-timeout', type=float, default=60.0, metavar='S',
                    help='wall seconds to wait for the nodes / subscribers (default 60)')
-    p.add_argument('--live', action='store_true',
-                   help='also serve a live Foxglove view of the replayed topics (WebSocket, '
-                        'ws://127.0.0.1:PORT; see docs/live.md)')
-    p.add_argument('--live-port', type=str, default='8765', metavar='P',
-                   help='TCP port of the live view (default 8765; 0: any free port)')
-    p.add_argument('--live-rate', type=str, default='20', metavar='HZ',
-                   help='highest rate streamed per topic [Hz of simulated time] (default 20)')
+    add_live_arguments(p, 'the replayed topics')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.set_defaults(func=run)
 

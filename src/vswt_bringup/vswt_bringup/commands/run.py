@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import os
 
+from . import add_live_arguments
+
 
 def register(sub) -> None:
     """Add the ``vswt run`` subcommand to ``sub``."""
@@ -52,14 +54,11 @@ def register(sub) -> None:
                    help='with --realtime: run every node of the graph under SCHED_FIFO '
                         'priority N (1-98), so that other processes cannot delay a step; '
                         'needs CAP_SYS_NICE, root or an rtprio limit')
-    p.add_argument('--live', action='store_true',
-                   help='serve a live Foxglove view of every recorded topic (WebSocket, '
-                        'ws://127.0.0.1:PORT; layout config/foxglove/vswt.json)')
-    p.add_argument('--live-port', type=str, default='8765', metavar='P',
-                   help='TCP port of the live view (default 8765; 0: any free port)')
-    p.add_argument('--live-rate', type=str, default='20', metavar='HZ',
-                   help='highest rate streamed per topic [Hz of simulated time] (default 20; '
-                        'the bag keeps every message)')
+    add_live_arguments(p, 'every recorded topic', '; the bag keeps every message')
+    p.add_argument('--series', default=None, metavar='FILE.npz',
+                   help='also write the channels decoded from the bag for the summary (wind, '
+                        'rotor speed, command, plant state) to FILE as numpy .npz '
+                        '(vswt_analysis.series.read_series reads it)')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.add_argument('--json', action='store_true', help='print the summary as JSON')
     p.set_defaults(func=_cmd_run)
@@ -78,7 +77,8 @@ def _cmd_run(args) -> int:
                          live_port=args.live_port if args.live else None,
                          live_rate=args.live_rate,
                          extra_files=[os.path.abspath(f) for f in args.params],
-                         wind_measurement=args.wind_measurement)
+                         wind_measurement=args.wind_measurement,
+                         series_out=os.path.abspath(args.series) if args.series else None)
     result = run_scenario(options)
     if args.json:
         print(json.dumps(result.summary, indent=2))
