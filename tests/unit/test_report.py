@@ -317,6 +317,35 @@ def test_partial_bags_give_the_metrics_they_support(tmp_path, prefix, store, tur
         report.make_report(str(clock_only), out=str(tmp_path / 'o'), plots=False)
 
 
+def test_a_repeated_stamp_keeps_the_message_logged_first(tmp_path, prefix, store):
+    """The loader reads in stored order; a stamp seen twice keeps the earlier log time."""
+    typ = 'vswt_interfaces/msg/RotorSpeed'
+    bag_dir = tmp_path / 'dup'
+
+    def speed(k, value):
+        msg = store.types[typ](header=_header(store, k), rotor_speed=value)
+        return bytes(store.serialize_cdr(msg, typ))
+
+    with bagmod.BagWriter(bag_dir, chunk_size=256) as w:   # several chunks
+        w.add_topic('/rotor_speed', typ, bagmod.message_definition(typ, [prefix]), STEP_QOS)
+        for k in range(40):
+            w.write('/rotor_speed', 1000 + 10 * k, speed(k, float(k)))
+        w.write('/rotor_speed', 5, speed(3, -1.0))           # stored last, logged first
+        w.write('/rotor_speed', 5000, speed(7, -2.0))        # stored and logged last
+    run = report.load_run(bag_dir)
+    s = run.get('/rotor_speed')
+    assert len(s) == 40 and list(s.stamps) == sorted(s.stamps)
+    expected = [float(k) for k in range(40)]
+    expected[3] = -1.0
+    assert list(s['rotor_speed']) == expected
+    # the same as the first message per stamp of a reader in log-time order
+    first = {}
+    for _topic, _log, msg in bagmod.iter_decoded(bag_dir, '/rotor_speed'):
+        stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        first.setdefault(stamp, msg.rotor_speed)
+    assert [first[t] for t in s.stamps] == expected
+
+
 def test_report_of_a_truncated_bag_warns_and_covers_the_complete_chunks(tmp_path, synthetic):
     cut = tmp_path / 'cut'
     cut.mkdir()

@@ -105,13 +105,18 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
     summary = bagmod.read_bag_summary(bag_dir)
     present = [t for t in wanted if t in summary.topics and summary.topics[t].message_count]
     rows: dict[str, dict[int, list]] = {t: {} for t in present}
+    first_log: dict[str, dict[int, int]] = {t: {} for t in present}
     controllers: dict[str, None] = {}
     if present:
-        for topic, log_ns, msg in bagmod.iter_decoded(bag_dir, topics=present):
+        # in stored order (no log-time merge); a repeated stamp keeps the message logged
+        # first, as a reader in log-time order would
+        for topic, log_ns, msg in bagmod.iter_decoded(bag_dir, topics=present, ordered=False):
             stamp = _stamp_ns(msg)
             stamp = log_ns if stamp is None else stamp
-            if stamp in rows[topic]:
+            seen = first_log[topic].get(stamp)
+            if seen is not None and seen <= log_ns:
                 continue
+            first_log[topic][stamp] = log_ns
             row: list[float] = []
             for name, width in wanted[topic].items():
                 v = getattr(msg, name, None)

@@ -23,15 +23,15 @@ def _topic_filter(topics: str | Iterable[str] | None) -> set[str] | None:
 
 
 def _file_records(
-    path: Path, wanted: set[str] | None
+    path: Path, wanted: set[str] | None, ordered: bool = True
 ) -> Iterator[tuple[int, Schema | None, Channel, Message]]:
-    """(log_time, schema, channel, message) of one file in log-time order."""
+    """(log_time, schema, channel, message) of one file in log-time order (else file order)."""
     summary = file_summary(path)
     if summary is not None and summary.chunk_indexes:
         with open(path, 'rb') as f:
             reader = make_reader(f)
             for schema, channel, message in reader.iter_messages(
-                topics=sorted(wanted) if wanted is not None else None, log_time_order=True
+                topics=sorted(wanted) if wanted is not None else None, log_time_order=ordered
             ):
                 yield message.log_time, schema, channel, message
         return
@@ -42,21 +42,23 @@ def _file_records(
         for s, c, m in ChunkScan(path).messages()
         if wanted is None or c.topic in wanted
     ]
-    records.sort(key=lambda r: r[0])
+    if ordered:
+        records.sort(key=lambda r: r[0])
     yield from records
 
 
 def _iter_records(
-    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None
+    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None, ordered: bool = True
 ) -> Iterator[tuple[int, int, Schema | None, Channel, Message]]:
     _, files, _ = resolve_bag(bag_dir)
     wanted = _topic_filter(topics)
     streams = [
-        ((r[0], i, r[1], r[2], r[3]) for r in _file_records(path, wanted))
+        ((r[0], i, r[1], r[2], r[3]) for r in _file_records(path, wanted, ordered))
         for i, path in enumerate(files)
     ]
-    if len(streams) == 1:
-        yield from streams[0]
+    if len(streams) == 1 or not ordered:
+        for stream in streams:
+            yield from stream
     else:
         yield from heapq.merge(*streams, key=lambda r: (r[0], r[1]))
 
@@ -73,11 +75,15 @@ def iter_messages(
 
 
 def iter_decoded(
-    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None = None
+    bag_dir: str | os.PathLike, topics: str | Iterable[str] | None = None,
+    ordered: bool = True,
 ) -> Iterator[tuple[str, int, Any]]:
     """Yield ``(topic, log_time_ns, message)`` decoded by mcap-ros2-support.
 
     The decoder uses the bag's own ``ros2msg`` schemas (no ROS install needed).
+    ``ordered=False`` yields each file's messages in the order they are stored, file after
+    file, which skips the log-time merge of the chunks (faster, for a reader that orders
+    by itself).
     """
     try:
         from mcap_ros2.decoder import DecoderFactory
@@ -87,7 +93,8 @@ def iter_decoded(
         ) from None
     factories: dict[int, Any] = {}
     decoders: dict[tuple[int, int], Any] = {}
-    for log_time, file_index, schema, channel, message in _iter_records(bag_dir, topics):
+    for log_time, file_index, schema, channel, message in _iter_records(bag_dir, topics,
+                                                                         ordered):
         key = (file_index, channel.id)
         decoder = decoders.get(key)
         if decoder is None:
