@@ -131,6 +131,36 @@ def test_resume_of_a_finished_campaign_runs_nothing_and_report_recomputes(two_wo
     assert (out / 'results' / 'controllers.csv').read_text() == before
 
 
+def test_resume_finds_the_results_of_an_earlier_selection(two_workers, tmp_path):
+    """Cases done under another selection (--seeds, --wind-measurement) count: the stored
+    manifest need not list them and their directories may be named otherwise.
+    """
+    import shutil
+    out = tmp_path / 'selected'
+    shutil.copytree(two_workers[0], out)
+    manifest = json.loads((out / 'manifest.json').read_text())
+    keep, moved = manifest['cases'][0], manifest['cases'][1]
+    manifest['cases'] = [keep]                       # as a smaller selection leaves it
+    (out / 'manifest.json').write_text(json.dumps(manifest))
+    other = moved['dir'].replace('_s0_', '_s5_')     # as under another seed index
+    (out / moved['dir']).rename(out / other)
+    result = json.loads((out / other / 'result.json').read_text())
+    result.update(dir=other, run_dir=f'{other}/run')
+    (out / other / 'result.json').write_text(json.dumps(result))
+    proc = run_cli(['campaign', SMOKE, '--out', out, '--resume', '--no-plots'], timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f'{CASES} already done, 0 to run' in proc.stdout
+    manifest = json.loads((out / 'manifest.json').read_text())
+    assert {c['id']: c['dir'] for c in manifest['cases']}[moved['id']] == other
+    assert (out / 'results' / 'controllers.csv').read_text() == \
+        (two_workers[0] / 'results' / 'controllers.csv').read_text()
+    # --seeds: a seed list of the command line instead of the file's; bad ones refused
+    proc = run_cli(['campaign', SMOKE, '--seeds', '3', '3', '--out', tmp_path / 'no'],
+                   timeout=60)
+    assert_one_line_error(proc, '--seeds 3 3: the seeds must differ from each other',
+                          tmp_path / 'no')
+
+
 def test_ctrl_c_then_resume_runs_only_the_rest_with_the_same_numbers(two_workers, tmp_path):
     out = tmp_path / 'one'
     proc = start_vswt(['campaign', SMOKE, '--workers', '1', '--out', out, '--no-plots'])

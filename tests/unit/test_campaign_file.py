@@ -129,6 +129,23 @@ def test_explicit_seeds_are_those_of_every_speed_and_controller(tmp_path, turbin
     assert sorted({c['seed'] for c in turbulent}) == [1, 2, 3] and len(turbulent) == 60
 
 
+def test_a_selection_of_seeds_and_winds_is_a_part_of_the_whole_campaign(turbine,
+                                                                        monkeypatch):
+    from vswt_bringup.commands.campaign import select
+    monkeypatch.chdir(ROOT)
+    modes = ['true', 'anemometer', 'estimator']
+    whole = cp.expand(select(cp.load_campaign('turbulent'), modes=modes), turbine)
+    part = cp.expand(select(cp.load_campaign('turbulent'), [1], modes), turbine)
+    plain = cp.expand(cp.load_campaign('turbulent'), turbine)
+    assert len(whole) == 180 and len(part) == 60 and {c['seed'] for c in part} == {1}
+    by_id = {c['id']: c for c in whole}
+    assert all(c['id'] in by_id and by_id[c['id']]['dir'] == c['dir'] for c in part)
+    assert {c['id'] for c in plain} <= set(by_id)          # the file's own cases too
+    # seeds 2 and 3 alone: the same cases as in the whole (their dirs are named by index)
+    rest = cp.expand(select(cp.load_campaign('turbulent'), [2, 3], modes), turbine)
+    assert {c['id'] for c in rest} | {c['id'] for c in part} == set(by_id)
+
+
 @pytest.mark.parametrize('changes, drop, expected', [
     ({'seeds': [1, 2]}, (), 'give either seeds_per_speed'),
     ({}, ('seeds_per_speed',), 'missing seeds_per_speed or seeds'),

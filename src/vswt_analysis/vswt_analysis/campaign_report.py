@@ -90,6 +90,26 @@ def read_result(out: str, case: dict) -> dict | None:
     return result if result.get('id') == case['id'] else None
 
 
+def scan_results(out: str) -> dict[str, dict]:
+    """``{id: result}`` of every readable ``cases/*/result.json`` under ``out``.
+
+    Finds the results of a case whatever its directory is called (a directory is named by
+    the seed's index in its campaign, which a selection of seeds changes).
+    """
+    found: dict[str, dict] = {}
+    cases = os.path.join(out, 'cases')
+    for name in sorted(os.listdir(cases)) if os.path.isdir(cases) else []:
+        try:
+            with open(os.path.join(cases, name, 'result.json'), encoding='utf-8') as f:
+                result = json.load(f)
+        except (OSError, ValueError):
+            continue
+        if isinstance(result, dict) and result.get('id') and \
+                result.get('dir') == f'cases/{name}':
+            found.setdefault(result['id'], result)
+    return found
+
+
 def _get(metrics: dict, key: str):
     value: object = metrics
     for part in key.split('.'):

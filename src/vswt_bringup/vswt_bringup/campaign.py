@@ -747,7 +747,7 @@ def execute_campaign(name: str, cases: list, out: str, *, scheduler: str | None,
         ``--resume`` on a directory without a manifest, a non-empty ``out`` without it, or
         a scheduler that cannot be reached.
     """
-    from vswt_analysis.campaign_report import load_stored
+    from vswt_analysis.campaign_report import load_stored, scan_results
 
     from .launch import make_output_dir
     results: dict[str, dict] = {}
@@ -756,8 +756,14 @@ def execute_campaign(name: str, cases: list, out: str, *, scheduler: str | None,
             raise ConfigError(f'--resume: {out} holds no campaign (no manifest.json); run '
                               f'without --resume to start it')
         _, stored = load_stored(out)
-        results = {c['id']: stored[c['id']] for c in cases if c['id'] in stored
-                   and stored[c['id']]['status'] in FINAL_STATUSES}
+        if any(c['id'] not in stored for c in cases):
+            # also the results of an earlier, other selection (--seeds, --wind-measurement)
+            stored = {**scan_results(out), **stored}
+        for c in cases:
+            r = stored.get(c['id'])
+            if r is not None and r['status'] in FINAL_STATUSES:
+                results[c['id']] = r
+                c['dir'] = r.get('dir') or c['dir']     # where the manifest finds it
     elif os.path.exists(out) and (not os.path.isdir(out) or os.listdir(out)):
         raise ConfigError(f'output directory {out} exists and is not empty; choose another '
                           f'--out, remove it, or add --resume to complete it')

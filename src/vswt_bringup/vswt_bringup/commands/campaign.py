@@ -53,15 +53,21 @@ def register(subparsers) -> None:
                    help="control-side winds to run every case under (true, anemometer, "
                         "estimator; overrides the file's wind_measurements; default: the "
                         "file's, else the scenario's)")
+    p.add_argument('--seeds', nargs='+', type=int, default=None, metavar='SEED',
+                   help="turbulence seeds of every speed (overrides the file's seeds or "
+                        "seeds_per_speed), e.g. --seeds 1 for a first look at a larger "
+                        'campaign; its results count for the full one in the same --out '
+                        '(--resume)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     p.set_defaults(func=_cmd_campaign)
 
 
 def _check_args(args) -> None:
     if args.report is not None:
-        if args.file or args.resume or args.scheduler or args.workers is not None:
+        if args.file or args.resume or args.scheduler or args.workers is not None \
+                or args.seeds is not None:
             raise ConfigError('--report DIR recomputes a finished campaign: give it alone '
-                              '(no FILE, --resume, --workers or --scheduler)')
+                              '(no FILE, --resume, --workers, --scheduler or --seeds)')
         return
     if args.file is None:
         raise ConfigError('give a campaign FILE (e.g. config/campaigns/smoke.yaml) or '
@@ -74,6 +80,13 @@ def _check_args(args) -> None:
         raise ConfigError(f'--stop-grace {args.stop_grace:g} must be > 0 [s]')
     if args.resume and args.out is None:
         raise ConfigError('--resume needs --out DIR, the campaign directory to complete')
+    if args.seeds is not None:
+        if any(s < 0 for s in args.seeds):
+            raise ConfigError(f'--seeds {" ".join(map(str, args.seeds))}: a seed must be an '
+                              f'integer >= 0')
+        if len(set(args.seeds)) != len(args.seeds):
+            raise ConfigError(f'--seeds {" ".join(map(str, args.seeds))}: the seeds must '
+                              f'differ from each other')
 
 
 def _cmd_campaign(args) -> int:
@@ -85,10 +98,8 @@ def _cmd_campaign(args) -> int:
         print(f'vswt campaign: report of {args.report} rewritten from {len(results)} stored '
               f'case results ({os.path.join(args.report, "summary.md")})')
         return 0
-    campaign = load_campaign(args.file)
-    modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
-    if modes is not None:
-        campaign.data['wind_measurements'] = modes
+    campaign = select(load_campaign(args.file), args.seeds,
+                      wind_measurement_arg(getattr(args, 'wind_measurement', None)))
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
     cases = expand(campaign, turbine)
     out = args.out or os.path.join(
@@ -107,6 +118,21 @@ def _cmd_campaign(args) -> int:
     print(f'wrote {os.path.join(out, "summary.md")}, {os.path.join(out, "results")}/*.csv',
           flush=True)
     return 1 if any(r['status'] != 'completed' for r in done.results.values()) else 0
+
+
+def select(campaign, seeds=None, modes=None):
+    """Return ``campaign`` with the command line's seeds and winds instead of its file's.
+
+    ``seeds`` (``--seeds``) and ``modes`` (``--wind-measurement``) apply where given.
+
+    A case's id does not depend on the selection, so the results of a selection count for
+    the whole campaign in the same directory (``--resume``).
+    """
+    if modes is not None:
+        campaign.data['wind_measurements'] = modes
+    if seeds is not None:
+        campaign.data.update(seeds=list(seeds), seeds_per_speed=None)
+    return campaign
 
 
 def wind_measurement_arg(values) -> list[str] | None:
