@@ -132,8 +132,9 @@ def test_resume_of_a_finished_campaign_runs_nothing_and_report_recomputes(two_wo
 
 
 def test_resume_finds_the_results_of_an_earlier_selection(two_workers, tmp_path):
-    """Cases done under another selection (--seeds, --wind-measurement) count: the stored
-    manifest need not list them and their directories may be named otherwise.
+    """Cases done under another selection (--seeds, --wind-measurement) count.
+
+    The stored manifest need not list them, and their directories may be named otherwise.
     """
     import shutil
     out = tmp_path / 'selected'
