@@ -3,7 +3,9 @@
 Every process a test starts must be gone when the test ends: :func:`no_process_left`
 (autouse) fails the test otherwise, and kills what is left so the next test starts clean.
 Tests start ``vswt`` in a session of its own (:func:`start_vswt`) so that a clean-up can
-kill the whole process group.
+kill the whole process group. Only this test session's processes count: each carries
+``VSWT_TEST_SESSION`` (set here, inherited by every process a test starts), so a campaign
+or run of the same venv going on beside the tests is neither reported nor killed.
 
 Test modules import these helpers at module level (``from conftest import ...``):
 tests/unit has a conftest.py of its own, and an import inside a test function may find
@@ -21,6 +23,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
+
+#: Marks every process this test session starts (inherited through the environment).
+SESSION_MARK = f'VSWT_TEST_SESSION={os.getpid()}-{time.time_ns()}'
+os.environ['VSWT_TEST_SESSION'] = SESSION_MARK.split('=', 1)[1]
 
 #: Seconds a finished test's processes may take to exit before the test fails.
 LEFTOVER_GRACE_S = float(os.environ.get('VSWT_LEFTOVER_GRACE_S', '20'))
@@ -108,8 +114,12 @@ def assert_one_line_error(proc: subprocess.CompletedProcess, text: str, out=None
 
 
 def vswt_processes() -> dict[int, str]:
-    """pid -> command line of every live process of this venv's vswt programs."""
+    """pid -> command line of every live process of this session's vswt programs.
+
+    This venv's programs whose environment holds :data:`SESSION_MARK`.
+    """
     prefix = str(BIN / 'vswt')
+    mark = SESSION_MARK.encode()
     found = {}
     for entry in os.listdir('/proc'):
         if not entry.isdigit() or int(entry) == os.getpid():
@@ -119,13 +129,15 @@ def vswt_processes() -> dict[int, str]:
                 argv = f.read().split(b'\0')
             with open(f'/proc/{entry}/stat', 'rb') as f:
                 state = f.read().rsplit(b')', 1)[1].split()[0]
+            head = [a.decode(errors='replace') for a in argv[:2]]
+            if state == b'Z' or not any(a.startswith(prefix) for a in head):
+                continue                  # exited (a zombie), or not a vswt program
+            with open(f'/proc/{entry}/environ', 'rb') as f:
+                if mark not in f.read().split(b'\0'):
+                    continue              # not started by this session
         except OSError:
             continue
-        if state == b'Z':
-            continue                      # exited, waiting to be reaped by its parent
-        head = [a.decode(errors='replace') for a in argv[:2]]
-        if any(a.startswith(prefix) for a in head):
-            found[int(entry)] = ' '.join(a.decode(errors='replace') for a in argv if a)
+        found[int(entry)] = ' '.join(a.decode(errors='replace') for a in argv if a)
     return found
 
 

@@ -366,7 +366,7 @@ def make_plots(out: str, summary: dict) -> list[str]:
     def save(fig, name):
         path = os.path.join(plot_dir, name)
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, bbox_inches="tight")
         plt.close(fig)
         written.append(path)
 
@@ -408,18 +408,22 @@ def make_plots(out: str, summary: dict) -> list[str]:
     axes[0].legend(fontsize=8)
     save(fig, 'del_per_bin.png')
 
-    fig, ax = plt.subplots(figsize=(6.5, 5))
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    markers = {'true': 'o', 'anemometer': 's', 'estimator': '^'}
     for e in summary['controllers']:
         if math.isfinite(e['aep_MWh']) and math.isfinite(e['lifetime_tower_del_Nm']):
-            ax.plot(e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh'], 'o', ms=8,
-                    color=_COLORS.get(e['controller']))
-            ax.annotate(f'{display(e["label"])} ({e["bins_with_data"]}/'
-                        f'{e["bins_in_campaign"]} bins)',
-                        (e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh']),
-                        textcoords='offset points', xytext=(6, 4), fontsize=8)
+            # a legend, not labels at the points: close points stay readable
+            ax.plot(e['lifetime_tower_del_Nm'] / 1e6, e['aep_MWh'],
+                    markers.get(e.get('wind_measurement'), 'o'), ms=8, alpha=0.85,
+                    color=_COLORS.get(e['controller']),
+                    label=f'{display(e["label"])} ({e["bins_with_data"]}/'
+                          f'{e["bins_in_campaign"]} bins)')
     ax.set(xlabel='lifetime tower-base DEL [MN m] (20 years, 1e7 cycles)',
-           ylabel='AEP [MWh]', title='Energy against tower fatigue, per controller')
+           ylabel='AEP [MWh] (over the bins with data)',
+           title='Energy against tower fatigue, per controller')
     ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5))
     save(fig, 'aep_vs_tower_del.png')
     return written
 
