@@ -57,7 +57,7 @@ def load_set(name: str):
 
 def _apply_options(campaign, args) -> None:
     """Put the command line's choices into the campaign (they win over the file's)."""
-    from .commands.campaign import wind_measurement_arg
+    from .commands.campaign import select, wind_measurement_arg
     d = campaign.data
     if args.horizon_given:
         d['horizon'] = float(args.horizon)
@@ -74,8 +74,7 @@ def _apply_options(campaign, args) -> None:
     if getattr(args, 'retries', None) is not None:
         d['retries'] = int(args.retries)
     modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
-    if modes is not None:
-        d['wind_measurements'] = modes
+    select(campaign, getattr(args, 'seeds', None), modes)
     for name, cmd in USER_CONTROLLERS.items():      # --controller-cmd: a column everywhere
         campaign.commands[name] = resolve_command(name, cmd, '--controller-cmd')
         for names in campaign.controllers.values():

@@ -80,13 +80,19 @@ def _check_args(args) -> None:
         raise ConfigError(f'--stop-grace {args.stop_grace:g} must be > 0 [s]')
     if args.resume and args.out is None:
         raise ConfigError('--resume needs --out DIR, the campaign directory to complete')
-    if args.seeds is not None:
-        if any(s < 0 for s in args.seeds):
-            raise ConfigError(f'--seeds {" ".join(map(str, args.seeds))}: a seed must be an '
-                              f'integer >= 0')
-        if len(set(args.seeds)) != len(args.seeds):
-            raise ConfigError(f'--seeds {" ".join(map(str, args.seeds))}: the seeds must '
-                              f'differ from each other')
+    check_seeds(args.seeds)
+
+
+def check_seeds(seeds) -> None:
+    """Check ``--seeds`` (None: not given); raise a one-line :class:`ConfigError`."""
+    if seeds is None:
+        return
+    if any(s < 0 for s in seeds):
+        raise ConfigError(f'--seeds {" ".join(map(str, seeds))}: a seed must be an '
+                          f'integer >= 0')
+    if len(set(seeds)) != len(seeds):
+        raise ConfigError(f'--seeds {" ".join(map(str, seeds))}: the seeds must differ '
+                          f'from each other')
 
 
 def _cmd_campaign(args) -> int:

@@ -124,6 +124,9 @@ def register(subparsers) -> None:
                         "scenario's, with --set the file's wind_measurements): every run is "
                         'made once per value, one column per controller and wind, '
                         'CONTROLLER/wind, when there are several (docs/wind_measurement.md)')
+    p.add_argument('--seeds', nargs='+', type=int, default=None, metavar='SEED',
+                   help="with --set: the turbulence seeds of every speed instead of the "
+                        "file's (docs/campaigns.md)")
     p.set_defaults(func=_cmd_compare)
 
 
@@ -142,7 +145,7 @@ def _cmd_compare(args) -> int:
     from vswt_common.turbine import load_turbine_parameters
 
     from ..launch import find_config
-    from .campaign import wind_measurement_arg
+    from .campaign import check_seeds, wind_measurement_arg
 
     external = getattr(args, 'controller', None) == 'external'
     modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
@@ -150,7 +153,7 @@ def _cmd_compare(args) -> int:
     if args.horizon_given and not args.horizon > 0.0:
         raise ConfigError(f'--horizon {args.horizon:g} must be > 0 [s]')
     if args.set is None:
-        for name in ('scheduler', 'resume'):
+        for name in ('scheduler', 'resume', 'seeds'):
             if getattr(args, name, None):
                 raise ConfigError(f'--{name} applies to --set only (the campaign engine)')
     if args.set is not None:
@@ -168,6 +171,7 @@ def _cmd_compare(args) -> int:
                               '--controller-cmd NAME="CMD" or {name: NAME, cmd: CMD} in the '
                               'set file')
         _check_run_options(args)
+        check_seeds(getattr(args, 'seeds', None))
         add_user_controllers(getattr(args, 'controller_cmd', ()))
         from ..compare_set import run_set
         return run_set(args)
