@@ -66,12 +66,29 @@ def scenario_copy(tmp_path, name='region2', clock=None, sections=None) -> Path:
     return path
 
 
+def default_stop_signals() -> None:
+    """``preexec_fn``: the child starts with SIGINT, SIGTERM and SIGHUP at their defaults.
+
+    A test runner started under ``nohup`` (or as a background job) ignores SIGHUP (or
+    SIGINT), and an ignored signal stays ignored across exec: ``vswt`` then keeps it
+    ignored on purpose (:func:`vswt_bringup.children.install`). A test that sends
+    a stop signal must not depend on how the suite was started.
+    """
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
 def start_vswt(args, env=None, **kwargs) -> subprocess.Popen:
-    """``vswt ARGS`` in a new session (its own process group), text pipes by default."""
+    """``vswt ARGS`` in a new session (its own process group), text pipes by default.
+
+    Its stop signals start at their defaults (:func:`default_stop_signals`) unless
+    ``preexec_fn`` is given.
+    """
     kwargs.setdefault('stdout', subprocess.PIPE)
     kwargs.setdefault('stderr', subprocess.PIPE)
     kwargs.setdefault('stdin', subprocess.DEVNULL)
     kwargs.setdefault('text', True)
+    kwargs.setdefault('preexec_fn', default_stop_signals)
     return subprocess.Popen([str(BIN / 'vswt')] + [str(a) for a in args], cwd=ROOT,
                             env=env or ros_env(), start_new_session=True, **kwargs)
 

@@ -18,7 +18,7 @@ import time
 
 import pytest
 
-from conftest import BIN, ROOT, ros_env, run_cli
+from conftest import BIN, ROOT, default_stop_signals, ros_env, run_cli
 
 N_STEPS = 150                    # 1.5 s at 0.01 s
 ESTIMATES = ('/state_estimate', '/disturbance_estimate')
@@ -217,7 +217,8 @@ def test_ctrl_c_stops_a_replay_cleanly(recorded, domain, tmp_path, sig):
         proc = subprocess.Popen([str(BIN / 'vswt'), 'replay', str(recorded), '--loop',
                                  '--domain-id', str(domain), '--no-progress'],
                                 env=ros_env(domain), cwd=ROOT, stdout=subprocess.PIPE,
-                                stderr=err, text=True, stdin=subprocess.DEVNULL)
+                                stderr=err, text=True, stdin=subprocess.DEVNULL,
+                                preexec_fn=default_stop_signals)
     try:
         deadline = time.monotonic() + 90
         while 'topic(s) of' not in err_path.read_text() and time.monotonic() < deadline:

@@ -99,6 +99,29 @@ def test_stop_signal_to_the_launcher_stops_the_run_cleanly(tmp_path, sig):
     assert counts['/truth/plant_state'] >= last + 1
 
 
+def test_a_sighup_ignored_at_start_stays_ignored_like_nohup(tmp_path):
+    """Under ``nohup`` a hang-up does not stop the run; SIGTERM still does."""
+    def nohup():
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+    out = tmp_path / 'run'
+    proc = start_vswt(['run', '--scenario', _long_scenario(tmp_path), '--out', out,
+                       '--no-progress'], preexec_fn=nohup)
+    try:
+        pids = _wait_stepping(out, proc)
+        proc.send_signal(signal.SIGHUP)
+        time.sleep(2.0)
+        assert proc.poll() is None, proc.communicate()
+        assert all(_alive(p) for p in pids.values()), pids
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=90)
+    finally:
+        kill_group(proc)
+    assert proc.returncode == 128 + signal.SIGTERM, stdout + stderr
+    assert 'stopped by SIGTERM' in stderr and 'SIGHUP' not in stderr
+    _assert_all_gone(pids)
+
+
 def _domain_lock_free(domain: int) -> bool:
     path = os.path.join(tempfile.gettempdir(), 'vswt-domains', f'{domain}.lock')
     with open(path, 'w') as handle:
