@@ -42,3 +42,15 @@ def test_a_file_without_series_is_refused(tmp_path):
     np.savez(path, x=np.zeros(3))
     with pytest.raises(ValueError, match='holds no series'):
         read_series(path)
+    save_series(tmp_path / 'whole.npz', _series())       # an index naming a missing array
+    import zipfile
+    with zipfile.ZipFile(tmp_path / 'whole.npz') as src, \
+            zipfile.ZipFile(tmp_path / 'cut.npz', 'w') as dst:
+        for item in src.infolist():
+            if item.filename != 'a3.npy':
+                dst.writestr(item, src.read(item.filename))
+    with pytest.raises(ValueError, match='not a whole series file'):
+        read_series(tmp_path / 'cut.npz')
+    (tmp_path / 'text.npz').write_bytes(b'PK\x03\x04 not a zip')
+    with pytest.raises(ValueError):
+        read_series(tmp_path / 'text.npz')

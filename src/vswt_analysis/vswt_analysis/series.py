@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -176,17 +177,15 @@ def save_series(path: str | os.PathLike, series: dict[str, Series]) -> None:
     is written under a temporary name and renamed, so a file that exists is whole.
     """
     index: list[list[str]] = []
-    arrays: dict[str, Any] = {'__index__': None}
+    arrays: dict[str, Any] = {}
     for topic, s in series.items():
         for name, array in [('__stamps__', s.stamps), ('__time__', s.time),
                             *s.values.items()]:
-            key = f'a{len(index)}'
+            arrays[f'a{len(index)}'] = np.asarray(array)
             index.append([topic, name])
-            arrays[key] = np.asarray(array)
     tmp = f'{os.fspath(path)}.tmp'
     with open(tmp, 'wb') as f:
-        arrays['__index__'] = np.array(json.dumps(index))
-        np.savez(f, **arrays)
+        np.savez(f, **{'__index__': np.array(json.dumps(index)), **arrays})
     os.replace(tmp, path)
 
 
@@ -198,13 +197,16 @@ def read_series(path: str | os.PathLike) -> dict[str, Series]:
     ValueError
         If the file is not such a file (no index, or an array missing).
     """
-    with np.load(path, allow_pickle=False) as data:
-        if '__index__' not in data:
-            raise ValueError(f'{os.fspath(path)} holds no series (no __index__)')
-        index = json.loads(str(data['__index__']))
-        columns: dict[str, dict[str, np.ndarray]] = {}
-        for i, (topic, name) in enumerate(index):
-            columns.setdefault(topic, {})[name] = data[f'a{i}']
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if '__index__' not in data:
+                raise ValueError(f'{os.fspath(path)} holds no series (no __index__)')
+            index = json.loads(str(data['__index__']))
+            columns: dict[str, dict[str, np.ndarray]] = {}
+            for i, (topic, name) in enumerate(index):
+                columns.setdefault(topic, {})[name] = data[f'a{i}']
+    except (KeyError, zipfile.BadZipFile) as exc:      # an array missing, not an .npz
+        raise ValueError(f'{os.fspath(path)} is not a whole series file: {exc}') from None
     out = {}
     for topic, cols in columns.items():
         stamps, time = cols.pop('__stamps__'), cols.pop('__time__')

@@ -303,7 +303,7 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
         try:
             series = read_series(series_file)
         except (OSError, ValueError):     # decoded again from the bag
-            series = None
+            pass
         os.unlink(series_file)
     return RunResult(proc.returncode, summary, series)
 
