@@ -7,6 +7,7 @@ killed mid-campaign, bad input.
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -143,7 +144,8 @@ def test_resume_finds_the_results_of_an_earlier_selection(two_workers, tmp_path)
     keep, moved = manifest['cases'][0], manifest['cases'][1]
     manifest['cases'] = [keep]                       # as a smaller selection leaves it
     (out / 'manifest.json').write_text(json.dumps(manifest))
-    other = moved['dir'].replace('_s0_', '_s5_')     # as under another seed index
+    other = re.sub(r'_s\d+_', '_s99999_', moved['dir'])   # as under another naming
+    assert other != moved['dir']
     (out / moved['dir']).rename(out / other)
     result = json.loads((out / other / 'result.json').read_text())
     result.update(dir=other, run_dir=f'{other}/run')

@@ -5,6 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from vswt_analysis.campaign_report import case_label
 from vswt_bringup import campaign as cp
 from vswt_common.config import ConfigError
 from vswt_common.turbine import load_turbine_parameters
@@ -141,9 +142,15 @@ def test_a_selection_of_seeds_and_winds_is_a_part_of_the_whole_campaign(turbine,
     by_id = {c['id']: c for c in whole}
     assert all(c['id'] in by_id and by_id[c['id']]['dir'] == c['dir'] for c in part)
     assert {c['id'] for c in plain} <= set(by_id)          # the file's own cases too
-    # seeds 2 and 3 alone: the same cases as in the whole (their dirs are named by index)
+    # seeds 2 and 3 alone: the same cases as in the whole, in the same directories and
+    # under the same labels (named by the seed, not by its place in the selection)
     rest = cp.expand(select(cp.load_campaign('turbulent'), [2, 3], modes), turbine)
     assert {c['id'] for c in rest} | {c['id'] for c in part} == set(by_id)
+    assert all(by_id[c['id']]['dir'] == c['dir'] for c in rest)
+    assert all(case_label(by_id[c['id']]) == case_label(c) for c in rest)
+    first = next(c for c in rest if c['seed'] == 2)
+    assert f'_s2_{first["controller"]}_' in first['dir']
+    assert case_label(first).startswith(f'{first["mean_speed"]:g} m/s seed 2 ')
 
 
 @pytest.mark.parametrize('changes, drop, expected', [

@@ -32,8 +32,12 @@ CHANNELS = (('wind_speed', 'm/s'), ('rotor_speed', 'rad/s'), ('electrical_power'
 
 
 def case_label(case: dict) -> str:
-    """``'14 m/s seed 0 rosco'`` (or ``rosco/estimator``): a case in progress lines, notes."""
-    return (f'{case["mean_speed"]:g} m/s seed {case["seed_index"]} '
+    """``'14 m/s seed 2 rosco'`` (or ``rosco/estimator``): a case in progress lines, notes.
+
+    The seed is the turbulence seed itself, not its place in the campaign, so a case reads
+    the same in a selection (``--seeds``) as in the whole campaign.
+    """
+    return (f'{case["mean_speed"]:g} m/s seed {case["seed"]} '
             f'{case.get("label", case["controller"])}')
 
 

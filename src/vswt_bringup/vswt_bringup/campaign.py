@@ -401,7 +401,7 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -
                     cid = digest.hexdigest()[:16]
                     cases.append({
                         'id': cid,
-                        'dir': f'cases/v{v:05.2f}_s{index}_{ctrl}_{mode}_{cid[:8]}',
+                        'dir': f'cases/v{v:05.2f}_s{seed}_{ctrl}_{mode}_{cid[:8]}',
                         'controller': ctrl, 'controller_cmd': cmd, 'wind_measurement': mode,
                         'label': ctrl if len(modes) == 1 else f'{ctrl}/{mode}',
                         'region': region, 'variant': variant,
