@@ -160,7 +160,7 @@ def test_resume_finds_the_results_of_an_earlier_selection(two_workers, tmp_path)
     # --seeds: a seed list of the command line instead of the file's; bad ones refused
     proc = run_cli(['campaign', SMOKE, '--seeds', '3', '3', '--out', tmp_path / 'no'],
                    timeout=60)
-    assert_one_line_error(proc, '--seeds 3 3: the seeds must differ from each other',
+    assert_one_line_error(proc, '--seeds 3 3: seeds must differ from each other',
                           tmp_path / 'no')
 
 

@@ -143,7 +143,8 @@ def test_bad_options(tmp_path, monkeypatch):
         compare._cmd_compare(_args(tmp_path, jobs=0))
     with pytest.raises(ConfigError, match='--seeds applies to --set only'):
         compare._cmd_compare(_args(tmp_path, seeds=[1]))
-    with pytest.raises(ConfigError, match='--seeds 2 -1: a seed must be an integer >= 0'):
+    with pytest.raises(ConfigError,
+                       match='--seeds 2 -1: seeds must be a non-empty list of integers >= 0'):
         compare._cmd_compare(_args(tmp_path, set='turbulent', region='both',
                                    uncertainty='both', seeds=[2, -1]))
     (tmp_path / 'full').mkdir()

@@ -175,11 +175,9 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
                                 'speed (seeds_per_speed: 3) or the seeds (seeds: [1, 2, 3])'))
     if full['seeds'] is not None:
         listed = full['seeds']
-        if not isinstance(listed, list) or not listed or not all(
-                isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in listed):
-            raise _fail(path, f'seeds must be a non-empty list of integers >= 0, got {listed!r}')
-        if len(set(listed)) != len(listed):
-            raise _fail(path, f'seeds must differ from each other, got {listed!r}')
+        problem = seed_list_problem(listed)
+        if problem:
+            raise _fail(path, f'{problem}, got {listed!r}')
         if 'seed' in data:
             raise _fail(path, 'seed (the campaign seed) derives the seeds of seeds_per_speed; '
                               'with a list of seeds drop it')
@@ -413,6 +411,20 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -
                         'step_timeout': d['step_timeout'], 'retries': d['retries'],
                         'composed': composed})
     return cases
+
+
+def seed_list_problem(seeds) -> str | None:
+    """Return what is wrong with a list of turbulence seeds, or None if nothing is.
+
+    The one rule of a campaign file's ``seeds:`` and of ``--seeds``: a non-empty list of
+    distinct integers >= 0.
+    """
+    if not isinstance(seeds, (list, tuple)) or not seeds or not all(
+            isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in seeds):
+        return 'seeds must be a non-empty list of integers >= 0'
+    if len(set(seeds)) != len(seeds):
+        return 'seeds must differ from each other'
+    return None
 
 
 def scenario_wind_measurement(scenario: str) -> str:

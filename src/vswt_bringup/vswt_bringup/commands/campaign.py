@@ -84,15 +84,14 @@ def _check_args(args) -> None:
 
 
 def check_seeds(seeds) -> None:
-    """Check ``--seeds`` (None: not given); raise a one-line :class:`ConfigError`."""
-    if seeds is None:
-        return
-    if any(s < 0 for s in seeds):
-        raise ConfigError(f'--seeds {" ".join(map(str, seeds))}: a seed must be an '
-                          f'integer >= 0')
-    if len(set(seeds)) != len(seeds):
-        raise ConfigError(f'--seeds {" ".join(map(str, seeds))}: the seeds must differ '
-                          f'from each other')
+    """Check ``--seeds`` (None: not given); raise a one-line :class:`ConfigError`.
+
+    The rule is the campaign file's (:func:`vswt_bringup.campaign.seed_list_problem`).
+    """
+    from ..campaign import seed_list_problem
+    problem = None if seeds is None else seed_list_problem(list(seeds))
+    if problem:
+        raise ConfigError(f'--seeds {" ".join(map(str, seeds))}: {problem}')
 
 
 def _cmd_campaign(args) -> int:
