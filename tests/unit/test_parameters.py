@@ -11,10 +11,12 @@ import yaml
 from vswt_common import schemas
 from vswt_common.config import ConfigError, ParamsFile, load_params_file, validate_node_parameters
 from vswt_common.lockstep import NodeSetup
-from vswt_common.parameters import from_parameters, nested, param, schema_of
+from vswt_common.parameters import check_fields, from_parameters, nested, param, schema_of
 from vswt_controller import pi
 from vswt_controller.qsmc import QsmcParameters
+from vswt_controller.rbfnn import RbfSettings
 from vswt_controller.smc import SmcParameters
+from vswt_controller.swtc import SwtcParameters
 
 TURBINE_YAML = Path(__file__).resolve().parents[2] / 'config' / 'turbine.yaml'
 
@@ -44,6 +46,62 @@ def test_an_added_field_is_declared_validated_and_read(monkeypatch):
         NodeSetup('pi', [sources[0], bad])
     assert str(err.value) == ("s.yaml [pi]: pitch_rate_limit = -1.0 is invalid: must be "
                               ">= 0 [deg/s]")
+
+
+@dataclasses.dataclass(frozen=True)
+class Checked:
+    """A settings class whose every check comes from its fields' definitions."""
+
+    gain: float = param(1.0, 'a gain', unit='1/s', minimum=0.0, exclusive_minimum=True)
+    mode: str = param('a', 'a mode', choices=('a', 'b'))
+    count: int = param(2, 'a count', minimum=1, maximum=5)
+    poles: tuple = param([1.0, 2.0], 'two poles', length=2, name='filter.poles')
+    plain: object = None                       # not a parameter: not checked
+
+    def __post_init__(self):
+        check_fields(self, 'checked')
+
+
+def test_check_fields_converts_like_a_parameter_file():
+    c = Checked(gain=2, poles=[3, 4], plain='anything')
+    assert c.gain == 2.0 and isinstance(c.gain, float)
+    assert c.poles == (3.0, 4.0)
+
+
+@pytest.mark.parametrize('kwargs, message', [
+    ({'gain': 0.0}, 'checked: gain = 0.0 is invalid: must be > 0 [1/s]'),
+    ({'gain': float('nan')}, 'checked: gain = nan is invalid: must be finite (> 0 [1/s])'),
+    ({'gain': True}, 'checked: gain = True is invalid: must be a number (> 0 [1/s])'),
+    ({'mode': 'c'}, "checked: mode = 'c' is invalid: must be one of 'a', 'b'"),
+    ({'count': 6}, 'checked: count = 6 is invalid: must be >= 1 and <= 5'),
+    ({'count': 2.0}, 'checked: count = 2.0 is invalid: must be an integer (>= 1 and <= 5)'),
+    ({'poles': (1.0,)}, 'checked: filter.poles = (1.0,) is invalid: must have 2 values, has 1'),
+])
+def test_check_fields_refuses_what_the_definition_refuses(kwargs, message):
+    with pytest.raises(ConfigError) as err:
+        Checked(**kwargs)
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize('cls, where, kwargs, fragment', [
+    (pi.PiParameters, 'pi', {'anti_windup': 'off'}, "anti_windup = 'off' is invalid"),
+    (pi.PiParameters, 'pi', {'ki': float('inf')}, 'ki = inf is invalid: must be finite'),
+    (SmcParameters, 'smc', {'lam': 0.0}, 'lambda = 0.0 is invalid: must be > 0 [1/s]'),
+    (SmcParameters, 'smc', {'switching': 'tanh'}, "switching = 'tanh' is invalid"),
+    (QsmcParameters, 'qsmc', {'lam_bar': -1.0}, 'lambda_bar = -1.0 is invalid'),
+    (QsmcParameters, 'qsmc', {'boundary_layer': 0.0},
+     'boundary_layer = 0.0 is invalid: must be > 0 [rad/s^4]'),
+    (QsmcParameters, 'qsmc', {'reference_degree': 7}, 'reference.degree = 7 is invalid'),
+    (RbfSettings, 'sliding-mode law', {'width': 0.0}, 'rbfnn.width = 0.0 is invalid'),
+    (RbfSettings, 'sliding-mode law', {'initial_weights': ()}, 'rbfnn.initial_weights'),
+    (SwtcParameters, 'swtc', {'efficiency': 1.5}, 'efficiency = 1.5 is invalid: must be > 0 '
+     'and <= 1'),
+    (SwtcParameters, 'swtc', {'optimal_gain': -2.0}, 'optimal_gain = -2.0 is invalid'),
+])
+def test_laws_built_in_python_are_checked_by_their_definitions(cls, where, kwargs, fragment):
+    with pytest.raises(ValueError) as err:
+        cls(**kwargs)
+    assert str(err.value).startswith(f'{where}: ') and fragment in str(err.value)
 
 
 def test_without_the_field_the_key_is_unknown():

@@ -179,6 +179,10 @@ def test_parameters_validate_and_map():
         QftParameters.from_mapping({'gain': 1.0})
     with pytest.raises(ValueError, match='pitch_units'):
         QftParameters(pitch_units='grad')
+    with pytest.raises(ValueError, match='region3.numerator = nan is invalid: must be finite'):
+        QftParameters(region3_numerator=(1.0, float('nan')))
+    with pytest.raises(ValueError, match='region2.denominator = \\(\\) is invalid'):
+        QftParameters(region2_denominator=())
 
 
 def test_region2_overspeed_signs(params):

@@ -7,7 +7,9 @@ field's metadata. Everything else is generated from that definition:
 * :func:`schema_of` gives the :class:`~vswt_common.config.Param` list the launcher checks
   scenario files against, and from which the node declares its ROS parameters
   (:mod:`vswt_common.schemas`, :class:`vswt_common.lockstep.NodeSetup`);
-* :func:`from_parameters` reads the node's validated parameter values into the dataclass.
+* :func:`from_parameters` reads the node's validated parameter values into the dataclass;
+* :func:`check_fields` checks a dataclass built in Python (``SwtcParameters(efficiency=2)``)
+  against the same definitions, from its ``__post_init__``.
 
 A field holding another settings dataclass whose parameters sit under a common prefix
 (``rbfnn.width`` ... of :class:`vswt_controller.rbfnn.RbfSettings`) is made by
@@ -195,3 +197,40 @@ def from_parameters(cls: type, values: Mapping[str, Any], prefix: str | None = N
             value = values[name]
             kwargs[f.name] = tuple(value) if isinstance(value, list) else value
     return cls(**kwargs)
+
+
+def check_fields(obj: Any, where: str, prefix: str | None = None) -> None:
+    """Check and convert the parameter fields of settings dataclass ``obj`` in place.
+
+    Each field made by :func:`param` is checked against its own definition (kind, bounds,
+    choices, length: :meth:`~vswt_common.config.Param.check`), as a parameter file's value
+    is; an ``int`` given for a ``float`` becomes a float and a list a tuple. Nested
+    settings check themselves. Call it from ``__post_init__`` of a frozen dataclass.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        Its parameter fields are replaced by their checked values.
+    where : str
+        Start of the error message, e.g. ``'swtc'``.
+    prefix : str, optional
+        As in :func:`schema_of`: of the names in the message (``'rbfnn.'``).
+
+    Raises
+    ------
+    vswt_common.config.ConfigError
+        (a ValueError) ``'<where>: <name> = <value> is invalid: must be ...'``.
+    """
+    cls = type(obj)
+    text = dict(getattr(cls, 'PARAM_TEXT', {}))
+    fill = (lambda s: s.format(**text)) if text else (lambda s: s)
+    for f, name, spec, sub in _items(cls, _prefix(cls, prefix)):
+        if sub is not None:
+            continue
+        value = getattr(obj, f.name)
+        definition = Param(name, spec.kind, f.default, fill(spec.doc), fill(spec.unit),
+                           spec.minimum, spec.maximum, spec.exclusive_minimum, spec.choices,
+                           spec.length)
+        checked = definition.check(value, where)
+        object.__setattr__(obj, f.name, tuple(checked) if isinstance(checked, list)
+                           else checked)

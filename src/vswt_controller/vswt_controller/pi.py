@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from vswt_common.parameters import param
+from vswt_common.parameters import check_fields, param
 
 from .qft import ANTI_WINDUP, ERROR_CONVENTIONS, ERROR_SIDES, PITCH_UNITS, speed_error
 
@@ -82,18 +82,7 @@ class PiParameters:
     initial_integral: float = param(0.0, 'int e1 dt at t = 0', unit='rad')
 
     def __post_init__(self):
-        for key in ('kp', 'ki', 'initial_integral'):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
-                raise ValueError(f'pi.{key} = {value!r} is invalid: must be a finite number')
-            object.__setattr__(self, key, float(value))
-        for key, allowed in (('error', ERROR_CONVENTIONS), ('error_side', ERROR_SIDES),
-                             ('output_units', PITCH_UNITS),
-                             ('anti_windup', ANTI_WINDUP)):
-            if getattr(self, key) not in allowed:
-                raise ValueError(f'pi.{key} = {getattr(self, key)!r} is invalid: must be '
-                                 f'one of {", ".join(allowed)}')
+        check_fields(self, 'pi')
 
     @classmethod
     def from_mapping(cls, mapping):

@@ -60,7 +60,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from vswt_common.parameters import param
+from vswt_common.parameters import check_fields, param
 
 __all__ = ['LtiFilter', 'QftParameters', 'QftController', 'REGION2_NUMERATOR',
            'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
@@ -327,19 +327,12 @@ class QftParameters:
         'integration) or "none"', choices=ANTI_WINDUP)
 
     def __post_init__(self):
-        for key in ('region2_numerator', 'region2_denominator', 'region3_numerator',
-                    'region3_denominator'):
-            value = tuple(float(v) for v in getattr(self, key))
-            if not value or not all(math.isfinite(v) for v in value):
-                raise ValueError(f'qft.{key} = {value!r} is invalid: must be finite numbers')
-            object.__setattr__(self, key, value)
-        for key, allowed in (('error', ERROR_CONVENTIONS), ('error_side', ERROR_SIDES),
-                             ('pitch_units', PITCH_UNITS),
-                             ('discretization', DISCRETIZATIONS),
-                             ('anti_windup', ANTI_WINDUP)):
-            if getattr(self, key) not in allowed:
-                raise ValueError(f'qft.{key} = {getattr(self, key)!r} is invalid: must be '
-                                 f'one of {", ".join(allowed)}')
+        check_fields(self, 'qft')
+        for f in ('region2_numerator', 'region2_denominator', 'region3_numerator',
+                  'region3_denominator'):
+            if not getattr(self, f):
+                raise ValueError(f'qft: {f.replace("_", ".")} = () is invalid: give the '
+                                 f'polynomial\'s coefficients, descending powers of s')
 
     @classmethod
     def from_mapping(cls, mapping):

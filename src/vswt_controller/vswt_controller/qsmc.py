@@ -67,6 +67,7 @@ class QsmcParameters(SlidingParameters):
     """
 
     PARAM_TEXT = {'surface': 'S_bar', 'surface_units': 'rad/s^4', 'networks': 3}
+    NODE = 'qsmc'
 
     eta_c: float = param(0.001, 'learning rate of RBFNN-3 (Upsilon_c) in eq. (72) (paper: '
                          '0.001)', minimum=0.0, name='rbfnn.eta_c')
@@ -79,11 +80,6 @@ class QsmcParameters(SlidingParameters):
     switching_gain: float = param(
         15.0, 'K_bar_r of u_bar_r = -K_bar_r sgn(S_bar), eq. (68) (paper: 15 in Region II, '
         '81 in Region III)', unit='rad/s^5', minimum=0.0, exclusive_minimum=True)
-
-    def __post_init__(self):
-        super().__post_init__()
-        if not self.lam_bar > 0.0:
-            raise ValueError(f'lambda_bar = {self.lam_bar!r} is invalid: must be > 0')
 
 
 class QsmcController(SlidingBase):

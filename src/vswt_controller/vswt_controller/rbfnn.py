@@ -52,7 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vswt_common.parameters import param
+from vswt_common.parameters import check_fields, param
 
 __all__ = ['RbfNetwork', 'RbfSettings', 'LAYOUTS']
 
@@ -82,19 +82,10 @@ class RbfSettings:
         '(paper: "randomly 0.1 or 0.2")')
 
     def __post_init__(self):
-        if not (isinstance(self.width, (int, float)) and math.isfinite(self.width)
-                and self.width > 0.0):
-            raise ValueError(f'rbfnn.width = {self.width!r} is invalid: must be > 0')
-        if self.layout not in LAYOUTS:
-            raise ValueError(f'rbfnn.layout = {self.layout!r} is invalid: must be one of '
-                             f'{", ".join(LAYOUTS)}')
-        if not (math.isfinite(self.rho) and self.rho >= 0.0):
-            raise ValueError(f'rbfnn.rho = {self.rho!r} is invalid: must be >= 0')
-        values = tuple(float(w) for w in self.initial_weights)
-        if not values or not all(math.isfinite(w) for w in values):
-            raise ValueError(f'rbfnn.initial_weights = {self.initial_weights!r} is invalid: '
-                             'must be one or more finite numbers')
-        object.__setattr__(self, 'initial_weights', values)
+        check_fields(self, 'sliding-mode law', prefix='rbfnn.')
+        if not self.initial_weights:
+            raise ValueError('sliding-mode law: rbfnn.initial_weights = () is invalid: give '
+                             'one or more values, e.g. [0.1, 0.2]')
 
 
 class RbfNetwork:

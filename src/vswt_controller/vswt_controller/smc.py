@@ -58,7 +58,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from vswt_common.parameters import nested, param
+from vswt_common.parameters import check_fields, nested, param
 from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
 
 from .normal_form import NormalForm, region_input_index
@@ -232,19 +232,11 @@ class SlidingParameters:
     neurons_b: int = param(10, 'neurons of RBFNN-2 (Upsilon_b) (paper: 10)', minimum=1,
                            maximum=1000, name='rbfnn.neurons_b')
 
+    #: Start of the error messages: the node's name (set by the subclasses).
+    NODE = 'sliding-mode law'
+
     def __post_init__(self):
-        _check_positive(self, ('lam', 'switching_gain', 'boundary_layer', 'reference_window',
-                               'gain_floor'))
-        if self.switching not in SWITCHINGS:
-            raise ValueError(f'switching = {self.switching!r} is invalid: must be one of '
-                             f'{", ".join(SWITCHINGS)}')
-        if self.estimator not in ESTIMATORS:
-            raise ValueError(f'estimator = {self.estimator!r} is invalid: must be one of '
-                             f'{", ".join(ESTIMATORS)}')
-        if not (math.isfinite(self.reaching_gain) and self.reaching_gain >= 0.0):
-            raise ValueError(f'reaching_gain = {self.reaching_gain!r} must be >= 0')
-        if not 0.0 <= self.authority:
-            raise ValueError(f'rbfnn.authority = {self.authority!r} must be >= 0')
+        check_fields(self, self.NODE)
 
 
 @dataclass(frozen=True)
@@ -252,19 +244,12 @@ class SmcParameters(SlidingParameters):
     """Settings of the SMC law (63): :class:`SlidingParameters` plus K_r."""
 
     PARAM_TEXT = {'surface': 'S', 'surface_units': 'rad/s^3', 'networks': 2}
+    NODE = 'smc'
 
     switching_gain: float = param(
         15.0, 'K_r of u_r = -K_r sgn(S), eq. (63); the paper gives none for SMC: the QSMC '
         'value of the region (15 in Region II, 81 in III)', unit='rad/s^4', minimum=0.0,
         exclusive_minimum=True)
-
-
-def _check_positive(obj, names):
-    for name in names:
-        value = getattr(obj, name)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value) or value <= 0.0:
-            raise ValueError(f'{name} = {value!r} is invalid: must be a finite number > 0')
 
 
 class SlidingBase:

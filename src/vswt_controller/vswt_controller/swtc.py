@@ -38,7 +38,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from vswt_common.parameters import param
+from vswt_common.parameters import check_fields, param
 
 __all__ = ['SwtcParameters', 'optimal_gain', 'swtc_torque', 'swtc_command', 'SwtcController']
 
@@ -72,26 +72,14 @@ class SwtcParameters:
     optimal_gain: float | None = None
 
     def __post_init__(self):
-        for key in ('efficiency', 'drivetrain_damping', 'optimal_gain'):
-            value = getattr(self, key)
-            if key == 'optimal_gain' and value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
-                raise ValueError(f'swtc.{key} = {value!r} is invalid: must be a finite number')
-            object.__setattr__(self, key, float(value))
-        if not 0.0 < self.efficiency <= 1.0:
-            raise ValueError(f'swtc.efficiency = {self.efficiency:g} is invalid: '
-                             'must be in (0, 1]')
-        if self.drivetrain_damping < 0.0:
-            raise ValueError(f'swtc.drivetrain_damping = {self.drivetrain_damping:g} is '
-                             'invalid: must be >= 0 [N m s/rad]')
-        if self.optimal_gain is not None and not self.optimal_gain > 0.0:
-            raise ValueError(f'swtc.optimal_gain = {self.optimal_gain:g} is invalid: '
-                             'must be > 0')
-        if self.torque_side not in _SIDES:
-            raise ValueError(f'swtc.torque_side = {self.torque_side!r} is invalid: '
-                             f"must be one of {', '.join(_SIDES)}")
+        check_fields(self, 'swtc')
+        gain = self.optimal_gain
+        if gain is not None:
+            if isinstance(gain, bool) or not isinstance(gain, (int, float)) \
+                    or not math.isfinite(gain) or not gain > 0.0:
+                raise ValueError(f'swtc: optimal_gain = {gain!r} is invalid: must be a '
+                                 f'finite number > 0 [N m s^2/rad^2]')
+            object.__setattr__(self, 'optimal_gain', float(gain))
 
     @classmethod
     def from_mapping(cls, mapping):
