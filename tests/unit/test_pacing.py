@@ -1,7 +1,10 @@
 """Real-time pacing: deadlines, lateness, overruns and the achieved factor (vswt_bringup.pacing)."""
 
+import errno
 import math
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -197,3 +200,20 @@ def test_a_permitted_rt_priority_is_tried_and_put_back():
     except ValueError as exc:
         pytest.skip(f'real-time scheduling not permitted here: {exc}')
     assert priority == 10 and scheduling() == before
+
+
+def test_set_timer_slack_sets_the_threads_slack():
+    """In a process of its own: the kernel reports the slack asked for, in ns."""
+    code = ('from vswt_bringup.pacing import set_timer_slack\n'
+            'assert set_timer_slack(1234)\n'
+            'print(open("/proc/self/timerslack_ns").read().strip())\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60, check=True)
+    assert out.stdout.strip() == '1234'
+
+
+def test_prctl_reports_a_failed_call():
+    from vswt_bringup.linux import prctl
+    with pytest.raises(OSError) as err:
+        prctl(-1)                       # no such option
+    assert err.value.errno == errno.EINVAL

@@ -23,7 +23,6 @@ Two guarantees for every command that starts processes (``vswt run``, ``compare`
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import os
 import signal
 import subprocess
@@ -32,13 +31,11 @@ import time
 
 from vswt_common import runner
 
+from .linux import PR_SET_PDEATHSIG, prctl
+
 #: The signals that stop a run like Ctrl-C (the same ones stop a node's process).
 STOP_SIGNALS = runner.STOP_SIGNALS
 
-_PR_SET_PDEATHSIG = 1
-_prctl = ctypes.CDLL(None, use_errno=True).prctl   # looked up before any fork
-_prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
-                   ctypes.c_ulong]
 
 _stop = threading.Event()
 _state = {'signum': None, 'count': 0, 'supervising': 0}
@@ -145,8 +142,7 @@ def reset() -> None:
 
 def _die_with_parent(sig: int, parent: int, rt_priority: int = 0):
     def preexec() -> None:
-        if _prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0) != 0:
-            raise OSError(ctypes.get_errno(), 'prctl(PR_SET_PDEATHSIG) failed')
+        prctl(PR_SET_PDEATHSIG, int(sig))
         if os.getppid() != parent:          # the parent died before the request took effect
             os.kill(os.getpid(), sig)
         if rt_priority > 0:                 # before exec: every thread of the child inherits it

@@ -35,7 +35,6 @@ processes can no longer take the cores from it.
 
 from __future__ import annotations
 
-import ctypes
 import math
 import os
 import time
@@ -121,9 +120,6 @@ class TimingSummary:
         ]
 
 
-#: ``prctl`` option of the calling thread's timer slack [ns] (linux/prctl.h).
-_PR_SET_TIMERSLACK = 29
-
 #: Highest ``SCHED_FIFO`` priority allowed (the kernel's range is 1-99; 99 is left to the
 #: kernel's own threads, as ros2_control's guidance does).
 RT_PRIORITY_MAX = 98
@@ -135,13 +131,12 @@ def set_timer_slack(slack_ns: int = 1) -> bool:
     The kernel may wake a sleeping thread up to its slack after the requested time (50 us by
     default). Returns False where the call is not available (not Linux).
     """
+    from .linux import PR_SET_TIMERSLACK, prctl
     try:
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
+        prctl(PR_SET_TIMERSLACK, max(1, int(slack_ns)))
+    except OSError:
         return False
-    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
-                      ctypes.c_ulong]
-    return prctl(_PR_SET_TIMERSLACK, max(1, int(slack_ns)), 0, 0, 0) == 0
+    return True
 
 
 def set_rt_priority(priority: int) -> None:
