@@ -52,14 +52,28 @@ def _get(metrics: dict, key: str):
     return value
 
 
-def summarise(cases, turbine) -> list[dict]:
-    """One row per (mean speed, column): every SET_COLUMNS figure over the seeds.
+def _combine(values, how: str) -> float:
+    """Combine one figure of several seeds: mean, max, or by damage (``del_*``)."""
+    from .loads import SHAFT_WOHLER_EXPONENT, TOWER_WOHLER_EXPONENT
+    exponents = {'del_tower': TOWER_WOHLER_EXPONENT, 'del_shaft': SHAFT_WOHLER_EXPONENT}
+    vals = np.array([float(v) for v in values if v is not None], dtype=float)
+    vals = vals[np.isfinite(vals)]
+    if not vals.size:
+        return float('nan')
+    if how == 'max':
+        return float(np.max(vals))
+    if how in exponents:
+        m = exponents[how]
+        return float(np.mean(vals ** m) ** (1.0 / m))
+    return float(np.mean(vals))
+
+
+def summarise(cases, turbine, columns=SET_COLUMNS) -> list[dict]:
+    """One row per (mean speed, column): every figure of ``columns`` over the seeds.
 
     A case's column is its ``column`` (``controller/wind`` when a set runs several
     control-side winds), else its controller; the row's ``controller`` is that column.
     """
-    from .loads import SHAFT_WOHLER_EXPONENT, TOWER_WOHLER_EXPONENT
-    exponents = {'del_tower': TOWER_WOHLER_EXPONENT, 'del_shaft': SHAFT_WOHLER_EXPONENT}
     groups: dict = {}
     for c in cases:
         groups.setdefault((c.mean_speed, getattr(c, 'column', '') or c.controller),
@@ -70,26 +84,81 @@ def summarise(cases, turbine) -> list[dict]:
         row = {'mean_speed': v, 'controller': ctrl, 'region': group[0].region,
                'seeds': [c.seed for c in group], 'completed': len(done), 'runs': len(group),
                'statuses': {c.seed: c.status for c in group}, 'values': {}}
-        for key, _, _, how in SET_COLUMNS:
-            vals = np.array([float(_get(c.metrics, key)) for c in done
-                             if _get(c.metrics, key) is not None], dtype=float)
-            vals = vals[np.isfinite(vals)]
-            if not vals.size:
-                value = float('nan')
-            elif how == 'max':
-                value = float(np.max(vals))
-            elif how in exponents:
-                m = exponents[how]
-                value = float(np.mean(vals ** m) ** (1.0 / m))
-            else:
-                value = float(np.mean(vals))
-            row['values'][key] = value
+        for key, _, _, how in columns:
+            row['values'][key] = _combine([_get(c.metrics, key) for c in done], how)
         rows.append(row)
     return rows
 
 
+#: Figures of the table by control-side wind (:func:`wind_table`), as in SET_COLUMNS.
+WIND_COLUMNS = (
+    ('rms_error_capped_reference_after_transient', 'RMS e t>T0 rad/s', 4, 'mean'),
+    ('rms_error_capped_reference', 'RMS e whole run rad/s', 4, 'mean'),
+    ('loads_after_transient.mean_power_W', 'mean P_e t>T0 MW', 3, 'mean'),
+    ('loads_after_transient.tower_base_del_Nm', 'tower DEL t>T0 MN m', 2, 'del_tower'),
+    ('time_at_torque_limit_s', 'torque limit s', 1, 'mean'),
+    ('time_at_max_pitch_s', 'pitch max s', 1, 'mean'),
+)
+
+#: Short names of the control-side winds in the headers of :func:`wind_table`.
+_WIND_SHORT = {'true': 'true', 'anemometer': 'anem', 'estimator': 'esti'}
+
+
+def _by_law_and_wind(cases) -> dict:
+    """``{(mean speed, controller): {wind: [completed cases]}}``, in speed order."""
+    groups: dict = {}
+    for c in sorted(cases, key=lambda c: (c.mean_speed, c.seed)):
+        law = groups.setdefault((c.mean_speed, c.controller), {})
+        cases_of_wind = law.setdefault(c.wind_measurement, [])
+        if c.status == 'completed' and c.metrics:
+            cases_of_wind.append(c)
+    return groups
+
+
+def wind_table(cases, modes, transient: float, columns=WIND_COLUMNS):
+    """Return the header and rows of a set's figures side by side under each wind.
+
+    A row per (mean speed, controller); per figure of ``columns`` a column per
+    control-side wind of ``modes``, over the seeds (combined as in :func:`summarise`; a
+    cell without a completed run is ``-``). The seeds behind each cell are the same
+    ones only where every run completed: ``runs ok`` counts them per wind.
+    """
+    short = [_WIND_SHORT.get(m, m) for m in modes]
+    head = ['V m/s', 'law', 'runs ok'] + [
+        f'{h.replace("T0", f"{transient:g}s")}: {w}' for _, h, _, _ in columns for w in short]
+    body = []
+    for (v, law), winds in _by_law_and_wind(cases).items():
+        ok = '/'.join(str(len(winds.get(m, []))) for m in modes)
+        cells = [_fmt(key, _combine([_get(c.metrics, key) for c in winds.get(m, [])], how),
+                      digits)
+                 for key, _, digits, how in columns for m in modes]
+        body.append([f'{v:g}', law.upper(), ok] + cells)
+    return head, body
+
+
+def seed_table(cases, modes, key: str = 'rms_error_capped_reference_after_transient',
+               digits: int = 4):
+    """Return the header and rows of one figure per seed and control-side wind.
+
+    Shows whether a difference between winds holds seed by seed, not only on average.
+    """
+    short = [_WIND_SHORT.get(m, m) for m in modes]
+    seeds = sorted({c.seed for c in cases})
+    head = ['V m/s', 'law'] + [f'seed {s}: {w}' for s in seeds for w in short]
+    body = []
+    for (v, law), winds in _by_law_and_wind(cases).items():
+        cells = []
+        for s in seeds:
+            for m in modes:
+                found = [c for c in winds.get(m, []) if c.seed == s]
+                cells.append(_fmt(key, _get(found[0].metrics, key) if found else None,
+                                  digits))
+        body.append([f'{v:g}', law.upper()] + cells)
+    return head, body
+
+
 def _fmt(key, value, digits):
-    if value is None or not math.isfinite(value):
+    if value is None or not math.isfinite(float(value)):
         return '-'
     return f'{value * _SCALE.get(key, 1.0):.{digits}f}'
 

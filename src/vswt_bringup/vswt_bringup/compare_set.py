@@ -38,7 +38,7 @@ import numpy as np
 from vswt_analysis.campaign_report import label_of, write_report
 from vswt_analysis.cases import Case
 from vswt_analysis.plots import make_set_plots
-from vswt_analysis.scenario_set import rated_wind, summarise, table
+from vswt_analysis.scenario_set import rated_wind, seed_table, summarise, table, wind_table
 from vswt_analysis.tables import md_table, text_table
 from vswt_common.config import ConfigError, find_config
 
@@ -168,6 +168,21 @@ def run_set(args) -> int:
     print(text_table(head, body))
     for n in notes:
         print('  ' + n)
+    by_wind = []
+    if len(modes) > 1:
+        whead, wbody = wind_table(objs, modes, d['transient'])
+        shead, sbody = seed_table(objs, modes)
+        wind_note = (f'every error against the reference of the true wind; each figure '
+                     f'under {", ".join(modes)} side by side, seeds combined as above')
+        seed_note = (f'RMS e t>{d["transient"]:g}s rad/s of every run: does a difference '
+                     f'between the winds hold seed by seed?')
+        print(f'\nBy control-side wind ({wind_note})')
+        print(text_table(whead, wbody))
+        print(f'\nSeed by seed ({seed_note})')
+        print(text_table(shead, sbody))
+        by_wind = ['', '## By control-side wind', '', wind_note + '.', '',
+                   md_table(whead, wbody), '', '## Seed by seed', '', seed_note, '',
+                   md_table(shead, sbody), '']
     write_report(out, done.manifest, results, plots=False, wall_time_s=wall)
     plots = [] if args.no_plots else make_set_plots(objs, rows, os.path.join(out, 'plots'),
                                                     turbine)
@@ -194,5 +209,5 @@ def run_set(args) -> int:
         'plots': plots,
     }
     md = ['# vswt compare --set ' + str(args.set), '', title + '; every number from the bags.',
-          '', md_table(head, body), ''] + [f'- {n}' for n in notes] + ['']
+          '', md_table(head, body), ''] + [f'- {n}' for n in notes] + [''] + by_wind
     return write_outputs(out, report, md, plots, wall, objs)
