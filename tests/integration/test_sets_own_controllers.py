@@ -73,6 +73,16 @@ def test_set_with_a_file_named_command_and_two_winds(tmp_path):
         labels = [ln.split(',')[2] for ln in f.read().splitlines()[1:]]
     assert labels == ['swtc/true', 'swtc/estimator', 'mine/true', 'mine/estimator']
     assert 'MINE/estimator' in (out / 'summary.md').read_text()
+    # the table by control-side wind: a row per law, the two winds side by side, the
+    # same RMS error under both (SWTC reads no wind), as in the runs
+    md = (out / 'compare.md').read_text()
+    by_wind = md.split('## By control-side wind')[1].split('## Seed by seed')[0]
+    rows = {ln.split('|')[2].strip(): [c.strip() for c in ln.split('|')[1:-1]]
+            for ln in by_wind.splitlines() if ln.startswith('| 8 ')}
+    assert set(rows) == {'SWTC', 'MINE'}, by_wind
+    rms = f'{values["swtc/true"]:.4f}'
+    assert rows['MINE'][2:5] == ['1/1', rms, rms], rows
+    assert '| seed 5: true | seed 5: esti |' in md.split('## Seed by seed')[1]
 
 
 def _reader(stream, lines: queue.Queue):
