@@ -6,7 +6,10 @@ subscription (the nodes' inputs, the recorder's), and its own endpoints matched.
 publishes ``/clock`` = ``t_k = k * control_period`` for ``k = 0 .. N-1`` with
 ``N = round(horizon / control_period)``. Step ``k + 1`` is published when the gate topic
 (``/command``, the last of the chain) of ``t_k`` has arrived and the recorder holds every
-expected message up to step ``k + 1 - recorder_window`` (its ``/vswt/recorder_ack``).
+expected message up to step ``k + 1 - recorder_window`` (its ``/vswt/recorder_ack``). The
+recorder's status (2 Hz) counts too: a gate message it holds but the clock lost (its
+writer died before DDS repaired the loss) still lets the next step start, so the step
+that times out is the one a node did not finish.
 
 Start-up: a volatile reader gets nothing published before its writer's side of the match
 completes, and a graph view does not prove that it has. If step 0 or 1 makes no progress
@@ -160,7 +163,10 @@ class ClockNode(Node):
         stamp = leading_stamp_ns(data)
         if self.finished or stamp is None:
             return
-        k = stamp // self.period_ns
+        self._gate_reached(stamp // self.period_ns)
+
+    def _gate_reached(self, k: int) -> None:
+        """Step ``k``'s gate message is in: at the clock, or (its status) at the recorder."""
         if k > self._gate_done and k <= self._step:
             self._gate_done = k
             self._t_moved = time.monotonic()
@@ -205,6 +211,11 @@ class ClockNode(Node):
         self._t_status = time.monotonic()
         if msg.topics:
             self._status = dict(zip(msg.topics, msg.counts))
+            held = self._status.get(self.gate) if self.gate else None
+            if held is not None:
+                # the recorder holds the gate message of a step the clock has not seen: a
+                # sample lost to the clock alone (its writer died before repairing it)
+                self._gate_reached(int(held) - 1)
         step = int(msg.step) - 1        # msg.step: steps recorded completely
         if step > self._recorded:
             self._recorded = step
