@@ -5,9 +5,12 @@ PY := $(VENV)/bin/python
 PYTEST_ARGS ?=
 # Per-test wall-clock limit [s] (pytest-timeout): a hung test fails, naming itself.
 TEST_TIMEOUT ?= 900
-# pytest-xdist workers of the unit tests (`auto`: one per core). The integration tests run
-# one at a time: each starts a graph and checks that it leaves no process behind.
+# pytest-xdist workers of the unit tests (`auto`: one per core).
 UNIT_WORKERS ?= auto
+# pytest-xdist workers of `make test` (1: one test at a time). Each worker runs whole test
+# modules (`--dist loadscope`: a module's fixtures once); a graph reserves a free ROS
+# domain of its own, and a test checks that the processes of its own session are gone.
+TEST_WORKERS ?= 2
 
 # Every recipe: discovery on loopback only, an isolated domain, Fast DDS, ament index in the venv.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
@@ -33,6 +36,7 @@ lint: setup
 # The lint runs first: the suite does not start when it fails.
 test: setup lint
 	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=10 tests \
+	  $(if $(filter-out 1,$(TEST_WORKERS)),-n $(TEST_WORKERS) --dist loadscope) \
 	  $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
 
