@@ -39,9 +39,9 @@ def test_wind_table_puts_each_wind_side_by_side_over_the_seeds(cases):
     smc = body[0]
     assert smc[:3] == ['8', 'SMC', '2/2/2']
     assert smc[3:6] == ['0.2500', '0.1750', '0.1000']          # mean over seeds 1 and 2
-    tower = head.index('tower DEL t>10s MN m: true')
+    tower = head.index('tower DEL MN m: true')
     # combined by damage, m = 4: not the mean 1.5 MN m
-    assert smc[tower] == f'{((1.0 ** 4 + 2.0 ** 4) / 2) ** 0.25:.2f}'
+    assert smc[tower] == f'{((1.0 ** 4 + 2.0 ** 4) / 2) ** 0.25:.3f}'
     pi = body[1]
     assert pi[:3] == ['14', 'PI', '1/1/1']                     # the failed run left out
     assert pi[5] == '0.1300'

@@ -90,14 +90,16 @@ def summarise(cases, turbine, columns=SET_COLUMNS) -> list[dict]:
     return rows
 
 
-#: Figures of the table by control-side wind (:func:`wind_table`), as in SET_COLUMNS.
+_SET = {column[0]: column for column in SET_COLUMNS}
+#: Figures of the table by control-side wind (:func:`wind_table`): those of SET_COLUMNS a
+#: measured wind moves, and the whole-run RMS error beside the one after the transient.
 WIND_COLUMNS = (
-    ('rms_error_capped_reference_after_transient', 'RMS e t>T0 rad/s', 4, 'mean'),
+    _SET['rms_error_capped_reference_after_transient'],
     ('rms_error_capped_reference', 'RMS e whole run rad/s', 4, 'mean'),
-    ('loads_after_transient.mean_power_W', 'mean P_e t>T0 MW', 3, 'mean'),
-    ('loads_after_transient.tower_base_del_Nm', 'tower DEL t>T0 MN m', 2, 'del_tower'),
-    ('time_at_torque_limit_s', 'torque limit s', 1, 'mean'),
-    ('time_at_max_pitch_s', 'pitch max s', 1, 'mean'),
+    _SET['loads_after_transient.mean_power_W'],
+    _SET['loads_after_transient.tower_base_del_Nm'],
+    _SET['time_at_torque_limit_s'],
+    _SET['time_at_max_pitch_s'],
 )
 
 #: Short names of the control-side winds in the headers of :func:`wind_table`.
