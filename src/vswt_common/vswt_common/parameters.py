@@ -165,19 +165,23 @@ def schema_of(cls: type, prefix: str | None = None) -> list[Param]:
     return _schema(cls, _prefix(cls, prefix), text)
 
 
+def _definition(f: Any, name: str, spec: Any, text: Mapping[str, Any]) -> Param:
+    """Return the :class:`~.config.Param` of field ``f`` (its docs filled from ``text``)."""
+    fill = (lambda s: s.format(**text)) if text else (lambda s: s)
+    default = f.default
+    if spec.kind in _LIST_KINDS and default is not None:
+        default = list(default)
+    return Param(name, spec.kind, default, fill(spec.doc), fill(spec.unit), spec.minimum,
+                 spec.maximum, spec.exclusive_minimum, spec.choices, spec.length)
+
+
 def _schema(cls: type, prefix: str, text: Mapping[str, Any]) -> list[Param]:
     params: list[Param] = []
-    fill = (lambda s: s.format(**text)) if text else (lambda s: s)
     for f, name, spec, sub in _items(cls, prefix):
         if sub is not None:
             params.extend(_schema(sub.cls, name, text))
-            continue
-        default = f.default
-        if spec.kind in _LIST_KINDS and default is not None:
-            default = list(default)
-        params.append(Param(name, spec.kind, default, fill(spec.doc), fill(spec.unit),
-                            spec.minimum, spec.maximum, spec.exclusive_minimum, spec.choices,
-                            spec.length))
+        else:
+            params.append(_definition(f, name, spec, text))
     return params
 
 
@@ -223,14 +227,9 @@ def check_fields(obj: Any, where: str, prefix: str | None = None) -> None:
     """
     cls = type(obj)
     text = dict(getattr(cls, 'PARAM_TEXT', {}))
-    fill = (lambda s: s.format(**text)) if text else (lambda s: s)
     for f, name, spec, sub in _items(cls, _prefix(cls, prefix)):
         if sub is not None:
             continue
-        value = getattr(obj, f.name)
-        definition = Param(name, spec.kind, f.default, fill(spec.doc), fill(spec.unit),
-                           spec.minimum, spec.maximum, spec.exclusive_minimum, spec.choices,
-                           spec.length)
-        checked = definition.check(value, where)
+        checked = _definition(f, name, spec, text).check(getattr(obj, f.name), where)
         object.__setattr__(obj, f.name, tuple(checked) if isinstance(checked, list)
                            else checked)

@@ -33,16 +33,20 @@ In the torque control region the pitch demand stays at its lower limit
 
 """
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 
+from vswt_common.config import Param
 from vswt_common.parameters import check_fields, param
 
 __all__ = ['SwtcParameters', 'optimal_gain', 'swtc_torque', 'swtc_command', 'SwtcController']
 
 _SIDES = ('generator', 'rotor')
+
+#: The rule of ``SwtcParameters.optimal_gain`` (a number > 0 when given).
+_OPTIMAL_GAIN = Param('optimal_gain', 'float', None, 'K_opt', 'N m s^2/rad^2', minimum=0.0,
+                      exclusive_minimum=True)
 
 
 @dataclass(frozen=True)
@@ -73,13 +77,9 @@ class SwtcParameters:
 
     def __post_init__(self):
         check_fields(self, 'swtc')
-        gain = self.optimal_gain
-        if gain is not None:
-            if isinstance(gain, bool) or not isinstance(gain, (int, float)) \
-                    or not math.isfinite(gain) or not gain > 0.0:
-                raise ValueError(f'swtc: optimal_gain = {gain!r} is invalid: must be a '
-                                 f'finite number > 0 [N m s^2/rad^2]')
-            object.__setattr__(self, 'optimal_gain', float(gain))
+        if self.optimal_gain is not None:          # not a ROS parameter: checked by hand
+            object.__setattr__(self, 'optimal_gain', _OPTIMAL_GAIN.check(self.optimal_gain,
+                                                                         'swtc'))
 
     @classmethod
     def from_mapping(cls, mapping):
