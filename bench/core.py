@@ -45,7 +45,7 @@ def swtc_loop(steps: int, scenario: str, timer: _Timer | None = None) -> float:
     from vswt_controller.swtc import SwtcParameters, swtc_torque
     from vswt_plant.integrate import PlantSimulator
     from vswt_plant.model import TurbineModel
-    from vswt_wind.wind_node import profile_from_setup
+    from vswt_wind.steps import profile_from_setup
     s = _setups(scenario)
     plant, wind, swtc = s['plant'], s['wind'], s['swtc']
     turbine = plant.turbine
@@ -105,7 +105,7 @@ def qsmc_loop(steps: int, scenario: str, timer: _Timer | None = None) -> float:
     from vswt_observers.smo import SlidingModeObserver
     from vswt_plant.integrate import PlantSimulator
     from vswt_plant.model import TurbineModel, Uncertainty
-    from vswt_wind.wind_node import profile_from_setup
+    from vswt_wind.steps import profile_from_setup
     s = _setups(scenario)
     plant, wind = s['plant'], s['wind']
     turbine = plant.turbine

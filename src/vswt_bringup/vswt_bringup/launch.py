@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import yaml
 
-from vswt_common import schemas, topics
+from vswt_common import nodes, schemas, topics
 from vswt_common.config import (
     WILDCARD_SECTIONS,
     ConfigError,
@@ -33,35 +33,19 @@ from vswt_common.config import (
     validate_node_parameters,
 )
 from vswt_common.lockstep import NodeSetup, period_to_ns
+from vswt_common.nodes import NODES
 
 from . import children
 from .children import signal_name
 
-#: Node name -> "module:Class" of its node (console script: ``vswt-<name>``).
-NODE_CLASSES = {
-    'clock': 'vswt_bringup.clock_node:ClockNode',
-    'recorder': 'vswt_bringup.recorder_node:RecorderNode',
-    'wind': 'vswt_wind.wind_node:WindNode',
-    'plant': 'vswt_plant.plant_node:PlantNode',
-    'swtc': 'vswt_controller.swtc_node:SwtcNode',
-    'qsmc': 'vswt_controller.qsmc_node:QsmcNode',
-    'smc': 'vswt_controller.smc_node:SmcNode',
-    'pi': 'vswt_controller.pi_node:PiNode',
-    'qft': 'vswt_controller.qft_node:QftNode',
-    'openloop': 'vswt_controller.openloop_node:OpenLoopNode',
-    'rosco': 'vswt_controller.rosco_node:RoscoNode',
-    'smo': 'vswt_observers.smo_node:SmoNode',
-    'nfdo': 'vswt_observers.nfdo_node:NfdoNode',
-    'anemometer': 'vswt_plant.anemometer_node:AnemometerNode',
-    'wind_estimator': 'vswt_observers.wind_estimator_node:WindEstimatorNode',
-}
+#: Node name -> "module:Class" of its node (console script: ``vswt-<name>``), from the
+#: node table (:mod:`vswt_common.nodes`).
+NODE_CLASSES = {name: spec.node for name, spec in NODES.items()}
 
 
 def node_class(name: str):
     """Import the node class of ``name`` (for composed runs)."""
-    import importlib
-    module, _, cls = NODE_CLASSES[name].partition(':')
-    return getattr(importlib.import_module(module), cls)
+    return nodes.node_class(name)
 
 #: Topics every run records (and the recorder waits for before step 0).
 RECORDED_TOPICS = [topics.CLOCK, topics.TRUE_WIND, topics.WIND, topics.ROTOR_SPEED,
@@ -95,10 +79,13 @@ def node_endpoints(name: str, values: dict) -> tuple[list[str], list[str]]:
     if name == 'nfdo':
         return [topics.DISTURBANCE_ESTIMATE], [topics.STATE_ESTIMATE, topics.WIND,
                                                topics.COMMAND]
-    from vswt_controller.controller_node import INPUTS
-    return [topics.COMMAND], [INPUTS[i][1] for i in getattr(node_class(name), 'inputs', ())]
+    from vswt_controller.steps import INPUT_TOPICS
+    return [topics.COMMAND], [INPUT_TOPICS[i] for i in nodes.step_class(name).inputs]
 
 DOMAIN_RANGE = range(1, 101)
+
+#: The engines a run can take: the node graph (the product) or the ROS-free core engine.
+ENGINES = ('graph', 'core')
 
 
 def ros_environment(domain_id: int, base=None) -> dict:
@@ -185,6 +172,8 @@ class RunOptions:
     extra_files: list = field(default_factory=list)    # params files after the scenario
     wind_measurement: str | None = None                # overrides the scenario's
     series_out: str | None = None      # also write the decoded bag's series here (.npz)
+    engine: str = 'graph'              # 'graph' (the node graph) or 'core' (vswt_bringup.engine)
+    bag: bool = False                  # core engine: also write a bag (the graph always does)
 
 
 @dataclass
@@ -226,8 +215,9 @@ class RunResult:
             rtf = s['steps_per_second'] * s['control_period']
             lines.append(f"  wall time {s['wall_time_s']:.2f} s (stepping "
                          f"{s['stepping_time_s']:.2f} s): {s['steps_per_second']:.0f} steps/s,"
-                         f" real-time factor {rtf:.1f}, {s['mode']}, "
-                         f"ROS_DOMAIN_ID {s['domain_id']}")
+                         f" real-time factor {rtf:.1f}, {s['mode']}"
+                         + ('' if s.get('domain_id') is None
+                            else f", ROS_DOMAIN_ID {s['domain_id']}"))
         rt = s.get('realtime')
         if rt and rt.get('steps'):
             from .pacing import TimingSummary
@@ -242,7 +232,7 @@ class RunResult:
                          f"{lv['unwatched']} with no client, {lv['overflows']} client "
                          f"queue overflows")
         if s.get('bag'):
-            lines.append(f"  bag {s['bag']}   logs {s['logs']}")
+            lines.append(f"  bag {s['bag']}" + (f"   logs {s['logs']}" if s.get('logs') else ''))
         return '\n'.join(lines)
 
 
@@ -702,7 +692,14 @@ def run_scenario(options: RunOptions) -> RunResult:
     stops every process of it in order, the bag is closed, the domain is released last,
     and the result has exit code ``128 + signal number``.
     """
+    if options.engine not in ENGINES:
+        raise ConfigError(f'unknown engine {options.engine!r}; choose one of '
+                          f'{", ".join(ENGINES)}')
     graph = Graph(options)
+    core = options.engine == 'core'
+    if core:
+        from .engine import check_core
+        check_core(graph, options)
     out = options.out or _default_out(graph.name)
     bag_dir = os.path.join(out, 'bag')
     stats_file = os.path.join(out, 'clock_stats.json')
@@ -717,6 +714,8 @@ def run_scenario(options: RunOptions) -> RunResult:
     _prepare_out(out)
     with open(launch_file, 'w', encoding='utf-8') as f:
         yaml.dump(launch, f, Dumper=_NoAliasDumper, sort_keys=False)
+    if core:
+        return _run_core(options, graph, setups, out, steps_expected)
     with children.supervising():
         reservation = DomainReservation(options.domain_id)
         env = ros_environment(reservation.domain_id)
@@ -745,15 +744,40 @@ def run_scenario(options: RunOptions) -> RunResult:
                           reservation.domain_id, steps_expected)
 
 
+def _run_core(options, graph, setups, out, steps_expected) -> RunResult:
+    """Run the graph's nodes in the core engine (:mod:`.engine`) and summarise the run."""
+    from .engine import run_core
+    with children.supervising():
+        t0 = time.monotonic()
+        code, message, stats, recording = run_core(graph, setups, options.progress)
+        wall = time.monotonic() - t0
+        series = recording.series(period_ns=period_to_ns(setups['clock'].values[
+            'control_period']))
+        if options.bag:
+            from .engine_bag import write_bag
+            write_bag(os.path.join(out, 'bag'), recording, setups)
+        return _summarise(options, graph, setups, out, code, message, stats, wall, None,
+                          steps_expected, series=series)
+
+
 def _summarise(options, graph, setups, out, code, message, stats, wall, domain_id,
-               steps_expected) -> RunResult:
-    """Return the run's summary (printed line on failure, ``summary.json``), from the bag."""
+               steps_expected, series=None) -> RunResult:
+    """Return the run's summary (printed line on failure, ``summary.json``).
+
+    Computed from the bag, or from the core engine's ``series`` when given.
+    """
     bag_dir = os.path.join(out, 'bag')
     period = setups['clock'].values['control_period']
-    metrics = series = None
+    metrics = None
     bag_problem = ''
-    recorded = not (options.only and 'recorder' not in options.only)
-    if recorded and os.path.isdir(bag_dir):
+    core = series is not None
+    recorded = not (options.only and 'recorder' not in options.only) and (
+        not core or options.bag)
+    if core:
+        from vswt_analysis.metrics import tracking_metrics
+        metrics = tracking_metrics(series, setups['plant'].turbine,
+                                   setups['plant'].values['region'])
+    elif recorded and os.path.isdir(bag_dir):
         try:
             from vswt_analysis.metrics import tracking_metrics
             from vswt_analysis.series import load_series
@@ -785,7 +809,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
         'scenario': graph.name, 'scenario_file': graph.scenario_file,
         'turbine_file': os.fspath(graph.turbine_file), 'extra_files': graph.extra_files,
         'controller': options.controller_label or graph.controller,
-        'mode': 'composed' if options.composed else 'distributed',
+        'mode': 'core' if core else 'composed' if options.composed else 'distributed',
         'wind_measurement': graph.wind_measurement,
         'domain_id': domain_id, 'exit_code': code,
         'status': status + bag_problem,
@@ -793,7 +817,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
         'steps_expected': steps_expected, 'steps_completed': steps_done,
         'wall_time_s': wall, 'stepping_time_s': stats.get('wall_time', 0.0),
         'steps_per_second': stats.get('steps_per_second', 0.0),
-        'bag': bag_dir if recorded else '', 'logs': os.path.join(out, 'logs'),
+        'bag': bag_dir if recorded else '', 'logs': '' if core else os.path.join(out, 'logs'),
     }
     if code != 0:
         summary['stop_reason'] = reason

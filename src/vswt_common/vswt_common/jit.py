@@ -54,7 +54,7 @@ _prepare_environment()
 import numba  # noqa: E402  (after the environment is prepared)
 
 #: Whether kernels are compiled (False under ``VSWT_JIT=0``).
-ENABLED = not numba.config.DISABLE_JIT
+ENABLED = not getattr(numba.config, 'DISABLE_JIT', False)
 
 
 def kernel(fn: Callable[..., Any] | None = None, **options: Any) -> Any:

@@ -37,8 +37,7 @@ from .config import (
     sub_mapping,
     validate_node_parameters,
 )
-
-NS_PER_S = 1_000_000_000
+from .simtime import NS_PER_S, period_to_ns
 
 
 def stamp_to_ns(stamp) -> int:
@@ -65,14 +64,6 @@ def leading_stamp_ns(data: bytes) -> int | None:
         return None
     sec, nsec = struct.unpack_from('<iI' if data[1] in (1, 3) else '>iI', data, 4)
     return sec * NS_PER_S + nsec
-
-
-def period_to_ns(period_s: float) -> int:
-    """Control period in integer nanoseconds (the step grid is exact in ns)."""
-    ns = int(round(period_s * NS_PER_S))
-    if ns <= 0:
-        raise ConfigError(f'control_period = {period_s!r} s is below 1 ns; use a positive period')
-    return ns
 
 
 class NodeSetup:

@@ -16,10 +16,13 @@ from vswt_common.lockstep import (
     NodeSetup,
     StampedInputs,
     ns_to_stamp,
+    period_to_ns,
     sim_time_overrides,
     stamp_to_ns,
 )
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
+
+from .steps import LawStep, input_values, saturate_output
 
 #: input name -> (message type, topic)
 INPUTS = {
@@ -31,13 +34,25 @@ INPUTS = {
 
 
 class ControllerNode(LockstepMixin, Node):
-    """Base class: subclasses set ``inputs`` and implement ``compute``."""
+    """Base class: subclasses name their law's ROS-free step (``step_class``).
 
-    inputs: tuple = ('rotor_speed',)
+    The law itself is a :class:`~vswt_controller.steps.LawStep` (shared with the core
+    engine); the node gathers its inputs by stamp, calls it and publishes the command,
+    clipped to the actuator limits (:func:`~vswt_controller.steps.saturate_output`).
+    """
+
+    step_class: type = LawStep
 
     def __init__(self, setup: NodeSetup, name: str):
-        Node.__init__(self, name, **sim_time_overrides())
-        self.init_lockstep(setup)
+        period_s = period_to_ns(setup.values['control_period']) * 1e-9
+        self.core = self.step_class(setup, name, period_s)
+        self.inputs = self.core.inputs
+        try:
+            Node.__init__(self, name, **sim_time_overrides())
+            self.init_lockstep(setup)
+        except BaseException:
+            self.core.close()
+            raise
         self.turbine = setup.turbine
         self.period_s = self.period_ns * 1e-9
         self._pending = StampedInputs(self.inputs)
@@ -58,15 +73,18 @@ class ControllerNode(LockstepMixin, Node):
         return callback
 
     def _step(self, stamp_ns, got):
-        pitch_ref_deg, torque_ref = self.compute(stamp_ns * 1e-9, got)
-        t = self.turbine
+        values = {key: input_values(key, msg) for key, msg in got.items()}
+        pitch_ref_deg, torque_ref = self.compute(stamp_ns * 1e-9, values)
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
-        msg.pitch_ref_deg = float(min(max(pitch_ref_deg, t.min_pitch_deg), t.max_pitch_deg))
-        msg.generator_torque_ref = float(min(max(torque_ref, -t.max_generator_torque),
-                                             t.max_generator_torque))
+        msg.pitch_ref_deg, msg.generator_torque_ref = saturate_output(
+            self.turbine, pitch_ref_deg, torque_ref)
         self.publish_step(self._pub, msg, stamp_ns)
 
     def compute(self, time_s: float, inputs: dict) -> tuple[float, float]:
         """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
-        raise NotImplementedError
+        return self.core.compute(time_s, inputs)
+
+    def close(self) -> None:
+        """Release the law's resources."""
+        self.core.close()

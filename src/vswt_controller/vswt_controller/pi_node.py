@@ -8,32 +8,22 @@ parameters (``kp``, ``ki``, ``error``, ``error_side``, ``output_units``,
 :class:`~vswt_controller.pi.PiParameters`.
 """
 
-from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
-from .pi import PiController, PiParameters
+from .steps import PiStep
 
 
 class PiNode(ControllerNode):
     """theta_ref of eq. (85) from /rotor_speed; T_g,ref = rated. Region III only."""
 
-    inputs = ('rotor_speed',)
+    step_class = PiStep
 
     def __init__(self, setup: NodeSetup, name: str = 'pi'):
-        if setup.values['region'] != 3:
-            raise ConfigError(f'node {name!r}: the PI law (85) is the Region III pitch '
-                              f'comparator; set region: 3 (got region: '
-                              f'{setup.values["region"]})')
         super().__init__(setup, name)
-        law = from_parameters(PiParameters, self.params)
-        self.law = PiController(self.turbine, self.period_s, law)
+        self.law = self.core.law
 
-    def compute(self, time_s, inputs):
-        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
-        return self.law.step(inputs['rotor_speed'].rotor_speed)
 
 
 def main(argv=None):

@@ -9,26 +9,21 @@ integrator is clamped there.
 """
 
 from vswt_common.lockstep import NodeSetup
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
-from .qft import QftController, QftParameters
+from .steps import QftStep
 
 
 class QftNode(ControllerNode):
     """Eq. (86a) or (86b) as a discrete LTI filter of the rotor-speed error."""
 
-    inputs = ('rotor_speed', 'wind')
+    step_class = QftStep
 
     def __init__(self, setup: NodeSetup, name: str = 'qft'):
         super().__init__(setup, name)
-        law = from_parameters(QftParameters, self.params)
-        self.law = QftController(self.turbine, self.params['region'], self.period_s, law)
+        self.law = self.core.law
 
-    def compute(self, time_s, inputs):
-        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
-        return self.law.step(inputs['rotor_speed'].rotor_speed, inputs['wind'].wind_speed)
 
 
 def main(argv=None):

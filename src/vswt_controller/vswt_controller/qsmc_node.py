@@ -13,18 +13,18 @@ parameter file (``config/variants/<variant>/qsmc_region3.yaml``).
 from vswt_common.lockstep import NodeSetup
 from vswt_common.runner import run_standalone
 
-from .qsmc import QsmcController, QsmcParameters
 from .smc_node import SlidingNode
+from .steps import QsmcStep
 
 
 class QsmcNode(SlidingNode):
     """u_c = ∫ u_bar_c, u_bar_c of eq. (68), on the estimates of SMO and NFDO."""
 
-    law_class = QsmcController
-    settings_class = QsmcParameters
+    step_class = QsmcStep
 
     def __init__(self, setup: NodeSetup, name: str = 'qsmc'):
         super().__init__(setup, name)
+
 
 
 def main(argv=None):

@@ -4,25 +4,21 @@ Reads only the measured rotor speed; pitch stays at 0 deg (torque control region
 """
 
 from vswt_common.lockstep import NodeSetup
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 
 from .controller_node import ControllerNode
-from .swtc import SwtcParameters, swtc_torque
+from .steps import SwtcStep
 
 
 class SwtcNode(ControllerNode):
     """T_g,ref = (K_opt omega_r^2 - D_t omega_r) / eta_g, eq. (84), on the generator side."""
 
-    inputs = ('rotor_speed',)
+    step_class = SwtcStep
 
     def __init__(self, setup: NodeSetup, name: str = 'swtc'):
         super().__init__(setup, name)
-        self.law = from_parameters(SwtcParameters, self.params)
+        self.law = self.core.law
 
-    def compute(self, time_s, inputs):
-        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
-        return 0.0, swtc_torque(inputs['rotor_speed'].rotor_speed, self.turbine, self.law)
 
 
 def main(argv=None):

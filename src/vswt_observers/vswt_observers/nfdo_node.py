@@ -15,25 +15,13 @@ and their Euclidean norm.
 import numpy as np
 
 from vswt_common import topics
-from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_common.state import state_from_message
 from vswt_interfaces.msg import Command, DisturbanceEstimate, StateEstimate, Wind
-from vswt_plant.model import TurbineModel
 
-from .nfdo import FrictionDisturbanceObserver, NfdoParameters
 from .observer_node import ObserverNode
-
-
-def observer_from_setup(setup: NodeSetup) -> FrictionDisturbanceObserver:
-    """Return the :class:`FrictionDisturbanceObserver` the node's parameters describe."""
-    settings = from_parameters(NfdoParameters, setup.values)
-    try:
-        return settings.observer(TurbineModel(setup.turbine))
-    except ValueError as exc:
-        raise ConfigError(f'nfdo: {exc}') from None
+from .steps import NfdoStep
 
 
 class NfdoNode(ObserverNode):
@@ -46,7 +34,8 @@ class NfdoNode(ObserverNode):
 
     def __init__(self, setup: NodeSetup, name: str = 'nfdo'):
         super().__init__(setup, name)
-        self.observer = observer_from_setup(setup)
+        self.nfdo = NfdoStep(setup, self.period_s)
+        self.observer = self.nfdo.observer
         self._pub = self.step_publisher(DisturbanceEstimate, topics.DISTURBANCE_ESTIMATE)
         self._msg = DisturbanceEstimate()
         self.subscribe_inputs({'state_estimate': (StateEstimate, topics.STATE_ESTIMATE),
@@ -55,12 +44,12 @@ class NfdoNode(ObserverNode):
 
     def start(self, now):
         """Estimate at t = 0 from the inputs of t_0."""
-        return self.observer.start(state_from_message(now['state_estimate']))
+        return self.nfdo.start(state_from_message(now['state_estimate']))
 
     def advance(self, now, before, command):
         """Estimate at t_k from the inputs of t_k, of t_{k-1} and the saturated command."""
-        return self.observer.advance(state_from_message(now['state_estimate']), command,
-                                     self.wind_prev, self.period_s)
+        return self.nfdo.advance(state_from_message(now['state_estimate']), command,
+                                 self.wind_prev)
 
     def publish_estimate(self, stamp_ns, estimate):
         """Publish the estimate of step ``stamp_ns`` (with ``publish_step``)."""

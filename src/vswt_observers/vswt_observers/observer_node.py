@@ -19,7 +19,8 @@ from vswt_common.lockstep import (
     sim_time_overrides,
     stamp_to_ns,
 )
-from vswt_plant.model import saturate_command
+
+from .steps import estimate_fault, held_command
 
 
 class ObserverNode(LockstepMixin, Node):
@@ -68,17 +69,14 @@ class ObserverNode(LockstepMixin, Node):
             else:
                 before = self._inputs.take(prev, self._previous)
                 cmd = before['command']
-                u, _ = saturate_command(
-                    np.array([cmd.pitch_ref_deg, cmd.generator_torque_ref], dtype=float),
-                    self.turbine)
+                u = held_command(self.turbine, cmd.pitch_ref_deg, cmd.generator_torque_ref)
                 estimate = self.advance(now, before, u)
                 self._inputs.drop_before(stamp)
             if 'wind' in now:
                 self.wind_prev = float(now['wind'].wind_speed)
-            if not np.all(np.isfinite(estimate)):
-                self.fault(stamp, f'{self.kind}: estimate is not finite at step '
-                                  f'{stamp // self.period_ns} (t = {stamp * 1e-9:.3f} s): '
-                                  f'{estimate.tolist()}')
+            fault = estimate_fault(self.kind, stamp, self.period_ns, estimate)
+            if fault is not None:
+                self.fault(stamp, fault)
                 return
             self.publish_estimate(stamp, estimate)
             self._next_ns = stamp + self.period_ns

@@ -14,26 +14,12 @@ the run with a fault.
 """
 
 from vswt_common import topics
-from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
-from vswt_plant.model import TurbineModel
 
 from .observer_node import ObserverNode
-from .smo import SlidingModeObserver, SmoParameters
-
-
-def observer_from_setup(setup: NodeSetup, period_s: float) -> SlidingModeObserver:
-    """Return the :class:`SlidingModeObserver` the node's parameters describe."""
-    settings = from_parameters(SmoParameters, setup.values)
-    try:
-        observer = settings.observer(TurbineModel(setup.turbine))
-        observer.check_period(period_s)
-    except ValueError as exc:
-        raise ConfigError(f'smo: {exc}') from None
-    return observer
+from .steps import SmoStep
 
 
 class SmoNode(ObserverNode):
@@ -43,8 +29,9 @@ class SmoNode(ObserverNode):
 
     def __init__(self, setup: NodeSetup, name: str = 'smo'):
         super().__init__(setup, name)
-        self.observer = observer_from_setup(setup, self.period_s)
-        self.feedback = from_parameters(SmoParameters, setup.values).disturbance_feedback
+        self.smo = SmoStep(setup, self.period_s)
+        self.observer = self.smo.observer
+        self.feedback = self.smo.feedback
         self._pub = self.step_publisher(StateEstimate, topics.STATE_ESTIMATE)
         self._msg = StateEstimate()
         previous = {'command': (Command, topics.COMMAND)}
@@ -55,15 +42,12 @@ class SmoNode(ObserverNode):
 
     def start(self, now):
         """Estimate at t = 0 from the inputs of t_0."""
-        self.observer.start(float(now['rotor_speed'].rotor_speed))
-        return self.observer.state
+        return self.smo.start(now['rotor_speed'].rotor_speed)
 
     def advance(self, now, before, command):
         """Estimate at t_k from the inputs of t_k, of t_{k-1} and the saturated command."""
-        dist = list(before['disturbance'].disturbance) if self.feedback else None
-        self.observer.advance(command, self.wind_prev, float(now['rotor_speed'].rotor_speed),
-                              self.period_s, disturbance=dist)
-        return self.observer.state
+        dist = before['disturbance'].disturbance if self.feedback else None
+        return self.smo.advance(command, self.wind_prev, now['rotor_speed'].rotor_speed, dist)
 
     def publish_estimate(self, stamp_ns, x_hat):
         """Publish the estimate of step ``stamp_ns`` (with ``publish_step``)."""
@@ -72,7 +56,7 @@ class SmoNode(ObserverNode):
         (msg.rotor_speed, msg.generator_speed, msg.shaft_twist, msg.tower_displacement,
          msg.tower_velocity, msg.pitch_deg, msg.pitch_rate_deg,
          msg.generator_torque) = (float(v) for v in x_hat)
-        msg.innovation = float(self.observer.innovation)
+        msg.innovation = self.smo.innovation
         self.publish_step(self._pub, msg, stamp_ns)
 
 

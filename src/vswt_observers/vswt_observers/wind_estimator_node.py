@@ -9,26 +9,13 @@ controllers and observers, then acknowledges the step. Parameters: ``wind_estima
 (config/wind_measurement.yaml; docs/wind_measurement.md).
 """
 
-import numpy as np
-
 from vswt_common import topics
-from vswt_common.config import ConfigError
 from vswt_common.lockstep import NodeSetup, ns_to_stamp
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, RotorSpeed, Wind
 
 from .observer_node import ObserverNode
-from .wind_estimator import WindEstimatorParameters, WindSpeedEstimator
-
-
-def estimator_from_setup(setup: NodeSetup) -> WindSpeedEstimator:
-    """Return the :class:`WindSpeedEstimator` the node's parameters describe."""
-    params = from_parameters(WindEstimatorParameters, setup.values)
-    try:
-        return WindSpeedEstimator(params, setup.turbine, setup.values['control_period'])
-    except ValueError as exc:
-        raise ConfigError(f'wind_estimator: {exc}') from None
+from .steps import WindEstimatorStep
 
 
 class WindEstimatorNode(ObserverNode):
@@ -37,7 +24,8 @@ class WindEstimatorNode(ObserverNode):
     kind = 'wind_estimator'
 
     def __init__(self, setup: NodeSetup, name: str = 'wind_estimator'):
-        self.estimator = estimator_from_setup(setup)
+        self.core = WindEstimatorStep(setup)
+        self.estimator = self.core.estimator
         super().__init__(setup, name)
         self._pub = self.step_publisher(Wind, topics.WIND)
         self._msg = Wind()
@@ -46,12 +34,11 @@ class WindEstimatorNode(ObserverNode):
 
     def start(self, now):
         """Estimate at t = 0: the measurement only."""
-        return np.array([self.estimator.step(now['rotor_speed'].rotor_speed)])
+        return self.core.start(now['rotor_speed'].rotor_speed)
 
     def advance(self, now, before, command):
         """Estimate at t_k from omega_r(t_k) and the saturated command of t_{k-1}."""
-        return np.array([self.estimator.step(now['rotor_speed'].rotor_speed,
-                                             float(command[0]), float(command[1]))])
+        return self.core.advance(now['rotor_speed'].rotor_speed, command)
 
     def publish_estimate(self, stamp_ns, estimate):
         """Publish v_hat of step ``stamp_ns`` on ``/wind`` (with ``publish_step``)."""

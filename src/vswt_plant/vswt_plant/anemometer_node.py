@@ -12,7 +12,6 @@ source of their values; docs/wind_measurement.md).
 from rclpy.node import Node
 
 from vswt_common import topics
-from vswt_common.config import ConfigError
 from vswt_common.lockstep import (
     LockstepMixin,
     NodeSetup,
@@ -20,20 +19,10 @@ from vswt_common.lockstep import (
     sim_time_overrides,
     stamp_to_ns,
 )
-from vswt_common.parameters import from_parameters
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import PlantState, Wind
 
-from .anemometer import AnemometerParameters, NacelleAnemometer
-
-
-def anemometer_from_setup(setup: NodeSetup) -> NacelleAnemometer:
-    """Return the :class:`NacelleAnemometer` the node's parameters describe."""
-    params = from_parameters(AnemometerParameters, setup.values)
-    try:
-        return NacelleAnemometer(params, setup.turbine, setup.values['control_period'])
-    except ValueError as exc:
-        raise ConfigError(f'anemometer: {exc}') from None
+from .steps import AnemometerStep
 
 
 class AnemometerNode(LockstepMixin, Node):
@@ -41,7 +30,7 @@ class AnemometerNode(LockstepMixin, Node):
 
     def __init__(self, setup: NodeSetup, name: str = 'anemometer'):
         Node.__init__(self, name, **sim_time_overrides())
-        self.sensor = anemometer_from_setup(setup)
+        self.sensor = AnemometerStep(setup)
         self.init_lockstep(setup)
         self._pub = self.step_publisher(Wind, topics.WIND)
         self._msg = Wind()
@@ -55,7 +44,7 @@ class AnemometerNode(LockstepMixin, Node):
         reading = self.sensor.step(msg.relative_wind_speed, msg.rotor_speed, msg.pitch_deg)
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
-        out.wind_speed = float(reading)
+        out.wind_speed = reading
         self._next_ns = stamp_ns + self.period_ns
         self.publish_step(self._pub, out, stamp_ns)
 

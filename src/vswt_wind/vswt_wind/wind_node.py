@@ -12,7 +12,6 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from vswt_common import topics
-from vswt_common.config import ConfigError, sub_mapping
 from vswt_common.lockstep import (
     LockstepMixin,
     NodeSetup,
@@ -23,16 +22,7 @@ from vswt_common.lockstep import (
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Wind
 
-from .profiles import make_profile
-
-
-def profile_from_setup(setup: NodeSetup):
-    """Return the wind profile named by the node's ``profile`` parameter."""
-    name = setup.values['profile']
-    try:
-        return make_profile(name, sub_mapping(setup.values, name))
-    except ValueError as exc:
-        raise ConfigError(f'wind.{name}: {exc}') from None
+from .steps import WindStep
 
 
 class WindNode(LockstepMixin, Node):
@@ -40,11 +30,12 @@ class WindNode(LockstepMixin, Node):
 
     def __init__(self, setup: NodeSetup, name: str = 'wind'):
         Node.__init__(self, name, **sim_time_overrides())
-        self.profile = profile_from_setup(setup)
+        self.wind = WindStep(setup)
+        self.profile = self.wind.profile
         self.init_lockstep(setup)
         self._truth_pub = self.step_publisher(Wind, topics.TRUE_WIND)
         self._pub = (self.step_publisher(Wind, topics.WIND)
-                     if setup.values['publish_control_wind'] else None)
+                     if self.wind.publish_control_wind else None)
         self._msg = Wind()
         self.step_subscription(Clock, topics.CLOCK, self._on_clock)
 
@@ -52,7 +43,7 @@ class WindNode(LockstepMixin, Node):
         stamp_ns = stamp_to_ns(msg.clock)
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
-        out.wind_speed = float(self.profile(stamp_ns * 1e-9))
+        out.wind_speed = self.wind.speed(stamp_ns)
         self.publish_step(self._truth_pub, out, stamp_ns)
         if self._pub is not None:
             self.publish_step(self._pub, out, stamp_ns)

@@ -29,6 +29,12 @@ def register(sub) -> None:
                    help='run directory to create (default: runs/<scenario>-<time>)')
     p.add_argument('--composed', action='store_true',
                    help='all nodes in one process on one executor instead of one process each')
+    p.add_argument('--engine', choices=('graph', 'core'), default='graph',
+                   help='graph (default): the ROS 2 node graph; core: the same nodes\' steps in '
+                        'one process without ROS, the same numbers bit for bit, for '
+                        'campaigns and studies (docs/engine.md)')
+    p.add_argument('--bag', action='store_true',
+                   help='with --engine core: also write the bag a graph run writes')
     p.add_argument('--turbine', default=None,
                    help='turbine parameter file (default: config/turbine.yaml)')
     p.add_argument('--wind-measurement', default=None,
@@ -78,7 +84,8 @@ def _cmd_run(args) -> int:
                          live_rate=args.live_rate,
                          extra_files=[os.path.abspath(f) for f in args.params],
                          wind_measurement=args.wind_measurement,
-                         series_out=os.path.abspath(args.series) if args.series else None)
+                         series_out=os.path.abspath(args.series) if args.series else None,
+                         engine=args.engine, bag=args.bag)
     result = run_scenario(options)
     if args.json:
         print(json.dumps(result.summary, indent=2))

@@ -1,0 +1,172 @@
+"""The core engine against the graph: the same case run both ways, compared bit for bit.
+
+A case is a built-in controller in one region, with the plant's uncertainty on or off and
+one control-side wind. :func:`check_case` runs it through the graph (``vswt run``,
+distributed and/or composed), records it in the core engine in this process, and compares
+every step topic both hold (``/command``, ``/rotor_speed``, ``/truth/plant_state``,
+``/truth/wind``, ``/wind``, ``/state_estimate``, ``/disturbance_estimate``) message by
+message, every float64 field bit for bit (:func:`vswt_bringup.engine.compare_to_bag`).
+
+``python -m vswt_bringup.engine_check [--horizon 20] [--modes distributed composed]``
+checks every case of :data:`CASES` (the tests check a subset that covers each law, each
+region, each wind and both uncertainty settings).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+
+import yaml
+
+from vswt_common.config import find_config
+
+#: (controller, regions) of the built-in laws; open loop runs the Table 1 test.
+LAW_REGIONS = (('swtc', (2,)), ('pi', (3,)), ('qft', (2, 3)), ('smc', (2, 3)),
+               ('qsmc', (2, 3)), ('rosco', (2, 3)), ('openloop', (2,)))
+WINDS = ('true', 'anemometer', 'estimator')
+
+
+@dataclass(frozen=True)
+class Case:
+    """One law, region, uncertainty setting and control-side wind."""
+
+    controller: str
+    region: int
+    uncertainty: bool
+    wind_measurement: str
+
+    @property
+    def name(self) -> str:
+        """Return a short name (``qsmc-r3-unc-estimator``)."""
+        return (f'{self.controller}-r{self.region}-{"unc" if self.uncertainty else "nom"}-'
+                f'{self.wind_measurement}')
+
+
+#: Every case: each law in each of its regions, uncertainty on and off, each wind.
+CASES = tuple(Case(c, r, u, w) for c, regions in LAW_REGIONS for r in regions
+              for u in (False, True) for w in WINDS)
+
+
+def scenario_files(case: Case, horizon: float, directory: str) -> tuple[str, list[str]]:
+    """Return the scenario and the extra parameter files of ``case`` (written in ``directory``).
+
+    The paper's scenario of the region (Table 1's for open loop), the corrected variant of
+    the law (``config/variants/corrected``) and a file setting the horizon and uncertainty.
+    """
+    scenario = find_config('scenarios/table1.yaml' if case.controller == 'openloop'
+                           else f'scenarios/region{case.region}.yaml')
+    extra = []
+    for name in (f'{case.controller}.yaml', f'{case.controller}_region{case.region}.yaml'):
+        path = os.path.join(os.path.dirname(find_config('turbine.yaml')), 'variants',
+                            'corrected', name)
+        if os.path.isfile(path):
+            extra.append(path)
+    own = os.path.join(directory, f'{case.name}.yaml')
+    with open(own, 'w', encoding='utf-8') as f:
+        yaml.safe_dump({'/**': {'ros__parameters': {'uncertainty': case.uncertainty}},
+                        'clock': {'ros__parameters': {'horizon': float(horizon)}}}, f)
+    extra.append(own)
+    return scenario, extra
+
+
+def record_core(scenario: str, controller: str, extra: list[str], wind_measurement: str):
+    """Run a case in the core engine in this process; return (code, message, recording, ns).
+
+    ``ns`` is the control period in ns (the recording's step grid).
+    """
+    from vswt_common.config import params_from_data
+    from vswt_common.simtime import period_to_ns
+
+    from .engine import run_core
+    from .launch import Graph, RunOptions
+    graph = Graph(RunOptions(scenario=scenario, controller=controller, extra_files=extra,
+                             wind_measurement=wind_measurement))
+    with tempfile.TemporaryDirectory(prefix='vswt-engine-') as tmp:
+        launch = graph.launch_params(os.path.join(tmp, 'bag'), False,
+                                     os.path.join(tmp, 'stats.json'))
+    setups = graph.setups(params_from_data(launch, '<launcher>'))
+    code, message, _, recording = run_core(graph, setups)
+    return code, message, recording, period_to_ns(setups['clock'].values['control_period'])
+
+
+def run_graph(scenario: str, controller: str, extra: list[str], wind_measurement: str,
+              out: str, composed: bool, env=None, timeout: float = 600.0) -> dict:
+    """Run a case through the graph with ``vswt run``; return its summary (``--json``)."""
+    args = [os.path.join(os.path.dirname(sys.executable), 'vswt'), 'run',
+            '--scenario', scenario, '--controller', controller, '--wind-measurement',
+            wind_measurement, '--out', out, '--no-progress', '--json']
+    for path in extra:
+        args += ['--params', path]
+    if composed:
+        args.append('--composed')
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout, env=env,
+                          check=False)
+    try:
+        return json.loads(proc.stdout)
+    except ValueError:
+        raise RuntimeError(f'vswt run {controller} exited {proc.returncode}: '
+                           f'{proc.stderr.strip()[-800:]}') from None
+
+
+def check_case(case: Case, directory: str, horizon: float = 20.0,
+               modes=('distributed', 'composed'), env=None) -> dict:
+    """Run ``case`` through the graph (each of ``modes``) and the core engine; compare.
+
+    Returns ``{mode: {'messages', 'values', 'mismatches', 'status', 'core_status'}}``.
+    """
+    from .engine import compare_to_bag
+    os.makedirs(directory, exist_ok=True)
+    scenario, extra = scenario_files(case, horizon, directory)
+    code, message, recording, period_ns = record_core(scenario, case.controller, extra,
+                                                      case.wind_measurement)
+    results = {}
+    for mode in modes:
+        out = os.path.join(directory, f'{case.name}-{mode}')
+        summary = run_graph(scenario, case.controller, extra, case.wind_measurement, out,
+                            mode == 'composed', env)
+        result = compare_to_bag(recording, os.path.join(out, 'bag'), period_ns)
+        result['status'] = summary['status']
+        result['core_status'] = 'completed' if code == 0 else f'FAILED ({message})'
+        results[mode] = result
+    return results
+
+
+def main(argv=None) -> int:
+    """Check every case of :data:`CASES`; print a line per case and the totals."""
+    ap = argparse.ArgumentParser(prog='python -m vswt_bringup.engine_check',
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument('--horizon', type=float, default=20.0)
+    ap.add_argument('--modes', nargs='+', choices=('distributed', 'composed'),
+                    default=['distributed', 'composed'])
+    ap.add_argument('--only', nargs='*', default=None, help='case names to check')
+    ap.add_argument('--out', default=None, help='directory of the runs (default: a temporary one)')
+    a = ap.parse_args(argv)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    cases = [c for c in CASES if not a.only or c.name in a.only]
+    messages = values = bad = 0
+    with tempfile.TemporaryDirectory(prefix='vswt-engine-check-') as tmp:
+        base = a.out or tmp
+        for case in cases:
+            results = check_case(case, os.path.join(base, case.name), a.horizon, a.modes)
+            for mode, r in results.items():
+                messages += r['messages']
+                values += r['values']
+                bad += bool(r['mismatches'])
+                print(f'{case.name:32s} {mode:11s} {r["messages"]:7d} messages '
+                      f'{r["values"]:8d} values  {"EQUAL" if not r["mismatches"] else "DIFFER"}'
+                      f'  graph: {r["status"]}  core: {r["core_status"]}', flush=True)
+                for line in r['mismatches'][:5]:
+                    print(f'    {line}', flush=True)
+    print(f'{len(cases)} cases, {messages} messages and {values} values compared, '
+          f'{bad} comparisons differ')
+    return 1 if bad else 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,262 @@
+"""The per-step work of the controller nodes, without ROS: one law step per controller.
+
+A controller node (:class:`.controller_node.ControllerNode` and its subclasses) and the
+ROS-free engine (:mod:`vswt_bringup.engine`) both build a law step from the node's
+validated parameters and call :meth:`LawStep.compute` with the values of the step's
+inputs (the float64 values their messages carry), then clip the command to the actuator
+limits with :func:`saturate_output`. So a law gives the same command in both, bit for bit.
+
+Inputs by name (a law's ``inputs``): ``rotor_speed`` (float, rad/s), ``wind`` (float, the
+control side's v_w, m/s), ``state_estimate`` (x_hat, ndarray (8,)), ``disturbance_estimate``
+(T_hat_Fd, ndarray (8,)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vswt_common import topics
+from vswt_common.config import ConfigError, find_config
+from vswt_common.parameters import from_parameters
+from vswt_common.simtime import period_to_ns
+
+from .openloop import OpenLoopParameters
+from .pi import PiController, PiParameters
+from .qft import QftController, QftParameters
+from .qsmc import QsmcController, QsmcParameters
+from .smc import SmcController, SmcParameters
+from .swtc import SwtcParameters, swtc_torque
+
+#: Input name -> the topic that carries it.
+INPUT_TOPICS = {
+    'rotor_speed': topics.ROTOR_SPEED,
+    'wind': topics.WIND,
+    'state_estimate': topics.STATE_ESTIMATE,
+    'disturbance_estimate': topics.DISTURBANCE_ESTIMATE,
+}
+
+
+def saturate_output(turbine, pitch_ref_deg: float, generator_torque_ref: float
+                    ) -> tuple[float, float]:
+    """Return the command clipped to the actuator limits of ``config/turbine.yaml``."""
+    t = turbine
+    return (float(min(max(pitch_ref_deg, t.min_pitch_deg), t.max_pitch_deg)),
+            float(min(max(generator_torque_ref, -t.max_generator_torque),
+                      t.max_generator_torque)))
+
+
+class ControllerFault(RuntimeError):
+    """The law cannot go on (e.g. ROSCO's aviFAIL < 0): the run stops with this reason."""
+
+
+class LawStep:
+    """Base of the law steps: ``inputs`` names what :meth:`compute` is given."""
+
+    inputs: tuple[str, ...] = ('rotor_speed',)
+
+    def __init__(self, setup, name: str, period_s: float):
+        self.name = name
+        self.turbine = setup.turbine
+        self.params = setup.values
+        self.period_s = period_s
+
+    def compute(self, time_s: float, inputs: dict) -> tuple[float, float]:
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release what the law holds (nothing by default)."""
+
+
+class SwtcStep(LawStep):
+    """T_g,ref = (K_opt omega_r^2 - D_t omega_r) / eta_g, eq. (84); theta_ref = 0."""
+
+    def __init__(self, setup, name: str, period_s: float):
+        super().__init__(setup, name, period_s)
+        self.law = from_parameters(SwtcParameters, self.params)
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        return 0.0, swtc_torque(inputs['rotor_speed'], self.turbine, self.law)
+
+
+class PiStep(LawStep):
+    """theta_ref of eq. (85) from omega_r; T_g,ref = rated. Region III only."""
+
+    def __init__(self, setup, name: str, period_s: float):
+        if setup.values['region'] != 3:
+            raise ConfigError(f'node {name!r}: the PI law (85) is the Region III pitch '
+                              f'comparator; set region: 3 (got region: '
+                              f'{setup.values["region"]})')
+        super().__init__(setup, name, period_s)
+        self.law = PiController(self.turbine, period_s, from_parameters(PiParameters,
+                                                                        self.params))
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        return self.law.step(inputs['rotor_speed'])
+
+
+class QftStep(LawStep):
+    """Eq. (86a) or (86b) as a discrete LTI filter of the rotor-speed error."""
+
+    inputs = ('rotor_speed', 'wind')
+
+    def __init__(self, setup, name: str, period_s: float):
+        super().__init__(setup, name, period_s)
+        self.law = QftController(self.turbine, self.params['region'], period_s,
+                                 from_parameters(QftParameters, self.params))
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        return self.law.step(inputs['rotor_speed'], inputs['wind'])
+
+
+class SlidingStep(LawStep):
+    """Shared step of QSMC (eq. 68) and SMC (eq. 63) on the SMO's and NFDO's estimates."""
+
+    inputs = ('rotor_speed', 'wind', 'state_estimate', 'disturbance_estimate')
+    law_class: type = SmcController
+    settings_class: type = SmcParameters
+
+    def __init__(self, setup, name: str, period_s: float):
+        super().__init__(setup, name, period_s)
+        try:
+            self.settings = from_parameters(self.settings_class, self.params)
+            self.law = self.law_class(self.turbine, self.params['region'], self.settings,
+                                      period_s)
+        except ValueError as exc:       # a combination the schema alone cannot reject
+            raise ConfigError(f'{name}: {exc}') from None
+
+    def describe(self) -> str:
+        """Return the one-line description the node logs at start."""
+        s = self.settings
+        return (f'{self.name}: region {self.law.region}, lambda {s.lam:g}'
+                + (f', lambda_bar {s.lam_bar:g}' if hasattr(s, 'lam_bar') else '')
+                + f', switching gain {s.switching_gain:g} ({s.switching}), reaching gain '
+                f'{s.reaching_gain:g}, estimator {s.estimator}')
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        return self.law.step(time_s, inputs['rotor_speed'], inputs['state_estimate'],
+                             inputs['wind'], inputs['disturbance_estimate'])
+
+
+class SmcStep(SlidingStep):
+    """u_c of eq. (63)."""
+
+    law_class = SmcController
+    settings_class = SmcParameters
+
+
+class QsmcStep(SlidingStep):
+    """u_c = ∫ u_bar_c, u_bar_c of eq. (68), with the RBFNNs of (70)-(72)."""
+
+    law_class = QsmcController
+    settings_class = QsmcParameters
+
+
+class OpenLoopStep(LawStep):
+    """u1 = pitch(t), u2 = torque(t): the paper's SMO test input, whatever the measurement."""
+
+    def __init__(self, setup, name: str, period_s: float):
+        super().__init__(setup, name, period_s)
+        settings = from_parameters(OpenLoopParameters, self.params)
+        self.pitch = settings.pitch
+        self.torque = settings.torque
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        return self.pitch(time_s), self.torque(time_s)
+
+
+def resolve_discon_file(value: str) -> str:
+    """Return the DISCON.IN to load: ``value``, or config/rosco/DISCON.IN when empty."""
+    if value:
+        return value
+    return find_config('rosco/DISCON.IN')
+
+
+class RoscoStep(LawStep):
+    """NREL's ROSCO (torque and pitch) from omega_r and the control side's wind.
+
+    Called every ``rosco_period`` (a whole multiple of the control period); its last
+    commands are held in between. See :mod:`.rosco_node` for what ROSCO is given.
+    """
+
+    inputs = ('rotor_speed', 'wind')
+
+    def __init__(self, setup, name: str, period_s: float):
+        from .discon import DisconError, RoscoController, RoscoParameters
+        values = setup.values
+        settings = from_parameters(RoscoParameters, values)
+        control_ns = period_to_ns(values['control_period'])
+        rosco_ns = period_to_ns(settings.rosco_period)
+        if rosco_ns % control_ns:
+            raise ConfigError(f'node {name!r}: rosco_period {settings.rosco_period:g} s is '
+                              f'not a whole multiple of control_period '
+                              f'{values["control_period"]:g} s; set rosco_period to k * '
+                              f'control_period')
+        discon = resolve_discon_file(settings.discon_file)
+        try:
+            self.rosco = RoscoController(discon, rosco_ns * 1e-9,
+                                         debug_root=settings.debug_root or None)
+        except DisconError as exc:
+            raise ConfigError(f'node {name!r}: {exc}') from None
+        super().__init__(setup, name, period_s)
+        self.discon_file = discon
+        self.dt_s = rosco_ns * 1e-9
+        self._every = rosco_ns // control_ns
+        self._steps = 0
+        self._pitch_rad = 0.0
+        self._torque = 0.0
+        self._faulted = False
+
+    def measurements(self, rotor_speed: float, wind_speed: float):
+        """Return what ROSCO is given at this call (see :mod:`.rosco_node`)."""
+        from .discon import Measurements
+        generator_speed = self.turbine.gear_ratio * rotor_speed
+        return Measurements(rotor_speed=rotor_speed, generator_speed=generator_speed,
+                            generator_torque=self._torque, pitch_rad=self._pitch_rad,
+                            wind_speed=wind_speed,
+                            electrical_power=self._torque * generator_speed,
+                            mechanical_power=self._torque * generator_speed)
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)``; ROSCO's error raises a fault."""
+        from .discon import DisconError
+        if self._steps % self._every == 0 and not self._faulted:
+            m = self.measurements(inputs['rotor_speed'], inputs['wind'])
+            try:
+                self._pitch_rad, self._torque = self.rosco.step(time_s, m)
+            except DisconError as exc:
+                self._faulted = True
+                raise ControllerFault(str(exc)) from None
+            if not (math.isfinite(self._pitch_rad) and math.isfinite(self._torque)):
+                self._faulted = True
+                raise ControllerFault(f'ROSCO returned a non-finite command at t = '
+                                      f'{time_s:g} s (pitch {self._pitch_rad}, torque '
+                                      f'{self._torque})')
+        self._steps += 1
+        return math.degrees(self._pitch_rad), self._torque
+
+    def close(self) -> None:
+        """Make ROSCO's last call, then unload it."""
+        self.rosco.finish(self._steps * self.period_s, self.measurements(0.0, 0.0))
+        self.rosco.close()
+
+
+def input_values(key: str, msg):
+    """Return the value of input ``key`` carried by its message ``msg`` (for :meth:`compute`)."""
+    if key == 'rotor_speed':
+        return msg.rotor_speed
+    if key == 'wind':
+        return msg.wind_speed
+    if key == 'state_estimate':
+        from vswt_common.state import state_from_message
+        return state_from_message(msg)
+    if key == 'disturbance_estimate':
+        return np.asarray(msg.disturbance, dtype=float)
+    raise KeyError(key)

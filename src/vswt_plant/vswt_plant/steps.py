@@ -1,0 +1,199 @@
+"""The per-step work of the plant-side nodes, without ROS: the plant and the anemometer.
+
+A node of the graph (:mod:`.plant_node`, :mod:`.anemometer_node`) and the ROS-free engine
+(:mod:`vswt_bringup.engine`) both step these objects, on the same float64 values a message
+carries, so the two give the same numbers bit for bit. Each is built from a node's
+validated parameters (:class:`vswt_common.lockstep.NodeSetup`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vswt_common.config import ConfigError
+from vswt_common.parameters import from_parameters
+
+from .anemometer import AnemometerParameters, NacelleAnemometer
+from .friction import FrictionParameters, friction_torque
+from .integrate import PlantSimulator
+from .model import TurbineModel, Uncertainty
+
+_sin, _power, _PI = np.sin, np.power, np.pi
+
+#: Fields of ``/truth/plant_state`` in :meth:`PlantStep.measure`'s ``truth`` tuple, in the
+#: message's order (vswt_interfaces/PlantState).
+TRUTH_FIELDS = ('rotor_speed', 'generator_speed', 'shaft_twist', 'tower_displacement',
+                'tower_velocity', 'pitch_deg', 'pitch_rate_deg', 'generator_torque',
+                'wind_speed', 'relative_wind_speed', 'tip_speed_ratio', 'power_coefficient',
+                'aerodynamic_torque', 'aerodynamic_power', 'thrust_force',
+                'electrical_power', 'rotor_friction_torque', 'generator_friction_torque',
+                'disturbance', 'pitch_ref_deg', 'generator_torque_ref', 'command_saturated')
+
+
+def uncertainty_from_setup(setup) -> Uncertainty | None:
+    """Friction (19) and d(t) from the node parameters, or None when uncertainty is off."""
+    v = setup.values
+    if not v['uncertainty']:
+        return None
+    friction = FrictionParameters(coulomb=v['friction.coulomb'], stiction=v['friction.stiction'],
+                                  viscous=v['friction.viscous'],
+                                  stiction_velocity=v['friction.stiction_velocity'])
+    return Uncertainty(friction=friction, disturbance_amplitude=v['disturbance.amplitude'],
+                       disturbance_frequency=v['disturbance.frequency'],
+                       disturbance_gains=tuple(np.asarray(v['disturbance.gains'], dtype=float)))
+
+
+class PlantStep:
+    """The plant of eq. (22) in two halves per step: measure, then apply the command.
+
+    Step ``k`` (stamp ``t_k``): :meth:`measure` with the true wind of ``t_k`` gives the
+    measurement y = x1 and the ground truth of ``t_k``; :meth:`apply` with the command of
+    ``t_k`` checks it, holds it and the wind over the period (zero-order hold) and
+    integrates x(t_k) -> x(t_k + T) with fixed-step RK4. A fault (a command that is not
+    finite or outside the limits with ``command_limits: fault``, a state that is not
+    finite, an overspeed, a stall) is returned as the one-line reason.
+
+    Parameters
+    ----------
+    setup : NodeSetup
+        The plant node's validated parameters.
+    """
+
+    def __init__(self, setup):
+        self.params = params = setup.values
+        self.turbine = t = setup.turbine
+        self.model = TurbineModel(t)
+        self.uncertainty = uncertainty_from_setup(setup)
+        self.sim = PlantSimulator(self.model, np.asarray(params['initial_state'], float),
+                                  uncertainty=self.uncertainty, substeps=params['substeps'])
+        from vswt_common.simtime import period_to_ns
+        self.period_ns = period_to_ns(params['control_period'])
+        self.period_s = self.period_ns * 1e-9
+        self.wind_speed = float('nan')
+        self.applied = np.zeros(2)   # command held over the period that ends at this stamp
+        self.saturated = False
+        self._guard = t.min_rotor_speed_for_aero
+        self._radius = t.rotor_radius
+        self._k_power = 0.5 * t.air_density * math.pi * t.rotor_radius ** 2
+        self._friction = None if self.uncertainty is None else self.uncertainty.friction
+        self._no_disturbance = [0.0] * 8
+        self.max_speed = float(params['max_rotor_speed'])
+        self.min_speed = float(params['min_rotor_speed'])
+        if not self.min_speed < self.max_speed:
+            raise ConfigError(f'plant: min_rotor_speed {self.min_speed:g} must be below '
+                              f'max_rotor_speed {self.max_speed:g} [rad/s]')
+        self.limits_fault = params['command_limits'] == 'fault'
+
+    def measure(self, stamp_ns: int, wind_speed: float) -> tuple[float, tuple]:
+        """Return ``(rotor_speed, truth)`` of step ``stamp_ns`` with the true wind given.
+
+        ``truth`` holds the values of ``/truth/plant_state`` in :data:`TRUTH_FIELDS` order.
+        """
+        self.wind_speed = wind_speed = float(wind_speed)
+        x = self.sim.state.tolist()
+        out = self._outputs(x, wind_speed)
+        if self.uncertainty is None:
+            disturbance = self._no_disturbance
+        else:
+            disturbance = [float(v) for v in self.model.uncertainty_term(
+                np.array(x), stamp_ns * 1e-9, self.uncertainty)]
+        truth = (*x, wind_speed, *out, disturbance, float(self.applied[0]),
+                 float(self.applied[1]), self.saturated)
+        return x[0], truth
+
+    def apply(self, stamp_ns: int, pitch_ref_deg: float, generator_torque_ref: float,
+              controller: str) -> str | None:
+        """Integrate over the period from ``stamp_ns`` with this command; a fault's reason.
+
+        Returns None when the step was sound.
+        """
+        k = stamp_ns // self.period_ns
+        when = f'step {k} (t = {stamp_ns * 1e-9:.3f} s)'
+        p0, p1 = float(pitch_ref_deg), float(generator_torque_ref)
+        if not (math.isfinite(p0) and math.isfinite(p1)):
+            return (f'plant: the command of {when} from {controller!r} is not '
+                    f'finite: pitch_ref_deg = {p0!r}, generator_torque_ref = {p1!r}')
+        u, saturated = self._saturate(p0, p1)
+        if saturated and self.limits_fault:
+            t = self.turbine
+            return (f'plant: the command of {when} from {controller!r} is '
+                    f'outside the actuator limits: pitch_ref_deg = {p0:g} (limits '
+                    f'{t.min_pitch_deg:g}..{t.max_pitch_deg:g} deg), '
+                    f'generator_torque_ref = {p1:g} (limit '
+                    f'+-{t.max_generator_torque:g} N m); controllers saturate '
+                    f'their own output (plant.command_limits: saturate clips it)')
+        self.applied = u
+        self.saturated = saturated
+        x = self.sim.advance(u, self.wind_speed, self.period_s, saturate=False)
+        if not all(map(math.isfinite, x.tolist())):
+            return f'plant: state is not finite after {when}: {self.sim.state.tolist()}'
+        if x[0] > self.max_speed:
+            return (f'plant: rotor overspeed after {when}: omega_r = {x[0]:.4f} '
+                    f'rad/s > max_rotor_speed = {self.max_speed:g} rad/s')
+        if x[0] < self.min_speed:
+            return (f'plant: rotor stalled after {when}: omega_r = {x[0]:.4f} '
+                    f'rad/s < min_rotor_speed = {self.min_speed:g} rad/s (the '
+                    f'generator torque exceeds what the wind gives)')
+        return None
+
+    def _saturate(self, p0: float, p1: float):
+        """Apply :func:`~vswt_plant.model.saturate_command` to two finite floats.
+
+        The same values, no array round trips.
+        """
+        t = self.turbine
+        tmax = t.max_generator_torque
+        s0 = min(max(p0, t.min_pitch_deg), t.max_pitch_deg)
+        s1 = min(max(p1, -tmax), tmax)
+        return np.array([s0, s1]), (s0 != p0 or s1 != p1)
+
+    def _outputs(self, x, wind_speed):
+        """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
+
+        Same operations in the same order on floats (numpy's sin and power where the model
+        uses them, so every value is bit-identical); a relative wind <= 0 or a rotor below
+        the aerodynamic guard takes the model's own array code.
+        """
+        w, vr = x[0], wind_speed - x[4]
+        if not (vr > 0.0 and w > self._guard):
+            o = self.model.outputs(np.array(x), wind_speed, self.uncertainty)
+            return (o['relative_wind_speed'], o['tip_speed_ratio'], o['power_coefficient'],
+                    o['aerodynamic_torque'], o['aerodynamic_power'], o['thrust_force'],
+                    o['electrical_power'], o['rotor_friction_torque'],
+                    o['generator_friction_torque'])
+        R = self._radius
+        lam = w * R / vr
+        dth = x[5] - 2.0
+        cp = float((0.5 - 0.0167 * dth) * _sin(_PI * (lam + 0.1) / (18.0 - 0.3 * dth))
+                   - 0.00184 * (lam - 3.0) * dth)
+        power = float(self._k_power * _power(vr, 3) * cp)
+        torque = power / w
+        if self._friction is None:
+            fr = fg = 0.0
+        else:
+            fr = float(friction_torque(w, self._friction))
+            fg = float(friction_torque(x[1], self._friction))
+        return (vr, lam, cp, torque, power, torque / R, x[7] * x[1], fr, fg)
+
+
+class AnemometerStep:
+    """The nacelle anemometer's reading of each step, from ``/truth/plant_state``.
+
+    Parameters
+    ----------
+    setup : NodeSetup
+        The anemometer node's validated parameters (``anemometer.*``).
+    """
+
+    def __init__(self, setup):
+        params = from_parameters(AnemometerParameters, setup.values)
+        try:
+            self.sensor = NacelleAnemometer(params, setup.turbine, setup.values['control_period'])
+        except ValueError as exc:
+            raise ConfigError(f'anemometer: {exc}') from None
+
+    def step(self, relative_wind_speed: float, rotor_speed: float, pitch_deg: float) -> float:
+        """Return the reading [m/s] of this step from the plant's truth of it."""
+        return float(self.sensor.step(relative_wind_speed, rotor_speed, pitch_deg))
