@@ -755,7 +755,7 @@ def _run_core(options, graph, setups, out, steps_expected) -> RunResult:
             'control_period']))
         if options.bag:
             from .engine_bag import write_bag
-            write_bag(os.path.join(out, 'bag'), recording, setups)
+            write_bag(os.path.join(out, 'bag'), recording, setups, graph.controller)
         return _summarise(options, graph, setups, out, code, message, stats, wall, None,
                           steps_expected, series=series)
 
