@@ -69,7 +69,7 @@ OPTIONAL_KEYS = {
     'transient': 10.0, 'variant': 'corrected', 'uncertainty': False, 'overrides': {},
     'control_period': None, 'cut_in': None, 'cut_out': None,
     'lifetime_years': cs.LIFETIME_YEARS, 'weibull_shape': 2.0,
-    'step_timeout': 120.0, 'retries': 1, 'wind_measurements': None,
+    'step_timeout': 120.0, 'retries': 1, 'wind_measurements': None, 'engine': 'core',
 }
 CAMPAIGN_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
 #: Statuses of a case that are its final result (``--resume`` does not run it again):
@@ -209,6 +209,8 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
                           f'got {full["wind_class"]!r}')
     if full['variant'] not in ('literal', 'corrected'):
         raise _fail(path, f'variant must be literal or corrected, got {full["variant"]!r}')
+    if full['engine'] not in ('graph', 'core'):
+        raise _fail(path, f'engine must be graph or core, got {full["engine"]!r}')
     if not isinstance(full['uncertainty'], bool):
         raise _fail(path, 'uncertainty must be true or false')
     if not isinstance(full['overrides'], dict) or not all(
@@ -350,7 +352,8 @@ def _file_digest(path: str) -> str:
         return hashlib.sha256(f.read()).hexdigest()
 
 
-def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -> list[dict]:
+def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
+           engine: str | None = None) -> list[dict]:
     """Every case of the campaign, in a fixed order: speed, seed index, controller, wind.
 
     Each case is a plain dict (what a worker gets): ``id``, ``dir`` (relative to
@@ -360,6 +363,9 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -
     the run needs (scenario, parameter files, overrides, horizon, period, ...).
     ``extra_files`` are parameter files after the variant files (part of the id);
     ``composed=False`` runs each case through the distributed graph (the same bags).
+    ``engine`` (default: the file's ``engine``, ``core`` unless it says ``graph``) runs the
+    built-in laws' cases in the core engine; a user's command always runs on the graph.
+    The engine is not part of a case's id: both give the same numbers, bit for bit.
     """
     from vswt_analysis.scenario_set import region_of
     from vswt_analysis.table2 import REFERENCE_CONTROLLERS, REFERENCE_VARIANT
@@ -370,6 +376,7 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -
     period = d['control_period'] or scenario_period(campaign.scenario)
     modes = d['wind_measurements'] or [scenario_wind_measurement(campaign.scenario)]
     scenario_digest = _file_digest(campaign.scenario)
+    engine = engine or d['engine']
     cases = []
     for v in [float(x) for x in d['mean_speeds']]:
         region = region_of(v, turbine)
@@ -409,7 +416,7 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True) -
                         'transient': d['transient'], 'overrides': d['overrides'],
                         'scenario': campaign.scenario, 'params_files': files,
                         'step_timeout': d['step_timeout'], 'retries': d['retries'],
-                        'composed': composed})
+                        'composed': composed, 'engine': 'graph' if cmd else engine})
     return cases
 
 
@@ -518,7 +525,8 @@ def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) 
         execute(c, case['scenario'], case['horizon'], [params], turbine, case['transient'],
                 lambda _case: None, case['step_timeout'], case['retries'],
                 composed=case.get('composed', True), child=True,
-                wind_measurement=case.get('wind_measurement'))
+                wind_measurement=case.get('wind_measurement'),
+                engine=case.get('engine', 'graph'))
     finally:
         finished.set()
         watcher.join()
@@ -596,8 +604,9 @@ class Progress:
                 self.failed += 1
             why = f' ({result["reason"]})' if result.get('reason') else ''
             n = self.done + self.failed
+            engine = case.get('engine', 'graph')
             print(f'{self.command}: [{n}/{self.total}] {case_label(case)} {result["status"]}'
-                  f' in {result.get("wall_time_s", 0.0):.1f} s{why} | {self.line()}',
+                  f' in {result.get("wall_time_s", 0.0):.1f} s ({engine}){why} | {self.line()}',
                   file=self.stream, flush=True)
 
     def heartbeat(self) -> None:

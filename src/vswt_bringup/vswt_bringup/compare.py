@@ -179,7 +179,8 @@ def _fault_reason(run_dir: str) -> str:
 def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             turbine, transient: float, progress, step_timeout: float = 120.0,
             retries: int = 1, composed: bool = False,
-            wind_measurement: str | None = None, child: bool = False) -> Case:
+            wind_measurement: str | None = None, child: bool = False,
+            engine: str = 'graph') -> Case:
     """Run one case through the graph, then decode its bag and compute its metrics.
 
     ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's,
@@ -187,9 +188,12 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     ``vswt run --composed``; ``child`` runs a distributed graph as a child ``vswt run``
     too (a campaign's worker, whose thread cannot take signals). The controller is a
     user's command when the case has one (``case.controller_cmd``, else the
-    ``--controller-cmd`` of this invocation).
+    ``--controller-cmd`` of this invocation). ``engine='core'`` runs it in the core engine
+    (:mod:`.engine`, no bag; the numbers come from its series).
     """
     wind_measurement = wind_measurement or case.wind_measurement
+    if case.controller_cmd or USER_CONTROLLERS.get(case.controller):
+        engine = 'graph'              # a user's node joins a graph; the engine has no ROS
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
     overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
@@ -205,7 +209,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             if composed or child:
                 result = _run_child(case, scenario, horizon, overrides,
                                     list(case.files) + list(extra_files), wind_measurement,
-                                    composed)
+                                    composed and engine == 'graph', engine)
             else:
                 user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
                 result = run_scenario(RunOptions(
@@ -214,7 +218,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
                     out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
                     extra_files=list(case.files) + list(extra_files),
-                    wind_measurement=wind_measurement))
+                    wind_measurement=wind_measurement, engine=engine))
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
                     or children.stop_requested():
                 break
@@ -233,9 +237,10 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     except Exception as exc:   # one broken run must not lose the others
         case.status, case.exit_code, case.reason = 'failed', 1, f'{type(exc).__name__}: {exc}'
     bag_dir = os.path.join(case.out, 'bag')
-    if os.path.isdir(bag_dir):                      # every number from the bag
+    decoded = result.series if result is not None else None
+    if os.path.isdir(bag_dir) or decoded is not None:   # every number from the bag (or the
+        # core engine's series, the same values)
         try:
-            decoded = result.series if result is not None else None   # by the run
             case.series = decoded if decoded is not None else load_series(bag_dir)
             case.metrics = case_metrics(case.series, turbine, case.region, transient)
             simulated = case.metrics.get('horizon_s', 0.0)
@@ -253,7 +258,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
 
 
 def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
-               wind_measurement: str | None = None, composed: bool = True):
+               wind_measurement: str | None = None, composed: bool = True,
+               engine: str = 'graph'):
     """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
 
     rclpy allows one composed graph per process at a time, so parallel composed runs each
@@ -275,7 +281,8 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     series_file = f'{case.out}.series.npz'     # the child's decoded bag: decoded once
     if os.path.exists(series_file):
         os.unlink(series_file)
-    cmd = [vswt, 'run', *(['--composed'] if composed else []), '--scenario', scenario, *who,
+    cmd = [vswt, 'run', *(['--composed'] if composed else []),
+           *(['--engine', 'core'] if engine == 'core' else []), '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json',
            '--series', series_file]
     if wind_measurement is not None:

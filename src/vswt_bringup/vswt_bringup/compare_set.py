@@ -114,7 +114,8 @@ def run_set(args) -> int:
     d = campaign.data
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
     extra = extra_params_files(args)
-    cases = expand(campaign, turbine, extra_files=extra, composed=bool(args.composed))
+    cases = expand(campaign, turbine, extra_files=extra, composed=bool(args.composed),
+                   engine=getattr(args, 'engine', 'graph'))
     if args.controllers is not None:
         wanted = {c.strip() for c in args.controllers.split(',') if c.strip()}
         known = {c['controller'] for c in cases} | {label_of(c) for c in cases}
@@ -130,7 +131,8 @@ def run_set(args) -> int:
     print(f'{COMMAND} {args.set}: horizon {d["horizon"]:g} s, control period {period:g} s, '
           f'mean speeds {", ".join(f"{v:g}" for v in d["mean_speeds"])} m/s, '
           f'{n_seeds} seeds per speed, control-side wind {", ".join(modes)}, '
-          f'{"composed" if args.composed else "distributed"}', flush=True)
+          + ('core engine' if cases and cases[0].get('engine') == 'core' else
+             'composed' if args.composed else 'distributed'), flush=True)
     done = execute_campaign(
         campaign.name, cases, out, scheduler=getattr(args, 'scheduler', None),
         workers=args.jobs, connect_timeout_s=getattr(args, 'connect_timeout', 10.0),
@@ -193,7 +195,8 @@ def run_set(args) -> int:
                      'horizon_s': d['horizon'], 'control_period_s': period,
                      'transient_s': d['transient'], 'jobs': args.jobs,
                      'scheduler': getattr(args, 'scheduler', None),
-                     'composed': bool(args.composed), 'wall_time_s': wall,
+                     'composed': bool(args.composed),
+                     'engine': getattr(args, 'engine', 'graph'), 'wall_time_s': wall,
                      'wind_measurements': modes, 'extra_params_files': extra,
                      'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''},
         'not_available': {},

@@ -152,12 +152,14 @@ class CoreLoop:
         self.recording = Recording()
         self.steps_done = 0
         self.message = ''
+        self.fault: tuple[str, str] | None = None     # (node, reason) of a fault
 
     def close(self) -> None:
         """Release the law's resources (ROSCO's library)."""
         self.law.close()
 
     def _stop(self, k: int, node: str, reason: str) -> int:
+        self.fault = (node, reason)
         self.message = (f'run stopped at step {k} (t = {k * self.period_ns * 1e-9:.3f} s) '
                         f'by {node}: {reason}')
         self.steps_done = k
@@ -262,7 +264,7 @@ def run_core(graph, setups: dict, progress: bool = False) -> tuple[int, str, dic
         print(f'vswt-engine: {loop.message}', file=sys.stderr, flush=True)
     stats = {'steps': loop.steps_done, 'wall_time': wall,
              'steps_per_second': loop.steps_done / wall if wall > 0 else 0.0,
-             'message': loop.message, 'exit_code': code}
+             'message': loop.message, 'exit_code': code, 'fault': loop.fault}
     return code, loop.message, stats, loop.recording
 
 

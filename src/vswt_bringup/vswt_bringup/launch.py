@@ -751,6 +751,11 @@ def _run_core(options, graph, setups, out, steps_expected) -> RunResult:
         t0 = time.monotonic()
         code, message, stats, recording = run_core(graph, setups, options.progress)
         wall = time.monotonic() - t0
+        if stats.get('fault'):          # the node's log line, as a graph run leaves it
+            node, reason = stats.pop('fault')
+            with open(os.path.join(out, 'logs', f'{node}.log'), 'a', encoding='utf-8') as f:
+                f.write(f'[ERROR] [core] [{node}]: {reason}\n')
+        stats.pop('fault', None)
         series = recording.series(period_ns=period_to_ns(setups['clock'].values[
             'control_period']))
         if options.bag:
@@ -817,7 +822,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
         'steps_expected': steps_expected, 'steps_completed': steps_done,
         'wall_time_s': wall, 'stepping_time_s': stats.get('wall_time', 0.0),
         'steps_per_second': stats.get('steps_per_second', 0.0),
-        'bag': bag_dir if recorded else '', 'logs': '' if core else os.path.join(out, 'logs'),
+        'bag': bag_dir if recorded else '', 'logs': os.path.join(out, 'logs'),
     }
     if code != 0:
         summary['stop_reason'] = reason

@@ -58,6 +58,11 @@ def register(subparsers) -> None:
                         "seeds_per_speed), e.g. --seeds 1 for a first look at a larger "
                         'campaign; its results count for the full one in the same --out '
                         '(--resume)')
+    p.add_argument('--engine', choices=('graph', 'core'), default=None,
+                   help="where the built-in laws' cases run: core (the ROS-free core engine, "
+                        "the same numbers bit for bit; the default unless the file says "
+                        "engine: graph) or graph (each case through the node graph, with its "
+                        "bag); a user's controller always runs on the graph")
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     p.set_defaults(func=_cmd_campaign)
 
@@ -106,7 +111,7 @@ def _cmd_campaign(args) -> int:
     campaign = select(load_campaign(args.file), args.seeds,
                       wind_measurement_arg(getattr(args, 'wind_measurement', None)))
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
-    cases = expand(campaign, turbine)
+    cases = expand(campaign, turbine, engine=args.engine)
     out = args.out or os.path.join(
         'runs', f'campaign-{campaign.name}-{time.strftime("%Y%m%d-%H%M%S")}')
     done = execute_campaign(

@@ -118,6 +118,10 @@ def register(subparsers) -> None:
                    help='directory to create (default: runs/compare-<time>)')
     p.add_argument('--composed', action='store_true',
                    help='each run\'s nodes in one process (same bags, less wall time)')
+    p.add_argument('--engine', choices=('graph', 'core'), default='graph',
+                   help='graph (default): each run through the node graph; core: in the '
+                        'ROS-free core engine, the same numbers bit for bit, no bags '
+                        '(docs/engine.md)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     p.add_argument('--wind-measurement', nargs='+', default=None, metavar='MODE',
                    help="control-side winds (true, anemometer, estimator; default: the "
@@ -217,7 +221,7 @@ def _cmd_compare(args) -> int:
 
     wall = run_cases(todo, args.jobs, lambda c, progress: execute(
         c, scenarios[c.region], args.horizon, extra, turbine, transient, progress,
-        step_timeout, retries, args.composed), describe)
+        step_timeout, retries, args.composed, engine=args.engine), describe)
 
     text = format_table2(cases, regions, uncertainties, variants, args.horizon, period, modes)
     notes = []
@@ -277,7 +281,7 @@ def _cmd_compare(args) -> int:
     settings = {'regions': regions, 'uncertainty': uncertainties, 'variants': variants,
                 'controllers': controllers, 'horizon_s': args.horizon, 'control_period_s': period,
                 'convergence': args.convergence, 'jobs': args.jobs, 'transient_s': transient,
-                'composed': args.composed,
+                'composed': args.composed, 'engine': args.engine,
                 'wind_measurements': modes or ['scenario'],
                 'step_timeout_s': step_timeout, 'retries': retries,
                 'extra_params_files': extra, 'wall_time_s': wall,
