@@ -20,8 +20,9 @@ of them alike):
 Then the executor and QoS checks (SingleThreadedExecutor, volatile QoS, composed without
 the local bus), the scaling figure (1, 2, 4 SWTC controllers on the same inputs, and bag
 size per simulated second) and, once its nodes exist, the paper's 100 s QSMC scenario.
-The last two lines printed are ``ratio distributed/ring: X.XX`` and
-``ratio distributed/bare-graph: X.XX``.
+The last three lines printed are ``ratio distributed/ring: X.XX``,
+``ratio core/composed-graph: X`` (the core engine's SWTC steps/s, bench/engine.py, against
+the composed graph's) and ``ratio distributed/bare-graph: X.XX``.
 
     python bench/run.py [--horizon 100] [--repeats 3] [--quick] [--json FILE]
 """
@@ -216,6 +217,10 @@ def main(argv=None) -> int:
         print(f' load {graph.loadavg():.1f}', flush=True)
     print('core ...', flush=True)
     core_r = core.measure(a.core_steps, a.repeats) if 'graphs' not in skip else {}
+    print('core engine ...', flush=True)
+    import engine as engine_bench
+    engine_r = engine_bench.measure(repeats=a.repeats) if 'graphs' not in skip else {}
+    figures['engine'] = engine_r
     figures.update(ring=ring_r, distributed=dist_r, composed=comp_r, core=core_r,
                    bare_graph=bare_r, before_distributed=before_r, before_composed=before_c)
     for name, res in (('ring', ring_r), ('distributed', dist_r), ('composed', comp_r),
@@ -363,7 +368,13 @@ def main(argv=None) -> int:
     if a.json:
         with open(a.json, 'w', encoding='utf-8') as f:
             json.dump(figures, f, indent=1, default=str)
+    if engine_r:
+        print('\n'.join(engine_bench.lines(engine_r)))
     print(f'ratio distributed/ring: {ratio:.2f}')
+    swtc_core = engine_r.get('swtc (Region II)', {}).get('steps_per_second') if engine_r else None
+    core_ratio = (statistics.median(swtc_core) / statistics.median(comp_sps)
+                  if swtc_core and comp_sps else 0.0)
+    print(f'ratio core/composed-graph: {core_ratio:.1f}')
     bare_sps = _ok(bare_r)
     bare_ratio = (statistics.median(dist_sps) / statistics.median(bare_sps)
                   if dist_sps and bare_sps else 0.0)

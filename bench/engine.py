@@ -1,0 +1,86 @@
+"""The core engine's speed: steps/s of every built-in law, in one process, without ROS.
+
+Each law runs its paper scenario (Region II: SWTC, QFT, SMC, QSMC, ROSCO; Region III: PI)
+with the corrected variant, through :func:`vswt_bringup.engine.run_core` (what
+``vswt run --engine core`` runs), and the wall time of one 600 s QSMC case is measured
+the same way. The numbers are those of the graph, bit for bit (docs/engine.md).
+
+    python bench/engine.py [--horizon 60] [--repeats 3] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+
+LAWS = (('swtc', 2), ('pi', 3), ('qft', 2), ('smc', 2), ('qsmc', 2), ('rosco', 2),
+        ('qsmc', 3))
+
+
+def _core_run(controller: str, region: int, horizon: float) -> dict:
+    from vswt_bringup.engine_check import Case, record_core, scenario_files
+    case = Case(controller, region, False, 'true')
+    with tempfile.TemporaryDirectory(prefix='vswt-bench-engine-') as tmp:
+        scenario, extra = scenario_files(case, horizon, tmp)
+        t0 = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):        # ROSCO's banner
+            code, message, recording, _ = record_core(scenario, controller, extra, 'true')
+        wall = time.perf_counter() - t0
+    steps = len(recording.rows.get('/command', ()))
+    return {'rc': code, 'message': message, 'wall_s': wall, 'steps': steps,
+            'steps_per_second': steps / wall if wall > 0 else 0.0}
+
+
+def measure(horizon: float = 60.0, repeats: int = 3) -> dict:
+    """{law label: {'steps_per_second': [...]}, 'qsmc_600s': {...}}."""
+    out: dict = {}
+    for controller, region in LAWS:
+        label = f'{controller} (Region {"II" if region == 2 else "III"})'
+        runs = [_core_run(controller, region, horizon) for _ in range(repeats)]
+        out[label] = {'steps_per_second': [r['steps_per_second'] for r in runs],
+                      'rc': [r['rc'] for r in runs]}
+    out['qsmc_600s'] = _core_run('qsmc', 2, 600.0)
+    return out
+
+
+def lines(figures: dict) -> list[str]:
+    """Return the rows ``bench/run.py`` prints for the core engine."""
+    rows = []
+    for label, f in figures.items():
+        if label == 'qsmc_600s':
+            continue
+        sps = f['steps_per_second']
+        rows.append(f'(6) core engine, {label:24s} {min(sps):9.0f} {statistics.median(sps):9.0f} '
+                    f'{max(sps):9.0f} steps/s')
+    q = figures['qsmc_600s']
+    rows.append(f'(6) core engine, one 600 s QSMC case (Region II): {q["wall_s"]:.1f} s wall, '
+                f'{q["steps_per_second"]:.0f} steps/s')
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--horizon', type=float, default=60.0)
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--json', action='store_true')
+    a = ap.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    figures = measure(a.horizon, a.repeats)
+    if a.json:
+        print(json.dumps(figures, indent=1))
+    else:
+        print(f'load average {os.getloadavg()[0]:.2f}; {"min":>9s} {"median":>9s} {"max":>9s}',
+              file=sys.stderr)
+        print('\n'.join(lines(figures)))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
