@@ -24,15 +24,32 @@ Eq. (3) is a fit for positive inflow.  For v_w^r <= 0 (the tower moving
 downwind faster than the wind) the power and thrust are set to zero; both
 tend to zero continuously as v_w^r -> 0+, since P_r ~ (v_w^r)^3 Cp.
 
+Kernels
+-------
+Eq. (3) is written once, in :func:`power_coefficient_scalar` (with its lambda-slope in
+:func:`power_coefficient_and_slope_scalar`); everything else here is built on it. The
+``*_scalar`` functions and :func:`aero_outputs` are compiled kernels
+(:func:`vswt_common.jit.kernel`) for the per-step code of the plant, its node and the
+observers; the vectorised functions run the same kernels element by element, so that a
+state's C_p, T_r, P_r and F_t have the same bits whichever way they are asked for.
+The kernels that need the rotor's constants take them as one float64 array, built once by
+:func:`aero_constants`.
+
 """
 
 import math
 
 import numpy as np
 
+from vswt_common.jit import kernel
+
 __all__ = ['relative_wind_speed', 'tip_speed_ratio', 'power_coefficient',
            'thrust_coefficient', 'aerodynamic_power', 'aerodynamic_torque',
-           'thrust_force', 'optimal_power_coefficient']
+           'thrust_force', 'optimal_power_coefficient', 'MIN_RELATIVE_WIND',
+           'power_coefficient_scalar', 'power_coefficient_and_slope_scalar',
+           'tip_speed_ratio_scalar', 'aerodynamic_power_scalar', 'aerodynamic_torque_scalar',
+           'aero_outputs', 'aero_constants', 'AERO_OUTPUTS', 'AERO_RADIUS',
+           'AERO_HALF_RHO_AREA', 'AERO_GUARD', 'AERO_CUBE', 'AERO_SIZE']
 
 
 #: Relative wind [m/s] below which the rotor is taken to be in still air (no aerodynamic
@@ -40,6 +57,235 @@ __all__ = ['relative_wind_speed', 'tip_speed_ratio', 'power_coefficient',
 #: overflows lambda = omega_r R / v_w^r to inf and eq. (3) to NaN; the power such a wind
 #: carries (P_r ~ omega_r R v^2) is far below anything the model resolves.
 MIN_RELATIVE_WIND = 1.0e-3
+
+#: Layout of the constants array of the kernels (see :func:`aero_constants`): R [m],
+#: 0.5 rho pi R^2 [kg/m] (the factor of eqs 2 and 5), the rotor-speed guard of eq. (1)
+#: [rad/s], and the exponent 3 of (v_w^r)^3 in eq. (2), kept as data so that the compiled
+#: code calls libm ``pow`` at run time as numpy does (not a product of three factors).
+AERO_RADIUS, AERO_HALF_RHO_AREA, AERO_GUARD, AERO_CUBE = 0, 1, 2, 3
+AERO_SIZE = 4
+
+#: What :func:`aero_outputs` writes, in order (units: m/s, -, -, N m, W, N).
+AERO_OUTPUTS = ('relative_wind_speed', 'tip_speed_ratio', 'power_coefficient',
+                'aerodynamic_torque', 'aerodynamic_power', 'thrust_force')
+
+
+def aero_constants(rotor_radius, air_density, min_rotor_speed=0.01):
+    """Return the constants array of the aerodynamic kernels.
+
+    Parameters
+    ----------
+    rotor_radius : float
+        R [m].
+    air_density : float
+        rho [kg/m^3].
+    min_rotor_speed : float, optional
+        Rotor-speed guard of eq. (1) [rad/s]
+        (``TurbineParameters.min_rotor_speed_for_aero``).
+
+    Returns
+    -------
+    ndarray, shape (AERO_SIZE,)
+        Indexed by ``AERO_RADIUS``, ``AERO_HALF_RHO_AREA``, ``AERO_GUARD``, ``AERO_CUBE``.
+
+    """
+    c = np.empty(AERO_SIZE)
+    c[AERO_RADIUS] = rotor_radius
+    c[AERO_HALF_RHO_AREA] = 0.5 * air_density * math.pi * rotor_radius ** 2
+    c[AERO_GUARD] = min_rotor_speed
+    c[AERO_CUBE] = 3.0
+    return c
+
+
+# ----------------------------------------------------------------------------------
+# Scalar kernels (numpy's error model: a division by zero gives inf/NaN, as the numpy
+# expressions they replace did, not ZeroDivisionError)
+# ----------------------------------------------------------------------------------
+@kernel(error_model='numpy')
+def _equation_3_terms(tip_speed_ratio, pitch_deg):
+    """Pieces of eq. (3): theta - 2, amplitude a, period b and the sine's argument.
+
+    C_p = a sin(pi (lambda + 0.1) / b) - 0.00184 (lambda - 3)(theta - 2) with
+    a = 0.5 - 0.0167 (theta - 2) and b = 18 - 0.3 (theta - 2).
+    """
+    dth = pitch_deg - 2.0
+    amplitude = 0.5 - 0.0167 * dth
+    period = 18.0 - 0.3 * dth
+    return dth, amplitude, period, math.pi * (tip_speed_ratio + 0.1) / period
+
+
+@kernel(error_model='numpy')
+def power_coefficient_scalar(tip_speed_ratio, pitch_deg):
+    """Power coefficient C_p(lambda, theta) of eq. (3) for one operating point (kernel).
+
+    Parameters
+    ----------
+    tip_speed_ratio : float
+        lambda [-].
+    pitch_deg : float
+        theta [deg].
+
+    Returns
+    -------
+    float
+        C_p [-] (NaN for an infinite lambda).
+
+    """
+    dth, amplitude, _, argument = _equation_3_terms(tip_speed_ratio, pitch_deg)
+    return amplitude * math.sin(argument) - 0.00184 * (tip_speed_ratio - 3.0) * dth
+
+
+@kernel(error_model='numpy')
+def power_coefficient_and_slope_scalar(tip_speed_ratio, pitch_deg):
+    """C_p(lambda, theta) of eq. (3) and its partial dC_p/dlambda (kernel).
+
+    Parameters
+    ----------
+    tip_speed_ratio : float
+        lambda [-].
+    pitch_deg : float
+        theta [deg].
+
+    Returns
+    -------
+    cp, dcp_dlambda : float
+        C_p [-] (the bits of :func:`power_coefficient_scalar`) and
+        a cos(pi (lambda + 0.1) / b) pi / b - 0.00184 (theta - 2) [-].
+
+    """
+    dth, amplitude, period, argument = _equation_3_terms(tip_speed_ratio, pitch_deg)
+    slope = amplitude * math.cos(argument) * math.pi / period - 0.00184 * dth
+    return power_coefficient_scalar(tip_speed_ratio, pitch_deg), slope
+
+
+@kernel(error_model='numpy')
+def tip_speed_ratio_scalar(rotor_speed, relative_wind_speed, rotor_radius):
+    """Tip speed ratio lambda = omega_r R / v_w^r of eq. (4) (kernel).
+
+    Returns ``inf`` signed like omega_r (NaN for omega_r = 0) where
+    v_w^r <= MIN_RELATIVE_WIND, as :func:`tip_speed_ratio`.
+    """
+    if relative_wind_speed > MIN_RELATIVE_WIND:
+        return rotor_speed * rotor_radius / relative_wind_speed
+    if rotor_speed > 0.0:
+        return math.inf
+    if rotor_speed < 0.0:
+        return -math.inf
+    return math.nan
+
+
+@kernel(error_model='numpy')
+def aerodynamic_power_scalar(rotor_speed, relative_wind_speed, pitch_deg, constants):
+    """Aerodynamic power P_r = 0.5 rho pi R^2 (v_w^r)^3 C_p(lambda, theta), eq. (2) (kernel).
+
+    Parameters
+    ----------
+    rotor_speed, relative_wind_speed, pitch_deg : float
+        omega_r [rad/s], v_w^r [m/s] (eq. 14), theta [deg].
+    constants : ndarray
+        :func:`aero_constants`.
+
+    Returns
+    -------
+    float
+        P_r [W]; 0 where v_w^r <= MIN_RELATIVE_WIND.
+
+    """
+    if not relative_wind_speed > MIN_RELATIVE_WIND:
+        return 0.0
+    lam = rotor_speed * constants[AERO_RADIUS] / relative_wind_speed            # eq. (4)
+    return (constants[AERO_HALF_RHO_AREA] * math.pow(relative_wind_speed, constants[AERO_CUBE])
+            * power_coefficient_scalar(lam, pitch_deg))
+
+
+@kernel(error_model='numpy')
+def aerodynamic_torque_scalar(rotor_speed, relative_wind_speed, pitch_deg, constants):
+    """Aerodynamic torque T_r = P_r / max(omega_r, guard) of eq. (1) (kernel).
+
+    Same arguments as :func:`aerodynamic_power_scalar`; the guard is
+    ``constants[AERO_GUARD]`` (a NaN rotor speed gives NaN, as ``np.maximum``).
+    """
+    guard = constants[AERO_GUARD]
+    speed = guard if rotor_speed < guard else rotor_speed
+    return aerodynamic_power_scalar(rotor_speed, relative_wind_speed, pitch_deg,
+                                    constants) / speed
+
+
+@kernel(error_model='numpy')
+def aero_outputs(rotor_speed, wind_speed, tower_velocity, pitch_deg, constants, out):
+    """Aerodynamic quantities of one plant state, written into `out` (kernel).
+
+    The same values, bit for bit, as :meth:`vswt_plant.model.TurbineModel.outputs`
+    gives for a single state.
+
+    Parameters
+    ----------
+    rotor_speed : float
+        omega_r = x1 [rad/s].
+    wind_speed : float
+        Free-stream wind v_w [m/s].
+    tower_velocity : float
+        d(xi)/dt = x5 [m/s].
+    pitch_deg : float
+        theta = x6 [deg].
+    constants : ndarray
+        :func:`aero_constants`.
+    out : ndarray, shape (>= 6,)
+        Receives :data:`AERO_OUTPUTS`: v_w^r (eq. 14), lambda (eq. 4), C_p (eq. 3),
+        T_r (eq. 1), P_r (eq. 2) and F_t = T_r / R (eq. 5).
+
+    """
+    vr = wind_speed - tower_velocity                                            # eq. (14)
+    radius = constants[AERO_RADIUS]
+    lam = tip_speed_ratio_scalar(rotor_speed, vr, radius)
+    torque = aerodynamic_torque_scalar(rotor_speed, vr, pitch_deg, constants)
+    out[0] = vr
+    out[1] = lam
+    out[2] = power_coefficient_scalar(lam, pitch_deg)
+    out[3] = torque
+    out[4] = aerodynamic_power_scalar(rotor_speed, vr, pitch_deg, constants)
+    out[5] = torque / radius
+
+
+# ----------------------------------------------------------------------------------
+# Element-wise kernels behind the vectorised functions (flat float64 arrays)
+# ----------------------------------------------------------------------------------
+@kernel(error_model='numpy')
+def _tip_speed_ratio_array(rotor_speed, relative_wind_speed, rotor_radius, out):
+    for i in range(out.size):
+        out[i] = tip_speed_ratio_scalar(rotor_speed[i], relative_wind_speed[i], rotor_radius)
+
+
+@kernel(error_model='numpy')
+def _power_coefficient_array(tip_speed_ratio, pitch_deg, out):
+    for i in range(out.size):
+        out[i] = power_coefficient_scalar(tip_speed_ratio[i], pitch_deg[i])
+
+
+@kernel(error_model='numpy')
+def _aerodynamic_power_array(rotor_speed, relative_wind_speed, pitch_deg, constants, out):
+    for i in range(out.size):
+        out[i] = aerodynamic_power_scalar(rotor_speed[i], relative_wind_speed[i],
+                                          pitch_deg[i], constants)
+
+
+@kernel(error_model='numpy')
+def _aerodynamic_torque_array(rotor_speed, relative_wind_speed, pitch_deg, constants, out):
+    for i in range(out.size):
+        out[i] = aerodynamic_torque_scalar(rotor_speed[i], relative_wind_speed[i],
+                                           pitch_deg[i], constants)
+
+
+def _elementwise(array_kernel, arrays, *extra):
+    """Broadcast `arrays` (as float64), run `array_kernel` flat, return numpy's shapes.
+
+    A 0-d result is returned as a numpy scalar, as the numpy expressions these functions
+    replaced did.
+    """
+    flat = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+    out = np.empty(flat[0].shape)
+    array_kernel(*(np.ravel(a) for a in flat), *extra, out.reshape(-1))
+    return out[()] if out.ndim == 0 else out
 
 
 def relative_wind_speed(wind_speed, tower_velocity):
@@ -80,13 +326,8 @@ def tip_speed_ratio(rotor_speed, relative_wind_speed, rotor_radius):
         where v_w^r <= 0.
 
     """
-    w = np.asarray(rotor_speed, dtype=float)
-    v = np.asarray(relative_wind_speed, dtype=float)
-    moving = v > MIN_RELATIVE_WIND
-    with np.errstate(divide='ignore', invalid='ignore'):
-        lam = np.where(moving, w * rotor_radius / np.where(moving, v, 1.0),
-                       np.sign(w) * np.inf)
-    return lam[()] if lam.ndim == 0 else lam
+    return _elementwise(_tip_speed_ratio_array, (rotor_speed, relative_wind_speed),
+                        float(rotor_radius))
 
 
 def power_coefficient(tip_speed_ratio, pitch_deg):
@@ -113,11 +354,7 @@ def power_coefficient(tip_speed_ratio, pitch_deg):
         from the paper's Fig. 5.
 
     """
-    lam = np.asarray(tip_speed_ratio, dtype=float)
-    dth = np.asarray(pitch_deg, dtype=float) - 2.0
-    cp = ((0.5 - 0.0167 * dth) * np.sin(np.pi * (lam + 0.1) / (18.0 - 0.3 * dth))
-          - 0.00184 * (lam - 3.0) * dth)
-    return cp[()] if cp.ndim == 0 else cp
+    return _elementwise(_power_coefficient_array, (tip_speed_ratio, pitch_deg))
 
 
 def thrust_coefficient(tip_speed_ratio, pitch_deg):
@@ -165,14 +402,9 @@ def aerodynamic_power(rotor_speed, relative_wind_speed, pitch_deg, rotor_radius,
         P_r [W]; 0 where v_w^r <= MIN_RELATIVE_WIND.
 
     """
-    v = np.asarray(relative_wind_speed, dtype=float)
-    moving = v > MIN_RELATIVE_WIND
-    vpos = np.where(moving, v, 0.0)
-    lam = np.asarray(rotor_speed, dtype=float) * rotor_radius / np.where(moving, v, 1.0)
-    power = (0.5 * air_density * math.pi * rotor_radius ** 2 * vpos ** 3
-             * power_coefficient(lam, pitch_deg))
-    power = np.where(moving, power, 0.0)
-    return power[()] if power.ndim == 0 else power
+    return _elementwise(_aerodynamic_power_array,
+                        (rotor_speed, relative_wind_speed, pitch_deg),
+                        aero_constants(float(rotor_radius), float(air_density)))
 
 
 def aerodynamic_torque(rotor_speed, relative_wind_speed, pitch_deg, rotor_radius,
@@ -206,10 +438,10 @@ def aerodynamic_torque(rotor_speed, relative_wind_speed, pitch_deg, rotor_radius
         T_r [N m], rotor side.
 
     """
-    power = aerodynamic_power(rotor_speed, relative_wind_speed, pitch_deg,
-                              rotor_radius, air_density)
-    torque = power / np.maximum(np.asarray(rotor_speed, dtype=float), min_rotor_speed)
-    return torque[()] if np.ndim(torque) == 0 else torque
+    return _elementwise(_aerodynamic_torque_array,
+                        (rotor_speed, relative_wind_speed, pitch_deg),
+                        aero_constants(float(rotor_radius), float(air_density),
+                                       float(min_rotor_speed)))
 
 
 def thrust_force(rotor_speed, relative_wind_speed, pitch_deg, rotor_radius,

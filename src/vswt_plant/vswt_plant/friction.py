@@ -18,7 +18,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ['FrictionParameters', 'friction_torque']
+from vswt_common.jit import kernel
+
+__all__ = ['FrictionParameters', 'friction_torque', 'friction_torque_scalar',
+           'SQUARE_BY_PRODUCT', 'SQUARE_BY_POW']
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,56 @@ class FrictionParameters:
         return cls(**dict(mapping))
 
 
+#: Values of the ``square`` argument of :func:`friction_torque_scalar`: how (omega / v_s)^2
+#: is computed. numpy squares an array by a product (``r * r``, as the plant's right-hand
+#: side always did) but a scalar by libm ``pow(r, 2.0)``; the two differ in the last bit in
+#: about 0.1 % of the speeds, so each caller keeps the one it had. ``SQUARE_BY_POW`` is the
+#: exponent itself, to be passed at run time (from Python, or from a kernel out of a
+#: run-time array such as the model's constants): a literal 2.0 inside a kernel would let
+#: the compiler turn the ``pow`` into a product.
+SQUARE_BY_PRODUCT = 0.0
+SQUARE_BY_POW = 2.0
+
+
+@kernel
+def friction_torque_scalar(speed, coulomb, stiction, viscous, stiction_velocity, square):
+    """Friction torque F(omega) of eq. (19a) or (19b) for one shaft speed (compiled kernel).
+
+    Parameters
+    ----------
+    speed : float
+        Shaft speed omega_r or omega_g [rad/s].
+    coulomb, stiction, viscous, stiction_velocity : float
+        F_c [N m], F_s [N m], F_v [N m s/rad] and v_s [rad/s] of
+        :class:`FrictionParameters`.
+    square : float
+        :data:`SQUARE_BY_PRODUCT` (``r * r``) or :data:`SQUARE_BY_POW` (``pow(r, 2.0)``)
+        for r^2 = (omega / v_s)^2.
+
+    Returns
+    -------
+    float
+        Friction torque [N m], same sign as `speed`; 0 at rest (sgn(0) = 0).
+
+    """
+    if speed == 0.0:
+        return 0.0
+    s = 1.0 if speed > 0.0 else -1.0
+    r = speed / stiction_velocity
+    r2 = r * r if square == SQUARE_BY_PRODUCT else math.pow(r, square)
+    # F_c sgn + (F_s - F_c) e^{-r^2} sgn + F_v omega, eq. (19); exp underflows to 0 for
+    # large |r|. Multiplying by sgn = +-1 is exact, so (a + b) sgn == a sgn + b sgn.
+    return (coulomb + (stiction - coulomb) * math.exp(-r2)) * s + viscous * speed
+
+
+@kernel
+def _friction_torque_array(speeds, coulomb, stiction, viscous, stiction_velocity, out):
+    """Eq. (19) over a flat array of speeds, into `out` (numpy's product square)."""
+    for i in range(speeds.size):
+        out[i] = friction_torque_scalar(speeds[i], coulomb, stiction, viscous,
+                                        stiction_velocity, SQUARE_BY_PRODUCT)
+
+
 def friction_torque(speed, params):
     """Friction torque F(omega) of eq. (19a) (rotor) or (19b) (generator).
 
@@ -92,23 +145,22 @@ def friction_torque(speed, params):
     Returns
     -------
     float or ndarray
-        Friction torque [N m] opposing the motion (same sign as `speed`).
+        Friction torque [N m] opposing the motion (same sign as `speed`); a numpy
+        scalar for a scalar `speed`.
+
+    Notes
+    -----
+    Evaluated by :func:`friction_torque_scalar`, squaring as numpy did on the input's
+    kind (libm ``pow`` for a scalar, a product for an array; see
+    :data:`SQUARE_BY_PRODUCT`).
 
     """
     w = np.asarray(speed, dtype=float)
-    s = np.sign(w)
-    torque = (params.coulomb * s
-              + (params.stiction - params.coulomb)
-              * np.exp(-(w / params.stiction_velocity) ** 2) * s
-              + params.viscous * w)
-    return torque[()] if torque.ndim == 0 else torque
-
-
-def _friction_scalar(w, coulomb, stiction, viscous, stiction_velocity):
-    """Scalar fast path of :func:`friction_torque` for python floats."""
-    if w == 0.0:
-        return 0.0
-    s = 1.0 if w > 0.0 else -1.0
-    r = w / stiction_velocity
-    # exp(-r^2) underflows harmlessly to 0 for large |r|
-    return (coulomb + (stiction - coulomb) * math.exp(-r * r)) * s + viscous * w
+    if w.ndim == 0:
+        return np.float64(friction_torque_scalar(
+            float(w), params.coulomb, params.stiction, params.viscous,
+            params.stiction_velocity, SQUARE_BY_POW))
+    out = np.empty(w.shape)
+    _friction_torque_array(np.ravel(w), params.coulomb, params.stiction, params.viscous,
+                           params.stiction_velocity, out.reshape(-1))
+    return out

@@ -11,14 +11,17 @@ about 16 (fourth order).
 
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .model import NINPUTS, NSTATES, saturate_command
+from vswt_common.jit import kernel
+
+from .model import C_MAX_PITCH, C_MAX_TORQUE, C_MIN_PITCH, NINPUTS, NSTATES, plant_rhs
 
 __all__ = ['rk4_step', 'PlantSimulator', 'simulate', 'SimulationResult',
-           'DEFAULT_SUBSTEPS']
+           'DEFAULT_SUBSTEPS', 'advance_period']
 
 #: Default number of RK4 sub-steps per control period (2.5 ms at a 10 ms period;
 #: the plant node's ``substeps`` parameter has the same default).
@@ -53,13 +56,102 @@ def rk4_step(fun, t, x, dt):
     return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
+#: Status codes of :func:`advance_period` below 0 (0 and 1: done, command as given /
+#: clipped).
+BAD_COMMAND, BAD_WIND, BAD_PERIOD = -1, -2, -3
+
+
+@kernel
+def advance_period(x, command, wind_speed, t0, period, substeps, saturate, c, work, applied,
+                   out):
+    """Integrate the plant over one control period, command and wind held (kernel).
+
+    `substeps` classic RK4 sub-steps of h = period / substeps on :func:`plant_rhs`, the
+    sub-step starting at t0 + i h; the same operations, in the same order, as the
+    pure-float loop it replaces.
+
+    Parameters
+    ----------
+    x : ndarray, shape (8,)
+        State at `t0`; overwritten with the state at t0 + period.
+    command : ndarray, shape (2,)
+        ``[theta_ref (deg), T_g,ref (N m)]``.
+    wind_speed : float
+        Free-stream wind v_w [m/s] over the period.
+    t0, period : float
+        Start time and length of the period [s].
+    substeps : int
+        RK4 sub-steps (>= 1).
+    saturate : bool
+        Clip the command to [min_pitch_deg, max_pitch_deg] and |T_g,ref| <=
+        max_generator_torque first (as :func:`~vswt_plant.model.saturate_command`).
+    c : ndarray, shape (NCONSTANTS,)
+        :meth:`~vswt_plant.model.TurbineModel.kernel_constants`.
+    work : ndarray, shape (5, 8)
+        Scratch (k1 ... k4 and the stage state).
+    applied : ndarray, shape (2,)
+        Receives the command applied (after clipping).
+    out : ndarray, shape (8,)
+        Receives a copy of the new state.
+
+    Returns
+    -------
+    int
+        1 if the command was clipped, 0 if not; ``BAD_COMMAND`` (a command component
+        not finite), ``BAD_WIND`` (wind not finite) or ``BAD_PERIOD`` (period not > 0),
+        checked in that order, with `x` untouched.
+
+    """
+    u0 = command[0]
+    u1 = command[1]
+    if not (math.isfinite(u0) and math.isfinite(u1)):
+        return BAD_COMMAND
+    if not math.isfinite(wind_speed):
+        return BAD_WIND
+    if not period > 0.0:
+        return BAD_PERIOD
+    clipped = 0
+    if saturate:
+        # min(max(u, low), high) with Python's min/max: the first argument wins ties
+        low, high, tmax = c[C_MIN_PITCH], c[C_MAX_PITCH], c[C_MAX_TORQUE]
+        s0 = low if low > u0 else u0
+        s0 = high if high < s0 else s0
+        s1 = -tmax if -tmax > u1 else u1
+        s1 = tmax if tmax < s1 else s1
+        if s0 != u0 or s1 != u1:
+            clipped = 1
+        u0 = s0
+        u1 = s1
+    applied[0] = u0
+    applied[1] = u1
+    k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
+    h = period / substeps
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for i in range(substeps):
+        t = t0 + i * h
+        plant_rhs(t, x, u0, u1, wind_speed, c, k1)
+        for j in range(NSTATES):
+            xs[j] = x[j] + hh * k1[j]
+        plant_rhs(t + hh, xs, u0, u1, wind_speed, c, k2)
+        for j in range(NSTATES):
+            xs[j] = x[j] + hh * k2[j]
+        plant_rhs(t + hh, xs, u0, u1, wind_speed, c, k3)
+        for j in range(NSTATES):
+            xs[j] = x[j] + h * k3[j]
+        plant_rhs(t + h, xs, u0, u1, wind_speed, c, k4)
+        for j in range(NSTATES):
+            x[j] = x[j] + h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+    for j in range(NSTATES):
+        out[j] = x[j]
+    return clipped
+
+
 class PlantSimulator:
     """Stateful plant: the turbine model advanced one control period at a time.
 
-    This is the hot path of the plant node.  The state is kept as python
-    floats and each RK4 sub-step evaluates a pure-float right-hand side
-    (:meth:`TurbineModel._scalar_rhs`), which avoids numpy's per-call
-    overhead on 8-element vectors.
+    This is the hot path of the plant node: one call of the compiled kernel
+    :func:`advance_period` per control period, on the state held as a float64 array.
 
     Parameters
     ----------
@@ -94,22 +186,23 @@ class PlantSimulator:
         self.uncertainty = uncertainty
         self.substeps = int(substeps)
         self.time = float(t0)
-        self._x = [float(v) for v in x0]
-        self._rhs = model._scalar_rhs(uncertainty)
+        self._x = x0.copy()
+        self._constants = model.kernel_constants(uncertainty)
+        self._work = np.empty((5, NSTATES))
         self.applied_command = np.zeros(NINPUTS)
         self.command_saturated = False
 
     @property
     def state(self):
         """Current state, a new ``ndarray`` of shape (8,)."""
-        return np.array(self._x)
+        return self._x.copy()
 
     def reset(self, x0, t0=0.0):
         """Set the state and time."""
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (NSTATES,) or not np.all(np.isfinite(x0)):
             raise ValueError(f'x0 must be 8 finite numbers, got {x0.tolist()}')
-        self._x = [float(v) for v in x0]
+        self._x = x0.copy()
         self.time = float(t0)
 
     def advance(self, u, wind_speed, period, saturate=True):
@@ -130,7 +223,7 @@ class PlantSimulator:
         Returns
         -------
         ndarray, shape (8,)
-            State at the end of the period.
+            State at the end of the period (a new array).
 
         Raises
         ------
@@ -138,39 +231,34 @@ class PlantSimulator:
             If `u` or `wind_speed` is not finite, or `period` <= 0.
 
         """
-        if saturate:
-            u, sat = saturate_command(u, self.model.params)
-        else:
+        if type(u) is not np.ndarray or u.dtype != np.float64 or u.shape != (NINPUTS,):
             u = np.asarray(u, dtype=float).reshape(-1)
-            if u.shape != (NINPUTS,) or not np.all(np.isfinite(u)):
-                raise ValueError(f'command must be 2 finite numbers, got {u.tolist()}')
-            sat = False
+            if u.shape != (NINPUTS,):
+                self._bad_command(u, saturate)
         v = float(wind_speed)
-        if not np.isfinite(v):
-            raise ValueError(f'wind_speed = {wind_speed!r} must be finite')
-        if not period > 0.0:
-            raise ValueError(f'period = {period!r} must be > 0')
-        self.applied_command = u
-        self.command_saturated = sat
-        u0, u1 = float(u[0]), float(u[1])
-        rhs = self._rhs
-        n = self.substeps
-        h = float(period) / n
-        hh = 0.5 * h
-        h6 = h / 6.0
-        x = self._x
+        p = float(period)
         t0 = self.time
-        for i in range(n):
-            t = t0 + i * h
-            k1 = rhs(t, x, u0, u1, v)
-            k2 = rhs(t + hh, [a + hh * b for a, b in zip(x, k1)], u0, u1, v)
-            k3 = rhs(t + hh, [a + hh * b for a, b in zip(x, k2)], u0, u1, v)
-            k4 = rhs(t + h, [a + h * b for a, b in zip(x, k3)], u0, u1, v)
-            x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        self._x = x
-        self.time = t0 + float(period)
-        return np.array(x)
+        out = np.empty(NSTATES)
+        applied = np.empty(NINPUTS) if saturate else u
+        status = advance_period(self._x, u, v, t0, p, self.substeps, bool(saturate),
+                                self._constants, self._work, applied, out)
+        if status < 0:
+            if status == BAD_COMMAND:
+                self._bad_command(u, saturate)
+            if status == BAD_WIND:
+                raise ValueError(f'wind_speed = {wind_speed!r} must be finite')
+            raise ValueError(f'period = {period!r} must be > 0')
+        self.applied_command = applied
+        self.command_saturated = status == 1
+        self.time = t0 + p
+        return out
+
+    @staticmethod
+    def _bad_command(u, saturate):
+        if saturate:
+            raise ValueError(f'command must be 2 finite numbers [pitch_ref_deg, '
+                             f'generator_torque_ref], got {u.tolist()}')
+        raise ValueError(f'command must be 2 finite numbers, got {u.tolist()}')
 
 
 @dataclass

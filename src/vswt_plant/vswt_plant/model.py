@@ -26,6 +26,17 @@ Conventions (see ``docs/model.md`` for the reasons)
   state derivatives with a gain per channel (all ones by default, as the paper
   writes d = [d1 ... d8]).
 
+Kernels
+-------
+The per-step computations are compiled kernels (:func:`vswt_common.jit.kernel`) on
+float64 arrays: :func:`plant_rhs` (eqs 18/22 with the friction of eq. 19 and d(t), the
+right-hand side the plant integrates), :func:`plant_outputs` (what :meth:`TurbineModel.outputs`
+gives for one state), :func:`uncertainty_term_into` (T_Fd of eq. 26 for one state) and
+:func:`disturbance_into` (d(t)). They read the model's constants from one float64 array,
+:meth:`TurbineModel.kernel_constants`, whose layout is given by the ``C_*`` indices below;
+its first entries are :func:`~vswt_plant.aero.aero_constants`, so the same array serves
+the aerodynamic kernels.
+
 """
 
 import functools
@@ -34,26 +45,210 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.state import NSTATES, STATE_NAMES, STATE_UNITS
 
 from .aero import (
+    AERO_CUBE,
+    AERO_GUARD,
+    AERO_HALF_RHO_AREA,
+    AERO_RADIUS,
+    AERO_SIZE,
     MIN_RELATIVE_WIND,
+    aero_constants,
+    aero_outputs,
     aerodynamic_power,
     aerodynamic_torque,
     power_coefficient,
+    power_coefficient_scalar,
     thrust_force,
     tip_speed_ratio,
 )
-from .friction import FrictionParameters, _friction_scalar, friction_torque
+from .friction import (
+    SQUARE_BY_POW,
+    SQUARE_BY_PRODUCT,
+    FrictionParameters,
+    friction_torque,
+    friction_torque_scalar,
+)
 
 __all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS',
-           'NSTATES', 'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command']
+           'NSTATES', 'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command',
+           'plant_rhs', 'plant_outputs', 'uncertainty_term_into', 'disturbance_into',
+           'OUTPUT_NAMES', 'NCONSTANTS']
 
 #: Names of the inputs u1, u2 of eq. (22).
 INPUT_NAMES = ('pitch_ref_deg', 'generator_torque_ref')
 #: Units of the inputs.
 INPUT_UNITS = ('deg', 'N m')
 NINPUTS = 2
+
+#: What :func:`plant_outputs` writes, in order (the keys of :meth:`TurbineModel.outputs`).
+OUTPUT_NAMES = ('relative_wind_speed', 'tip_speed_ratio', 'power_coefficient',
+                'aerodynamic_torque', 'aerodynamic_power', 'thrust_force', 'electrical_power',
+                'rotor_friction_torque', 'generator_friction_torque')
+
+# Layout of the constants array of the kernels (TurbineModel.kernel_constants). Indices
+# 0-3 are those of vswt_plant.aero.aero_constants (R, 0.5 rho pi R^2, the eq. 1 guard, the
+# exponent 3); then the constants of eq. (22), the inverses the right-hand side multiplies
+# by, the actuator limits, and the uncertainty: flags (1.0 / 0.0) for "an uncertainty is
+# given", "it has friction" and "d(t) enters the right-hand side" (A != 0 and some gain
+# != 0), the friction of eq. (19) with the exponent 2 of its numpy scalar form (see
+# vswt_plant.friction.SQUARE_BY_POW), A and w of d(t) = A sin(w t) and the 8 gains.
+C_RADIUS, C_HALF_RHO_AREA, C_GUARD, C_CUBE = AERO_RADIUS, AERO_HALF_RHO_AREA, AERO_GUARD, \
+    AERO_CUBE
+(C_A11, C_A12, C_A13, C_A21, C_A22, C_A23, C_A28, C_A32, C_A54, C_A55, C_A76, C_A77, C_A88,
+ C_G7, C_G8) = range(AERO_SIZE, AERO_SIZE + 15)
+C_INV_JR, C_INV_JG, C_INV_RMT, C_JR, C_JG = range(AERO_SIZE + 15, AERO_SIZE + 20)
+C_MIN_PITCH, C_MAX_PITCH, C_MAX_TORQUE = range(AERO_SIZE + 20, AERO_SIZE + 23)
+(C_UNCERTAINTY, C_FRICTION, C_COULOMB, C_STICTION, C_VISCOUS, C_STICTION_VELOCITY,
+ C_SQUARE, C_DISTURBANCE, C_AMPLITUDE, C_FREQUENCY) = range(AERO_SIZE + 23, AERO_SIZE + 33)
+C_GAINS = AERO_SIZE + 33
+#: Length of the constants array.
+NCONSTANTS = C_GAINS + NSTATES
+
+
+@kernel
+def plant_rhs(t, x, u0, u1, wind_speed, c, out):
+    """State derivative f(x, v_w^r) + g u + T_Fd(x, t) of eq. (22) into `out` (kernel).
+
+    The right-hand side the plant integrates (:class:`~vswt_plant.integrate.PlantSimulator`):
+    the nominal field with fbar_1 = P_r / (J_r omega_r) and fbar_5 = F_t / M_t, written
+    with T_r = 0.5 rho pi R^2 (v_w^r)^3 C_p / max(omega_r, guard) (products, not ``pow``),
+    the friction of eq. (19) (eqs 18a, 18b) and d(t) if `c` has them. Agrees with
+    :meth:`TurbineModel.derivatives` to rounding (whose numpy form squares and cubes
+    differently).
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    x : ndarray, shape (8,)
+        State.
+    u0, u1 : float
+        theta_ref [deg] and T_g,ref [N m], applied as given.
+    wind_speed : float
+        Free-stream wind v_w [m/s].
+    c : ndarray, shape (NCONSTANTS,)
+        :meth:`TurbineModel.kernel_constants`.
+    out : ndarray, shape (8,)
+        Receives dx/dt (may not be `x`).
+
+    """
+    x1, x2, x3, x4, x5, x6, x7, x8 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7]
+    vr = wind_speed - x5                                                        # eq. (14)
+    if vr > MIN_RELATIVE_WIND:
+        guard = c[C_GUARD]
+        cp = power_coefficient_scalar(x1 * c[C_RADIUS] / vr, x6)                # eqs (3), (4)
+        tr = c[C_HALF_RHO_AREA] * vr * vr * vr * cp / (x1 if x1 > guard else guard)  # (1), (2)
+    else:
+        tr = 0.0
+    d1 = tr * c[C_INV_JR] + c[C_A11] * x1 + c[C_A12] * x2 + c[C_A13] * x3       # (18a)
+    d2 = c[C_A21] * x1 + c[C_A22] * x2 + c[C_A23] * x3 + c[C_A28] * x8          # (18b)
+    d5 = c[C_A54] * x4 + c[C_A55] * x5 + tr * c[C_INV_RMT]                      # (18e), F_t = T_r/R
+    d7 = c[C_A76] * x6 + c[C_A77] * x7 + c[C_G7] * u0                           # (17)
+    d8 = c[C_A88] * x8 + c[C_G8] * u1                                           # (15)
+    d3 = x1 + c[C_A32] * x2                                                     # (18c)
+    d4 = x5
+    d6 = x7
+    if c[C_FRICTION] != 0.0:                                                    # eq. (19)
+        fc, fs, fv, vs = c[C_COULOMB], c[C_STICTION], c[C_VISCOUS], c[C_STICTION_VELOCITY]
+        d1 -= friction_torque_scalar(x1, fc, fs, fv, vs, SQUARE_BY_PRODUCT) * c[C_INV_JR]
+        d2 -= friction_torque_scalar(x2, fc, fs, fv, vs, SQUARE_BY_PRODUCT) * c[C_INV_JG]
+    if c[C_DISTURBANCE] != 0.0:                                                 # d(t)
+        s = c[C_AMPLITUDE] * math.sin(c[C_FREQUENCY] * t)
+        g = C_GAINS
+        out[0] = d1 + c[g] * s
+        out[1] = d2 + c[g + 1] * s
+        out[2] = d3 + c[g + 2] * s
+        out[3] = d4 + c[g + 3] * s
+        out[4] = d5 + c[g + 4] * s
+        out[5] = d6 + c[g + 5] * s
+        out[6] = d7 + c[g + 6] * s
+        out[7] = d8 + c[g + 7] * s
+    else:
+        out[0] = d1
+        out[1] = d2
+        out[2] = d3
+        out[3] = d4
+        out[4] = d5
+        out[5] = d6
+        out[6] = d7
+        out[7] = d8
+
+
+@kernel
+def disturbance_into(t, amplitude, frequency, gains, out):
+    """d(t) = A sin(w t) [gains] of the simulation section into `out` (kernel)."""
+    s = amplitude * math.sin(frequency * t)
+    for i in range(gains.size):
+        out[i] = s * gains[i]
+
+
+@kernel
+def uncertainty_term_into(x, t, c, out):
+    """T_Fd(x, t) = F_N(x) + d(t) of eq. (26) for one state into `out` (kernel).
+
+    The bits of :meth:`TurbineModel.uncertainty_term` for an (8,) state: zeros without
+    an uncertainty; F_N = [-F_r/J_r, -F_g/J_g, 0, ...] (eq. 19 in numpy's scalar form)
+    plus d(t) otherwise.
+
+    Parameters
+    ----------
+    x : ndarray, shape (8,)
+    t : float
+        Time [s].
+    c : ndarray, shape (NCONSTANTS,)
+        :meth:`TurbineModel.kernel_constants` of the uncertainty.
+    out : ndarray, shape (8,)
+
+    """
+    if c[C_UNCERTAINTY] == 0.0:
+        for i in range(NSTATES):
+            out[i] = 0.0
+        return
+    f0 = 0.0
+    f1 = 0.0
+    if c[C_FRICTION] != 0.0:
+        fc, fs, fv, vs, sq = (c[C_COULOMB], c[C_STICTION], c[C_VISCOUS],
+                              c[C_STICTION_VELOCITY], c[C_SQUARE])
+        f0 = -friction_torque_scalar(x[0], fc, fs, fv, vs, sq) / c[C_JR]
+        f1 = -friction_torque_scalar(x[1], fc, fs, fv, vs, sq) / c[C_JG]
+    s = c[C_AMPLITUDE] * math.sin(c[C_FREQUENCY] * t)
+    out[0] = f0 + s * c[C_GAINS]
+    out[1] = f1 + s * c[C_GAINS + 1]
+    for i in range(2, NSTATES):
+        out[i] = 0.0 + s * c[C_GAINS + i]
+
+
+@kernel
+def plant_outputs(x, wind_speed, c, out):
+    """Write the derived quantities of one state into `out`, :data:`OUTPUT_NAMES` order (kernel).
+
+    The bits of :meth:`TurbineModel.outputs` for an (8,) state: v_w^r (eq. 14), lambda
+    (eq. 4), C_p (eq. 3), T_r (eq. 1), P_r (eq. 2), F_t (eq. 5), P_e = T_g omega_g
+    (eq. 16) and the friction torques F_r, F_g (eq. 19; 0 without friction).
+
+    Parameters
+    ----------
+    x : ndarray, shape (8,)
+    wind_speed : float
+        Free-stream wind v_w [m/s].
+    c : ndarray, shape (NCONSTANTS,)
+        :meth:`TurbineModel.kernel_constants` (its friction is used).
+    out : ndarray, shape (9,)
+
+    """
+    aero_outputs(x[0], wind_speed, x[4], x[5], c, out)
+    out[6] = x[7] * x[1]
+    if c[C_FRICTION] != 0.0:
+        fc, fs, fv, vs, sq = (c[C_COULOMB], c[C_STICTION], c[C_VISCOUS],
+                              c[C_STICTION_VELOCITY], c[C_SQUARE])
+        out[7] = friction_torque_scalar(x[0], fc, fs, fv, vs, sq)
+        out[8] = friction_torque_scalar(x[1], fc, fs, fv, vs, sq)
+    else:
+        out[7] = 0.0
+        out[8] = 0.0
 
 
 @dataclass(frozen=True)
@@ -126,9 +321,11 @@ class Uncertainty:
         return cls(**kwargs)
 
     def disturbance(self, t):
-        """External disturbance d(t) [8-vector, state-derivative units]."""
-        return (self.disturbance_amplitude * math.sin(self.disturbance_frequency * t)
-                * np.asarray(self.disturbance_gains))
+        """External disturbance d(t) [8-vector, state-derivative units], by a kernel."""
+        out = np.empty(NSTATES)
+        disturbance_into(float(t), self.disturbance_amplitude, self.disturbance_frequency,
+                         np.asarray(self.disturbance_gains, dtype=float), out)
+        return out
 
 
 def saturate_command(u, params):
@@ -206,8 +403,7 @@ class TurbineModel:
         self.A88 = -1.0 / p.generator_time_constant
         self.g7 = p.pitch_natural_frequency ** 2
         self.g8 = 1.0 / p.generator_time_constant
-        # 0.5 rho pi R^2, the factor of eqs (2) and (5)
-        self._half_rho_area = 0.5 * p.air_density * math.pi * p.rotor_radius ** 2
+        self._constants = {}    # kernel_constants by uncertainty (frozen, hashable)
 
     # ------------------------------------------------------------------
     # Matrices of eqs (22) and (26)
@@ -318,6 +514,10 @@ class TurbineModel:
         x = np.asarray(x, dtype=float)
         if uncertainty is None:
             return np.zeros(x.shape)
+        if x.shape == (NSTATES,):
+            out = np.empty(NSTATES)
+            uncertainty_term_into(x, float(t), self._constants_of(uncertainty), out)
+            return out
         term = self.friction_term(x, uncertainty.friction)
         d = uncertainty.disturbance(t)
         return term + (d if x.ndim == 1 else d[:, None])
@@ -377,6 +577,10 @@ class TurbineModel:
         """
         p = self.params
         x = np.asarray(x, dtype=float)
+        if x.shape == (NSTATES,) and np.ndim(wind_speed) == 0:
+            values = np.empty(len(OUTPUT_NAMES))
+            plant_outputs(x, float(wind_speed), self._constants_of(uncertainty), values)
+            return dict(zip(OUTPUT_NAMES, values.tolist()))
         vr = np.subtract(wind_speed, x[4])
         friction = None if uncertainty is None else uncertainty.friction
         zero = np.zeros(np.shape(x[0]))
@@ -402,69 +606,80 @@ class TurbineModel:
         return out
 
     # ------------------------------------------------------------------
-    # Fast scalar path (used by the plant simulator)
+    # Kernel constants and the scalar right-hand side
     # ------------------------------------------------------------------
-    def _scalar_rhs(self, uncertainty=None):
-        """Return a pure-float closure ``rhs(t, x, u0, u1, v) -> list`` of 8 floats.
+    def kernel_constants(self, uncertainty=None):
+        """Return the float64 constants array of the model's kernels.
 
-        Same equations as :meth:`derivatives`, written with :mod:`math` on
-        python floats for speed in the fixed-step integrator.
+        Parameters
+        ----------
+        uncertainty : Uncertainty, optional
+            Friction and disturbance to include; None for the nominal model.
+
+        Returns
+        -------
+        ndarray, shape (NCONSTANTS,)
+            Laid out by the module's ``C_*`` indices; a new array on each call (built
+            once per uncertainty and copied: callers may keep it).
 
         """
+        return self._constants_of(uncertainty).copy()
+
+    def _constants_of(self, uncertainty):
+        """Return the model's own (cached, not to be modified) constants of `uncertainty`."""
+        cached = self._constants.get(uncertainty)
+        if cached is None:
+            cached = self._constants[uncertainty] = self._build_constants(uncertainty)
+        return cached
+
+    def _build_constants(self, uncertainty):
         p = self.params
-        A11, A12, A13 = self.A11, self.A12, self.A13
-        A21, A22, A23, A28 = self.A21, self.A22, self.A23, self.A28
-        A32, A54, A55 = self.A32, self.A54, self.A55
-        A76, A77, A88, g7, g8 = self.A76, self.A77, self.A88, self.g7, self.g8
-        R = p.rotor_radius
-        k_aero = self._half_rho_area
-        inv_Jr, inv_Jg = 1.0 / p.rotor_inertia, 1.0 / p.generator_inertia
-        inv_RMt = 1.0 / (R * p.tower_mass)
-        guard = p.min_rotor_speed_for_aero
-        min_wind = MIN_RELATIVE_WIND
-        sin, pi = math.sin, math.pi
-        if uncertainty is None:
-            fric = None
-            amp = 0.0
-            freq = 0.0
-            gains = (0.0,) * NSTATES
-        else:
+        c = np.zeros(NCONSTANTS)
+        c[:AERO_SIZE] = aero_constants(p.rotor_radius, p.air_density,
+                                       p.min_rotor_speed_for_aero)
+        for index, name in ((C_A11, 'A11'), (C_A12, 'A12'), (C_A13, 'A13'), (C_A21, 'A21'),
+                            (C_A22, 'A22'), (C_A23, 'A23'), (C_A28, 'A28'), (C_A32, 'A32'),
+                            (C_A54, 'A54'), (C_A55, 'A55'), (C_A76, 'A76'), (C_A77, 'A77'),
+                            (C_A88, 'A88'), (C_G7, 'g7'), (C_G8, 'g8')):
+            c[index] = getattr(self, name)
+        c[C_INV_JR] = 1.0 / p.rotor_inertia
+        c[C_INV_JG] = 1.0 / p.generator_inertia
+        c[C_INV_RMT] = 1.0 / (p.rotor_radius * p.tower_mass)
+        c[C_JR] = p.rotor_inertia
+        c[C_JG] = p.generator_inertia
+        c[C_MIN_PITCH] = p.min_pitch_deg
+        c[C_MAX_PITCH] = p.max_pitch_deg
+        c[C_MAX_TORQUE] = p.max_generator_torque
+        c[C_SQUARE] = SQUARE_BY_POW
+        if uncertainty is not None:
+            c[C_UNCERTAINTY] = 1.0
             fr = uncertainty.friction
-            fric = None if fr is None else (fr.coulomb, fr.stiction, fr.viscous,
-                                            fr.stiction_velocity)
-            amp = uncertainty.disturbance_amplitude
-            freq = uncertainty.disturbance_frequency
+            if fr is not None:
+                c[C_FRICTION] = 1.0
+                c[C_COULOMB], c[C_STICTION] = fr.coulomb, fr.stiction
+                c[C_VISCOUS], c[C_STICTION_VELOCITY] = fr.viscous, fr.stiction_velocity
             gains = uncertainty.disturbance_gains
-        G1, G2, G3, G4, G5, G6, G7, G8 = gains
-        has_dist = amp != 0.0 and any(gains)
+            c[C_AMPLITUDE] = uncertainty.disturbance_amplitude
+            c[C_FREQUENCY] = uncertainty.disturbance_frequency
+            c[C_GAINS:C_GAINS + NSTATES] = gains
+            if uncertainty.disturbance_amplitude != 0.0 and any(gains):
+                c[C_DISTURBANCE] = 1.0
+        return c
+
+    def _scalar_rhs(self, uncertainty=None):
+        """Return a closure ``rhs(t, x, u0, u1, v) -> list`` of 8 floats.
+
+        :func:`plant_rhs` on the constants of `uncertainty`, for callers that hold the
+        state as a sequence of floats.
+
+        """
+        c = self.kernel_constants(uncertainty)
+        out = np.empty(NSTATES)
 
         def rhs(t, x, u0, u1, v):
-            x1, x2, x3, x4, x5, x6, x7, x8 = x
-            vr = v - x5
-            if vr > min_wind:
-                lam = x1 * R / vr
-                dth = x6 - 2.0
-                cp = ((0.5 - 0.0167 * dth) * sin(pi * (lam + 0.1) / (18.0 - 0.3 * dth))
-                      - 0.00184 * (lam - 3.0) * dth)
-                tr = k_aero * vr * vr * vr * cp / (x1 if x1 > guard else guard)
-            else:
-                tr = 0.0
-            d1 = tr * inv_Jr + A11 * x1 + A12 * x2 + A13 * x3
-            d2 = A21 * x1 + A22 * x2 + A23 * x3 + A28 * x8
-            d5 = A54 * x4 + A55 * x5 + tr * inv_RMt
-            d7 = A76 * x6 + A77 * x7 + g7 * u0
-            d8 = A88 * x8 + g8 * u1
-            d3 = x1 + A32 * x2
-            d4 = x5
-            d6 = x7
-            if fric is not None:
-                d1 -= _friction_scalar(x1, *fric) * inv_Jr
-                d2 -= _friction_scalar(x2, *fric) * inv_Jg
-            if has_dist:
-                s = amp * sin(freq * t)
-                return [d1 + G1 * s, d2 + G2 * s, d3 + G3 * s, d4 + G4 * s,
-                        d5 + G5 * s, d6 + G6 * s, d7 + G7 * s, d8 + G8 * s]
-            return [d1, d2, d3, d4, d5, d6, d7, d8]
+            plant_rhs(float(t), np.asarray(x, dtype=float), float(u0), float(u1), float(v),
+                      c, out)
+            return out.tolist()
 
         return rhs
 

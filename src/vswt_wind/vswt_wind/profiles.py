@@ -35,9 +35,16 @@ produce a negative wind speed.  The formulas, parameters and file formats of
 the realistic profiles (``turbulence``, ``eog``, ``hh``, ``bts``) are described
 in docs/wind.md.
 
+Evaluation per step
+-------------------
+The profiles that are more than a formula evaluate ``profile(t)`` with a compiled kernel
+(:func:`vswt_common.jit.kernel`) on float64 copies of their samples:
+:func:`interpolate_samples` for ``csv``, ``hh`` and ``bts`` and :func:`periodic_sample` for
+``turbulence``; the formulas (``constant``, ``step``, ``ramp``, ``sinusoid``, ``eog``) stay
+plain Python. Reading and checking the parameters and files is plain Python too.
+
 """
 
-import bisect
 import math
 import struct
 from dataclasses import dataclass, field, fields
@@ -46,12 +53,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from vswt_common.jit import kernel
+
 __all__ = ['ConstantWind', 'StepWind', 'RampWind', 'SinusoidWind', 'CsvWind',
            'TurbulentWind', 'ExtremeOperatingGust', 'HhWind', 'BtsWind',
            'TURBULENCE_CLASSES', 'WIND_CLASSES', 'MAX_TURBULENCE_SAMPLES',
            'MIN_TURBULENCE_DURATION', 'ntm_sigma', 'turbulence_scale_parameter',
            'kaimal_spectrum', 'ntm_series',
-           'PROFILES', 'make_profile']
+           'PROFILES', 'make_profile', 'interpolate_samples', 'periodic_sample']
 
 
 def _number(cls_name, key, value):
@@ -228,6 +237,8 @@ class CsvWind(_Profile):
     if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
         times: tuple[float, ...] = field(init=False)
         speeds: tuple[float, ...] = field(init=False)
+        _times: np.ndarray = field(init=False)
+        _speeds: np.ndarray = field(init=False)
 
     def __post_init__(self):
         if not isinstance(self.file, (str, Path)) or not str(self.file):
@@ -236,21 +247,57 @@ class CsvWind(_Profile):
         object.__setattr__(self, 'file', str(self.file))
         object.__setattr__(self, 'times', times)
         object.__setattr__(self, 'speeds', speeds)
+        _sample_arrays(self)
 
     def __call__(self, t):
         """Return the wind speed [m/s] at time ``t`` [s]."""
-        return _interpolate(self.times, self.speeds, t)
+        return interpolate_samples(self._times, self._speeds, float(t))
 
 
-def _interpolate(times, speeds, t):
-    """Linear interpolation in the samples, holding the first/last value beyond the ends."""
+@kernel
+def interpolate_samples(times, speeds, t):
+    """Linear interpolation in samples, holding the first/last value beyond the ends (kernel).
+
+    Parameters
+    ----------
+    times : ndarray
+        Sample times [s], strictly increasing (at least one).
+    speeds : ndarray
+        Wind speeds [m/s] at `times`.
+    t : float
+        Time [s].
+
+    Returns
+    -------
+    float
+        ``speeds[i-1] + (t - t_{i-1}) / (t_i - t_{i-1}) (speeds[i] - speeds[i-1])`` with i
+        the first sample after `t` (``bisect_right``); NaN for a NaN `t`.
+
+    """
+    n = times.size
     if t <= times[0]:
         return speeds[0]
-    if t >= times[-1]:
-        return speeds[-1]
-    i = bisect.bisect_right(times, t)
-    t0, t1 = times[i - 1], times[i]
-    return speeds[i - 1] + (t - t0) / (t1 - t0) * (speeds[i] - speeds[i - 1])
+    if t >= times[n - 1]:
+        return speeds[n - 1]
+    lo = 0
+    hi = n
+    while lo < hi:                      # bisect.bisect_right(times, t)
+        mid = (lo + hi) // 2
+        if t < times[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    if lo >= n:                         # only a NaN t gets here
+        return math.nan
+    t0 = times[lo - 1]
+    t1 = times[lo]
+    return speeds[lo - 1] + (t - t0) / (t1 - t0) * (speeds[lo] - speeds[lo - 1])
+
+
+def _sample_arrays(profile):
+    """Keep float64 copies of a profile's ``times`` and ``speeds`` for the kernel."""
+    object.__setattr__(profile, '_times', np.array(profile.times, dtype=float))
+    object.__setattr__(profile, '_speeds', np.array(profile.speeds, dtype=float))
 
 
 def _read_csv(path):
@@ -385,6 +432,38 @@ def ntm_series(n, time_step, mean_speed, sigma, length_scale, seed):
     return np.maximum(series, 0.0), clipped
 
 
+@kernel
+def periodic_sample(samples, time_step, t):
+    """Linear interpolation in a periodic series, sample k at t = k time_step (kernel).
+
+    Parameters
+    ----------
+    samples : ndarray
+        The series over one period (n = ``samples.size`` samples).
+    time_step : float
+        Sample spacing [s].
+    t : float
+        Time [s], any sign: position = (t / time_step) mod n.
+
+    Returns
+    -------
+    float
+        ``s[i] + frac (s[(i + 1) mod n] - s[i])`` with i = int(position), frac =
+        position - i; NaN for a NaN or infinite `t`.
+
+    """
+    n = samples.size
+    position = (t / time_step) % n
+    if not position >= 0.0:     # a NaN or infinite t
+        return math.nan
+    i = int(position)
+    frac = position - i
+    if i >= n:                  # a tiny negative t whose position rounds up to n: s[0]
+        i -= n
+    v0 = samples[i]
+    return v0 + frac * (samples[(i + 1) % n] - v0)
+
+
 @dataclass(frozen=True)
 class TurbulentWind(_Profile):
     """IEC 61400-1 ed.3 normal turbulence model (NTM) at hub height, Kaimal spectrum.
@@ -455,12 +534,8 @@ class TurbulentWind(_Profile):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
-        """Return the wind speed [m/s] at time ``t`` [s]."""
-        position = (t / self.time_step) % self._n
-        i = int(position)
-        frac = position - i
-        v0 = self.samples[i]
-        return float(v0 + frac * (self.samples[(i + 1) % self._n] - v0))
+        """Return the wind speed [m/s] at time ``t`` [s] (:func:`periodic_sample`)."""
+        return periodic_sample(self.samples, self.time_step, float(t))
 
 
 @dataclass(frozen=True)
@@ -561,6 +636,8 @@ class HhWind(_Profile):
     if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
         times: tuple[float, ...] = field(init=False)
         speeds: tuple[float, ...] = field(init=False)
+        _times: np.ndarray = field(init=False)
+        _speeds: np.ndarray = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'file', _file_name(self.name, self.file,
@@ -568,10 +645,11 @@ class HhWind(_Profile):
         times, speeds = _read_hh(Path(self.file))
         object.__setattr__(self, 'times', times)
         object.__setattr__(self, 'speeds', speeds)
+        _sample_arrays(self)
 
     def __call__(self, t):
         """Return the wind speed [m/s] at time ``t`` [s]."""
-        return _interpolate(self.times, self.speeds, t)
+        return interpolate_samples(self._times, self._speeds, float(t))
 
 
 def _read_hh(path):
@@ -644,6 +722,8 @@ class BtsWind(_Profile):
     if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
         times: tuple[float, ...] = field(init=False)
         speeds: tuple[float, ...] = field(init=False)
+        _times: np.ndarray = field(init=False)
+        _speeds: np.ndarray = field(init=False)
         hub_y: float = field(init=False)
         hub_z: float = field(init=False)
         hub_height: float = field(init=False)
@@ -653,10 +733,11 @@ class BtsWind(_Profile):
                                                     'a TurbSim .bts file'))
         for key, value in _read_bts_hub(Path(self.file)).items():
             object.__setattr__(self, key, value)
+        _sample_arrays(self)
 
     def __call__(self, t):
         """Return the wind speed [m/s] at time ``t`` [s]."""
-        return _interpolate(self.times, self.speeds, t)
+        return interpolate_samples(self._times, self._speeds, float(t))
 
 
 def _read_bts_hub(path):
