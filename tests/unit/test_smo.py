@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vswt_observers.smo import (
@@ -129,6 +129,7 @@ def test_off_surface_matrix_a0_is_hurwitz(model):
 
 # -- the observer as a dynamical system ------------------------------------------------------
 
+@settings(deadline=None)           # the first call may compile the kernel (cold cache)
 @given(st.floats(-1e3, 1e3, allow_nan=False), st.floats(1e-6, 10.0))
 def test_switching_function_is_odd_and_bounded(sigma, phi):
     for kind in ('sign', 'saturation'):

@@ -59,7 +59,17 @@ from typing import Any
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import param
+
+from .integration import (
+    NOMINAL_SIZE,
+    nominal_constants,
+    nominal_rhs,
+    rk4_sizes,
+    rk4_stage,
+    rk4_update,
+)
 
 __all__ = ['FrictionDisturbanceObserver', 'NfdoParameters', 'theorem1_bound',
            'theorem1_sup_bound']
@@ -110,6 +120,104 @@ def theorem1_sup_bound(gamma_gain: float, beta: float, initial_error: float) -> 
     return math.sqrt(2.0 * (m / kappa + abs(v0 - m / kappa)))
 
 
+# Layout of the NFDO kernel's parameter array: the nominal model's constants, then c, b
+# of Gamma(x) = c x + b, the wind option and the RK4 steps per period.
+_GAIN = NOMINAL_SIZE
+_OFFSET, _FREE, _SUBSTEPS = _GAIN + 1, _GAIN + 2, _GAIN + 3
+_PARAMS_SIZE = _GAIN + 4
+# Rows of the work array: RK4 stages k1..k4, the stage X, x_hat(t_k) - x_hat(t_{k-1}), the
+# interpolated x_hat(tau) and f(x_hat(tau)) + g u.
+_K1, _K2, _K3, _K4, _STAGE, _DX, _XT, _FX = range(8)
+
+
+@kernel
+def _nfdo_estimate(X, x, gain, offset, out):
+    """T_hat_Fd = X + Gamma(x) = X + c x + b, eq. (41), into ``out``."""
+    for i in range(NSTATES):
+        out[i] = X[i] + gain * x[i] + offset
+
+
+@kernel
+def _nfdo_model(tau, prm, x0, work, u0, u1, v, period):
+    """x_hat(tau) interpolated over the period and f(x_hat(tau)) + g u, into work rows."""
+    r = tau / period
+    dx, xt = work[_DX], work[_XT]
+    for i in range(NSTATES):
+        xt[i] = x0[i] + r * dx[i]
+    ve = v + xt[4] if prm[_FREE] != 0.0 else v       # 'free': the aerodynamics see v
+    nominal_rhs(prm[:NOMINAL_SIZE], xt, u0, u1, ve, work[_FX])
+
+
+@kernel
+def _nfdo_rhs(X, prm, work, out):
+    """dX/dt = -D_f [X + Gamma(x) + f(x) + g u] of eq. (42), D_f = c I, into ``out``.
+
+    Uses the x_hat(tau) and f of the last :func:`_nfdo_model` call.
+    """
+    c, b = prm[_GAIN], prm[_OFFSET]
+    xt, fx = work[_XT], work[_FX]
+    for i in range(NSTATES):
+        out[i] = -c * (X[i] + c * xt[i] + b + fx[i])                      # eq. (42)
+
+
+@kernel
+def _nfdo_advance(X, x0, estimate, prm, work, x1, u0, u1, v, period):
+    """Integrate X of eq. (42) over one period in place and take the sample x_hat(t_k).
+
+    Parameters
+    ----------
+    X : ndarray, shape (8,)
+        X(t_{k-1}) in, X(t_k) out.
+    x0 : ndarray, shape (8,)
+        x_hat(t_{k-1}) in, x_hat(t_k) (a copy of ``x1``) out.
+    estimate : ndarray, shape (8,)
+        Receives T_hat_Fd(t_k) (eq. 41).
+    prm : ndarray, shape (_PARAMS_SIZE,)
+    work : ndarray, shape (8, 8)
+        Scratch rows.
+    x1 : ndarray, shape (8,)
+        x_hat(t_k).
+    u0, u1 : float
+        Command held over the period [deg, N m].
+    v : float
+        Free-stream wind held over the period [m/s].
+    period : float
+        T [s].
+
+    Returns
+    -------
+    bool
+        False (and nothing changed) if ``x1`` is not finite.
+    """
+    for i in range(NSTATES):
+        if not math.isfinite(x1[i]):
+            return False
+    dx = work[_DX]
+    for i in range(NSTATES):
+        dx[i] = x1[i] - x0[i]
+    n = int(prm[_SUBSTEPS])
+    h, hh, h6 = rk4_sizes(period, n)
+    k1, k2, k3, k4, Xs = work[_K1], work[_K2], work[_K3], work[_K4], work[_STAGE]
+    for i in range(n):
+        tau = i * h
+        _nfdo_model(tau, prm, x0, work, u0, u1, v, period)
+        _nfdo_rhs(X, prm, work, k1)
+        # k2 and k3 are at the same time, so share x_hat(tau + h/2) and f there
+        _nfdo_model(tau + hh, prm, x0, work, u0, u1, v, period)
+        rk4_stage(X, k1, hh, Xs)
+        _nfdo_rhs(Xs, prm, work, k2)
+        rk4_stage(X, k2, hh, Xs)
+        _nfdo_rhs(Xs, prm, work, k3)
+        _nfdo_model(tau + h, prm, x0, work, u0, u1, v, period)
+        rk4_stage(X, k3, h, Xs)
+        _nfdo_rhs(Xs, prm, work, k4)
+        rk4_update(X, k1, k2, k3, k4, h6)
+    for i in range(NSTATES):
+        x0[i] = x1[i]
+    _nfdo_estimate(X, x0, prm[_GAIN], prm[_OFFSET], estimate)
+    return True
+
+
 class FrictionDisturbanceObserver:
     """The NFDO of eqs (41)-(42) on a sampled state, advanced one control period at a time.
 
@@ -156,11 +264,19 @@ class FrictionDisturbanceObserver:
         self.initial_estimate = t0
         self.substeps = int(substeps)
         self.wind_input = wind_input
-        self._rhs = model._scalar_rhs(None)
-        # Lists of 8 floats once started, None before: the accessors check it first
+        prm = np.empty(_PARAMS_SIZE)
+        prm[:NOMINAL_SIZE] = nominal_constants(model)      # nominal f + g u
+        prm[_GAIN] = self.gamma_gain
+        prm[_OFFSET] = self.gamma_offset
+        prm[_FREE] = wind_input == 'free'
+        prm[_SUBSTEPS] = self.substeps
+        self._params = prm
+        self._work = np.zeros((_FX + 1, NSTATES))
+        # Arrays of 8 once started, None before: the accessors check it first
         # (_require_started), which the type checker cannot follow.
         self._X: Any = None
         self._x: Any = None
+        self._estimate = np.zeros(NSTATES)
         self.time = 0.0
 
     # -- the design function of eq. (41) ---------------------------------------------------
@@ -184,8 +300,7 @@ class FrictionDisturbanceObserver:
     def estimate(self) -> np.ndarray:
         """T_hat_Fd = X + Gamma(x) at :attr:`time`, shape (8,) (eq. 41)."""
         self._require_started()
-        c, b = self.gamma_gain, self.gamma_offset
-        return np.array([X + c * x + b for X, x in zip(self._X, self._x)])
+        return self._estimate.copy()
 
     def _require_started(self):
         if self._X is None:
@@ -196,8 +311,9 @@ class FrictionDisturbanceObserver:
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (NSTATES,) or not np.all(np.isfinite(x0)):
             raise ValueError(f'x0 must be 8 finite numbers, got {x0.tolist()}')
-        self._x = [float(v) for v in x0]
-        self._X = [float(v) for v in self.initial_estimate - self.gamma(x0)]
+        self._x = x0.copy()
+        self._X = self.initial_estimate - self.gamma(x0)
+        _nfdo_estimate(self._X, self._x, self.gamma_gain, self.gamma_offset, self._estimate)
         self.time = float(t0)
         return self.estimate
 
@@ -224,39 +340,13 @@ class FrictionDisturbanceObserver:
         period = float(period)
         if not period > 0.0:
             raise ValueError(f'period = {period!r} must be > 0')
-        x1 = [float(v) for v in np.asarray(x_next, dtype=float).reshape(-1)]
-        if len(x1) != NSTATES or not all(math.isfinite(v) for v in x1):
-            raise ValueError(f'x_next must be 8 finite numbers, got {x1}')
-        x0 = self._x
-        dx = [b - a for a, b in zip(x0, x1)]
-        rhs = self._rhs
-        u0, u1 = float(u[0]), float(u[1])
-        v = float(wind_speed)
-        free = self.wind_input == 'free'
-        c, b = self.gamma_gain, self.gamma_offset
-
-        def f(tau, X):
-            r = tau / period
-            x = [a + r * d for a, d in zip(x0, dx)]
-            fx = rhs(tau, x, u0, u1, v + x[4] if free else v)
-            return [-c * (Xi + c * xi + b + fi) for Xi, xi, fi in zip(X, x, fx)]
-
-        n = self.substeps
-        h = period / n
-        hh, h6 = 0.5 * h, h / 6.0
-        X = self._X
-        for i in range(n):
-            tau = i * h
-            k1 = f(tau, X)
-            k2 = f(tau + hh, [a + hh * q for a, q in zip(X, k1)])
-            k3 = f(tau + hh, [a + hh * q for a, q in zip(X, k2)])
-            k4 = f(tau + h, [a + h * q for a, q in zip(X, k3)])
-            X = [a + h6 * (q1 + 2.0 * (q2 + q3) + q4)
-                 for a, q1, q2, q3, q4 in zip(X, k1, k2, k3, k4)]
-        self._X = X
-        self._x = x1
+        x1 = np.asarray(x_next, dtype=float).reshape(-1)
+        if x1.shape != (NSTATES,) or not _nfdo_advance(
+                self._X, self._x, self._estimate, self._params, self._work, x1,
+                float(u[0]), float(u[1]), float(wind_speed), period):
+            raise ValueError(f'x_next must be 8 finite numbers, got {x1.tolist()}')
         self.time += period
-        return self.estimate
+        return self._estimate.copy()
 
 
 @dataclass(frozen=True)

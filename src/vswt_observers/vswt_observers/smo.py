@@ -69,7 +69,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import param
+
+from .integration import (
+    NOMINAL_SIZE,
+    nominal_constants,
+    nominal_rhs,
+    rk4_sizes,
+    rk4_stage,
+    rk4_update,
+)
 
 __all__ = ['SWITCHING_FUNCTIONS', 'INJECTION_MODES', 'WIND_INPUTS', 'switching_function',
            'error_matrix_a0', 'reduced_error_matrix', 'lyapunov_certificate',
@@ -103,12 +113,18 @@ def switching_function(sigma1: float, kind: str = 'sign', boundary_layer: float 
     float
         In [-1, 1].
     """
-    if kind == 'sign':
+    if kind not in SWITCHING_FUNCTIONS:
+        raise ValueError(f'switching = {kind!r} is unknown; use one of {SWITCHING_FUNCTIONS}')
+    return switching_term(float(sigma1), SWITCHING_FUNCTIONS.index(kind), float(boundary_layer))
+
+
+@kernel
+def switching_term(sigma1: float, kind: int, boundary_layer: float) -> float:
+    """s(sigma_1) of eq. (25) as a kernel: ``kind`` 0 = sgn (sgn(0) = 0), 1 = saturation."""
+    if kind == 0:
         return 1.0 if sigma1 > 0.0 else (-1.0 if sigma1 < 0.0 else 0.0)
-    if kind == 'saturation':
-        z = sigma1 / boundary_layer
-        return 1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)
-    raise ValueError(f'switching = {kind!r} is unknown; use one of {SWITCHING_FUNCTIONS}')
+    z = sigma1 / boundary_layer
+    return 1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)
 
 
 def _gain_vector(value, name: str) -> np.ndarray:
@@ -220,6 +236,93 @@ def quasi_sliding_band(k1: float, drift_bound: float, period: float) -> float:
     return (k1 + drift_bound) * period
 
 
+# Layout of the SMO kernel's parameter array (built once by SlidingModeObserver): the
+# nominal model's constants, then alpha, K, phi and the options as numbers.
+_ALPHA = NOMINAL_SIZE
+_GAIN_K = _ALPHA + NSTATES
+_PHI = _GAIN_K + NSTATES
+_KIND, _HELD, _FREE, _SUBSTEPS = _PHI + 1, _PHI + 2, _PHI + 3, _PHI + 4
+_PARAMS_SIZE = _PHI + 5
+# Rows of the work array: RK4 stages k1..k4, the stage state, the held injection, T_hat_Fd.
+_K1, _K2, _K3, _K4, _STAGE, _INJ, _DIST = range(7)
+
+
+@kernel
+def _smo_rhs(tau, x, prm, work, u0, u1, v, y0, y1, period, has_dist, out):
+    """Right-hand side of eq. (25) at ``tau`` into ``out`` (module notes: injection modes)."""
+    ve = v + x[4] if prm[_FREE] != 0.0 else v        # 'free': the aerodynamics see v
+    nominal_rhs(prm[:NOMINAL_SIZE], x, u0, u1, ve, out)             # f_hat(x_hat) + g u
+    if prm[_HELD] != 0.0:
+        inj = work[_INJ]
+        for i in range(NSTATES):
+            out[i] = out[i] + inj[i]
+        return
+    # 'interpolated': y(tau) linear between the samples, sigma_1 re-evaluated
+    sigma = y0 + (y1 - y0) * (tau / period) - x[0]
+    s = switching_term(sigma, int(prm[_KIND]), prm[_PHI])
+    for i in range(NSTATES):
+        out[i] = out[i] + prm[_ALPHA + i] * sigma + prm[_GAIN_K + i] * s   # eq. (25)
+    if has_dist:
+        dist = work[_DIST]
+        for i in range(NSTATES):
+            out[i] = out[i] + dist[i]
+
+
+@kernel
+def _smo_advance(x, prm, work, u0, u1, v, y0, y1, period, has_dist):
+    """Integrate eq. (25) over one period in place (``substeps`` RK4 steps).
+
+    Parameters
+    ----------
+    x : ndarray, shape (8,)
+        x_hat(t_{k-1}) in, x_hat(t_k) out.
+    prm : ndarray, shape (_PARAMS_SIZE,)
+        Nominal constants, alpha, K, phi, options (see the layout above).
+    work : ndarray, shape (7, 8)
+        Scratch rows; row ``_DIST`` holds T_hat_Fd when ``has_dist``.
+    u0, u1 : float
+        Command held over the period [deg, N m].
+    v : float
+        Free-stream wind held over the period [m/s].
+    y0, y1 : float
+        y(t_{k-1}), y(t_k) [rad/s].
+    period : float
+        T [s].
+    has_dist : bool
+        Add work[_DIST] to f_hat.
+
+    Returns
+    -------
+    float
+        The innovation y(t_k) - x_hat1(t_k).
+    """
+    if prm[_HELD] != 0.0:
+        # sigma_1(t_{k-1}) and K s(sigma_1) held over the period
+        sigma = y0 - x[0]
+        s = switching_term(sigma, int(prm[_KIND]), prm[_PHI])
+        inj = work[_INJ]
+        for i in range(NSTATES):
+            inj[i] = prm[_ALPHA + i] * sigma + prm[_GAIN_K + i] * s
+        if has_dist:
+            dist = work[_DIST]
+            for i in range(NSTATES):
+                inj[i] = inj[i] + dist[i]
+    n = int(prm[_SUBSTEPS])
+    h, hh, h6 = rk4_sizes(period, n)
+    k1, k2, k3, k4, xs = work[_K1], work[_K2], work[_K3], work[_K4], work[_STAGE]
+    for i in range(n):
+        tau = i * h                      # time since the start of the period
+        _smo_rhs(tau, x, prm, work, u0, u1, v, y0, y1, period, has_dist, k1)
+        rk4_stage(x, k1, hh, xs)
+        _smo_rhs(tau + hh, xs, prm, work, u0, u1, v, y0, y1, period, has_dist, k2)
+        rk4_stage(x, k2, hh, xs)
+        _smo_rhs(tau + hh, xs, prm, work, u0, u1, v, y0, y1, period, has_dist, k3)
+        rk4_stage(x, k3, h, xs)
+        _smo_rhs(tau + h, xs, prm, work, u0, u1, v, y0, y1, period, has_dist, k4)
+        rk4_update(x, k1, k2, k3, k4, h6)
+    return y1 - x[0]
+
+
 class SlidingModeObserver:
     """The SMO of eq. (25), advanced one control period at a time.
 
@@ -284,10 +387,18 @@ class SlidingModeObserver:
         self.injection = injection
         self.substeps = int(substeps)
         self.wind_input = wind_input
-        self._rhs = model._scalar_rhs(None)     # nominal f + g u, pure floats
-        self._x = [float(v) for v in x0]
-        self._alpha = [float(v) for v in self.alpha]
-        self._k = [float(v) for v in self.k]
+        prm = np.empty(_PARAMS_SIZE)
+        prm[:NOMINAL_SIZE] = nominal_constants(model)      # nominal f + g u
+        prm[_ALPHA:_GAIN_K] = self.alpha
+        prm[_GAIN_K:_PHI] = self.k
+        prm[_PHI] = self.boundary_layer
+        prm[_KIND] = SWITCHING_FUNCTIONS.index(switching)
+        prm[_HELD] = injection == 'held'
+        prm[_FREE] = wind_input == 'free'
+        prm[_SUBSTEPS] = self.substeps
+        self._params = prm
+        self._work = np.zeros((_DIST + 1, NSTATES))
+        self._x = x0.copy()
         self._y = math.nan
         self.time = 0.0
         self.innovation = math.nan
@@ -296,7 +407,7 @@ class SlidingModeObserver:
     @property
     def state(self) -> np.ndarray:
         """x_hat at :attr:`time`, a new array of shape (8,)."""
-        return np.array(self._x)
+        return self._x.copy()
 
     def check_period(self, period: float) -> None:
         """Raise ValueError if the saturation layer is discrete-time unstable at ``period``.
@@ -305,9 +416,10 @@ class SlidingModeObserver:
         sigma_1 (plus drift), stable for (alpha_1 + K_1 / phi) T < 2.
         """
         if self.switching == 'saturation':
-            gain = (self._alpha[0] + self._k[0] / self.boundary_layer) * period
+            alpha1, k1 = float(self.alpha[0]), float(self.k[0])
+            gain = (alpha1 + k1 / self.boundary_layer) * period
             if gain >= 2.0:
-                least = self._k[0] * period / (2.0 - self._alpha[0] * period)
+                least = k1 * period / (2.0 - alpha1 * period)
                 raise ValueError(
                     f'boundary_layer = {self.boundary_layer:g} rad/s is too thin for the '
                     f'period {period:g} s: (alpha_1 + K_1/phi) T = {gain:.3g} >= 2 makes the '
@@ -317,7 +429,7 @@ class SlidingModeObserver:
         """Take the first sample y(t_0): sets sigma_1 = y0 - x_hat1(t_0); x_hat is unchanged."""
         self._y = float(y0)
         self.time = float(t0)
-        self.innovation = self._y - self._x[0]
+        self.innovation = self._y - float(self._x[0])
         return self.state
 
     # -- dynamics -------------------------------------------------------------------------
@@ -347,10 +459,11 @@ class SlidingModeObserver:
         -------
         ndarray, shape (8,)
         """
-        x_hat = [float(v) for v in np.asarray(x_hat, dtype=float)]
-        v = float(wind_speed) + (x_hat[4] if self.wind_input == 'free' else 0.0)
-        dx = np.array(self._rhs(t, x_hat, float(u[0]), float(u[1]), v))
-        dx += self.injection_term(float(y) - x_hat[0])
+        x_hat = np.array(x_hat, dtype=float).reshape(NSTATES)
+        v = float(wind_speed) + (float(x_hat[4]) if self.wind_input == 'free' else 0.0)
+        dx = np.empty(NSTATES)
+        nominal_rhs(self._params[:NOMINAL_SIZE], x_hat, float(u[0]), float(u[1]), v, dx)
+        dx += self.injection_term(float(y) - float(x_hat[0]))
         if disturbance is not None:
             dx += np.asarray(disturbance, dtype=float)
         return dx
@@ -382,50 +495,16 @@ class SlidingModeObserver:
         period = float(period)
         if not period > 0.0:
             raise ValueError(f'period = {period!r} must be > 0')
-        rhs = self._rhs
-        u0, u1 = float(u[0]), float(u[1])
-        v = float(wind_speed)
-        free = self.wind_input == 'free'
-        y0, y1 = self._y, float(y_next)
-        alpha, k = self._alpha, self._k
-        kind, phi = self.switching, self.boundary_layer
-        dist = None if disturbance is None else [float(d) for d in disturbance]
-        held = self.injection == 'held'
-        if held:
-            sigma = y0 - self._x[0]
-            s = switching_function(sigma, kind, phi)
-            inj = [a * sigma + kk * s for a, kk in zip(alpha, k)]
-            if dist is not None:
-                inj = [a + b for a, b in zip(inj, dist)]
-
-        def f(tau, x):
-            d = rhs(tau, x, u0, u1, v + x[4] if free else v)
-            if held:
-                return [a + b for a, b in zip(d, inj)]
-            sigma_t = y0 + (y1 - y0) * (tau / period) - x[0]
-            s_t = switching_function(sigma_t, kind, phi)
-            out = [a + al * sigma_t + kk * s_t for a, al, kk in zip(d, alpha, k)]
-            if dist is not None:
-                out = [a + b for a, b in zip(out, dist)]
-            return out
-
-        n = self.substeps
-        h = period / n
-        hh, h6 = 0.5 * h, h / 6.0
-        x = self._x
-        for i in range(n):
-            tau = i * h          # time since the start of the period
-            k1 = f(tau, x)
-            k2 = f(tau + hh, [a + hh * b for a, b in zip(x, k1)])
-            k3 = f(tau + hh, [a + hh * b for a, b in zip(x, k2)])
-            k4 = f(tau + h, [a + h * b for a, b in zip(x, k3)])
-            x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
-        self._x = x
+        y1 = float(y_next)
+        has_dist = disturbance is not None
+        if has_dist:
+            self._work[_DIST] = np.asarray(disturbance, dtype=float).reshape(NSTATES)
+        self.innovation = _smo_advance(self._x, self._params, self._work, float(u[0]),
+                                       float(u[1]), float(wind_speed), self._y, y1, period,
+                                       has_dist)
         self._y = y1
         self.time += period
-        self.innovation = y1 - x[0]
-        return np.array(x)
+        return self._x.copy()
 
 
 #: The 8 states of eq. (22) with their units, in order (docs of the state parameters).

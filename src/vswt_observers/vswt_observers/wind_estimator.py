@@ -44,7 +44,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import param
+
+from .integration import fma, power_coefficient_eq3
 
 __all__ = ['WindEstimatorParameters', 'WindSpeedEstimator', 'load_wind_estimator_parameters',
            'power_coefficient_and_slope']
@@ -114,13 +117,173 @@ def power_coefficient_and_slope(tip_speed_ratio, pitch_deg):
     cp, dcp_dlambda : float
 
     """
-    dth = float(pitch_deg) - 2.0
+    return _cp_and_slope(float(tip_speed_ratio), float(pitch_deg))
+
+
+@kernel
+def _cp_and_slope(tip_speed_ratio, pitch_deg):
+    """Kernel of :func:`power_coefficient_and_slope`."""
+    dth = pitch_deg - 2.0
     amp = 0.5 - 0.0167 * dth
     period = 18.0 - 0.3 * dth
     arg = math.pi * (tip_speed_ratio + 0.1) / period
-    cp = amp * math.sin(arg) - 0.00184 * (tip_speed_ratio - 3.0) * dth
-    slope = amp * math.cos(arg) * math.pi / period - 0.00184 * dth
+    cp = power_coefficient_eq3(tip_speed_ratio, pitch_deg)                  # eq. (3)
+    slope = amp * math.cos(arg) * math.pi / period - 0.00184 * dth          # dC_p/dlambda
     return cp, slope
+
+
+# Layout of the estimator kernel's parameter array (built once by WindSpeedEstimator).
+(_RADIUS, _AERO, _MIN_SPEED, _MIN_WIND, _INERTIA, _LENGTH, _GEAR, _PERIOD, _Q11, _TI2,
+ _Q33, _RM, _MIN_PITCH, _MAX_PITCH, _MAX_TORQUE, _ACTUATORS, _TORQUE_DECAY, _PHI00, _PHI01,
+ _PHI10, _PHI11, _GAMMA0, _GAMMA1, _CUBE) = range(24)
+_PARAMS_SIZE = 24
+# Entries of the actuator array: the pitch model's [theta, dtheta/dt], the torque model's
+# state, and the mean pitch and torque the filter used over the last period.
+_ACT_PITCH, _ACT_RATE, _ACT_TORQUE, _ACT_MEAN_PITCH, _ACT_MEAN_TORQUE = range(5)
+
+
+@kernel
+def _aerodynamic_torque(prm, rotor_speed, wind_speed, pitch_deg):
+    """T_r and its partials dT_r/domega_r, dT_r/dv (see WindSpeedEstimator's method)."""
+    w = rotor_speed
+    if prm[_MIN_SPEED] > w:              # max(w, min_speed), as Python's max
+        w = prm[_MIN_SPEED]
+    v = wind_speed
+    if prm[_MIN_WIND] > v:
+        v = prm[_MIN_WIND]
+    r = prm[_RADIUS]
+    lam = w * r / v                                                          # eq. (4)
+    cp, slope = _cp_and_slope(lam, pitch_deg)
+    c = prm[_AERO]
+    torque = c * v ** prm[_CUBE] * cp / w         # eqs (1)-(2); pow at run time, as CPython
+    d_omega = c * v * v * (slope * r * w - cp * v) / (w * w)
+    d_wind = c * (3.0 * v * v * cp / w - v * r * slope)
+    return torque, d_omega, d_wind
+
+
+@kernel
+def _gemm3(a, b, b_transposed, out):
+    """out = a @ b (or a @ b.T) for 3x3 matrices, in the arithmetic of numpy's matmul here.
+
+    numpy hands 3x3 products to OpenBLAS, whose kernel accumulates each entry with fused
+    multiply-adds in the order k = 0, 1, 2 onto a zero: out_ij = fma(a_i2, b_2j,
+    fma(a_i1, b_1j, a_i0 b_0j)) + 0.
+    """
+    for i in range(3):
+        for j in range(3):
+            if b_transposed:
+                s = a[i, 0] * b[j, 0]
+                s = fma(a[i, 1], b[j, 1], s)
+                s = fma(a[i, 2], b[j, 2], s)
+            else:
+                s = a[i, 0] * b[0, j]
+                s = fma(a[i, 1], b[1, j], s)
+                s = fma(a[i, 2], b[2, j], s)
+            out[i, j] = s + 0.0
+
+
+@kernel
+def _ekf_step(x, P, act, prm, work, y, pitch_ref, torque_ref, predict):
+    """One step of the EKF (module notes) in place; see WindSpeedEstimator.step.
+
+    Parameters
+    ----------
+    x : ndarray, shape (3,)
+        [omega_r, v_t, v_m], updated only if the result is finite.
+    P : ndarray, shape (3, 3)
+        Covariance, updated with ``x``.
+    act : ndarray, shape (5,)
+        Actuator states and the mean pitch and torque of the period (layout above).
+    prm : ndarray, shape (_PARAMS_SIZE,)
+    work : ndarray, shape (4, 3, 3)
+        Scratch; work[3, 0] receives the new state (also when it is not finite).
+    y : float
+        Measured omega_r [rad/s].
+    pitch_ref, torque_ref : float
+        Command of the last period [deg, N m] (used if ``predict``).
+    predict : bool
+        Run the actuators and the prediction before the measurement update.
+
+    Returns
+    -------
+    bool
+        Whether the new state is finite (and was stored).
+    """
+    xn = work[3, 0]
+    phi, M, Pn = work[0], work[1], work[2]
+    if predict:
+        # actuators, eqs (15) and (17), on the saturated command (Python's min/max order)
+        lo, hi, tmax = prm[_MIN_PITCH], prm[_MAX_PITCH], prm[_MAX_TORQUE]
+        pr = lo if lo > pitch_ref else pitch_ref
+        pr = hi if hi < pr else pr
+        tq = -tmax if -tmax > torque_ref else torque_ref
+        tq = tmax if tmax < tq else tq
+        if prm[_ACTUATORS] != 0.0:
+            start_pitch, start_torque = act[_ACT_PITCH], act[_ACT_TORQUE]
+            p0, p1 = act[_ACT_PITCH], act[_ACT_RATE]
+            # Phi @ [theta, dtheta] as numpy's matmul computes it here (OpenBLAS gemv:
+            # fma(Phi_i0, p0, Phi_i1 p1) onto a zero), then + Gamma theta_ref
+            n0 = (fma(prm[_PHI00], p0, prm[_PHI01] * p1) + 0.0) + prm[_GAMMA0] * pr
+            n1 = (fma(prm[_PHI10], p0, prm[_PHI11] * p1) + 0.0) + prm[_GAMMA1] * pr
+            act[_ACT_PITCH], act[_ACT_RATE] = n0, n1
+            act[_ACT_TORQUE] = tq + (start_torque - tq) * prm[_TORQUE_DECAY]
+            pitch = 0.5 * (start_pitch + n0)
+            torque = 0.5 * (start_torque + act[_ACT_TORQUE])
+        else:
+            pitch, torque = pr, tq
+        act[_ACT_MEAN_PITCH], act[_ACT_MEAN_TORQUE] = pitch, torque
+        T = prm[_PERIOD]
+        omega, v_t, v_m = x[0], x[1], x[2]
+        v_m_model = prm[_MIN_WIND] if prm[_MIN_WIND] > v_m else v_m
+        tr, d_omega, d_wind = _aerodynamic_torque(prm, omega, v_t + v_m, pitch)
+        length = prm[_LENGTH]
+        decay_rate = math.pi * v_m_model / (2.0 * length)
+        J = prm[_INERTIA]
+        # Phi = I + T F, F the Jacobian of the model
+        phi[0, 0] = 1.0 + T * (d_omega / J)
+        phi[0, 1] = 0.0 + T * (d_wind / J)
+        phi[0, 2] = 0.0 + T * (d_wind / J)
+        phi[1, 0] = 0.0 + T * 0.0
+        phi[1, 1] = 1.0 + T * -decay_rate
+        phi[1, 2] = 0.0 + T * (-math.pi * v_t / (2.0 * length))
+        phi[2, 0] = 0.0 + T * 0.0
+        phi[2, 1] = 0.0 + T * 0.0
+        phi[2, 2] = 1.0 + T * 0.0
+        # Euler prediction of the state
+        xn[0] = x[0] + T * ((tr - prm[_GEAR] * torque) / J)
+        xn[1] = x[1] + T * (-decay_rate * v_t)
+        xn[2] = x[2] + T * 0.0
+        # P <- Phi P Phi^T + T Q, Q = diag(Q11, pi v_m^3 Ti^2 / L, Q33)
+        _gemm3(phi, P, False, M)
+        _gemm3(M, phi, True, Pn)
+        q = (prm[_Q11], math.pi * v_m_model ** prm[_CUBE] * prm[_TI2] / length, prm[_Q33])
+        for i in range(3):
+            for j in range(3):
+                Pn[i, j] = Pn[i, j] + T * (q[i] if i == j else 0.0)
+    else:
+        for i in range(3):
+            xn[i] = x[i]
+            for j in range(3):
+                Pn[i, j] = P[i, j]
+    # measurement update, y = omega_r
+    s = Pn[0, 0] + prm[_RM]
+    g0, g1, g2 = Pn[0, 0] / s, Pn[1, 0] / s, Pn[2, 0] / s
+    innovation = y - xn[0]
+    xn[0] = xn[0] + g0 * innovation
+    xn[1] = xn[1] + g1 * innovation
+    xn[2] = xn[2] + g2 * innovation
+    gain = (g0, g1, g2)
+    for i in range(3):
+        for j in range(3):
+            M[i, j] = Pn[i, j] - gain[i] * Pn[0, j]
+    for i in range(3):
+        if not math.isfinite(xn[i]):
+            return False
+    for i in range(3):
+        x[i] = xn[i]
+        for j in range(3):
+            P[i, j] = 0.5 * (M[i, j] + M[j, i])
+    return True
 
 
 class WindSpeedEstimator:
@@ -162,13 +325,37 @@ class WindSpeedEstimator:
         self._pitch_phi = phi[:2, :2]
         self._pitch_gamma = phi[:2, 2]
         self._torque_decay = math.exp(-T / p.generator_time_constant)
-        self._pitch = np.zeros(2)            # [theta (deg), dtheta/dt (deg/s)]
-        self._torque_state = 0.0
-        self.pitch_deg = 0.0
-        self.torque = 0.0
+        prm = np.empty(_PARAMS_SIZE)
+        prm[_RADIUS], prm[_AERO] = p.rotor_radius, self._c
+        prm[_MIN_SPEED], prm[_MIN_WIND] = self._min_speed, estimator.min_wind_speed
+        prm[_INERTIA], prm[_LENGTH] = self.inertia, self.length_scale
+        prm[_GEAR], prm[_PERIOD] = p.gear_ratio, T
+        prm[_Q11] = estimator.rotor_speed_process_noise
+        prm[_TI2] = estimator.turbulence_intensity ** 2
+        prm[_Q33], prm[_RM] = estimator.mean_wind_process_noise, estimator.measurement_noise
+        prm[_MIN_PITCH], prm[_MAX_PITCH] = p.min_pitch_deg, p.max_pitch_deg
+        prm[_MAX_TORQUE] = p.max_generator_torque
+        prm[_ACTUATORS] = bool(estimator.actuator_model)
+        prm[_TORQUE_DECAY] = self._torque_decay
+        prm[_PHI00:_PHI11 + 1] = self._pitch_phi.ravel()
+        prm[_GAMMA0:_GAMMA1 + 1] = self._pitch_gamma
+        prm[_CUBE] = 3.0                 # an array entry: the kernel calls pow, as CPython
+        self._params = prm
+        self._actuator_state = np.zeros(5)
+        self._work = np.zeros((4, 3, 3))
         self.state = np.array([0.0, 0.0, estimator.initial_wind_speed])
-        self.covariance = np.diag(estimator.initial_variances)
+        self.covariance = np.diag(np.asarray(estimator.initial_variances, dtype=float))
         self._started = False
+
+    @property
+    def pitch_deg(self):
+        """Pitch [deg] the model used over the last period (0 before the first command)."""
+        return float(self._actuator_state[_ACT_MEAN_PITCH])
+
+    @property
+    def torque(self):
+        """Generator torque [N m] the model used over the last period."""
+        return float(self._actuator_state[_ACT_MEAN_TORQUE])
 
     @property
     def wind_speed(self):
@@ -177,29 +364,8 @@ class WindSpeedEstimator:
 
     def aerodynamic_torque(self, rotor_speed, wind_speed, pitch_deg):
         """T_r and its partials dT_r/domega_r, dT_r/dv at the model's operating point."""
-        w = max(float(rotor_speed), self._min_speed)
-        v = max(float(wind_speed), self.params.min_wind_speed)
-        lam = w * self.turbine.rotor_radius / v
-        cp, slope = power_coefficient_and_slope(lam, pitch_deg)
-        c, r = self._c, self.turbine.rotor_radius
-        torque = c * v ** 3 * cp / w
-        d_omega = c * v * v * (slope * r * w - cp * v) / (w * w)
-        d_wind = c * (3.0 * v * v * cp / w - v * r * slope)
-        return torque, d_omega, d_wind
-
-    def _actuators(self, pitch_ref_deg, torque_ref):
-        """Advance the actuator models over the period; return their mean outputs."""
-        p = self.turbine
-        pitch_ref = min(max(float(pitch_ref_deg), p.min_pitch_deg), p.max_pitch_deg)
-        tmax = p.max_generator_torque
-        torque_ref = min(max(float(torque_ref), -tmax), tmax)
-        if not self.params.actuator_model:
-            return pitch_ref, torque_ref
-        start_pitch, start_torque = self._pitch[0], self._torque_state
-        self._pitch = self._pitch_phi @ self._pitch + self._pitch_gamma * pitch_ref
-        self._torque_state = torque_ref + (start_torque - torque_ref) * self._torque_decay
-        return (0.5 * (start_pitch + float(self._pitch[0])),
-                0.5 * (start_torque + self._torque_state))
+        return _aerodynamic_torque(self._params, float(rotor_speed), float(wind_speed),
+                                   float(pitch_deg))
 
     def step(self, rotor_speed, pitch_ref_deg=None, generator_torque_ref=None):
         """Advance to the next step with its measured rotor speed; return v_hat [m/s].
@@ -222,42 +388,19 @@ class WindSpeedEstimator:
         y = float(rotor_speed)
         if not math.isfinite(y):
             raise ValueError(f'rotor speed {rotor_speed!r} must be finite')
-        est = self.params
         x = self.state
-        P = self.covariance
         if not self._started:
             self._started = True
             x[0] = y
+            predict, pitch_ref, torque_ref = False, 0.0, 0.0
         else:
             if pitch_ref_deg is None or generator_torque_ref is None:
                 raise ValueError('after the first step the command of the last period is '
                                  'needed (pitch_ref_deg, generator_torque_ref)')
-            pitch, torque = self._actuators(pitch_ref_deg, generator_torque_ref)
-            self.pitch_deg, self.torque = pitch, torque
-            T = self.period
-            omega, v_t, v_m = float(x[0]), float(x[1]), float(x[2])
-            v_m_model = max(v_m, est.min_wind_speed)
-            tr, d_omega, d_wind = self.aerodynamic_torque(omega, v_t + v_m, pitch)
-            decay_rate = math.pi * v_m_model / (2.0 * self.length_scale)
-            J = self.inertia
-            F = np.array([[d_omega / J, d_wind / J, d_wind / J],
-                          [0.0, -decay_rate, -math.pi * v_t / (2.0 * self.length_scale)],
-                          [0.0, 0.0, 0.0]])
-            Q = np.diag([est.rotor_speed_process_noise,
-                         math.pi * v_m_model ** 3 * est.turbulence_intensity ** 2
-                         / self.length_scale,
-                         est.mean_wind_process_noise])
-            x = x + T * np.array([(tr - self.turbine.gear_ratio * torque) / J,
-                                  -decay_rate * v_t, 0.0])
-            phi = np.eye(3) + T * F
-            P = phi @ P @ phi.T + T * Q
-        s = P[0, 0] + est.measurement_noise
-        gain = P[:, 0] / s
-        x = x + gain * (y - x[0])
-        P = P - np.outer(gain, P[0, :])
-        P = 0.5 * (P + P.T)
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f'wind estimator state is no longer finite: {x.tolist()}')
-        self.state = x
-        self.covariance = P
-        return self.wind_speed
+            predict = True
+            pitch_ref, torque_ref = float(pitch_ref_deg), float(generator_torque_ref)
+        if not _ekf_step(x, self.covariance, self._actuator_state, self._params, self._work, y,
+                         pitch_ref, torque_ref, predict):
+            raise ValueError('wind estimator state is no longer finite: '
+                             f'{self._work[3, 0].tolist()}')
+        return float(x[1] + x[2])

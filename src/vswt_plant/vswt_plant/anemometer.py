@@ -47,9 +47,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import param
 
-from .aero import MIN_RELATIVE_WIND, power_coefficient, thrust_coefficient
+from .aero import MIN_RELATIVE_WIND
 
 __all__ = ['AnemometerParameters', 'NacelleAnemometer', 'INDUCTION_SOURCES',
            'induction_from_power', 'induction_from_thrust', 'wake_factor',
@@ -130,19 +131,7 @@ def induction_from_power(power_coefficient_value):
         a [-].
 
     """
-    cp = float(power_coefficient_value)
-    if not cp > 0.0:
-        return 0.0
-    if cp >= _BETZ_POWER:
-        return 1.0 / 3.0
-    lo, hi = 0.0, 1.0 / 3.0            # 4a(1-a)^2 increases on [0, 1/3]
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if 4.0 * mid * (1.0 - mid) ** 2 < cp:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return _induction_from_power(float(power_coefficient_value), _SQUARE)
 
 
 def induction_from_thrust(thrust_coefficient_value):
@@ -159,12 +148,107 @@ def induction_from_thrust(thrust_coefficient_value):
         a [-].
 
     """
-    ct = float(thrust_coefficient_value)
+    return _induction_from_thrust(float(thrust_coefficient_value))
+
+
+#: The exponent 2 of (1 - a)^2, an argument of the kernels so that they call pow at run
+#: time, as CPython's ``**`` does (a constant exponent would become a multiplication).
+_SQUARE = 2.0
+
+
+# ---------------------------------------------------------------------------------------
+# Eq. (3). DUPLICATE of vswt_plant.aero.power_coefficient (same operations, same order,
+# same bits) until aero.py has its own kernel; then import that one instead.
+# ---------------------------------------------------------------------------------------
+@kernel
+def _power_coefficient(tip_speed_ratio, pitch_deg):
+    """C_p(lambda, theta) of eq. (3), pitch in degrees."""
+    dth = pitch_deg - 2.0
+    return ((0.5 - 0.0167 * dth) * math.sin(math.pi * (tip_speed_ratio + 0.1)
+                                            / (18.0 - 0.3 * dth))
+            - 0.00184 * (tip_speed_ratio - 3.0) * dth)                      # eq. (3)
+
+
+@kernel
+def _induction_from_power(cp, square):
+    """Kernel of :func:`induction_from_power` (``square`` = 2.0, see _SQUARE)."""
+    if not cp > 0.0:
+        return 0.0
+    if cp >= _BETZ_POWER:
+        return 1.0 / 3.0
+    lo, hi = 0.0, 1.0 / 3.0            # 4a(1-a)^2 increases on [0, 1/3]
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if 4.0 * mid * (1.0 - mid) ** square < cp:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@kernel
+def _induction_from_thrust(ct):
+    """Kernel of :func:`induction_from_thrust`."""
     if not ct > 0.0:
         return 0.0
     if ct >= 1.0:
         return 0.5
     return 0.5 * (1.0 - math.sqrt(1.0 - ct))
+
+
+# Layout of the sensor kernel's parameter array (built once by NacelleAnemometer) and of
+# its state array.
+(_RADIUS, _WAKE, _FROM_THRUST, _DISTANCE_CONSTANT, _MIN_SPEED, _PERIOD, _MIN_WIND,
+ _EXPONENT) = range(8)
+_PARAMS_SIZE = 8
+_LAGGED, _READING, _STARTED = range(3)
+
+
+@kernel
+def _induction(prm, relative_wind, rotor_speed, pitch_deg):
+    """Axial induction a at this operating point (NacelleAnemometer.induction)."""
+    v = relative_wind
+    if not v > prm[_MIN_WIND]:
+        return 0.0
+    lam = rotor_speed * prm[_RADIUS] / v                                     # eq. (4)
+    if prm[_FROM_THRUST] == 0.0:
+        return _induction_from_power(_power_coefficient(lam, pitch_deg), prm[_EXPONENT])
+    if not lam > 0.0:
+        return 0.0
+    return _induction_from_thrust(_power_coefficient(lam, pitch_deg) / lam)  # eq. (6)
+
+
+@kernel
+def _waked_wind(prm, relative_wind, rotor_speed, pitch_deg):
+    """v_w^r (1 - k a), floored at 0 (NacelleAnemometer.waked_wind)."""
+    a = _induction(prm, relative_wind, rotor_speed, pitch_deg)
+    u = relative_wind * (1.0 - prm[_WAKE] * a)
+    return 0.0 if 0.0 > u else u         # max(u, 0.0), as Python's max
+
+
+@kernel
+def _time_constant(prm, speed):
+    """tau = l_0 / max(speed, min_speed) (NacelleAnemometer.time_constant)."""
+    floor = prm[_MIN_SPEED]
+    return prm[_DISTANCE_CONSTANT] / (floor if floor > speed else speed)
+
+
+@kernel
+def _anemometer_step(state, prm, relative_wind, rotor_speed, pitch_deg, sample, noise):
+    """One control period of the sensor in place; return the reading (NacelleAnemometer.step).
+
+    ``sample``: this step is a sample instant, read the lag state plus ``noise``.
+    """
+    u = _waked_wind(prm, relative_wind, rotor_speed, pitch_deg)
+    if state[_STARTED] == 0.0:
+        state[_LAGGED] = u                  # settled at the start
+        state[_STARTED] = 1.0
+    if sample:
+        r = state[_LAGGED] + noise
+        state[_READING] = 0.0 if 0.0 > r else r
+    decay = math.exp(-prm[_PERIOD] / _time_constant(prm, u))
+    state[_LAGGED] = u + (state[_LAGGED] - u) * decay
+    return state[_READING]
 
 
 def wake_factor(distance_downstream, rotor_radius):
@@ -227,21 +311,40 @@ class NacelleAnemometer:
         self.every = every
         self.wake_factor = wake_factor(anemometer.distance_downstream, turbine.rotor_radius)
         self._rng = np.random.default_rng(anemometer.seed)
-        self.lagged = None
-        self.reading = 0.0
+        self._noise_std = float(anemometer.noise_std)
+        prm = np.empty(_PARAMS_SIZE)
+        prm[_RADIUS], prm[_WAKE] = turbine.rotor_radius, self.wake_factor
+        prm[_FROM_THRUST] = anemometer.induction_from != 'power_coefficient'
+        prm[_DISTANCE_CONSTANT] = anemometer.distance_constant
+        prm[_MIN_SPEED], prm[_PERIOD] = anemometer.min_speed, self.period
+        prm[_MIN_WIND], prm[_EXPONENT] = MIN_RELATIVE_WIND, _SQUARE
+        self._params = prm
+        self._state = np.zeros(3)           # lagged, reading, started
         self._steps = 0
+
+    @property
+    def lagged(self):
+        """The cup's lag state y at the current step [m/s] (None before the first step)."""
+        return float(self._state[_LAGGED]) if self._state[_STARTED] else None
+
+    @lagged.setter
+    def lagged(self, value):
+        self._state[_STARTED] = value is not None
+        self._state[_LAGGED] = 0.0 if value is None else float(value)
+
+    @property
+    def reading(self):
+        """The last published reading [m/s]."""
+        return float(self._state[_READING])
+
+    @reading.setter
+    def reading(self, value):
+        self._state[_READING] = float(value)
 
     def induction(self, relative_wind, rotor_speed, pitch_deg):
         """Axial induction a at this operating point (module notes, step 2)."""
-        v = float(relative_wind)
-        if not v > MIN_RELATIVE_WIND:
-            return 0.0
-        lam = float(rotor_speed) * self.turbine.rotor_radius / v
-        if self.params.induction_from == 'power_coefficient':
-            return induction_from_power(power_coefficient(lam, pitch_deg))
-        if not lam > 0.0:
-            return 0.0
-        return induction_from_thrust(thrust_coefficient(lam, pitch_deg))
+        return _induction(self._params, float(relative_wind), float(rotor_speed),
+                          float(pitch_deg))
 
     def waked_wind(self, relative_wind, rotor_speed, pitch_deg):
         """Return the wind at the cups, v_w^r (1 - k a) [m/s], before lag, sampling, noise.
@@ -256,13 +359,12 @@ class NacelleAnemometer:
             theta [deg].
 
         """
-        v = float(relative_wind)
-        a = self.induction(v, rotor_speed, pitch_deg)
-        return max(v * (1.0 - self.wake_factor * a), 0.0)
+        return _waked_wind(self._params, float(relative_wind), float(rotor_speed),
+                           float(pitch_deg))
 
     def time_constant(self, speed):
         """tau = l_0 / max(speed, min_speed) [s]."""
-        return self.params.distance_constant / max(float(speed), self.params.min_speed)
+        return _time_constant(self._params, float(speed))
 
     def step(self, relative_wind, rotor_speed, pitch_deg):
         """Advance one control period and return the reading at this step [m/s].
@@ -271,14 +373,10 @@ class NacelleAnemometer:
         instant, else the previous reading; the lag then advances over the period with
         this step's waked wind held.
         """
-        u = self.waked_wind(relative_wind, rotor_speed, pitch_deg)
-        if self.lagged is None:
-            self.lagged = u                      # settled at the start
-        if self._steps % self.every == 0:
-            noise = (float(self._rng.normal(0.0, self.params.noise_std))
-                     if self.params.noise_std > 0.0 else 0.0)
-            self.reading = max(self.lagged + noise, 0.0)
-        decay = math.exp(-self.period / self.time_constant(u))
-        self.lagged = u + (self.lagged - u) * decay
+        sample = self._steps % self.every == 0
+        noise = (float(self._rng.normal(0.0, self._noise_std))
+                 if sample and self._noise_std > 0.0 else 0.0)
+        reading = _anemometer_step(self._state, self._params, float(relative_wind),
+                                   float(rotor_speed), float(pitch_deg), sample, noise)
         self._steps += 1
-        return self.reading
+        return reading
