@@ -90,6 +90,10 @@ from importlib import metadata
 
 import numpy as np
 
+from vswt_common.jit import kernel
+
+from .normal_form_generated import POWERS, aero_partials, lie_terms, upsilon_c
+
 __all__ = ['NormalForm', 'NormalFormTerms', 'PARAMETER_NAMES', 'region_input_index']
 
 #: Turbine parameters the symbolic model takes, in argument order.
@@ -269,6 +273,107 @@ def _derive():
     return aero, lie_fn, y4_fn
 
 
+
+#: The generated kernels (module ``normal_form_generated``), in :data:`_GENERATED`'s order.
+KERNEL_NAMES = ('aero_partials', 'lie_terms', 'upsilon_c')
+#: Arrays the Lie-derivative kernels take instead of the 54 scalars of ``lie_fn``/``y4_fn``.
+_ARRAY_ARGS = (('x', 8), ('w', 3), ('u', 2), ('d', 8), ('prm', len(PARAMETER_NAMES)),
+               ('T', len(PARTIAL_ORDERS)))
+
+
+def kernel_source(functions=None) -> str:
+    """Return the source of ``normal_form_generated.py``: the lambdified functions as kernels.
+
+    The arithmetic of the lambdified source is kept expression by expression (the same
+    parse tree, so the same operations in the same order); only three things change:
+
+    * ``base ** n`` with a constant exponent becomes ``base ** pw[k]``, ``pw`` a float64
+      array of the exponents passed in at run time (``np.array(POWERS)``): CPython calls
+      libm ``pow`` for a float power, while compiled code would turn a constant small
+      exponent into multiplications (other bits);
+    * ``lie_fn`` and ``y4_fn`` take arrays (x, w, u, d, prm, T) unpacked into the same
+      scalar names on entry;
+    * a list returned becomes an ``out`` array filled in order.
+
+    Parameters
+    ----------
+    functions : tuple of callables, optional
+        ``(aero, lie_fn, y4_fn)`` as derived (default: the cached derivation).
+    """
+    import ast
+    import inspect
+    if functions is None:
+        functions = _build()[:3]
+    powers: list[float] = []
+
+    class _Powers(ast.NodeTransformer):
+        def visit_BinOp(self, node):
+            self.generic_visit(node)
+            if not isinstance(node.op, ast.Pow):
+                return node
+            value = ast.literal_eval(node.right)
+            if not isinstance(value, int):
+                raise AssertionError(f'non-integer exponent {value!r} in the normal form')
+            if float(value) not in powers:
+                powers.append(float(value))
+            index = powers.index(float(value))
+            node.right = ast.Subscript(ast.Name('pw', ast.Load()), ast.Constant(index),
+                                       ast.Load())
+            return node
+
+    out_defs = []
+    for name, fn in zip(KERNEL_NAMES, functions):
+        fdef = ast.parse(inspect.getsource(fn)).body[0]
+        assert isinstance(fdef, ast.FunctionDef)
+        names = [a.arg for a in fdef.args.args]
+        body = [_Powers().visit(stmt) for stmt in fdef.body]
+        head: list[ast.stmt] = []
+        ret = body.pop()
+        if name == 'aero_partials':
+            # the six scalars as they are
+            fdef.args.args = fdef.args.args + [ast.arg('pw'), ast.arg('out')]
+        else:
+            k = 0
+            for arr, size in _ARRAY_ARGS:
+                for i in range(size):
+                    head.append(ast.parse(f'{names[k]} = {arr}[{i}]').body[0])
+                    k += 1
+            assert k == len(names), (name, k, len(names))
+            extra = ['pw', 'out'] if name == 'lie_terms' else ['pw']
+            fdef.args.args = [ast.arg(a) for a, _ in _ARRAY_ARGS] + [ast.arg(a) for a in extra]
+        assert isinstance(ret, ast.Return)
+        tail: list[ast.stmt]
+        if isinstance(ret.value, ast.List):
+            tail = [ast.Assign([ast.Subscript(ast.Name('out', ast.Load()), ast.Constant(i),
+                                              ast.Store())], elt)
+                    for i, elt in enumerate(ret.value.elts)]
+            tail.append(ast.Return(None))
+        else:
+            tail = [ret]
+        fdef.name = name
+        fdef.body = head + body + tail
+        fdef.decorator_list = [ast.Name('kernel', ast.Load())]
+        out_defs.append(ast.fix_missing_locations(fdef))
+    local = {a.arg for d in out_defs for a in d.args.args} | {
+        n.id for d in out_defs for n in ast.walk(d)
+        if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+    used = sorted({n.id for d in out_defs for n in ast.walk(d) if isinstance(n, ast.Name)}
+                  & set(dir(math)) - local)
+    lines = ['# ruff: noqa', '"""Kernels of the normal form, eqs (53)-(58): generated, do not edit.',
+             '',
+             'Written by :func:`vswt_controller.normal_form.kernel_source` from the sympy',
+             'derivation (``normal_form._derive``), the arithmetic of the lambdified source kept',
+             'operation by operation; a unit test checks that a new derivation gives this file.',
+             '"""', '',
+             f'from math import {", ".join(used)}', '',
+             'from vswt_common.jit import kernel', '',
+             '#: Exponents of the powers, passed to the kernels as ``pw = np.array(POWERS)``.',
+             f'POWERS = {tuple(powers)!r}', '']
+    for d in out_defs:
+        lines += ['', ast.unparse(d), '']
+    return '\n'.join(lines)
+
+
 @dataclass(frozen=True)
 class NormalFormTerms:
     """The normal-form quantities of one state, eq. (53).
@@ -309,6 +414,67 @@ class NormalFormTerms:
         return float(self.lf3h + self.a[0] * self.u[0] + self.a[1] * self.u[1])
 
 
+#: Layout of the output of :func:`normal_form_kernel`.
+TERMS = ('z1', 'z2', 'z3', 'lf3h', 'a1', 'a2', 'upsilon_c')
+
+
+@kernel
+def aero_partials_kernel(x, wind_speed, rho, R, guard, pw, out):
+    """T_r and its partials in (x1, x5, x6) up to third order into ``out`` (eqs 54-57).
+
+    ``x1`` is clamped to ``guard`` (min_rotor_speed_for_aero); all zero where
+    v_w^r = v_w - x5 <= 0. ``out`` has :data:`PARTIAL_ORDERS`' order.
+    """
+    x1 = x[0]
+    if x1 < guard:
+        x1 = guard
+    x5 = x[4]
+    if wind_speed - x5 <= 0.0:
+        out[:] = 0.0
+        return
+    aero_partials(x1, x5, x[5], wind_speed, rho, R, pw, out)
+
+
+@kernel
+def normal_form_kernel(x, wind_speed, u, d, w, prm, guard, pw, with_upsilon, xs, partials,
+                       out):
+    """All normal-form terms of one state, eq. (53), into ``out`` (see :data:`TERMS`).
+
+    Parameters
+    ----------
+    x : ndarray, shape (8,)
+        State (pitch in deg).
+    wind_speed : float
+        v_w [m/s].
+    u : ndarray, shape (2,)
+        ``[theta_ref, T_g,ref]``.
+    d : ndarray, shape (8,)
+        Disturbance added to the vector field (zeros for none).
+    w : ndarray, shape (3,)
+        ``[v̇, v̈, v⃛]`` (zeros: the Lie derivatives with the wind held).
+    prm : ndarray, shape (13,)
+        The parameters of :data:`PARAMETER_NAMES`.
+    guard : float
+        Lowest rotor speed the aerodynamics are evaluated at.
+    pw : ndarray
+        ``np.array(POWERS)``: the exponents of the generated powers.
+    with_upsilon : bool
+        Also compute Υ_c (else ``out[6]`` is 0).
+    xs, partials : ndarray, shape (8,), (20,)
+        Scratch: the state with x1 clamped; T_r and its partials.
+    out : ndarray, shape (7,)
+        ``[Z1, Z2, Z3, L_F^3 h, L_g1 L_F^2 h, L_g2 L_F^2 h, Υ_c]``.
+    """
+    for i in range(8):
+        xs[i] = x[i]
+    if xs[0] < guard:
+        xs[0] = guard
+    aero_partials_kernel(xs, wind_speed, prm[0], prm[1], guard, pw, partials)
+    out[0] = xs[0]
+    lie_terms(xs, w, u, d, prm, partials, pw, out[1:6])
+    out[6] = upsilon_c(xs, w, u, d, prm, partials, pw) if with_upsilon else 0.0
+
+
 class NormalForm:
     """Normal-form map of the turbine model, eqs (53) and (58).
 
@@ -320,19 +486,22 @@ class NormalForm:
 
     Notes
     -----
-    The first instance in a process derives the expressions (about 3 s on one
-    unloaded core); later ones reuse them.  Evaluation is plain-float Python
-    (about 60 µs for all terms with Υ_c).
+    The terms are the compiled kernels of :mod:`.normal_form_generated` (generated
+    from the derivation, see :func:`kernel_source`): one call of
+    :func:`normal_form_kernel` per evaluation.
     """
 
     def __init__(self, params):
-        with _LOCK:
-            self._aero, self._lie, self._y4, self.partial_orders = _build()
+        self.partial_orders = PARTIAL_ORDERS
         self.params = params
         self._prm = tuple(float(getattr(params, n)) for n in PARAMETER_NAMES)
+        self.prm = np.array(self._prm)
+        self.powers = np.array(POWERS)
         self._rho = float(params.air_density)
         self._R = float(params.rotor_radius)
         self._guard = float(params.min_rotor_speed_for_aero)
+        self._xs = np.zeros(8)
+        self._partials = np.zeros(len(PARTIAL_ORDERS))
 
     def aero_partials(self, x, wind_speed):
         """T_r and its partials in (x1, x5, x6) up to third order, at a state.
@@ -343,11 +512,10 @@ class NormalForm:
             In the order of :attr:`partial_orders` (``(i, j, k)``: i-th in x1,
             j-th in x5, k-th in x6); all zero where v_w^r <= 0.
         """
-        x1 = max(float(x[0]), self._guard)
-        x5, x6, v = float(x[4]), float(x[5]), float(wind_speed)
-        if v - x5 <= 0.0:
-            return (0.0,) * len(self.partial_orders)
-        return tuple(self._aero(x1, x5, x6, v, self._rho, self._R))
+        out = np.zeros(len(PARTIAL_ORDERS))
+        aero_partials_kernel(np.asarray(x, dtype=float), float(wind_speed), self._rho,
+                             self._R, self._guard, self.powers, out)
+        return tuple(float(v) for v in out)
 
     def evaluate(self, x, wind_speed, u=(0.0, 0.0), disturbance=None, upsilon_c=True,
                  wind_rates=None):
@@ -371,27 +539,23 @@ class NormalForm:
         wind_rates : array_like, shape (3,), optional
             ``[v̇, v̈, v⃛]`` of the free wind [m/s^2, m/s^3, m/s^4]: Z3, b̄ and Υ_c
             then are the time derivatives of the output for a time-varying wind.
-            Omitted (zeros): the Lie derivatives of eq. (53) with v_w held, as the
+            Omitted (zeros): the Lie derivatives of eq. (53), with v_w held, as the
             paper derives them.
 
         Returns
         -------
         NormalFormTerms
         """
-        xs = [float(v) for v in x]
-        if xs[0] < self._guard:
-            xs[0] = self._guard
-        us = (float(u[0]), float(u[1]))
-        ds = (0.0,) * 8 if disturbance is None else tuple(float(v) for v in disturbance)
-        ws = (0.0, 0.0, 0.0) if wind_rates is None else tuple(float(v) for v in wind_rates)
-        g = self.aero_partials(xs, wind_speed)
-        args = (*xs, *ws, *us, *ds, *self._prm, *g)
-        z2, z3, l3, a1, a2 = self._lie(*args)
-        y4 = float(self._y4(*args)) if upsilon_c else None
-        return NormalFormTerms(np.array([xs[0], z2, z3]), float(l3),
-                               np.array([float(a1), float(a2)]), np.array(us), y4)
+        us = np.array([float(u[0]), float(u[1])])
+        ds = np.zeros(8) if disturbance is None else np.asarray(disturbance, dtype=float)
+        ws = np.zeros(3) if wind_rates is None else np.asarray(wind_rates, dtype=float)
+        out = np.zeros(7)
+        normal_form_kernel(np.asarray(x, dtype=float), float(wind_speed), us, ds, ws,
+                           self.prm, self._guard, self.powers, bool(upsilon_c), self._xs,
+                           self._partials, out)
+        return NormalFormTerms(out[0:3].copy(), float(out[3]), out[4:6].copy(), us,
+                               float(out[6]) if upsilon_c else None)
 
     def __call__(self, *args, **kwargs):
         """Return :meth:`evaluate` of the arguments."""
         return self.evaluate(*args, **kwargs)
-

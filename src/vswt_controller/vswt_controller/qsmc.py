@@ -47,11 +47,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from vswt_common.parameters import param
 
-from .smc import SlidingBase, SlidingParameters
+from .smc import (
+    D_E,
+    D_RAW,
+    D_S,
+    D_S_BAR,
+    D_U_BAR,
+    D_UPS_A,
+    D_UPS_B,
+    D_UPS_C,
+    SlidingBase,
+    SlidingParameters,
+)
 
 __all__ = ['QsmcParameters', 'QsmcController']
 
@@ -102,32 +111,13 @@ class QsmcController(SlidingBase):
 
     def step(self, t, y, xhat, wind_speed, disturbance=None) -> tuple[float, float]:
         """One control step (same arguments and result as :meth:`SmcController.step`)."""
-        s = self.settings
-        if not self._started:
-            self.start(xhat)
-        r, rates = self.sample_wind(wind_speed)
-        d = disturbance if s.use_disturbance_estimate else None
-        terms = self.nf.evaluate(xhat, wind_speed, self.u, d, upsilon_c=True,
-                                 wind_rates=rates)
-        lam, lam_bar, mu = s.lam, s.lam_bar, self.mu
-        uc = float(self.u[self.index])
-        e0, e1, e2 = self.errors(y, terms, r)
-        S = e2 + 2.0 * lam * e1 + lam * lam * e0                          # (59)
-        ups, phis = self.estimates(y, xhat, wind_speed, terms, uc, 'abc')
-        e3 = ups['b'] + ups['a'] * uc - r[3]                              # estimated e'''
-        S_dot = e3 + 2.0 * lam * e2 + lam * lam * e1                      # (62)
-        S_bar = S_dot + lam_bar * S                                       # (65)
-        u_r = -s.switching_gain * self.switch(S_bar) - s.reaching_gain * S_bar
-        u_bar = (-ups['c'] + r[4] - mu * e3 - (lam * lam + 2.0 * lam_bar * lam) * e2
-                 - lam_bar * lam * lam * e1 + u_r) / ups['a']             # (68)
-        raw = uc + self.period * u_bar
-        u = self.u.copy()
-        u[self.index] = raw
-        self.u = np.clip(u, self.lower, self.upper)                       # anti-windup
-        self.adapt(phis, S_bar)                                           # (72)
-        self.diagnostics = {'S': S, 'S_bar': S_bar, 'e': e0, 'u_bar': u_bar,
-                            'u_c_unclipped': raw, 'upsilon_a': ups['a'],
-                            'upsilon_b': ups['b'], 'upsilon_c': ups['c'],
+        out = self.law_step(y, xhat, wind_speed, disturbance)     # (59)-(72), one kernel
+        raw = out[D_RAW]
+        self.diagnostics = {'S': float(out[D_S]), 'S_bar': float(out[D_S_BAR]),
+                            'e': float(out[D_E]), 'u_bar': float(out[D_U_BAR]),
+                            'u_c_unclipped': float(raw), 'upsilon_a': float(out[D_UPS_A]),
+                            'upsilon_b': float(out[D_UPS_B]),
+                            'upsilon_c': float(out[D_UPS_C]),
                             'saturated': bool(self.u[self.index] != raw)}
         return self.command()
 

@@ -52,9 +52,90 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, param
 
-__all__ = ['RbfNetwork', 'RbfSettings', 'LAYOUTS']
+from ._blas import dot
+
+__all__ = ['RbfNetwork', 'RbfSettings', 'LAYOUTS', 'rbf_basis', 'rbf_adapt']
+
+
+@kernel
+def _square(i, j, z, lower, inv_span, centres):
+    """``(z̃_j - c_ij)^2``, ``z̃_j = (z_j - lower_j) * inv_span_j``."""
+    t = (z[j] - lower[j]) * inv_span[j] - centres[i, j]
+    return t * t
+
+
+@kernel
+def _sum_of_squares(i, z, lower, inv_span, centres):
+    """``sum_j (z̃_j - c_ij)^2`` in numpy's einsum order (two lanes, blocks of eight).
+
+    numpy's ``einsum('ij,ij->i')`` sums a contiguous row in two SIMD lanes (lane l takes
+    the elements j = l mod 2), four pairs per block of eight added newest-last, then the
+    rest pair by pair, then lane 0 + lane 1 (products and sums rounded separately, no
+    fused multiply-add).
+    """
+    dim = centres.shape[1]
+    acc0 = 0.0
+    acc1 = 0.0
+    j = 0
+    while dim - j >= 8:
+        acc0 = _square(i, j, z, lower, inv_span, centres) + (
+            _square(i, j + 2, z, lower, inv_span, centres) + (
+                _square(i, j + 4, z, lower, inv_span, centres) + (
+                    _square(i, j + 6, z, lower, inv_span, centres) + acc0)))
+        acc1 = _square(i, j + 1, z, lower, inv_span, centres) + (
+            _square(i, j + 3, z, lower, inv_span, centres) + (
+                _square(i, j + 5, z, lower, inv_span, centres) + (
+                    _square(i, j + 7, z, lower, inv_span, centres) + acc1)))
+        j += 8
+    while j < dim:
+        acc0 = _square(i, j, z, lower, inv_span, centres) + acc0
+        if j + 1 < dim:
+            acc1 = _square(i, j + 1, z, lower, inv_span, centres) + acc1
+        j += 2
+    return 0.0 + (acc0 + acc1)
+
+
+@kernel
+def rbf_basis(z, lower, inv_span, centres, inv_two_psi2, phi):
+    """Gaussian basis of eq. (21) into ``phi``: ``exp(-||z̃ - c_i||^2 / (2 psi_i^2))``.
+
+    ``z̃ = (z - lower) * inv_span`` (the unit box of the nominal ranges).
+    """
+    for i in range(centres.shape[0]):
+        phi[i] = math.exp(-_sum_of_squares(i, z, lower, inv_span, centres)
+                          * inv_two_psi2[i])
+
+
+@kernel
+def rbf_adapt(weights, phi, s_bar, dt, eta, rho):
+    """Advance ``weights`` in place over ``dt`` by eq. (72), phi and S̄ held (exact step).
+
+    Returns False (weights untouched) if ``s_bar`` is not finite.
+    """
+    if not math.isfinite(s_bar):
+        return False
+    if s_bar == 0.0 or dt <= 0.0 or eta == 0.0:
+        return True
+    if rho == 0.0:
+        gain = eta * dt * s_bar
+        for i in range(weights.shape[0]):
+            weights[i] = weights[i] + gain * phi[i]
+        return True
+    sign = math.copysign(1.0, s_bar) / rho
+    decay = math.exp(-rho * eta * abs(s_bar) * dt)
+    for i in range(weights.shape[0]):
+        target = phi[i] * sign
+        weights[i] = target + (weights[i] - target) * decay
+    return True
+
+
+@kernel
+def rbf_output(weights, phi):
+    """``Ŵ^T phi``, eq. (20) (numpy's dot: the same BLAS)."""
+    return dot(weights, phi)
 
 LAYOUTS = ('diagonal', 'random')
 
@@ -144,6 +225,10 @@ class RbfNetwork:
         self._inv_two_psi2 = 1.0 / (2.0 * self.psi ** 2)
         self.initial_weights = rng.choice(np.array(s.initial_weights), size=n)
         self.weights = self.initial_weights.copy()
+        self.centres = np.ascontiguousarray(self.centres)
+        #: The network as one array for the controllers' kernels (see :meth:`packed`).
+        self.packed = np.concatenate([self._lower, self._inv_span, self._inv_two_psi2,
+                                      self.centres.reshape(-1)])
 
     @property
     def n_neurons(self) -> int:
@@ -159,17 +244,18 @@ class RbfNetwork:
 
     def basis(self, z) -> np.ndarray:
         """Gaussian basis phi(z) of eq. (21), shape (n,), each in (0, 1]."""
-        zs = (np.asarray(z, dtype=float).reshape(-1) - self._lower) * self._inv_span
-        if zs.size != self.n_inputs:
-            raise ValueError(f'{self.name}: expected {self.n_inputs} inputs, got {zs.size}')
-        diff = zs[None, :] - self.centres
-        return np.exp(-np.einsum('ij,ij->i', diff, diff) * self._inv_two_psi2)
+        z = np.asarray(z, dtype=float).reshape(-1)
+        if z.size != self.n_inputs:
+            raise ValueError(f'{self.name}: expected {self.n_inputs} inputs, got {z.size}')
+        phi = np.empty(self.n_neurons)
+        rbf_basis(z, self._lower, self._inv_span, self.centres, self._inv_two_psi2, phi)
+        return phi
 
     def output(self, z=None, phi=None) -> float:
         """``Ŵ^T phi(z)``, eq. (20) (give `phi` to reuse a basis already computed)."""
         if phi is None:
             phi = self.basis(z)
-        return float(self.weights @ phi)
+        return float(rbf_output(self.weights, np.ascontiguousarray(phi, dtype=float)))
 
     def adapt(self, phi, s_bar: float, dt: float) -> None:
         """Advance Ŵ over `dt` by eq. (72) with `phi` and `s_bar` held (exact step).
@@ -187,15 +273,9 @@ class RbfNetwork:
         s_bar = float(s_bar)
         if not math.isfinite(s_bar):
             raise ValueError(f'{self.name}: sliding variable is not finite ({s_bar})')
-        if s_bar == 0.0 or dt <= 0.0 or self.eta == 0.0:
-            return
-        if self.rho == 0.0:
-            self.weights = self.weights + self.eta * dt * s_bar * phi
-            return
-        target = phi * (math.copysign(1.0, s_bar) / self.rho)
-        decay = math.exp(-self.rho * self.eta * abs(s_bar) * dt)
-        self.weights = target + (self.weights - target) * decay
+        rbf_adapt(self.weights, np.ascontiguousarray(phi, dtype=float), s_bar, float(dt),
+                  self.eta, self.rho)
 
     def reset(self) -> None:
-        """Back to the initial weights."""
-        self.weights = self.initial_weights.copy()
+        """Back to the initial weights (in place: the controllers' kernels hold them)."""
+        self.weights[:] = self.initial_weights

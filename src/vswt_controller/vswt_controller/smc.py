@@ -58,11 +58,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, nested, param
-from vswt_common.reference import optimal_rotor_speed, rated_rotor_speed
+from vswt_common.reference import rated_rotor_speed
 
-from .normal_form import NormalForm, region_input_index
-from .rbfnn import RbfNetwork, RbfSettings
+from ._blas import gemv
+from .normal_form import NormalForm, normal_form_kernel, region_input_index
+from .rbfnn import RbfNetwork, RbfSettings, rbf_adapt, rbf_basis, rbf_output
 
 __all__ = ['PolynomialDifferentiator', 'SlidingParameters', 'SmcParameters', 'SmcController',
            'SlidingBase', 'ESTIMATORS', 'SWITCHINGS', 'rbf_input_ranges', 'rbf_inputs']
@@ -103,40 +105,63 @@ class PolynomialDifferentiator:
         self.n = max(2, int(round(window / period)) + 1)
         self.degree = int(degree)
         self.order = int(order)
-        self._samples: list[float] = []
-        self._matrices: dict[int, np.ndarray] = {}
+        # the fit of k samples (k = 2..n) as one (order+1, k) matrix each, flat, from
+        # offsets[k]; the samples newest last, count = how many are held
+        sizes = [0, 0] + [(self.order + 1) * k for k in range(2, self.n + 1)]
+        self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self.matrices = np.concatenate([self._matrix(k).reshape(-1)
+                                        for k in range(2, self.n + 1)])
+        self.samples = np.zeros(self.n)
+        self.count = np.zeros(1, dtype=np.int64)
 
     def _matrix(self, n: int) -> np.ndarray:
-        m = self._matrices.get(n)
-        if m is None:
-            deg = min(self.degree, n - 1)
-            span = (n - 1) * self.period
-            tau = (np.arange(n) - (n - 1)) / (n - 1)          # in [-1, 0], newest last
-            vander = np.vander(tau, deg + 1, increasing=True)
-            coef = np.linalg.pinv(vander)                     # (deg+1, n)
-            m = np.zeros((self.order + 1, n))
-            for j in range(min(deg, self.order) + 1):
-                m[j] = coef[j] * math.factorial(j) / span ** j
-            self._matrices[n] = m
+        deg = min(self.degree, n - 1)
+        span = (n - 1) * self.period
+        tau = (np.arange(n) - (n - 1)) / (n - 1)          # in [-1, 0], newest last
+        vander = np.vander(tau, deg + 1, increasing=True)
+        coef = np.linalg.pinv(vander)                     # (deg+1, n)
+        m = np.zeros((self.order + 1, n))
+        for j in range(min(deg, self.order) + 1):
+            m[j] = coef[j] * math.factorial(j) / span ** j
         return m
 
     def update(self, value: float) -> np.ndarray:
         """Add the newest sample; return ``[y, y', y'', ...]`` up to ``order``."""
-        self._samples.append(float(value))
-        if len(self._samples) > self.n:
-            del self._samples[0]
-        k = len(self._samples)
-        if k == 1:
-            out = np.zeros(self.order + 1)
-            out[0] = self._samples[0]
-            return out
-        out = self._matrix(k) @ np.asarray(self._samples)
-        out[0] = self._samples[-1]       # the value itself is not smoothed
+        out = np.empty(self.order + 1)
+        differentiate(float(value), self.samples, self.count, self.offsets, self.matrices,
+                      out)
         return out
 
     def reset(self) -> None:
         """Forget the stored samples."""
-        self._samples.clear()
+        self.count[0] = 0
+
+
+@kernel
+def differentiate(value, samples, count, offsets, matrices, out):
+    """Add a sample to the window and put the fit's ``[y, y', ...]`` into ``out``.
+
+    ``samples`` holds ``count[0]`` samples, newest last (the oldest dropped once the
+    window of ``samples.size`` is full); the fit of k samples is the (order+1, k) matrix
+    at ``matrices[offsets[k]:]`` times them (numpy's ``@``: the same BLAS).
+    """
+    n = samples.shape[0]
+    k = count[0]
+    if k < n:
+        samples[k] = value
+        k += 1
+        count[0] = k
+    else:
+        for i in range(n - 1):
+            samples[i] = samples[i + 1]
+        samples[n - 1] = value
+    if k == 1:
+        out[:] = 0.0
+        out[0] = samples[0]
+        return
+    rows = out.shape[0]
+    gemv(matrices[offsets[k]:offsets[k] + rows * k].reshape((rows, k)), samples[:k], out)
+    out[0] = samples[k - 1]       # the value itself is not smoothed
 
 
 def rbf_input_ranges(params, region: int) -> dict:
@@ -251,6 +276,175 @@ class SmcParameters(SlidingParameters):
         'value of the region (15 in Region II, 81 in III)', unit='rad/s^4', minimum=0.0,
         exclusive_minimum=True)
 
+# --------------------------------------------------------------------------------------
+# The per-step law of SMC (63) and QSMC (68) as one kernel
+# --------------------------------------------------------------------------------------
+#: Slots of the settings array ``cfg`` of :func:`sliding_step` (C_ETA, C_RHO, C_SCALE:
+#: three each, networks a, b, c).
+(C_LAW, C_LAM, C_LAM_BAR, C_MU, C_GAIN, C_REACH, C_SWITCH, C_LAYER, C_ESTIMATOR, C_FLOOR,
+ C_RATES, C_PERIOD, C_INDEX, C_REGION, C_RATIO_OVER_R, C_TSR, C_RADIUS, C_RATED,
+ C_GUARD) = range(19)
+C_ETA, C_RHO, C_SCALE = 19, 22, 25
+CFG_SIZE = 28
+#: Slots of the output of :func:`sliding_step`.
+(D_S, D_S_BAR, D_E, D_U_BAR, D_RAW, D_UPS_A, D_UPS_B, D_UPS_C, D_OK) = range(9)
+DIAG_SIZE = 9
+#: Scratch of :func:`sliding_step`: x with x1 clamped, T_r partials, normal-form terms,
+#: the fit [v, v', ...], r, the inputs of RBFNN-2/3 and of RBFNN-1, three zeros.
+_XS, _PARTIALS, _TERMS, _WD, _R, _Z, _ZA, _ZEROS = 0, 8, 28, 35, 40, 45, 56, 61
+SCRATCH_SIZE = 64
+
+
+@kernel
+def _py_min(a, b):
+    """Python's ``min(a, b)`` (the first unless the second is smaller)."""
+    return b if b < a else a
+
+
+@kernel
+def _py_max(a, b):
+    """Python's ``max(a, b)`` (the first unless the second is larger)."""
+    return b if b > a else a
+
+
+@kernel
+def _clip(x, lo, hi):
+    """numpy's ``clip`` of a float: ``max`` then ``min``, NaN kept, as numpy orders it."""
+    if not math.isnan(x):
+        x = x if x > lo else lo
+    if not math.isnan(x):
+        x = x if x < hi else hi
+    return x
+
+
+@kernel
+def _switch(s, kind, layer):
+    """sgn(s) sampled (kind 0) or sat(s / boundary_layer) (kind 1)."""
+    if kind == 0.0:
+        return 0.0 if s == 0.0 else math.copysign(1.0, s)
+    return _py_max(-1.0, _py_min(1.0, s / layer))
+
+
+@kernel
+def _estimate(which, model, net, weights, z, phi, cfg):
+    """Υ̂ of network ``which`` (0, 1, 2 = a, b, c), its basis into ``phi``.
+
+    The model value (``estimator`` 'model'), the network alone ('rbfnn', eq. 71) or
+    the model plus the scaled correction ('model_rbfnn', the correction of Υ̂_a held
+    within ±|Υ_a|/2). ``net`` is :attr:`RbfNetwork.packed`.
+    """
+    est = cfg[C_ESTIMATOR]
+    if est == 1.0:
+        return model
+    dim = z.shape[0]
+    n = weights.shape[0]
+    rbf_basis(z, net[0:dim], net[dim:2 * dim], net[2 * dim + n:].reshape((n, dim)),
+              net[2 * dim:2 * dim + n], phi)
+    nn = rbf_output(weights, phi)
+    if est == 2.0:
+        return nn
+    corr = cfg[C_SCALE + which] * nn
+    if which == 0:                           # never let the correction flip or cancel ā
+        lim = 0.5 * abs(model)
+        corr = _py_max(-lim, _py_min(lim, corr))
+    return model + corr
+
+
+@kernel
+def sliding_step(y, v, xhat, d, u, lower, upper, cfg, prm, pw, samples, count, offsets,
+                 matrices, net_a, w_a, net_b, w_b, net_c, w_c, scratch, out):
+    """One step of SMC (63) (``cfg[C_LAW] = 0``) or QSMC (68) (``1``), in place.
+
+    Samples the wind into the polynomial fit (reference and wind derivatives),
+    evaluates the normal form (53) of ``xhat`` with ``d`` (zeros when not used), the
+    errors and S (59) (QSMC: S_dot (62), S_bar (65)), the Υ̂ estimates with RBFNN-1..3
+    (70)-(71), the law, the command ``u`` (both inputs clipped to ``lower``, ``upper``),
+    and adapts the weights ``w_*`` by (72). ``out`` gets the diagnostics (slots
+    ``D_*``; ``D_OK`` is 0 when the surface is not finite: no weight adapted).
+    """
+    index = int(cfg[C_INDEX])
+    other = 1 - index
+    qsmc = cfg[C_LAW] == 1.0
+    wd = scratch[_WD:_WD + 5]
+    r = scratch[_R:_R + 5]
+    differentiate(v, samples, count, offsets, matrices, wd)
+    if cfg[C_REGION] == 2.0:
+        for i in range(5):
+            r[i] = cfg[C_RATIO_OVER_R] * wd[i]
+        r[0] = cfg[C_TSR] * v / cfg[C_RADIUS]                        # eq. (24)
+    else:
+        r[:] = 0.0
+        r[0] = cfg[C_RATED]
+    rates = wd[1:4] if cfg[C_RATES] != 0.0 else scratch[_ZEROS:_ZEROS + 3]
+    terms = scratch[_TERMS:_TERMS + 7]
+    normal_form_kernel(xhat, v, u, d, rates, prm, cfg[C_GUARD], pw, qsmc,
+                       scratch[_XS:_XS + 8], scratch[_PARTIALS:_PARTIALS + 20], terms)
+    lam = cfg[C_LAM]
+    uc = u[index]
+    e0 = y - r[0]
+    e1 = terms[1] - r[1]
+    e2 = terms[2] - r[2]
+    S = e2 + 2.0 * lam * e1 + lam * lam * e0                             # (59)
+    # Υ̂ (70)-(71) from the model terms of eq. (53); the inputs in the paper's order
+    z = scratch[_Z:_Z + 11]
+    z[0] = y
+    for i in range(8):
+        z[1 + i] = xhat[i]
+    z[9] = v
+    z[10] = uc
+    za = scratch[_ZA:_ZA + 5]
+    za[0] = y
+    za[1] = xhat[0]
+    za[2] = xhat[4]
+    za[3] = xhat[5]
+    za[4] = v
+    phi_a = np.empty(w_a.shape[0])
+    phi_b = np.empty(w_b.shape[0])
+    phi_c = np.empty(w_c.shape[0])
+    ups_a = _estimate(0, terms[4 + index], net_a, w_a, za, phi_a, cfg)
+    ups_b = _estimate(1, terms[3] + terms[4 + other] * u[other], net_b, w_b, z[0:10],
+                      phi_b, cfg)
+    ups_c = _estimate(2, terms[6], net_c, w_c, z, phi_c, cfg) if qsmc else 0.0
+    floor = cfg[C_FLOOR]
+    if abs(ups_a) < floor:
+        ups_a = math.copysign(floor, ups_a) if ups_a != 0.0 else -floor
+    kind = cfg[C_SWITCH]
+    layer = cfg[C_LAYER]
+    if qsmc:
+        lam_bar = cfg[C_LAM_BAR]
+        e3 = ups_b + ups_a * uc - r[3]                                   # estimated e^(3)
+        S_dot = e3 + 2.0 * lam * e2 + lam * lam * e1                     # (62)
+        surface = S_dot + lam_bar * S                                    # (65)
+        u_r = -cfg[C_GAIN] * _switch(surface, kind, layer) - cfg[C_REACH] * surface
+        u_bar = (-ups_c + r[4] - cfg[C_MU] * e3 - (lam * lam + 2.0 * lam_bar * lam) * e2
+                 - lam_bar * lam * lam * e1 + u_r) / ups_a               # (68)
+        raw = uc + cfg[C_PERIOD] * u_bar
+    else:
+        surface = S
+        u_r = -cfg[C_GAIN] * _switch(S, kind, layer) - cfg[C_REACH] * S
+        u_bar = 0.0
+        raw = (-ups_b + r[3] - 2.0 * lam * e2 - lam * lam * e1 + u_r) / ups_a   # (63)
+    u[index] = raw
+    for i in range(2):
+        u[i] = _clip(u[i], lower[i], upper[i])                           # anti-windup
+    ok = True
+    if cfg[C_ESTIMATOR] != 1.0:                                          # (72)
+        period = cfg[C_PERIOD]
+        ok = rbf_adapt(w_a, phi_a, surface, period, cfg[C_ETA], cfg[C_RHO])
+        if ok:
+            ok = rbf_adapt(w_b, phi_b, surface, period, cfg[C_ETA + 1], cfg[C_RHO + 1])
+        if ok and qsmc:
+            ok = rbf_adapt(w_c, phi_c, surface, period, cfg[C_ETA + 2], cfg[C_RHO + 2])
+    out[D_S] = S
+    out[D_S_BAR] = surface
+    out[D_E] = e0
+    out[D_U_BAR] = u_bar
+    out[D_RAW] = raw
+    out[D_UPS_A] = ups_a
+    out[D_UPS_B] = ups_b
+    out[D_UPS_C] = ups_c
+    out[D_OK] = 1.0 if ok else 0.0
+
 
 class SlidingBase:
     """What SMC and QSMC share: region, normal form, Υ estimates, reference, limits.
@@ -313,6 +507,37 @@ class SlidingBase:
         self.u = np.zeros(2)
         self.diagnostics: dict = {}
         self._started = False
+        # what the step kernel takes: settings, parameters and scratch as float64 arrays
+        p = params
+        cfg = np.zeros(CFG_SIZE)
+        cfg[C_LAW] = 1.0 if 'c' in networks else 0.0
+        cfg[C_LAM] = s.lam
+        cfg[C_LAM_BAR] = getattr(s, 'lam_bar', 0.0)
+        cfg[C_MU] = margin_factor
+        cfg[C_GAIN] = s.switching_gain
+        cfg[C_REACH] = s.reaching_gain
+        cfg[C_SWITCH] = SWITCHINGS.index(s.switching)
+        cfg[C_LAYER] = s.boundary_layer
+        cfg[C_ESTIMATOR] = ESTIMATORS.index(s.estimator)
+        cfg[C_FLOOR] = s.gain_floor
+        cfg[C_RATES] = 1.0 if s.wind_rate_terms else 0.0
+        cfg[C_PERIOD] = self.period
+        cfg[C_INDEX] = self.index
+        cfg[C_REGION] = self.region
+        cfg[C_RATIO_OVER_R] = p.optimal_tip_speed_ratio / p.rotor_radius
+        cfg[C_TSR] = p.optimal_tip_speed_ratio
+        cfg[C_RADIUS] = p.rotor_radius
+        cfg[C_RATED] = rated_rotor_speed(p)
+        cfg[C_GUARD] = self.nf._guard
+        for k, which in enumerate('abc'):
+            if which in self.networks:
+                cfg[C_ETA + k] = self.networks[which].eta
+                cfg[C_RHO + k] = self.networks[which].rho
+                cfg[C_SCALE + k] = self.output_scale[which]
+        self._cfg = cfg
+        self._scratch = np.zeros(SCRATCH_SIZE)
+        self._out = np.zeros(DIAG_SIZE)
+        self._zeros = np.zeros(8)
 
     # ----------------------------------------------------------------------------
     def sample_wind(self, wind_speed: float):
@@ -325,7 +550,7 @@ class SlidingBase:
         wd = self.wind_derivatives.update(wind_speed)
         if self.region == 2:
             r = (self.params.optimal_tip_speed_ratio / self.params.rotor_radius) * wd
-            r[0] = optimal_rotor_speed(wind_speed, self.params)
+            r[0] = self._cfg[C_TSR] * float(wind_speed) / self._cfg[C_RADIUS]   # eq. (24)
         else:
             r = np.zeros(5)
             r[0] = rated_rotor_speed(self.params)
@@ -384,6 +609,29 @@ class SlidingBase:
         """``e, ė, ë`` with e measured and ė, ë from the normal form of the estimate."""
         return y - r[0], terms.z[1] - r[1], terms.z[2] - r[2]
 
+    def law_step(self, y, xhat, wind_speed, disturbance) -> np.ndarray:
+        """Run :func:`sliding_step` once (this law, its state in place); return ``out``."""
+        if not self._started:
+            self.start(xhat)
+        x = np.asarray(xhat, dtype=float)
+        if disturbance is None or not self.settings.use_disturbance_estimate:
+            d = self._zeros
+        else:
+            d = np.asarray(disturbance, dtype=float)
+        nets = self.networks
+        a, b = nets['a'], nets['b']
+        c = nets.get('c', b)
+        nf = self.nf
+        wd = self.wind_derivatives
+        out = self._out
+        sliding_step(float(y), float(wind_speed), x, d, self.u, self.lower, self.upper,
+                     self._cfg, nf.prm, nf.powers, wd.samples, wd.count, wd.offsets,
+                     wd.matrices, a.packed, a.weights, b.packed, b.weights, c.packed,
+                     c.weights, self._scratch, out)
+        if out[D_OK] == 0.0:
+            raise ValueError(f'{a.name}: sliding variable is not finite ({out[D_S_BAR]})')
+        return out
+
     def command(self) -> tuple[float, float]:
         """Return the current command ``(θ_ref [deg], T_g,ref [N m])`` within the limits."""
         return float(self.u[0]), float(self.u[1])
@@ -428,25 +676,10 @@ class SmcController(SlidingBase):
         (float, float)
             ``(θ_ref [deg], T_g,ref [N m])``, within the actuator limits.
         """
-        s = self.settings
-        if not self._started:
-            self.start(xhat)
-        r, rates = self.sample_wind(wind_speed)
-        d = disturbance if s.use_disturbance_estimate else None
-        terms = self.nf.evaluate(xhat, wind_speed, self.u, d, upsilon_c=False,
-                                 wind_rates=rates)
-        lam = s.lam
-        e0, e1, e2 = self.errors(y, terms, r)
-        S = e2 + 2.0 * lam * e1 + lam * lam * e0                       # (59)
-        ups, phis = self.estimates(y, xhat, wind_speed, terms, self.u[self.index], 'ab')
-        u_r = -s.switching_gain * self.switch(S) - s.reaching_gain * S
-        uc = (-ups['b'] + r[3] - 2.0 * lam * e2 - lam * lam * e1 + u_r) / ups['a']   # (63)
-        raw = uc
-        u = self.u.copy()
-        u[self.index] = uc
-        self.u = np.clip(u, self.lower, self.upper)
-        self.adapt(phis, S)
-        self.diagnostics = {'S': S, 'e': e0, 'u_c_unclipped': raw,
-                            'upsilon_a': ups['a'], 'upsilon_b': ups['b'],
+        out = self.law_step(y, xhat, wind_speed, disturbance)
+        raw = out[D_RAW]
+        self.diagnostics = {'S': float(out[D_S]), 'e': float(out[D_E]),
+                            'u_c_unclipped': float(raw), 'upsilon_a': float(out[D_UPS_A]),
+                            'upsilon_b': float(out[D_UPS_B]),
                             'saturated': bool(self.u[self.index] != raw)}
         return self.command()
