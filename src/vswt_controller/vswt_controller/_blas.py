@@ -16,6 +16,7 @@ import os
 
 import numpy as np
 from numba import types
+from numba.core.typing import signature
 from numba.extending import overload
 
 __all__ = ['gemv', 'dot']
@@ -44,11 +45,10 @@ _P = types.CPointer(types.float64)
 # cblas_dgemv(order, trans, M, N, alpha, A, lda, X, incX, beta, Y, incY); enums are C ints
 _dgemv = types.ExternalFunction(
     f'{_PREFIX}dgemv{_SUFFIX}',
-    types.void(types.int32,  # type: ignore[call-overload] types.int32, _INT, _INT, types.float64, _P, _INT, _P, _INT,
-               types.float64, _P, _INT))
+    signature(types.void, types.int32, types.int32, _INT, _INT, types.float64, _P, _INT, _P,
+              _INT, types.float64, _P, _INT))
 _ddot = types.ExternalFunction(f'{_PREFIX}ddot{_SUFFIX}',
-                               types.float64(_INT, _P, _INT, _P,  # type: ignore[call-overload]
-                                             _INT))
+                               signature(types.float64, _INT, _P, _INT, _P, _INT))
 _COL_MAJOR, _TRANS = 102, 112
 
 
@@ -66,13 +66,14 @@ def dot(a, b):
 def _gemv_compiled(m, v, out):
     def impl(m, v, out):  # what numpy's matmul passes: column major, transposed
         rows, cols = m.shape
-        _dgemv(_COL_MAJOR, _TRANS, cols, rows, 1.0, m.ctypes, cols, v.ctypes, 1, 0.0,
-               out.ctypes, 1)
+        _dgemv(_COL_MAJOR, _TRANS, cols, rows, 1.0,  # type: ignore[call-overload]
+               m.ctypes, cols, v.ctypes, 1, 0.0, out.ctypes, 1)
     return impl
 
 
 @overload(dot)
 def _dot_compiled(a, b):
     def impl(a, b):
-        return 0.0 + _ddot(a.shape[0], a.ctypes, 1, b.ctypes, 1)
+        return 0.0 + _ddot(a.shape[0], a.ctypes, 1,  # type: ignore[call-overload]
+                           b.ctypes, 1)
     return impl

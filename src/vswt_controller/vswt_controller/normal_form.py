@@ -357,9 +357,10 @@ def kernel_source(functions=None) -> str:
     local = {a.arg for d in out_defs for a in d.args.args} | {
         n.id for d in out_defs for n in ast.walk(d)
         if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
-    used = sorted({n.id for d in out_defs for n in ast.walk(d) if isinstance(n, ast.Name)}
-                  & set(dir(math)) - local)
-    lines = ['# ruff: noqa', '"""Kernels of the normal form, eqs (53)-(58): generated, do not edit.',
+    names_used = {n.id for d in out_defs for n in ast.walk(d) if isinstance(n, ast.Name)}
+    used = sorted(names_used & set(dir(math)) - local)
+    lines = ['# ruff: noqa',
+             '"""Kernels of the normal form, eqs (53)-(58): generated, do not edit.',
              '',
              'Written by :func:`vswt_controller.normal_form.kernel_source` from the sympy',
              'derivation (``normal_form._derive``), the arithmetic of the lambdified source kept',
