@@ -53,7 +53,7 @@ _COL_MAJOR, _TRANS = 102, 112
 
 
 def gemv(m, v, out):
-    """``out[:] = m @ v`` for a C-contiguous (r, c) float64 ``m`` and contiguous ``v``."""
+    """``out[:] = m @ v``: float64 ``m`` (r, c) with unit column stride, contiguous ``v``."""
     out[:] = m @ v
 
 
@@ -66,8 +66,9 @@ def dot(a, b):
 def _gemv_compiled(m, v, out):
     def impl(m, v, out):  # what numpy's matmul passes: column major, transposed
         rows, cols = m.shape
+        lda = m.strides[0] // 8           # the row stride, as numpy passes it
         _dgemv(_COL_MAJOR, _TRANS, cols, rows, 1.0,  # type: ignore[call-overload]
-               m.ctypes, cols, v.ctypes, 1, 0.0, out.ctypes, 1)
+               m.ctypes, lda, v.ctypes, 1, 0.0, out.ctypes, 1)
     return impl
 
 

@@ -60,7 +60,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, param
+
+from ._blas import dot, gemv
 
 __all__ = ['LtiFilter', 'QftParameters', 'QftController', 'REGION2_NUMERATOR',
            'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
@@ -151,6 +154,39 @@ def _modal_form(A, B, C, rtol=1e-9):
     return Am, Tinv @ B, C @ T, True
 
 
+@kernel
+def lti_step(e, Ad, Bd, Cd, Dd, lower, upper, clamp, modes, state, new, scratch, out):
+    """One sample of the discrete filter, in place: ``state`` advanced, ``out`` filled.
+
+    ``u = C x + D e`` (numpy's dot), ``u_sat = min(max(u, lower), upper)``, ``x+ = A x +
+    B e`` (numpy's matrix-vector product); with ``clamp`` the integrator modes (indices
+    ``modes``) keep their value when ``(C_I (x+_I - x_I)) (u - u_sat) > 0``.
+    ``out = [u_sat, u]``; ``new`` and ``scratch`` (size >= 2 len(modes)) are scratch.
+    """
+    n = state.shape[0]
+    u = dot(Cd, state) + Dd * e
+    u_sat = lower if lower > u else u              # Python's min(max(u, lower), upper)
+    u_sat = upper if upper < u_sat else u_sat
+    if n > 0:
+        gemv(Ad, state, new)
+        for i in range(n):
+            new[i] = new[i] + Bd[i] * e
+    m = modes.shape[0]
+    if clamp and u_sat != u and m > 0:
+        c = scratch[0:m]
+        step = scratch[m:2 * m]
+        for k in range(m):
+            c[k] = Cd[modes[k]]
+            step[k] = new[modes[k]] - state[modes[k]]
+        if dot(c, step) * (u - u_sat) > 0.0:      # the integrator would wind further out
+            for k in range(m):
+                new[modes[k]] = state[modes[k]]
+    for i in range(n):
+        state[i] = new[i]
+    out[0] = u_sat
+    out[1] = u
+
+
 class LtiFilter:
     """A proper SISO transfer function, discretised, with saturated output.
 
@@ -224,6 +260,10 @@ class LtiFilter:
         self.state = np.zeros(A.shape[0])
         self.last_unsaturated = 0.0
         self.saturated = False
+        self._modes = np.flatnonzero(self.integrator_modes).astype(np.int64)
+        self._new = np.zeros(A.shape[0])
+        self._scratch = np.zeros(2 * self._modes.size)
+        self._out = np.zeros(2)
 
     # ------------------------------------------------------------------
     def reset(self, state=None):
@@ -254,15 +294,12 @@ class LtiFilter:
         if not math.isfinite(e):
             raise ValueError(f'filter input {error!r} must be finite')
         Ad, Bd, Cd, Dd = self.discrete
-        u = float(Cd @ self.state + Dd * e)
-        u_sat = min(max(u, self.lower), self.upper)
-        new = Ad @ self.state + Bd * e
-        if self.anti_windup == 'clamp' and u_sat != u and np.any(self.integrator_modes):
-            push = float(Cd[self.integrator_modes] @
-                         (new[self.integrator_modes] - self.state[self.integrator_modes]))
-            if push * (u - u_sat) > 0.0:      # the integrator would wind further out
-                new[self.integrator_modes] = self.state[self.integrator_modes]
-        self.state = new
+        if self.state.dtype != np.float64 or not self.state.flags.c_contiguous:
+            self.state = np.ascontiguousarray(self.state, dtype=float)
+        out = self._out
+        lti_step(e, Ad, Bd, Cd, Dd, self.lower, self.upper, self.anti_windup == 'clamp',
+                 self._modes, self.state, self._new, self._scratch, out)
+        u, u_sat = float(out[1]), float(out[0])
         self.last_unsaturated = u
         self.saturated = u_sat != u
         return u_sat
