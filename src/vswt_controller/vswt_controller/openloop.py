@@ -7,7 +7,14 @@ uses ``u1 = u2 = 0.5 sin(0.5 t)`` (pitch in deg, torque in N m).
 import math
 from dataclasses import dataclass
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import param
+
+
+@kernel
+def sinusoid(t, offset, amplitude, frequency, phase):
+    """``offset + amplitude sin(frequency t + phase)``."""
+    return offset + amplitude * math.sin(frequency * t + phase)
 
 
 @dataclass(frozen=True)
@@ -21,7 +28,8 @@ class Sinusoid:
 
     def __call__(self, t: float) -> float:
         """Return the value at time ``t`` [s]."""
-        return self.offset + self.amplitude * math.sin(self.frequency * t + self.phase)
+        return sinusoid(float(t), float(self.offset), float(self.amplitude),
+                        float(self.frequency), float(self.phase))
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, param
 
 from .qft import ANTI_WINDUP, ERROR_CONVENTIONS, ERROR_SIDES, PITCH_UNITS, speed_error
@@ -46,6 +47,24 @@ __all__ = ['PiParameters', 'PiController', 'KP_PAPER', 'KI_PAPER']
 #: Gains of eq. (85) as printed.
 KP_PAPER = -1.024
 KI_PAPER = -1.01
+
+
+@kernel
+def pi_law(e, integral, scale, kp, ki, lower, upper, period, clamp):
+    """One period of eq. (85) with conditional integration.
+
+    Returns ``(u_sat, u, integral)``: the command clipped to ``[lower, upper]`` (Python's
+    ``min(max(u, lower), upper)``), the unclipped one, and the integral advanced by
+    ``period e`` unless ``clamp`` holds it (the update would push u further out).
+    """
+    u = scale * (kp * e + ki * integral)
+    u_sat = lower if lower > u else u
+    u_sat = upper if upper < u_sat else u_sat
+    step = period * e
+    hold = clamp and u_sat != u and (scale * ki * step) * (u - u_sat) > 0.0
+    if not hold:
+        integral = integral + step
+    return u_sat, u, integral
 
 
 @dataclass(frozen=True)
@@ -141,13 +160,9 @@ class PiController:
         if not math.isfinite(e):
             raise ValueError(f'rotor speed {rotor_speed!r} must be finite')
         p = self.params
-        u = self.scale * (self.pi.kp * e + self.pi.ki * self.integral)
-        u_sat = min(max(u, p.min_pitch_deg), p.max_pitch_deg)
-        step = self.period * e
-        hold = (self.pi.anti_windup == 'clamp' and u_sat != u
-                and (self.scale * self.pi.ki * step) * (u - u_sat) > 0.0)
-        if not hold:
-            self.integral += step
+        u_sat, u, self.integral = pi_law(e, float(self.integral), self.scale, self.pi.kp,
+                                         self.pi.ki, p.min_pitch_deg, p.max_pitch_deg,
+                                         self.period, self.pi.anti_windup == 'clamp')
         self.saturated = u_sat != u
         self.last_unsaturated_deg = u
         return u_sat

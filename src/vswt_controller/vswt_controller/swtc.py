@@ -33,11 +33,13 @@ In the torque control region the pitch demand stays at its lower limit
 
 """
 
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from vswt_common.config import Param
+from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, param
 
 __all__ = ['SwtcParameters', 'optimal_gain', 'swtc_torque', 'swtc_command', 'SwtcController']
@@ -107,6 +109,23 @@ def optimal_gain(params, swtc=None):
     return params.optimal_gain_k_opt
 
 
+@kernel
+def swtc_law(rotor_speed, k_opt, damping, efficiency, gear_ratio, saturate, limit):
+    """T_g,ref of eq. (84) for one rotor speed [rad/s].
+
+    ``(k_opt w^2 - damping w) / efficiency``, divided by ``gear_ratio`` (1 for the
+    rotor side), clipped to ``±limit`` when ``saturate`` (numpy's clip: NaN kept).
+    """
+    w = rotor_speed
+    torque = (k_opt * w * w - damping * w) / efficiency
+    if gear_ratio != 1.0:
+        torque = torque / gear_ratio
+    if saturate and not math.isnan(torque):
+        torque = torque if torque > -limit else -limit
+        torque = torque if torque < limit else limit
+    return torque
+
+
 def swtc_torque(rotor_speed, params, swtc=None, saturate=True):
     """Return the generator torque demand T_g,ref of the SWTC law, eq. (84).
 
@@ -129,6 +148,12 @@ def swtc_torque(rotor_speed, params, swtc=None, saturate=True):
 
     """
     swtc = SwtcParameters() if swtc is None else swtc
+    if isinstance(rotor_speed, (float, int, np.floating, np.integer)):  # one kernel call
+        ratio = params.gear_ratio if swtc.torque_side == 'generator' else 1.0
+        return float(swtc_law(float(rotor_speed), float(optimal_gain(params, swtc)),
+                              float(swtc.drivetrain_damping), float(swtc.efficiency),
+                              float(ratio), bool(saturate),
+                              float(params.max_generator_torque)))
     w = np.asarray(rotor_speed, dtype=float)
     torque = (optimal_gain(params, swtc) * w * w - swtc.drivetrain_damping * w) / swtc.efficiency
     if swtc.torque_side == 'generator':
