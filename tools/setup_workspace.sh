@@ -205,4 +205,21 @@ else
 fi
 
 bash "$ROOT/tools/setup_node_reader.sh"
+
+# ---------------------------------------------------------------- 7. compiled kernels
+# Compile every step kernel once into the user cache (vswt_common.jit: $VSWT_CACHE_DIR/numba,
+# default ~/.cache/vswt/numba), so that no node compiles on its first step (a cold compile
+# of the QSMC path takes tens of seconds). Again whenever the installed packages changed
+# or the cache is gone.
+KCACHE="$("$VPY" -c 'from vswt_common.jit import cache_dir; print(cache_dir())')"
+KHASH="$(cat "$STAMPS"/py-* 2>/dev/null | sha256sum | cut -d' ' -f1)-$KCACHE"
+if stamp_ok kernels "$KHASH" && [ -n "$(ls -A "$KCACHE" 2>/dev/null)" ]; then
+  say "compiled kernels up to date ($KCACHE)"
+else
+  say "compiling the step kernels into $KCACHE (once; about a minute)"
+  run_logged "$LOGS/kernels.log" "compiling the step kernels" \
+    env ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST AMENT_PREFIX_PATH="$VENV" \
+    "$VPY" -m vswt_bringup.engine_check --warm
+  stamp_set kernels "$KHASH"
+fi
 say "done in $((SECONDS - T0)) s (venv: ${VENV#"$ROOT"/})"

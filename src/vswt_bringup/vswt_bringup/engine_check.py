@@ -137,6 +137,23 @@ def check_case(case: Case, directory: str, horizon: float = 20.0,
     return results
 
 
+def warm(horizon: float = 0.05) -> int:
+    """Compile every kernel into the cache: each law, region, wind and uncertainty, briefly.
+
+    Returns the number of short core-engine runs made (``make setup`` calls this once).
+    """
+    import contextlib
+    import io
+    n = 0
+    with tempfile.TemporaryDirectory(prefix='vswt-warm-') as tmp:
+        for case in CASES:
+            scenario, extra = scenario_files(case, horizon, tmp)
+            with contextlib.redirect_stdout(io.StringIO()):      # ROSCO's banner
+                record_core(scenario, case.controller, extra, case.wind_measurement)
+            n += 1
+    return n
+
+
 def main(argv=None) -> int:
     """Check every case of :data:`CASES`; print a line per case and the totals."""
     ap = argparse.ArgumentParser(prog='python -m vswt_bringup.engine_check',
@@ -146,8 +163,16 @@ def main(argv=None) -> int:
                     default=['distributed', 'composed'])
     ap.add_argument('--only', nargs='*', default=None, help='case names to check')
     ap.add_argument('--out', default=None, help='directory of the runs (default: a temporary one)')
+    ap.add_argument('--warm', action='store_true',
+                    help='only compile every kernel into the cache (short core-engine runs)')
     a = ap.parse_args(argv)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    if a.warm:
+        import time
+        t0 = time.monotonic()
+        print(f'{warm()} short core-engine runs in {time.monotonic() - t0:.1f} s: every kernel '
+              f'compiled into the cache')
+        return 0
     cases = [c for c in CASES if not a.only or c.name in a.only]
     messages = values = bad = 0
     with tempfile.TemporaryDirectory(prefix='vswt-engine-check-') as tmp:
