@@ -29,13 +29,16 @@ def _core_run(controller: str, region: int, horizon: float) -> dict:
     case = Case(controller, region, False, 'true')
     with tempfile.TemporaryDirectory(prefix='vswt-bench-engine-') as tmp:
         scenario, extra = scenario_files(case, horizon, tmp)
+        stats: dict = {}
         t0 = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()):        # ROSCO's banner
-            code, message, recording, _ = record_core(scenario, controller, extra, 'true')
+            code, message, recording, _ = record_core(scenario, controller, extra, 'true',
+                                                      stats)
         wall = time.perf_counter() - t0
     steps = len(recording.rows.get('/command', ()))
     return {'rc': code, 'message': message, 'wall_s': wall, 'steps': steps,
-            'steps_per_second': steps / wall if wall > 0 else 0.0}
+            'stepping_s': stats['wall_time'],       # the loop alone, setup left out
+            'steps_per_second': steps / stats['wall_time'] if stats['wall_time'] > 0 else 0.0}
 
 
 def measure(horizon: float = 60.0, repeats: int = 3) -> dict:
@@ -60,8 +63,8 @@ def lines(figures: dict) -> list[str]:
         rows.append(f'(6) core engine, {label:24s} {min(sps):9.0f} {statistics.median(sps):9.0f} '
                     f'{max(sps):9.0f} steps/s')
     q = figures['qsmc_600s']
-    rows.append(f'(6) core engine, one 600 s QSMC case (Region II): {q["wall_s"]:.1f} s wall, '
-                f'{q["steps_per_second"]:.0f} steps/s')
+    rows.append(f'(6) core engine, one 600 s QSMC case (Region II): {q["wall_s"]:.1f} s wall '
+                f'({q["stepping_s"]:.1f} s stepping), {q["steps_per_second"]:.0f} steps/s')
     return rows
 
 

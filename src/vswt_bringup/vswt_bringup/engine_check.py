@@ -75,10 +75,12 @@ def scenario_files(case: Case, horizon: float, directory: str) -> tuple[str, lis
     return scenario, extra
 
 
-def record_core(scenario: str, controller: str, extra: list[str], wind_measurement: str):
+def record_core(scenario: str, controller: str, extra: list[str], wind_measurement: str,
+                stats: dict | None = None):
     """Run a case in the core engine in this process; return (code, message, recording, ns).
 
-    ``ns`` is the control period in ns (the recording's step grid).
+    ``ns`` is the control period in ns (the recording's step grid); ``stats``, when given,
+    receives the engine's (``wall_time`` of the stepping alone, ``steps_per_second``).
     """
     from vswt_common.config import params_from_data
     from vswt_common.simtime import period_to_ns
@@ -91,7 +93,9 @@ def record_core(scenario: str, controller: str, extra: list[str], wind_measureme
         launch = graph.launch_params(os.path.join(tmp, 'bag'), False,
                                      os.path.join(tmp, 'stats.json'))
     setups = graph.setups(params_from_data(launch, '<launcher>'))
-    code, message, _, recording = run_core(graph, setups)
+    code, message, run_stats, recording = run_core(graph, setups)
+    if stats is not None:
+        stats.update(run_stats)
     return code, message, recording, period_to_ns(setups['clock'].values['control_period'])
 
 
