@@ -49,18 +49,7 @@ from dataclasses import dataclass
 
 from vswt_common.parameters import param
 
-from .smc import (
-    D_E,
-    D_RAW,
-    D_S,
-    D_S_BAR,
-    D_U_BAR,
-    D_UPS_A,
-    D_UPS_B,
-    D_UPS_C,
-    SlidingBase,
-    SlidingParameters,
-)
+from .smc import SlidingBase, SlidingParameters
 
 __all__ = ['QsmcParameters', 'QsmcController']
 
@@ -112,14 +101,12 @@ class QsmcController(SlidingBase):
     def step(self, t, y, xhat, wind_speed, disturbance=None) -> tuple[float, float]:
         """One control step (same arguments and result as :meth:`SmcController.step`)."""
         out = self.law_step(y, xhat, wind_speed, disturbance)     # (59)-(72), one kernel
-        raw = out[D_RAW]
-        self.diagnostics = {'S': float(out[D_S]), 'S_bar': float(out[D_S_BAR]),
-                            'e': float(out[D_E]), 'u_bar': float(out[D_U_BAR]),
-                            'u_c_unclipped': float(raw), 'upsilon_a': float(out[D_UPS_A]),
-                            'upsilon_b': float(out[D_UPS_B]),
-                            'upsilon_c': float(out[D_UPS_C]),
-                            'saturated': bool(self.u[self.index] != raw)}
-        return self.command()
+        S, S_bar, e, u_bar, raw, ups_a, ups_b, ups_c, _ = out.tolist()   # slots D_*
+        u0, u1 = self.u.tolist()
+        self.diagnostics = {'S': S, 'S_bar': S_bar, 'e': e, 'u_bar': u_bar,
+                            'u_c_unclipped': raw, 'upsilon_a': ups_a, 'upsilon_b': ups_b,
+                            'upsilon_c': ups_c, 'saturated': (u1 if self.index else u0) != raw}
+        return u0, u1
 
 
 # ======================================================================================

@@ -538,6 +538,10 @@ class SlidingBase:
         self._scratch = np.zeros(SCRATCH_SIZE)
         self._out = np.zeros(DIAG_SIZE)
         self._zeros = np.zeros(8)
+        self._use_disturbance = bool(s.use_disturbance_estimate)
+        nets = self.networks           # RBFNN-3 absent (SMC): RBFNN-2 fills its place
+        self._weights = (nets['a'], nets['b'], nets.get('c', nets['b']))
+        self._args: tuple | None = None
 
     # ----------------------------------------------------------------------------
     def sample_wind(self, wind_speed: float):
@@ -609,27 +613,33 @@ class SlidingBase:
         """``e, ė, ë`` with e measured and ė, ë from the normal form of the estimate."""
         return y - r[0], terms.z[1] - r[1], terms.z[2] - r[2]
 
+    def _kernel_arguments(self) -> tuple:
+        """Return the arrays :func:`sliding_step` takes after ``(y, v, xhat, d)``."""
+        a, b, c = self._weights
+        wd = self.wind_derivatives
+        return (self.u, self.lower, self.upper, self._cfg, self.nf.prm, self.nf.powers,
+                wd.samples, wd.count, wd.offsets, wd.matrices, a.packed, a.weights,
+                b.packed, b.weights, c.packed, c.weights, self._scratch, self._out)
+
     def law_step(self, y, xhat, wind_speed, disturbance) -> np.ndarray:
         """Run :func:`sliding_step` once (this law, its state in place); return ``out``."""
         if not self._started:
             self.start(xhat)
         x = np.asarray(xhat, dtype=float)
-        if disturbance is None or not self.settings.use_disturbance_estimate:
+        if disturbance is None or not self._use_disturbance:
             d = self._zeros
         else:
             d = np.asarray(disturbance, dtype=float)
-        nets = self.networks
-        a, b = nets['a'], nets['b']
-        c = nets.get('c', b)
-        nf = self.nf
-        wd = self.wind_derivatives
+        args = self._args
+        if (args is None or args[0] is not self.u or args[11] is not self._weights[0].weights
+                or args[13] is not self._weights[1].weights
+                or args[15] is not self._weights[2].weights):
+            args = self._args = self._kernel_arguments()
         out = self._out
-        sliding_step(float(y), float(wind_speed), x, d, self.u, self.lower, self.upper,
-                     self._cfg, nf.prm, nf.powers, wd.samples, wd.count, wd.offsets,
-                     wd.matrices, a.packed, a.weights, b.packed, b.weights, c.packed,
-                     c.weights, self._scratch, out)
+        sliding_step(float(y), float(wind_speed), x, d, *args)
         if out[D_OK] == 0.0:
-            raise ValueError(f'{a.name}: sliding variable is not finite ({out[D_S_BAR]})')
+            name = self.networks['a'].name
+            raise ValueError(f'{name}: sliding variable is not finite ({out[D_S_BAR]})')
         return out
 
     def command(self) -> tuple[float, float]:
@@ -677,9 +687,9 @@ class SmcController(SlidingBase):
             ``(θ_ref [deg], T_g,ref [N m])``, within the actuator limits.
         """
         out = self.law_step(y, xhat, wind_speed, disturbance)
-        raw = out[D_RAW]
-        self.diagnostics = {'S': float(out[D_S]), 'e': float(out[D_E]),
-                            'u_c_unclipped': float(raw), 'upsilon_a': float(out[D_UPS_A]),
-                            'upsilon_b': float(out[D_UPS_B]),
-                            'saturated': bool(self.u[self.index] != raw)}
-        return self.command()
+        S, _, e, _, raw, ups_a, ups_b, _, _ = out.tolist()
+        u0, u1 = self.u.tolist()
+        self.diagnostics = {'S': S, 'e': e, 'u_c_unclipped': raw, 'upsilon_a': ups_a,
+                            'upsilon_b': ups_b,
+                            'saturated': (u1 if self.index else u0) != raw}
+        return u0, u1
