@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from vswt_common.jit import python_function
 from vswt_common.turbine import load_turbine_parameters
 from vswt_controller import normal_form as nfm
 from vswt_controller import openloop, pi, qft, rbfnn, smc, swtc
@@ -281,15 +282,15 @@ def test_generated_kernels_py_func_equal_compiled():
         v = rng.uniform(3.0, 25.0)
         a, b = np.zeros(20), np.zeros(20)
         gen.aero_partials(x[0], x[4], x[5], v, prm[0], prm[1], pw, a)
-        gen.aero_partials.py_func(x[0], x[4], x[5], v, prm[0], prm[1], pw, b)
+        python_function(gen.aero_partials)(x[0], x[4], x[5], v, prm[0], prm[1], pw, b)
         assert same(a, b)
         w, u, d = rng.standard_normal(3), rng.uniform(0, 1e4, 2), rng.standard_normal(8)
         o1, o2 = np.zeros(5), np.zeros(5)
         gen.lie_terms(x, w, u, d, prm, a, pw, o1)
-        gen.lie_terms.py_func(x, w, u, d, prm, a, pw, o2)
+        python_function(gen.lie_terms)(x, w, u, d, prm, a, pw, o2)
         assert same(o1, o2)
         assert same(gen.upsilon_c(x, w, u, d, prm, a, pw),
-                    gen.upsilon_c.py_func(x, w, u, d, prm, a, pw))
+                    python_function(gen.upsilon_c)(x, w, u, d, prm, a, pw))
 
 
 @pytest.mark.slow
@@ -325,12 +326,12 @@ def test_rbf_basis_output_and_adaptation(dim, neurons, layout):
             net.adapt(phi, s_bar, 0.01)
             assert same(net.weights, ref)
         out = np.empty(neurons)
-        rbfnn.rbf_basis.py_func(z, net._lower, net._inv_span, net.centres,
+        python_function(rbfnn.rbf_basis)(z, net._lower, net._inv_span, net.centres,
                                 net._inv_two_psi2, out)
         assert same(out, phi)
         w1, w2 = w.copy(), w.copy()
         rbfnn.rbf_adapt(w1, phi, s_bar, 0.01, 0.001, 0.1)
-        rbfnn.rbf_adapt.py_func(w2, phi, s_bar, 0.01, 0.001, 0.1)
+        python_function(rbfnn.rbf_adapt)(w2, phi, s_bar, 0.01, 0.001, 0.1)
         assert same(w1, w2)
 
 
@@ -429,7 +430,7 @@ def test_sliding_step_py_func_equals_compiled():
                          nets['b'].weights, nets['c'].packed, nets['c'].weights,
                          c._scratch, c._out))
         smc.sliding_step(*args[0])
-        smc.sliding_step.py_func(*args[1])
+        python_function(smc.sliding_step)(*args[1])
         for a, b in zip(args[0], args[1]):
             if isinstance(a, np.ndarray):
                 assert same(a, b)
@@ -457,7 +458,7 @@ def test_qft_filter(region, anti_windup, error):
     s1, s2 = f.state.copy(), f.state.copy()
     o1, o2 = np.zeros(2), np.zeros(2)
     Ad, Bd, Cd, Dd = f.discrete
-    for fn, s, o in ((qft.lti_step, s1, o1), (qft.lti_step.py_func, s2, o2)):
+    for fn, s, o in ((qft.lti_step, s1, o1), (python_function(qft.lti_step), s2, o2)):
         fn(0.3, Ad, Bd, Cd, Dd, f.lower, f.upper, True, f._modes, s, np.zeros(s.size),
            np.zeros(2 * f._modes.size), o)
     assert same(s1, s2) and same(o1, o2)
@@ -485,7 +486,7 @@ def test_pi_law(anti_windup, units):
         assert same(law.pitch_demand(w), u_sat)
         assert same([law.integral, law.last_unsaturated_deg], [integral, u])
         args = (e, integral, law.scale, prm.kp, prm.ki, 0.0, 25.0, 0.01, True)
-        assert same(pi.pi_law(*args), pi.pi_law.py_func(*args))
+        assert same(pi.pi_law(*args), python_function(pi.pi_law)(*args))
 
 
 @pytest.mark.parametrize('side', ['generator', 'rotor'])
@@ -503,7 +504,7 @@ def test_swtc_law(side):
                 t = np.clip(t, -PARAMS.max_generator_torque, PARAMS.max_generator_torque)
             assert same(swtc.swtc_torque(float(w), PARAMS, s, sat), float(t))
             args = (float(w), 2.0e6, 10.0, 0.95, 97.0, sat, 7e4)
-            assert same(swtc.swtc_law(*args), swtc.swtc_law.py_func(*args))
+            assert same(swtc.swtc_law(*args), python_function(swtc.swtc_law)(*args))
 
 
 def test_open_loop_sinusoid():
@@ -512,4 +513,4 @@ def test_open_loop_sinusoid():
         want = s.offset + s.amplitude * math.sin(s.frequency * t + s.phase)
         assert same(s(t), want)
         assert same(openloop.sinusoid(t, 0.3, 0.5, 0.5, 0.1),
-                    openloop.sinusoid.py_func(t, 0.3, 0.5, 0.5, 0.1))
+                    python_function(openloop.sinusoid)(t, 0.3, 0.5, 0.5, 0.1))
