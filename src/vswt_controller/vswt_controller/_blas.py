@@ -23,15 +23,33 @@ __all__ = ['gemv', 'dot']
 
 
 def _find_numpy_blas():
-    """Return ``(library path, symbol prefix, symbol suffix)`` of numpy's OpenBLAS."""
+    """Return ``(library path, symbol prefix, symbol suffix)`` of the BLAS numpy uses.
+
+    A wheel's bundled OpenBLAS (``numpy.libs/libscipy_openblas64_*``) first; else the
+    BLAS library numpy has loaded into this process (``/proc/self/maps``), e.g. a
+    distribution's numpy linked to the system's libcblas/libopenblas.
+    """
+    import ctypes
     root = os.path.dirname(os.path.dirname(np.__file__))
-    for pattern, prefix, suffix in (('libscipy_openblas64_*.so*', 'scipy_cblas_', '64_'),
-                                    ('libscipy_openblas-*.so*', 'scipy_cblas_', '')):
-        found = sorted(glob.glob(os.path.join(root, 'numpy.libs', pattern)))
-        if found:
-            return found[0], prefix, suffix
-    raise ImportError('numpy\'s bundled OpenBLAS (numpy.libs/libscipy_openblas*) not found: '
-                      'the compiled kernels call it to give numpy\'s bits')
+    candidates = sorted(glob.glob(os.path.join(root, 'numpy.libs', 'libscipy_openblas*.so*')))
+    try:
+        with open('/proc/self/maps', encoding='utf-8') as f:
+            loaded = {line.split()[-1] for line in f if 'blas' in line.lower()
+                      and line.split()[-1].startswith('/')}
+        candidates += sorted(loaded - set(candidates))
+    except OSError:
+        pass
+    for path in candidates:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for prefix, suffix in (('scipy_cblas_', '64_'), ('scipy_cblas_', ''),
+                               ('cblas_', '64_'), ('cblas_', '')):
+            if hasattr(lib, f'{prefix}dgemv{suffix}') and hasattr(lib, f'{prefix}ddot{suffix}'):
+                return path, prefix, suffix
+    raise ImportError('the BLAS library numpy uses was not found: the compiled kernels call '
+                      'its cblas_dgemv and cblas_ddot to give numpy\'s bits')
 
 
 _LIBRARY, _PREFIX, _SUFFIX = _find_numpy_blas()
