@@ -132,6 +132,8 @@ def power_coefficient_scalar(tip_speed_ratio, pitch_deg):
 
     """
     dth, amplitude, _, argument = _equation_3_terms(tip_speed_ratio, pitch_deg)
+    if math.isinf(argument):    # still air (lambda infinite): sin is NaN; CPython's raises
+        return math.nan
     return amplitude * math.sin(argument) - 0.00184 * (tip_speed_ratio - 3.0) * dth
 
 

@@ -276,9 +276,9 @@ def interpolate_samples(times, speeds, t):
     """
     n = times.size
     if t <= times[0]:
-        return speeds[0]
+        return float(speeds[0])     # float(): a Python float when run interpreted too
     if t >= times[n - 1]:
-        return speeds[n - 1]
+        return float(speeds[n - 1])
     lo = 0
     hi = n
     while lo < hi:                      # bisect.bisect_right(times, t)
@@ -291,7 +291,7 @@ def interpolate_samples(times, speeds, t):
         return math.nan
     t0 = times[lo - 1]
     t1 = times[lo]
-    return speeds[lo - 1] + (t - t0) / (t1 - t0) * (speeds[lo] - speeds[lo - 1])
+    return float(speeds[lo - 1] + (t - t0) / (t1 - t0) * (speeds[lo] - speeds[lo - 1]))
 
 
 def _sample_arrays(profile):
@@ -461,7 +461,7 @@ def periodic_sample(samples, time_step, t):
     if i >= n:                  # a tiny negative t whose position rounds up to n: s[0]
         i -= n
     v0 = samples[i]
-    return v0 + frac * (samples[(i + 1) % n] - v0)
+    return float(v0 + frac * (samples[(i + 1) % n] - v0))
 
 
 @dataclass(frozen=True)
