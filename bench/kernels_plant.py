@@ -105,13 +105,14 @@ def main(argv=None):
     for region in ('II', 'III'):
         if region == 'II':
             wind = SinusoidWind(mean=7.0, amplitude=4.0, frequency=0.1, phase=0.0)
-            swtc = SwtcController(params)
-            control = (lambda t, x: swtc(t, x))
+            control = SwtcController(params)
             x0 = [1.26, params.gear_ratio * 1.26, 0, 0, 0, 0, 0, 0]
         else:
             wind = SinusoidWind(mean=18.0, amplitude=7.0, frequency=0.1, phase=0.0)
             pi = PiController(params, T, PiParameters(error=ref.NEG, output_units='rad'))
-            control = (lambda t, x: pi.step(x[0]))
+
+            def control(t, x, pi=pi):
+                return pi.step(x[0])
             x0 = [1.26, 0, 0, 0, 0, 0, 0, 0]
         # the trajectory: commands, winds and states of the new plant
         sim = PlantSimulator(model, x0, uncertainty=unc)
