@@ -27,7 +27,6 @@ from vswt_observers.wind_estimator import WindSpeedEstimator, load_wind_estimato
 from vswt_plant import anemometer
 from vswt_plant.aero import MIN_RELATIVE_WIND, power_coefficient, thrust_coefficient
 from vswt_plant.anemometer import NacelleAnemometer, load_anemometer_parameters
-from vswt_plant.friction import _friction_scalar
 from vswt_plant.integrate import PlantSimulator
 from vswt_plant.model import Uncertainty
 
@@ -35,6 +34,15 @@ PERIOD = 0.01
 STEPS = 2000
 COMPARED = {'values': 0}
 
+
+
+def _friction_scalar(w, coulomb, stiction, viscous, stiction_velocity):
+    """Return eq. (19) on floats as the code before the kernels had it (the reference)."""
+    if w == 0.0:
+        return 0.0
+    s = 1.0 if w > 0.0 else -1.0
+    r = w / stiction_velocity
+    return (coulomb + (stiction - coulomb) * math.exp(-r * r)) * s + viscous * w
 
 def assert_bits(new, old):
     """Assert that ``new`` and ``old`` are the same float64 numbers, bit for bit."""
