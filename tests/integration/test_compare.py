@@ -87,7 +87,7 @@ def test_outputs_written(short_compare):
 def _args(tmp_path, **kw):
     base = dict(region='2', uncertainty='off', variant='both', controllers='qft', horizon=3.0,
                 period=None, convergence=False, jobs=1, transient=10.0, params=[],
-                step_timeout=120.0, retries=1, set=None, composed=False,
+                step_timeout=120.0, retries=1, set=None, composed=False, engine='graph',
                 out=str(tmp_path / 'out'), no_plots=True)
     base.update(kw)
     return argparse.Namespace(**base)

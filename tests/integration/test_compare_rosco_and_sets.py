@@ -119,6 +119,7 @@ def _set_args(tmp_path, set_name, **kw):
     base = dict(region='both', uncertainty='both', variant='both', controllers=None,
                 horizon=None, period=None, convergence=False, jobs=1, transient=None,
                 params=[], step_timeout=120.0, retries=0, set=str(set_name), composed=False,
+                engine='graph',
                 out=str(tmp_path / 'out'), no_plots=True)
     base.update(kw)
     return argparse.Namespace(**base)

@@ -180,7 +180,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             turbine, transient: float, progress, step_timeout: float = 120.0,
             retries: int = 1, composed: bool = False,
             wind_measurement: str | None = None, child: bool = False,
-            engine: str = 'graph') -> Case:
+            engine: str = 'graph', bag: bool = True) -> Case:
     """Run one case through the graph, then decode its bag and compute its metrics.
 
     ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's,
@@ -189,7 +189,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     too (a campaign's worker, whose thread cannot take signals). The controller is a
     user's command when the case has one (``case.controller_cmd``, else the
     ``--controller-cmd`` of this invocation). ``engine='core'`` runs it in the core engine
-    (:mod:`.engine`, no bag; the numbers come from its series).
+    (:mod:`.engine`; the numbers come from its series, and it writes the graph's bag only
+    with ``bag``).
     """
     wind_measurement = wind_measurement or case.wind_measurement
     if case.controller_cmd or USER_CONTROLLERS.get(case.controller):
@@ -209,7 +210,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             if composed or child:
                 result = _run_child(case, scenario, horizon, overrides,
                                     list(case.files) + list(extra_files), wind_measurement,
-                                    composed and engine == 'graph', engine)
+                                    composed and engine == 'graph', engine, bag)
             else:
                 user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
                 result = run_scenario(RunOptions(
@@ -218,7 +219,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
                     out=case.out,
                     horizon=horizon, progress=False, extra_params=overrides,
                     extra_files=list(case.files) + list(extra_files),
-                    wind_measurement=wind_measurement, engine=engine))
+                    wind_measurement=wind_measurement, engine=engine, bag=bag))
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
                     or children.stop_requested():
                 break
@@ -259,7 +260,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
 
 def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
                wind_measurement: str | None = None, composed: bool = True,
-               engine: str = 'graph'):
+               engine: str = 'graph', bag: bool = True):
     """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
 
     rclpy allows one composed graph per process at a time, so parallel composed runs each
@@ -269,7 +270,7 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
 
     import yaml
 
-    from .launch import RunResult
+    from .launch import RunResult, summary_from_output
     params = f'{case.out}.params.yaml'
     with open(params, 'w', encoding='utf-8') as f:
         yaml.safe_dump({section: {'ros__parameters': values}
@@ -282,7 +283,8 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     if os.path.exists(series_file):
         os.unlink(series_file)
     cmd = [vswt, 'run', *(['--composed'] if composed else []),
-           *(['--engine', 'core'] if engine == 'core' else []), '--scenario', scenario, *who,
+           *(['--engine', 'core'] + (['--bag'] if bag else []) if engine == 'core' else []),
+           '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json',
            '--series', series_file]
     if wind_measurement is not None:
@@ -296,12 +298,7 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     os.makedirs(case.out, exist_ok=True)
     with open(os.path.join(case.out, 'composed.log'), 'w', encoding='utf-8') as f:
         f.write(stderr)
-    text = stdout
-    start = text.find('{\n')
-    try:
-        summary = json.loads(text[start:]) if start >= 0 else {}
-    except json.JSONDecodeError:
-        summary = {}
+    summary = summary_from_output(stdout)
     if not summary:
         last = (stderr.strip().splitlines() or [''])[-1]
         summary = {'status': f'vswt run exited {proc.returncode}: {last}'}

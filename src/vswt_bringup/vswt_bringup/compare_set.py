@@ -115,7 +115,7 @@ def run_set(args) -> int:
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
     extra = extra_params_files(args)
     cases = expand(campaign, turbine, extra_files=extra, composed=bool(args.composed),
-                   engine=getattr(args, 'engine', 'graph'))
+                   engine=args.engine)
     if args.controllers is not None:
         wanted = {c.strip() for c in args.controllers.split(',') if c.strip()}
         known = {c['controller'] for c in cases} | {label_of(c) for c in cases}
@@ -196,7 +196,7 @@ def run_set(args) -> int:
                      'transient_s': d['transient'], 'jobs': args.jobs,
                      'scheduler': getattr(args, 'scheduler', None),
                      'composed': bool(args.composed),
-                     'engine': getattr(args, 'engine', 'graph'), 'wall_time_s': wall,
+                     'engine': args.engine, 'wall_time_s': wall,
                      'wind_measurements': modes, 'extra_params_files': extra,
                      'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''},
         'not_available': {},

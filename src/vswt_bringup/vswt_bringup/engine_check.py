@@ -15,7 +15,6 @@ region, each wind and both uncertainty settings).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -102,6 +101,7 @@ def record_core(scenario: str, controller: str, extra: list[str], wind_measureme
 def run_graph(scenario: str, controller: str, extra: list[str], wind_measurement: str,
               out: str, composed: bool, env=None, timeout: float = 600.0) -> dict:
     """Run a case through the graph with ``vswt run``; return its summary (``--json``)."""
+    from .launch import summary_from_output
     args = [os.path.join(os.path.dirname(sys.executable), 'vswt'), 'run',
             '--scenario', scenario, '--controller', controller, '--wind-measurement',
             wind_measurement, '--out', out, '--no-progress', '--json']
@@ -111,11 +111,11 @@ def run_graph(scenario: str, controller: str, extra: list[str], wind_measurement
         args.append('--composed')
     proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout, env=env,
                           check=False)
-    try:
-        return json.loads(proc.stdout)
-    except ValueError:
+    summary = summary_from_output(proc.stdout)
+    if not summary:
         raise RuntimeError(f'vswt run {controller} exited {proc.returncode}: '
-                           f'{proc.stderr.strip()[-800:]}') from None
+                           f'{proc.stderr.strip()[-800:]}')
+    return summary
 
 
 def check_case(case: Case, directory: str, horizon: float = 20.0,

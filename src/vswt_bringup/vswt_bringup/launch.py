@@ -236,6 +236,19 @@ class RunResult:
         return '\n'.join(lines)
 
 
+def summary_from_output(text: str) -> dict:
+    """Return the summary ``vswt run --json`` printed in ``text`` ({} if there is none).
+
+    The JSON object starts at the first line that opens one: a composed run's nodes may
+    print before it (ROSCO's banner goes to stdout).
+    """
+    start = text.find('{\n')
+    try:
+        return json.loads(text[start:]) if start >= 0 else {}
+    except json.JSONDecodeError:
+        return {}
+
+
 class Graph:
     """The nodes of one run and their validated parameters."""
 
@@ -751,11 +764,11 @@ def _run_core(options, graph, setups, out, steps_expected) -> RunResult:
         t0 = time.monotonic()
         code, message, stats, recording = run_core(graph, setups, options.progress)
         wall = time.monotonic() - t0
-        if stats.get('fault'):          # the node's log line, as a graph run leaves it
-            node, reason = stats.pop('fault')
+        fault = stats.pop('fault', None)
+        if fault:                       # the node's log line, as a graph run leaves it
+            node, reason = fault
             with open(os.path.join(out, 'logs', f'{node}.log'), 'a', encoding='utf-8') as f:
                 f.write(f'[ERROR] [core] [{node}]: {reason}\n')
-        stats.pop('fault', None)
         series = recording.series(period_ns=period_to_ns(setups['clock'].values[
             'control_period']))
         if options.bag:

@@ -42,37 +42,33 @@ class NodeSpec:
         return 'vswt-' + self.name.replace('_', '-')
 
 
-def _spec(name, node, step, kind):
-    return NodeSpec(name, node, step, kind)
-
-
 #: Every built-in node, in the order a run starts them after the recorder.
 NODES: dict[str, NodeSpec] = {s.name: s for s in (
-    _spec('clock', 'vswt_bringup.clock_node:ClockNode', None, 'infrastructure'),
-    _spec('recorder', 'vswt_bringup.recorder_node:RecorderNode', None, 'infrastructure'),
-    _spec('wind', 'vswt_wind.wind_node:WindNode', 'vswt_wind.steps:WindStep', 'wind'),
-    _spec('plant', 'vswt_plant.plant_node:PlantNode', 'vswt_plant.steps:PlantStep', 'plant'),
-    _spec('anemometer', 'vswt_plant.anemometer_node:AnemometerNode',
+    NodeSpec('clock', 'vswt_bringup.clock_node:ClockNode', None, 'infrastructure'),
+    NodeSpec('recorder', 'vswt_bringup.recorder_node:RecorderNode', None, 'infrastructure'),
+    NodeSpec('wind', 'vswt_wind.wind_node:WindNode', 'vswt_wind.steps:WindStep', 'wind'),
+    NodeSpec('plant', 'vswt_plant.plant_node:PlantNode', 'vswt_plant.steps:PlantStep', 'plant'),
+    NodeSpec('anemometer', 'vswt_plant.anemometer_node:AnemometerNode',
           'vswt_plant.steps:AnemometerStep', 'measurement'),
-    _spec('wind_estimator', 'vswt_observers.wind_estimator_node:WindEstimatorNode',
+    NodeSpec('wind_estimator', 'vswt_observers.wind_estimator_node:WindEstimatorNode',
           'vswt_observers.steps:WindEstimatorStep', 'measurement'),
-    _spec('smo', 'vswt_observers.smo_node:SmoNode', 'vswt_observers.steps:SmoStep',
+    NodeSpec('smo', 'vswt_observers.smo_node:SmoNode', 'vswt_observers.steps:SmoStep',
           'observer'),
-    _spec('nfdo', 'vswt_observers.nfdo_node:NfdoNode', 'vswt_observers.steps:NfdoStep',
+    NodeSpec('nfdo', 'vswt_observers.nfdo_node:NfdoNode', 'vswt_observers.steps:NfdoStep',
           'observer'),
-    _spec('swtc', 'vswt_controller.swtc_node:SwtcNode', 'vswt_controller.steps:SwtcStep',
+    NodeSpec('swtc', 'vswt_controller.swtc_node:SwtcNode', 'vswt_controller.steps:SwtcStep',
           'controller'),
-    _spec('qsmc', 'vswt_controller.qsmc_node:QsmcNode', 'vswt_controller.steps:QsmcStep',
+    NodeSpec('qsmc', 'vswt_controller.qsmc_node:QsmcNode', 'vswt_controller.steps:QsmcStep',
           'controller'),
-    _spec('smc', 'vswt_controller.smc_node:SmcNode', 'vswt_controller.steps:SmcStep',
+    NodeSpec('smc', 'vswt_controller.smc_node:SmcNode', 'vswt_controller.steps:SmcStep',
           'controller'),
-    _spec('pi', 'vswt_controller.pi_node:PiNode', 'vswt_controller.steps:PiStep',
+    NodeSpec('pi', 'vswt_controller.pi_node:PiNode', 'vswt_controller.steps:PiStep',
           'controller'),
-    _spec('qft', 'vswt_controller.qft_node:QftNode', 'vswt_controller.steps:QftStep',
+    NodeSpec('qft', 'vswt_controller.qft_node:QftNode', 'vswt_controller.steps:QftStep',
           'controller'),
-    _spec('openloop', 'vswt_controller.openloop_node:OpenLoopNode',
+    NodeSpec('openloop', 'vswt_controller.openloop_node:OpenLoopNode',
           'vswt_controller.steps:OpenLoopStep', 'controller'),
-    _spec('rosco', 'vswt_controller.rosco_node:RoscoNode', 'vswt_controller.steps:RoscoStep',
+    NodeSpec('rosco', 'vswt_controller.rosco_node:RoscoNode', 'vswt_controller.steps:RoscoStep',
           'controller'),
 )}
 

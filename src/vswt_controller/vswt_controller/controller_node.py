@@ -22,14 +22,14 @@ from vswt_common.lockstep import (
 )
 from vswt_interfaces.msg import Command, DisturbanceEstimate, RotorSpeed, StateEstimate, Wind
 
-from .steps import LawStep, input_values, saturate_output
+from .steps import INPUT_TOPICS, LawStep, input_values, saturate_output
 
-#: input name -> (message type, topic)
+#: input name -> (message type, topic); the topics are the law steps' own (INPUT_TOPICS)
 INPUTS = {
-    'rotor_speed': (RotorSpeed, topics.ROTOR_SPEED),
-    'wind': (Wind, topics.WIND),
-    'state_estimate': (StateEstimate, topics.STATE_ESTIMATE),
-    'disturbance_estimate': (DisturbanceEstimate, topics.DISTURBANCE_ESTIMATE),
+    'rotor_speed': (RotorSpeed, INPUT_TOPICS['rotor_speed']),
+    'wind': (Wind, INPUT_TOPICS['wind']),
+    'state_estimate': (StateEstimate, INPUT_TOPICS['state_estimate']),
+    'disturbance_estimate': (DisturbanceEstimate, INPUT_TOPICS['disturbance_estimate']),
 }
 
 
