@@ -60,6 +60,8 @@ def rk4_step(fun, t, x, dt):
 #: clipped).
 BAD_COMMAND, BAD_WIND, BAD_PERIOD = -1, -2, -3
 
+_FLOAT64 = np.dtype(np.float64)     # a command of this dtype goes to the kernel as it is
+
 
 @kernel
 def advance_period(x, command, wind_speed, t0, period, substeps, saturate, c, work, applied,
@@ -231,7 +233,7 @@ class PlantSimulator:
             If `u` or `wind_speed` is not finite, or `period` <= 0.
 
         """
-        if type(u) is not np.ndarray or u.dtype != np.float64 or u.shape != (NINPUTS,):
+        if type(u) is not np.ndarray or u.dtype is not _FLOAT64 or u.shape != (NINPUTS,):
             u = np.asarray(u, dtype=float).reshape(-1)
             if u.shape != (NINPUTS,):
                 self._bad_command(u, saturate)
