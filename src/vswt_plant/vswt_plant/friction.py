@@ -119,10 +119,15 @@ def friction_torque_scalar(speed, coulomb, stiction, viscous, stiction_velocity,
         return 0.0
     s = 1.0 if speed > 0.0 else -1.0
     r = speed / stiction_velocity
-    r2 = r * r if square == SQUARE_BY_PRODUCT else math.pow(r, square)
     # F_c sgn + (F_s - F_c) e^{-r^2} sgn + F_v omega, eq. (19); exp underflows to 0 for
     # large |r|. Multiplying by sgn = +-1 is exact, so (a + b) sgn == a sgn + b sgn.
-    return (coulomb + (stiction - coulomb) * math.exp(-r2)) * s + viscous * speed
+    rise = stiction - coulomb
+    if rise != 0.0:
+        r2 = r * r if square == SQUARE_BY_PRODUCT else math.pow(r, square)
+        rise = rise * math.exp(-r2)
+    # else F_s = F_c (the paper's values): rise is +0.0, and so is +0.0 e^{-r^2} (the
+    # exponential is in [0, 1]), so the exponential is skipped with the same bits
+    return (coulomb + rise) * s + viscous * speed
 
 
 @kernel
