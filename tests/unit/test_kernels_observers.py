@@ -573,16 +573,16 @@ def test_smo_kernel_py_func_is_the_kernel(model):
     rng = np.random.default_rng(6)
     for options in SMO_OPTIONS:
         obs = SlidingModeObserver(model, random_states(rng, 1)[0], 0.1, 0.2, **options)
-        prm, work = obs._params, obs._work
-        work[smo._DIST] = rng.normal(0.0, 0.1, 8)
+        obs._buf[smo._DIST, :8] = rng.normal(0.0, 0.1, 8)
         for _ in range(20):
             x0 = random_states(rng, 1)[0]
             args = (rng.uniform(0.0, 10.0), rng.uniform(0.0, 4e4), rng.uniform(3.0, 25.0),
                     x0[0] + 0.01, x0[0] - 0.01, PERIOD, True)
-            xa, xb = x0.copy(), x0.copy()
-            ra = smo._smo_advance(xa, prm, work, *args)
-            rb = smo._smo_advance.py_func(xb, prm, work, *args)
-            assert_bits(xa, xb)
+            obs._buf[smo._X, :8] = x0
+            buf_a, buf_b = obs._buf.copy(), obs._buf.copy()
+            ra = smo._smo_advance(buf_a, *args)
+            rb = smo._smo_advance.py_func(buf_b, *args)
+            assert_bits(buf_a, buf_b)
             assert_bits(ra, rb)
 
 
@@ -605,14 +605,12 @@ def test_nfdo_period_from_random_states(model, options):
     # the kernel's py_func
     obs = FrictionDisturbanceObserver(model, **options)
     obs.start(x0[0])
-    X, xs = obs._X.copy(), obs._x.copy()
-    X2, xs2, e1, e2 = X.copy(), xs.copy(), np.empty(8), np.empty(8)
+    buf_a, buf_b = obs._buf.copy(), obs._buf.copy()
     for i in range(20):
         args = (x1[i], float(u[i, 0]), float(u[i, 1]), float(v[i]), PERIOD)
-        assert nfdo._nfdo_advance(X, xs, e1, obs._params, obs._work, *args)
-        assert nfdo._nfdo_advance.py_func(X2, xs2, e2, obs._params, obs._work, *args)
-        assert_bits(X, X2)
-        assert_bits(e1, e2)
+        assert nfdo._nfdo_advance(buf_a, *args)
+        assert nfdo._nfdo_advance.py_func(buf_b, *args)
+        assert_bits(buf_a, buf_b)
 
 
 def estimator_settings():
@@ -680,17 +678,13 @@ def test_estimator_pieces_and_py_funcs(params):
     # the whole step's py_func
     est = WindSpeedEstimator(settings, params, PERIOD)
     est.step(1.0)
-    x1, P1, act1 = est.state.copy(), est.covariance.copy(), est._actuator_state.copy()
-    x2, P2, act2 = x1.copy(), P1.copy(), act1.copy()
-    work = np.zeros((4, 3, 3))
+    buf_a, buf_b = est._buf.copy(), est._buf.copy()
     for _ in range(50):
         args = (1.0 + rng.normal(0.0, 0.05), rng.uniform(0.0, 20.0), rng.uniform(0.0, 5e4),
                 True)
-        assert wind_estimator._ekf_step(x1, P1, act1, est._params, work, *args)
-        assert wind_estimator._ekf_step.py_func(x2, P2, act2, est._params, work, *args)
-        assert_bits(x1, x2)
-        assert_bits(P1, P2)
-        assert_bits(act1, act2)
+        assert wind_estimator._ekf_step(buf_a, *args)
+        assert wind_estimator._ekf_step.py_func(buf_b, *args)
+        assert_bits(buf_a, buf_b)
 
 
 def test_anemometer_pieces_from_random_arguments(params):

@@ -88,7 +88,7 @@ def nominal_constants(model) -> np.ndarray:
 # Eq. (3). DUPLICATE of vswt_plant.aero.power_coefficient (same operations, same order,
 # same bits) until aero.py has its own kernel; then import that one instead.
 # ---------------------------------------------------------------------------------------
-@kernel
+@kernel(inline='always')
 def power_coefficient_eq3(tip_speed_ratio: float, pitch_deg: float) -> float:
     r"""C_p(lambda, theta) of eq. (3), pitch in degrees.
 
@@ -101,14 +101,15 @@ def power_coefficient_eq3(tip_speed_ratio: float, pitch_deg: float) -> float:
             - 0.00184 * (tip_speed_ratio - 3.0) * dth)                      # eq. (3)
 
 
-@kernel
+@kernel(inline='always')
 def nominal_rhs(c, x, u0, u1, v, out):
     """f_hat(x, v_w^r) + g u of eq. (22), the nominal model (no T_Fd), into ``out``.
 
     Parameters
     ----------
-    c : ndarray, shape (NOMINAL_SIZE,)
-        From :func:`nominal_constants`.
+    c : ndarray, shape (NOMINAL_SIZE,) or longer
+        From :func:`nominal_constants` (an observer's parameter array that starts with
+        them will do).
     x : ndarray, shape (8,)
         State (pitch in deg).
     u0, u1 : float
@@ -141,21 +142,21 @@ def nominal_rhs(c, x, u0, u1, v, out):
 # ---------------------------------------------------------------------------------------
 # Classic RK4, the tableau shared by the SMO and the NFDO
 # ---------------------------------------------------------------------------------------
-@kernel
+@kernel(inline='always')
 def rk4_sizes(period: float, substeps: int):
     """Return h = period / n, h/2 and h/6 (in that arithmetic) of ``substeps`` RK4 steps."""
     h = period / substeps
     return h, 0.5 * h, h / 6.0
 
 
-@kernel
+@kernel(inline='always')
 def rk4_stage(x, k, a, out):
     """Stage state ``out = x + a k`` (a = h/2 for k2, k3; h for k4)."""
     for i in range(x.size):
         out[i] = x[i] + a * k[i]
 
 
-@kernel
+@kernel(inline='always')
 def rk4_update(x, k1, k2, k3, k4, h6):
     """RK4 step in place: ``x <- x + h/6 (k1 + 2 (k2 + k3) + k4)``."""
     for i in range(x.size):

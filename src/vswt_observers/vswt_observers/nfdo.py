@@ -55,7 +55,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -120,61 +119,52 @@ def theorem1_sup_bound(gamma_gain: float, beta: float, initial_error: float) -> 
     return math.sqrt(2.0 * (m / kappa + abs(v0 - m / kappa)))
 
 
-# Layout of the NFDO kernel's parameter array: the nominal model's constants, then c, b
-# of Gamma(x) = c x + b, the wind option and the RK4 steps per period.
+# The NFDO's float64 buffer, one array handed to the kernel: row _PRM holds the nominal
+# model's constants, then c, b of Gamma(x) = c x + b, the wind option and the RK4 steps per
+# period; rows _XX, _XS, _EST hold X of eq. (42), the last sample x_hat(t_{k-1}) and
+# T_hat_Fd; the others are the RK4 stages k1..k4, the stage X, x_hat(t_k) - x_hat(t_{k-1}),
+# the interpolated x_hat(tau) and f(x_hat(tau)) + g u.
 _GAIN = NOMINAL_SIZE
 _OFFSET, _FREE, _SUBSTEPS = _GAIN + 1, _GAIN + 2, _GAIN + 3
 _PARAMS_SIZE = _GAIN + 4
-# Rows of the work array: RK4 stages k1..k4, the stage X, x_hat(t_k) - x_hat(t_{k-1}), the
-# interpolated x_hat(tau) and f(x_hat(tau)) + g u.
-_K1, _K2, _K3, _K4, _STAGE, _DX, _XT, _FX = range(8)
+_PRM, _XX, _XS, _EST, _K1, _K2, _K3, _K4, _STAGE, _DX, _XT, _FX = range(12)
+_ROWS = 12
+_FLOAT64 = np.dtype(np.float64)
 
 
-@kernel
+@kernel(inline='always')
 def _nfdo_estimate(X, x, gain, offset, out):
     """T_hat_Fd = X + Gamma(x) = X + c x + b, eq. (41), into ``out``."""
     for i in range(NSTATES):
         out[i] = X[i] + gain * x[i] + offset
 
 
-@kernel
-def _nfdo_model(tau, prm, x0, work, u0, u1, v, period):
-    """x_hat(tau) interpolated over the period and f(x_hat(tau)) + g u, into work rows."""
+@kernel(inline='always')
+def _nfdo_model(tau, prm, x0, dx, xt, fx, u0, u1, v, period):
+    """x_hat(tau) interpolated over the period into ``xt``, f(x_hat(tau)) + g u into ``fx``."""
     r = tau / period
-    dx, xt = work[_DX], work[_XT]
     for i in range(NSTATES):
         xt[i] = x0[i] + r * dx[i]
     ve = v + xt[4] if prm[_FREE] != 0.0 else v       # 'free': the aerodynamics see v
-    nominal_rhs(prm[:NOMINAL_SIZE], xt, u0, u1, ve, work[_FX])
+    nominal_rhs(prm, xt, u0, u1, ve, fx)     # f + g u (prm starts with its constants)
 
 
-@kernel
-def _nfdo_rhs(X, prm, work, out):
-    """dX/dt = -D_f [X + Gamma(x) + f(x) + g u] of eq. (42), D_f = c I, into ``out``.
-
-    Uses the x_hat(tau) and f of the last :func:`_nfdo_model` call.
-    """
-    c, b = prm[_GAIN], prm[_OFFSET]
-    xt, fx = work[_XT], work[_FX]
+@kernel(inline='always')
+def _nfdo_rhs(X, c, b, xt, fx, out):
+    """dX/dt = -D_f [X + Gamma(x) + f(x) + g u] of eq. (42), D_f = c I, into ``out``."""
     for i in range(NSTATES):
         out[i] = -c * (X[i] + c * xt[i] + b + fx[i])                      # eq. (42)
 
 
 @kernel
-def _nfdo_advance(X, x0, estimate, prm, work, x1, u0, u1, v, period):
+def _nfdo_advance(buf, x1, u0, u1, v, period):
     """Integrate X of eq. (42) over one period in place and take the sample x_hat(t_k).
 
     Parameters
     ----------
-    X : ndarray, shape (8,)
-        X(t_{k-1}) in, X(t_k) out.
-    x0 : ndarray, shape (8,)
-        x_hat(t_{k-1}) in, x_hat(t_k) (a copy of ``x1``) out.
-    estimate : ndarray, shape (8,)
-        Receives T_hat_Fd(t_k) (eq. 41).
-    prm : ndarray, shape (_PARAMS_SIZE,)
-    work : ndarray, shape (8, 8)
-        Scratch rows.
+    buf : ndarray, shape (_ROWS, _PARAMS_SIZE)
+        The observer's buffer (layout above): X and x_hat(t_{k-1}) on entry; X(t_k),
+        x_hat(t_k) (a copy of ``x1``) and T_hat_Fd(t_k) (eq. 41) on return.
     x1 : ndarray, shape (8,)
         x_hat(t_k).
     u0, u1 : float
@@ -187,34 +177,40 @@ def _nfdo_advance(X, x0, estimate, prm, work, x1, u0, u1, v, period):
     Returns
     -------
     bool
-        False (and nothing changed) if ``x1`` is not finite.
+        False (and nothing changed) if ``x1`` is not 8 finite numbers.
     """
+    if x1.size != NSTATES:
+        return False
     for i in range(NSTATES):
         if not math.isfinite(x1[i]):
             return False
-    dx = work[_DX]
+    prm = buf[_PRM]
+    c, b = prm[_GAIN], prm[_OFFSET]
+    X, x0 = buf[_XX, :NSTATES], buf[_XS, :NSTATES]
+    dx, xt, fx = buf[_DX, :NSTATES], buf[_XT, :NSTATES], buf[_FX, :NSTATES]
+    k1, k2 = buf[_K1, :NSTATES], buf[_K2, :NSTATES]
+    k3, k4, Xs = buf[_K3, :NSTATES], buf[_K4, :NSTATES], buf[_STAGE, :NSTATES]
     for i in range(NSTATES):
         dx[i] = x1[i] - x0[i]
     n = int(prm[_SUBSTEPS])
     h, hh, h6 = rk4_sizes(period, n)
-    k1, k2, k3, k4, Xs = work[_K1], work[_K2], work[_K3], work[_K4], work[_STAGE]
     for i in range(n):
         tau = i * h
-        _nfdo_model(tau, prm, x0, work, u0, u1, v, period)
-        _nfdo_rhs(X, prm, work, k1)
+        _nfdo_model(tau, prm, x0, dx, xt, fx, u0, u1, v, period)
+        _nfdo_rhs(X, c, b, xt, fx, k1)
         # k2 and k3 are at the same time, so share x_hat(tau + h/2) and f there
-        _nfdo_model(tau + hh, prm, x0, work, u0, u1, v, period)
+        _nfdo_model(tau + hh, prm, x0, dx, xt, fx, u0, u1, v, period)
         rk4_stage(X, k1, hh, Xs)
-        _nfdo_rhs(Xs, prm, work, k2)
+        _nfdo_rhs(Xs, c, b, xt, fx, k2)
         rk4_stage(X, k2, hh, Xs)
-        _nfdo_rhs(Xs, prm, work, k3)
-        _nfdo_model(tau + h, prm, x0, work, u0, u1, v, period)
+        _nfdo_rhs(Xs, c, b, xt, fx, k3)
+        _nfdo_model(tau + h, prm, x0, dx, xt, fx, u0, u1, v, period)
         rk4_stage(X, k3, h, Xs)
-        _nfdo_rhs(Xs, prm, work, k4)
+        _nfdo_rhs(Xs, c, b, xt, fx, k4)
         rk4_update(X, k1, k2, k3, k4, h6)
     for i in range(NSTATES):
         x0[i] = x1[i]
-    _nfdo_estimate(X, x0, prm[_GAIN], prm[_OFFSET], estimate)
+    _nfdo_estimate(X, x0, c, b, buf[_EST, :NSTATES])
     return True
 
 
@@ -264,19 +260,18 @@ class FrictionDisturbanceObserver:
         self.initial_estimate = t0
         self.substeps = int(substeps)
         self.wind_input = wind_input
-        prm = np.empty(_PARAMS_SIZE)
+        self._buf = np.zeros((_ROWS, _PARAMS_SIZE))
+        self._params = prm = self._buf[_PRM]
         prm[:NOMINAL_SIZE] = nominal_constants(model)      # nominal f + g u
         prm[_GAIN] = self.gamma_gain
         prm[_OFFSET] = self.gamma_offset
         prm[_FREE] = wind_input == 'free'
         prm[_SUBSTEPS] = self.substeps
-        self._params = prm
-        self._work = np.zeros((_FX + 1, NSTATES))
-        # Arrays of 8 once started, None before: the accessors check it first
-        # (_require_started), which the type checker cannot follow.
-        self._X: Any = None
-        self._x: Any = None
-        self._estimate = np.zeros(NSTATES)
+        # Views of the buffer: X of eq. (42), the last sample x_hat, T_hat_Fd
+        self._X = self._buf[_XX, :NSTATES]
+        self._x = self._buf[_XS, :NSTATES]
+        self._estimate = self._buf[_EST, :NSTATES]
+        self._started = False
         self.time = 0.0
 
     # -- the design function of eq. (41) ---------------------------------------------------
@@ -303,7 +298,7 @@ class FrictionDisturbanceObserver:
         return self._estimate.copy()
 
     def _require_started(self):
-        if self._X is None:
+        if not self._started:
             raise RuntimeError('call start(x0) with the first state sample first')
 
     def start(self, x0, t0: float = 0.0) -> np.ndarray:
@@ -311,9 +306,10 @@ class FrictionDisturbanceObserver:
         x0 = np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (NSTATES,) or not np.all(np.isfinite(x0)):
             raise ValueError(f'x0 must be 8 finite numbers, got {x0.tolist()}')
-        self._x = x0.copy()
-        self._X = self.initial_estimate - self.gamma(x0)
+        self._x[:] = x0
+        self._X[:] = self.initial_estimate - self.gamma(x0)
         _nfdo_estimate(self._X, self._x, self.gamma_gain, self.gamma_offset, self._estimate)
+        self._started = True
         self.time = float(t0)
         return self.estimate
 
@@ -336,14 +332,16 @@ class FrictionDisturbanceObserver:
         ndarray, shape (8,)
             T_hat_Fd(t + T).
         """
-        self._require_started()
+        if not self._started:
+            self._require_started()
         period = float(period)
         if not period > 0.0:
             raise ValueError(f'period = {period!r} must be > 0')
-        x1 = np.asarray(x_next, dtype=float).reshape(-1)
-        if x1.shape != (NSTATES,) or not _nfdo_advance(
-                self._X, self._x, self._estimate, self._params, self._work, x1,
-                float(u[0]), float(u[1]), float(wind_speed), period):
+        x1 = x_next
+        if not (type(x1) is np.ndarray and x1.dtype is _FLOAT64 and x1.ndim == 1):
+            x1 = np.asarray(x_next, dtype=float).reshape(-1)
+        if not _nfdo_advance(self._buf, x1, float(u[0]), float(u[1]), float(wind_speed),
+                             period):
             raise ValueError(f'x_next must be 8 finite numbers, got {x1.tolist()}')
         self.time += period
         return self._estimate.copy()

@@ -118,7 +118,7 @@ def switching_function(sigma1: float, kind: str = 'sign', boundary_layer: float 
     return switching_term(float(sigma1), SWITCHING_FUNCTIONS.index(kind), float(boundary_layer))
 
 
-@kernel
+@kernel(inline='always')
 def switching_term(sigma1: float, kind: int, boundary_layer: float) -> float:
     """s(sigma_1) of eq. (25) as a kernel: ``kind`` 0 = sgn (sgn(0) = 0), 1 = saturation."""
     if kind == 0:
@@ -236,24 +236,24 @@ def quasi_sliding_band(k1: float, drift_bound: float, period: float) -> float:
     return (k1 + drift_bound) * period
 
 
-# Layout of the SMO kernel's parameter array (built once by SlidingModeObserver): the
-# nominal model's constants, then alpha, K, phi and the options as numbers.
+# The SMO's float64 buffer, one array handed to the kernel: row _PRM holds the nominal
+# model's constants, alpha, K, phi and the options as numbers; row _X holds x_hat; the
+# other rows are the RK4 stages k1..k4, the stage state, the held injection and T_hat_Fd.
 _ALPHA = NOMINAL_SIZE
 _GAIN_K = _ALPHA + NSTATES
 _PHI = _GAIN_K + NSTATES
 _KIND, _HELD, _FREE, _SUBSTEPS = _PHI + 1, _PHI + 2, _PHI + 3, _PHI + 4
 _PARAMS_SIZE = _PHI + 5
-# Rows of the work array: RK4 stages k1..k4, the stage state, the held injection, T_hat_Fd.
-_K1, _K2, _K3, _K4, _STAGE, _INJ, _DIST = range(7)
+_PRM, _X, _K1, _K2, _K3, _K4, _STAGE, _INJ, _DIST = range(9)
+_ROWS = 9
 
 
-@kernel
-def _smo_rhs(tau, x, prm, work, u0, u1, v, y0, y1, period, has_dist, out):
+@kernel(inline='always')
+def _smo_rhs(tau, x, prm, inj, dist, u0, u1, v, y0, y1, period, has_dist, out):
     """Right-hand side of eq. (25) at ``tau`` into ``out`` (module notes: injection modes)."""
     ve = v + x[4] if prm[_FREE] != 0.0 else v        # 'free': the aerodynamics see v
-    nominal_rhs(prm[:NOMINAL_SIZE], x, u0, u1, ve, out)             # f_hat(x_hat) + g u
+    nominal_rhs(prm, x, u0, u1, ve, out)      # f_hat(x_hat) + g u (prm starts with its c)
     if prm[_HELD] != 0.0:
-        inj = work[_INJ]
         for i in range(NSTATES):
             out[i] = out[i] + inj[i]
         return
@@ -263,23 +263,19 @@ def _smo_rhs(tau, x, prm, work, u0, u1, v, y0, y1, period, has_dist, out):
     for i in range(NSTATES):
         out[i] = out[i] + prm[_ALPHA + i] * sigma + prm[_GAIN_K + i] * s   # eq. (25)
     if has_dist:
-        dist = work[_DIST]
         for i in range(NSTATES):
             out[i] = out[i] + dist[i]
 
 
 @kernel
-def _smo_advance(x, prm, work, u0, u1, v, y0, y1, period, has_dist):
+def _smo_advance(buf, u0, u1, v, y0, y1, period, has_dist):
     """Integrate eq. (25) over one period in place (``substeps`` RK4 steps).
 
     Parameters
     ----------
-    x : ndarray, shape (8,)
-        x_hat(t_{k-1}) in, x_hat(t_k) out.
-    prm : ndarray, shape (_PARAMS_SIZE,)
-        Nominal constants, alpha, K, phi, options (see the layout above).
-    work : ndarray, shape (7, 8)
-        Scratch rows; row ``_DIST`` holds T_hat_Fd when ``has_dist``.
+    buf : ndarray, shape (_ROWS, _PARAMS_SIZE)
+        The observer's buffer (layout above): x_hat(t_{k-1}) in row _X on entry,
+        x_hat(t_k) on return; row _DIST holds T_hat_Fd when ``has_dist``.
     u0, u1 : float
         Command held over the period [deg, N m].
     v : float
@@ -289,36 +285,38 @@ def _smo_advance(x, prm, work, u0, u1, v, y0, y1, period, has_dist):
     period : float
         T [s].
     has_dist : bool
-        Add work[_DIST] to f_hat.
+        Add T_hat_Fd to f_hat.
 
     Returns
     -------
     float
         The innovation y(t_k) - x_hat1(t_k).
     """
+    prm = buf[_PRM]
+    x = buf[_X, :NSTATES]
+    inj, dist = buf[_INJ, :NSTATES], buf[_DIST, :NSTATES]
     if prm[_HELD] != 0.0:
         # sigma_1(t_{k-1}) and K s(sigma_1) held over the period
         sigma = y0 - x[0]
         s = switching_term(sigma, int(prm[_KIND]), prm[_PHI])
-        inj = work[_INJ]
         for i in range(NSTATES):
             inj[i] = prm[_ALPHA + i] * sigma + prm[_GAIN_K + i] * s
         if has_dist:
-            dist = work[_DIST]
             for i in range(NSTATES):
                 inj[i] = inj[i] + dist[i]
     n = int(prm[_SUBSTEPS])
     h, hh, h6 = rk4_sizes(period, n)
-    k1, k2, k3, k4, xs = work[_K1], work[_K2], work[_K3], work[_K4], work[_STAGE]
+    k1, k2 = buf[_K1, :NSTATES], buf[_K2, :NSTATES]
+    k3, k4, xs = buf[_K3, :NSTATES], buf[_K4, :NSTATES], buf[_STAGE, :NSTATES]
     for i in range(n):
         tau = i * h                      # time since the start of the period
-        _smo_rhs(tau, x, prm, work, u0, u1, v, y0, y1, period, has_dist, k1)
+        _smo_rhs(tau, x, prm, inj, dist, u0, u1, v, y0, y1, period, has_dist, k1)
         rk4_stage(x, k1, hh, xs)
-        _smo_rhs(tau + hh, xs, prm, work, u0, u1, v, y0, y1, period, has_dist, k2)
+        _smo_rhs(tau + hh, xs, prm, inj, dist, u0, u1, v, y0, y1, period, has_dist, k2)
         rk4_stage(x, k2, hh, xs)
-        _smo_rhs(tau + hh, xs, prm, work, u0, u1, v, y0, y1, period, has_dist, k3)
+        _smo_rhs(tau + hh, xs, prm, inj, dist, u0, u1, v, y0, y1, period, has_dist, k3)
         rk4_stage(x, k3, h, xs)
-        _smo_rhs(tau + h, xs, prm, work, u0, u1, v, y0, y1, period, has_dist, k4)
+        _smo_rhs(tau + h, xs, prm, inj, dist, u0, u1, v, y0, y1, period, has_dist, k4)
         rk4_update(x, k1, k2, k3, k4, h6)
     return y1 - x[0]
 
@@ -387,7 +385,9 @@ class SlidingModeObserver:
         self.injection = injection
         self.substeps = int(substeps)
         self.wind_input = wind_input
-        prm = np.empty(_PARAMS_SIZE)
+        self._buf = np.zeros((_ROWS, _PARAMS_SIZE))
+        self._params = prm = self._buf[_PRM]
+        self._x = self._buf[_X, :NSTATES]         # views of the buffer
         prm[:NOMINAL_SIZE] = nominal_constants(model)      # nominal f + g u
         prm[_ALPHA:_GAIN_K] = self.alpha
         prm[_GAIN_K:_PHI] = self.k
@@ -396,9 +396,7 @@ class SlidingModeObserver:
         prm[_HELD] = injection == 'held'
         prm[_FREE] = wind_input == 'free'
         prm[_SUBSTEPS] = self.substeps
-        self._params = prm
-        self._work = np.zeros((_DIST + 1, NSTATES))
-        self._x = x0.copy()
+        self._x[:] = x0
         self._y = math.nan
         self.time = 0.0
         self.innovation = math.nan
@@ -498,10 +496,9 @@ class SlidingModeObserver:
         y1 = float(y_next)
         has_dist = disturbance is not None
         if has_dist:
-            self._work[_DIST] = np.asarray(disturbance, dtype=float).reshape(NSTATES)
-        self.innovation = _smo_advance(self._x, self._params, self._work, float(u[0]),
-                                       float(u[1]), float(wind_speed), self._y, y1, period,
-                                       has_dist)
+            self._buf[_DIST, :NSTATES] = np.asarray(disturbance, dtype=float).reshape(NSTATES)
+        self.innovation = _smo_advance(self._buf, float(u[0]), float(u[1]),
+                                       float(wind_speed), self._y, y1, period, has_dist)
         self._y = y1
         self.time += period
         return self._x.copy()

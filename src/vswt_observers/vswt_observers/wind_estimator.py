@@ -44,7 +44,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from vswt_common.jit import kernel
+from vswt_common.jit import kernel, python_function
 from vswt_common.parameters import param
 
 from .integration import fma, power_coefficient_eq3
@@ -120,7 +120,7 @@ def power_coefficient_and_slope(tip_speed_ratio, pitch_deg):
     return _cp_and_slope(float(tip_speed_ratio), float(pitch_deg))
 
 
-@kernel
+@kernel(inline='always')
 def _cp_and_slope(tip_speed_ratio, pitch_deg):
     """Kernel of :func:`power_coefficient_and_slope`."""
     dth = pitch_deg - 2.0
@@ -140,9 +140,20 @@ _PARAMS_SIZE = 24
 # Entries of the actuator array: the pitch model's [theta, dtheta/dt], the torque model's
 # state, and the mean pitch and torque the filter used over the last period.
 _ACT_PITCH, _ACT_RATE, _ACT_TORQUE, _ACT_MEAN_PITCH, _ACT_MEAN_TORQUE = range(5)
+# The estimator's float64 buffer, one array handed to the kernel: the state x (3), the
+# covariance P (3 x 3), the actuator array (5), the parameters and a scratch of 4 x 3 x 3.
+_B_X, _B_P, _B_ACT, _B_PRM, _B_WORK = 0, 3, 12, 17, 17 + _PARAMS_SIZE
+_BUFFER_SIZE = _B_WORK + 36
 
 
-@kernel
+@kernel(inline='always')
+def _buffer_views(buf):
+    """x, P, act, prm, work: the views of the estimator's buffer (layout above)."""
+    return (buf[_B_X:_B_P], buf[_B_P:_B_ACT].reshape((3, 3)), buf[_B_ACT:_B_PRM],
+            buf[_B_PRM:_B_WORK], buf[_B_WORK:_BUFFER_SIZE].reshape((4, 3, 3)))
+
+
+@kernel(inline='always')
 def _aerodynamic_torque(prm, rotor_speed, wind_speed, pitch_deg):
     """T_r and its partials dT_r/domega_r, dT_r/dv (see WindSpeedEstimator's method)."""
     w = rotor_speed
@@ -161,7 +172,7 @@ def _aerodynamic_torque(prm, rotor_speed, wind_speed, pitch_deg):
     return torque, d_omega, d_wind
 
 
-@kernel
+@kernel(inline='always')
 def _gemm3(a, b, b_transposed, out):
     """out = a @ b (or a @ b.T) for 3x3 matrices, in the arithmetic of numpy's matmul here.
 
@@ -183,20 +194,16 @@ def _gemm3(a, b, b_transposed, out):
 
 
 @kernel
-def _ekf_step(x, P, act, prm, work, y, pitch_ref, torque_ref, predict):
+def _ekf_step(buf, y, pitch_ref, torque_ref, predict):
     """One step of the EKF (module notes) in place; see WindSpeedEstimator.step.
 
     Parameters
     ----------
-    x : ndarray, shape (3,)
-        [omega_r, v_t, v_m], updated only if the result is finite.
-    P : ndarray, shape (3, 3)
-        Covariance, updated with ``x``.
-    act : ndarray, shape (5,)
-        Actuator states and the mean pitch and torque of the period (layout above).
-    prm : ndarray, shape (_PARAMS_SIZE,)
-    work : ndarray, shape (4, 3, 3)
-        Scratch; work[3, 0] receives the new state (also when it is not finite).
+    buf : ndarray, shape (_BUFFER_SIZE,)
+        The estimator's buffer: x = [omega_r, v_t, v_m] and P, updated only if the new x
+        is finite; the actuator states and the mean pitch and torque of the period; the
+        parameters; a scratch whose row work[3, 0] receives the new x (also when it is
+        not finite).
     y : float
         Measured omega_r [rad/s].
     pitch_ref, torque_ref : float
@@ -209,6 +216,7 @@ def _ekf_step(x, P, act, prm, work, y, pitch_ref, torque_ref, predict):
     bool
         Whether the new state is finite (and was stored).
     """
+    x, P, act, prm, work = _buffer_views(buf)
     xn = work[3, 0]
     phi, M, Pn = work[0], work[1], work[2]
     if predict:
@@ -299,8 +307,10 @@ class WindSpeedEstimator:
     Attributes
     ----------
     state : ndarray, shape (3,)
-        [omega_r (rad/s), v_t (m/s), v_m (m/s)] after the last step.
+        [omega_r (rad/s), v_t (m/s), v_m (m/s)] after the last step (updated in place;
+        assigning copies into it).
     covariance : ndarray, shape (3, 3)
+        Likewise.
     pitch_deg, torque : float
         Pitch [deg] and generator torque [N m] the model used over the last period.
 
@@ -325,7 +335,8 @@ class WindSpeedEstimator:
         self._pitch_phi = phi[:2, :2]
         self._pitch_gamma = phi[:2, 2]
         self._torque_decay = math.exp(-T / p.generator_time_constant)
-        prm = np.empty(_PARAMS_SIZE)
+        self._buf = np.zeros(_BUFFER_SIZE)
+        x, P, self._actuator_state, prm, self._work = python_function(_buffer_views)(self._buf)
         prm[_RADIUS], prm[_AERO] = p.rotor_radius, self._c
         prm[_MIN_SPEED], prm[_MIN_WIND] = self._min_speed, estimator.min_wind_speed
         prm[_INERTIA], prm[_LENGTH] = self.inertia, self.length_scale
@@ -341,11 +352,28 @@ class WindSpeedEstimator:
         prm[_GAMMA0:_GAMMA1 + 1] = self._pitch_gamma
         prm[_CUBE] = 3.0                 # an array entry: the kernel calls pow, as CPython
         self._params = prm
-        self._actuator_state = np.zeros(5)
-        self._work = np.zeros((4, 3, 3))
-        self.state = np.array([0.0, 0.0, estimator.initial_wind_speed])
-        self.covariance = np.diag(np.asarray(estimator.initial_variances, dtype=float))
+        x[:] = 0.0, 0.0, estimator.initial_wind_speed
+        P[:] = np.diag(np.asarray(estimator.initial_variances, dtype=float))
+        self._state, self._covariance = x, P
         self._started = False
+
+    @property
+    def state(self):
+        """[omega_r (rad/s), v_t (m/s), v_m (m/s)] after the last step, shape (3,)."""
+        return self._state
+
+    @state.setter
+    def state(self, value):
+        self._state[:] = value
+
+    @property
+    def covariance(self):
+        """P after the last step, shape (3, 3)."""
+        return self._covariance
+
+    @covariance.setter
+    def covariance(self, value):
+        self._covariance[:] = value
 
     @property
     def pitch_deg(self):
@@ -388,7 +416,7 @@ class WindSpeedEstimator:
         y = float(rotor_speed)
         if not math.isfinite(y):
             raise ValueError(f'rotor speed {rotor_speed!r} must be finite')
-        x = self.state
+        x = self._state
         if not self._started:
             self._started = True
             x[0] = y
@@ -399,8 +427,7 @@ class WindSpeedEstimator:
                                  'needed (pitch_ref_deg, generator_torque_ref)')
             predict = True
             pitch_ref, torque_ref = float(pitch_ref_deg), float(generator_torque_ref)
-        if not _ekf_step(x, self.covariance, self._actuator_state, self._params, self._work, y,
-                         pitch_ref, torque_ref, predict):
+        if not _ekf_step(self._buf, y, pitch_ref, torque_ref, predict):
             raise ValueError('wind estimator state is no longer finite: '
                              f'{self._work[3, 0].tolist()}')
         return float(x[1] + x[2])

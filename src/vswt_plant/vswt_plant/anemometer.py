@@ -160,7 +160,7 @@ _SQUARE = 2.0
 # Eq. (3). DUPLICATE of vswt_plant.aero.power_coefficient (same operations, same order,
 # same bits) until aero.py has its own kernel; then import that one instead.
 # ---------------------------------------------------------------------------------------
-@kernel
+@kernel(inline='always')
 def _power_coefficient(tip_speed_ratio, pitch_deg):
     """C_p(lambda, theta) of eq. (3), pitch in degrees."""
     dth = pitch_deg - 2.0
@@ -169,7 +169,7 @@ def _power_coefficient(tip_speed_ratio, pitch_deg):
             - 0.00184 * (tip_speed_ratio - 3.0) * dth)                      # eq. (3)
 
 
-@kernel
+@kernel(inline='always')
 def _induction_from_power(cp, square):
     """Kernel of :func:`induction_from_power` (``square`` = 2.0, see _SQUARE)."""
     if not cp > 0.0:
@@ -186,7 +186,7 @@ def _induction_from_power(cp, square):
     return 0.5 * (lo + hi)
 
 
-@kernel
+@kernel(inline='always')
 def _induction_from_thrust(ct):
     """Kernel of :func:`induction_from_thrust`."""
     if not ct > 0.0:
@@ -196,15 +196,16 @@ def _induction_from_thrust(ct):
     return 0.5 * (1.0 - math.sqrt(1.0 - ct))
 
 
-# Layout of the sensor kernel's parameter array (built once by NacelleAnemometer) and of
-# its state array.
+# The sensor's float64 buffer, one array handed to the kernel: the parameters (built once
+# by NacelleAnemometer), then the state: lag state, last reading, started flag.
 (_RADIUS, _WAKE, _FROM_THRUST, _DISTANCE_CONSTANT, _MIN_SPEED, _PERIOD, _MIN_WIND,
  _EXPONENT) = range(8)
 _PARAMS_SIZE = 8
-_LAGGED, _READING, _STARTED = range(3)
+_LAGGED, _READING, _STARTED = _PARAMS_SIZE, _PARAMS_SIZE + 1, _PARAMS_SIZE + 2
+_BUFFER_SIZE = _PARAMS_SIZE + 3
 
 
-@kernel
+@kernel(inline='always')
 def _induction(prm, relative_wind, rotor_speed, pitch_deg):
     """Axial induction a at this operating point (NacelleAnemometer.induction)."""
     v = relative_wind
@@ -218,7 +219,7 @@ def _induction(prm, relative_wind, rotor_speed, pitch_deg):
     return _induction_from_thrust(_power_coefficient(lam, pitch_deg) / lam)  # eq. (6)
 
 
-@kernel
+@kernel(inline='always')
 def _waked_wind(prm, relative_wind, rotor_speed, pitch_deg):
     """v_w^r (1 - k a), floored at 0 (NacelleAnemometer.waked_wind)."""
     a = _induction(prm, relative_wind, rotor_speed, pitch_deg)
@@ -226,7 +227,7 @@ def _waked_wind(prm, relative_wind, rotor_speed, pitch_deg):
     return 0.0 if 0.0 > u else u         # max(u, 0.0), as Python's max
 
 
-@kernel
+@kernel(inline='always')
 def _time_constant(prm, speed):
     """tau = l_0 / max(speed, min_speed) (NacelleAnemometer.time_constant)."""
     floor = prm[_MIN_SPEED]
@@ -234,21 +235,22 @@ def _time_constant(prm, speed):
 
 
 @kernel
-def _anemometer_step(state, prm, relative_wind, rotor_speed, pitch_deg, sample, noise):
+def _anemometer_step(buf, relative_wind, rotor_speed, pitch_deg, sample, noise):
     """One control period of the sensor in place; return the reading (NacelleAnemometer.step).
 
-    ``sample``: this step is a sample instant, read the lag state plus ``noise``.
+    ``buf`` is the sensor's buffer (layout above); ``sample``: this step is a sample
+    instant, read the lag state plus ``noise``.
     """
-    u = _waked_wind(prm, relative_wind, rotor_speed, pitch_deg)
-    if state[_STARTED] == 0.0:
-        state[_LAGGED] = u                  # settled at the start
-        state[_STARTED] = 1.0
+    u = _waked_wind(buf[:_PARAMS_SIZE], relative_wind, rotor_speed, pitch_deg)
+    if buf[_STARTED] == 0.0:
+        buf[_LAGGED] = u                  # settled at the start
+        buf[_STARTED] = 1.0
     if sample:
-        r = state[_LAGGED] + noise
-        state[_READING] = 0.0 if 0.0 > r else r
-    decay = math.exp(-prm[_PERIOD] / _time_constant(prm, u))
-    state[_LAGGED] = u + (state[_LAGGED] - u) * decay
-    return state[_READING]
+        r = buf[_LAGGED] + noise
+        buf[_READING] = 0.0 if 0.0 > r else r
+    decay = math.exp(-buf[_PERIOD] / _time_constant(buf[:_PARAMS_SIZE], u))
+    buf[_LAGGED] = u + (buf[_LAGGED] - u) * decay
+    return buf[_READING]
 
 
 def wake_factor(distance_downstream, rotor_radius):
@@ -312,34 +314,33 @@ class NacelleAnemometer:
         self.wake_factor = wake_factor(anemometer.distance_downstream, turbine.rotor_radius)
         self._rng = np.random.default_rng(anemometer.seed)
         self._noise_std = float(anemometer.noise_std)
-        prm = np.empty(_PARAMS_SIZE)
+        self._buf = np.zeros(_BUFFER_SIZE)
+        self._params = prm = self._buf[:_PARAMS_SIZE]
         prm[_RADIUS], prm[_WAKE] = turbine.rotor_radius, self.wake_factor
         prm[_FROM_THRUST] = anemometer.induction_from != 'power_coefficient'
         prm[_DISTANCE_CONSTANT] = anemometer.distance_constant
         prm[_MIN_SPEED], prm[_PERIOD] = anemometer.min_speed, self.period
         prm[_MIN_WIND], prm[_EXPONENT] = MIN_RELATIVE_WIND, _SQUARE
-        self._params = prm
-        self._state = np.zeros(3)           # lagged, reading, started
         self._steps = 0
 
     @property
     def lagged(self):
         """The cup's lag state y at the current step [m/s] (None before the first step)."""
-        return float(self._state[_LAGGED]) if self._state[_STARTED] else None
+        return float(self._buf[_LAGGED]) if self._buf[_STARTED] else None
 
     @lagged.setter
     def lagged(self, value):
-        self._state[_STARTED] = value is not None
-        self._state[_LAGGED] = 0.0 if value is None else float(value)
+        self._buf[_STARTED] = value is not None
+        self._buf[_LAGGED] = 0.0 if value is None else float(value)
 
     @property
     def reading(self):
         """The last published reading [m/s]."""
-        return float(self._state[_READING])
+        return float(self._buf[_READING])
 
     @reading.setter
     def reading(self, value):
-        self._state[_READING] = float(value)
+        self._buf[_READING] = float(value)
 
     def induction(self, relative_wind, rotor_speed, pitch_deg):
         """Axial induction a at this operating point (module notes, step 2)."""
@@ -376,7 +377,7 @@ class NacelleAnemometer:
         sample = self._steps % self.every == 0
         noise = (float(self._rng.normal(0.0, self._noise_std))
                  if sample and self._noise_std > 0.0 else 0.0)
-        reading = _anemometer_step(self._state, self._params, float(relative_wind),
-                                   float(rotor_speed), float(pitch_deg), sample, noise)
+        reading = _anemometer_step(self._buf, float(relative_wind), float(rotor_speed),
+                                   float(pitch_deg), sample, noise)
         self._steps += 1
         return reading
