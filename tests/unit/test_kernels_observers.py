@@ -569,6 +569,29 @@ def test_smo_period_from_random_states(model, options, disturbance):
         assert_bits(new.innovation, old.innovation)
 
 
+@pytest.mark.parametrize('wind_input', ['relative', 'free'])
+def test_smo_dynamics_from_random_states(model, wind_input):
+    rng = np.random.default_rng(11)
+    n = 1000
+    x, (u, v) = random_states(rng, n), random_inputs(rng, n)
+    y = x[:, 0] + rng.normal(0.0, 0.02, n)
+    dist = rng.normal(0.0, 0.1, (n, 8))
+    alpha, k = rng.uniform(0.0, 0.5, 8), rng.uniform(0.0, 0.5, 8)
+    obs = SlidingModeObserver(model, x[0], alpha, k, switching='saturation',
+                              boundary_layer=0.01, wind_input=wind_input)
+    rhs = ref_scalar_rhs(model)
+    for i in range(n):
+        xh = [float(a) for a in x[i]]
+        ve = float(v[i]) + (xh[4] if wind_input == 'free' else 0.0)
+        old = np.array(rhs(0.0, xh, float(u[i, 0]), float(u[i, 1]), ve))
+        sigma = float(y[i]) - xh[0]
+        old += alpha * sigma + k * ref_switching_function(sigma, 'saturation', 0.01)
+        d = dist[i] if i % 2 else None
+        if d is not None:
+            old += d
+        assert_bits(obs.dynamics(0.0, x[i], u[i], v[i], y[i], d), old)
+
+
 def test_smo_kernel_py_func_is_the_kernel(model):
     rng = np.random.default_rng(6)
     for options in SMO_OPTIONS:

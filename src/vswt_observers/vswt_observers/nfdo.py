@@ -46,6 +46,13 @@ between x_hat(t_{k-1}) and x_hat(t_k), u and v held (the values the plant held),
 then sets T_hat(t_k) = X(t_k) + Gamma(x_hat(t_k)). The D_f x_hat_dot part is therefore
 captured exactly, as D_f (x_hat(t_k) - x_hat(t_{k-1})); only f(x_hat(t)) is approximated.
 
+The period is one call of the compiled kernel ``_nfdo_advance`` (numba, see
+:mod:`vswt_common.jit`) on the observer's float64 buffer, with f + g u from
+:func:`vswt_observers.integration.nominal_rhs` and the RK4 pieces shared with the SMO, in
+the operation order of the former pure-Python loop (same bits, checked by
+tests/unit/test_kernels_observers.py). The stages k2 and k3 are at the same time, so they
+share one evaluation of x_hat(t) and f.
+
 Initial value: X(0) = T_hat_0 - Gamma(x_hat(0)) with T_hat_0 = ``initial_estimate``
 (default 0: no prior knowledge). X(0) = 0, the other natural reading, would start the
 estimate at Gamma(x_hat(0)) = 2 x_hat(0) + 0.5, a meaningless value.

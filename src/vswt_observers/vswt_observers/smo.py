@@ -34,6 +34,12 @@ choice (the paper, a continuous-time design, does not say):
     shrinks with the sub-step, not the period), at the price of using y_k for x_hat(t_k)
     and of a discontinuous right-hand side inside the RK4 step.
 
+The period is one call of the compiled kernel ``_smo_advance`` (numba, see
+:mod:`vswt_common.jit`) on the observer's float64 buffer; it evaluates f_hat + g u with
+:func:`vswt_observers.integration.nominal_rhs` and uses the RK4 pieces shared with the
+NFDO, in the operation order of the former pure-Python loop (same bits, checked by
+tests/unit/test_kernels_observers.py).
+
 Switching function s (``switching``): ``'sign'`` is the paper's sgn (sgn(0) = 0);
 ``'saturation'`` is sat(sigma_1 / phi) with a boundary layer phi (``boundary_layer``),
 a linear gain K/phi inside the layer (discrete-time stable only if K_1 T / phi < 2,
@@ -300,7 +306,7 @@ def _smo_advance(buf, u0, u1, v, y0, y1, period, has_dist):
         sigma = y0 - x[0]
         s = switching_term(sigma, int(prm[_KIND]), prm[_PHI])
         for i in range(NSTATES):
-            inj[i] = prm[_ALPHA + i] * sigma + prm[_GAIN_K + i] * s
+            inj[i] = prm[_ALPHA + i] * sigma + prm[_GAIN_K + i] * s       # eq. (25)
         if has_dist:
             for i in range(NSTATES):
                 inj[i] = inj[i] + dist[i]

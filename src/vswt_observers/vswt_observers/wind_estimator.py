@@ -33,6 +33,11 @@ from ROSCO's code: F is the exact Jacobian of the model (ROSCO interpolates a ta
 first-order poles for dT_r/domega and drops dC_p/dlambda in dT_r/dv), and the covariance
 update is the standard discrete one (ROSCO's adds -K R_m K^T inside the prediction).
 
+A step is one call of the compiled kernel ``_ekf_step`` (numba, see :mod:`vswt_common.jit`)
+on the estimator's float64 buffer, with the arithmetic of the former numpy code: the 3x3
+products as numpy's matmul computes them here (OpenBLAS: fused multiply-adds in the order
+k = 0, 1, 2), ``v ** 3`` as a call of ``pow`` (checked by tests/unit/test_kernels_observers.py).
+
 Neglected by the model and therefore seen as wind: the shaft torsion, the tower's motion
 (the estimate is a relative, rotor-effective wind v_w - d(xi)/dt, eq. 14), and friction and
 disturbance (eq. 19, d(t)) when the scenario has uncertainty.

@@ -37,6 +37,11 @@ docs/wind_measurement.md; in order:
    is added, and the reading is held until the next sample (zero-order hold).  A reading
    below 0 m/s is set to 0 (a cup does not turn backwards).
 
+A step is one call of the compiled kernel ``_anemometer_step`` (numba, see
+:mod:`vswt_common.jit`) on the sensor's float64 buffer; the reading error is drawn in
+Python from the seeded ``numpy.random.default_rng`` (the same stream as before), only at
+sample instants.
+
 The sensor value at step k depends on the waked wind of the steps before it (its lag state
 at t_k); at step 0 the sensor is settled at the first waked wind.
 """
