@@ -24,7 +24,7 @@ from vswt_observers import integration, nfdo, smo, wind_estimator
 from vswt_observers.nfdo import FrictionDisturbanceObserver
 from vswt_observers.smo import SlidingModeObserver
 from vswt_observers.wind_estimator import WindSpeedEstimator, load_wind_estimator_parameters
-from vswt_plant import anemometer
+from vswt_plant import aero, anemometer
 from vswt_plant.aero import MIN_RELATIVE_WIND, power_coefficient, thrust_coefficient
 from vswt_plant.anemometer import NacelleAnemometer, load_anemometer_parameters
 from vswt_plant.integrate import PlantSimulator
@@ -475,16 +475,6 @@ def random_inputs(rng, n):
     return u, v
 
 
-def test_power_coefficient_eq3_is_aeros(params):
-    rng = np.random.default_rng(1)
-    lam = np.concatenate([rng.uniform(-2.0, 25.0, N_RANDOM), [0.0, 3.0, 9.442]])
-    pitch = np.concatenate([rng.uniform(-5.0, 35.0, N_RANDOM), [2.0, 0.0, 0.0]])
-    old = power_coefficient(lam, pitch)
-    for kern in (integration.power_coefficient_eq3, anemometer._power_coefficient):
-        assert_bits([kern(a, b) for a, b in zip(lam, pitch)], old)
-        assert_bits([kern.py_func(a, b) for a, b in zip(lam[:500], pitch[:500])], old[:500])
-
-
 @pytest.mark.parametrize('wind_input', ['relative', 'free'])
 def test_nominal_rhs_is_the_models_scalar_rhs(model, wind_input):
     rng = np.random.default_rng(2)
@@ -684,7 +674,7 @@ def test_estimator_pieces_and_py_funcs(params):
     old = [ref_power_coefficient_and_slope(a, b) for a, b in zip(lam, pitch)]
     assert_bits([wind_estimator.power_coefficient_and_slope(a, b)
                  for a, b in zip(lam, pitch)], old)
-    assert_bits([wind_estimator._cp_and_slope.py_func(a, b)
+    assert_bits([aero.power_coefficient_and_slope_scalar.py_func(a, b)
                  for a, b in zip(lam[:500], pitch[:500])], old[:500])
     settings = estimator_settings()
     new, ref = WindSpeedEstimator(settings, params, PERIOD), RefEstimator(settings, params,

@@ -20,10 +20,8 @@ have in common lives here, as kernels (:func:`vswt_common.jit.kernel`):
   numpy's small matrix products call, for kernels that must reproduce them bit for bit
   (the wind-speed estimator).
 
-Eq. (3) is here too (:func:`power_coefficient_eq3`): a copy of
-``vswt_plant.aero.power_coefficient`` in scalar kernel form, with the same operations and
-order (it gives the same bits: numpy's ``sin`` on float64 and libm's agree here). It is
-the only aerodynamic formula this module duplicates.
+Eq. (3) is not written here: the model calls ``vswt_plant.aero.power_coefficient_scalar``,
+the one definition of C_p that the plant, the observers and the anemometer share.
 """
 
 from __future__ import annotations
@@ -38,10 +36,10 @@ from numba.core import cgutils
 from numba.extending import intrinsic, overload
 
 from vswt_common.jit import kernel
-from vswt_plant.aero import MIN_RELATIVE_WIND
+from vswt_plant.aero import MIN_RELATIVE_WIND, power_coefficient_scalar
 
-__all__ = ['NOMINAL_SIZE', 'nominal_constants', 'nominal_rhs', 'power_coefficient_eq3',
-           'rk4_sizes', 'rk4_stage', 'rk4_update', 'fma']
+__all__ = ['NOMINAL_SIZE', 'nominal_constants', 'nominal_rhs', 'rk4_sizes', 'rk4_stage',
+           'rk4_update', 'fma']
 
 NSTATES = 8
 
@@ -84,23 +82,6 @@ def nominal_constants(model) -> np.ndarray:
     return c
 
 
-# ---------------------------------------------------------------------------------------
-# Eq. (3). DUPLICATE of vswt_plant.aero.power_coefficient (same operations, same order,
-# same bits) until aero.py has its own kernel; then import that one instead.
-# ---------------------------------------------------------------------------------------
-@kernel(inline='always')
-def power_coefficient_eq3(tip_speed_ratio: float, pitch_deg: float) -> float:
-    r"""C_p(lambda, theta) of eq. (3), pitch in degrees.
-
-    C_p = {0.5 - 0.0167 (theta - 2)} sin(pi (lambda + 0.1) / (18 - 0.3 (theta - 2)))
-    - 0.00184 (lambda - 3) (theta - 2).
-    """
-    dth = pitch_deg - 2.0
-    return ((0.5 - 0.0167 * dth) * math.sin(math.pi * (tip_speed_ratio + 0.1)
-                                            / (18.0 - 0.3 * dth))
-            - 0.00184 * (tip_speed_ratio - 3.0) * dth)                      # eq. (3)
-
-
 @kernel(inline='always')
 def nominal_rhs(c, x, u0, u1, v, out):
     """f_hat(x, v_w^r) + g u of eq. (22), the nominal model (no T_Fd), into ``out``.
@@ -123,7 +104,7 @@ def nominal_rhs(c, x, u0, u1, v, out):
     vr = v - x5                                                             # eq. (14)
     if vr > c[_MIN_WIND]:
         lam = x1 * c[_RADIUS] / vr                                          # eq. (4)
-        cp = power_coefficient_eq3(lam, x6)                                 # eq. (3)
+        cp = power_coefficient_scalar(lam, x6)                              # eq. (3)
         guard = c[_GUARD]
         # T_r = P_r / omega_r, eqs (1)-(2), with the rotor-speed guard
         tr = c[_HALF_RHO_AREA] * vr * vr * vr * cp / (x1 if x1 > guard else guard)

@@ -51,8 +51,9 @@ import numpy as np
 
 from vswt_common.jit import kernel, python_function
 from vswt_common.parameters import param
+from vswt_plant.aero import power_coefficient_and_slope_scalar
 
-from .integration import fma, power_coefficient_eq3
+from .integration import fma
 
 __all__ = ['WindEstimatorParameters', 'WindSpeedEstimator', 'load_wind_estimator_parameters',
            'power_coefficient_and_slope']
@@ -122,19 +123,7 @@ def power_coefficient_and_slope(tip_speed_ratio, pitch_deg):
     cp, dcp_dlambda : float
 
     """
-    return _cp_and_slope(float(tip_speed_ratio), float(pitch_deg))
-
-
-@kernel(inline='always')
-def _cp_and_slope(tip_speed_ratio, pitch_deg):
-    """Kernel of :func:`power_coefficient_and_slope`."""
-    dth = pitch_deg - 2.0
-    amp = 0.5 - 0.0167 * dth
-    period = 18.0 - 0.3 * dth
-    arg = math.pi * (tip_speed_ratio + 0.1) / period
-    cp = power_coefficient_eq3(tip_speed_ratio, pitch_deg)                  # eq. (3)
-    slope = amp * math.cos(arg) * math.pi / period - 0.00184 * dth          # dC_p/dlambda
-    return cp, slope
+    return power_coefficient_and_slope_scalar(float(tip_speed_ratio), float(pitch_deg))
 
 
 # Layout of the estimator kernel's parameter array (built once by WindSpeedEstimator).
@@ -169,7 +158,7 @@ def _aerodynamic_torque(prm, rotor_speed, wind_speed, pitch_deg):
         v = prm[_MIN_WIND]
     r = prm[_RADIUS]
     lam = w * r / v                                                          # eq. (4)
-    cp, slope = _cp_and_slope(lam, pitch_deg)
+    cp, slope = power_coefficient_and_slope_scalar(lam, pitch_deg)
     c = prm[_AERO]
     torque = c * v ** prm[_CUBE] * cp / w         # eqs (1)-(2); pow at run time, as CPython
     d_omega = c * v * v * (slope * r * w - cp * v) / (w * w)

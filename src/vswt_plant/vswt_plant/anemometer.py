@@ -55,7 +55,7 @@ import numpy as np
 from vswt_common.jit import kernel
 from vswt_common.parameters import param
 
-from .aero import MIN_RELATIVE_WIND
+from .aero import MIN_RELATIVE_WIND, power_coefficient_scalar
 
 __all__ = ['AnemometerParameters', 'NacelleAnemometer', 'INDUCTION_SOURCES',
            'induction_from_power', 'induction_from_thrust', 'wake_factor',
@@ -161,19 +161,6 @@ def induction_from_thrust(thrust_coefficient_value):
 _SQUARE = 2.0
 
 
-# ---------------------------------------------------------------------------------------
-# Eq. (3). DUPLICATE of vswt_plant.aero.power_coefficient (same operations, same order,
-# same bits) until aero.py has its own kernel; then import that one instead.
-# ---------------------------------------------------------------------------------------
-@kernel(inline='always')
-def _power_coefficient(tip_speed_ratio, pitch_deg):
-    """C_p(lambda, theta) of eq. (3), pitch in degrees."""
-    dth = pitch_deg - 2.0
-    return ((0.5 - 0.0167 * dth) * math.sin(math.pi * (tip_speed_ratio + 0.1)
-                                            / (18.0 - 0.3 * dth))
-            - 0.00184 * (tip_speed_ratio - 3.0) * dth)                      # eq. (3)
-
-
 @kernel(inline='always')
 def _induction_from_power(cp, square):
     """Kernel of :func:`induction_from_power` (``square`` = 2.0, see _SQUARE)."""
@@ -218,10 +205,10 @@ def _induction(prm, relative_wind, rotor_speed, pitch_deg):
         return 0.0
     lam = rotor_speed * prm[_RADIUS] / v                                     # eq. (4)
     if prm[_FROM_THRUST] == 0.0:
-        return _induction_from_power(_power_coefficient(lam, pitch_deg), prm[_EXPONENT])
+        return _induction_from_power(power_coefficient_scalar(lam, pitch_deg), prm[_EXPONENT])
     if not lam > 0.0:
         return 0.0
-    return _induction_from_thrust(_power_coefficient(lam, pitch_deg) / lam)  # eq. (6)
+    return _induction_from_thrust(power_coefficient_scalar(lam, pitch_deg) / lam)  # eq. (6)
 
 
 @kernel(inline='always')
