@@ -15,12 +15,13 @@ import numpy as np
 from vswt_common.config import ConfigError
 from vswt_common.parameters import from_parameters
 
+from .aero import power_coefficient_scalar
 from .anemometer import AnemometerParameters, NacelleAnemometer
 from .friction import FrictionParameters, friction_torque
 from .integrate import PlantSimulator
 from .model import TurbineModel, Uncertainty
 
-_sin, _power, _PI = np.sin, np.power, np.pi
+_power = np.power
 
 #: Fields of ``/truth/plant_state`` in :meth:`PlantStep.measure`'s ``truth`` tuple, in the
 #: message's order (vswt_interfaces/PlantState).
@@ -152,8 +153,8 @@ class PlantStep:
     def _outputs(self, x, wind_speed):
         """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
 
-        Same operations in the same order on floats (numpy's sin and power where the model
-        uses them, so every value is bit-identical); a relative wind <= 0 or a rotor below
+        Same operations in the same order on floats (eq. 3's kernel, numpy's power where
+        the model uses it, so every value is bit-identical); a relative wind <= 0 or a rotor below
         the aerodynamic guard takes the model's own array code.
         """
         w, vr = x[0], wind_speed - x[4]
@@ -165,9 +166,7 @@ class PlantStep:
                     o['generator_friction_torque'])
         R = self._radius
         lam = w * R / vr
-        dth = x[5] - 2.0
-        cp = float((0.5 - 0.0167 * dth) * _sin(_PI * (lam + 0.1) / (18.0 - 0.3 * dth))
-                   - 0.00184 * (lam - 3.0) * dth)
+        cp = power_coefficient_scalar(lam, x[5])                            # eq. (3)
         power = float(self._k_power * _power(vr, 3) * cp)
         torque = power / w
         if self._friction is None:
