@@ -490,7 +490,7 @@ def make_output_dir(path: str, named: str | None = None) -> None:
 
 
 def _program(name: str) -> str:
-    script = f'vswt-{name}'
+    script = NODES[name].script
     bindir = os.path.dirname(sys.executable)
     path = shutil.which(script, path=bindir + os.pathsep + os.environ.get('PATH', ''))
     if path is None:

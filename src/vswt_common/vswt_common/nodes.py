@@ -38,8 +38,8 @@ class NodeSpec:
 
     @property
     def script(self) -> str:
-        """Console script of the node (``vswt-<name>``, ``_`` written ``-``)."""
-        return 'vswt-' + self.name.replace('_', '-')
+        """Console script of the node, ``vswt-<name>`` (what the launcher starts)."""
+        return f'vswt-{self.name}'
 
 
 #: Every built-in node, in the order a run starts them after the recorder.
