@@ -2,8 +2,10 @@
 
 Each case runs 20 s through the distributed graph, through the composed graph and in the
 core engine; every step topic is compared message by message, every float64 field bit for
-bit. The cases cover every built-in law in each of its regions, each control-side wind
-and both uncertainty settings; ``python -m vswt_bringup.engine_check`` runs all 66.
+bit. The covering cases (tests/integration/engine_cases.py) cover every built-in law in
+each of its regions, each control-side wind and both uncertainty settings; the laws with
+the observers are in test_engine_equality_observers.py. ``python -m
+vswt_bringup.engine_check`` runs all 66 cases.
 """
 
 import json
@@ -11,21 +13,10 @@ import json
 import numpy as np
 import pytest
 
-from vswt_bringup.engine_check import CASES, Case, check_case, scenario_files
+from vswt_bringup.engine_check import CASES, Case, scenario_files
 
-from conftest import ROOT, assert_one_line_error, ros_env, run_cli
-
-#: A covering subset of engine_check.CASES: every law and region, each wind three times or
-#: more, uncertainty on and off.
-COVERING = [Case('swtc', 2, False, 'true'), Case('pi', 3, True, 'anemometer'),
-            Case('qft', 2, True, 'estimator'), Case('qft', 3, False, 'anemometer'),
-            Case('smc', 2, False, 'estimator'), Case('smc', 3, True, 'true'),
-            Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'anemometer'),
-            Case('rosco', 2, False, 'anemometer'), Case('rosco', 3, True, 'estimator'),
-            Case('openloop', 2, True, 'true')]
-
-HORIZON = 20.0
-STEPS = int(HORIZON / 0.01)
+from conftest import ROOT, assert_one_line_error, run_cli
+from engine_cases import COVERING, OBSERVED, assert_engine_equals_both_graphs
 
 
 def test_the_covering_cases_are_cases():
@@ -36,19 +27,10 @@ def test_the_covering_cases_are_cases():
     assert {c.uncertainty for c in COVERING} == {False, True}
 
 
-@pytest.mark.parametrize('case', COVERING, ids=lambda c: c.name)
+@pytest.mark.parametrize('case', [c for c in COVERING if c.controller not in OBSERVED],
+                         ids=lambda c: c.name)
 def test_engine_equals_both_graphs(tmp_path, case):
-    results = check_case(case, str(tmp_path), HORIZON, ('distributed', 'composed'),
-                         env=ros_env())
-    observers = case.controller in ('smc', 'qsmc', 'openloop')
-    # /clock is not an engine topic; /truth/wind, /wind, /rotor_speed, /truth/plant_state,
-    # /command and, with the observers, /state_estimate and /disturbance_estimate
-    expected = STEPS * (7 if observers else 5)
-    for mode, r in results.items():
-        assert r['status'] == 'completed' and r['core_status'] == 'completed', (mode, r)
-        assert r['mismatches'] == [], (mode, r['mismatches'][:5])
-        assert r['messages'] == expected, (mode, r['messages'])
-        print(f'{case.name} {mode}: {r["messages"]} messages, {r["values"]} values equal')
+    assert_engine_equals_both_graphs(tmp_path, case)
 
 
 def _summary(proc):

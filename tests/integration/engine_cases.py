@@ -1,0 +1,37 @@
+"""The covering cases of the engine-equality tests and their check (a helper module).
+
+The cases cover every built-in law in each of its regions, each control-side wind and
+both uncertainty settings; they are split over two test modules (with and without the
+observers) so that the suite's two workers share them.
+"""
+
+from vswt_bringup.engine_check import Case, check_case
+
+from conftest import ros_env
+
+#: A covering subset of engine_check.CASES: every law and region, each wind three times or
+#: more, uncertainty on and off.
+COVERING = [Case('swtc', 2, False, 'true'), Case('pi', 3, True, 'anemometer'),
+            Case('qft', 2, True, 'estimator'), Case('qft', 3, False, 'anemometer'),
+            Case('smc', 2, False, 'estimator'), Case('smc', 3, True, 'true'),
+            Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'anemometer'),
+            Case('rosco', 2, False, 'anemometer'), Case('rosco', 3, True, 'estimator'),
+            Case('openloop', 2, True, 'true')]
+OBSERVED = ('smc', 'qsmc', 'openloop')       # the laws that run with the SMO and the NFDO
+
+HORIZON = 20.0
+STEPS = int(HORIZON / 0.01)
+
+
+def assert_engine_equals_both_graphs(tmp_path, case):
+    """Run ``case`` through both graphs and the core engine; assert every value is equal."""
+    results = check_case(case, str(tmp_path), HORIZON, ('distributed', 'composed'),
+                         env=ros_env())
+    # /clock is not an engine topic; /truth/wind, /wind, /rotor_speed, /truth/plant_state,
+    # /command and, with the observers, /state_estimate and /disturbance_estimate
+    expected = STEPS * (7 if case.controller in OBSERVED else 5)
+    for mode, r in results.items():
+        assert r['status'] == 'completed' and r['core_status'] == 'completed', (mode, r)
+        assert r['mismatches'] == [], (mode, r['mismatches'][:5])
+        assert r['messages'] == expected, (mode, r['messages'])
+        print(f'{case.name} {mode}: {r["messages"]} messages, {r["values"]} values equal')
