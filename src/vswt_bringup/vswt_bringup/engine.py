@@ -220,7 +220,7 @@ class CoreLoop:
                 fault = estimate_fault(smo.kind, stamp, period_ns, x_hat)
                 if fault is not None:
                     return self._stop(k, smo.kind, fault)
-                x_hat = np.array([float(x) for x in x_hat])
+                # a new float64 array (the observer's copy): what /state_estimate carries
                 se_rows.append((*x_hat.tolist(), smo.innovation))
                 inputs['state_estimate'] = x_hat
             if nfdo is not None:
@@ -228,8 +228,8 @@ class CoreLoop:
                 fault = estimate_fault(nfdo.kind, stamp, period_ns, d)
                 if fault is not None:
                     return self._stop(k, nfdo.kind, fault)
-                disturbance = np.array([float(x) for x in d])
-                de_rows.append((disturbance.tolist(), float(np.linalg.norm(d))))
+                disturbance = d             # a new float64 array (the observer's copy)
+                de_rows.append((d.tolist(), float(np.linalg.norm(d))))
                 inputs['disturbance_estimate'] = disturbance
             inputs['rotor_speed'] = y
             inputs['wind'] = v_ctrl

@@ -9,11 +9,13 @@ t_k, of t_{k-1} and the command of t_{k-1} as the plant held it (:func:`held_com
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from vswt_common.config import ConfigError
 from vswt_common.parameters import from_parameters
-from vswt_plant.model import TurbineModel, saturate_command
+from vswt_plant.model import TurbineModel, saturate_command, saturate_scalar
 
 from .nfdo import FrictionDisturbanceObserver, NfdoParameters
 from .smo import SlidingModeObserver, SmoParameters
@@ -21,15 +23,21 @@ from .wind_estimator import WindEstimatorParameters, WindSpeedEstimator
 
 
 def held_command(turbine, pitch_ref_deg: float, generator_torque_ref: float) -> np.ndarray:
-    """Return the command of t_{k-1} as the plant held it: saturated exactly as the plant does."""
-    u, _ = saturate_command(np.array([pitch_ref_deg, generator_torque_ref], dtype=float),
-                            turbine)
-    return u
+    """Return the command of t_{k-1} as the plant held it: saturated exactly as the plant does.
+
+    Raises ValueError (as :func:`~vswt_plant.model.saturate_command`) for a command that is
+    not finite.
+    """
+    p0, p1 = float(pitch_ref_deg), float(generator_torque_ref)
+    if not (math.isfinite(p0) and math.isfinite(p1)):
+        saturate_command(np.array([p0, p1]), turbine)      # raises its one-line error
+    s0, s1, _ = saturate_scalar(p0, p1, turbine)
+    return np.array([s0, s1])
 
 
 def estimate_fault(kind: str, stamp_ns: int, period_ns: int, estimate) -> str | None:
     """Return the fault reason of an estimate that is not finite (None when it is)."""
-    if np.all(np.isfinite(estimate)):
+    if all(map(math.isfinite, estimate.tolist())):
         return None
     return (f'{kind}: estimate is not finite at step {stamp_ns // period_ns} '
             f'(t = {stamp_ns * 1e-9:.3f} s): {estimate.tolist()}')

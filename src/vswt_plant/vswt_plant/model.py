@@ -74,6 +74,7 @@ from .friction import (
 
 __all__ = ['holdable_wind_range', 'STATE_NAMES', 'STATE_UNITS', 'INPUT_NAMES', 'INPUT_UNITS',
            'NSTATES', 'NINPUTS', 'Uncertainty', 'TurbineModel', 'saturate_command',
+           'saturate_scalar',
            'plant_rhs', 'plant_outputs', 'uncertainty_term_into', 'disturbance_into',
            'OUTPUT_NAMES', 'NCONSTANTS']
 
@@ -355,10 +356,20 @@ def saturate_command(u, params):
     if u.shape != (NINPUTS,) or not np.all(np.isfinite(u)):
         raise ValueError(f'command must be 2 finite numbers [pitch_ref_deg, '
                          f'generator_torque_ref], got {u.tolist()}')
+    s0, s1, saturated = saturate_scalar(float(u[0]), float(u[1]), params)
+    return np.array([s0, s1]), saturated
+
+
+def saturate_scalar(pitch_ref_deg: float, generator_torque_ref: float, params):
+    """Clip two finite floats to the actuator limits: ``(pitch, torque, saturated)``.
+
+    The arithmetic of :func:`saturate_command` (which checks its input, then calls this),
+    on floats and without arrays: the step loops of the plant and the observers use it.
+    """
     tmax = params.max_generator_torque
-    sat = np.array([min(max(u[0], params.min_pitch_deg), params.max_pitch_deg),
-                    min(max(u[1], -tmax), tmax)])
-    return sat, bool(sat[0] != u[0] or sat[1] != u[1])
+    s0 = min(max(pitch_ref_deg, params.min_pitch_deg), params.max_pitch_deg)
+    s1 = min(max(generator_torque_ref, -tmax), tmax)
+    return s0, s1, (s0 != pitch_ref_deg or s1 != generator_torque_ref)
 
 
 class TurbineModel:

@@ -17,9 +17,9 @@ from vswt_common.parameters import from_parameters
 
 from .aero import power_coefficient_scalar
 from .anemometer import AnemometerParameters, NacelleAnemometer
-from .friction import FrictionParameters, friction_torque
+from .friction import SQUARE_BY_POW, FrictionParameters, friction_torque_scalar
 from .integrate import PlantSimulator
-from .model import TurbineModel, Uncertainty
+from .model import TurbineModel, Uncertainty, saturate_scalar, uncertainty_term_into
 
 _power = np.power
 
@@ -80,6 +80,12 @@ class PlantStep:
         self._k_power = 0.5 * t.air_density * math.pi * t.rotor_radius ** 2
         self._friction = None if self.uncertainty is None else self.uncertainty.friction
         self._no_disturbance = [0.0] * 8
+        if self.uncertainty is not None:
+            self._constants = self.model.kernel_constants(self.uncertainty)
+            self._disturbance = np.empty(8)
+        f = self._friction
+        self._friction_args: tuple = () if f is None else (
+            f.coulomb, f.stiction, f.viscous, f.stiction_velocity, SQUARE_BY_POW)
         self.max_speed = float(params['max_rotor_speed'])
         self.min_speed = float(params['min_rotor_speed'])
         if not self.min_speed < self.max_speed:
@@ -97,9 +103,10 @@ class PlantStep:
         out = self._outputs(x, wind_speed)
         if self.uncertainty is None:
             disturbance = self._no_disturbance
-        else:
-            disturbance = [float(v) for v in self.model.uncertainty_term(
-                np.array(x), stamp_ns * 1e-9, self.uncertainty)]
+        else:                   # T_Fd(x, t) of eq. (26), as TurbineModel.uncertainty_term
+            uncertainty_term_into(np.array(x), stamp_ns * 1e-9, self._constants,
+                                  self._disturbance)
+            disturbance = self._disturbance.tolist()
         truth = (*x, wind_speed, *out, disturbance, float(self.applied[0]),
                  float(self.applied[1]), self.saturated)
         return x[0], truth
@@ -140,15 +147,9 @@ class PlantStep:
         return None
 
     def _saturate(self, p0: float, p1: float):
-        """Apply :func:`~vswt_plant.model.saturate_command` to two finite floats.
-
-        The same values, no array round trips.
-        """
-        t = self.turbine
-        tmax = t.max_generator_torque
-        s0 = min(max(p0, t.min_pitch_deg), t.max_pitch_deg)
-        s1 = min(max(p1, -tmax), tmax)
-        return np.array([s0, s1]), (s0 != p0 or s1 != p1)
+        """Apply :func:`~vswt_plant.model.saturate_scalar` to two finite floats."""
+        s0, s1, saturated = saturate_scalar(p0, p1, self.turbine)
+        return np.array([s0, s1]), saturated
 
     def _outputs(self, x, wind_speed):
         """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
@@ -171,9 +172,9 @@ class PlantStep:
         torque = power / w
         if self._friction is None:
             fr = fg = 0.0
-        else:
-            fr = float(friction_torque(w, self._friction))
-            fg = float(friction_torque(x[1], self._friction))
+        else:                   # eq. (19), as friction_torque on a scalar
+            fr = friction_torque_scalar(w, *self._friction_args)
+            fg = friction_torque_scalar(x[1], *self._friction_args)
         return (vr, lam, cp, torque, power, torque / R, x[7] * x[1], fr, fg)
 
 
