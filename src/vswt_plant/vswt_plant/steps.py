@@ -14,14 +14,18 @@ import numpy as np
 
 from vswt_common.config import ConfigError
 from vswt_common.parameters import from_parameters
+from vswt_common.simtime import period_to_ns
 
-from .aero import power_coefficient_scalar
 from .anemometer import AnemometerParameters, NacelleAnemometer
-from .friction import SQUARE_BY_POW, FrictionParameters, friction_torque_scalar
+from .friction import FrictionParameters
 from .integrate import PlantSimulator
-from .model import TurbineModel, Uncertainty, saturate_scalar, uncertainty_term_into
-
-_power = np.power
+from .model import (
+    TurbineModel,
+    Uncertainty,
+    plant_outputs,
+    saturate_scalar,
+    uncertainty_term_into,
+)
 
 #: Fields of ``/truth/plant_state`` in :meth:`PlantStep.measure`'s ``truth`` tuple, in the
 #: message's order (vswt_interfaces/PlantState).
@@ -64,28 +68,20 @@ class PlantStep:
 
     def __init__(self, setup):
         self.params = params = setup.values
-        self.turbine = t = setup.turbine
-        self.model = TurbineModel(t)
+        self.turbine = setup.turbine
+        self.model = TurbineModel(self.turbine)
         self.uncertainty = uncertainty_from_setup(setup)
         self.sim = PlantSimulator(self.model, np.asarray(params['initial_state'], float),
                                   uncertainty=self.uncertainty, substeps=params['substeps'])
-        from vswt_common.simtime import period_to_ns
         self.period_ns = period_to_ns(params['control_period'])
         self.period_s = self.period_ns * 1e-9
         self.wind_speed = float('nan')
         self.applied = np.zeros(2)   # command held over the period that ends at this stamp
         self.saturated = False
-        self._guard = t.min_rotor_speed_for_aero
-        self._radius = t.rotor_radius
-        self._k_power = 0.5 * t.air_density * math.pi * t.rotor_radius ** 2
-        self._friction = None if self.uncertainty is None else self.uncertainty.friction
         self._no_disturbance = [0.0] * 8
-        if self.uncertainty is not None:
-            self._constants = self.model.kernel_constants(self.uncertainty)
-            self._disturbance = np.empty(8)
-        f = self._friction
-        self._friction_args: tuple = () if f is None else (
-            f.coulomb, f.stiction, f.viscous, f.stiction_velocity, SQUARE_BY_POW)
+        self._output_constants = self.model.kernel_constants(self.uncertainty)
+        self._output_values = np.empty(9)
+        self._disturbance = np.empty(8)
         self.max_speed = float(params['max_rotor_speed'])
         self.min_speed = float(params['min_rotor_speed'])
         if not self.min_speed < self.max_speed:
@@ -99,12 +95,13 @@ class PlantStep:
         ``truth`` holds the values of ``/truth/plant_state`` in :data:`TRUTH_FIELDS` order.
         """
         self.wind_speed = wind_speed = float(wind_speed)
-        x = self.sim.state.tolist()
-        out = self._outputs(x, wind_speed)
+        state = self.sim.state
+        x = state.tolist()
+        out = self._outputs(state, wind_speed)
         if self.uncertainty is None:
             disturbance = self._no_disturbance
         else:                   # T_Fd(x, t) of eq. (26), as TurbineModel.uncertainty_term
-            uncertainty_term_into(np.array(x), stamp_ns * 1e-9, self._constants,
+            uncertainty_term_into(state, stamp_ns * 1e-9, self._output_constants,
                                   self._disturbance)
             disturbance = self._disturbance.tolist()
         truth = (*x, wind_speed, *out, disturbance, float(self.applied[0]),
@@ -151,31 +148,14 @@ class PlantStep:
         s0, s1, saturated = saturate_scalar(p0, p1, self.turbine)
         return np.array([s0, s1]), saturated
 
-    def _outputs(self, x, wind_speed):
-        """Return the derived quantities of :meth:`TurbineModel.outputs`, as a tuple of floats.
+    def _outputs(self, x, wind_speed) -> list:
+        """Return v_w^r, lambda, C_p, T_r, P_r, F_t, P_e, F_r, F_g of the state ``x``.
 
-        Same operations in the same order on floats (eq. 3's kernel, numpy's power where
-        the model uses it, so every value is bit-identical); a relative wind <= 0 or a rotor below
-        the aerodynamic guard takes the model's own array code.
+        :meth:`TurbineModel.outputs` of one state, its kernel (``model.plant_outputs``)
+        called directly.
         """
-        w, vr = x[0], wind_speed - x[4]
-        if not (vr > 0.0 and w > self._guard):
-            o = self.model.outputs(np.array(x), wind_speed, self.uncertainty)
-            return (o['relative_wind_speed'], o['tip_speed_ratio'], o['power_coefficient'],
-                    o['aerodynamic_torque'], o['aerodynamic_power'], o['thrust_force'],
-                    o['electrical_power'], o['rotor_friction_torque'],
-                    o['generator_friction_torque'])
-        R = self._radius
-        lam = w * R / vr
-        cp = power_coefficient_scalar(lam, x[5])                            # eq. (3)
-        power = float(self._k_power * _power(vr, 3) * cp)
-        torque = power / w
-        if self._friction is None:
-            fr = fg = 0.0
-        else:                   # eq. (19), as friction_torque on a scalar
-            fr = friction_torque_scalar(w, *self._friction_args)
-            fg = friction_torque_scalar(x[1], *self._friction_args)
-        return (vr, lam, cp, torque, power, torque / R, x[7] * x[1], fr, fg)
+        plant_outputs(x, wind_speed, self._output_constants, self._output_values)
+        return self._output_values.tolist()
 
 
 class AnemometerStep:
