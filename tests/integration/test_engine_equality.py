@@ -47,7 +47,7 @@ def test_core_run_writes_the_graph_summary_and_series(tmp_path):
     graph = _summary(run_cli(common + ['--out', tmp_path / 'graph',
                                        '--series', tmp_path / 'graph.npz']))
     core = _summary(run_cli(common + ['--engine', 'core', '--out', tmp_path / 'core',
-                                      '--series', tmp_path / 'core.npz']))
+                                      '--series', tmp_path / 'core.npz', '--bag', 'failed']))
     assert core['mode'] == 'core' and graph['mode'] == 'distributed'
     assert core['status'] == graph['status'] == 'completed'
     assert core['metrics'] == graph['metrics']          # every figure, to the last bit
@@ -60,7 +60,8 @@ def test_core_run_writes_the_graph_summary_and_series(tmp_path):
         for name in b[topic].values:
             assert np.array_equal(a[topic][name], b[topic][name], equal_nan=True), \
                 (topic, name)
-    assert not (tmp_path / 'core' / 'bag').exists()        # no bag unless asked for
+    assert not (tmp_path / 'core' / 'bag').exists()        # --bag failed: a completed run
+    assert core['bag'] == ''                                # writes none
 
 
 def test_a_fault_stops_both_at_the_same_step_with_the_same_message(tmp_path):
@@ -70,7 +71,8 @@ def test_a_fault_stops_both_at_the_same_step_with_the_same_message(tmp_path):
         proc = run_cli(['run', '--scenario', ROOT / 'config' / 'scenarios' / 'region3.yaml',
                         '--controller', 'pi', '--horizon', '12', '--params',
                         ROOT / 'config' / 'variants' / 'literal' / 'pi.yaml', '--engine', engine,
-                        '--out', tmp_path / engine, '--no-progress', '--json'])
+                        '--out', tmp_path / engine, '--no-progress', '--json']
+                       + (['--bag', 'failed'] if engine == 'core' else []))
         assert proc.returncode == 3, proc.stderr[-2000:]
         out[engine] = json.loads(proc.stdout)
     graph, core = out['graph'], out['core']
@@ -79,6 +81,14 @@ def test_a_fault_stops_both_at_the_same_step_with_the_same_message(tmp_path):
     assert core['stopped_after_step'] == graph['stopped_after_step'] < 1200
     assert core['exit_code'] == graph['exit_code'] == 3
     assert core['metrics'] == graph['metrics']
+    # --bag failed: the stopped run's bag holds the graph's payloads of every step up to the
+    # faulted one (the graph's clock may have started the next step before the fault came)
+    fault_ns = (core['stopped_after_step'] + 1) * 10_000_000
+    graph_msgs, core_msgs = (_payloads(tmp_path / e / 'bag') for e in ('graph', 'core'))
+    assert sorted(core_msgs) == sorted(graph_msgs)
+    for topic, by_stamp in graph_msgs.items():
+        assert core_msgs[topic] == {k: v for k, v in by_stamp.items() if k <= fault_ns}, topic
+    assert max(core_msgs['/command']) == fault_ns      # the faulted step's command too
 
 
 @pytest.mark.parametrize('args, text', [

@@ -526,7 +526,8 @@ def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) 
                 lambda _case: None, case['step_timeout'], case['retries'],
                 composed=case.get('composed', True), child=True,
                 wind_measurement=case.get('wind_measurement'),
-                engine=case.get('engine', 'graph'), bag=bags != 'none')
+                engine=case.get('engine', 'graph'),
+                bag={'all': 'always', 'failed': 'failed', 'none': 'never'}[bags])
     finally:
         finished.set()
         watcher.join()

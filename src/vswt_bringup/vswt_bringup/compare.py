@@ -180,7 +180,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             turbine, transient: float, progress, step_timeout: float = 120.0,
             retries: int = 1, composed: bool = False,
             wind_measurement: str | None = None, child: bool = False,
-            engine: str = 'graph', bag: bool = True) -> Case:
+            engine: str = 'graph', bag: str = 'always') -> Case:
     """Run one case through the graph, then decode its bag and compute its metrics.
 
     ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's,
@@ -189,8 +189,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     too (a campaign's worker, whose thread cannot take signals). The controller is a
     user's command when the case has one (``case.controller_cmd``, else the
     ``--controller-cmd`` of this invocation). ``engine='core'`` runs it in the core engine
-    (:mod:`.engine`; the numbers come from its series, and it writes the graph's bag only
-    with ``bag``).
+    (:mod:`.engine`; the numbers come from its series, and it writes the graph's bag as
+    ``bag`` says: ``always``, ``failed`` (a run that did not complete) or ``never``).
     """
     wind_measurement = wind_measurement or case.wind_measurement
     if case.controller_cmd or USER_CONTROLLERS.get(case.controller):
@@ -260,7 +260,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
 
 def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
                wind_measurement: str | None = None, composed: bool = True,
-               engine: str = 'graph', bag: bool = True):
+               engine: str = 'graph', bag: str = 'always'):
     """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
 
     rclpy allows one composed graph per process at a time, so parallel composed runs each
@@ -283,7 +283,7 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     if os.path.exists(series_file):
         os.unlink(series_file)
     cmd = [vswt, 'run', *(['--composed'] if composed else []),
-           *(['--engine', 'core'] + (['--bag'] if bag else []) if engine == 'core' else []),
+           *(['--engine', 'core', '--bag', bag] if engine == 'core' else []),
            '--scenario', scenario, *who,
            '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json',
            '--series', series_file]

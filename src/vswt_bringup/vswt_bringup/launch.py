@@ -86,6 +86,8 @@ DOMAIN_RANGE = range(1, 101)
 
 #: The engines a run can take: the node graph (the product) or the ROS-free core engine.
 ENGINES = ('graph', 'core')
+#: When the core engine also writes the bag of a run (a graph run always does).
+BAG_CHOICES = ('never', 'always', 'failed')
 
 
 def ros_environment(domain_id: int, base=None) -> dict:
@@ -173,7 +175,8 @@ class RunOptions:
     wind_measurement: str | None = None                # overrides the scenario's
     series_out: str | None = None      # also write the decoded bag's series here (.npz)
     engine: str = 'graph'              # 'graph' (the node graph) or 'core' (vswt_bringup.engine)
-    bag: bool = False                  # core engine: also write a bag (the graph always does)
+    bag: str = 'never'                 # core engine: also write the bag: never, always, or
+    #                                    failed (only of a run that did not complete)
 
 
 @dataclass
@@ -705,6 +708,8 @@ def run_scenario(options: RunOptions) -> RunResult:
     stops every process of it in order, the bag is closed, the domain is released last,
     and the result has exit code ``128 + signal number``.
     """
+    if options.bag not in BAG_CHOICES:
+        raise ConfigError(f'--bag {options.bag!r}: choose one of {", ".join(BAG_CHOICES)}')
     if options.engine not in ENGINES:
         raise ConfigError(f'unknown engine {options.engine!r}; choose one of '
                           f'{", ".join(ENGINES)}')
@@ -771,7 +776,7 @@ def _run_core(options, graph, setups, out, steps_expected) -> RunResult:
                 f.write(f'[ERROR] [core] [{node}]: {reason}\n')
         series = recording.series(period_ns=period_to_ns(setups['clock'].values[
             'control_period']))
-        if options.bag:
+        if options.bag == 'always' or (options.bag == 'failed' and code != 0):
             from .engine_bag import write_bag
             write_bag(os.path.join(out, 'bag'), recording, setups, graph.controller)
         return _summarise(options, graph, setups, out, code, message, stats, wall, None,
@@ -790,7 +795,7 @@ def _summarise(options, graph, setups, out, code, message, stats, wall, domain_i
     bag_problem = ''
     core = series is not None
     recorded = not (options.only and 'recorder' not in options.only) and (
-        not core or options.bag)
+        not core or os.path.isdir(bag_dir))
     if core:
         from vswt_analysis.metrics import tracking_metrics
         metrics = tracking_metrics(series, setups['plant'].turbine,

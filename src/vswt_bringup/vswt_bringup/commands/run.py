@@ -33,8 +33,11 @@ def register(sub) -> None:
                    help='graph (default): the ROS 2 node graph; core: the same nodes\' steps in '
                         'one process without ROS, the same numbers bit for bit, for '
                         'campaigns and studies (docs/engine.md)')
-    p.add_argument('--bag', action='store_true',
-                   help='with --engine core: also write the bag a graph run writes')
+    p.add_argument('--bag', nargs='?', const='always', default='never',
+                   choices=('never', 'always', 'failed'),
+                   help='with --engine core: also write the bag a graph run writes (always, '
+                        'the default of a bare --bag; failed: only of a run that did not '
+                        'complete)')
     p.add_argument('--turbine', default=None,
                    help='turbine parameter file (default: config/turbine.yaml)')
     p.add_argument('--wind-measurement', default=None,
