@@ -44,12 +44,14 @@ sys.path.insert(0, HERE)
 import bare_graph  # noqa: E402
 import core  # noqa: E402
 import graph  # noqa: E402
+import node_start  # noqa: E402
 import ring  # noqa: E402
 
-#: The install of the protocol before (per-node StepAcks), for the before/after table.
 #: The ``vswt`` of another install to compare against (e.g. a clone of an earlier commit
-#: with its own ``make setup``): ``VSWT_BENCH_BEFORE=/path/to/clone/.venv/bin/vswt``.
+#: with its own ``make setup``): ``VSWT_BENCH_BEFORE=/path/to/clone/.venv/bin/vswt``, and
+#: what it is, for the table (``VSWT_BENCH_BEFORE_LABEL``, e.g. "without the kernels").
 BEFORE_VSWT = os.environ.get('VSWT_BENCH_BEFORE', '')
+BEFORE_LABEL = os.environ.get('VSWT_BENCH_BEFORE_LABEL', 'the other install')
 
 #: Control periods of the QSMC table [s].
 QSMC_PERIODS = (0.01, 0.005, 0.002, 0.001)
@@ -153,7 +155,7 @@ def main(argv=None) -> int:
     ap.add_argument('--quick', action='store_true',
                     help='20 s runs, 2 repeats, short scaling (a look, not a record)')
     ap.add_argument('--skip', default='', help='comma list: graphs (the interleaved table '
-                    'and the core), checks, scaling, qsmc, before')
+                    'and the core), checks, scaling, qsmc, before, start')
     ap.add_argument('--qsmc-horizon', type=float, default=100.0,
                     help='simulated seconds of each QSMC run (the paper: 100)')
     ap.add_argument('--qsmc-periods', type=lambda t: [float(x) for x in t.split(',')],
@@ -278,6 +280,15 @@ def main(argv=None) -> int:
             qsmc['runs'][period_s] = r
             print(f'  {period_s * 1e3:g} ms: rc {r["rc"]}, {r["wall_s"]:.1f} s wall', flush=True)
         figures['qsmc'] = qsmc
+    starts = {}
+    if 'start' not in skip:
+        print('QSMC node start, empty and filled compile cache ...', flush=True)
+        n = max(1, min(3, a.repeats))
+        if before:
+            starts[BEFORE_LABEL] = node_start.measure(
+                os.path.join(os.path.dirname(before), 'python'), n)
+        starts['this install'] = node_start.measure(sys.executable, n)
+        figures['node_start'] = starts
     figures['load']['end'] = graph.loadavg()
     figures['bench_wall_s'] = time.monotonic() - t_bench
 
@@ -337,9 +348,8 @@ def main(argv=None) -> int:
         print(row(f'(6) bare rclpy graph, same topology, {bare_graph.DELIVERIES} deliveries/step',
                   _ok(bare_r)))
         if before_r:
-            print(row(f'(7) before: per-node StepAcks, distributed, {dl["before"]} '
-                      'deliveries/step', _ok(before_r)))
-            print(row('(7) before: per-node StepAcks, composed', _ok(before_c)))
+            print(row(f'(7) before ({BEFORE_LABEL}), distributed', _ok(before_r)))
+            print(row(f'(7) before ({BEFORE_LABEL}), composed', _ok(before_c)))
             b, d, bc = _ok(before_r), dist_sps, _ok(before_c)
             if b and d and bc and comp_sps:
                 print(f'    after/before: distributed '
@@ -362,6 +372,13 @@ def main(argv=None) -> int:
                   f'{met.get("rms_tracking_error_after_transient", float("nan")):11.3e} '
                   f'{met.get("rms_tracking_error", float("nan")):10.3e}')
         print('  target: 100 s at 2 ms <= 60 s wall')
+    if starts:
+        print()
+        print('QSMC node start (imports, parameters, rclpy node; then its first step):')
+        print(node_start.HEADER)
+        for label, fig in starts.items():
+            for ln in node_start.lines(label, fig):
+                print(ln)
     print()
     print(f'load average: {figures["load"]["start"]:.2f} at start, {figures["load"]["end"]:.2f} '
           f'at end ({m["nproc"]} cores); bench took {figures["bench_wall_s"]:.0f} s')

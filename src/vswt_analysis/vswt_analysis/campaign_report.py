@@ -7,9 +7,12 @@ ROS-free: everything here reads the campaign directory (``manifest.json`` and
 
 * ``results/cases.csv``: one row per case (status, tracking, DELs, channel statistics);
 * ``results/bins.csv``: one row per controller and mean speed bin, seeds combined;
-* ``results/controllers.csv``: AEP over the bins with data, their coverage, lifetime DELs;
-* ``summary.md`` and ``campaign.json``; ``plots/power_curve.png``, ``plots/del_per_bin.png``
-  and ``plots/aep_vs_tower_del.png``.
+* ``results/controllers.csv``: AEP over the bins with data, their coverage, lifetime DELs,
+  for every wind class of the campaign (``wind_classes``);
+* ``results/extremes.csv``: the largest and smallest value of each channel per controller,
+  with the case of each;
+* ``summary.md`` and ``campaign.json``; ``plots/power_curve.png`` (5-95 % band),
+  ``plots/del_per_bin.png``, ``plots/time_at_limits.png`` and ``plots/aep_vs_tower_del.png``.
 """
 
 from __future__ import annotations
@@ -128,19 +131,92 @@ def _num(value) -> float:
         else math.nan
 
 
+#: Times at the actuator limits after the transient, per case (``loads_after_transient``).
+LIMIT_KEYS = ('time_at_torque_limit_s', 'time_at_max_pitch_s', 'time_at_min_pitch_s')
+
+#: The 1-s mean power percentiles of the power curve's band.
+POWER_BAND = (5.0, 95.0)
+
+
+def wind_classes(d: dict) -> list[str]:
+    """Return the wind classes of a campaign's lifetime figures (the first: the headline)."""
+    return list(d.get('wind_classes') or [d['wind_class']])
+
+
+def _power_band(ok: list, transient: float) -> tuple[float, float]:
+    """5th and 95th percentile of the completed seeds' 1-s mean power after the transient."""
+    import numpy as np
+    skip = int(math.ceil(transient))
+    pts = [np.asarray(r['plot']['power'][skip:], dtype=float) for r in ok
+           if r.get('plot') and len(r['plot'].get('power', ())) > skip]
+    if not pts:
+        return math.nan, math.nan
+    lo, hi = np.percentile(np.concatenate(pts), POWER_BAND)
+    return float(lo), float(hi)
+
+
+def _lifetime(rows: list, speeds: list, edges, d: dict, wind_class: str) -> dict:
+    """AEP and lifetime DELs of one controller's bin rows for one wind class."""
+    v_ave = cs.CLASS_MEAN_SPEED_MPS[wind_class]
+    probs = dict(zip(speeds, cs.bin_probabilities(edges, v_ave, d['weibull_shape']).tolist()))
+    p = [probs[b['mean_speed']] for b in rows]
+    power = [b['electrical_power']['mean'] for b in rows]
+    covered = [probs[b['mean_speed']] for b in rows
+               if math.isfinite(b['electrical_power']['mean'])]
+    out = {'class_mean_speed_mps': v_ave, 'coverage': float(sum(covered)),
+           'aep_MWh': cs.annual_energy_kwh(p, power) / 1000.0}
+    for key in ('tower_del_Nm', 'shaft_del_Nm'):
+        m = rows[0][key.replace('_Nm', '_wohler_exponent')] if rows else 4.0
+        out[f'lifetime_{key}'] = cs.lifetime_del(
+            p, [b[key] for b in rows], m, lifetime_years=d['lifetime_years'])
+    return out
+
+
+def extremes(cases: list, results: dict) -> list[dict]:
+    """Per controller and channel: the largest and the smallest value, and the case of each.
+
+    From each completed case's channel statistics after the transient
+    (:data:`CHANNELS`); the IEC extreme-event table of a DLC, as pCrunch prints it.
+    """
+    rows = []
+    ctrls = list(dict.fromkeys(label_of(c) for c in cases))
+    for ctrl in ctrls:
+        done = [(c, results[c['id']]) for c in cases if label_of(c) == ctrl
+                and (results.get(c['id']) or {}).get('status') == 'completed'
+                and results[c['id']].get('channels')]
+        for name, unit in CHANNELS:
+            vals = [(r['channels'][name]['max'], r['channels'][name]['min'], c)
+                    for c, r in done
+                    if math.isfinite(r['channels'][name].get('max', math.nan))]
+            if not vals:
+                continue
+            hi = max(vals, key=lambda t: t[0])
+            lo = min(vals, key=lambda t: t[1])
+            rows.append({'label': ctrl, 'channel': name, 'unit': unit,
+                         'max': hi[0], 'max_case': hi[2]['id'], 'max_speed': hi[2]['mean_speed'],
+                         'max_seed': hi[2]['seed'],
+                         'min': lo[1], 'min_case': lo[2]['id'], 'min_speed': lo[2]['mean_speed'],
+                         'min_seed': lo[2]['seed']})
+    return rows
+
+
 def summarise(manifest: dict, results: dict) -> dict:
     """Compute the per-bin and per-controller figures from the stored results.
 
     The math is :mod:`campaign_stats` (ROS-free). Returns ``{'bins': [...],
-    'controllers': [...], 'probabilities': {...}, ...}``: per
-    (controller, speed) the combined channel statistics over the completed seeds and the
-    DELs combined by damage; per controller the AEP over the bins it ran (the Weibull of
-    the wind class, k = ``weibull_shape``) and the lifetime tower and shaft DELs.
+    'controllers': [...], 'extremes': [...], 'probabilities': {...}, ...}``: per
+    (controller, speed) the combined channel statistics over the completed seeds, the DELs
+    combined by damage, the 5-95 % band of the 1-s mean power and the mean time at each
+    actuator limit after the transient; per controller the AEP over the bins it ran and
+    the lifetime tower and shaft DELs for every wind class of the campaign
+    (``classes``; the first class's figures also at the top level), Weibull k =
+    ``weibull_shape``; the extreme table (:func:`extremes`).
     """
     d = manifest['campaign']
     speeds = [float(v) for v in d['mean_speeds']]
     edges = cs.bin_edges(speeds, d['cut_in'], d['cut_out'])
-    v_ave = cs.CLASS_MEAN_SPEED_MPS[d['wind_class']]
+    classes = wind_classes(d)
+    v_ave = cs.CLASS_MEAN_SPEED_MPS[classes[0]]
     probs = cs.bin_probabilities(edges, v_ave, d['weibull_shape'])
     prob = dict(zip(speeds, probs.tolist()))
     cases = manifest['cases']
@@ -174,28 +250,33 @@ def summarise(manifest: dict, results: dict) -> dict:
             row['rms_error_capped_reference_after_transient'] = (
                 _mean([_num(r['metrics'].get('rms_error_capped_reference_after_transient'))
                        for r in ok]))
+            for key in LIMIT_KEYS:
+                row[key] = _mean([_num(_get(r['metrics'], f'loads_after_transient.{key}'))
+                                  for r in ok])
+            row['power_p05'], row['power_p95'] = _power_band(ok, float(group[0]['transient']))
             bins.append(row)
     controllers = []
     for ctrl in ctrls:
         rows = [b for b in bins if b['label'] == ctrl]
-        p = [b['probability'] for b in rows]
-        power = [b['electrical_power']['mean'] for b in rows]
-        covered = [b['probability'] for b in rows if math.isfinite(b['electrical_power']['mean'])]
         first = next(c for c in cases if label_of(c) == ctrl)
+        per_class = {wc: _lifetime(rows, speeds, edges, d, wc) for wc in classes}
+        covered = [b for b in rows if math.isfinite(b['electrical_power']['mean'])]
         entry = {'label': ctrl, 'controller': first['controller'],
                  'wind_measurement': first.get('wind_measurement'), 'bins': len(rows),
                  'bins_with_data': len(covered), 'bins_in_campaign': len(speeds),
-                 'coverage': float(sum(covered)),
-                 'aep_MWh': cs.annual_energy_kwh(p, power) / 1000.0}
-        for key in ('tower_del_Nm', 'shaft_del_Nm'):
-            m = rows[0][key.replace('_Nm', '_wohler_exponent')] if rows else 4.0
-            entry[f'lifetime_{key}'] = cs.lifetime_del(
-                p, [b[key] for b in rows], m, lifetime_years=d['lifetime_years'])
+                 **{k: per_class[classes[0]][k] for k in
+                    ('coverage', 'aep_MWh', 'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm')},
+                 'classes': per_class}
         controllers.append(entry)
-    return {'bins': bins, 'controllers': controllers,
+    return {'bins': bins, 'controllers': controllers, 'extremes': extremes(cases, results),
             'probabilities': {f'{v:g}': pv for v, pv in prob.items()},
             'bin_edges_mps': edges.tolist(), 'class_mean_speed_mps': v_ave,
-            'coverage': float(probs.sum())}
+            'wind_classes': classes, 'coverage': float(probs.sum())}
+
+
+def _class_figure(entry: dict, wind_class: str, key: str) -> float:
+    """Return a controller's figure for one wind class (no classes stored: its own)."""
+    return entry.get('classes', {}).get(wind_class, entry).get(key, math.nan)
 
 
 def _mean(values) -> float:
@@ -269,19 +350,32 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
     bhead = ['controller', 'wind_measurement', 'label', 'mean_speed_mps', 'region',
              'probability', 'runs', 'completed', 'failed', 'missing', 'tower_del_Nm',
              'shaft_del_Nm',
-             'rms_error_capped_after_transient_rad_s'] + \
+             'rms_error_capped_after_transient_rad_s', 'power_p05_W', 'power_p95_W'] + \
+        [f'{k}_after_transient' for k in LIMIT_KEYS] + \
         [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
     _write_csv(os.path.join(out, 'results', 'bins.csv'), bhead, [
         [b['controller'], b['wind_measurement'], b['label'], b['mean_speed'], b['region'],
          b['probability'], b['runs'],
          b['completed'], b['failed'], b['missing'], b['tower_del_Nm'], b['shaft_del_Nm'],
-         b['rms_error_capped_reference_after_transient']]
+         b['rms_error_capped_reference_after_transient'], b.get('power_p05'),
+         b.get('power_p95')] + [b.get(k) for k in LIMIT_KEYS]
         + [b[name][stat] for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
         for b in summary['bins']])
+    classes = summary.get('wind_classes') or [manifest['campaign']['wind_class']]
     chead = ['controller', 'wind_measurement', 'label', 'bins_with_data', 'bins_in_campaign',
              'coverage', 'aep_MWh', 'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
-    _write_csv(os.path.join(out, 'results', 'controllers.csv'), chead,
-               [[e[k] for k in chead] for e in summary['controllers']])
+    per_class = ['coverage', 'aep_MWh', 'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
+    _write_csv(os.path.join(out, 'results', 'controllers.csv'),
+               chead + [f'class_{wc}_{k}' for wc in classes for k in per_class],
+               [[e[k] for k in chead]
+                + [e.get('classes', {}).get(wc, {}).get(k) for wc in classes for k in per_class]
+                for e in summary['controllers']])
+    ehead = ['label', 'channel', 'unit', 'max', 'max_case', 'max_speed_mps', 'max_seed', 'min',
+             'min_case', 'min_speed_mps', 'min_seed']
+    _write_csv(os.path.join(out, 'results', 'extremes.csv'), ehead,
+               [[x['label'], x['channel'], x['unit'], x['max'], x['max_case'], x['max_speed'],
+                 x['max_seed'], x['min'], x['min_case'], x['min_speed'], x['min_seed']]
+                for x in summary.get('extremes', [])])
 
     d = manifest['campaign']
     n_done = sum(1 for r in results.values() if r['status'] == 'completed')
@@ -301,18 +395,25 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
              if 'true' in modes else '')
           + (' (a column per controller and wind: CONTROLLER/wind)' if len(modes) > 1 else '')
           + '; docs/wind_measurement.md.', '',
-          '## Per controller: AEP and lifetime DELs', '',
-          _md_table(['controller', 'bins', 'coverage', 'AEP MWh', 'lifetime tower DEL MN m',
-                     'lifetime shaft DEL MN m'],
-                    [[display(e['label']), f'{e["bins_with_data"]}/{e["bins_in_campaign"]}',
-                      _f(e['coverage'], 3), _f(e['aep_MWh'], 0),
-                      _f(e['lifetime_tower_del_Nm'], 2, 1e-6),
-                      _f(e['lifetime_shaft_del_Nm'], 3, 1e-6)]
-                     for e in summary['controllers']]), '',
+          '## Per controller: AEP and lifetime DELs', '']
+    for wc in classes:
+        def fig(e, key, wc=wc):
+            return _class_figure(e, wc, key)
+        md += [f'Wind class {wc} (annual mean '
+               f'{cs.CLASS_MEAN_SPEED_MPS[wc]:g} m/s):', '',
+               _md_table(['controller', 'bins', 'coverage', 'AEP MWh',
+                          'lifetime tower DEL MN m', 'lifetime shaft DEL MN m'],
+                         [[display(e['label']), f'{e["bins_with_data"]}/{e["bins_in_campaign"]}',
+                           _f(fig(e, 'coverage'), 3), _f(fig(e, 'aep_MWh'), 0),
+                           _f(fig(e, 'lifetime_tower_del_Nm'), 2, 1e-6),
+                           _f(fig(e, 'lifetime_shaft_del_Nm'), 3, 1e-6)]
+                          for e in summary['controllers']]), '']
+    md += [
           f'- AEP = sum_b p_b P_b 8766 h over the bins the controller ran; p_b from the '
-          f'Weibull CDF over the bin edges {", ".join(f"{e:g}" for e in summary["bin_edges_mps"])}'
+          f'Weibull CDF of the class over the bin edges '
+          f'{", ".join(f"{e:g}" for e in summary["bin_edges_mps"])}'
           f' m/s (coverage: the share of the year they represent, '
-          f'{summary["coverage"]:.3f} for all bins).',
+          f'{summary["coverage"]:.3f} for all bins of class {classes[0]}).',
           f'- Lifetime DEL: {d["lifetime_years"]:g} years of the same distribution, '
           f'referenced to 1e7 cycles, m = 4; bins without data count as no damage '
           f'(docs/campaigns.md).', '',
@@ -333,7 +434,25 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
                       _f(b['tower_del_Nm'], 3, 1e-6), _f(b['shaft_del_Nm'], 3, 1e-6)]
                      for b in summary['bins']]), '',
           '- Channel statistics pool every completed seed of the bin; DELs are combined by '
-          'damage, (mean DEL^m)^(1/m), m = 4, 1 Hz equivalent cycles.', '']
+          'damage, (mean DEL^m)^(1/m), m = 4, 1 Hz equivalent cycles.', '',
+          '## Power band and time at the actuator limits, per bin (after the transient)', '',
+          _md_table(['controller', 'V m/s', 'P_e 5 % / 95 % MW (1-s means)',
+                     'torque limit s', 'max pitch s', 'min pitch s'],
+                    [[display(b['label']), f'{b["mean_speed"]:g}',
+                      f'{_f(b.get("power_p05", math.nan), 2, 1e-6)} / '
+                      f'{_f(b.get("power_p95", math.nan), 2, 1e-6)}']
+                     + [_f(b.get(k, math.nan), 1) for k in LIMIT_KEYS]
+                     for b in summary['bins']]), '',
+          '- Times are the mean over the completed seeds of the time each command spent at '
+          'the limit (docs/loads.md).', '']
+    if summary.get('extremes'):
+        md += ['## Extremes (largest and smallest value per channel, after the transient)', '',
+               _md_table(['controller', 'channel', 'max', 'case of the max', 'min',
+                          'case of the min'],
+                         [[display(x['label']), f'{x["channel"]} [{x["unit"]}]',
+                           f'{x["max"]:.4g}', f'{x["max_speed"]:g} m/s, seed {x["max_seed"]}',
+                           f'{x["min"]:.4g}', f'{x["min_speed"]:g} m/s, seed {x["min_seed"]}']
+                          for x in summary['extremes']]), '']
     failed = [(c, results[c['id']]) for c in cases
               if c['id'] in results and results[c['id']]['status'] != 'completed']
     if failed:
@@ -355,7 +474,7 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
 
 
 def make_plots(out: str, summary: dict) -> list[str]:
-    """Power curve with spread, DEL per bin, AEP against the lifetime tower DEL."""
+    """Power curve with its band, DEL and time at the limits per bin, AEP against DEL."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -381,36 +500,49 @@ def make_plots(out: str, summary: dict) -> list[str]:
             continue
         x = np.array([b['wind_speed']['mean'] for b in rows]) + 0.08 * (i - len(ctrls) / 2)
         p = np.array([b['electrical_power']['mean'] for b in rows]) / 1e6
-        sd = np.array([b['electrical_power']['std'] for b in rows]) / 1e6
-        lo = np.array([b['electrical_power']['min'] for b in rows]) / 1e6
-        hi = np.array([b['electrical_power']['max'] for b in rows]) / 1e6
+        lo = np.array([b.get('power_p05', np.nan) for b in rows]) / 1e6
+        hi = np.array([b.get('power_p95', np.nan) for b in rows]) / 1e6
         color = _COLORS.get(ctrl.partition('/')[0])
-        ax.errorbar(x, p, yerr=sd, fmt='o-', color=color, capsize=4, label=display(ctrl))
-        ax.vlines(x, lo, hi, color=color, lw=0.8, alpha=0.5)
+        ax.plot(x, p, 'o-', color=color, label=display(ctrl))
+        if np.isfinite(lo).any():
+            ax.fill_between(x, lo, hi, color=color, alpha=0.15, lw=0)
     ax.set(xlabel='mean hub wind after the transient [m/s]', ylabel='P_e [MW]',
-           title='Power curve: mean ± std (bars), min-max (thin lines), seeds pooled')
+           title='Power curve: bin mean, band 5-95 % of the 1-s means, seeds pooled')
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     save(fig, 'power_curve.png')
 
-    speeds = sorted({b['mean_speed'] for b in summary['bins']})
+    def per_speed(ctrl, key):
+        rows = sorted((b for b in summary['bins'] if b['label'] == ctrl and b['completed']),
+                      key=lambda b: b['mean_speed'])
+        return (np.array([b['mean_speed'] for b in rows]),
+                np.array([b.get(key, np.nan) for b in rows], dtype=float))
+
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
-    width = 0.8 / max(1, len(ctrls))
     for ax, key, title in ((axes[0], 'tower_del_Nm', 'tower-base fore-aft DEL'),
                            (axes[1], 'shaft_del_Nm', 'shaft torque DEL')):
-        for i, ctrl in enumerate(ctrls):
-            vals = []
-            for v in speeds:
-                match = [b for b in summary['bins']
-                         if b['mean_speed'] == v and b['label'] == ctrl]
-                vals.append(match[0][key] / 1e6 if match else float('nan'))
-            ax.bar(np.arange(len(speeds)) + (i - (len(ctrls) - 1) / 2) * width, vals,
-                   width, color=_COLORS.get(ctrl.partition('/')[0]), label=display(ctrl))
-        ax.set_xticks(np.arange(len(speeds)), [f'{v:g} m/s' for v in speeds])
-        ax.set(ylabel='DEL [MN m] (m = 4, 1 Hz, seeds combined)', title=title)
-        ax.grid(alpha=0.3, axis='y')
-    axes[0].legend(fontsize=8)
+        for ctrl in ctrls:
+            x, y = per_speed(ctrl, key)
+            ax.plot(x, y / 1e6, 'o-', ms=4, color=_COLORS.get(ctrl.partition('/')[0]),
+                    label=display(ctrl))
+        ax.set(xlabel='bin mean speed [m/s]', ylabel='DEL [MN m] (m = 4, 1 Hz, seeds combined)',
+               title=title)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
     save(fig, 'del_per_bin.png')
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    for ax, key, title in zip(axes, LIMIT_KEYS, ('at the torque limit', 'at the maximum pitch',
+                                                 'at the minimum pitch')):
+        for ctrl in ctrls:
+            x, y = per_speed(ctrl, key)
+            ax.plot(x, y, 'o-', ms=4, color=_COLORS.get(ctrl.partition('/')[0]),
+                    label=display(ctrl))
+        ax.set(xlabel='bin mean speed [m/s]', ylabel='time [s] per case after the transient',
+               title=f'time {title}')
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    save(fig, 'time_at_limits.png')
 
     fig, ax = plt.subplots(figsize=(7.5, 5))
     markers = {'true': 'o', 'anemometer': 's', 'estimator': '^'}

@@ -66,6 +66,7 @@ SEED_KEYS = ('seeds_per_speed', 'seeds')
 OPTIONAL_KEYS = {
     'seeds_per_speed': None, 'seeds': None,
     'name': None, 'description': '', 'seed': 0, 'turbulence_class': 'B', 'wind_class': 'I',
+    'wind_classes': None,
     'transient': 10.0, 'variant': 'corrected', 'uncertainty': False, 'overrides': {},
     'control_period': None, 'cut_in': None, 'cut_out': None,
     'lifetime_years': cs.LIFETIME_YEARS, 'weibull_shape': 2.0,
@@ -207,6 +208,19 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     if full['wind_class'] not in cs.CLASS_MEAN_SPEED_MPS:
         raise _fail(path, f'wind_class must be I, II or III (annual mean 10, 8.5, 7.5 m/s), '
                           f'got {full["wind_class"]!r}')
+    classes = full['wind_classes']
+    if classes is None:
+        full['wind_classes'] = [full['wind_class']]
+    elif (not isinstance(classes, list) or not classes
+          or any(c not in cs.CLASS_MEAN_SPEED_MPS for c in classes)
+          or len(set(classes)) != len(classes)):
+        raise _fail(path, f'wind_classes must be a list of distinct wind classes I, II, III '
+                          f'(e.g. [I, II, III]), got {classes!r}')
+    elif 'wind_class' in data and data['wind_class'] != classes[0]:
+        raise _fail(path, f'wind_class {data["wind_class"]!r} is not the first of '
+                          f'wind_classes {classes!r}: give one of the two')
+    else:
+        full['wind_class'] = classes[0]
     if full['variant'] not in ('literal', 'corrected'):
         raise _fail(path, f'variant must be literal or corrected, got {full["variant"]!r}')
     if full['engine'] not in ('graph', 'core'):

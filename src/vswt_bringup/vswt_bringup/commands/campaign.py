@@ -6,6 +6,7 @@ the tables, summary and plots :mod:`vswt_analysis.campaign_report`.
 
 from __future__ import annotations
 
+import argparse
 import os
 import time
 
@@ -26,7 +27,11 @@ def register(subparsers) -> None:
                     'write per-case, per-bin and per-controller tables, a Markdown summary '
                     'and plots.')
     p.add_argument('file', nargs='?', default=None,
-                   help='campaign file, or a name in config/campaigns (e.g. smoke)')
+                   help='campaign file, or a name in config/campaigns (e.g. smoke); '
+                        '`vswt campaign report DIR` prints the tables of a campaign '
+                        'directory again from its stored cases (runs nothing)')
+    p.add_argument('report_dir', nargs='?', default=None, metavar='DIR',
+                   help=argparse.SUPPRESS)
     p.add_argument('--out', default=None,
                    help='campaign directory (default: runs/campaign-<name>-<time>); on a '
                         'cluster a file system every worker shares')
@@ -68,6 +73,14 @@ def register(subparsers) -> None:
 
 
 def _check_args(args) -> None:
+    if args.file == 'report' and args.report is None:
+        if args.report_dir is None:
+            raise ConfigError('vswt campaign report DIR: give the campaign directory, e.g. '
+                              'vswt campaign report runs/campaign-dlc11')
+        args.file, args.report, args.print_report = None, args.report_dir, True
+    elif args.report_dir is not None:
+        raise ConfigError(f'unexpected argument {args.report_dir!r}: give one campaign FILE '
+                          f'(or `vswt campaign report DIR`)')
     if args.report is not None:
         if args.file or args.resume or args.scheduler or args.workers is not None \
                 or args.seeds is not None:
@@ -105,8 +118,12 @@ def _cmd_campaign(args) -> int:
     if args.report is not None:
         manifest, results = load_stored(args.report)
         write_report(args.report, manifest, results, plots=not args.no_plots)
+        summary_md = os.path.join(args.report, 'summary.md')
+        if getattr(args, 'print_report', False):
+            with open(summary_md, encoding='utf-8') as f:
+                print(f.read(), end='')
         print(f'vswt campaign: report of {args.report} rewritten from {len(results)} stored '
-              f'case results ({os.path.join(args.report, "summary.md")})')
+              f'case results ({summary_md})')
         return 0
     campaign = select(load_campaign(args.file), args.seeds,
                       wind_measurement_arg(getattr(args, 'wind_measurement', None)))
