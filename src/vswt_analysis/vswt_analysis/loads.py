@@ -71,7 +71,7 @@ from .metrics import (
 
 __all__ = ['TOWER_WOHLER_EXPONENT', 'SHAFT_WOHLER_EXPONENT', 'EQUIVALENT_FREQUENCY_HZ',
            'LOAD_COLUMNS', 'tower_base_moment', 'shaft_torque', 'rainflow_cycles',
-           'damage_equivalent_load', 'sample_period', 'pitch_travel', 'rate_rms',
+           'damage_equivalent_load', 'cycles_del', 'sample_period', 'pitch_travel', 'rate_rms',
            'energy', 'time_at_limits', 'load_metrics']
 
 #: Woehler exponent of the tower-base moment (welded steel).
@@ -214,13 +214,40 @@ def damage_equivalent_load(signal, wohler_exponent: float, equivalent_cycles: fl
     if x.size < 2 or not np.all(np.isfinite(x)):
         return math.nan
     ranges, counts = rainflow_cycles(x)
-    if not ranges.size:
+    return cycles_del(ranges, counts, m, n_eq)
+
+
+def cycles_del(ranges, counts, wohler_exponent: float, equivalent_cycles: float) -> float:
+    """Damage-equivalent load of counted cycles: ``(sum_i n_i S_i^m / N_eq) ** (1/m)``.
+
+    The arithmetic of :func:`damage_equivalent_load` once the cycles are counted, so
+    cycles counted another way (e.g. pCrunch's binned fatpack counts) give their DEL by
+    the same formula.
+
+    Parameters
+    ----------
+    ranges, counts : array_like
+        S_i and n_i of each cycle (or bin).
+    wohler_exponent : float
+        m > 0.
+    equivalent_cycles : float
+        N_eq > 0.
+
+    Returns
+    -------
+    float
+        DEL [unit of the ranges]; 0.0 without cycles or with only zero ranges.
+    """
+    s = np.asarray(ranges, dtype=float)
+    n = np.asarray(counts, dtype=float)
+    m, n_eq = float(wohler_exponent), float(equivalent_cycles)
+    if not s.size:
         return 0.0
     # Scaled by the largest range: S^m of a moment of 1e7 N m with m = 10 overflows.
-    top = float(np.max(ranges))
+    top = float(np.max(s))
     if top == 0.0:
         return 0.0
-    return top * float(np.sum(counts * (ranges / top) ** m) / n_eq) ** (1.0 / m)
+    return top * float(np.sum(n * (s / top) ** m) / n_eq) ** (1.0 / m)
 
 
 # ------------------------------------------------------------------- actuators, energy
