@@ -87,6 +87,8 @@ def test_case_id_follows_what_decides_the_result(tmp_path, turbine, monkeypatch)
     ({'colour': 'red'}, 'unknown key(s) colour'),
     ({'cut_in': 9.0}, 'outer bin edges'),
     ({'scenario': 'scenarios/nowhere.yaml'}, "scenario 'scenarios/nowhere.yaml' not found"),
+    ({'scenario': 'scenarios/region2.yaml'},
+     "scenario 'scenarios/region2.yaml' has wind profile 'sinusoid'"),
 ])
 def test_bad_campaign_files_name_the_problem(tmp_path, monkeypatch, changes, expected):
     monkeypatch.chdir(ROOT)

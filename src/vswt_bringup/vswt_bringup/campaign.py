@@ -242,6 +242,12 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     except ConfigError:
         raise _fail(path, f'scenario {full["scenario"]!r} not found (a path, or one under '
                           f'config/, e.g. scenarios/turbulent.yaml)') from None
+    profile = scenario_profile(scenario)
+    if profile != 'turbulence':
+        raise _fail(path, f'scenario {full["scenario"]!r} has wind profile {profile!r}: a '
+                          f'campaign sets the mean speed and seed of IEC turbulence, so its '
+                          f'base scenario needs profile: turbulence (e.g. '
+                          f'scenarios/turbulent.yaml)')
     return Campaign(path=os.path.abspath(path), data=full, scenario=os.path.abspath(scenario),
                     controllers={2: by_region['region2'], 3: by_region['region3']},
                     commands=commands)
@@ -446,6 +452,18 @@ def seed_list_problem(seeds) -> str | None:
     if len(set(seeds)) != len(seeds):
         return 'seeds must differ from each other'
     return None
+
+
+def scenario_profile(scenario: str) -> str:
+    """Return the wind profile of a scenario (its ``wind`` section, else the default)."""
+    from vswt_common import schemas
+    from vswt_common.config import load_params_file
+    params = load_params_file(scenario)
+    for section in ('wind', '/wind', '/**'):
+        value = params.sections.get(section, {}).get('profile')
+        if value is not None:
+            return str(value)
+    return str(next(p.default for p in schemas.schema_for('wind') if p.name == 'profile'))
 
 
 def scenario_wind_measurement(scenario: str) -> str:
