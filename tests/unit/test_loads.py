@@ -310,3 +310,18 @@ def test_load_columns_name_returned_keys(turbine):
         assert key in m and isinstance(header, str) and header
         assert isinstance(digits, int) and digits >= 0
         assert math.isfinite(m[key])
+
+
+@pytest.mark.parametrize('kind', ['analysis', 'report'])
+def test_time_above_rated_power(turbine, kind):
+    series, t = run_series(kind)
+    s = series[topics.PLANT_STATE]
+    assert loads.load_metrics(series, turbine)['time_above_rated_power_s'] == 0.0
+    power = np.asarray(s['electrical_power']).copy()
+    limit = loads.OVERPOWER_FACTOR * turbine.nominal_power
+    power[100:250] = limit * 1.01           # 150 samples above
+    power[300:320] = limit                  # at the limit: not above
+    s.values['electrical_power'] = power
+    assert loads.load_metrics(series, turbine)['time_above_rated_power_s'] == \
+        pytest.approx(150 * DT)
+    assert loads.load_metrics(series, turbine, after=10.0)['time_above_rated_power_s'] == 0.0

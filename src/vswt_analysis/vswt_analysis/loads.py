@@ -69,7 +69,13 @@ from .metrics import (
     time_at_limits,
 )
 
-__all__ = ['TOWER_WOHLER_EXPONENT', 'SHAFT_WOHLER_EXPONENT', 'EQUIVALENT_FREQUENCY_HZ',
+#: P_e above this multiple of the nominal power counts as time above rated power (a
+#: constraint of the tuner, docs/tuning.md): the generator and converter's usual
+#: short-term overload margin.
+OVERPOWER_FACTOR = 1.1
+
+__all__ = ['OVERPOWER_FACTOR', 'TOWER_WOHLER_EXPONENT', 'SHAFT_WOHLER_EXPONENT',
+           'EQUIVALENT_FREQUENCY_HZ',
            'LOAD_COLUMNS', 'tower_base_moment', 'shaft_torque', 'rainflow_cycles',
            'damage_equivalent_load', 'cycles_del', 'sample_period', 'pitch_travel', 'rate_rms',
            'energy', 'time_at_limits', 'load_metrics']
@@ -367,7 +373,9 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
         * ``torque_rate_rms_Nm_per_s``: RMS dT_g/dt of the true x8;
           ``torque_ref_rate_rms_Nm_per_s``: of the commanded T_g,ref;
         * ``energy_kWh`` = sum P_e dt / 3.6e6, ``mean_power_W`` = mean P_e (true eq. 16);
-        * ``time_at_torque_limit_s``, ``time_at_max_pitch_s``, ``time_at_min_pitch_s``.
+        * ``time_at_torque_limit_s``, ``time_at_max_pitch_s``, ``time_at_min_pitch_s``;
+        * ``time_above_rated_power_s``: time with P_e > :data:`OVERPOWER_FACTOR` x
+          ``nominal_power`` (true eq. 16).
 
     """
     nan = math.nan
@@ -379,7 +387,8 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
     out.update(dict.fromkeys(
         ('pitch_travel_deg', 'pitch_ref_travel_deg', 'torque_rate_rms_Nm_per_s',
          'torque_ref_rate_rms_Nm_per_s', 'energy_kWh', 'mean_power_W',
-         'time_at_torque_limit_s', 'time_at_max_pitch_s', 'time_at_min_pitch_s'), nan))
+         'time_at_torque_limit_s', 'time_at_max_pitch_s', 'time_at_min_pitch_s',
+         'time_above_rated_power_s'), nan))
 
     plant_series = series.get(topics.PLANT_STATE)
     plant = _window(plant_series, ('rotor_speed', 'generator_speed', 'shaft_twist',
@@ -409,6 +418,8 @@ def load_metrics(series: Mapping[str, Any], turbine, *, after: float | None = No
             out['torque_rate_rms_Nm_per_s'] = rate_rms(t, v['generator_torque'])
             out['energy_kWh'] = energy(t, v['electrical_power'], period=dt) / JOULES_PER_KWH
             out['mean_power_W'] = float(np.mean(v['electrical_power']))
+            out['time_above_rated_power_s'] = float(np.count_nonzero(
+                v['electrical_power'] > OVERPOWER_FACTOR * turbine.nominal_power)) * dt
 
     cmd_series = series.get(topics.COMMAND)
     cmd = _window(cmd_series, ('pitch_ref_deg', 'generator_torque_ref'), after)
