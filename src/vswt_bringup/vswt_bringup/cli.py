@@ -15,7 +15,8 @@ from vswt_common.config import ConfigError
 #: Modules of :mod:`.commands` that add a subcommand after ``run``: each has
 #: ``register(subparsers)`` which adds its parser and sets ``func`` (taking the parsed args,
 #: returning the exit code).
-SUBCOMMAND_MODULES = ('table1', 'compare', 'campaign', 'info', 'report', 'replay', 'rosco_tune')
+SUBCOMMAND_MODULES = ('table1', 'compare', 'campaign', 'tune', 'info', 'report', 'replay',
+                      'rosco_tune')
 
 
 def build_parser() -> argparse.ArgumentParser:

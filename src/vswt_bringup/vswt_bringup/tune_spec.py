@@ -1,0 +1,286 @@
+"""A ``vswt tune`` file: the law, its free parameters, the training cases and the goals.
+
+A tuning file (``config/tuning/<name>.yaml``, keys in :data:`TUNING_KEYS`, docs/tuning.md)
+names a built-in controller, which of its parameters are free and over which ranges (from
+their ``param()`` declarations unless the file narrows them), the training cases (a
+reduced campaign file: mean speeds, seeds, horizon, transient, control-side wind), the
+objectives (:data:`OBJECTIVES`), the constraints (:data:`CONSTRAINTS`), the sampler and
+its seed. :func:`load_tuning` checks all of it; each problem is one line.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import yaml
+
+from vswt_common.config import ConfigError, find_config
+
+#: Keys of a tuning file (required first).
+REQUIRED_KEYS = ('controller', 'parameters', 'cases', 'objectives')
+OPTIONAL_KEYS = {'name': None, 'description': '', 'region': 2, 'variant': 'corrected',
+                 'constraints': {}, 'sampler': None, 'seed': 0, 'trials': 50}
+TUNING_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
+
+#: Keys of ``cases`` (a reduced campaign file's; docs/campaigns.md).
+CASE_KEYS = ('scenario', 'mean_speeds', 'seeds', 'horizon', 'transient', 'turbulence_class',
+             'wind_class', 'wind_measurements', 'weibull_shape', 'lifetime_years',
+             'uncertainty', 'control_period', 'step_timeout', 'retries', 'cut_in', 'cut_out')
+
+#: Objectives: name -> (what it is, unit). Each is computed from the trial's campaign.
+OBJECTIVES = {
+    'tracking_rms': ('RMS of omega_r - min(lambda_opt v / R, omega_rated) after the '
+                     'transient, mean over the bins weighted by their probability', 'rad/s'),
+    'aep': ('annual energy production over the bins of the wind class', 'MWh'),
+    'lifetime_tower_del': ('lifetime tower-base fore-aft DEL (m = 4, 1e7 cycles)', 'N m'),
+    'lifetime_shaft_del': ('lifetime low-speed shaft torque DEL (m = 4, 1e7 cycles)', 'N m'),
+    'pitch_travel': ('mean pitch travel per case after the transient', 'deg'),
+}
+
+#: Constraints: name -> (what it is, unit); each is feasible when its value <= its limit.
+CONSTRAINTS = {
+    'max_rotor_speed_ratio': ('largest omega_r of any case over the rated rotor speed', '-'),
+    'time_above_rated_power_s': ('largest time of any case with P_e > 1.1 P_nom after the '
+                                 'transient', 's'),
+}
+
+#: The samplers: ``tpe`` (one or several objectives), ``nsga2`` (several), ``random``.
+SAMPLERS = ('tpe', 'nsga2', 'random')
+
+#: The paper's laws that are one region's law (the region set by the file's ``region``).
+SINGLE_REGION_LAWS = ('swtc', 'pi', 'qft', 'smc', 'qsmc')
+
+#: ROSCO's tuning inputs a ROSCO study may free (config/rosco/tuning.yaml's
+#: ``controller_params``): the pitch and torque loops' natural frequency and damping.
+ROSCO_KNOBS = ('omega_pc', 'zeta_pc', 'omega_vs', 'zeta_vs')
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """One free parameter: its ROS name and search range (log scale where asked)."""
+
+    name: str
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+
+
+@dataclass(frozen=True)
+class TuningSpec:
+    """A validated tuning file."""
+
+    path: str
+    name: str
+    description: str
+    controller: str
+    region: int
+    variant: str
+    free: tuple[FreeParameter, ...]
+    cases: dict
+    objectives: tuple[tuple[str, str], ...]          # (name, 'minimize' | 'maximize')
+    constraints: dict = field(default_factory=dict)  # name -> limit
+    sampler: str = 'tpe'
+    seed: int = 0
+    trials: int = 50
+
+
+def _fail(path: str, text: str) -> ConfigError:
+    return ConfigError(f'{path}: {text}')
+
+
+def number_ok(value) -> bool:
+    """Return True for a finite int or float (not a bool)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and \
+        math.isfinite(value)
+
+
+def load_tuning(path: str) -> TuningSpec:
+    """Read and check a tuning file (a path, or a name in ``config/tuning``).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the key and the fix.
+    """
+    if not os.path.isfile(path):
+        try:
+            path = find_config(os.path.join('tuning', f'{path}.yaml'))
+        except ConfigError:
+            raise ConfigError(f'tuning file {path!r} not found: give a path or a name in '
+                              f'config/tuning (e.g. qsmc)') from None
+    try:
+        with open(path, encoding='utf-8') as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise _fail(path, f'not a readable YAML file ({first}); fix its syntax') from None
+    if not isinstance(data, dict):
+        raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
+    unknown = sorted(set(data) - set(TUNING_KEYS))
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if unknown or missing:
+        raise _fail(path, '; '.join(
+            ([f'unknown key(s) {", ".join(map(str, unknown))}'] if unknown else [])
+            + ([f'missing key(s) {", ".join(missing)}'] if missing else []))
+            + f' (a tuning file has {", ".join(TUNING_KEYS)})')
+    d = {**OPTIONAL_KEYS, **data}
+    from vswt_common import schemas
+    ctrl = d['controller']
+    if ctrl not in schemas.CONTROLLERS or ctrl in ('openloop', schemas.EXTERNAL):
+        raise _fail(path, f'controller {ctrl!r}: tune one of '
+                          f'{", ".join(c for c in schemas.CONTROLLERS if c != "openloop")}')
+    if d['region'] not in (2, 3):
+        raise _fail(path, f'region must be 2 or 3, got {d["region"]!r}')
+    if d['variant'] not in ('literal', 'corrected'):
+        raise _fail(path, f'variant must be literal or corrected, got {d["variant"]!r}')
+    free = _free_parameters(path, ctrl, d['parameters'])
+    objectives = _objectives(path, d['objectives'])
+    constraints = d['constraints'] or {}
+    if not isinstance(constraints, dict) or any(
+            k not in CONSTRAINTS or not number_ok(v) for k, v in constraints.items()):
+        raise _fail(path, f'constraints must map {", ".join(CONSTRAINTS)} to numbers (the '
+                          f'largest value allowed), got {constraints!r}')
+    sampler = d['sampler'] or ('tpe' if len(objectives) == 1 else 'nsga2')
+    if sampler not in SAMPLERS:
+        raise _fail(path, f'sampler must be one of {", ".join(SAMPLERS)}, got {sampler!r}')
+    seed, trials = d['seed'], d['trials']
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise _fail(path, f'seed must be an integer >= 0, got {seed!r}')
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise _fail(path, f'trials must be an integer >= 1, got {trials!r}')
+    cases = d['cases']
+    if not isinstance(cases, dict) or 'seeds' not in cases or 'mean_speeds' not in cases:
+        raise _fail(path, 'cases must be a mapping with at least mean_speeds and seeds '
+                          '(and horizon, transient, scenario: a campaign file\'s keys)')
+    bad = sorted(set(cases) - set(CASE_KEYS))
+    if bad:
+        raise _fail(path, f'cases: unknown key(s) {", ".join(map(str, bad))} (cases may have '
+                          f'{", ".join(CASE_KEYS)})')
+    name = d['name'] or os.path.splitext(os.path.basename(path))[0]
+    spec = TuningSpec(os.path.abspath(path), str(name), str(d['description']), ctrl,
+                      int(d['region']), d['variant'], free, dict(cases), objectives,
+                      dict(constraints), sampler, seed, trials)
+    load_trial_campaign(spec, os.path.dirname(spec.path), check_only=True)
+    return spec
+
+
+def _free_parameters(path: str, controller: str, given) -> tuple[FreeParameter, ...]:
+    """Return the free parameters, ranges from ``param()`` unless the file narrows them."""
+    from vswt_common import schemas
+    if not isinstance(given, dict) or not given:
+        raise _fail(path, 'parameters must map the free parameters to their ranges, e.g. '
+                          '{switching_gain: {low: 5, high: 50, log: true}}')
+    declared = {} if controller == 'rosco' else {p.name: p for p in
+                                                 schemas.schema_for(controller)}
+    out = []
+    for name, rng in given.items():
+        rng = rng or {}
+        if not isinstance(rng, dict) or set(rng) - {'low', 'high', 'log'}:
+            raise _fail(path, f'parameters.{name}: give {{low: L, high: H, log: true|false}}')
+        if controller == 'rosco':
+            if name not in ROSCO_KNOBS:
+                raise _fail(path, f'parameters.{name}: ROSCO is tuned through its loops: '
+                                  f'{", ".join(ROSCO_KNOBS)}')
+            low, high, integer = rng.get('low'), rng.get('high'), False
+        else:
+            p = declared.get(name)
+            if p is None or p.kind not in ('float', 'int'):
+                numeric = sorted(n for n, q in declared.items() if q.kind in ('float', 'int'))
+                raise _fail(path, f'parameters.{name}: not a numeric parameter of '
+                                  f'{controller} (it has {", ".join(numeric)})')
+            integer = p.kind == 'int'
+            low = rng.get('low', p.minimum)
+            high = rng.get('high', p.maximum)
+            if p.minimum is not None and number_ok(low) and (
+                    low < p.minimum or (p.exclusive_minimum and low <= p.minimum)):
+                raise _fail(path, f'parameters.{name}: low {low} is outside its range '
+                                  f'(> {p.minimum:g}' if p.exclusive_minimum else
+                                  f'parameters.{name}: low {low} is below its minimum '
+                                  f'{p.minimum:g}')
+            if p.maximum is not None and number_ok(high) and high > p.maximum:
+                raise _fail(path, f'parameters.{name}: high {high} is above its maximum '
+                                  f'{p.maximum:g}')
+        if not (number_ok(low) and number_ok(high)) or not low < high:
+            raise _fail(path, f'parameters.{name}: needs a finite range low < high (its '
+                              f'declaration gives none); add low: and high:')
+        log = bool(rng.get('log', False))
+        if log and low <= 0:
+            raise _fail(path, f'parameters.{name}: a log range needs low > 0, got {low}')
+        out.append(FreeParameter(str(name), float(low), float(high), log, integer))
+    return tuple(out)
+
+
+def _objectives(path: str, given) -> tuple[tuple[str, str], ...]:
+    if isinstance(given, dict):
+        given = [{k: v} for k, v in given.items()]
+    if not isinstance(given, list) or not given:
+        raise _fail(path, 'objectives must be a list like [{tracking_rms: minimize}, '
+                          '{aep: maximize}]')
+    out = []
+    for item in given:
+        if not isinstance(item, dict) or len(item) != 1:
+            raise _fail(path, f'objectives: {item!r}: give one {{name: minimize|maximize}}')
+        (name, direction), = item.items()
+        if name not in OBJECTIVES or direction not in ('minimize', 'maximize'):
+            raise _fail(path, f'objectives: {item!r}: name one of {", ".join(OBJECTIVES)}, '
+                              f'direction minimize or maximize')
+        out.append((name, direction))
+    if len({n for n, _ in out}) != len(out):
+        raise _fail(path, 'objectives: an objective is named twice')
+    return tuple(out)
+
+
+def trial_campaign_data(spec: TuningSpec) -> dict:
+    """Return the campaign of every trial: the training cases, one controller, core engine."""
+    c = spec.cases
+    data = {'name': f'tune-{spec.name}',
+            'scenario': c.get('scenario', 'scenarios/turbulent.yaml'),
+            'controllers': [spec.controller], 'mean_speeds': list(c['mean_speeds']),
+            'seeds': list(c['seeds']), 'horizon': c.get('horizon', 600.0),
+            'variant': spec.variant, 'engine': 'core'}
+    for key in CASE_KEYS:
+        if key in c and key not in data:
+            data[key] = c[key]
+    data.setdefault('transient', 10.0)
+    return data
+
+
+def load_trial_campaign(spec: TuningSpec, directory: str, check_only: bool = False):
+    """Write the trials' campaign file into ``directory`` and load it (its checks apply)."""
+    from .campaign import load_campaign
+    data = trial_campaign_data(spec)
+    path = os.path.join(directory, '.tune-campaign.yaml' if check_only else 'campaign.yaml')
+    os.makedirs(directory, exist_ok=True)
+    with open(path, 'w', encoding='utf-8') as f:
+        yaml.safe_dump(data, f, sort_keys=False)
+    try:
+        campaign = load_campaign(path, what='tuning cases')
+    except ConfigError as exc:
+        raise ConfigError(f'{spec.path}: cases: {str(exc).split(": ", 1)[-1]}') from None
+    finally:
+        if check_only:
+            os.unlink(path)
+    if spec.controller in SINGLE_REGION_LAWS:
+        from vswt_analysis.scenario_set import region_of
+        from vswt_common.turbine import load_turbine_parameters
+        turbine = load_turbine_parameters(find_config('turbine.yaml'))
+        regions = {region_of(float(v), turbine) for v in campaign.data['mean_speeds']}
+        if regions != {spec.region}:
+            raise ConfigError(
+                f'{spec.path}: {spec.controller} is tuned as its Region {spec.region} law '
+                f'(region: {spec.region}), but cases.mean_speeds '
+                f'{campaign.data["mean_speeds"]} fall in Region(s) '
+                f'{", ".join(map(str, sorted(regions)))}; give speeds of that region '
+                f'(rated wind: {turbine_rated_wind(turbine):.2f} m/s)')
+    return campaign
+
+
+def turbine_rated_wind(turbine) -> float:
+    """Return the wind speed that divides Region II from Region III (campaign's rule)."""
+    from vswt_plant.model import holdable_wind_range
+    return float(holdable_wind_range(turbine)[0])
+
+
