@@ -25,6 +25,8 @@ import sys
 import tempfile
 import time
 
+import proc as children_of_bench  # bench/proc.py: children die with the bench
+
 #: node -> (its subscriptions, its publications); /clock and /command: the clock's.
 TOPOLOGY = {
     'clock': (['/command'], ['/clock']),
@@ -170,7 +172,7 @@ def run_bare(steps: int, env: dict | None = None) -> dict:
     procs = []
     try:
         for role in ('recorder', 'wind', 'plant', 'swtc', 'clock'):
-            procs.append(subprocess.Popen(
+            procs.append(children_of_bench.popen(
                 [sys.executable, os.path.abspath(__file__), '--member', role, '--steps',
                  str(steps), '--result', result], env=penv, stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))

@@ -34,10 +34,11 @@ import argparse
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
+
+import proc as children_of_bench  # bench/proc.py: children die with the bench
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -139,7 +140,7 @@ def main() -> int:
     out = os.path.join(work, 'campaign')
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.monotonic()
-    proc = subprocess.run([os.path.join(os.path.dirname(sys.executable), 'vswt'), 'campaign',
+    proc = children_of_bench.run([os.path.join(os.path.dirname(sys.executable), 'vswt'), 'campaign',
                            path, '--workers', str(args.workers), '--out', out],
                           capture_output=True, text=True)
     wall = time.monotonic() - t0

@@ -19,6 +19,8 @@ import sys
 import tempfile
 import time
 
+import proc as children_of_bench  # bench/proc.py: children die with the bench
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.dirname(sys.executable)
 
@@ -84,7 +86,7 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
         if os.path.isdir(os.path.join(os.path.dirname(prefix), 'config')):
             cwd = os.path.dirname(prefix)
     t0 = time.monotonic()
-    proc = subprocess.run(cmd, cwd=cwd, env=penv, capture_output=True, text=True,
+    proc = children_of_bench.run(cmd, cwd=cwd, env=penv, capture_output=True, text=True,
                           stdin=subprocess.DEVNULL, timeout=max(600.0, horizon * 20))
     res = _result(out, horizon, time.monotonic() - t0, proc.returncode,
                   proc.stdout + proc.stderr)
@@ -132,7 +134,7 @@ def run_parallel_controllers(n_controllers: int, horizon: float,
         commands += [(name, [L._program(name)] + args) for name in ('recorder', 'clock')]
         for name, cmd in commands:
             with open(os.path.join(out, 'logs', f'{name}.log'), 'w', encoding='utf-8') as log:
-                procs[name] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
+                procs[name] = children_of_bench.popen(cmd, stdout=log, stderr=subprocess.STDOUT,
                                                stdin=subprocess.DEVNULL, env=env)
         deadline = time.monotonic() + max(600.0, horizon * 20)
         while procs['clock'].poll() is None and time.monotonic() < deadline:

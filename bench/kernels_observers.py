@@ -16,10 +16,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
+
+import proc as children_of_bench  # bench/proc.py: children die with the bench
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, 'tests', 'unit'))
@@ -151,7 +152,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as cache:
         env['NUMBA_CACHE_DIR'] = cache
         for label in ('cold', 'warm'):
-            out = subprocess.run([sys.executable, '-c', FIRST_CALL], env=env, check=True,
+            out = children_of_bench.run([sys.executable, '-c', FIRST_CALL], env=env, check=True,
                                  capture_output=True, text=True).stdout
             loads[label] = eval(out.strip().splitlines()[-1])   # noqa: S307 (our own dict)
 

@@ -21,13 +21,13 @@ The old code is the reference copy in ``tests/unit/test_kernels_plant.py``.
 import argparse
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+import proc as children_of_bench  # bench/proc.py: children die with the bench
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / 'tests' / 'unit'))
@@ -76,7 +76,7 @@ print(f'{t1 - t0:.3f} {t2 - t1:.3f}')
     env = {**os.environ, 'NUMBA_CACHE_DIR': cache}
     rows = []
     for label in ('cold (empty cache)', 'warm (cache filled)'):
-        out = subprocess.run([sys.executable, '-c', code], env=env, check=True,
+        out = children_of_bench.run([sys.executable, '-c', code], env=env, check=True,
                              capture_output=True, text=True).stdout.split()
         rows.append((label, float(out[0]), float(out[1])))
     return rows

@@ -15,10 +15,11 @@ import json
 import os
 import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import proc as children_of_bench  # bench/proc.py: children die with the bench
 
 ROOT = Path(__file__).resolve().parents[1]
 VSWT = Path(sys.executable).parent / 'vswt'
@@ -49,7 +50,7 @@ def run(horizon: float, out: Path, live: bool) -> float:
                   '/truth/plant_state', '/live/rotor_speed_ref']
         client = _client().FoxgloveClient(f'ws://127.0.0.1:{port}', topics,
                                           connect_timeout=120).start()
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    proc = children_of_bench.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
     got = client.stop() if client else None
     if proc.returncode != 0:
         raise SystemExit(f'run failed: {proc.stderr.strip().splitlines()[-1:]}')

@@ -24,9 +24,10 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
+
+import proc as children_of_bench  # bench/proc.py: children die with the bench
 
 #: What the measured process runs (it prints one JSON line of seconds).
 CHILD = r'''
@@ -68,7 +69,7 @@ def start_times(python: str, cache: str) -> dict:
     env = dict(os.environ, VSWT_CACHE_DIR=cache,
                AMENT_PREFIX_PATH=os.path.dirname(os.path.dirname(python)))
     env.pop('NUMBA_CACHE_DIR', None)
-    out = subprocess.run([python, '-c', CHILD], env=env, capture_output=True, text=True,
+    out = children_of_bench.run([python, '-c', CHILD], env=env, capture_output=True, text=True,
                          timeout=300)
     if out.returncode != 0:
         tail = (out.stderr.strip().splitlines() or ['?'])[-1]

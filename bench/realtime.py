@@ -16,10 +16,11 @@ overruns < 0.1 %.
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+import proc as children_of_bench  # bench/proc.py: children die with the bench
 
 ROOT = Path(__file__).resolve().parents[1]
 VSWT = Path(sys.executable).parent / 'vswt'
@@ -35,7 +36,7 @@ def run(horizon: float, period: float, factor: float, out: Path, priority: int =
            '--params', str(params), '--out', str(out), '--no-progress', '--json']
     if priority:
         cmd += ['--rt-priority', str(priority)]
-    r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    r = children_of_bench.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
     if r.returncode != 0:
         raise SystemExit(f'run failed ({r.returncode}): {r.stderr.strip().splitlines()[-1:]}')
     return json.loads(r.stdout)

@@ -26,6 +26,8 @@ import subprocess
 import sys
 import tempfile
 
+import proc as children_of_bench  # bench/proc.py: children die with the bench
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 BIN = os.path.dirname(sys.executable)
@@ -67,7 +69,7 @@ def environment(domain_id: int) -> dict:
 
 def record(horizon: float, out: str) -> str:
     """Record ``horizon`` seconds of the table1 scenario into ``out``; return ``out``."""
-    proc = subprocess.run([os.path.join(BIN, 'vswt'), 'run', '--scenario',
+    proc = children_of_bench.run([os.path.join(BIN, 'vswt'), 'run', '--scenario',
                            os.path.join(ROOT, 'config', 'scenarios', 'table1.yaml'),
                            '--horizon', str(horizon), '--out', out, '--no-progress'],
                           capture_output=True, text=True, stdin=subprocess.DEVNULL)
@@ -111,11 +113,12 @@ def once(run: str, rate: float, last_ns: int, timeout: float = 120.0) -> dict:
     try:
         env = environment(reservation.domain_id)
         load = loadavg()
-        listener = subprocess.Popen([sys.executable, '-c', LISTENER, str(last_ns), str(timeout)],
-                                    env=env, stdout=subprocess.PIPE, text=True,
-                                    stdin=subprocess.DEVNULL)
+        listener = children_of_bench.popen(
+            [sys.executable, '-c', LISTENER, str(last_ns), str(timeout)], env=env,
+            stdout=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
         try:
-            proc = subprocess.run([os.path.join(BIN, 'vswt'), 'replay', run, '--rate', str(rate),
+            proc = children_of_bench.run([os.path.join(BIN, 'vswt'), 'replay', run, '--rate',
+                                          str(rate),
                                    '--clock', '--topics', '/wind', '--wait-for-subscribers',
                                    '--delay', '2', '--domain-id', str(reservation.domain_id),
                                    '--no-progress'], env=env, capture_output=True, text=True,

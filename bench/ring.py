@@ -21,6 +21,8 @@ import subprocess
 import sys
 import time
 
+import proc as children_of_bench  # bench/proc.py: children die with the bench
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -131,7 +133,7 @@ def run_ring(n: int, steps: int, warmup: int = 300, qos: str = 'step', env: dict
         penv = ros_environment(reservation.domain_id, base)
         with tempfile.TemporaryDirectory(prefix='vswt-ring-') as tmp:
             result = os.path.join(tmp, 'ring.json')
-            procs = [subprocess.Popen([sys.executable, os.path.abspath(__file__),
+            procs = [children_of_bench.popen([sys.executable, os.path.abspath(__file__),
                                        '--member', str(i),
                                        '--n', str(n), '--steps', str(steps), '--warmup',
                                        str(warmup), '--qos', qos, '--result', result],
