@@ -36,7 +36,8 @@ from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from vswt_common import topics
+from vswt_common import schemas, topics
+from vswt_common.descriptors import declare_all
 from vswt_common.lockstep import NodeSetup, leading_stamp_ns, ns_to_stamp, period_to_ns
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, StepAck, StepTiming
@@ -66,8 +67,7 @@ class ClockNode(Node):
         super().__init__(name)
         v = setup.values
         self.params = v
-        for pname, value in v.items():
-            self.declare_parameter(pname, value, ignore_override=True)
+        declare_all(self, v, schemas.schema_for(setup.node_name))
         self.period_ns = period_to_ns(v['control_period'])
         self.n_steps = max(1, int(round(v['horizon'] * 1e9 / self.period_ns)))
         #: (topic, every N steps) of each expected step topic

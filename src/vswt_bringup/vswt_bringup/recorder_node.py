@@ -36,7 +36,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 
 import vswt_bag as bag
-from vswt_common import topics
+from vswt_common import schemas, topics
+from vswt_common.descriptors import declare_all
 from vswt_common.lockstep import (
     NodeSetup,
     leading_stamp_ns,
@@ -64,8 +65,7 @@ class RecorderNode(Node):
         super().__init__(name)
         v = setup.values
         self.params = v
-        for pname, value in v.items():
-            self.declare_parameter(pname, value, ignore_override=True)
+        declare_all(self, v, schemas.schema_for(setup.node_name))
         self.period_ns = period_to_ns(v['control_period'])
         self.required = list(dict.fromkeys(v['topics']))
         self.exclude = set(v['exclude']) | {topics.RECORDER_ACK}

@@ -123,8 +123,8 @@ class LockstepMixin:
         self.faulted = False               # after a fault the node takes no more input
         self.finished = False
         self.exit_code = 0
-        for name, value in self.params.items():
-            self.declare_parameter(name, value, ignore_override=True)
+        from .descriptors import declare_all
+        declare_all(self, self.params, schemas.schema_for(setup.node_name))
         watch_run_end(self)
 
     # -- inputs ---------------------------------------------------------------------
