@@ -504,10 +504,11 @@ def _watch_stop(stop_path: str, finished: threading.Event, poll_s: float) -> Non
 def run_case(case: dict, out: str, bags: str = 'all', stop_poll_s: float = 0.5) -> dict:
     """Run one case in this (worker) process; return its result (a JSON-able dict).
 
-    The run is :func:`vswt_bringup.compare.execute` in a child process: ``vswt run
-    --composed`` (or ``vswt run`` with the case's ``composed`` false; parent-death
-    signal, own ROS domain) writing into ``<out>/<case dir>/run``. Its bag is decoded
-    here; the result holds the metrics of ``vswt compare`` (tracking, loads whole run
+    The run is :func:`vswt_bringup.compare.execute`: a core-engine case in this process,
+    a graph case in a child process, ``vswt run --composed`` (or ``vswt run`` with the
+    case's ``composed`` false; parent-death signal, own ROS domain), each writing into
+    ``<out>/<case dir>/run``. A graph case's bag is decoded here; the result holds the
+    metrics of ``vswt compare`` (tracking, loads whole run
     and after the transient), the statistics of
     :data:`vswt_analysis.campaign_report.CHANNELS` after the transient and the 1-s means
     of hub wind and power of the set's power curve (``plot``).

@@ -190,7 +190,10 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     user's command when the case has one (``case.controller_cmd``, else the
     ``--controller-cmd`` of this invocation). ``engine='core'`` runs it in the core engine
     (:mod:`.engine`; the numbers come from its series, and it writes the graph's bag as
-    ``bag`` says: ``always``, ``failed`` (a run that did not complete) or ``never``).
+    ``bag`` says: ``always``, ``failed`` (a run that did not complete) or ``never``), in
+    this process also for a campaign's worker: it has no ROS and no signal handler to
+    need, it stops at the next 1000 steps when :func:`children.request_stop` is called
+    (the campaign's stop file), and it saves the start of a process per case.
     """
     wind_measurement = wind_measurement or case.wind_measurement
     if case.controller_cmd or USER_CONTROLLERS.get(case.controller):
@@ -207,7 +210,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
     result = None
     try:
         for attempt in range(retries + 1):
-            if composed or child:
+            if (composed or child) and engine != 'core':
                 result = _run_child(case, scenario, horizon, overrides,
                                     list(case.files) + list(extra_files), wind_measurement,
                                     composed and engine == 'graph', engine, bag)
