@@ -6,7 +6,6 @@ from pathlib import Path
 import pytest
 import yaml
 
-from vswt_common import turbine as turbine_module
 from vswt_common.turbine import (
     PARAMETER_UNITS,
     TurbineParameters,
@@ -176,27 +175,32 @@ def test_load_round_trip(tmp_path, params):
     assert load_turbine_parameters(path) == params
 
 
-def test_default_file_from_source_tree(monkeypatch):
-    # the module as it sits in the source tree (src/vswt_common/vswt_common/turbine.py)
-    source = CONFIG.resolve().parents[1] / 'src' / 'vswt_common' / 'vswt_common' / 'turbine.py'
-    monkeypatch.setattr(turbine_module, '__file__', str(source))
+def test_default_file_from_source_tree(tmp_path, monkeypatch):
+    # the finder as it sits in the source tree (src/vswt_common/vswt_common/config.py),
+    # run from elsewhere
+    from vswt_common import config as config_module
+    source = CONFIG.resolve().parents[1] / 'src' / 'vswt_common' / 'vswt_common' / 'config.py'
+    monkeypatch.setattr(config_module, '__file__', str(source))
+    monkeypatch.chdir(tmp_path)
     monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
     assert default_turbine_file() == CONFIG.resolve()
 
 
 def test_default_file_from_install_prefix(tmp_path, monkeypatch, mapping):
+    from vswt_common import config as config_module
     prefix = tmp_path / 'install'
     share = prefix / 'share' / 'vswt_common' / 'config'
     share.mkdir(parents=True)
     write_params(share, mapping)
-    fake_module = tmp_path / 'lib' / 'python3' / 'site-packages' / 'vswt_common' / 'turbine.py'
-    monkeypatch.setattr(turbine_module, '__file__', str(fake_module))
+    fake_module = tmp_path / 'lib' / 'python3' / 'site-packages' / 'vswt_common' / 'config.py'
+    monkeypatch.setattr(config_module, '__file__', str(fake_module))
+    monkeypatch.chdir(tmp_path)
     monkeypatch.setenv('AMENT_PREFIX_PATH', f'{tmp_path / "other"}:{prefix}')
     assert default_turbine_file() == share / 'turbine.yaml'
 
 
 def test_default_file_missing_everywhere(tmp_path, monkeypatch):
-    monkeypatch.setattr(turbine_module, '__file__', str(tmp_path / 'a' / 'b' / 'c' / 'x.py'))
-    monkeypatch.setenv('AMENT_PREFIX_PATH', str(tmp_path / 'empty'))
-    with pytest.raises(FileNotFoundError, match='searched'):
+    from vswt_common import config as config_module
+    monkeypatch.setattr(config_module, 'config_dirs', lambda: [str(tmp_path / 'empty')])
+    with pytest.raises(FileNotFoundError, match='not found'):
         default_turbine_file()

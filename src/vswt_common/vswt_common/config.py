@@ -265,16 +265,42 @@ def sub_mapping(values: Mapping[str, Any], prefix: str) -> dict[str, Any]:
     return {k[len(cut):]: v for k, v in values.items() if k.startswith(cut)}
 
 
-def find_config(relative: str) -> str:
-    """Find a file of the repository's config/ (from the working dir) or the installed share."""
+class ConfigNotFound(ConfigError, FileNotFoundError):
+    """A file of ``config/`` is in none of the places :func:`config_dirs` lists."""
+
+
+def config_dirs() -> list[str]:
+    """Return where a file of ``config/`` is looked for, in order (the one search order).
+
+    1. ``./config`` of the working directory (a run from the repository root, or a user's
+       own copy beside their work);
+    2. the ``config/`` of the source tree these modules belong to (a checkout run without
+       installing);
+    3. ``share/vswt_common/config`` under every prefix of ``$AMENT_PREFIX_PATH``, then
+       under ``sys.prefix`` (the installed packages: ``make setup``, colcon).
+    """
     import sys
-    here = os.path.join(os.getcwd(), 'config', relative)
-    if os.path.exists(here):
-        return here
+    from pathlib import Path
+    dirs = [os.path.join(os.getcwd(), 'config'),
+            str(Path(__file__).resolve().parents[3] / 'config')]
     prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) + [sys.prefix]
-    for prefix in prefixes:
-        path = os.path.join(prefix, 'share', 'vswt_common', 'config', relative)
-        if prefix and os.path.exists(path):
+    dirs += [os.path.join(p, 'share', 'vswt_common', 'config') for p in prefixes if p]
+    return list(dict.fromkeys(dirs))
+
+
+def find_config(relative: str) -> str:
+    """Return the path of ``config/<relative>``: the first of :func:`config_dirs` holding it.
+
+    Raises
+    ------
+    ConfigNotFound
+        A :class:`ConfigError` (and a ``FileNotFoundError``): one line naming the file and
+        the fix.
+    """
+    for directory in config_dirs():
+        path = os.path.join(directory, relative)
+        if os.path.exists(path):
             return path
-    raise ConfigError(f'config/{relative} not found (looked in ./config and the installed '
-                      f'share); run from the repository root or pass the file explicitly')
+    raise ConfigNotFound(f'config/{relative} not found (looked in ./config, the source '
+                         f'tree and the installed share); run from the repository root, '
+                         f'run `make setup`, or pass the file explicitly')

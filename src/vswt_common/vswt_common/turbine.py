@@ -11,7 +11,6 @@ reads the same file without ROS.
 
 import dataclasses
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -349,11 +348,7 @@ def load_turbine_parameters(path=None):
 
 
 def default_turbine_file():
-    """Return the path of the default ``turbine.yaml``.
-
-    Looks first for ``config/turbine.yaml`` of the source tree this module
-    belongs to, then for ``share/vswt_common/config/turbine.yaml`` under every
-    prefix of ``$AMENT_PREFIX_PATH`` (the installed layout).
+    """Return the path of the default ``config/turbine.yaml`` (:func:`~.config.find_config`).
 
     Returns
     -------
@@ -361,20 +356,10 @@ def default_turbine_file():
 
     Raises
     ------
-    FileNotFoundError
-        If neither location holds the file; the message lists the places
-        searched.
+    ConfigNotFound
+        If no place of :func:`~.config.config_dirs` holds the file (also a
+        ``FileNotFoundError``).
 
     """
-    candidates = [Path(__file__).resolve().parents[3] / 'config' / 'turbine.yaml']
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidates.append(Path(prefix) / 'share' / 'vswt_common' / 'config'
-                              / 'turbine.yaml')
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    raise FileNotFoundError(
-        'turbine parameter file not found; searched: '
-        + ', '.join(str(c) for c in candidates)
-        + ' (set AMENT_PREFIX_PATH to the install prefix or pass a path)')
+    from .config import find_config
+    return Path(find_config('turbine.yaml'))

@@ -26,7 +26,6 @@ This module finds and reads that file (ROS-free), checking the values against th
 settings dataclasses as the launcher does.
 """
 
-import os
 from pathlib import Path
 
 from .schemas_wind_measurement import WIND_MEASUREMENTS
@@ -37,10 +36,7 @@ _FILE = 'wind_measurement.yaml'
 
 
 def default_wind_measurement_file():
-    """Return the path of ``config/wind_measurement.yaml``.
-
-    Looks in the source tree this module belongs to, then under
-    ``share/vswt_common/config`` of every prefix of ``$AMENT_PREFIX_PATH``.
+    """Return the path of ``config/wind_measurement.yaml`` (:func:`~.config.find_config`).
 
     Returns
     -------
@@ -48,20 +44,13 @@ def default_wind_measurement_file():
 
     Raises
     ------
-    FileNotFoundError
-        If no location holds the file; the message lists the places searched.
+    ConfigNotFound
+        If no place of :func:`~.config.config_dirs` holds the file (also a
+        ``FileNotFoundError``).
 
     """
-    candidates = [Path(__file__).resolve().parents[3] / 'config' / _FILE]
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidates.append(Path(prefix) / 'share' / 'vswt_common' / 'config' / _FILE)
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    raise FileNotFoundError(
-        f'{_FILE} not found; searched: ' + ', '.join(str(c) for c in candidates)
-        + ' (set AMENT_PREFIX_PATH to the install prefix or pass a path)')
+    from .config import find_config
+    return Path(find_config(_FILE))
 
 
 def load_settings(cls, node, path=None, overrides=None):

@@ -121,18 +121,11 @@ CONTROLLERS = ('qsmc', 'smc')
 
 
 def config_dir():
-    """Return the repository's ``config/`` (source tree or working dir), else the installed one."""
-    import os
+    """Return the ``config/`` that holds ``variants/`` (:func:`vswt_common.config.find_config`)."""
     from pathlib import Path
-    candidates = [Path(__file__).resolve().parents[3] / 'config', Path.cwd() / 'config']
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        if prefix:
-            candidates.append(Path(prefix) / 'share' / 'vswt_common' / 'config')
-    for c in candidates:
-        if (c / 'variants').is_dir():
-            return c
-    raise FileNotFoundError('config/variants not found; searched ' +
-                            ', '.join(str(c) for c in candidates))
+
+    from vswt_common.config import find_config
+    return Path(find_config('variants')).parent
 
 
 def variant_files(controller: str, variant: str, region: int) -> list:
