@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import errno as errno_codes
 import os
@@ -18,6 +17,7 @@ from mcap.records import DataEnd, Footer
 from mcap.writer import CompressionType, IndexType, Writer
 
 from .errors import BagError, BagWriteError
+from .mcap_private import restore_state, summary_without_repeats, writer_state
 from .metadata import (
     DEFAULT_CHUNK_SIZE,
     DEFAULT_FLUSH_INTERVAL_S,
@@ -90,45 +90,6 @@ class _Durable:
     start_ns: int | None
     end_ns: int | None
     mcap_state: tuple | None
-
-
-def _mcap_state(writer: Any) -> tuple | None:
-    """Return the summary state of an mcap 1.6 Writer (None if this mcap version lacks it).
-
-    ``writer`` is an ``mcap.writer.Writer``, typed Any: its private attributes are used.
-    """
-    try:
-        stats = writer._Writer__statistics
-        return (
-            dataclasses.replace(stats,
-                                channel_message_counts=copy.copy(stats.channel_message_counts)),
-            len(writer._Writer__chunk_indices),
-            len(writer._Writer__metadata_indexes),
-            len(writer._Writer__attachment_indexes),
-            len(writer._Writer__summary_offsets),
-            writer._Writer__data_section_crc,
-        )
-    except AttributeError:
-        return None
-
-
-def _restore_mcap_state(writer: Any, state: tuple) -> None:
-    """Put an mcap Writer back to ``state``, dropping the records it had not written yet."""
-    stats, chunks, metadata, attachments, offsets, crc = state
-    stats = dataclasses.replace(stats,
-                                channel_message_counts=copy.copy(stats.channel_message_counts))
-    # schemas and channels registered since stay in the summary (without messages)
-    stats.schema_count = len(writer._Writer__schemas)
-    stats.channel_count = len(writer._Writer__channels)
-    writer._Writer__statistics = stats
-    del writer._Writer__chunk_indices[chunks:]
-    del writer._Writer__metadata_indexes[metadata:]
-    del writer._Writer__attachment_indexes[attachments:]
-    del writer._Writer__summary_offsets[offsets:]
-    writer._Writer__data_section_crc = crc
-    writer._Writer__record_builder.end()
-    if writer._Writer__chunk_builder is not None:
-        writer._Writer__chunk_builder.reset()
 
 
 def _end_without_summary(data_section_crc: int) -> bytes:
@@ -257,7 +218,7 @@ class BagWriter:
                 'check free space and permissions'
             ) from None
         self._last_flush = time.monotonic()
-        self._durable = _Durable(self._out.tell(), {}, 0, None, None, _mcap_state(self._writer))
+        self._durable = _Durable(self._out.tell(), {}, 0, None, None, writer_state(self._writer))
 
     @staticmethod
     def _options(compression: str, chunk_size: int, storage_config: Any) -> dict[str, Any]:
@@ -486,7 +447,7 @@ class BagWriter:
             self._message_count,
             self._start_ns,
             self._end_ns,
-            _mcap_state(self._writer),
+            writer_state(self._writer),
         )
 
     def _fail_locked(self, cause: OSError) -> BagWriteError:
@@ -532,15 +493,13 @@ class BagWriter:
         else:
             if durable.mcap_state is None:
                 raise OSError(errno_codes.ENOTSUP, 'mcap writer state unavailable')
-            _restore_mcap_state(self._writer, durable.mcap_state)
+            restore_state(self._writer, durable.mcap_state)
             if ending == 'summary':
                 self._writer.add_metadata(
                     'rosbag2', {'serialized_metadata': dump_metadata_yaml(self.metadata())}
                 )
             else:   # the index alone: schemas and channels stay in the chunks
-                private: Any = self._writer     # mcap 1.6's private summary switches
-                private._Writer__repeat_schemas = False
-                private._Writer__repeat_channels = False
+                summary_without_repeats(self._writer)
             self._writer.finish()
         self._out.fsync()
 

@@ -1,8 +1,8 @@
 """Message delivery between the nodes of one process, without DDS (composed runs).
 
-Uses private members of rclpy's publishers and subscriptions (``Subscription.raw``,
-``_callback_type``): written against ros-jazzy-rclpy 7.1.6 (requirements.txt); check them
-again when that pin changes.
+Whether a subscription's callback takes the message alone is rclpy's private
+``Subscription._callback_type``, read through :mod:`vswt_common.rclpy_private` (the one
+module that touches rclpy's privates; ``Subscription.raw`` is public).
 """
 
 from __future__ import annotations
@@ -67,14 +67,14 @@ class LocalBus:
 
     def _route(self, node, pub, matched: int):
         """Return (callback, raw, copier) of every local subscription of pub's topic, or None."""
-        from rclpy.subscription import Subscription
+        from .rclpy_private import takes_message_only
         topic = pub.topic_name
         route = []
         for n in self.nodes:
             for sub in n.subscriptions:
                 if sub.topic_name != topic:
                     continue
-                if sub._callback_type != Subscription.CallbackType.MessageOnly:
+                if not takes_message_only(sub):
                     route = None
                     break
                 if sub.raw:

@@ -37,6 +37,7 @@ from .config import (
     sub_mapping,
     validate_node_parameters,
 )
+from .rclpy_private import take_over_sim_time
 from .simtime import NS_PER_S, period_to_ns
 
 
@@ -116,7 +117,7 @@ class LockstepMixin:
         self._node_name = self.get_name()
         self._sim_ns = -1                  # latest step stamp seen (sim time)
         self._sim_set_ns = -1              # what the ROS clock was last set to
-        self._sim_clocks = _take_over_sim_time(self)
+        self._sim_clocks = take_over_sim_time(self)
         self._kept: dict[int, list] = {}   # stamp -> [(publisher, copy)] of the first steps
         self._keep_below_ns = REOFFERED_STEPS * self.period_ns
         self._copiers: dict = {}
@@ -232,23 +233,6 @@ def _clock_stamp(msg):
 
 def _header_stamp(msg):
     return msg.header.stamp
-
-
-def _take_over_sim_time(node) -> list:
-    """Return a sim-time node's ROS clocks, with rclpy's own ``/clock`` subscription removed.
-
-    Lockstep inputs carry the step's stamp, so :meth:`LockstepMixin.step_subscription` sets
-    the clock from them; rclpy's TimeSource would add one more ``/clock`` reader per node
-    (a DDS delivery and a Python callback every step). Empty for a node on wall time.
-    """
-    source = getattr(node, '_time_source', None)
-    if source is None or not source.ros_time_is_active:
-        return []
-    sub = getattr(source, '_clock_sub', None)
-    if sub is not None:
-        node.destroy_subscription(sub)
-        source._clock_sub = None
-    return list(getattr(source, '_associated_clocks', ()))
 
 
 def watch_run_end(node) -> None:
