@@ -6,8 +6,8 @@ publisher, fails here until the set is reviewed. Every node subscribes to
 ``/vswt/run_end`` (the run's end, :func:`vswt_common.lockstep.watch_run_end`) and
 publishes ``/vswt/events`` (its faults); no controller or observer reads
 ``/clock``: their lockstep inputs carry the step's stamp and move their sim-time clock, and
-rclpy's own ``/clock`` subscription is removed (``rclpy_private.take_over_sim_time``). The only topics
-ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
+rclpy's own ``/clock`` subscription is removed (``rclpy_private.take_over_sim_time``). The
+only topics ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
 ``/parameter_events`` publishers (:data:`RCLPY_TOPICS`).
 
 The wind: the wind node publishes the true wind on ``/truth/wind`` (for the plant) and, only

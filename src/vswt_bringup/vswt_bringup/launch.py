@@ -299,7 +299,8 @@ class Graph:
         self.overrides = overrides
         self.sources = sources
         self._check_scenario(sources[2])
-        self._check_sections()
+        user = options.controller_cmd is not None or options.controller == schemas.EXTERNAL
+        self._check_sections(options.controller_label if user else None)
         self.launcher = validate_node_parameters(
             'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
             known_elsewhere=schemas.all_parameter_names(), prefixes_elsewhere=('turbine.',))
@@ -362,14 +363,25 @@ class Graph:
                 raise ConfigError(f'{scenario.path}: scenario does not name {what}; add '
                                   f'{name!r} under "{section}: ros__parameters:"')
 
-    def _check_sections(self):
+    def _check_sections(self, user_node: str | None = None):
+        """Refuse a section no node of the run reads (rcl would ignore it silently).
+
+        ``user_node``: the node name of a user's controller (``--controller-name``); its
+        section is passed to it with the run's files, unchecked here (its node declares
+        what it reads).
+        """
         known = set(schemas.NODE_SCHEMAS) | {'vswt'}
         for source in self.sources:
             for section in source.sections:
-                if section in WILDCARD_SECTIONS or section.lstrip('/') in known:
+                if section in WILDCARD_SECTIONS or section.lstrip('/') in known or (
+                        user_node is not None and section.lstrip('/') == user_node):
                     continue
+                hint = ('' if user_node is not None else
+                        '; a section for your own controller node needs --controller-name '
+                        'NODE (its node name)')
+                names = sorted(known | {user_node}) if user_node else sorted(known)
                 raise ConfigError(f'{source.path}: unknown node section {section!r}; known: '
-                                  f'/**, {", ".join(sorted(known))}')
+                                  f'/**, {", ".join(names)}{hint}')
 
     def launch_params(self, bag_dir: str, progress: bool, stats_file: str,
                       live_rate: float = 20.0) -> dict:

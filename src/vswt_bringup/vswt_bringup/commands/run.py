@@ -24,7 +24,10 @@ def register(sub) -> None:
                         'it gets the run\'s environment and --ros-args --params-file <the '
                         'run\'s parameter files> appended')
     p.add_argument('--controller-name', default=None, metavar='NAME',
-                   help='name of that controller in the summary (default: external)')
+                   help='name of that controller in the summary (default: external); name '
+                        'it after its ROS node to give it a section of its own in the '
+                        'parameter files (NAME: ros__parameters: ...), passed to it with the '
+                        "run's files")
     p.add_argument('--out', default=None,
                    help='run directory to create (default: runs/<scenario>-<time>)')
     p.add_argument('--composed', action='store_true',
