@@ -266,7 +266,7 @@ def _bad_campaign(tmp_path, **changes):
 @pytest.mark.parametrize('changes, expected', [
     ({'controllers': ['rosco', 'nosuch']}, 'unknown controller(s) nosuch'),
     ({'mean_speeds': []}, 'mean_speeds is empty'),
-    ({'seeds_per_speed': -2}, 'seeds_per_speed must be an integer >= 1, got -2'),
+    ({'seeds_per_speed': -2}, 'seeds_per_speed = -2 is invalid: must be >= 1'),
 ])
 def test_bad_campaign_is_one_line_exit_2_and_creates_nothing(tmp_path, changes, expected):
     out = tmp_path / 'never'

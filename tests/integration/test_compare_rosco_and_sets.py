@@ -128,8 +128,8 @@ def _set_args(tmp_path, set_name, **kw):
 @pytest.mark.parametrize('change, message', [
     ({'colour': 'red'}, 'unknown key'),
     ({'seeds': []}, 'seeds must be a non-empty list'),
-    ({'mean_speeds': [-3.0]}, 'mean_speeds must be numbers > 0'),
-    ({'variant': 'fancy'}, 'variant must be literal or corrected'),
+    ({'mean_speeds': [-3.0]}, r'mean_speeds = -3.0 is invalid: must be > 0 \[m/s\]'),
+    ({'variant': 'fancy'}, "variant = 'fancy' is invalid: must be one of 'literal', 'corrected'"),
     ({'controllers': {'region2': ['swtc'], 'region3': ['nope']}}, "unknown controller"),
     ({'seeds_per_speed': 2}, 'give either seeds_per_speed'),
     ({'wind_measurements': ['lidar']}, 'wind_measurements: unknown lidar'),

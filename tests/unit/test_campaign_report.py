@@ -124,10 +124,10 @@ def test_power_band_and_time_at_limits_per_bin(tmp_path, turbine, monkeypatch):
 
 
 @pytest.mark.parametrize('classes, expected', [
-    (['IV'], 'wind_classes must be a list of distinct wind classes'),
-    (['I', 'I'], 'wind_classes must be a list of distinct wind classes'),
-    ([], 'wind_classes must be a list of distinct wind classes'),
-    ('I', 'wind_classes must be a list of distinct wind classes'),
+    (['IV'], "wind_classes = 'IV' is invalid: must be one of 'I', 'II', 'III'"),
+    (['I', 'I'], "wind_classes = ['I', 'I'] is invalid: must be a list of distinct wind"),
+    ([], 'wind_classes = [] is invalid: must be a list of distinct wind classes'),
+    ('I', "wind_classes = 'I' is invalid: must be a list (one of 'I', 'II', 'III')"),
 ])
 def test_bad_wind_classes_are_one_line(tmp_path, monkeypatch, classes, expected):
     monkeypatch.chdir(ROOT)

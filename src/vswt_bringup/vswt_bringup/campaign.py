@@ -54,7 +54,7 @@ import yaml
 
 from vswt_analysis import campaign_stats as cs
 from vswt_analysis.campaign_report import case_label, channel_stats, write_json_atomic
-from vswt_common.config import ConfigError, find_config
+from vswt_common.config import ConfigError, Param, find_config
 
 from . import children
 
@@ -73,6 +73,40 @@ OPTIONAL_KEYS = {
     'step_timeout': 120.0, 'retries': 1, 'wind_measurements': None, 'engine': 'core',
 }
 CAMPAIGN_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
+
+#: The typed keys of a campaign file, checked by :meth:`vswt_common.config.Param.check`
+#: like a parameter file's values (a key left out, or null, takes its default above);
+#: ``controllers``, ``seeds``, ``wind_measurements`` and ``overrides`` are structured and
+#: checked on their own.
+CAMPAIGN_PARAMS = (
+    Param('scenario', 'str', None, 'base scenario (a path, or one under config/)'),
+    Param('horizon', 'float', None, 'simulated time of each case', 's', 0.0, None, True),
+    Param('mean_speeds', 'float_list', None, 'bin centres, increasing', 'm/s', 0.0, None,
+          True),
+    Param('name', 'str', '', 'campaign name (default: the file name)'),
+    Param('description', 'str', '', 'what the campaign is'),
+    Param('seeds_per_speed', 'int', 1, 'turbulence seeds per speed', '', 1.0),
+    Param('seed', 'int', 0, 'campaign seed of the derived turbulence seeds', '', 0.0),
+    Param('turbulence_class', 'str', 'B', 'IEC NTM category', choices=('A', 'B', 'C')),
+    Param('wind_class', 'str', 'I', 'IEC wind turbine class of the AEP',
+          choices=tuple(cs.CLASS_MEAN_SPEED_MPS)),
+    Param('wind_classes', 'str_list', [], 'wind classes of the lifetime tables',
+          choices=tuple(cs.CLASS_MEAN_SPEED_MPS)),
+    Param('transient', 'float', 10.0, 'time left out of every statistic', 's', 0.0),
+    Param('variant', 'str', 'corrected', "parameter variant of the paper's laws",
+          choices=('literal', 'corrected')),
+    Param('uncertainty', 'bool', False, 'friction and d(t) in the plant'),
+    Param('control_period', 'float', 0.01, 'control period', 's', 0.0, 1.0, True),
+    Param('cut_in', 'float', 3.0, 'lower outer bin edge', 'm/s', 0.0),
+    Param('cut_out', 'float', 25.0, 'upper outer bin edge', 'm/s', 0.0, None, True),
+    Param('lifetime_years', 'float', cs.LIFETIME_YEARS, 'design life of the lifetime DELs',
+          'years', 0.0, None, True),
+    Param('weibull_shape', 'float', 2.0, 'k of the Weibull distribution', '', 0.0, None, True),
+    Param('step_timeout', 'float', 120.0, "a run's step timeout", 's', 0.0, None, True),
+    Param('retries', 'int', 1, 'reruns after a step or discovery timeout', '', 0.0),
+    Param('engine', 'str', 'core', "where the built-in laws' cases run",
+          choices=('graph', 'core')),
+)
 #: Statuses of a case that are its final result (``--resume`` does not run it again):
 #: ``completed``, and ``stopped`` (the plant stopped the run with a recorded fault, which a
 #: rerun repeats step for step).
@@ -150,24 +184,16 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
             + ([f'missing key(s) {", ".join(missing)}'] if missing else []))
             + f' (a campaign has {", ".join(CAMPAIGN_KEYS)})')
     full = {**OPTIONAL_KEYS, **data}
-
-    def number(key, positive=True, allow_none=False):
-        v = full[key]
-        if v is None and allow_none:
-            return None
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                or (positive and not v > 0):
-            raise _fail(path, f'{key} must be a number{" > 0" if positive else ""}, got {v!r}')
-        return float(v)
-
+    # the values of a campaign file are checked as a parameter file's (config.Param): one
+    # validation style, one error form ("FILE: key = value is invalid: must be ...")
+    for param in CAMPAIGN_PARAMS:
+        if full.get(param.name) is not None:
+            full[param.name] = param.check(full[param.name], path)
     speeds = full['mean_speeds']
-    if not isinstance(speeds, list) or not speeds:
+    if not speeds:
         raise _fail(path, 'mean_speeds is empty: list at least one mean wind speed [m/s], '
                           'e.g. [8.0, 14.0]')
-    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
-               for v in speeds):
-        raise _fail(path, f'mean_speeds must be numbers > 0 [m/s], got {speeds!r}')
-    if sorted(set(float(v) for v in speeds)) != [float(v) for v in speeds]:
+    if sorted(set(speeds)) != speeds:
         raise _fail(path, f'mean_speeds must increase strictly, got {speeds!r}')
     if (full['seeds_per_speed'] is None) == (full['seeds'] is None):
         raise _fail(path, ('give either seeds_per_speed (seeds derived from the campaign '
@@ -182,51 +208,24 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
         if 'seed' in data:
             raise _fail(path, 'seed (the campaign seed) derives the seeds of seeds_per_speed; '
                               'with a list of seeds drop it')
-    else:
-        n = full['seeds_per_speed']
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise _fail(path, f'seeds_per_speed must be an integer >= 1, got {n!r}')
-    seed = full['seed']
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise _fail(path, f'seed must be an integer >= 0, got {seed!r}')
     try:
         full['wind_measurements'] = wind_measurement_list(full['wind_measurements'])
     except ConfigError as exc:
         raise _fail(path, f'wind_measurements: {exc}') from None
-    for key in ('horizon', 'lifetime_years', 'weibull_shape', 'step_timeout'):
-        full[key] = number(key)
-    full['transient'] = number('transient', positive=False)
-    if full['transient'] < 0 or full['transient'] >= full['horizon']:
-        raise _fail(path, f'transient must be in [0, horizon = {full["horizon"]:g}) [s]')
-    for key in ('control_period', 'cut_in', 'cut_out'):
-        full[key] = number(key, allow_none=True)
-    retries = full['retries']
-    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise _fail(path, f'retries must be an integer >= 0, got {retries!r}')
-    if full['turbulence_class'] not in ('A', 'B', 'C'):
-        raise _fail(path, f'turbulence_class must be A, B or C, got {full["turbulence_class"]!r}')
-    if full['wind_class'] not in cs.CLASS_MEAN_SPEED_MPS:
-        raise _fail(path, f'wind_class must be I, II or III (annual mean 10, 8.5, 7.5 m/s), '
-                          f'got {full["wind_class"]!r}')
+    if full['transient'] >= full['horizon']:
+        raise _fail(path, f'transient = {full["transient"]:g} is invalid: must be in '
+                          f'[0, horizon = {full["horizon"]:g}) [s]')
     classes = full['wind_classes']
     if classes is None:
         full['wind_classes'] = [full['wind_class']]
-    elif (not isinstance(classes, list) or not classes
-          or any(c not in cs.CLASS_MEAN_SPEED_MPS for c in classes)
-          or len(set(classes)) != len(classes)):
-        raise _fail(path, f'wind_classes must be a list of distinct wind classes I, II, III '
-                          f'(e.g. [I, II, III]), got {classes!r}')
+    elif not classes or len(set(classes)) != len(classes):
+        raise _fail(path, f'wind_classes = {classes!r} is invalid: must be a list of distinct '
+                          f'wind classes I, II, III (e.g. [I, II, III])')
     elif 'wind_class' in data and data['wind_class'] != classes[0]:
         raise _fail(path, f'wind_class {data["wind_class"]!r} is not the first of '
                           f'wind_classes {classes!r}: give one of the two')
     else:
         full['wind_class'] = classes[0]
-    if full['variant'] not in ('literal', 'corrected'):
-        raise _fail(path, f'variant must be literal or corrected, got {full["variant"]!r}')
-    if full['engine'] not in ('graph', 'core'):
-        raise _fail(path, f'engine must be graph or core, got {full["engine"]!r}')
-    if not isinstance(full['uncertainty'], bool):
-        raise _fail(path, 'uncertainty must be true or false')
     if not isinstance(full['overrides'], dict) or not all(
             isinstance(v, dict) for v in full['overrides'].values()):
         raise _fail(path, 'overrides must map node sections to parameters, e.g. '
