@@ -38,11 +38,13 @@ from rosgraph_msgs.msg import Clock
 
 from vswt_common import schemas, topics
 from vswt_common.descriptors import declare_all
+from vswt_common.exit_codes import ExitCode
 from vswt_common.lockstep import NodeSetup, leading_stamp_ns, ns_to_stamp, period_to_ns
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, StepAck, StepTiming
 
-EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = 0, 3, 4, 5
+EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = (
+    ExitCode.OK, ExitCode.FAULT, ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT)
 
 #: A publisher entry naming no node in particular (an external node).
 ANY_NODE = '*'

@@ -61,11 +61,12 @@ from vswt_analysis.table2 import (
     nan_to_none,
 )
 from vswt_common.config import ConfigError, load_params_file
+from vswt_common.exit_codes import RETRY_CODES, ExitCode
 
 from . import children
 
 #: Clock exit codes of a step timeout (4) and a discovery timeout (5): retried.
-RETRY_EXIT_CODES = (4, 5)
+RETRY_EXIT_CODES = RETRY_CODES
 DEFAULT_HORIZON = 100.0
 
 #: The user's own controllers of this invocation (``--controller-cmd NAME=CMD``): name ->
@@ -232,7 +233,7 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             case.attempts.append(result.summary.get('status', ''))
         case.exit_code = result.exit_code
         case.status = 'completed' if result.exit_code == 0 else (
-            'stopped' if result.exit_code == 3 else
+            'stopped' if result.exit_code == ExitCode.FAULT else
             'interrupted' if result.exit_code in _STOP_CODES else 'failed')
         if result.exit_code != 0:
             case.reason = _fault_reason(case.out) or result.summary.get('status', '')

@@ -31,13 +31,14 @@ import numpy as np
 
 from vswt_common import topics
 from vswt_common.config import ConfigError
+from vswt_common.exit_codes import ExitCode
 from vswt_common.simtime import period_to_ns
 from vswt_common.state import STATE_NAMES
 
 from . import children
 
 #: Exit code of a run stopped by a node's fault (the clock's EXIT_FAULT).
-EXIT_FAULT = 3
+EXIT_FAULT = ExitCode.FAULT
 
 #: Fields of the topics the engine records, in message order.
 WIND_FIELDS = ('wind_speed',)

@@ -38,6 +38,7 @@ from typing import Iterator
 import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.config import ConfigError
+from vswt_common.exit_codes import ExitCode
 
 from . import children
 
@@ -48,7 +49,7 @@ CONTROL_INPUTS = (topics.ROTOR_SPEED, topics.WIND, topics.COMMAND, topics.STATE_
                   topics.DISTURBANCE_ESTIMATE)
 OBSERVER_OUTPUTS = {'smo': (topics.STATE_ESTIMATE,), 'nfdo': (topics.DISTURBANCE_ESTIMATE,)}
 RECORDER_NAME = 'recorder'
-EXIT_BAD_INPUT = 2
+EXIT_BAD_INPUT = ExitCode.BAD_INPUT
 
 
 class ReplayError(Exception):

@@ -17,6 +17,7 @@ handled there.
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -36,13 +37,16 @@ from rosgraph_msgs.msg import Clock
 import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.executor import make_executor
+from vswt_common.exit_codes import ExitCode, stopped_by
 from vswt_common.lockstep import leading_stamp_ns, ns_to_stamp
 
 NODE_NAME = 'replay'
 #: Depth of the replay publishers' history (rosbag2 uses 10): a paced replay into a slow
 #: subscriber, and a late-joining transient-local one, lose nothing within it.
 HISTORY_DEPTH = topics.STEP_HISTORY_DEPTH
-EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT, EXIT_INTERRUPTED = 0, 3, 4, 5, 130
+EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = (
+    ExitCode.OK, ExitCode.FAULT, ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT)
+EXIT_INTERRUPTED = stopped_by(signal.SIGINT)
 #: Wall seconds without progress at steps 0-1 after which the player publishes them again.
 REOFFER_S = 1.0
 #: Topics of a node that are not its step outputs.
