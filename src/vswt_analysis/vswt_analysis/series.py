@@ -24,7 +24,8 @@ from vswt_common.state import STATE_NAMES
 #: The 8 plant states (vswt_common.state), as decoded from plant_state and state_estimate.
 STATE_FIELDS = STATE_NAMES
 
-#: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN.
+#: Fields decoded per topic: name -> width (1 scalar, n fixed array). Missing fields -> NaN,
+#: except those of :data:`FALLBACK_FIELDS`.
 TOPIC_FIELDS: dict[str, dict[str, int]] = {
     topics.WIND: {'wind_speed': 1},
     topics.ROTOR_SPEED: {'rotor_speed': 1},
@@ -40,6 +41,11 @@ TOPIC_FIELDS: dict[str, dict[str, int]] = {
     topics.STEP_TIMING: {'lateness_ms': 1, 'duration_ms': 1, 'overrun': 1},
 }
 
+
+#: A field a message of an older bag lacks -> the field that holds its value there: the
+#: Wind of bags recorded before ``hub_wind_speed`` existed, when the plant felt the hub
+#: point's wind (``wind_speed``).
+FALLBACK_FIELDS = {'hub_wind_speed': 'wind_speed'}
 
 NS = 1_000_000_000
 
@@ -121,6 +127,8 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
             row: list[float] = []
             for name, width in wanted[topic].items():
                 v = getattr(msg, name, None)
+                if v is None and name in FALLBACK_FIELDS:
+                    v = getattr(msg, FALLBACK_FIELDS[name], None)
                 if width == 1:
                     row.append(float(v) if v is not None else math.nan)
                 else:

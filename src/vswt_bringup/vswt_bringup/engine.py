@@ -7,9 +7,10 @@ builds the same nodes' ROS-free steps (:mod:`vswt_wind.steps`, :mod:`vswt_plant.
 parameters (:class:`vswt_bringup.launch.Graph`) and calls them in the order the data
 flows through the graph, one step after the other:
 
-1. the wind of ``t_k`` (``/truth/wind``; ``/wind`` too with ``wind_measurement: true``);
+1. the wind of ``t_k``: the plant's and the hub point's (``/truth/wind``; ``/wind`` too with
+   ``wind_measurement: true``);
 2. the plant's measurement of ``t_k`` (``/rotor_speed``, ``/truth/plant_state``);
-3. the control side's wind of ``t_k`` (the anemometer on the truth of ``t_k``, or the
+3. the control side's wind of ``t_k`` (the anemometer on the hub wind and truth of ``t_k``, or the
    estimator on ``omega_r(t_k)`` and the command of ``t_{k-1}``);
 4. the SMO, then the NFDO (on x_hat(t_k)), each on the command of ``t_{k-1}`` as the plant
    held it and the control wind of ``t_{k-1}``;
@@ -40,7 +41,7 @@ from . import children
 EXIT_FAULT = 3
 
 #: Fields of the topics the engine records, in message order.
-WIND_FIELDS = ('wind_speed',)
+WIND_FIELDS = ('wind_speed', 'hub_wind_speed')
 COMMAND_FIELDS = ('pitch_ref_deg', 'generator_torque_ref')
 
 
@@ -197,22 +198,22 @@ class CoreLoop:
                     print(f'vswt run: core engine, step {k} of {self.steps}', file=sys.stderr,
                           flush=True)
             stamp = k * period_ns
-            v = wind.speed(stamp)
-            true_wind.append((v,))
+            v, v_hub = wind.speeds(stamp)
+            true_wind.append((v, v_hub))
             y, truth = plant.measure(stamp, v)
             speed_rows.append((y,))
             truth_rows.append(truth)
             if publish_control:
                 v_ctrl = v
             elif anemometer is not None:
-                v_ctrl = anemometer.step(truth[9], truth[0], truth[5])
+                v_ctrl = v_hub = anemometer.step_hub(v_hub, truth[4], truth[0], truth[5])
             else:
                 est = estimator.start(y) if k == 0 else estimator.advance(y, u_held)
                 fault = estimate_fault(estimator.kind, stamp, period_ns, est)
                 if fault is not None:
                     return self._stop(k, estimator.kind, fault)
-                v_ctrl = float(est[0])
-            control_wind.append((v_ctrl,))
+                v_ctrl = v_hub = float(est[0])
+            control_wind.append((v_ctrl, v_hub))
             if smo is not None:
                 x_hat = (smo.start(y) if k == 0 else
                          smo.advance(u_held, wind_prev, y, disturbance if smo.feedback

@@ -68,7 +68,7 @@ def node_endpoints(name: str, values: dict) -> tuple[list[str], list[str]]:
     if name == 'plant':
         return [topics.ROTOR_SPEED, topics.PLANT_STATE], [topics.TRUE_WIND, topics.COMMAND]
     if name == 'anemometer':
-        return [topics.WIND], [topics.PLANT_STATE]
+        return [topics.WIND], [topics.TRUE_WIND, topics.PLANT_STATE]
     if name == 'wind_estimator':
         return [topics.WIND], [topics.ROTOR_SPEED, topics.COMMAND]
     if name == 'smo':

@@ -74,13 +74,20 @@ class Plan:
     notes: list[str] = field(default_factory=list)
 
     def groups(self) -> Iterator[tuple[int, list]]:
-        """``(log_ns, [(topic, cdr), ...])`` per log time in the window, in recorded order."""
+        """``(log_ns, [(topic, cdr), ...])`` per log time in the window, in recorded order.
+
+        A bag recorded before ``Wind.hub_wind_speed`` existed has its Wind payloads
+        brought to today's layout (:func:`upgrade_wind_payload`).
+        """
+        old_wind = older_wind_topics(self.bag_dir)
         cur_t, cur = None, []
         for topic, _type, log_ns, data in bagmod.iter_messages(self.bag_dir, list(self.types)):
             if log_ns < self.start_ns:
                 continue
             if self.end_ns is not None and log_ns >= self.end_ns:
                 break
+            if topic in old_wind:
+                data = upgrade_wind_payload(data)
             if log_ns != cur_t:
                 if cur:
                     yield cur_t, cur
@@ -88,6 +95,29 @@ class Plan:
             cur.append((topic, data))
         if cur:
             yield cur_t, cur
+
+
+#: The message type whose layout grew a field (``hub_wind_speed``, after ``wind_speed``).
+WIND_TYPE = 'vswt_interfaces/msg/Wind'
+
+
+def older_wind_topics(bag_dir) -> set[str]:
+    """Topics of ``bag_dir`` whose stored Wind definition has no ``hub_wind_speed``."""
+    return {topic for topic, (name, text) in bagmod.topic_schemas(bag_dir).items()
+            if name == WIND_TYPE and not re.search(r'^\s*float64\s+hub_wind_speed\b', text,
+                                                   re.MULTILINE)}
+
+
+def upgrade_wind_payload(data: bytes) -> bytes:
+    """A Wind payload of the older layout (header, wind_speed) in today's layout.
+
+    The older bags were recorded when the plant felt the hub point's wind, so the hub
+    field is ``wind_speed`` itself: its 8 bytes appended (the float64 ends the CDR body
+    on an 8-byte boundary, so no padding sits between or after them).
+    """
+    if len(data) < 12 or (len(data) - 4) % 8:
+        return data                 # not the layout written by the recorder: as stored
+    return bytes(data) + bytes(data[-8:])
 
 
 def resolve_bag(path: str) -> Path:

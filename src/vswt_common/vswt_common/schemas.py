@@ -51,6 +51,9 @@ EXTERNAL = 'external'
 OBSERVERS = tuple(OBSERVER_PARAMETERS)
 """Observer nodes a scenario may add (``vswt.observers``), in pipeline order."""
 
+#: What the scenario's ``wind.plant_wind`` may say: the wind the plant's aerodynamics take.
+PLANT_WINDS = ('rotor_effective', 'hub_point')
+
 WIND_PROFILES = ('constant', 'step', 'ramp', 'sinusoid', 'csv', 'turbulence', 'eog', 'hh', 'bts')
 
 #: Parameters every node may read; they sit in the scenario's ``/**`` section.
@@ -141,6 +144,10 @@ WIND = [
     Param('profile', 'str', 'sinusoid', 'wind profile', choices=WIND_PROFILES),
     Param('publish_control_wind', 'bool', True, 'also publish the true wind on /wind for '
           'the control side (set by the launcher: wind_measurement "true")'),
+    Param('plant_wind', 'str', 'rotor_effective', 'the wind the plant\'s aerodynamics take: '
+          '"rotor_effective" the mean over the rotor disk of radius turbine.rotor_radius, '
+          '"hub_point" the hub point\'s (the same for every profile but turbulence and bts; '
+          'docs/rotor_wind.md)', choices=PLANT_WINDS),
     Param('constant.speed', 'float', 7.0, 'constant wind speed', 'm/s', minimum=0.0),
     Param('step.initial_speed', 'float', 7.0, 'wind speed before the step', 'm/s', minimum=0.0),
     Param('step.final_speed', 'float', 9.0, 'wind speed after the step', 'm/s', minimum=0.0),
@@ -189,7 +196,7 @@ WIND = [
     Param('hh.file', 'str', '', 'OpenFAST/InflowWind uniform wind file (.hh): hub speed + '
           'gust speed columns are used'),
     Param('bts.file', 'str', '', 'TurbSim binary full-field file (.bts): u at the grid '
-          'point nearest the hub is used'),
+          'point nearest the hub, and its mean over the grid points inside the rotor disk'),
 ]
 
 PLANT = [
@@ -258,7 +265,7 @@ NODE_SCHEMAS: Mapping[str, list[Param]] = _NodeSchemas(
     _INFRASTRUCTURE, CONTROLLERS + OBSERVERS + tuple(WIND_MEASUREMENT_PARAMETERS))
 
 #: Nodes that read the turbine parameters ``turbine.*``.
-USES_TURBINE = ({'plant'} | set(CONTROLLERS) | set(OBSERVERS)
+USES_TURBINE = ({'plant', 'wind'} | set(CONTROLLERS) | set(OBSERVERS)
                 | set(WIND_MEASUREMENT_PARAMETERS))
 
 

@@ -44,7 +44,7 @@ class WindEstimatorNode(ObserverNode):
         """Publish v_hat of step ``stamp_ns`` on ``/wind`` (with ``publish_step``)."""
         msg = self._msg
         ns_to_stamp(stamp_ns, msg.header.stamp)
-        msg.wind_speed = float(estimate[0])
+        msg.wind_speed = msg.hub_wind_speed = float(estimate[0])   # one value: the estimate
         self.publish_step(self._pub, msg, stamp_ns)
 
 

@@ -175,5 +175,16 @@ class AnemometerStep:
             raise ConfigError(f'anemometer: {exc}') from None
 
     def step(self, relative_wind_speed: float, rotor_speed: float, pitch_deg: float) -> float:
-        """Return the reading [m/s] of this step from the plant's truth of it."""
+        """Return the reading [m/s] of this step from the relative wind at the cups."""
         return float(self.sensor.step(relative_wind_speed, rotor_speed, pitch_deg))
+
+    def step_hub(self, hub_wind_speed: float, tower_velocity: float, rotor_speed: float,
+                 pitch_deg: float) -> float:
+        """Return the reading [m/s] of this step: the cups at the hub point see its wind.
+
+        The relative wind at the cups is v_hub - d(xi)/dt (eq. 14, the nacelle moving with
+        the tower top); with ``plant_wind: hub_point`` it is the plant's own v_w^r, bit for
+        bit (the same float64 subtraction).
+        """
+        return self.step(float(hub_wind_speed) - float(tower_velocity), rotor_speed,
+                         pitch_deg)

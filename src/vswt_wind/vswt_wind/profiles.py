@@ -29,6 +29,11 @@ bts         file (TurbSim binary full field ``.bts``)           u at the grid po
                                                                 held beyond the ends
 ==========  ==================================================  =====================
 
+``profile(t)`` is the hub point's wind; ``profile.rotor_effective(t)`` the wind averaged
+over the rotor disk (docs/rotor_wind.md), which differs only for ``turbulence`` and ``bts``
+built with the turbine's ``rotor_radius`` (``make_profile(name, mapping, rotor_radius=R)``);
+every other profile is uniform over the disk and gives the same value.
+
 The paper's profiles are ``sinusoid`` with (mean, amplitude, frequency) =
 (7, 4, 0.1) for Region II and (18, 7, 0.1) for Region III.  No profile may
 produce a negative wind speed.  The formulas, parameters and file formats of
@@ -59,7 +64,7 @@ __all__ = ['ConstantWind', 'StepWind', 'RampWind', 'SinusoidWind', 'CsvWind',
            'TurbulentWind', 'ExtremeOperatingGust', 'HhWind', 'BtsWind',
            'TURBULENCE_CLASSES', 'WIND_CLASSES', 'MAX_TURBULENCE_SAMPLES',
            'MIN_TURBULENCE_DURATION', 'ntm_sigma', 'turbulence_scale_parameter',
-           'kaimal_spectrum', 'ntm_series',
+           'kaimal_spectrum', 'ntm_series', 'ntm_rotor_series',
            'PROFILES', 'make_profile', 'interpolate_samples', 'periodic_sample']
 
 
@@ -78,12 +83,17 @@ def _speed(cls_name, key, value):
     return value
 
 
+def _scenario_fields(cls):
+    """The fields of ``cls`` a scenario gives (not those of :attr:`_Profile.context`)."""
+    return tuple(f.name for f in fields(cls) if f.name not in cls.context)
+
+
 def _check_keys(cls, mapping):
     """Raise ValueError for unknown or missing keys of ``cls``'s parameters."""
     if not hasattr(mapping, 'keys'):
         raise ValueError(f'{cls.name} wind profile parameters must be a mapping, '
                          f'got {type(mapping).__name__}')
-    known = tuple(f.name for f in fields(cls))
+    known = _scenario_fields(cls)
     unknown = sorted(str(k) for k in mapping if k not in known)
     if unknown:
         raise ValueError(f"unknown parameter(s) {', '.join(unknown)} for the '{cls.name}' "
@@ -95,13 +105,30 @@ def _check_keys(cls, mapping):
 
 
 class _Profile:
-    """Common constructor from a parameter mapping."""
+    """Common constructor from a parameter mapping, and the rotor-effective wind.
+
+    A profile is the longitudinal wind at the hub point, ``profile(t)``. Its
+    :meth:`rotor_effective` is the wind averaged over the rotor disk
+    (docs/rotor_wind.md): the same value for a profile that is uniform over the disk
+    (``uniform = True``: every profile but ``turbulence`` and ``bts``).
+    """
 
     name = ''
+    #: The wind is the same at every point of the rotor disk.
+    uniform = True
+    #: Fields that come from the turbine, not from the scenario's profile parameters.
+    context: tuple[str, ...] = ()
 
     @classmethod
-    def from_parameters(cls, mapping):
+    def from_parameters(cls, mapping, **context):
         """Build the profile from a mapping holding exactly its parameters.
+
+        Parameters
+        ----------
+        mapping : mapping
+            The profile's parameters.
+        **context
+            Values of :attr:`context` fields (``rotor_radius``); others are ignored.
 
         Raises
         ------
@@ -110,8 +137,22 @@ class _Profile:
 
         """
         _check_keys(cls, mapping)
+        kwargs = {k: mapping[k] for k in _scenario_fields(cls)}
+        kwargs.update({k: v for k, v in context.items() if k in cls.context})
         # every subclass is a dataclass; _Profile itself is not
-        return cls(**{f.name: mapping[f.name] for f in fields(cls)})  # type: ignore[arg-type]
+        return cls(**kwargs)  # type: ignore[arg-type]
+
+    def __call__(self, t):
+        """Return the hub-point wind speed [m/s] at time ``t`` [s]."""
+        raise NotImplementedError
+
+    def rotor_effective(self, t):
+        """Return the rotor-effective wind speed [m/s] at time ``t`` [s].
+
+        The disk mean of the longitudinal wind (docs/rotor_wind.md); for a uniform
+        profile the hub-point value itself.
+        """
+        return self(t)
 
 
 @dataclass(frozen=True)
@@ -379,6 +420,15 @@ def kaimal_spectrum(f, sigma, mean_speed, length_scale):
     return 4.0 * sigma ** 2 * tau / (1.0 + 6.0 * np.asarray(f, dtype=float) * tau) ** (5.0 / 3.0)
 
 
+_NO_RADIUS = ('the {name} profile was built without rotor_radius, so it has no '
+              'rotor-effective wind; build it with make_profile(..., rotor_radius=R)')
+
+
+def _rotor_radius(cls_name, value):
+    """None, or a rotor radius R > 0 [m]."""
+    return None if value is None else _positive(cls_name, 'rotor_radius', value, 'm')
+
+
 def _positive(cls_name, key, value, unit):
     value = _number(cls_name, key, value)
     if not value > 0.0:
@@ -397,6 +447,18 @@ def _file_name(cls_name, value, what):
     if not isinstance(value, (str, Path)) or not str(value):
         raise ValueError(f'{cls_name}.file = {value!r} is invalid: must name {what}')
     return str(value)
+
+
+def _ntm_coefficients(n, time_step, mean_speed, sigma, length_scale, rng):
+    """Frequencies and one-sided Fourier coefficients of the hub-point NTM series."""
+    freqs = np.arange(n // 2 + 1) / (n * time_step)
+    amplitude = np.sqrt(2.0 * kaimal_spectrum(freqs, sigma, mean_speed, length_scale)
+                        * freqs[1])
+    amplitude[0] = 0.0
+    if n % 2 == 0:
+        amplitude[-1] = 0.0
+    phase = rng.uniform(0.0, 2.0 * np.pi, freqs.size)
+    return freqs, 0.5 * n * amplitude * np.exp(1j * phase)
 
 
 def ntm_series(n, time_step, mean_speed, sigma, length_scale, seed):
@@ -418,18 +480,49 @@ def ntm_series(n, time_step, mean_speed, sigma, length_scale, seed):
         How many samples were below 0 before clipping (0 unless the mean speed is
         small against sigma).
     """
-    freqs = np.arange(n // 2 + 1) / (n * time_step)
-    amplitude = np.sqrt(2.0 * kaimal_spectrum(freqs, sigma, mean_speed, length_scale)
-                        * freqs[1])
-    amplitude[0] = 0.0
-    if n % 2 == 0:
-        amplitude[-1] = 0.0
-    phase = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, freqs.size)
-    fluctuation = np.fft.irfft(0.5 * n * amplitude * np.exp(1j * phase), n=n)
-    fluctuation *= sigma / fluctuation.std()
+    hub, clipped, _, _ = ntm_rotor_series(n, time_step, mean_speed, sigma, length_scale,
+                                          seed, None)
+    return hub, clipped
+
+
+def ntm_rotor_series(n, time_step, mean_speed, sigma, length_scale, seed, rotor_radius):
+    """The hub-point NTM series of :func:`ntm_series` and the rotor-effective one beside it.
+
+    The rotor-effective series is the disk mean of the same field
+    (:func:`vswt_wind.rotor.rotor_effective_from_hub`: IEC exponential coherence with
+    L_c = `length_scale` = 8.1 Lambda_1 over a disk of radius `rotor_radius`), its second
+    phases drawn by the same generator after the hub's, and scaled by the hub's factor
+    sigma / std(hub fluctuation), so the hub series is the one of :func:`ntm_series`
+    bit for bit and the ratio of the two variances is the coherence's.
+
+    Returns
+    -------
+    hub : numpy.ndarray
+        The hub-point speeds, clipped at 0 m/s.
+    hub_clipped : int
+        Hub samples that were below 0.
+    rotor : numpy.ndarray or None
+        The rotor-effective speeds, clipped at 0 m/s (None without `rotor_radius`).
+    rotor_clipped : int
+        Rotor-effective samples that were below 0.
+    """
+    rng = np.random.default_rng(seed)
+    freqs, coefficients = _ntm_coefficients(n, time_step, mean_speed, sigma, length_scale,
+                                            rng)
+    fluctuation = np.fft.irfft(coefficients, n=n)
+    scale = sigma / fluctuation.std()
+    fluctuation *= scale
     series = mean_speed + fluctuation
     clipped = int(np.count_nonzero(series < 0.0))
-    return np.maximum(series, 0.0), clipped
+    hub = np.maximum(series, 0.0)
+    if rotor_radius is None:
+        return hub, clipped, None, 0
+    from .rotor import rotor_effective_from_hub
+    disk = rotor_effective_from_hub(coefficients, freqs, mean_speed, length_scale,
+                                    rotor_radius, rng)
+    rotor = mean_speed + np.fft.irfft(disk, n=n) * scale
+    rotor_clipped = int(np.count_nonzero(rotor < 0.0))
+    return hub, clipped, np.maximum(rotor, 0.0), rotor_clipped
 
 
 @kernel
@@ -476,16 +569,24 @@ class TurbulentWind(_Profile):
     Between samples the profile interpolates linearly; it is periodic in `duration`
     (the synthesis is periodic, so the wrap is continuous).
 
+    With `rotor_radius` (the turbine's R, config/turbine.yaml) it also holds the
+    rotor-effective series, the disk mean of the same field (:func:`ntm_rotor_series`,
+    docs/rotor_wind.md), returned by :meth:`rotor_effective`.
+
     Attributes
     ----------
     sigma : float
         sigma_1 [m/s].
     length_scale : float
-        L_1 [m].
+        L_1 [m] (also the coherence scale L_c = 8.1 Lambda_1).
     samples : numpy.ndarray
-        The read-only series, sample k at t = k time_step.
+        The read-only hub-point series, sample k at t = k time_step.
     clipped : int
         Samples that were negative and set to 0 m/s.
+    rotor_samples : numpy.ndarray or None
+        The read-only rotor-effective series (None without `rotor_radius`).
+    rotor_clipped : int
+        Its samples that were negative and set to 0 m/s.
     """
 
     mean_speed: float
@@ -494,12 +595,17 @@ class TurbulentWind(_Profile):
     duration: float
     time_step: float
     hub_height: float
+    rotor_radius: float | None = field(default=None, kw_only=True)
     name = 'turbulence'
+    uniform = False
+    context = ('rotor_radius',)
     if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
         sigma: float = field(init=False)
         length_scale: float = field(init=False)
         samples: np.ndarray = field(init=False)
         clipped: int = field(init=False)
+        rotor_samples: np.ndarray | None = field(init=False)
+        rotor_clipped: int = field(init=False)
         _n: int = field(init=False)
 
     def __post_init__(self):
@@ -524,18 +630,36 @@ class TurbulentWind(_Profile):
             raise ValueError(f'{name}.duration / {name}.time_step = {n} samples is invalid: '
                              f'must be 4 to {MAX_TURBULENCE_SAMPLES}; change duration or '
                              'time_step')
+        radius = _rotor_radius(name, self.rotor_radius)
+        object.__setattr__(self, 'rotor_radius', radius)
         sigma = ntm_sigma(self.mean_speed, self.turbulence_class)
         length_scale = 8.1 * turbulence_scale_parameter(self.hub_height)
-        samples, clipped = ntm_series(n, self.time_step, self.mean_speed, sigma,
-                                      length_scale, self.seed)
+        samples, clipped, rotor, rotor_clipped = ntm_rotor_series(
+            n, self.time_step, self.mean_speed, sigma, length_scale, self.seed, radius)
         samples.flags.writeable = False
+        if rotor is not None:
+            rotor.flags.writeable = False
         for key, value in (('sigma', sigma), ('length_scale', length_scale),
-                           ('samples', samples), ('clipped', clipped), ('_n', n)):
+                           ('samples', samples), ('clipped', clipped),
+                           ('rotor_samples', rotor), ('rotor_clipped', rotor_clipped),
+                           ('_n', n)):
             object.__setattr__(self, key, value)
 
     def __call__(self, t):
-        """Return the wind speed [m/s] at time ``t`` [s] (:func:`periodic_sample`)."""
+        """Return the hub-point wind speed [m/s] at time ``t`` [s] (:func:`periodic_sample`)."""
         return periodic_sample(self.samples, self.time_step, float(t))
+
+    def rotor_effective(self, t):
+        """Return the rotor-effective wind speed [m/s] at time ``t`` [s] (the disk mean).
+
+        Raises
+        ------
+        ValueError
+            If the profile was built without `rotor_radius`.
+        """
+        if self.rotor_samples is None:
+            raise ValueError(_NO_RADIUS.format(name=self.name))
+        return periodic_sample(self.rotor_samples, self.time_step, float(t))
 
 
 @dataclass(frozen=True)
@@ -705,6 +829,10 @@ class BtsWind(_Profile):
     t = k dt; linear interpolation, held beyond the ends.  See docs/wind.md for the
     format.
 
+    With `rotor_radius` (the turbine's R) :meth:`rotor_effective` is the plain mean of u
+    over the grid points inside the rotor disk, ``y^2 + (z - z_hub)^2 <= R^2``
+    (docs/rotor_wind.md); each grid point stands for the same area dy dz.
+
     Attributes
     ----------
     file : str
@@ -715,33 +843,63 @@ class BtsWind(_Profile):
         Position of the grid point used [m] (y lateral from the grid centre).
     hub_height : float
         Hub height stored in the file [m].
+    rotor_speeds : tuple of float or None
+        The disk-mean samples (None without `rotor_radius`).
+    disk_points : int
+        Grid points inside the rotor disk (0 without `rotor_radius`).
     """
 
     file: str
+    rotor_radius: float | None = field(default=None, kw_only=True)
     name = 'bts'
+    uniform = False
+    context = ('rotor_radius',)
     if TYPE_CHECKING:   # set by __post_init__, not constructor arguments
         times: tuple[float, ...] = field(init=False)
         speeds: tuple[float, ...] = field(init=False)
         _times: np.ndarray = field(init=False)
         _speeds: np.ndarray = field(init=False)
+        _rotor_speeds: np.ndarray | None = field(init=False)
         hub_y: float = field(init=False)
         hub_z: float = field(init=False)
         hub_height: float = field(init=False)
+        rotor_speeds: tuple[float, ...] | None = field(init=False)
+        disk_points: int = field(init=False)
 
     def __post_init__(self):
         object.__setattr__(self, 'file', _file_name(self.name, self.file,
                                                     'a TurbSim .bts file'))
-        for key, value in _read_bts_hub(Path(self.file)).items():
+        radius = _rotor_radius(self.name, self.rotor_radius)
+        object.__setattr__(self, 'rotor_radius', radius)
+        for key, value in _read_bts_hub(Path(self.file), radius).items():
             object.__setattr__(self, key, value)
         _sample_arrays(self)
+        object.__setattr__(self, '_rotor_speeds', None if self.rotor_speeds is None
+                           else np.array(self.rotor_speeds, dtype=float))
 
     def __call__(self, t):
-        """Return the wind speed [m/s] at time ``t`` [s]."""
+        """Return the hub-point wind speed [m/s] at time ``t`` [s]."""
         return interpolate_samples(self._times, self._speeds, float(t))
 
+    def rotor_effective(self, t):
+        """Return the disk mean of u [m/s] at time ``t`` [s].
 
-def _read_bts_hub(path):
-    """Return the u series at the grid point nearest the hub of a .bts file, and where it is."""
+        Raises
+        ------
+        ValueError
+            If the profile was built without `rotor_radius`.
+        """
+        if self._rotor_speeds is None:
+            raise ValueError(_NO_RADIUS.format(name=self.name))
+        return interpolate_samples(self._times, self._rotor_speeds, float(t))
+
+
+def _read_bts_hub(path, rotor_radius=None):
+    """Return the u series at the grid point nearest the hub of a .bts file, and where it is.
+
+    With `rotor_radius`, also the plain mean of u over the grid points inside the disk
+    of that radius around (y, z) = (0, z_hub) (``rotor_speeds``, ``disk_points``).
+    """
     try:
         with open(path, 'rb') as stream:
             head = stream.read(_BTS_HEADER.size)
@@ -774,6 +932,23 @@ def _read_bts_hub(path):
     iz = min(range(nz), key=lambda i: (abs(z_bottom + i * dz - z_hub), i))
     raw = np.memmap(path, dtype='<i2', mode='r', offset=data_offset, shape=(nt, per_step))
     u = (raw[:, 3 * (iy + ny * iz)].astype(float) - u_offset) / u_slope
+    rotor_speeds, disk_points = None, 0
+    if rotor_radius is not None:
+        ys = (np.arange(ny) - (ny - 1) / 2) * dy
+        zs = z_bottom + np.arange(nz) * dz - z_hub
+        inside = [3 * (j + ny * i) for i in range(nz) for j in range(ny)
+                  if ys[j] ** 2 + zs[i] ** 2 <= rotor_radius ** 2]
+        if not inside:
+            raise ValueError(f'{path}: no grid point lies within the rotor radius '
+                             f'{rotor_radius:g} m of the hub (dy = {dy:g} m, dz = {dz:g} m); '
+                             'use a finer grid or wind.plant_wind: hub_point')
+        columns = (raw[:, inside].astype(float) - u_offset) / u_slope
+        disk = columns.mean(axis=1)
+        if np.any(disk < 0.0):
+            k = int(np.argmax(disk < 0.0))
+            raise ValueError(f'{path}: disk-mean u = {disk[k]:g} m/s at sample {k} is '
+                             'negative')
+        rotor_speeds, disk_points = tuple(disk.tolist()), len(inside)
     del raw
     # dt is single precision in the file; take the shortest decimal that rounds to it.
     dt = float(np.format_float_positional(np.float32(dt), unique=True))
@@ -783,7 +958,7 @@ def _read_bts_hub(path):
                          'negative')
     return {'times': tuple(k * dt for k in range(nt)), 'speeds': tuple(u.tolist()),
             'hub_y': (iy - (ny - 1) / 2) * dy, 'hub_z': z_bottom + iz * dz,
-            'hub_height': z_hub}
+            'hub_height': z_hub, 'rotor_speeds': rotor_speeds, 'disk_points': disk_points}
 
 
 #: Profile classes by name.
@@ -791,7 +966,7 @@ PROFILES = {cls.name: cls for cls in (ConstantWind, StepWind, RampWind, Sinusoid
                                       TurbulentWind, ExtremeOperatingGust, HhWind, BtsWind)}
 
 
-def make_profile(name, mapping):
+def make_profile(name, mapping, rotor_radius=None):
     """Build the wind profile `name` from its parameters.
 
     Parameters
@@ -801,6 +976,9 @@ def make_profile(name, mapping):
         ``sinusoid``, ``csv``, ``turbulence``, ``eog``, ``hh``, ``bts``.
     mapping : mapping
         Exactly the parameters of that profile (see the module table).
+    rotor_radius : float, optional
+        The turbine's rotor radius R [m] (``turbine.rotor_radius``): ``turbulence`` and
+        ``bts`` then also give the rotor-effective wind (``profile.rotor_effective(t)``).
 
     Returns
     -------
@@ -819,4 +997,4 @@ def make_profile(name, mapping):
     except (KeyError, TypeError):
         raise ValueError(f"unknown wind profile {name!r}; known profiles are: "
                          f"{', '.join(PROFILES)}") from None
-    return cls.from_parameters(mapping)
+    return cls.from_parameters(mapping, rotor_radius=rotor_radius)

@@ -1,11 +1,12 @@
-"""Wind node: publishes the hub-height wind speed of each simulation step.
+"""Wind node: publishes the wind of each simulation step.
 
 Driven by ``/clock``: for every clock tick ``t_k`` it publishes one ``vswt_interfaces/Wind``
-stamped ``t_k`` with ``v_w(t_k)`` from the configured profile (see
-:mod:`vswt_wind.profiles`) on ``/truth/wind``, the ground truth the plant holds over the
-control period (zero-order hold), and, with ``publish_control_wind`` (the scenario's
-``wind_measurement: true``, the paper's idealisation), the same value on ``/wind`` for the
-control side; then it acknowledges the step.
+stamped ``t_k`` on ``/truth/wind``, the ground truth the plant holds over the control
+period (zero-order hold): ``wind_speed`` the v_w(t_k) the plant feels (the rotor-effective
+wind, or the hub point's with ``plant_wind: hub_point``; :class:`vswt_wind.steps.WindStep`)
+and ``hub_wind_speed`` the hub point's. With ``publish_control_wind`` (the scenario's
+``wind_measurement: true``, the paper's idealisation: the control side knows what the rotor
+feels) the same message goes to ``/wind`` for the control side.
 """
 
 from rclpy.node import Node
@@ -43,7 +44,7 @@ class WindNode(LockstepMixin, Node):
         stamp_ns = stamp_to_ns(msg.clock)
         out = self._msg
         ns_to_stamp(stamp_ns, out.header.stamp)
-        out.wind_speed = self.wind.speed(stamp_ns)
+        out.wind_speed, out.hub_wind_speed = self.wind.speeds(stamp_ns)
         self.publish_step(self._truth_pub, out, stamp_ns)
         if self._pub is not None:
             self.publish_step(self._pub, out, stamp_ns)
