@@ -38,9 +38,9 @@ def fit_derivatives(values, period, window, degree):
 def run_case(args):
     """Run the case on the core engine; return (period [s], {name: wind series})."""
     from vswt_bringup import engine, launch
+    from vswt_common import topics
     from vswt_common.config import params_from_data
     from vswt_common.simtime import period_to_ns
-    from vswt_common import topics
     extra = {'wind': {'plant_wind': args.plant_wind,
                       'turbulence': {'mean_speed': args.mean_speed, 'seed': args.seed}}}
     if args.region is not None:

@@ -76,6 +76,12 @@ def _header(ts, k):
     return ts.types['std_msgs/msg/Header'](stamp=_stamp(ts, k), frame_id='')
 
 
+def _hub_wind(ts, value):
+    """``hub_wind_speed=value`` where the Wind type has that field (not in older bags)."""
+    fields = ts.types['vswt_interfaces/msg/Wind'].__dataclass_fields__
+    return {'hub_wind_speed': value} if 'hub_wind_speed' in fields else {}
+
+
 def write_synthetic_bag(bag_dir: Path, prefix: Path, ts, turbine, *, n=N,
                         with_estimates=True, with_truth=True, topics_only=None):
     """Write a bag of a Region II run with known figures (see the test below for them)."""
@@ -108,7 +114,8 @@ def write_synthetic_bag(bag_dir: Path, prefix: Path, ts, turbine, *, n=N,
             time_s = k * PERIOD
             late = time_s > TRANSIENT
             put('/clock', t['rosgraph_msgs/msg/Clock'](clock=_stamp(ts, k)), k)
-            put('/wind', t['vswt_interfaces/msg/Wind'](header=_header(ts, k), wind_speed=7.0), k)
+            put('/wind', t['vswt_interfaces/msg/Wind'](header=_header(ts, k), wind_speed=7.0,
+                                                       **_hub_wind(ts, 7.0)), k)
             speed = ref + (0.1 if late else 0.2)
             put('/rotor_speed', t['vswt_interfaces/msg/RotorSpeed'](
                 header=_header(ts, k), rotor_speed=speed), k)
@@ -476,7 +483,8 @@ def test_compare_topics_counts_identical_padded_and_different(tmp_path, prefix, 
                 w.write('/wind', k * 10_000_000, data)
 
     msgs = [bytes(store.serialize_cdr(store.types[typ](header=_header(store, k),
-                                                        wind_speed=7.0 + k), typ))
+                                                        wind_speed=7.0 + k,
+                                                        hub_wind_speed=7.0 + k), typ))
             for k in range(5)]
     make(tmp_path / 'old', msgs)
     make(tmp_path / 'same', msgs)
@@ -492,3 +500,69 @@ def test_compare_topics_counts_identical_padded_and_different(tmp_path, prefix, 
     r = replay.compare_topics(tmp_path / 'diff', tmp_path / 'old', ['/wind'],
                               end_ns=25_000_000)['/wind']
     assert r['recorded'] == 3 and r['different'] == 1 and r['missing'] == 0
+
+
+# ------------------------------------------------- bags recorded before Wind.hub_wind_speed
+#: The Wind definition of the bags recorded before the hub point's wind had its own field.
+OLDER_WIND_MSG = 'std_msgs/Header header\nfloat64 wind_speed\n'
+
+
+@pytest.fixture(scope='module')
+def older_prefix(tmp_path_factory, prefix) -> Path:
+    root = tmp_path_factory.mktemp('older_prefix')
+    shutil.copytree(prefix, root, dirs_exist_ok=True)
+    (root / 'share' / 'vswt_interfaces' / 'msg' / 'Wind.msg').write_text(OLDER_WIND_MSG)
+    return root
+
+
+@pytest.fixture(scope='module')
+def older_store(older_prefix):
+    ts = get_typestore(Stores.EMPTY)
+    types = {}
+    for path in sorted((older_prefix / 'share').glob('*/msg/*.msg')):
+        types.update(get_types_from_msg(path.read_text(), f'{path.parts[-3]}/msg/{path.stem}'))
+    ts.register(types)
+    return ts
+
+
+def test_a_bag_recorded_before_the_hub_field_reports_as_it_did(tmp_path, prefix, store,
+                                                              older_prefix, older_store,
+                                                              turbine):
+    new = report.compute_metrics(report.load_run(
+        write_synthetic_bag(tmp_path / 'new', prefix, store, turbine)), turbine, region=2,
+        transient=TRANSIENT)
+    older_bag = write_synthetic_bag(tmp_path / 'older', older_prefix, older_store, turbine)
+    assert 'hub_wind_speed' not in bagmod.topic_schemas(older_bag)['/wind'][1]
+    older = report.compute_metrics(report.load_run(older_bag), turbine, region=2,
+                                   transient=TRANSIENT)
+    assert older == new
+    assert 'Topic: /wind | Type: vswt_interfaces/msg/Wind' in info.format_info(
+        bagmod.read_bag_summary(older_bag))
+
+
+def test_older_wind_reads_its_hub_wind_and_replays_in_todays_layout(tmp_path, older_prefix,
+                                                                   older_store, store,
+                                                                   prefix):
+    from vswt_analysis.series import load_run
+    typ = 'vswt_interfaces/msg/Wind'
+    with bagmod.BagWriter(tmp_path / 'older') as w:
+        for topic in ('/truth/wind', '/wind'):
+            w.add_topic(topic, typ, bagmod.message_definition(typ, [older_prefix]), STEP_QOS)
+        for k in range(5):
+            data = bytes(older_store.serialize_cdr(older_store.types[typ](
+                header=_header(older_store, k), wind_speed=9.0 + 0.25 * k), typ))
+            w.write('/truth/wind', k * 10_000_000, data)
+            w.write('/wind', k * 10_000_000, data)
+    wanted = {'/truth/wind': {'wind_speed': 1, 'hub_wind_speed': 1}}
+    truth = load_run(tmp_path / 'older', wanted).series['/truth/wind']
+    np.testing.assert_array_equal(truth['wind_speed'], 9.0 + 0.25 * np.arange(5))
+    np.testing.assert_array_equal(truth['hub_wind_speed'], truth['wind_speed'])  # the plant
+    # felt the hub point then
+    assert replay.older_wind_topics(tmp_path / 'older') == {'/truth/wind', '/wind'}
+    for _topic, _typ, _log, data in bagmod.iter_messages(tmp_path / 'older', ['/wind']):
+        msg = store.deserialize_cdr(replay.upgrade_wind_payload(data), typ)   # today's type
+        assert msg.hub_wind_speed == msg.wind_speed
+        assert store.serialize_cdr(msg, typ) == replay.upgrade_wind_payload(data)
+    with bagmod.BagWriter(tmp_path / 'today') as w:
+        w.add_topic('/wind', typ, bagmod.message_definition(typ, [prefix]), STEP_QOS)
+    assert replay.older_wind_topics(tmp_path / 'today') == set()

@@ -164,7 +164,9 @@ def test_the_veers_field_disk_mean_matches_the_two_point_synthesis():
     ratios, cross = [], []
     band = (freqs >= 0.1) & (freqs < 0.5)
     for seed in range(12):
-        hub, disk = rotor.veers_disk_field(n, dt, V_HUB, SIGMA, LENGTH, seed, RADIUS, m)
+        hub, disk = rotor.veers_disk_field(
+            n, dt, lambda f: kaimal_spectrum(f, SIGMA, V_HUB, LENGTH), V_HUB, LENGTH, seed,
+            RADIUS, m)
         uh, ud = np.fft.rfft(hub), np.fft.rfft(disk)
         ratios.append(disk.var() / hub.var())
         cross.append(np.real(ud * np.conj(uh))[band] / np.abs(uh[band]) ** 2)

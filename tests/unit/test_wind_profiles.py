@@ -158,4 +158,5 @@ def test_profile_parameters_match_wind_node_schema():
             declared.setdefault(profile, set()).add(key)
     assert set(schemas.WIND_PROFILES) == set(PROFILES)
     for name, cls in PROFILES.items():
-        assert declared[name] == {f for f in cls.__dataclass_fields__}, name
+        assert declared[name] == {f for f in cls.__dataclass_fields__
+                                  if f not in cls.context}, name

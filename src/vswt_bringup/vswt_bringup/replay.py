@@ -109,7 +109,7 @@ def older_wind_topics(bag_dir) -> set[str]:
 
 
 def upgrade_wind_payload(data: bytes) -> bytes:
-    """A Wind payload of the older layout (header, wind_speed) in today's layout.
+    """Return a Wind payload of the older layout (header, wind_speed) in today's layout.
 
     The older bags were recorded when the plant felt the hub point's wind, so the hub
     field is ``wind_speed`` itself: its 8 bytes appended (the float64 ends the CDR body

@@ -1,14 +1,14 @@
 """Anemometer node: the nacelle anemometer's reading of each step, published as ``/wind``.
 
 Used when the scenario says ``wind_measurement: anemometer``. It is a turbine sensor, on the
-plant's side of the graph: for step t_k it takes the wind node's ``/truth/wind`` and the
-plant's ``/truth/plant_state`` stamped t_k (the hub point's wind less the tower's
+plant's side of the graph: for step t_k it takes the wind node's ``/truth/wind`` and
+the plant's ``/truth/plant_state`` stamped t_k (the hub point's wind less the tower's
 d(xi)/dt, eq. 14, at the nacelle; the rotor speed and the pitch that set the rotor's
 induction), steps :class:`vswt_plant.anemometer.NacelleAnemometer` and publishes the reading
 on ``/wind`` stamped t_k for the control side (both fields of the message carry it).
 The cups sit at the hub point, so they see the hub point's wind, not the rotor-effective
-wind the plant feels (docs/rotor_wind.md). Its parameters are ``anemometer.*`` (config/wind_measurement.yaml, the single
-source of their values; docs/wind_measurement.md).
+wind the plant feels (docs/rotor_wind.md). Its parameters are ``anemometer.*``
+(config/wind_measurement.yaml, the single source of their values; docs/wind_measurement.md).
 """
 
 from rclpy.node import Node

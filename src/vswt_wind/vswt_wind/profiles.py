@@ -84,7 +84,7 @@ def _speed(cls_name, key, value):
 
 
 def _scenario_fields(cls):
-    """The fields of ``cls`` a scenario gives (not those of :attr:`_Profile.context`)."""
+    """Return the fields of ``cls`` a scenario gives (not :attr:`_Profile.context`'s)."""
     return tuple(f.name for f in fields(cls) if f.name not in cls.context)
 
 
@@ -139,8 +139,7 @@ class _Profile:
         _check_keys(cls, mapping)
         kwargs = {k: mapping[k] for k in _scenario_fields(cls)}
         kwargs.update({k: v for k, v in context.items() if k in cls.context})
-        # every subclass is a dataclass; _Profile itself is not
-        return cls(**kwargs)  # type: ignore[arg-type]
+        return cls(**kwargs)    # every subclass is a dataclass of these fields
 
     def __call__(self, t):
         """Return the hub-point wind speed [m/s] at time ``t`` [s]."""
@@ -486,7 +485,7 @@ def ntm_series(n, time_step, mean_speed, sigma, length_scale, seed):
 
 
 def ntm_rotor_series(n, time_step, mean_speed, sigma, length_scale, seed, rotor_radius):
-    """The hub-point NTM series of :func:`ntm_series` and the rotor-effective one beside it.
+    """Return the hub-point NTM series of :func:`ntm_series` and the rotor-effective one.
 
     The rotor-effective series is the disk mean of the same field
     (:func:`vswt_wind.rotor.rotor_effective_from_hub`: IEC exponential coherence with

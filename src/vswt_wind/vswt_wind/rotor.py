@@ -133,7 +133,7 @@ def disk_coherence(f_hz, mean_speed, coherence_scale, rotor_radius,
 
 def rotor_effective_from_hub(hub_coefficients, freqs, mean_speed, coherence_scale,
                              rotor_radius, rng):
-    """Fourier coefficients of the disk mean from those of the hub point (the rotor filter).
+    """Return the disk mean's Fourier coefficients from the hub point's (the rotor filter).
 
     U_d(f) = gamma(f) U_h(f) + sqrt(chi(f) - gamma(f)^2) |U_h(f)| e^{i phi_2(f)}: the
     two-point Veers synthesis of the module docstring, for a hub series synthesised with
@@ -163,7 +163,7 @@ def rotor_effective_from_hub(hub_coefficients, freqs, mean_speed, coherence_scal
 
 
 def disk_grid(rotor_radius, points_per_radius):
-    """Points (y, z) [m] of a square grid of spacing R / m inside the disk, the hub first.
+    """Return the points (y, z) [m] of a square grid of spacing R / m in the disk, hub first.
 
     Every point stands for the same area h^2, so the plain mean over them is the disk
     mean's quadrature.
@@ -175,12 +175,13 @@ def disk_grid(rotor_radius, points_per_radius):
     return np.array(idx, dtype=float) * h
 
 
-def veers_disk_field(n, time_step, mean_speed, sigma, length_scale, seed, rotor_radius,
+def veers_disk_field(n, time_step, spectrum, mean_speed, length_scale, seed, rotor_radius,
                      points_per_radius=4, chunk=256):
-    """The full-field reference: Veers' method on a grid over the disk, and its disk mean.
+    """Generate the full-field reference: Veers' method on a disk grid, and its disk mean.
 
-    Each grid point (:func:`disk_grid`) gets the Kaimal spectrum of
-    :func:`vswt_wind.profiles.kaimal_spectrum`; per frequency the coherence matrix
+    Each grid point (:func:`disk_grid`) gets the one-sided spectrum `spectrum` (the
+    Kaimal spectrum of :func:`vswt_wind.profiles.kaimal_spectrum`); per frequency the
+    coherence matrix
     C_jk = Coh(|x_j - x_k|, f) is factored C = H H^T (Cholesky) and the coefficients are
     U = sqrt(S df) H e^{i phi}, phi uniform and independent per point and frequency
     (Veers 1988). Slow (a Cholesky of N x N per frequency): for checks, not for runs.
@@ -189,8 +190,10 @@ def veers_disk_field(n, time_step, mean_speed, sigma, length_scale, seed, rotor_
     ----------
     n, time_step : int, float
         Samples and their spacing [s].
-    mean_speed, sigma, length_scale : float
-        V_hub [m/s], sigma_1 [m/s], L_1 = L_c [m].
+    spectrum : callable
+        S(f) [m^2/s] of f [Hz] (an array).
+    mean_speed, length_scale : float
+        V_hub [m/s] and L_c [m] of the coherence.
     seed : int
         Seed of ``numpy.random.default_rng``.
     rotor_radius : float
@@ -205,13 +208,11 @@ def veers_disk_field(n, time_step, mean_speed, sigma, length_scale, seed, rotor_
     hub, disk_mean : numpy.ndarray
         The fluctuation u - V_hub [m/s] at the hub point and its plain mean over the grid.
     """
-    from .profiles import kaimal_spectrum
     points = disk_grid(rotor_radius, points_per_radius)
     dist = np.hypot(points[:, None, 0] - points[None, :, 0],
                     points[:, None, 1] - points[None, :, 1])
     freqs = np.arange(n // 2 + 1) / (n * time_step)
-    amplitude = np.sqrt(2.0 * kaimal_spectrum(freqs, sigma, mean_speed, length_scale)
-                        * freqs[1])
+    amplitude = np.sqrt(2.0 * spectrum(freqs) * freqs[1])
     amplitude[0] = 0.0
     if n % 2 == 0:
         amplitude[-1] = 0.0
