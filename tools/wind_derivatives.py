@@ -63,6 +63,11 @@ def run_case(args):
                     'estimator /wind': estimate}
 
 
+def _figure(x: float) -> str:
+    """Three significant digits, thousands separated."""
+    return f'{x:,.0f}' if abs(x) >= 100.0 else f'{x:.3g}'
+
+
 def main(argv=None) -> int:
     """Print the table of docs/rotor_wind.md."""
     p = argparse.ArgumentParser(description=__doc__.split('\n', 1)[0])
@@ -95,8 +100,8 @@ def main(argv=None) -> int:
         d = fit_derivatives(v, period, args.window, args.degree)
         whole = np.sqrt(np.mean(d ** 2, axis=0))
         late = np.sqrt(np.mean(d[after] ** 2, axis=0))
-        print(f'| {name} | {whole[0]:,.1f} | {whole[1]:,.0f} | {whole[2]:,.0f} | '
-              f'{late[0]:,.1f} | {late[1]:,.0f} | {late[2]:,.0f} | {np.std(v):.3f} |')
+        cells = ' | '.join(_figure(x) for x in (*whole, *late))
+        print(f'| {name} | {cells} | {np.std(v):.3f} |')
     return 0
 
 

@@ -1,8 +1,9 @@
 """The covering cases of the engine-equality tests and their check (a helper module).
 
-The cases cover every built-in law in each of its regions, each control-side wind and
-both uncertainty settings; they are split over two test modules (with and without the
-observers) so that the suite's two workers share them.
+The cases cover every built-in law in each of its regions, each control-side wind, both
+uncertainty settings and the rotor-effective wind of the turbulent scenario; they are split
+over two test modules (with and without the observers) so that the suite's two workers
+share them.
 """
 
 from vswt_bringup.engine_check import Case, check_case
@@ -16,7 +17,8 @@ COVERING = [Case('swtc', 2, False, 'true'), Case('pi', 3, True, 'anemometer'),
             Case('smc', 2, False, 'estimator'), Case('smc', 3, True, 'true'),
             Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'anemometer'),
             Case('rosco', 2, False, 'anemometer'), Case('rosco', 3, True, 'estimator'),
-            Case('openloop', 2, True, 'true')]
+            Case('openloop', 2, True, 'true'),
+            Case('rosco', 3, False, 'anemometer', 'turbulent')]   # rotor-effective wind
 OBSERVED = ('smc', 'qsmc', 'openloop')       # the laws that run with the SMO and the NFDO
 
 HORIZON = 20.0

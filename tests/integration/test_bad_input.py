@@ -45,6 +45,8 @@ def _set(section, key, value):
     (_set('clock', 'horizon', -1.0), ['horizon', '> 0']),
     (_set('/**', 'control_period', 'fast'), ['control_period', 'number']),
     (_set('plnat', 'substeps', 3), ['unknown node section', 'plnat']),
+    (_set('wind', 'plant_wind', 'blade_tip'), ['plant_wind', 'blade_tip', 'rotor_effective',
+                                               'hub_point']),
 ])
 def test_vswt_run_rejects_bad_scenario(tmp_path, edit, needles):
     scenario = _scenario(tmp_path, edit)

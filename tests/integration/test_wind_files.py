@@ -1,4 +1,8 @@
-"""The wind node process reads .hh and .bts files: the recorded /wind is the file's hub wind."""
+"""The wind node process reads .hh and .bts files and generates turbulence: what it records.
+
+``/wind`` (``wind_measurement: true``) carries the wind the plant feels, the rotor-effective
+wind by default, and the hub point's beside it (``hub_wind_speed``).
+"""
 
 
 import numpy as np
@@ -12,7 +16,7 @@ HORIZON = 2.0          # 200 steps at 0.01 s
 N_STEPS = 200
 
 
-def _run_with_wind(tmp_path, wind_parameters):
+def _run_with_wind(tmp_path, wind_parameters, field='wind_speed'):
     with open(ROOT / 'config' / 'scenarios' / 'region2.yaml') as f:
         data = yaml.safe_load(f)
     data['clock']['ros__parameters']['horizon'] = HORIZON
@@ -24,8 +28,11 @@ def _run_with_wind(tmp_path, wind_parameters):
     assert proc.returncode == 0, proc.stdout + proc.stderr
     from vswt_analysis.series import RUN_FIELDS, load_series
     from vswt_common import topics
-    series = load_series(out / 'bag', {topics.WIND: RUN_FIELDS[topics.WIND]})[topics.WIND]
-    return series.time, series['wind_speed']
+    wanted = {topics.WIND: {**RUN_FIELDS[topics.WIND], 'hub_wind_speed': 1}}
+    series = load_series(out / 'bag', wanted)[topics.WIND]
+    if field == 'both':
+        return series.time, series['wind_speed'], series['hub_wind_speed']
+    return series.time, series[field]
 
 
 def _file_wind(times, speeds, t):
@@ -50,13 +57,18 @@ def test_wind_node_plays_bts_file(tmp_path):
     field = smooth_field(nt=60, ny=3, nz=3, seed=9, mean=8.0)   # 3 s at 0.05 s
     path, step = write_bts(tmp_path / 'turb.bts', field, dy=10.0, dz=10.0, dt=0.05,
                            hub_height=90.0, z_bottom=80.0)
-    t, v = _run_with_wind(tmp_path, {'profile': 'bts', 'bts': {'file': str(path)}})
+    t, rotor, v = _run_with_wind(tmp_path, {'profile': 'bts', 'bts': {'file': str(path)}},
+                                 'both')
     np.testing.assert_allclose(t, np.arange(N_STEPS) * 0.01, atol=1e-12)
     hub = field[0, :, 1, 1]                                       # grid centre = hub
     expected = _file_wind(np.arange(60) * 0.05, hub, t)
     np.testing.assert_allclose(v, expected, rtol=0, atol=0.5 * step * 1.001)
     on_samples = v[::5]                                           # t = k * 0.05
     np.testing.assert_allclose(on_samples, hub[:40], rtol=0, atol=0.5 * step * 1.001)
+    # the 3 x 3 grid, 10 m apart, lies inside the 63 m rotor: the plant feels its mean
+    disk = field[0].reshape(60, -1).mean(axis=1)
+    np.testing.assert_allclose(rotor[::5], disk[:40], rtol=0, atol=0.5 * step * 1.001)
+    assert np.abs(rotor - v).max() > 10 * step
 
 
 def test_wind_node_turbulence_matches_the_profile(tmp_path):
@@ -64,6 +76,11 @@ def test_wind_node_turbulence_matches_the_profile(tmp_path):
     from vswt_wind.profiles import make_profile
     params = {'mean_speed': 9.0, 'turbulence_class': 'B', 'seed': 42, 'duration': 600.0,
               'time_step': 0.05, 'hub_height': 90.0}
-    t, v = _run_with_wind(tmp_path, {'profile': 'turbulence', 'turbulence': params})
-    wind = make_profile('turbulence', params)
-    np.testing.assert_allclose(v, [wind(x) for x in t], rtol=0, atol=1e-9)
+    t, rotor, hub = _run_with_wind(tmp_path, {'profile': 'turbulence', 'turbulence': params},
+                                   'both')
+    from vswt_common.turbine import load_turbine_parameters
+    radius = load_turbine_parameters(ROOT / 'config' / 'turbine.yaml').rotor_radius
+    wind = make_profile('turbulence', params, rotor_radius=radius)
+    np.testing.assert_allclose(hub, [wind(x) for x in t], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(rotor, [wind.rotor_effective(x) for x in t], rtol=0, atol=1e-9)
+    assert np.abs(rotor - hub).max() > 0.1

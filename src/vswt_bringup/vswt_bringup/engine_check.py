@@ -29,37 +29,49 @@ from vswt_common.config import find_config
 LAW_REGIONS = (('swtc', (2,)), ('pi', (3,)), ('qft', (2, 3)), ('smc', (2, 3)),
                ('qsmc', (2, 3)), ('rosco', (2, 3)), ('openloop', (2,)))
 WINDS = ('true', 'anemometer', 'estimator')
+#: The wind profiles of the cases: the paper's sinusoids (uniform over the rotor), or the
+#: turbulent scenario's IEC turbulence, whose rotor-effective wind the plant feels while
+#: the anemometer reads the hub point (docs/rotor_wind.md).
+PROFILES = ('paper', 'turbulent')
 
 
 @dataclass(frozen=True)
 class Case:
-    """One law, region, uncertainty setting and control-side wind."""
+    """One law, region, uncertainty setting, control-side wind and wind profile."""
 
     controller: str
     region: int
     uncertainty: bool
     wind_measurement: str
+    profile: str = 'paper'
 
     @property
     def name(self) -> str:
-        """Return a short name (``qsmc-r3-unc-estimator``)."""
+        """Return a short name (``qsmc-r3-unc-estimator``, ``rosco-r3-nom-true-turbulent``)."""
         return (f'{self.controller}-r{self.region}-{"unc" if self.uncertainty else "nom"}-'
-                f'{self.wind_measurement}')
+                f'{self.wind_measurement}' + ('' if self.profile == 'paper'
+                                              else f'-{self.profile}'))
 
 
-#: Every case: each law in each of its regions, uncertainty on and off, each wind.
+#: Every case: each law in each of its regions, uncertainty on and off, each wind; then
+#: ROSCO and QSMC in Region III under the turbulent scenario's rotor-effective wind.
 CASES = tuple(Case(c, r, u, w) for c, regions in LAW_REGIONS for r in regions
-              for u in (False, True) for w in WINDS)
+              for u in (False, True) for w in WINDS) + tuple(
+    Case(c, 3, False, w, 'turbulent') for c in ('rosco', 'qsmc') for w in WINDS)
 
 
 def scenario_files(case: Case, horizon: float, directory: str) -> tuple[str, list[str]]:
     """Return the scenario and the extra parameter files of ``case`` (written in ``directory``).
 
-    The paper's scenario of the region (Table 1's for open loop), the corrected variant of
-    the law (``config/variants/corrected``) and a file setting the horizon and uncertainty.
+    The paper's scenario of the region (Table 1's for open loop; the turbulent scenario for
+    a ``turbulent`` case), the corrected variant of the law (``config/variants/corrected``)
+    and a file setting the horizon and the uncertainty (and a turbulent case's region).
     """
-    scenario = find_config('scenarios/table1.yaml' if case.controller == 'openloop'
-                           else f'scenarios/region{case.region}.yaml')
+    if case.profile == 'turbulent':
+        scenario = find_config('scenarios/turbulent.yaml')
+    else:
+        scenario = find_config('scenarios/table1.yaml' if case.controller == 'openloop'
+                               else f'scenarios/region{case.region}.yaml')
     extra = []
     for name in (f'{case.controller}.yaml', f'{case.controller}_region{case.region}.yaml'):
         path = os.path.join(os.path.dirname(find_config('turbine.yaml')), 'variants',
@@ -68,7 +80,10 @@ def scenario_files(case: Case, horizon: float, directory: str) -> tuple[str, lis
             extra.append(path)
     own = os.path.join(directory, f'{case.name}.yaml')
     with open(own, 'w', encoding='utf-8') as f:
-        yaml.safe_dump({'/**': {'ros__parameters': {'uncertainty': case.uncertainty}},
+        common = {'uncertainty': case.uncertainty}
+        if case.profile == 'turbulent':
+            common['region'] = case.region
+        yaml.safe_dump({'/**': {'ros__parameters': common},
                         'clock': {'ros__parameters': {'horizon': float(horizon)}}}, f)
     extra.append(own)
     return scenario, extra
