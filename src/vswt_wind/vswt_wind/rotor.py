@@ -176,7 +176,7 @@ def disk_grid(rotor_radius, points_per_radius):
 
 
 def veers_disk_field(n, time_step, spectrum, mean_speed, length_scale, seed, rotor_radius,
-                     points_per_radius=4, chunk=256):
+                     points_per_radius=4, chunk=256, full=False):
     """Generate the full-field reference: Veers' method on a disk grid, and its disk mean.
 
     Each grid point (:func:`disk_grid`) gets the one-sided spectrum `spectrum` (the
@@ -202,11 +202,15 @@ def veers_disk_field(n, time_step, spectrum, mean_speed, length_scale, seed, rot
         Grid points from the hub to the rim.
     chunk : int
         Frequencies factored at a time (memory).
+    full : bool
+        Also return the fluctuation at every grid point.
 
     Returns
     -------
     hub, disk_mean : numpy.ndarray
         The fluctuation u - V_hub [m/s] at the hub point and its plain mean over the grid.
+    field : numpy.ndarray, shape (N, n)
+        With `full`: the fluctuation at each point of :func:`disk_grid` (the hub first).
     """
     points = disk_grid(rotor_radius, points_per_radius)
     dist = np.hypot(points[:, None, 0] - points[None, :, 0],
@@ -225,4 +229,6 @@ def veers_disk_field(n, time_step, spectrum, mean_speed, length_scale, seed, rot
         phase = np.exp(1j * rng.uniform(0.0, 2.0 * np.pi, (h.shape[0], points.shape[0])))
         coeff[:, k] = (np.einsum('fjk,fk->fj', h, phase) * amplitude[k, None]).T
     series = np.fft.irfft(0.5 * n * coeff, n=n, axis=1)
+    if full:
+        return series[0], series.mean(axis=0), series
     return series[0], series.mean(axis=0)
