@@ -40,8 +40,9 @@ PLANT_SUBSCRIBES = {'/truth/wind', '/command', '/vswt/run_end'}
 #: The wind node of an anemometer or estimator run: the true wind only.
 WIND_PUBLISHES = {'/truth/wind', '/vswt/events'}
 
-#: The nacelle anemometer: a turbine sensor on the plant's side (it may read the truth).
-ANEMOMETER_SUBSCRIBES = {'/truth/plant_state', '/vswt/run_end'}
+#: The nacelle anemometer: a turbine sensor on the plant's side (it may read the truth):
+#: the hub point's wind and the plant's state.
+ANEMOMETER_SUBSCRIBES = {'/truth/wind', '/truth/plant_state', '/vswt/run_end'}
 
 #: Who publishes the control side's /wind in the live graph (anemometer and estimator).
 CONTROL_WIND_PUBLISHERS = {'anemometer', 'wind_estimator'}
