@@ -54,6 +54,7 @@ import yaml
 
 from vswt_analysis import campaign_stats as cs
 from vswt_analysis.campaign_report import case_label, channel_stats, write_json_atomic
+from vswt_common import schemas
 from vswt_common.config import ConfigError, find_config
 
 from . import children
@@ -77,6 +78,9 @@ CAMPAIGN_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
 #: rerun repeats step for step).
 FINAL_STATUSES = ('completed', 'stopped')
 STOP_FILE = '.stop'
+#: The wind the plant feels when a campaign's files do not say (``wind.plant_wind``), part of
+#: every case's id.
+PLANT_WIND_DEFAULT = next(p.default for p in schemas.WIND if p.name == 'plant_wind')
 BAG_POLICIES = ('all', 'failed', 'none')
 
 
@@ -401,7 +405,10 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
                         'control_period': period, 'transient': d['transient'],
                         'overrides': d['overrides'], 'scenario': scenario_digest,
                         'params_files': [_file_digest(f) for f in files],
-                        'wind_measurement': mode, 'controller_cmd': cmd}
+                        'wind_measurement': mode, 'controller_cmd': cmd,
+                        # the plant's wind when the files do not say (results stored
+                        # under the hub point's default are not resumed as the new ones)
+                        'plant_wind_default': PLANT_WIND_DEFAULT}
                     digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode())
                     cid = digest.hexdigest()[:16]
                     cases.append({
