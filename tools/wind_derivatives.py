@@ -59,7 +59,8 @@ def run_case(args):
     truth = np.array(recording.rows[topics.TRUE_WIND])
     estimate = np.array(recording.rows[topics.WIND])[:, 0]
     period = period_to_ns(setups['clock'].values['control_period']) * 1e-9
-    return period, {'hub point': truth[:, 1], 'rotor-effective': truth[:, 0],
+    return period, {'hub point': truth[:, 1],
+                    f'the plant\'s wind ({args.plant_wind.replace("_", "-")})': truth[:, 0],
                     'estimator /wind': estimate}
 
 
