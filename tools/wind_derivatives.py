@@ -45,10 +45,14 @@ def run_case(args):
                       'turbulence': {'mean_speed': args.mean_speed, 'seed': args.seed}}}
     if args.region is not None:
         extra['/**'] = {'region': args.region}
+    variants = ROOT / 'config' / 'variants' / 'corrected'     # as the turbulent set runs
+    files = [str(f) for f in (variants / f'{args.controller}.yaml',
+                              variants / f'{args.controller}_region{args.region}.yaml')
+             if f.is_file()]
     options = launch.RunOptions(scenario=str(ROOT / 'config' / 'scenarios' / 'turbulent.yaml'),
                                 controller=args.controller, horizon=args.horizon,
                                 wind_measurement='estimator', extra_params=extra,
-                                progress=False, engine='core')
+                                extra_files=files, progress=False, engine='core')
     graph = launch.Graph(options)
     with tempfile.TemporaryDirectory() as tmp:
         params = graph.launch_params(str(Path(tmp) / 'bag'), False, '')
@@ -75,7 +79,8 @@ def main(argv=None) -> int:
     p.add_argument('--mean-speed', type=float, default=14.0, help='V_hub [m/s] (14)')
     p.add_argument('--seed', type=int, default=1, help='turbulence seed (1)')
     p.add_argument('--horizon', type=float, default=200.0, help='simulated time [s] (200)')
-    p.add_argument('--controller', default='smc', help='the law of the loop (smc)')
+    p.add_argument('--controller', default='smc',
+                   help='the law of the loop, its corrected variant (smc)')
     p.add_argument('--region', type=int, default=3, help='its region (3)')
     p.add_argument('--plant-wind', default='rotor_effective',
                    choices=('rotor_effective', 'hub_point'), help='wind.plant_wind')
