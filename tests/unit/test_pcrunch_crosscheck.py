@@ -123,7 +123,9 @@ def test_binning_moves_the_del_within_its_bound_and_the_total_difference_is_repo
     """|DEL_binned - DEL_unbinned| <= half a bin width x (sum n / N_eq)^(1/m) (Minkowski).
 
     Then the whole difference of ours against pCrunch's default, which the three steps
-    make, is printed beside each series (``-s``; docs/loads.md quotes it).
+    make, is printed beside each series (``-s``; docs/loads.md quotes it). It is not
+    bounded here: closing the residue weighs as much as the record's few largest swings,
+    which a short record may hold in its residue alone.
     """
     for name, (t, x) in series.items():
         elapsed = float(t[-1] - t[0])
@@ -137,8 +139,6 @@ def test_binning_moves_the_del_within_its_bound_and_the_total_difference_is_repo
         print(f'{name}: DEL ours {ours:.6g}, pCrunch {binned:.6g} '
               f'({(binned / ours - 1) * 100:+.2f} %: classes + closed residue '
               f'{(unbinned / ours - 1) * 100:+.2f} %, bins {(binned / unbinned - 1) * 100:+.2f} %)')
-        # the counting steps change small cycles and the residue, not the load: a few %
-        assert abs(binned / ours - 1) < 0.05, name
 
 
 def test_aep_is_pcrunchs_with_its_conventions(series):
