@@ -32,7 +32,8 @@ lint: setup
 	@cd $(ROOT) && $(VENV)/bin/ruff check && $(VENV)/bin/mypy
 
 # pytest exit 5 (no test collected) fails this target like any other failure.
-# -rs prints why anything was skipped; VSWT_REQUIRE_ALL=1 (set by .ci/run) fails instead.
+# -rs prints why anything was skipped; VSWT_REQUIRE_ALL=1 (set by .ci/run) fails instead,
+# unless the reason is on tests/allowed_skips.txt (tests/skip_policy.py).
 # The lint runs first: the suite does not start when it fails.
 test: setup lint
 	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=10 tests \

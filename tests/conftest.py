@@ -13,6 +13,8 @@ from pathlib import Path
 
 os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 
+from skip_policy import pytest_make_collect_report, pytest_runtest_makereport  # noqa: E402,F401
+
 _INTEGRATION = Path(__file__).resolve().parent / 'integration'
 
 

@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 import pytest
+from skip_policy import require  # noqa: F401  (the integration tests import it from here)
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
@@ -40,13 +41,6 @@ def ros_env(domain_id=None):
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     return env
-
-
-def require(reason: str):
-    """Skip with ``reason``, or fail under ``VSWT_REQUIRE_ALL=1`` (CI: nothing may skip)."""
-    if os.environ.get('VSWT_REQUIRE_ALL') == '1':
-        pytest.fail(f'{reason} (VSWT_REQUIRE_ALL=1: a missing prerequisite fails)')
-    pytest.skip(reason)
 
 
 def scenario_copy(tmp_path, name='region2', clock=None, sections=None) -> Path:

@@ -172,15 +172,17 @@ def test_ctrl_c_then_resume_runs_only_the_rest_with_the_same_numbers(two_workers
                     (out / 'cases').is_dir() else None, 300, 'the first case result')
         os.killpg(proc.pid, signal.SIGINT)             # Ctrl-C: the whole process group
         _, stderr = proc.communicate(timeout=120)
+        # before the clean-up below kills the group (an orphan of it would die unseen)
+        left_behind = _wait_gone(lambda: _dask_processes(str(out)))
     finally:
         kill_group(proc)
     assert proc.returncode == 130, stderr
+    assert not left_behind, f'processes outlived the stopped campaign: {left_behind}'
     assert 'stopped by SIGINT' in stderr
     first = _results(out)
     assert 1 <= len(first) < CASES
     assert all(r['status'] == 'completed' for r in first.values())
     assert not list(out.rglob('*.tmp*')), 'a half-written file was left'
-    assert not _dask_processes(str(out))
     assert not _wait_gone(_local_cluster_processes), 'the LocalCluster left processes'
     proc = run_cli(['campaign', SMOKE, '--workers', '1', '--out', out, '--resume',
                     '--no-plots'], timeout=600)
@@ -228,6 +230,9 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
         procs[1].wait(timeout=30)
         stdout, stderr = campaign.communicate(timeout=600)
         assert campaign.returncode == 0, stdout + stderr
+        # the killed worker's case (its `vswt run` and nodes name the campaign's directory),
+        # looked for while the scheduler and the other worker still run and before any kill
+        left_behind = _wait_gone(lambda: _dask_processes(str(out)))
     finally:
         if campaign is not None:
             kill_group(campaign)
@@ -237,6 +242,7 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
             except ProcessLookupError:
                 pass
             p.wait(timeout=30)
+    assert not left_behind, f'processes outlived the killed worker: {left_behind}'
     assert 'done 4, failed 0' in stderr
     ref = _results(two_workers[0])
     got = _results(out)
@@ -248,11 +254,47 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
     for cid in ref:
         assert got[cid]['metrics'] == ref[cid]['metrics'], cid
         assert got[cid]['channels'] == ref[cid]['channels'], cid
-    assert not _dask_processes(str(tmp_path))
+    assert not _wait_gone(lambda: _dask_processes(str(tmp_path))), 'the clean-up left some'
     # --bags failed: the bags of completed cases are gone after their analysis, logs stay
     for r in got.values():
         assert not (out / r['run_dir'] / 'bag').exists()
         assert (out / r['run_dir'] / 'summary.json').is_file()
+
+
+#: A case's parent as a campaign's worker is one: ``vswt run`` started by
+#: :func:`vswt_bringup.children.popen` (argv: the command), then waiting for it.
+_CASE_PARENT = ('import sys\nfrom vswt_bringup import children\n'
+                'children.popen(sys.argv[1:]).wait()\n')
+
+
+def test_the_orphan_check_reports_a_case_that_outlives_its_worker(tmp_path):
+    """:func:`_dask_processes`, as the tests above use it, against a broken build.
+
+    With the parent-death signal left out (``VSWT_TEST_NO_PDEATHSIG=1``, a test hook of
+    :mod:`vswt_bringup.children`), a case's ``vswt run`` outlives its killed worker; the
+    check must name it before the clean-up kills it.
+    """
+    from conftest import scenario_copy
+    marker = tmp_path / 'orphaned'
+    out = marker / 'run'
+    env = ros_env()
+    env['VSWT_TEST_NO_PDEATHSIG'] = '1'
+    scenario = scenario_copy(tmp_path, clock={'horizon': 600.0})
+    parent = subprocess.Popen(
+        [str(BIN / 'python'), '-c', _CASE_PARENT, str(BIN / 'vswt'), 'run', '--composed',
+         '--scenario', str(scenario), '--out', str(out), '--no-progress'],
+        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait_until(lambda: any((out / 'bag').glob('*.mcap')) if (out / 'bag').is_dir()
+                    else None, 120, 'the case stepping')
+        parent.kill()                                  # the worker dies, without clean-up
+        parent.wait(timeout=30)
+        orphans = _wait_gone(lambda: _dask_processes(str(marker)))   # as the tests do
+    finally:
+        os.killpg(parent.pid, signal.SIGKILL)          # the case shares the worker's group
+    assert [ln for ln in orphans if ' run --composed ' in ln], orphans
+    assert not _wait_gone(lambda: _dask_processes(str(marker))), 'the clean-up left some'
 
 
 def _bad_campaign(tmp_path, **changes):

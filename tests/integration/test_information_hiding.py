@@ -8,7 +8,9 @@ publishes ``/vswt/events`` (its faults); no controller or observer reads
 ``/clock``: their lockstep inputs carry the step's stamp and move their sim-time clock, and
 rclpy's own ``/clock`` subscription is removed (``_take_over_sim_time``). The only topics
 ignored are rclpy's own, which every rclpy node has: the ``/rosout`` and
-``/parameter_events`` publishers (:data:`RCLPY_TOPICS`).
+``/parameter_events`` publishers (:data:`ros_graph.RCLPY_TOPICS`). The graph is judged
+once it has settled (every node discovered, its endpoint set unchanged for a second:
+:func:`ros_graph.settled_graph`), not as soon as the expected topics show.
 
 The wind: the wind node publishes the true wind on ``/truth/wind`` (for the plant) and, only
 with ``wind_measurement: true``, on ``/wind``; with ``anemometer`` or ``estimator`` the
@@ -18,18 +20,14 @@ graph runs the wind node as those two modes do (``publish_control_wind`` false) 
 sources beside it.
 """
 
-import os
 import subprocess
-import time
 
 import pytest
 
 from vswt_common import schemas
 
 from conftest import BIN, ROOT, ros_env
-
-#: Topics every rclpy node publishes by itself (logging and parameter changes).
-RCLPY_TOPICS = {'/rosout', '/parameter_events'}
+from ros_graph import probe_node, settled_graph
 
 #: What the plant publishes: the measurement, the ground truth and its fault events.
 PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/events'}
@@ -77,11 +75,17 @@ def test_every_control_side_node_has_an_expected_set():
                 if any(t.startswith('/truth/') for t in topics)]
 
 
+#: Every node of the live graph, by its node name.
+LIVE_NODES = ['wind', 'plant', 'anemometer'] + CONTROL_SIDE
+
+
 @pytest.fixture(scope='module')
 def live_graph():
     """Start the wind, the plant and every controller and observer, each in its own process.
 
-    On a reserved domain; yields a probe node on that domain.
+    On a reserved domain; yields the settled graph (:func:`ros_graph.settled_graph`: every
+    node discovered, no endpoint added or removed for a second) as ``{node:
+    {'publishers': topics, 'subscriptions': topics}}``, judged once for every test here.
     """
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
@@ -94,17 +98,11 @@ def live_graph():
     procs = [subprocess.Popen([str(BIN / f'vswt-{name}')] + args + extra.get(name, []), env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               stdin=subprocess.DEVNULL)
-             for name in ['wind', 'plant', 'anemometer'] + CONTROL_SIDE]
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-    os.environ.update({k: env[k] for k in saved})
-    import rclpy
-    rclpy.init()
-    node = rclpy.create_node('graph_probe')
+             for name in LIVE_NODES]
     try:
-        yield node
+        with probe_node(reservation.domain_id) as probe:
+            yield settled_graph(probe, LIVE_NODES, DISCOVERY_TIMEOUT)
     finally:
-        node.destroy_node()
-        rclpy.shutdown()
         for p in procs:
             p.terminate()
         for p in procs:
@@ -113,64 +111,33 @@ def live_graph():
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
-        for k, value in saved.items():
-            if value is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = value
         reservation.release()
 
 
-def _topics_by_node(probe, kind, names):
-    """``{node: set of topics}`` the probe sees each node publish or subscribe to."""
-    query = (probe.get_publisher_names_and_types_by_node if kind == 'publishers'
-             else probe.get_subscriber_names_and_types_by_node)
-    present = {n for n, _ns in probe.get_node_names_and_namespaces()}
-    return {n: {t for t, _ in query(n, '/')} - RCLPY_TOPICS for n in names if n in present}
-
-
-def _discover(probe, kind, expected, timeout=DISCOVERY_TIMEOUT):
-    """Wait until every node shows at least its expected topics, then return what it shows.
-
-    A node's endpoints are discovered one by one, after the node itself.
-    """
-    import rclpy
-    seen = {}
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        seen = _topics_by_node(probe, kind, expected)
-        if all(n in seen and expected[n] <= seen[n] for n in expected):
-            return seen
-        rclpy.spin_once(probe, timeout_sec=0.2)
-    missing = {n: sorted(expected[n] - seen.get(n, set())) for n in expected}
-    pytest.fail(f'{kind} not discovered within {timeout:g} s: missing {missing}')
+def _topics(graph, kind, names):
+    """``{node: set of topics}`` each of ``names`` publishes or subscribes to."""
+    return {n: set(graph[n][kind]) for n in names}
 
 
 def test_plant_publishes_exactly_its_set(live_graph):
     """Ground truth is where it belongs: the plant publishes it, next to the measurement."""
-    seen = _discover(live_graph, 'publishers', {'plant': PLANT_PUBLISHES})
-    assert seen['plant'] == PLANT_PUBLISHES
+    assert _topics(live_graph, 'publishers', ['plant'])['plant'] == PLANT_PUBLISHES
 
 
 def test_plant_reads_the_true_wind(live_graph):
-    seen = _discover(live_graph, 'subscriptions', {'plant': PLANT_SUBSCRIBES})
-    assert seen['plant'] == PLANT_SUBSCRIBES
+    assert _topics(live_graph, 'subscriptions', ['plant'])['plant'] == PLANT_SUBSCRIBES
 
 
 def test_wind_node_publishes_only_the_truth_without_wind_measurement_true(live_graph):
-    seen = _discover(live_graph, 'publishers', {'wind': WIND_PUBLISHES})
-    assert seen['wind'] == WIND_PUBLISHES
+    assert _topics(live_graph, 'publishers', ['wind'])['wind'] == WIND_PUBLISHES
 
 
 def test_control_wind_comes_from_the_anemometer_or_the_estimator(live_graph):
-    expected = {name: {'/wind'} for name in CONTROL_WIND_PUBLISHERS}
-    seen = _discover(live_graph, 'publishers', expected)
-    publishers = {n for n, topics in _topics_by_node(
-        live_graph, 'publishers', ['wind', 'plant', 'anemometer'] + CONTROL_SIDE).items()
-        if '/wind' in topics}
+    seen = _topics(live_graph, 'publishers', LIVE_NODES)
+    publishers = {n for n, topics in seen.items() if '/wind' in topics}
     assert publishers == CONTROL_WIND_PUBLISHERS
-    assert seen['wind_estimator'] - {'/wind'} == {'/vswt/events'}
-    sensor = _discover(live_graph, 'subscriptions', {'anemometer': ANEMOMETER_SUBSCRIBES})
+    assert seen['wind_estimator'] == {'/wind', '/vswt/events'}
+    sensor = _topics(live_graph, 'subscriptions', ['anemometer'])
     assert sensor['anemometer'] == ANEMOMETER_SUBSCRIBES
 
 
@@ -190,7 +157,7 @@ def test_launcher_wires_the_wind_measurement(mode, source, tmp_path):
 
 def test_control_side_subscribes_to_exactly_its_sets(live_graph):
     """No controller or observer reads ground truth, nor anything not written down."""
-    seen = _discover(live_graph, 'subscriptions', CONTROL_SIDE_SUBSCRIBES)
+    seen = _topics(live_graph, 'subscriptions', CONTROL_SIDE)
     for name in CONTROL_SIDE:
         assert seen[name] == CONTROL_SIDE_SUBSCRIBES[name], name
         assert not [t for t in seen[name] if t.startswith('/truth/')], (name, seen[name])

@@ -2,14 +2,13 @@
 
 import json
 import math
-import os
 import subprocess
-import time
 
 import numpy as np
 import pytest
 
 from conftest import BIN, ROOT, ros_env, run_cli
+from ros_graph import probe_node, settled_graph
 
 HORIZON = 4.0            # s: 400 steps per case
 PERIOD = 0.01
@@ -135,6 +134,7 @@ def test_table1_report_is_reproduced_from_the_bags_alone(table1_run):
 
 
 def test_observers_never_subscribe_to_ground_truth(tmp_path):
+    """Judged on the settled graph (every node found, no endpoint change for a second)."""
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
     env = ros_env(reservation.domain_id)
@@ -144,41 +144,21 @@ def test_observers_never_subscribe_to_ground_truth(tmp_path):
     procs = [subprocess.Popen([str(BIN / f'vswt-{name}')] + args, env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
              for name in ('smo', 'nfdo')]
-    saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-    os.environ.update({k: env[k] for k in saved})
-    import rclpy
-    rclpy.init()
-    probe = rclpy.create_node('observer_graph_probe')
+    wanted = {
+        'smo': {'/rotor_speed', '/wind', '/command', '/disturbance_estimate'},
+        'nfdo': {'/state_estimate', '/wind', '/command'},
+    }
     try:
-        wanted = {
-            'smo': {'/rotor_speed', '/wind', '/command', '/disturbance_estimate'},
-            'nfdo': {'/state_estimate', '/wind', '/command'},
-        }
-        subs = {}
-        deadline = time.monotonic() + 60.0      # returns as soon as all are seen
-        while time.monotonic() < deadline:
-            rclpy.spin_once(probe, timeout_sec=0.2)
-            names = {n for n, _ns in probe.get_node_names_and_namespaces()}
-            subs = {n: {t for t, _ in probe.get_subscriber_names_and_types_by_node(n, '/')}
-                    for n in wanted if n in names}
-            if all(n in subs and wanted[n] <= subs[n] for n in wanted):
-                break
-        for name, topics in wanted.items():
-            assert name in subs, f'{name} not discovered'
-            data = {t for t in subs[name]
-                    if not t.startswith(('/vswt/', '/parameter_events', '/clock'))}
-            assert data == topics, (name, subs[name])
-            assert not [t for t in subs[name] if t.startswith('/truth/')], (name, subs[name])
+        with probe_node(reservation.domain_id, 'observer_graph_probe') as probe:
+            graph = settled_graph(probe, list(wanted), timeout_s=60.0)
     finally:
-        probe.destroy_node()
-        rclpy.shutdown()
         for p in procs:
             p.terminate()
         for p in procs:
             p.wait(timeout=10)
-        for k, val in saved.items():
-            if val is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = val
         reservation.release()
+    for name, topics in wanted.items():
+        subs = graph[name]['subscriptions']
+        data = {t for t in subs if not t.startswith(('/vswt/', '/clock'))}
+        assert data == topics, (name, subs)
+        assert not [t for t in subs if t.startswith('/truth/')], (name, subs)

@@ -5,6 +5,12 @@ cleanly); SIGKILL, which no handler sees, still takes every child with it (paren
 signal) and the recorder still closes its bag. A clock stopped or killed by a signal is a
 failed run that names its last step. ``vswt compare`` stops a batch on one signal and marks
 what did not finish as interrupted.
+
+Every check for survivors runs before the test's own clean-up (:func:`kill_group` SIGKILLs
+the launcher's process group, which its children share, so an orphan would be killed
+unseen); the clean-up follows, then the test fails if there were survivors. The check is
+run once against a build without the parent-death signal (the test hook
+``VSWT_TEST_NO_PDEATHSIG=1`` of :mod:`vswt_bringup.children`) and must report its orphans.
 """
 
 import fcntl
@@ -50,18 +56,40 @@ def _wait_stepping(out, proc, min_bytes=20_000):
     pytest.fail(f'the run in {out} did not start stepping within {START_TIMEOUT_S:g} s')
 
 
-def _assert_all_gone(pids, within=GONE_WITHIN_S):
+def _survivors(pids, within=GONE_WITHIN_S) -> dict:
+    """``{name: pid}`` of the run's processes still alive ``within`` s from now.
+
+    Call it before any clean-up that kills the process group, and assert on its result
+    after that clean-up (:func:`_assert_none`).
+    """
     deadline = time.monotonic() + within
     while time.monotonic() < deadline and any(_alive(p) for p in pids.values()):
         time.sleep(0.05)
-    alive = {n: p for n, p in pids.items() if _alive(p)}
-    assert not alive, f'still alive {within:g} s after the stop: {alive}'
+    return {n: p for n, p in pids.items() if _alive(p)}
+
+
+def _assert_none(survivors, within=GONE_WITHIN_S):
+    assert not survivors, f'still alive {within:g} s after the stop: {survivors}'
 
 
 def _bag_counts(bag_dir):
-    from rosbags.highlevel import AnyReader
-    with AnyReader([bag_dir]) as reader:
-        return {c.topic: c.msgcount for c in reader.connections}
+    """Messages per topic of a cleanly closed bag: metadata.yaml's counts, equal to the file's.
+
+    The recorder writes metadata.yaml when it closes the bag; its counts must be the
+    messages the MCAP file holds, counted one by one.
+    """
+    import yaml
+    from mcap.reader import make_reader
+    info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    declared = {t['topic_metadata']['name']: t['message_count']
+                for t in info['topics_with_message_count']}
+    counted = dict.fromkeys(declared, 0)
+    with open(next(bag_dir.glob('*.mcap')), 'rb') as f:
+        for _schema, channel, _message in make_reader(f).iter_messages(log_time_order=False):
+            counted[channel.topic] = counted.get(channel.topic, 0) + 1
+    assert counted == declared, f'metadata.yaml counts {declared}, the file holds {counted}'
+    assert info['message_count'] == sum(counted.values())
+    return counted
 
 
 def _launcher_lines(stderr):
@@ -77,10 +105,11 @@ def test_stop_signal_to_the_launcher_stops_the_run_cleanly(tmp_path, sig):
         pids = _wait_stepping(out, proc)
         proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=90)
+        survivors = _survivors(pids)
     finally:
         kill_group(proc)
     assert proc.returncode == 128 + sig, stdout + stderr
-    _assert_all_gone(pids)
+    _assert_none(survivors)
     lines = _launcher_lines(stderr)
     assert len(lines) == 1, stderr
     match = re.search(rf'stopped by {sig.name}; the run stopped after step (\d+) ', lines[0])
@@ -92,7 +121,6 @@ def test_stop_signal_to_the_launcher_stops_the_run_cleanly(tmp_path, sig):
     assert summary['stopped_after_step'] == last
     assert summary['steps_expected'] == 60_000
     # closed cleanly: metadata written, and every completed step is in the bag
-    assert (out / 'bag' / 'metadata.yaml').exists()
     counts = _bag_counts(out / 'bag')
     assert counts['/clock'] >= last + 1 > 0
     assert counts['/command'] >= last + 1
@@ -115,11 +143,12 @@ def test_a_sighup_ignored_at_start_stays_ignored_like_nohup(tmp_path):
         assert all(_alive(p) for p in pids.values()), pids
         proc.send_signal(signal.SIGTERM)
         stdout, stderr = proc.communicate(timeout=90)
+        survivors = _survivors(pids)
     finally:
         kill_group(proc)
     assert proc.returncode == 128 + signal.SIGTERM, stdout + stderr
     assert 'stopped by SIGTERM' in stderr and 'SIGHUP' not in stderr
-    _assert_all_gone(pids)
+    _assert_none(survivors)
 
 
 def _domain_lock_free(domain: int) -> bool:
@@ -155,15 +184,42 @@ def test_sigkill_to_the_launcher_takes_every_child_with_it(tmp_path):
             time.sleep(0.02)
         else:
             pytest.fail(f'domain {domain} still locked {GONE_WITHIN_S:g} s after the kill')
+        survivors = _survivors(pids)
     finally:
         kill_group(proc)
     assert proc.returncode == -signal.SIGKILL
-    _assert_all_gone(pids)
+    _assert_none(survivors)
     # the recorder got SIGTERM from the kernel and closed its bag
-    assert (out / 'bag' / 'metadata.yaml').exists()
     counts = _bag_counts(out / 'bag')
     assert counts['/clock'] > 0
     assert counts['/command'] >= counts['/clock'] - 1
+
+
+def test_the_orphan_check_reports_the_children_of_a_build_without_parent_death_signal(
+        tmp_path):
+    """The check above, against a launcher whose children do not die with it.
+
+    ``VSWT_TEST_NO_PDEATHSIG=1`` (a test hook of :mod:`vswt_bringup.children`) leaves the
+    parent-death signal out; SIGKILL to the launcher then leaves every node running, and
+    :func:`_survivors` must name each of them before the clean-up kills them.
+    """
+    from conftest import ros_env
+    env = ros_env()
+    env['VSWT_TEST_NO_PDEATHSIG'] = '1'
+    out = tmp_path / 'run'
+    proc = start_vswt(['run', '--scenario', _long_scenario(tmp_path), '--out', out,
+                       '--no-progress'], env=env)
+    try:
+        pids = _wait_stepping(out, proc)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        survivors = _survivors(pids, within=2.0)
+    finally:
+        kill_group(proc)                      # the orphans share the launcher's group
+    assert survivors == pids, f'the check missed orphans: {pids} ran, it saw {survivors}'
+    with pytest.raises(AssertionError, match='still alive'):
+        _assert_none(survivors)
+    assert not _survivors(pids), 'the clean-up left an orphan'
 
 
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGKILL], ids=lambda s: s.name)
@@ -175,10 +231,11 @@ def test_clock_stopped_by_a_signal_is_a_failed_run_naming_its_last_step(tmp_path
         pids = _wait_stepping(out, proc)
         os.kill(pids['clock'], sig)
         stdout, stderr = proc.communicate(timeout=90)
+        survivors = _survivors(pids)
     finally:
         kill_group(proc)
     assert proc.returncode == 128 + sig, stderr
-    _assert_all_gone(pids)
+    _assert_none(survivors)
     what = 'stopped' if sig == signal.SIGTERM else 'killed'
     lines = _launcher_lines(stderr)
     assert len(lines) == 1, stderr
@@ -218,10 +275,11 @@ def test_compare_stops_its_batch_on_one_signal(tmp_path, sig):
                          for k, v in _wait_stepping(path.parent, proc).items()})
         proc.send_signal(sig)
         stdout, stderr = proc.communicate(timeout=150)
+        survivors = _survivors(pids)
     finally:
         kill_group(proc)
     assert proc.returncode == 128 + sig, stdout + stderr
-    _assert_all_gone(pids)
+    _assert_none(survivors)
     report = json.loads((out / 'compare.json').read_text())
     statuses = {r['controller']: r['status'] for r in report['runs']}
     assert statuses == {'swtc': 'interrupted', 'qft': 'interrupted', 'smc': 'interrupted'}
@@ -229,7 +287,6 @@ def test_compare_stops_its_batch_on_one_signal(tmp_path, sig):
     assert f'stopped by {sig.name}' in stderr
     assert 'interrupted' in stderr
     for path in started:                       # each bag closed cleanly and readable
-        assert (path.parent / 'bag' / 'metadata.yaml').exists()
         counts = _bag_counts(path.parent / 'bag')
         assert counts['/clock'] > 0
         assert counts['/command'] >= counts['/clock'] - 1

@@ -18,6 +18,12 @@ Two guarantees for every command that starts processes (``vswt run``, ``compare`
   effect signals itself at once. The run's domain lock file descriptor is passed to every
   child (:func:`popen` ``keep_fds``), so the kernel releases the lock only once the last
   process of the run has exited.
+
+**Test hook.** ``VSWT_TEST_NO_PDEATHSIG=1`` in the environment of the process that starts
+the children makes :func:`popen` skip the parent-death request (:data:`NO_PDEATHSIG_ENV`).
+Only the test suite sets it, to build a run whose children outlive a killed launcher and
+prove that its orphan checks report them (tests/integration/test_signals.py); nothing
+else may set it.
 """
 
 from __future__ import annotations
@@ -35,6 +41,9 @@ from .linux import PR_SET_PDEATHSIG, prctl
 
 #: The signals that stop a run like Ctrl-C (the same ones stop a node's process).
 STOP_SIGNALS = runner.STOP_SIGNALS
+
+#: Test hook: ``1`` in the starting process's environment disables the parent-death signal.
+NO_PDEATHSIG_ENV = 'VSWT_TEST_NO_PDEATHSIG'
 
 
 _stop = threading.Event()
@@ -141,10 +150,13 @@ def reset() -> None:
 
 
 def _die_with_parent(sig: int, parent: int, rt_priority: int = 0):
+    with_death_signal = os.environ.get(NO_PDEATHSIG_ENV) != '1'    # the test hook above
+
     def preexec() -> None:
-        prctl(PR_SET_PDEATHSIG, int(sig))
-        if os.getppid() != parent:          # the parent died before the request took effect
-            os.kill(os.getpid(), sig)
+        if with_death_signal:
+            prctl(PR_SET_PDEATHSIG, int(sig))
+            if os.getppid() != parent:      # the parent died before the request took effect
+                os.kill(os.getpid(), sig)
         if rt_priority > 0:                 # before exec: every thread of the child inherits it
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
     return preexec
