@@ -44,7 +44,7 @@ def require(reason: str):
 
 
 def allowed_patterns(path: Path | None = None) -> list[str]:
-    """Return the patterns of the allow-list (``path``, else ``VSWT_ALLOWED_SKIPS``, else the file)."""
+    """Return the allow-list's patterns (``path``, else ``VSWT_ALLOWED_SKIPS``, else the file)."""
     path = Path(path or os.environ.get(ALLOWED_SKIPS_ENV) or ALLOWED_SKIPS)
     try:
         text = path.read_text(encoding='utf-8')
@@ -55,7 +55,7 @@ def allowed_patterns(path: Path | None = None) -> list[str]:
 
 
 def skip_reason(report) -> str:
-    """The reason of a skipped report (``'Skipped: '`` taken off)."""
+    """Return the reason of a skipped report (``'Skipped: '`` taken off)."""
     longrepr = report.longrepr
     reason = longrepr[2] if isinstance(longrepr, tuple) and len(longrepr) == 3 else str(longrepr)
     return reason[len('Skipped: '):] if reason.startswith('Skipped: ') else reason
@@ -81,13 +81,13 @@ def _fail_skip(report) -> None:
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
-    """A skip in setup or in the test itself fails under ``VSWT_REQUIRE_ALL=1``."""
+    """Fail a skip in setup or in the test itself under ``VSWT_REQUIRE_ALL=1``."""
     outcome = yield
     _fail_skip(outcome.get_result())
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_make_collect_report(collector):
-    """A module skipped while collected (``importorskip``) fails under ``VSWT_REQUIRE_ALL=1``."""
+    """Fail a module skipped while collected (``importorskip``) under ``VSWT_REQUIRE_ALL=1``."""
     outcome = yield
     _fail_skip(outcome.get_result())

@@ -28,7 +28,7 @@ RCLPY_TOPICS = frozenset({'/rosout', '/parameter_events'})
 
 @contextlib.contextmanager
 def probe_node(domain_id: int, name: str = 'graph_probe'):
-    """An rclpy node of this test process on ``domain_id`` (discovery on loopback).
+    """Yield an rclpy node of this test process on ``domain_id`` (discovery on loopback).
 
     The environment (``ROS_DOMAIN_ID``, ``ROS_AUTOMATIC_DISCOVERY_RANGE``) is put back and
     rclpy shut down on exit.

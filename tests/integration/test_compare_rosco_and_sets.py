@@ -1,12 +1,13 @@
 """``vswt compare`` with ROSCO beside the paper's laws, load figures, and scenario sets."""
 
 import argparse
+import csv
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
+from wind_checks import assert_seeded_turbulence
 
 from conftest import ROOT, run_cli
 from test_backbone import STEP_TOPICS, _payloads
@@ -83,7 +84,8 @@ def test_set_run_composed_table_and_same_bags_as_distributed(tmp_path):
     manifest = json.loads((out / 'manifest.json').read_text())
     assert [c['seed'] for c in manifest['cases']] == [5, 5]
     assert 'done 2, failed 0, running 0, left 0' in proc.stderr
-    assert (out / 'results' / 'controllers.csv').is_file()
+    with open(out / 'results' / 'controllers.csv') as f:
+        assert sorted(r['controller'] for r in csv.DictReader(f)) == ['pi', 'rosco']
     assert len(list((out / 'cases').glob('*/result.json'))) == 2
     # the composed run's bag equals the same case through the distributed graph, message
     # for message (Fast DDS pads a serialized sample to 4 bytes, the in-process bus does not)
@@ -100,10 +102,12 @@ def test_set_run_composed_table_and_same_bags_as_distributed(tmp_path):
         return [p + b'\0' * (-len(p) % 4) for p in payloads]
     for topic in STEP_TOPICS:
         assert padded(composed[topic]) == padded(distributed[topic]), topic
-    # and its wind is the seeded turbulence at 14 m/s
-    from vswt_analysis.series import load_series
-    wind = load_series(dist / 'bag')['/wind']['wind_speed']
-    assert 9.0 < np.mean(wind) < 19.0 and np.std(wind) > 0.2
+    # and its wind is the seeded turbulence the manifest names (14 m/s, seed 5), bit for bit
+    case = next(c for c in manifest['cases'] if c['controller'] == 'rosco')
+    assert (case['mean_speed'], case['seed']) == (14.0, 5)
+    for bag_dir in (run_dir / 'bag', dist / 'bag'):
+        assert_seeded_turbulence(bag_dir, case['mean_speed'], case['seed'],
+                                 case['turbulence_class'], what=str(bag_dir))
     # --resume of the finished set runs nothing and writes the same table
     before = (out / 'compare.json').read_text()
     proc = run_cli(['compare', '--set', _small_set(tmp_path), '--composed', '--out', out,

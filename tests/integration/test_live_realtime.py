@@ -8,7 +8,9 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
+from ros_graph import Arrivals, probe_node
 
 from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
@@ -44,28 +46,106 @@ def payloads(bag_dir):
     return out
 
 
+#: Real-time factor of the paced run: 1.5 s simulated take at least 1.49 s of wall time
+#: between its first and last /clock, several times what the graph needs unpaced (about
+#: 600 steps/s here, 0.25 s), so a pacer that does not wait falls far short of it.
+PACED_FACTOR = 1.0
+
+#: Slack of the wall span seen by a probe [s]: the first /clock may reach it later than
+#: the last by up to this (delivery between two processes takes ~0.1-0.3 ms here; tens of
+#: ms under load), far below the second or more a pacer that does not wait would lose.
+ARRIVAL_SLACK_S = 0.1
+
+
+def _timing_records(bag_dir):
+    """Return lateness [ms], duration [ms] and overrun flag of every step, from the bag."""
+    import vswt_bag as bag
+    rows = sorted((m.step, m.lateness_ms, m.duration_ms, m.overrun)
+                  for _t, _ns, m in bag.iter_decoded(bag_dir, topics=[TIMING]))
+    steps, late, duration, overrun = (np.array(c) for c in zip(*rows))
+    return steps, late, duration, overrun
+
+
+#: Stamp spacing of what ``--live-rate 20`` streams [ns].
+LIVE_SPACING_NS = 50_000_000
+
+
+def _assert_every_kept_stamp_from_the_first(stamps, last_ns, topic, context=''):
+    """Assert the client got every decimated stamp (0, 50 ms, ...) from its first to the end.
+
+    An order and a count instead of a wall-time window: when the client's subscription
+    took effect depends on the machine's load, what it gets after that does not.
+    """
+    assert stamps, f'{topic}: no message reached the client; {context}'
+    expected = list(range(0, last_ns + 1, LIVE_SPACING_NS))
+    expected = expected[expected.index(stamps[0]):] if stamps[0] in expected else None
+    assert stamps == expected, f'{topic}: got stamps {stamps}, not every 50 ms to the end'
+
+
 def test_a_paced_run_records_what_an_unpaced_run_records(tmp_path):
+    """The same bytes as an unpaced run; a wall time no shorter than horizon / factor.
+
+    The wall time is measured outside the run: a probe node of this process timestamps
+    every /clock it receives (:class:`ros_graph.Arrivals`); the figures of summary.json
+    must be the ones the recorded /vswt/step_timing gives.
+    """
+    from rosgraph_msgs.msg import Clock
+
+    from vswt_bringup.launch import DomainReservation
+    from vswt_common import topics
     common = ['run', '--horizon', '1.5', '--no-progress']
     fast = run_cli(common + ['--out', tmp_path / 'fast'])
-    paced = run_cli(common + ['--realtime', '2', '--out', tmp_path / 'paced'])
     assert fast.returncode == 0, fast.stderr
-    assert paced.returncode == 0, paced.stderr
+    reservation = DomainReservation()
+    try:
+        with probe_node(reservation.domain_id, 'pace_probe') as probe:
+            arrivals = Arrivals(probe, Clock, '/clock', topics.input_qos()).start()
+            proc = start_vswt(common + ['--realtime', PACED_FACTOR, '--domain-id',
+                                        reservation.domain_id, '--out', tmp_path / 'paced'],
+                              env=ros_env(reservation.domain_id))
+            try:
+                stdout, stderr = proc.communicate(timeout=240)
+            finally:
+                kill_group(proc)
+            samples = arrivals.stop()
+    finally:
+        reservation.release()
+    assert proc.returncode == 0, stderr
     a, b = payloads(tmp_path / 'fast' / 'bag'), payloads(tmp_path / 'paced' / 'bag')
     for topic in STEP_TOPICS:
         assert len(a[topic]) == 150 and a[topic] == b[topic], topic   # bit for bit
     assert TIMING not in a and len(b[TIMING]) == 150           # every step's timing, recorded
+    # wall time: the /clock messages the probe saw span at least their sim time / factor
+    assert len(samples) >= 2, f'the probe received {len(samples)} /clock messages'
+    samples.sort()
+    (sim_first, wall_first), (sim_last, wall_last) = samples[0], samples[-1]
+    asked_s = (sim_last - sim_first) * 1e-9 / PACED_FACTOR
+    took_s = (wall_last - wall_first) * 1e-9
+    assert took_s >= asked_s - ARRIVAL_SLACK_S, \
+        f'/clock t = {sim_first * 1e-9:g} .. {sim_last * 1e-9:g} s came within {took_s:.3f} s ' \
+        f'of wall time, less than {asked_s:.3f} s / factor {PACED_FACTOR:g}: the pacer did not wait'
+    # the summary's figures are the recorded timings' (not a bound that holds by construction)
     summary = json.loads((tmp_path / 'paced' / 'summary.json').read_text())
     rt = summary['realtime']
-    assert rt['steps'] == 150 and rt['factor'] == 2.0
-    # 1.5 s simulated at factor 2 lasts at least 0.75 s of wall time, so never faster than 2
-    assert 0.5 < rt['achieved_factor'] <= 2.0 + 1e-3
-    assert 0.0 <= rt['lateness_p50_ms'] <= rt['lateness_p99_ms'] <= rt['lateness_max_ms']
-    assert 0 <= rt['overruns'] <= 150
-    assert 'real time: factor 2 asked' in paced.stdout and 'lateness p50' in paced.stdout
+    steps, late, duration, overrun = _timing_records(tmp_path / 'paced' / 'bag')
+    assert steps.tolist() == list(range(150))
+    assert rt['steps'] == 150 and rt['factor'] == PACED_FACTOR
+    assert late.min() >= 0.0, f'step {int(np.argmin(late))} started before its deadline'
+    p50, p99 = np.percentile(late, [50, 99])
+    assert rt['lateness_p50_ms'] == pytest.approx(p50, rel=1e-9, abs=1e-9)
+    assert rt['lateness_p99_ms'] == pytest.approx(p99, rel=1e-9, abs=1e-9)
+    assert rt['lateness_max_ms'] == pytest.approx(late.max(), rel=1e-9, abs=1e-9)
+    assert rt['overruns'] == int(overrun.sum())
+    period_ms = 10.0 / PACED_FACTOR
+    wall_ms = max(149 * period_ms + late[-1] + duration[-1], 150 * period_ms)
+    assert rt['achieved_factor'] == pytest.approx(150 * 10.0 / wall_ms, rel=1e-6)
+    assert (f"real time: factor {PACED_FACTOR:g} asked, {rt['achieved_factor']:.4f} achieved; "
+            '150 steps') in stdout, stdout
+    assert f"lateness p50 {rt['lateness_p50_ms']:.3f} ms" in stdout, stdout
     assert 'realtime' not in json.loads((tmp_path / 'fast' / 'summary.json').read_text())
     report = run_cli(['report', tmp_path / 'paced', '--out', tmp_path / 'report'])
     assert report.returncode == 0, report.stderr
-    assert (tmp_path / 'report' / 'lateness.png').stat().st_size > 1000
+    assert (tmp_path / 'report' / 'lateness.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     assert not (tmp_path / 'fast-report').exists()
 
 
@@ -112,13 +192,12 @@ def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp
     bag = payloads(tmp_path / 'run' / 'bag')
     for topic in ('/rotor_speed', '/command'):
         received = got.messages.get(topic, [])
-        assert len(received) >= 10, (f'{topic}: only {len(received)} messages reached the '
-                                     f'client; channels {sorted(got.channels)}; live {stdout}')
         recorded = dict(bag[topic])
         for stamp, data in received:
             assert recorded[stamp] == data, f'{topic} at {stamp}: not the recorded bytes'
-        stamps = [t for t, _ in received]
-        assert all(b - a >= 50_000_000 for a, b in zip(stamps, stamps[1:])), 'not decimated'
+        _assert_every_kept_stamp_from_the_first([t for t, _ in received], max(recorded),
+                                                topic, f'channels {sorted(got.channels)}; '
+                                                f'live {stdout}')
     # decoded with the advertised schema, the values are the bag's
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -130,7 +209,9 @@ def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp
         assert msg.rotor_speed == bag_values[stamp]
     assert got.times and max(got.times) <= 4_000_000_000
     live = json.loads(stdout)['live']
-    assert live['streamed'] >= 20 and live['decimated'] > live['streamed']
+    # every message streamed to the client arrived (a count, not a wall-time window)
+    assert live['streamed'] == sum(len(got.messages.get(t, [])) for t in
+                                   ('/rotor_speed', '/command')), (live, stdout)
 
 
 @pytest.mark.parametrize('args, text', [
@@ -193,6 +274,7 @@ def test_replay_live_streams_the_bags_bytes(tmp_path):
     assert 'live view' in stderr and 'messages streamed' in stderr
     recorded = dict(payloads(tmp_path / 'run' / 'bag')['/rotor_speed'])
     received = got.messages.get('/rotor_speed', [])
-    assert len(received) >= 10, f'{len(received)} messages; channels {sorted(got.channels)}'
     assert all(recorded[t] == data for t, data in received)
+    _assert_every_kept_stamp_from_the_first([t for t, _ in received], max(recorded),
+                                            '/rotor_speed', f'channels {sorted(got.channels)}')
     assert set(got.channels) == {'/rotor_speed', '/wind'}

@@ -21,8 +21,10 @@ N_STEPS = 20
 PERIOD_NS = 10_000_000
 #: Wall-time bound of one short run [s]: discovery of five processes, the steps, the stop.
 RUN_TIMEOUT = 180.0
-#: Step timeout of the run whose declaration is wrong [wall s].
-STEP_TIMEOUT = 3.0
+#: Step timeout of the run whose declaration is wrong [wall s]: the run waits it out once.
+#: Long enough that no healthy node misses it on a loaded 2-core machine (3 s did there,
+#: and blamed healthy nodes: tests/integration/test_node_death.py measures the same).
+STEP_TIMEOUT = 20.0
 
 
 def _run(tmp_path, declared, clock=None):
@@ -52,5 +54,6 @@ def test_declared_every_step_the_same_topic_leaves_step_1_incomplete(tmp_path):
     proc = _run(tmp_path, TOPIC, clock={'step_timeout': STEP_TIMEOUT})
     assert proc.returncode == 4, proc.stderr
     line = [ln for ln in proc.stderr.splitlines() if ln.startswith('vswt-clock:')]
-    assert len(line) == 1, proc.stderr
-    assert "'every_n' did not finish step 1" in line[0] and TOPIC in line[0], line[0]
+    assert line == [f"vswt-clock: node(s) 'every_n' did not finish step 1 (t = 0.010 s) "
+                    f'within {STEP_TIMEOUT:g} s; last completed step: 0; no {TOPIC} '
+                    f"(published by 'every_n'); stopping the run"], proc.stderr

@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 import skip_policy
 from skip_policy import require
 
@@ -53,18 +52,20 @@ def _pytest(tmp_path, files, require_all, allowed='allowed: *\n'):
         env['VSWT_REQUIRE_ALL'] = '1'
     env['VSWT_ALLOWED_SKIPS'] = str(tmp_path / 'allowed.txt')
     env['PYTHONPATH'] = str(TESTS) + os.pathsep + env.get('PYTHONPATH', '')
-    return subprocess.run([sys.executable, '-m', 'pytest', '-q', '-rA', '-p', 'no:cacheprovider',
+    return subprocess.run([sys.executable, '-m', 'pytest', '-v', '-p', 'no:cacheprovider',
                            '-p', 'no:xdist', '-p', 'no:randomly', str(tmp_path)],
                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
 
 
 def _outcomes(stdout):
-    """``{test name: outcome}`` from pytest's -rA short summary."""
+    """``{test name: outcome}`` from pytest's verbose lines (``file::test OUTCOME ...``)."""
+    words = ('PASSED', 'FAILED', 'SKIPPED', 'XFAIL', 'ERROR')
     found = {}
     for line in stdout.splitlines():
-        word, _, rest = line.partition(' ')
-        if word in ('PASSED', 'FAILED', 'SKIPPED', 'XFAIL', 'ERROR'):
-            found[rest.split(' - ')[0].split('::')[-1].strip()] = word
+        head, _, rest = line.partition('::')
+        parts = rest.split()
+        if head.endswith('.py') and len(parts) >= 2 and parts[1] in words:
+            found[parts[0]] = parts[1]
     return found
 
 
@@ -74,7 +75,7 @@ def test_under_require_all_a_skip_not_on_the_list_fails_the_run(tmp_path):
     got = _outcomes(proc.stdout)
     assert got['test_runs'] == 'PASSED'
     assert got['test_skips_not_allowed'] == 'FAILED'
-    assert got['test_skipif_not_allowed'] == 'FAILED'
+    assert got['test_skipif_not_allowed'] == 'ERROR'          # skipped in its setup
     assert got['test_expected_failure'] == 'XFAIL'
     assert 'not in ' in proc.stdout and ': not on the list' in proc.stdout
     assert ': marker: not on the list' in proc.stdout
@@ -104,10 +105,12 @@ def test_without_require_all_skips_stay_skips(tmp_path):
 def test_under_require_all_a_module_skipped_at_collection_fails(tmp_path):
     module = ('import pytest\npytest.importorskip("no_such_module_here")\n\n'
               'def test_never():\n    pass\n')
-    proc = _pytest(tmp_path, {'test_mod.py': module}, require_all=True)
-    assert proc.returncode != 0, proc.stdout + proc.stderr
+    files = {'test_mod.py': module, 'test_other.py': 'def test_runs():\n    pass\n'}
+    proc = _pytest(tmp_path, files, require_all=True)
+    assert proc.returncode == 2, proc.stdout + proc.stderr        # a collection error
     assert "could not import 'no_such_module_here'" in proc.stdout, proc.stdout
-    assert _pytest(tmp_path, {'test_mod.py': module}, require_all=False).returncode == 0
+    proc = _pytest(tmp_path, files, require_all=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
 def test_the_suites_allow_list_is_read_and_matches_whole_reasons(tmp_path):
