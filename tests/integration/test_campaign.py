@@ -14,6 +14,8 @@ import time
 
 import pytest
 import yaml
+from bag_checks import closed_bag_counts
+from wind_checks import assert_seeded_turbulence
 
 from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
@@ -95,7 +97,14 @@ def test_two_workers_run_every_case_and_write_the_tables(two_workers):
     for r in results.values():               # metrics from the bag, channels after t0
         assert r['metrics']['horizon_s'] == pytest.approx(20.0)
         assert r['channels']['electrical_power']['samples'] > 1000
-        assert (out / r['run_dir'] / 'bag' / 'metadata.yaml').is_file()
+        counts = closed_bag_counts(out / r['run_dir'] / 'bag')
+        assert counts['/command'] == counts['/clock'] == 2000, counts     # 20 s at 0.01 s
+    # each case's wind is the turbulence its manifest entry names (mean speed and seed)
+    for c in manifest['cases']:
+        assert_seeded_turbulence(out / results[c['id']]['run_dir'] / 'bag', c['mean_speed'],
+                                 c['seed'], c['turbulence_class'], what=c['id'])
+    assert sorted({c['mean_speed'] for c in manifest['cases']}) == yaml.safe_load(
+        SMOKE.read_text())['mean_speeds']
     assert 'done 4, failed 0, running 0, left 0' in proc.stderr
     assert 'ETA' in proc.stderr
     # the per-controller table agrees with the bins table through campaign_stats

@@ -18,6 +18,7 @@ import time
 
 import pytest
 import yaml
+from bag_checks import closed_bag_counts
 
 from conftest import BIN, ROOT, ros_env
 
@@ -146,8 +147,9 @@ def test_killed_node_stops_the_run(tmp_path, victim, graph):
             os.kill(pid, 0)
     # the bag was closed cleanly; every topic holds each step 0 .. last once, and at most
     # the recorder window beyond
-    assert (out / 'bag' / 'metadata.yaml').exists()
+    counts = closed_bag_counts(out / 'bag')
     steps = _bag_steps(out / 'bag')
+    assert {t: len(got) for t, got in steps.items()} == {t: counts[t] for t in steps}
     producers = {**PRODUCERS, '/command': controller}
     nodes = {'wind', 'plant', controller, *observers}
     assert set(steps) == {t for t, n in producers.items() if n in nodes | {'clock'}}

@@ -14,6 +14,7 @@ import sys
 import time
 
 import pytest
+from bag_checks import closed_bag_counts
 
 from conftest import ROOT, kill_group, ros_env, run_cli, scenario_copy, start_vswt
 
@@ -150,7 +151,7 @@ def test_killed_external_controller_is_named_and_the_bag_is_readable(tmp_path):
     commands = _messages(out / 'bag', '/command')
     assert [t for t, _m, _r in commands][:last + 1] == [k * 10_000_000 for k in range(last + 1)]
     assert len(commands) == last + 1
-    assert (out / 'bag' / 'metadata.yaml').exists()
+    assert closed_bag_counts(out / 'bag')['/command'] == last + 1
 
 
 def test_controller_cmd_that_cannot_start_is_one_line(tmp_path):

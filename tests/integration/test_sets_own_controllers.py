@@ -15,8 +15,10 @@ import sys
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from wind_checks import assert_wind_is_the_anemometers, recorded_wind
 
 from conftest import ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
@@ -187,6 +189,17 @@ def test_compare_several_winds_gives_a_column_per_controller_and_wind(tmp_path):
     # SWTC reads no wind; QSMC's reference is built from /wind, so the anemometer's shows
     assert runs['swtc/true']['metrics']['rms_tracking_error'] == \
         runs['swtc/anemometer']['metrics']['rms_tracking_error']
-    assert runs['qsmc/true']['metrics']['rms_tracking_error'] != \
-        runs['qsmc/anemometer']['metrics']['rms_tracking_error']
+    # the anemometer runs' /wind is the anemometer's reading of their own plant state, bit
+    # for bit, and the true runs' /wind the true wind; the control side reads what it says
+    for name in ('swtc', 'qsmc'):
+        bag_dir = Path(runs[f'{name}/anemometer']['run_dir']) / 'bag'
+        readings = assert_wind_is_the_anemometers(bag_dir, what=f'{name}/anemometer')
+        truth = recorded_wind(bag_dir)[1][:readings.size]
+        assert np.mean(readings - truth) < 0.0, 'no wake deficit behind the rotor'
+        true_bag = Path(runs[f'{name}/true']['run_dir']) / 'bag'
+        np.testing.assert_array_equal(recorded_wind(true_bag, '/wind')[1],
+                                      recorded_wind(true_bag)[1])
+    # QSMC under the anemometer tracks the reference of the true wind worse than under it
+    assert runs['qsmc/anemometer']['metrics']['rms_tracking_error'] > \
+        runs['qsmc/true']['metrics']['rms_tracking_error']
     assert report['settings']['wind_measurements'] == ['true', 'anemometer']

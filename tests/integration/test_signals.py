@@ -22,6 +22,7 @@ import tempfile
 import time
 
 import pytest
+from bag_checks import closed_bag_counts
 
 from conftest import kill_group, scenario_copy, start_vswt
 
@@ -73,23 +74,8 @@ def _assert_none(survivors, within=GONE_WITHIN_S):
 
 
 def _bag_counts(bag_dir):
-    """Messages per topic of a cleanly closed bag: metadata.yaml's counts, equal to the file's.
-
-    The recorder writes metadata.yaml when it closes the bag; its counts must be the
-    messages the MCAP file holds, counted one by one.
-    """
-    import yaml
-    from mcap.reader import make_reader
-    info = yaml.safe_load((bag_dir / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    declared = {t['topic_metadata']['name']: t['message_count']
-                for t in info['topics_with_message_count']}
-    counted = dict.fromkeys(declared, 0)
-    with open(next(bag_dir.glob('*.mcap')), 'rb') as f:
-        for _schema, channel, _message in make_reader(f).iter_messages(log_time_order=False):
-            counted[channel.topic] = counted.get(channel.topic, 0) + 1
-    assert counted == declared, f'metadata.yaml counts {declared}, the file holds {counted}'
-    assert info['message_count'] == sum(counted.values())
-    return counted
+    """Messages per topic of a cleanly closed bag (:func:`bag_checks.closed_bag_counts`)."""
+    return closed_bag_counts(bag_dir)
 
 
 def _launcher_lines(stderr):
