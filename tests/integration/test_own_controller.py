@@ -176,4 +176,8 @@ def test_compare_gives_the_users_controller_a_column(tmp_path):
     assert runs['mine']['status'] == 'completed', runs['mine']
     assert runs['mine']['metrics']['rms_tracking_error'] == \
         runs['swtc']['metrics']['rms_tracking_error']
-    assert 'MINE' in proc.stdout or 'mine' in proc.stdout
+    # the printed per-run table gives the user's column its own RMS error, SWTC's
+    rms = f"{runs['mine']['metrics']['rms_tracking_error']:.4f}"
+    rows = [re.split(r'[\s|]+', ln.strip()) for ln in proc.stdout.splitlines()]
+    mine = [r for r in rows if 'mine' in r or 'MINE' in r]
+    assert any(rms in r for r in mine), (rms, proc.stdout)
