@@ -73,17 +73,18 @@ def endpoints(probe, nodes) -> dict[str, dict[str, frozenset]]:
 
 
 def settled_graph(probe, nodes, timeout_s: float, stable_s: float = STABLE_S,
-                  clock=time.monotonic) -> dict[str, dict[str, frozenset]]:
+                  clock=time.monotonic, sleep=time.sleep) -> dict[str, dict[str, frozenset]]:
     """Wait until every node of ``nodes`` is discovered and nothing changes for ``stable_s``.
 
     Returns :func:`endpoints` of that settled graph; fails the test naming the missing
-    nodes (or the last changes) after ``timeout_s``.
+    nodes (or the last changes) after ``timeout_s``. ``clock`` and ``sleep`` are the wall
+    clock [s] and the pause between looks (a scripted graph passes fakes).
     """
     nodes = list(nodes)
     deadline = clock() + timeout_s
     last, since = None, clock()
     while clock() < deadline:
-        time.sleep(0.05)                  # the graph cache is updated by discovery's threads
+        sleep(0.05)                       # the graph cache is updated by discovery's threads
         seen = endpoints(probe, nodes)
         if seen != last:
             last, since = seen, clock()
