@@ -17,7 +17,16 @@ import yaml
 from bag_checks import closed_bag_counts
 from wind_checks import assert_seeded_turbulence
 
-from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
+from conftest import (
+    BIN,
+    ROOT,
+    SESSION_MARK,
+    assert_one_line_error,
+    kill_group,
+    ros_env,
+    run_cli,
+    start_vswt,
+)
 
 SMOKE = ROOT / 'config' / 'campaigns' / 'smoke.yaml'
 CASES = 4                                # 2 controllers x 2 speeds x 1 seed
@@ -38,17 +47,26 @@ def _dask_processes(marker: str) -> list[str]:
 
 
 def _local_cluster_processes() -> list[str]:
-    """List this venv's multiprocessing children (LocalCluster workers, resource tracker)."""
+    """List this venv's multiprocessing children (LocalCluster workers, resource tracker).
+
+    Only those of this test process (:data:`conftest.SESSION_MARK` in their environment):
+    a pytest-xdist worker beside this one may run a campaign engine of its own.
+    """
     python = str(BIN / 'python')
+    mark = SESSION_MARK.encode()
     found = []
     for entry in os.listdir('/proc'):
         try:
             with open(f'/proc/{entry}/cmdline', 'rb') as f:
                 argv = [a.decode(errors='replace') for a in f.read().split(b'\0') if a]
+            if not (argv and argv[0] == python and any('multiprocessing' in a for a in argv)):
+                continue
+            with open(f'/proc/{entry}/environ', 'rb') as f:
+                if mark not in f.read().split(b'\0'):
+                    continue
         except (OSError, ValueError):
             continue
-        if argv and argv[0] == python and any('multiprocessing' in a for a in argv):
-            found.append(' '.join(argv))
+        found.append(' '.join(argv))
     return found
 
 
