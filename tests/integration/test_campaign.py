@@ -14,8 +14,19 @@ import time
 
 import pytest
 import yaml
+from bag_checks import closed_bag_counts
+from wind_checks import assert_seeded_turbulence
 
-from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
+from conftest import (
+    BIN,
+    ROOT,
+    SESSION_MARK,
+    assert_one_line_error,
+    kill_group,
+    ros_env,
+    run_cli,
+    start_vswt,
+)
 
 SMOKE = ROOT / 'config' / 'campaigns' / 'smoke.yaml'
 CASES = 4                                # 2 controllers x 2 speeds x 1 seed
@@ -36,17 +47,26 @@ def _dask_processes(marker: str) -> list[str]:
 
 
 def _local_cluster_processes() -> list[str]:
-    """List this venv's multiprocessing children (LocalCluster workers, resource tracker)."""
+    """List this venv's multiprocessing children (LocalCluster workers, resource tracker).
+
+    Only those of this test process (:data:`conftest.SESSION_MARK` in their environment):
+    a pytest-xdist worker beside this one may run a campaign engine of its own.
+    """
     python = str(BIN / 'python')
+    mark = SESSION_MARK.encode()
     found = []
     for entry in os.listdir('/proc'):
         try:
             with open(f'/proc/{entry}/cmdline', 'rb') as f:
                 argv = [a.decode(errors='replace') for a in f.read().split(b'\0') if a]
+            if not (argv and argv[0] == python and any('multiprocessing' in a for a in argv)):
+                continue
+            with open(f'/proc/{entry}/environ', 'rb') as f:
+                if mark not in f.read().split(b'\0'):
+                    continue
         except (OSError, ValueError):
             continue
-        if argv and argv[0] == python and any('multiprocessing' in a for a in argv):
-            found.append(' '.join(argv))
+        found.append(' '.join(argv))
     return found
 
 
@@ -95,7 +115,14 @@ def test_two_workers_run_every_case_and_write_the_tables(two_workers):
     for r in results.values():               # metrics from the bag, channels after t0
         assert r['metrics']['horizon_s'] == pytest.approx(20.0)
         assert r['channels']['electrical_power']['samples'] > 1000
-        assert (out / r['run_dir'] / 'bag' / 'metadata.yaml').is_file()
+        counts = closed_bag_counts(out / r['run_dir'] / 'bag')
+        assert counts['/command'] == counts['/clock'] == 2000, counts     # 20 s at 0.01 s
+    # each case's wind is the turbulence its manifest entry names (mean speed and seed)
+    for c in manifest['cases']:
+        assert_seeded_turbulence(out / results[c['id']]['run_dir'] / 'bag', c['mean_speed'],
+                                 c['seed'], c['turbulence_class'], what=c['id'])
+    assert sorted({c['mean_speed'] for c in manifest['cases']}) == yaml.safe_load(
+        SMOKE.read_text())['mean_speeds']
     assert 'done 4, failed 0, running 0, left 0' in proc.stderr
     assert 'ETA' in proc.stderr
     # the per-controller table agrees with the bins table through campaign_stats
@@ -172,15 +199,17 @@ def test_ctrl_c_then_resume_runs_only_the_rest_with_the_same_numbers(two_workers
                     (out / 'cases').is_dir() else None, 300, 'the first case result')
         os.killpg(proc.pid, signal.SIGINT)             # Ctrl-C: the whole process group
         _, stderr = proc.communicate(timeout=120)
+        # before the clean-up below kills the group (an orphan of it would die unseen)
+        left_behind = _wait_gone(lambda: _dask_processes(str(out)))
     finally:
         kill_group(proc)
     assert proc.returncode == 130, stderr
+    assert not left_behind, f'processes outlived the stopped campaign: {left_behind}'
     assert 'stopped by SIGINT' in stderr
     first = _results(out)
     assert 1 <= len(first) < CASES
     assert all(r['status'] == 'completed' for r in first.values())
     assert not list(out.rglob('*.tmp*')), 'a half-written file was left'
-    assert not _dask_processes(str(out))
     assert not _wait_gone(_local_cluster_processes), 'the LocalCluster left processes'
     proc = run_cli(['campaign', SMOKE, '--workers', '1', '--out', out, '--resume',
                     '--no-plots'], timeout=600)
@@ -228,6 +257,9 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
         procs[1].wait(timeout=30)
         stdout, stderr = campaign.communicate(timeout=600)
         assert campaign.returncode == 0, stdout + stderr
+        # the killed worker's case (its `vswt run` and nodes name the campaign's directory),
+        # looked for while the scheduler and the other worker still run and before any kill
+        left_behind = _wait_gone(lambda: _dask_processes(str(out)))
     finally:
         if campaign is not None:
             kill_group(campaign)
@@ -237,6 +269,7 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
             except ProcessLookupError:
                 pass
             p.wait(timeout=30)
+    assert not left_behind, f'processes outlived the killed worker: {left_behind}'
     assert 'done 4, failed 0' in stderr
     ref = _results(two_workers[0])
     got = _results(out)
@@ -248,11 +281,47 @@ def test_cluster_by_hand_with_a_killed_worker_gives_the_same_numbers(two_workers
     for cid in ref:
         assert got[cid]['metrics'] == ref[cid]['metrics'], cid
         assert got[cid]['channels'] == ref[cid]['channels'], cid
-    assert not _dask_processes(str(tmp_path))
+    assert not _wait_gone(lambda: _dask_processes(str(tmp_path))), 'the clean-up left some'
     # --bags failed: the bags of completed cases are gone after their analysis, logs stay
     for r in got.values():
         assert not (out / r['run_dir'] / 'bag').exists()
         assert (out / r['run_dir'] / 'summary.json').is_file()
+
+
+#: A case's parent as a campaign's worker is one: ``vswt run`` started by
+#: :func:`vswt_bringup.children.popen` (argv: the command), then waiting for it.
+_CASE_PARENT = ('import sys\nfrom vswt_bringup import children\n'
+                'children.popen(sys.argv[1:]).wait()\n')
+
+
+def test_the_orphan_check_reports_a_case_that_outlives_its_worker(tmp_path):
+    """:func:`_dask_processes`, as the tests above use it, against a broken build.
+
+    With the parent-death signal left out (``VSWT_TEST_NO_PDEATHSIG=1``, a test hook of
+    :mod:`vswt_bringup.children`), a case's ``vswt run`` outlives its killed worker; the
+    check must name it before the clean-up kills it.
+    """
+    from conftest import scenario_copy
+    marker = tmp_path / 'orphaned'
+    out = marker / 'run'
+    env = ros_env()
+    env['VSWT_TEST_NO_PDEATHSIG'] = '1'
+    scenario = scenario_copy(tmp_path, clock={'horizon': 600.0})
+    parent = subprocess.Popen(
+        [str(BIN / 'python'), '-c', _CASE_PARENT, str(BIN / 'vswt'), 'run', '--composed',
+         '--scenario', str(scenario), '--out', str(out), '--no-progress'],
+        cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait_until(lambda: any((out / 'bag').glob('*.mcap')) if (out / 'bag').is_dir()
+                    else None, 120, 'the case stepping')
+        parent.kill()                                  # the worker dies, without clean-up
+        parent.wait(timeout=30)
+        orphans = _wait_gone(lambda: _dask_processes(str(marker)))   # as the tests do
+    finally:
+        os.killpg(parent.pid, signal.SIGKILL)          # the case shares the worker's group
+    assert [ln for ln in orphans if ' run --composed ' in ln], orphans
+    assert not _wait_gone(lambda: _dask_processes(str(marker))), 'the clean-up left some'
 
 
 def _bad_campaign(tmp_path, **changes):
