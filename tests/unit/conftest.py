@@ -1,4 +1,7 @@
-"""Shared fixtures of the ROS-free unit tests: the turbine of config/turbine.yaml."""
+"""Shared fixtures of the ROS-free unit tests.
+
+The turbine of config/turbine.yaml; the .msg tree and type store of the bag tests.
+"""
 
 import pytest
 
@@ -22,3 +25,17 @@ def turbine(params):
 def model(params):
     """Return the eq. (22) model of the paper's turbine."""
     return TurbineModel(params)
+
+
+@pytest.fixture
+def prefix(tmp_path):
+    """Return a ``share/<pkg>/msg`` tree of the bag tests' .msg texts (bag_helpers)."""
+    from bag_helpers import make_prefix
+    return make_prefix(tmp_path / 'prefix')
+
+
+@pytest.fixture
+def typestore():
+    """Return a rosbags type store of the bag tests' .msg texts (bag_helpers)."""
+    from bag_helpers import make_typestore
+    return make_typestore()
