@@ -1,155 +1,15 @@
-"""Integration tests start real processes: the installed console scripts of the venv.
+"""Fixtures of the integration tests (their helpers are in helpers.py).
 
 Every process a test starts must be gone when the test ends: :func:`no_process_left`
 (autouse) fails the test otherwise, and kills what is left so the next test starts clean.
-Tests start ``vswt`` in a session of its own (:func:`start_vswt`) so that a clean-up can
-kill the whole process group. Only this test session's processes count: each carries
-``VSWT_TEST_SESSION`` (set here, inherited by every process a test starts), so a campaign
-or run of the same venv going on beside the tests is neither reported nor killed.
-
-Test modules import these helpers at module level (``from conftest import ...``):
-tests/unit has a conftest.py of its own, and an import inside a test function may find
-that one once the unit tests are collected.
 """
 
 import os
 import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
-from skip_policy import require  # noqa: F401  (the integration tests import it from here)
-
-ROOT = Path(__file__).resolve().parents[2]
-BIN = Path(sys.executable).parent
-
-#: Marks every process this test session starts (inherited through the environment).
-SESSION_MARK = f'VSWT_TEST_SESSION={os.getpid()}-{time.time_ns()}'
-os.environ['VSWT_TEST_SESSION'] = SESSION_MARK.split('=', 1)[1]
-
-#: Seconds a finished test's processes may take to exit before the test fails.
-LEFTOVER_GRACE_S = float(os.environ.get('VSWT_LEFTOVER_GRACE_S', '20'))
-
-
-def ros_env(domain_id=None):
-    env = dict(os.environ)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-    if domain_id is not None:
-        env['ROS_DOMAIN_ID'] = str(domain_id)
-    return env
-
-
-def scenario_copy(tmp_path, name='region2', clock=None, sections=None) -> Path:
-    """Write a copy of ``config/scenarios/NAME.yaml`` with parameters changed; return its path.
-
-    ``clock`` updates the clock's parameters (``horizon``, ``step_timeout``, ...);
-    ``sections`` maps other node sections to the parameters to set there.
-    """
-    import yaml
-    with open(ROOT / 'config' / 'scenarios' / f'{name}.yaml') as f:
-        data = yaml.safe_load(f)
-    data['clock']['ros__parameters'].update(clock or {})
-    for section, values in (sections or {}).items():
-        data.setdefault(section, {}).setdefault('ros__parameters', {}).update(values)
-    path = tmp_path / f'{name}_copy.yaml'
-    path.write_text(yaml.safe_dump(data))
-    return path
-
-
-def default_stop_signals() -> None:
-    """``preexec_fn``: the child starts with SIGINT, SIGTERM and SIGHUP at their defaults.
-
-    A test runner started under ``nohup`` (or as a background job) ignores SIGHUP (or
-    SIGINT), and an ignored signal stays ignored across exec: ``vswt`` then keeps it
-    ignored on purpose (:func:`vswt_bringup.children.install`). A test that sends
-    a stop signal must not depend on how the suite was started.
-    """
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_DFL)
-
-
-def start_vswt(args, env=None, **kwargs) -> subprocess.Popen:
-    """``vswt ARGS`` in a new session (its own process group), text pipes by default.
-
-    Its stop signals start at their defaults (:func:`default_stop_signals`) unless
-    ``preexec_fn`` is given.
-    """
-    kwargs.setdefault('stdout', subprocess.PIPE)
-    kwargs.setdefault('stderr', subprocess.PIPE)
-    kwargs.setdefault('stdin', subprocess.DEVNULL)
-    kwargs.setdefault('text', True)
-    kwargs.setdefault('preexec_fn', default_stop_signals)
-    return subprocess.Popen([str(BIN / 'vswt')] + [str(a) for a in args], cwd=ROOT,
-                            env=env or ros_env(), start_new_session=True, **kwargs)
-
-
-def kill_group(proc: subprocess.Popen) -> None:
-    """SIGKILL the process group of ``proc`` (started with :func:`start_vswt`) and reap it."""
-    try:
-        os.killpg(proc.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
-    try:
-        proc.communicate(timeout=30)
-    except (subprocess.TimeoutExpired, ValueError, OSError):
-        pass
-
-
-def run_cli(args, timeout=240, cwd=ROOT):
-    """Run ``vswt ARGS`` and return the CompletedProcess (text).
-
-    On a timeout its whole process group is killed before the test fails.
-    """
-    proc = subprocess.Popen([str(BIN / 'vswt')] + [str(a) for a in args], cwd=cwd,
-                            env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, stdin=subprocess.DEVNULL, start_new_session=True)
-    try:
-        stdout, stderr = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        kill_group(proc)
-        pytest.fail(f'vswt {" ".join(map(str, args))} did not end within {timeout} s')
-    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
-
-
-def assert_one_line_error(proc: subprocess.CompletedProcess, text: str, out=None) -> None:
-    """Assert a refused command: exit 2, ``text`` in a single stderr line, ``out`` not made."""
-    assert proc.returncode == 2, proc.stdout + proc.stderr
-    assert text in proc.stderr, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    if out is not None:
-        assert not Path(out).exists(), f'{out} was created'
-
-
-def vswt_processes() -> dict[int, str]:
-    """pid -> command line of every live process of this session's vswt programs.
-
-    This venv's programs whose environment holds :data:`SESSION_MARK`.
-    """
-    prefix = str(BIN / 'vswt')
-    mark = SESSION_MARK.encode()
-    found = {}
-    for entry in os.listdir('/proc'):
-        if not entry.isdigit() or int(entry) == os.getpid():
-            continue
-        try:
-            with open(f'/proc/{entry}/cmdline', 'rb') as f:
-                argv = f.read().split(b'\0')
-            with open(f'/proc/{entry}/stat', 'rb') as f:
-                state = f.read().rsplit(b')', 1)[1].split()[0]
-            head = [a.decode(errors='replace') for a in argv[:2]]
-            if state == b'Z' or not any(a.startswith(prefix) for a in head):
-                continue                  # exited (a zombie), or not a vswt program
-            with open(f'/proc/{entry}/environ', 'rb') as f:
-                if mark not in f.read().split(b'\0'):
-                    continue              # not started by this session
-        except OSError:
-            continue
-        found[int(entry)] = ' '.join(a.decode(errors='replace') for a in argv if a)
-    return found
+from helpers import LEFTOVER_GRACE_S, ROOT, run_cli, vswt_processes
 
 
 @pytest.fixture(autouse=True)
@@ -184,3 +44,20 @@ def short_region2(tmp_path):
     with open(path, 'w') as f:
         yaml.safe_dump(data, f)
     return path
+
+
+#: Steps of the session's recorded table1 run (1.5 s at 0.01 s).
+RECORDED_STEPS = 150
+_RUNS: dict = {}
+
+
+@pytest.fixture(scope='session')
+def recorded(tmp_path_factory):
+    """Run directory of a 1.5 s table1 run (recorded once per session; replay and readers)."""
+    if 'table1' not in _RUNS:
+        out = tmp_path_factory.getbasetemp() / 'replay-recorded-table1'
+        proc = run_cli(['run', '--scenario', ROOT / 'config' / 'scenarios' / 'table1.yaml',
+                        '--horizon', RECORDED_STEPS * 0.01, '--out', out, '--no-progress'])
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        _RUNS['table1'] = out
+    return _RUNS['table1']

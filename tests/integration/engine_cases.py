@@ -6,9 +6,9 @@ over two test modules (with and without the observers) so that the suite's two w
 share them.
 """
 
-from vswt_bringup.engine_check import Case, check_case
+from helpers import ros_env
 
-from conftest import ros_env
+from vswt_bringup.engine_check import Case, check_case
 
 #: A covering subset of engine_check.CASES: every law and region, each wind three times or
 #: more, uncertainty on and off.

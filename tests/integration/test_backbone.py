@@ -4,17 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from helpers import ROOT, STEP_TOPICS, payloads, run_cli
 
-from conftest import ROOT, run_cli
-
-STEP_TOPICS = {
-    '/clock': 'rosgraph_msgs/msg/Clock',
-    '/wind': 'vswt_interfaces/msg/Wind',
-    '/rotor_speed': 'vswt_interfaces/msg/RotorSpeed',
-    '/command': 'vswt_interfaces/msg/Command',
-    '/truth/plant_state': 'vswt_interfaces/msg/PlantState',
-    '/truth/wind': 'vswt_interfaces/msg/Wind',
-}
 N_STEPS = 150          # 1.5 s at 0.01 s
 #: What a run records besides the step topics: its end, and rclpy's own topics.
 RUN_TOPICS = {'/vswt/run_end', '/rosout', '/parameter_events'}
@@ -25,18 +16,6 @@ def _run(tmp_path, scenario, name, *extra):
     proc = run_cli(['run', '--scenario', scenario, '--out', out, '--no-progress', *extra])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     return out, proc
-
-
-def _payloads(bag_dir):
-    """topic -> list of raw CDR payloads, read with the mcap library (no ROS)."""
-    from mcap.reader import make_reader
-    mcap_files = sorted(bag_dir.glob('*.mcap'))
-    assert len(mcap_files) == 1
-    out = {}
-    with open(mcap_files[0], 'rb') as f:
-        for _schema, channel, message in make_reader(f).iter_messages(log_time_order=False):
-            out.setdefault(channel.topic, []).append(message.data)
-    return out
 
 
 @pytest.fixture(scope='module')
@@ -136,7 +115,7 @@ def test_runs_are_bit_identical(distributed_run):
     tmp, scenario, out_a, _ = distributed_run
     out_b, _ = _run(tmp, scenario, 'run_b')
     out_c, _ = _run(tmp, scenario, 'run_c', '--composed', '--series', tmp / 'c.npz')
-    a, b, c = (_payloads(o / 'bag') for o in (out_a, out_b, out_c))
+    a, b, c = (payloads(o / 'bag') for o in (out_a, out_b, out_c))
     # --series: the channels the summary was computed from, as the bag gives them
     from vswt_analysis.series import load_series, read_series
     written, decoded = read_series(tmp / 'c.npz'), load_series(out_c / 'bag')

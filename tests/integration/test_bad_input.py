@@ -4,8 +4,7 @@ import subprocess
 
 import pytest
 import yaml
-
-from conftest import BIN, ROOT, ros_env, run_cli
+from helpers import BIN, ROOT, ros_env, run_cli
 
 
 def _scenario(tmp_path, edit):

@@ -1,8 +1,7 @@
 """Every command that writes a directory refuses one it cannot write: one line, exit 2."""
 
 import pytest
-
-from conftest import run_cli
+from helpers import run_cli
 
 COMMANDS = {
     'run': ['run', '--horizon', '0.1', '--no-progress'],

@@ -15,9 +15,7 @@ import time
 import pytest
 import yaml
 from bag_checks import closed_bag_counts
-from wind_checks import assert_seeded_turbulence
-
-from conftest import (
+from helpers import (
     BIN,
     ROOT,
     SESSION_MARK,
@@ -27,6 +25,7 @@ from conftest import (
     run_cli,
     start_vswt,
 )
+from wind_checks import assert_seeded_turbulence
 
 SMOKE = ROOT / 'config' / 'campaigns' / 'smoke.yaml'
 CASES = 4                                # 2 controllers x 2 speeds x 1 seed
@@ -301,7 +300,7 @@ def test_the_orphan_check_reports_a_case_that_outlives_its_worker(tmp_path):
     :mod:`vswt_bringup.children`), a case's ``vswt run`` outlives its killed worker; the
     check must name it before the clean-up kills it.
     """
-    from conftest import scenario_copy
+    from helpers import scenario_copy
     marker = tmp_path / 'orphaned'
     out = marker / 'run'
     env = ros_env()

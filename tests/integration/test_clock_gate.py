@@ -9,8 +9,7 @@ list.
 """
 
 import pytest
-
-from conftest import ROOT
+from helpers import ROOT
 
 PERIOD_NS = 10_000_000
 STEP_TOPICS = ['/wind', '/truth/wind', '/rotor_speed', '/truth/plant_state', '/command']

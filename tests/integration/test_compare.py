@@ -6,8 +6,7 @@ import math
 
 import numpy as np
 import pytest
-
-from conftest import ROOT, run_cli
+from helpers import ROOT, run_cli
 
 HORIZON = 3.0
 

@@ -7,10 +7,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import ROOT, STEP_TOPICS, payloads, run_cli
 from wind_checks import assert_seeded_turbulence
-
-from conftest import ROOT, run_cli
-from test_backbone import STEP_TOPICS, _payloads
 
 HORIZON = 3.0
 
@@ -96,8 +94,8 @@ def test_set_run_composed_table_and_same_bags_as_distributed(tmp_path):
                     run_dir.parent / 'campaign.params.yaml', '--params',
                     f'{run_dir}.params.yaml', '--out', dist, '--no-progress'], timeout=200)
     assert proc.returncode == 0, proc.stderr
-    composed = _payloads(run_dir / 'bag')
-    distributed = _payloads(dist / 'bag')
+    composed = payloads(run_dir / 'bag')
+    distributed = payloads(dist / 'bag')
     def padded(payloads):
         return [p + b'\0' * (-len(p) % 4) for p in payloads]
     for topic in STEP_TOPICS:

@@ -12,10 +12,10 @@ import json
 
 import numpy as np
 import pytest
+from helpers import ROOT, assert_one_line_error, run_cli
 
 from vswt_bringup.engine_check import CASES, Case, scenario_files
 
-from conftest import ROOT, assert_one_line_error, run_cli
 from engine_cases import COVERING, OBSERVED, assert_engine_equals_both_graphs
 
 

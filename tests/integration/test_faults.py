@@ -13,8 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-
-from conftest import BIN, ROOT, ros_env, run_cli
+from helpers import BIN, ROOT, ros_env, run_cli
 
 #: Exit code of ``vswt run`` (and of the clock) when a node stopped the run with a fault.
 EXIT_FAULT = 3

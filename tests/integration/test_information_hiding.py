@@ -23,11 +23,10 @@ sources beside it.
 import subprocess
 
 import pytest
+from helpers import BIN, ROOT, ros_env
 from ros_graph import probe_node, settled_graph
 
 from vswt_common import schemas
-
-from conftest import BIN, ROOT, ros_env
 
 #: What the plant publishes: the measurement, the ground truth and its fault events.
 PLANT_PUBLISHES = {'/rotor_speed', '/truth/plant_state', '/vswt/events'}

@@ -7,9 +7,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import yaml
-
-from conftest import ROOT, kill_group, ros_env, run_cli, start_vswt
-from test_backbone import STEP_TOPICS, _payloads
+from helpers import ROOT, STEP_TOPICS, kill_group, payloads, ros_env, run_cli, start_vswt
 
 
 def _scenario(tmp_path, horizon=1.0):
@@ -35,9 +33,9 @@ def test_parallel_runs_equal_a_run_alone(tmp_path):
         both = list(pool.map(run, ['p1', 'p2']))
     domains = {s['domain_id'] for s in both}
     assert len(domains) == 2                   # each parallel run had its own domain
-    reference = _payloads(tmp_path / 'alone' / 'bag')
+    reference = payloads(tmp_path / 'alone' / 'bag')
     for name in ('p1', 'p2'):
-        got = _payloads(tmp_path / name / 'bag')
+        got = payloads(tmp_path / name / 'bag')
         for topic in STEP_TOPICS:
             assert got[topic] == reference[topic], (name, topic)
     assert alone['metrics']['rms_tracking_error'] == both[0]['metrics']['rms_tracking_error']

@@ -10,9 +10,8 @@ import time
 
 import numpy as np
 import pytest
+from helpers import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 from ros_graph import Arrivals, probe_node
-
-from conftest import BIN, ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
 pytestmark = pytest.mark.integration
 pytest.importorskip('foxglove')

@@ -13,9 +13,7 @@ import uuid
 
 import pytest
 import yaml
-
-from conftest import BIN, ROOT, kill_group, require, ros_env, run_cli
-from test_backbone import STEP_TOPICS, _payloads
+from helpers import BIN, ROOT, STEP_TOPICS, kill_group, payloads, require, ros_env, run_cli
 
 SUBNET = '10.200.0.{}'
 
@@ -86,8 +84,8 @@ def test_split_run_equals_single_host_run(tmp_path, two_hosts):
     for p, (out, err) in zip(procs, outputs):
         assert p.returncode == 0, out + err
 
-    expected = _payloads(tmp_path / 'single' / 'bag')
-    split = _payloads(tmp_path / 'host1' / 'bag')
+    expected = payloads(tmp_path / 'single' / 'bag')
+    split = payloads(tmp_path / 'host1' / 'bag')
     for topic in STEP_TOPICS:
         assert len(split[topic]) == 100
         assert split[topic] == expected[topic], topic

@@ -19,8 +19,7 @@ import time
 import pytest
 import yaml
 from bag_checks import closed_bag_counts
-
-from conftest import BIN, ROOT, ros_env
+from helpers import BIN, ROOT, ros_env
 
 #: Step timeout of the clock [wall s]: how long a healthy node may take for one step on a
 #: loaded machine before the run is aborted. The killed node misses its step, so every

@@ -6,9 +6,8 @@ import subprocess
 
 import numpy as np
 import pytest
+from helpers import BIN, ROOT, ros_env, run_cli
 from ros_graph import probe_node, settled_graph
-
-from conftest import BIN, ROOT, ros_env, run_cli
 
 HORIZON = 4.0            # s: 400 steps per case
 PERIOD = 0.01

@@ -15,8 +15,7 @@ import time
 
 import pytest
 from bag_checks import closed_bag_counts
-
-from conftest import ROOT, kill_group, ros_env, run_cli, scenario_copy, start_vswt
+from helpers import ROOT, kill_group, ros_env, run_cli, scenario_copy, start_vswt
 
 #: The complete SWTC controller of examples/ (eq. 84), nothing of vswt_common in it.
 EXAMPLE = ROOT / 'examples' / 'swtc_controller.py'

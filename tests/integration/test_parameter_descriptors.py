@@ -12,10 +12,10 @@ import math
 import subprocess
 import sys
 
+from helpers import ROOT, ros_env
+
 from vswt_bringup.launch import DomainReservation
 from vswt_common import schemas
-
-from conftest import ROOT, ros_env
 
 NODES = ('wind', 'plant', 'smo', 'nfdo', 'qsmc', 'clock', 'recorder')
 #: Parameters rclpy declares on every node itself.

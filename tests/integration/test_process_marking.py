@@ -4,7 +4,7 @@ import os
 import subprocess
 import time
 
-from conftest import BIN, vswt_processes
+from helpers import BIN, vswt_processes
 
 
 def _cmdline(pid: int) -> bytes:

@@ -10,9 +10,7 @@ import shutil
 import subprocess
 
 import yaml
-
-from conftest import ROOT, require
-from test_replay import recorded  # noqa: F401  (shared session fixture)
+from helpers import ROOT, require
 
 NODE_READER = ROOT / 'tools' / 'mcap_js' / 'read_bag.mjs'
 

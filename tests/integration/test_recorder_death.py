@@ -6,8 +6,7 @@ import signal
 import time
 
 import pytest
-
-from conftest import scenario_copy, start_vswt
+from helpers import scenario_copy, start_vswt
 
 #: Steps on disk before the recorder is killed (the recorder flushes a chunk per simulated
 #: second, 100 steps of the Region II scenario).

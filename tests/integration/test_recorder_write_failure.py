@@ -16,8 +16,7 @@ import signal
 
 import pytest
 import yaml
-
-from conftest import scenario_copy, start_vswt
+from helpers import scenario_copy, start_vswt
 
 #: File size limit of the run's processes (bytes). Uncompressed, the Region II bag grows by
 #: ~110 kB per simulated second: it hits this after ~9 s (~900 steps).

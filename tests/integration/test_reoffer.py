@@ -7,8 +7,7 @@ their publishers' ``publish`` is replaced by a list.
 """
 
 import pytest
-
-from conftest import ROOT
+from helpers import ROOT
 
 PERIOD_NS = 10_000_000
 

@@ -17,8 +17,7 @@ import sys
 import time
 
 import pytest
-
-from conftest import BIN, ROOT, default_stop_signals, ros_env, run_cli
+from helpers import BIN, ROOT, default_stop_signals, ros_env, run_cli, timed_payloads
 
 N_STEPS = 150                    # 1.5 s at 0.01 s
 ESTIMATES = ('/state_estimate', '/disturbance_estimate')
@@ -26,38 +25,12 @@ INPUTS = ('/rotor_speed', '/wind', '/command')
 #: Exit code of bad input (docs/replay.md).
 EXIT_BAD_INPUT = 2
 
-_RUNS = {}
-
-
-@pytest.fixture(scope='session')
-def recorded(tmp_path_factory):
-    """Run directory of a 1.5 s table1 run (recorded once per session)."""
-    if 'table1' not in _RUNS:
-        out = tmp_path_factory.getbasetemp() / 'replay-recorded-table1'
-        proc = run_cli(['run', '--scenario', ROOT / 'config' / 'scenarios' / 'table1.yaml',
-                        '--horizon', N_STEPS * 0.01, '--out', out, '--no-progress'])
-        assert proc.returncode == 0, proc.stdout + proc.stderr
-        _RUNS['table1'] = out
-    return _RUNS['table1']
-
-
 @pytest.fixture
 def domain():
     from vswt_bringup.launch import DomainReservation
     reservation = DomainReservation()
     yield reservation.domain_id
     reservation.release()
-
-
-def payloads(bag_dir):
-    """topic -> [(log_time, raw CDR)] read with the mcap library (no ROS)."""
-    from mcap.reader import make_reader
-    (mcap_file,) = sorted(bag_dir.glob('*.mcap'))
-    out = {}
-    with open(mcap_file, 'rb') as f:
-        for _s, channel, message in make_reader(f).iter_messages(log_time_order=True):
-            out.setdefault(channel.topic, []).append((message.log_time, message.data))
-    return out
 
 
 def one_line_error(proc, *needles):
@@ -79,7 +52,7 @@ def test_observer_rerun_reproduces_the_recorded_estimates(recorded, tmp_path):
     for topic in ESTIMATES:
         assert f'{topic}: {N_STEPS} of {N_STEPS} recorded messages reproduced bit for bit' \
             in proc.stdout, proc.stdout
-    old, new = payloads(recorded / 'bag'), payloads(out / 'bag')
+    old, new = timed_payloads(recorded / 'bag'), timed_payloads(out / 'bag')
     for topic in ESTIMATES + INPUTS:
         assert len(old[topic]) == N_STEPS, topic
         assert new[topic] == old[topic], f'{topic}: re-run differs from the recording'
@@ -117,7 +90,7 @@ def test_controller_rerun_of_a_composed_run_differs_only_by_padding(tmp_path):
                     '--no-progress'])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert f'/command: {N_STEPS} of {N_STEPS} recorded messages reproduced' in proc.stdout
-    old, new = payloads(run / 'bag'), payloads(out / 'bag')
+    old, new = timed_payloads(run / 'bag'), timed_payloads(out / 'bag')
     assert len(new['/command']) == len(old['/command']) == N_STEPS
     padded = 0
     for (t_old, x), (t_new, y) in zip(old['/command'], new['/command']):

@@ -5,9 +5,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import yaml
-
-from conftest import ROOT, assert_one_line_error, run_cli
-from test_backbone import STEP_TOPICS, _payloads
+from helpers import ROOT, STEP_TOPICS, assert_one_line_error, payloads, run_cli
 
 
 def _scenario(tmp_path, region, horizon):
@@ -67,9 +65,9 @@ def test_parallel_rosco_runs_equal_runs_alone(tmp_path):
     _run(scenario, tmp_path / 'alone')
     with ThreadPoolExecutor(2) as pool:
         list(pool.map(lambda name: _run(scenario, tmp_path / name), ['p1', 'p2']))
-    reference = _payloads(tmp_path / 'alone' / 'bag')
+    reference = payloads(tmp_path / 'alone' / 'bag')
     for name in ('p1', 'p2'):
-        got = _payloads(tmp_path / name / 'bag')
+        got = payloads(tmp_path / name / 'bag')
         for topic in STEP_TOPICS:
             assert got[topic] == reference[topic], (name, topic)
 

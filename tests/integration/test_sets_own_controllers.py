@@ -18,9 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from helpers import ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 from wind_checks import assert_wind_is_the_anemometers, recorded_wind
-
-from conftest import ROOT, assert_one_line_error, kill_group, ros_env, run_cli, start_vswt
 
 EXAMPLE = ROOT / 'examples' / 'swtc_controller.py'
 

@@ -23,8 +23,7 @@ import time
 
 import pytest
 from bag_checks import closed_bag_counts
-
-from conftest import kill_group, scenario_copy, start_vswt
+from helpers import kill_group, scenario_copy, start_vswt
 
 #: Wall seconds the processes of a stopped run may take to be gone.
 GONE_WITHIN_S = 10.0
@@ -189,7 +188,7 @@ def test_the_orphan_check_reports_the_children_of_a_build_without_parent_death_s
     parent-death signal out; SIGKILL to the launcher then leaves every node running, and
     :func:`_survivors` must name each of them before the clean-up kills them.
     """
-    from conftest import ros_env
+    from helpers import ros_env
     env = ros_env()
     env['VSWT_TEST_NO_PDEATHSIG'] = '1'
     out = tmp_path / 'run'

@@ -11,7 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-from conftest import run_cli, scenario_copy
+from helpers import run_cli, scenario_copy
 
 HELPER = Path(__file__).resolve().parent / 'every_n_controller.py'
 TOPIC = '/every_n/estimate'

@@ -13,8 +13,7 @@ import time
 
 import pytest
 import yaml
-
-from conftest import BIN, ROOT, assert_one_line_error, ros_env, run_cli
+from helpers import BIN, ROOT, assert_one_line_error, ros_env, run_cli
 
 TINY = {
     'name': 'tiny', 'controller': 'swtc', 'region': 2,

@@ -9,8 +9,7 @@ torque). Without ``--controller-name`` the section is refused in one line, exit 
 import sys
 
 import yaml
-
-from conftest import ROOT, assert_one_line_error, run_cli, scenario_copy
+from helpers import ROOT, assert_one_line_error, run_cli, scenario_copy
 
 EXAMPLE = ROOT / 'examples' / 'swtc_controller.py'
 NODE = 'swtc_example'          # the example's node name

@@ -8,8 +8,8 @@ wind by default, and the hub point's beside it (``hub_wind_speed``).
 import numpy as np
 import pytest
 import yaml
+from helpers import ROOT, run_cli
 
-from conftest import ROOT, run_cli
 from wind_files import smooth_field, write_bts, write_hh
 
 HORIZON = 2.0          # 200 steps at 0.01 s

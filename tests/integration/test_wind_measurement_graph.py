@@ -21,14 +21,13 @@ import json
 
 import numpy as np
 import pytest
+from helpers import ROOT, run_cli
 from wind_checks import (
     assert_seeded_turbulence,
     assert_wind_is_the_anemometers,
     in_process_measurements,
     recorded_wind,
 )
-
-from conftest import ROOT, run_cli
 
 HORIZON_S = 30.0
 TRANSIENT_S = 10.0
