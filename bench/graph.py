@@ -83,6 +83,11 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
     if vswt:                          # that install's own prefix, and its own config/
         prefix = os.path.dirname(os.path.dirname(vswt))
         penv['AMENT_PREFIX_PATH'] = prefix
+        # the ROS wheels of this process put their library directories on
+        # LD_LIBRARY_PATH; the other install's processes must load their own (its messages)
+        penv['LD_LIBRARY_PATH'] = os.pathsep.join(
+            d for d in penv.get('LD_LIBRARY_PATH', '').split(os.pathsep)
+            if d and not d.startswith(sys.prefix))
         if os.path.isdir(os.path.join(os.path.dirname(prefix), 'config')):
             cwd = os.path.dirname(prefix)
     t0 = time.monotonic()

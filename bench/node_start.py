@@ -66,8 +66,13 @@ print(json.dumps({'start': t1 - t0, 'first_step': t2 - t1, 'total': t2 - t0}))
 
 def start_times(python: str, cache: str) -> dict:
     """Seconds of one node start by ``python`` with compile cache ``cache``."""
-    env = dict(os.environ, VSWT_CACHE_DIR=cache,
-               AMENT_PREFIX_PATH=os.path.dirname(os.path.dirname(python)))
+    prefix = os.path.dirname(os.path.dirname(python))
+    env = dict(os.environ, VSWT_CACHE_DIR=cache, AMENT_PREFIX_PATH=prefix)
+    # this process's ROS wheels put their library directories on LD_LIBRARY_PATH: another
+    # install's process must load its own
+    env['LD_LIBRARY_PATH'] = os.pathsep.join(
+        d for d in env.get('LD_LIBRARY_PATH', '').split(os.pathsep)
+        if d and (d.startswith(prefix) or not d.startswith(sys.prefix)))
     env.pop('NUMBA_CACHE_DIR', None)
     out = children_of_bench.run([python, '-c', CHILD], env=env, capture_output=True, text=True,
                          timeout=300)
