@@ -175,19 +175,28 @@ def popen(cmd, *, death_signal: int = signal.SIGKILL, keep_fds=(), rt_priority: 
                             pass_fds=tuple(keep_fds), **kwargs)
 
 
-def communicate_until_stopped(proc: subprocess.Popen, grace: float = 30.0):
+def communicate_until_stopped(proc: subprocess.Popen, grace: float = 30.0, watch=None):
     """``proc.communicate()``, passing a stop request on to the child as SIGINT.
 
     The child (a ``vswt run`` of its own) stops its run cleanly; after ``grace`` seconds
-    it is killed. Returns ``(stdout, stderr)``.
+    it is killed. ``watch``, if given, is called about every 0.2 s and returns None or a
+    line saying the child froze (:class:`vswt_bringup.progress.ProgressWatch`): the child is
+    then killed at once, and the line returned beside its output. Returns ``(stdout,
+    stderr, frozen)``.
     """
     sent = False
+    frozen = None
     while True:
         try:
-            return proc.communicate(timeout=0.2)
+            stdout, stderr = proc.communicate(timeout=0.2)
+            return stdout, stderr, frozen
         except subprocess.TimeoutExpired:
             if stop_requested() and not sent:
                 proc.send_signal(signal.SIGINT)
                 sent, deadline = True, time.monotonic() + grace
             elif sent and time.monotonic() > deadline:
                 proc.kill()
+            elif frozen is None and watch is not None:
+                frozen = watch()
+                if frozen:
+                    proc.kill()

@@ -41,6 +41,8 @@ from vswt_common.lockstep import NodeSetup, leading_stamp_ns, ns_to_stamp, perio
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, StepAck, StepTiming
 
+from .progress import FAULT_CONFIRM_S, ProgressFile
+
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = 0, 3, 4, 5
 
 #: A publisher entry naming no node in particular (an external node).
@@ -97,6 +99,9 @@ class ClockNode(Node):
         self._last_progress = 0.0
         self._seen_publishers: dict[str, set] = {}   # topic -> nodes seen publishing it
         self._tty = sys.stderr.isatty()
+        #: the steps completed, for the launcher's watch on a frozen clock
+        self._progress_file = ProgressFile(v['progress_file'])
+        self._progress_file.update(0, force=True)
         self._pub = self.create_publisher(Clock, topics.CLOCK, topics.step_qos())
         self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.event_qos())
         self._fault = None           # (time, message) of a fault waiting to be recorded
@@ -293,8 +298,9 @@ class ClockNode(Node):
         if self.finished:
             return
         now = time.monotonic()
+        self._progress_file.update(self._done() + 1)
         if self._fault is not None:
-            if now - self._fault[0] > 5.0:
+            if now - self._fault[0] > FAULT_CONFIRM_S:
                 self._stop(EXIT_FAULT, self._fault[1] + ' (the recorder did not confirm it '
                            'recorded the fault)')
             return
@@ -403,6 +409,7 @@ class ClockNode(Node):
         self.finished = True
         self.exit_code = code
         self.message = message
+        self._progress_file.update(self._done() + 1, force=True)
         end = StepAck()
         end.kind = StepAck.RUN_END
         end.node = self.get_name()

@@ -63,9 +63,11 @@ from vswt_analysis.table2 import (
 from vswt_common.config import ConfigError, load_params_file
 
 from . import children
+from .progress import EXIT_FROZEN
 
-#: Clock exit codes of a step timeout (4) and a discovery timeout (5): retried.
-RETRY_EXIT_CODES = (4, 5)
+#: Clock exit codes of a step timeout (4) and a discovery timeout (5), and a run whose
+#: process froze (7, :data:`vswt_bringup.progress.EXIT_FROZEN`): retried.
+RETRY_EXIT_CODES = (4, 5, EXIT_FROZEN)
 DEFAULT_HORIZON = 100.0
 
 #: The user's own controllers of this invocation (``--controller-cmd NAME=CMD``): name ->
@@ -223,15 +225,17 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
                     or children.stop_requested():
                 break
-            # a step or discovery timeout says nothing about the law (runs are
-            # deterministic): keep the directory for inspection and run the case again
+            # a step or discovery timeout, or a frozen process, says nothing about the
+            # law (runs are deterministic): keep the directory for inspection and run the case again
             os.rename(case.out, f'{case.out}.timeout{attempt + 1}')
             case.attempts.append(result.summary.get('status', ''))
         case.exit_code = result.exit_code
         case.status = 'completed' if result.exit_code == 0 else (
             'stopped' if result.exit_code == 3 else
             'interrupted' if result.exit_code in _STOP_CODES else 'failed')
-        if result.exit_code != 0:
+        if result.exit_code == EXIT_FROZEN:     # a process froze: its line, not a log's
+            case.reason = result.summary.get('stop_reason', '')
+        elif result.exit_code != 0:
             case.reason = _fault_reason(case.out) or result.summary.get('status', '')
     except ConfigError as exc:
         case.status, case.exit_code, case.reason = 'failed', 2, str(exc)
@@ -294,10 +298,29 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
     proc = children.popen(cmd, death_signal=signal.SIGTERM,    # it closes its own bag
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                           stdin=subprocess.DEVNULL)
-    stdout, stderr = children.communicate_until_stopped(proc)
+    watch = None
+    if engine != 'core':        # the child's clock, however its graph runs, keeps a
+        # progress file: a child that stands still (frozen, deadlocked) is killed and failed
+        from .progress import ProgressWatch, progress_limits, progress_path
+        clock = overrides.get('clock', {})
+        limits = progress_limits(clock.get('step_timeout', 20.0),
+                                 clock.get('discovery_timeout', 60.0),
+                                 _launcher_default('progress_margin'))
+        progress = ProgressWatch(limits)
+        progress.add('vswt run', proc.pid, progress_path(case.out, 'clock'))
+
+        def watch():
+            progress.poll()
+            return progress.frozen('vswt run')
+    stdout, stderr, frozen = children.communicate_until_stopped(proc, watch=watch)
     os.makedirs(case.out, exist_ok=True)
     with open(os.path.join(case.out, 'composed.log'), 'w', encoding='utf-8') as f:
         f.write(stderr)
+    if frozen:
+        from .progress import EXIT_FROZEN
+        reason = f'{frozen}; killed'
+        return RunResult(EXIT_FROZEN, {'status': f'FAILED ({reason})', 'stop_reason': reason,
+                                       'exit_code': EXIT_FROZEN}, None)
     summary = summary_from_output(stdout)
     if not summary:
         last = (stderr.strip().splitlines() or [''])[-1]
@@ -411,6 +434,12 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
 
 #: Exit codes of a run stopped by SIGINT, SIGTERM or SIGHUP (128 + signal number).
 _STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
+
+
+def _launcher_default(name: str):
+    """Return the default of the launcher's parameter ``name`` (the ``vswt`` section)."""
+    from vswt_common import schemas
+    return next(p.default for p in schemas.LAUNCHER if p.name == name)
 
 
 def extra_params_files(args) -> list[str]:

@@ -5,6 +5,11 @@ starts, reserves a ROS domain for the run (so parallel runs never cross-talk), k
 discovery on this machine's loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``), starts
 the nodes, waits for the clock to finish the horizon, stops every process and computes the
 summary from the recorded bag.
+
+Exit codes of ``vswt run``: the clock's (0 done, 3 fault, 4 step timeout, 5 discovery
+timeout), 1 a run that ended short of its horizon without a reason, 2 bad input, 7 a
+process of the run froze (the clock or the recorder made no progress;
+:data:`vswt_bringup.progress.EXIT_FROZEN`), 128 + N stopped by signal N.
 """
 
 from __future__ import annotations
@@ -37,6 +42,13 @@ from vswt_common.nodes import NODES
 
 from . import children
 from .children import signal_name
+from .progress import (
+    EXIT_FROZEN,
+    ProgressLimits,
+    ProgressWatch,
+    progress_limits,
+    progress_path,
+)
 
 #: Node name -> "module:Class" of its node (console script: ``vswt-<name>``), from the
 #: node table (:mod:`vswt_common.nodes`).
@@ -401,14 +413,16 @@ class Graph:
             step_topics=step_topics, publishers=publishers,
             subscribers=subscribers + [f'{_topic_of(t)}=recorder' for t in step_topics],
             gate_topic=topics.COMMAND, recorder='recorder', progress=progress,
-            stats_file=stats_file)
+            stats_file=stats_file,
+            progress_file=progress_path(os.path.dirname(bag_dir), 'clock'))
         recorded = list(RECORDED_TOPICS)
         for topic in [_topic_of(t) for t in step_topics]:
             if topic not in recorded:
                 recorded.append(topic)
         sections.setdefault('recorder', {'ros__parameters': {}})['ros__parameters'].update(
             bag_dir=bag_dir, topics=recorded, step_topics=list(step_topics), steps=steps,
-            ack_every=max(1, clock['recorder_window'] // 2))
+            ack_every=max(1, clock['recorder_window'] // 2),
+            progress_file=progress_path(os.path.dirname(bag_dir), 'recorder'))
         return sections
 
     def endpoints(self, given: ParamsFile) -> tuple[list[str], list[str], list[str]]:
@@ -543,6 +557,7 @@ def _stop(procs: dict, grace: float = 10.0) -> None:
     if clock is not None and clock.poll() is None:
         try:
             clock.send_signal(signal.SIGINT)
+            clock.send_signal(signal.SIGCONT)   # a stopped clock still ends the run
         except ProcessLookupError:
             pass
         _wait([clock], grace)
@@ -554,6 +569,8 @@ def _stop(procs: dict, grace: float = 10.0) -> None:
         for p in live:
             try:
                 p.send_signal(sig)
+                if sig != signal.SIGKILL:   # a stopped process (kill -STOP) acts on it too
+                    p.send_signal(signal.SIGCONT)
             except ProcessLookupError:
                 pass
         _wait(live, wait)
@@ -576,7 +593,13 @@ def _start(name: str, args: list, log_path: str, env: dict, keep_fds,
 
 
 def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
-                     only: list | None, keep_fds=()) -> tuple[int, str]:
+                     only: list | None, keep_fds=(),
+                     limits: ProgressLimits | None = None) -> tuple[int, str]:
+    """Start the run's processes, wait for the clock to end the run, stop every process.
+
+    ``limits`` (:func:`vswt_bringup.progress.progress_limits`): how long the progress files
+    of the clock and the recorder may stand still before the run is stopped as frozen.
+    """
     names = graph.control_nodes + ['recorder', 'clock']
     if graph.controller_cmd:
         names.insert(len(graph.control_nodes), CONTROLLER_PROCESS)
@@ -600,6 +623,14 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                                      graph.rt_priority)
             with open(os.path.join(out, 'processes.json'), 'w', encoding='utf-8') as f:
                 json.dump({name: p.pid for name, p in procs.items()}, f)
+            # the clock names a node that misses a step; nobody else names the clock or the
+            # recorder: their progress files (no DDS) are watched here
+            watch = None
+            if limits is not None:
+                watch = ProgressWatch(limits)
+                for name in ('clock', 'recorder'):
+                    if name in procs:
+                        watch.add(name, procs[name].pid, progress_path(out, name))
             # without the clock here (it runs elsewhere), the nodes end with the run
             lead = 'clock' if 'clock' in procs else None
             dead: dict[str, int] = {}
@@ -625,6 +656,13 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                     if rc == 2:   # a parameter error: no point in waiting for the clock
                         _stop(procs)
                         return 2, f'node {name!r} exited: {_last_line(logs[name])}'
+                if watch is not None:
+                    watch.poll()
+                    frozen = [line for name in ('clock', 'recorder')
+                              if procs.get(name) is not None and procs[name].poll() is None
+                              and (line := watch.frozen(name))]
+                    if frozen:
+                        return EXIT_FROZEN, _stop_frozen(procs, frozen)
                 children.wait_for_stop(0.05)
             message = ''
             if code != 0:
@@ -633,9 +671,69 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
                     code = 128 - code
             if dead:
                 message = '; '.join(f'node {n!r} {_exit_text(rc)}' for n, rc in dead.items())
+            if code != 0 and watch is not None:
+                code, message = _name_frozen(procs, watch, code, message)
             return code, message
         finally:
             _stop(procs)
+
+
+#: Wall time the nodes get to end by themselves after the clock ended a run [s].
+END_GRACE_S = 5.0
+
+
+def _stopped_processes(procs: dict, skip=()) -> list[str]:
+    """Return the one line of every live process in a stopped state (``kill -STOP``)."""
+    from .progress import STOPPED_STATES, process_state
+    lines = []
+    for name, p in procs.items():
+        if name in skip or p.poll() is not None:
+            continue
+        letter, word = process_state(p.pid)
+        if letter in STOPPED_STATES:
+            lines.append(f'{name} is frozen (state {letter}, {word})')
+    return lines
+
+
+def _stop_frozen(procs: dict, frozen: list[str]) -> str:
+    """Stop a run whose clock or recorder froze; return the line naming it.
+
+    A frozen clock is killed (it can send no run end); every other process is then
+    stopped with SIGINT (and SIGCONT, so that a stopped recorder still closes its bag).
+    """
+    others = _stopped_processes(procs, skip=('clock', 'recorder'))
+    clock = procs.get('clock')
+    if clock is not None and any(line.startswith('clock ') for line in frozen) \
+            and clock.poll() is None:
+        clock.kill()
+        clock.wait()
+    _stop(procs)
+    return '; '.join(frozen + others)
+
+
+def _name_frozen(procs: dict, watch: ProgressWatch, code: int,
+                 message: str) -> tuple[int, str]:
+    """After the clock ended a run with ``code``: name the processes that froze.
+
+    Every node gets :data:`END_GRACE_S` to end by itself. A recorder still alive whose
+    progress stood still for a step timeout (the clock's "did not record") or in a stopped
+    state froze: exit code :data:`EXIT_FROZEN`. Another node in a stopped state is named
+    beside the clock's own reason (the clock named it already).
+    """
+    _wait(list(procs.values()), END_GRACE_S)
+    from .progress import STOPPED_STATES, process_state
+    lines = []
+    recorder = procs.get('recorder')
+    if recorder is not None and recorder.poll() is None:
+        letter, _word = process_state(recorder.pid)
+        if letter in STOPPED_STATES or \
+                watch.stalled_s('recorder') > watch.limits.step_timeout_s:
+            lines.append(watch.describe('recorder'))
+            code = EXIT_FROZEN
+    lines += _stopped_processes(procs, skip=('clock', 'recorder'))
+    if not lines:
+        return code, message
+    return code, '; '.join([line for line in lines if line] + ([message] if message else []))
 
 
 def _run_composed(graph: Graph, launch_file: str, env: dict, out: str,
@@ -749,8 +847,11 @@ def run_scenario(options: RunOptions) -> RunResult:
                 code, message, stats = _run_composed(graph, launch_file, env, out,
                                                      reservation.fds)
             else:
+                limits = progress_limits(clock['step_timeout'], clock['discovery_timeout'],
+                                         graph.launcher['progress_margin'],
+                                         clock['control_period'], clock['realtime_factor'])
                 code, message = _run_distributed(graph, launch_file, out, env, options.only,
-                                                 reservation.fds)
+                                                 reservation.fds, limits)
                 stats = {}
                 if os.path.exists(stats_file):
                     with open(stats_file, encoding='utf-8') as f:

@@ -47,6 +47,8 @@ from vswt_common.lockstep import (
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import StepAck
 
+from .progress import ProgressFile
+
 #: Types whose CDR payload starts with a builtin_interfaces/Time (possibly in a Header).
 STAMPED_PREFIXES = ('vswt_interfaces/', 'rosgraph_msgs/msg/Clock', 'rcl_interfaces/msg/Log',
                     'rcl_interfaces/msg/ParameterEvent', 'std_msgs/msg/Header')
@@ -89,6 +91,9 @@ class RecorderNode(Node):
         self._ahead = {t: set() for t in self.every}  # topic -> steps held beyond that
         self._complete = 0         # steps every step topic covers
         self._last_flush_ns = 0
+        #: the steps held completely, for the launcher's watch on a frozen recorder
+        self._progress_file = ProgressFile(v['progress_file'])
+        self._progress_file.update(0, force=True)
         self.live = self._start_live(v)
         self._ack_pub = self.create_publisher(StepAck, topics.RECORDER_ACK, topics.event_qos())
         self._recorded_msg = StepAck(kind=StepAck.STEP_DONE, node=self.get_name())
@@ -246,6 +251,7 @@ class RecorderNode(Node):
 
     def _send_status(self) -> None:
         """Publish the steps recorded and, per step topic, the steps it covers (2 Hz)."""
+        self._progress_file.update(self._complete)
         if self.write_error is not None or self.finished:
             return
         msg = StepAck(kind=StepAck.STEP_DONE, node=self.get_name())

@@ -75,6 +75,9 @@ LAUNCHER = [
           'wind (the paper\'s idealisation), "anemometer" a nacelle anemometer, "estimator" '
           'a rotor-effective wind estimate (docs/wind_measurement.md)',
           choices=WIND_MEASUREMENTS),
+    Param('progress_margin', 'float', 5.0, 'wall time beyond the clock\'s step timeout (before '
+          'step 0: its discovery timeout) that the progress of the clock or the recorder may '
+          'stand still before the launcher stops the run as frozen', 's', minimum=0.0),
 ]
 
 CLOCK = [
@@ -103,6 +106,8 @@ CLOCK = [
     Param('progress', 'bool', True, 'print a progress bar on stderr'),
     Param('stats_file', 'str', '', 'JSON file the clock writes its step count and wall time '
           'to when it stops (empty: none)'),
+    Param('progress_file', 'str', '', 'file the clock keeps the steps completed in, for the '
+          "launcher's watch on a frozen clock (empty: none)"),
     Param('realtime_factor', 'float', 0.0, 'pace the steps against the wall clock: step k '
           'starts no earlier than t0 + k T / factor (0: as fast as the graph goes)',
           minimum=0.0),
@@ -131,6 +136,8 @@ RECORDER = [
     Param('live_rate', 'float', 20.0, 'highest rate streamed per topic to the live view '
           '(simulated time; the bag keeps every message)', 'Hz', minimum=0.0,
           exclusive_minimum=True),
+    Param('progress_file', 'str', '', 'file the recorder keeps the steps it holds completely '
+          "in, for the launcher's watch on a frozen recorder (empty: none)"),
     Param('live_stats_file', 'str', '', 'JSON file the recorder writes the live view\'s '
           'counts to when it stops (empty: none)'),
     Param('live_turbine_file', 'str', '', 'turbine file for the live rotor-speed reference '
