@@ -160,6 +160,31 @@ class LockstepMixin:
 
         return self.create_subscription(msg_type, topic, on_message, topics.input_qos())
 
+    def single_writer(self, topic: str) -> None:
+        """Stop the run (a fault) if ``topic`` ever has more than one publisher.
+
+        For the loop topics this node reads (the plant: ``/command``; a controller:
+        ``/rotor_speed``): the ROS graph is looked at every
+        :data:`vswt_common.writers.WRITER_CHECK_S` wall seconds (:mod:`vswt_common.writers`).
+        """
+        import os
+
+        from rclpy.clock import Clock, ClockType
+
+        from .writers import WRITER_CHECK_S, stray_writers
+        domain = os.environ.get('ROS_DOMAIN_ID')
+
+        def check() -> None:
+            if self.faulted or self.finished:
+                return
+            problem = stray_writers(topic, ((i.endpoint_gid, i.node_namespace, i.node_name)
+                                            for i in self.get_publishers_info_by_topic(topic)),
+                                    domain)
+            if problem:
+                self.fault(self._sim_ns, problem)
+
+        self.create_timer(WRITER_CHECK_S, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
     def get_clock(self):
         """Return the node's clock; on sim time, first brought to the latest step's stamp."""
         if getattr(self, '_sim_clocks', None) and self._sim_ns > self._sim_set_ns:

@@ -62,6 +62,8 @@ class ControllerNode(LockstepMixin, Node):
         for key in self.inputs:
             msg_type, topic = INPUTS[key]
             self.step_subscription(msg_type, topic, self._make_callback(key))
+            if topic == topics.ROTOR_SPEED:    # one plant measures the rotor
+                self.single_writer(topic)
 
     def _make_callback(self, key):
         def callback(msg):

@@ -55,6 +55,7 @@ class PlantNode(LockstepMixin, Node):
         self._truth_msg = PlantState()
         self.step_subscription(Wind, topics.TRUE_WIND, self._on_wind)
         self.step_subscription(Command, topics.COMMAND, self._on_command)
+        self.single_writer(topics.COMMAND)   # one controller steers the plant
 
     # -- callbacks ----------------------------------------------------------------------
     def _on_wind(self, msg: Wind) -> None:

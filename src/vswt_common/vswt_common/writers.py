@@ -1,0 +1,57 @@
+"""One writer per loop topic: a stray publisher on the run's domain stops the run.
+
+The PyPI Fast DDS has no DDS-Security, so any process on the run's ROS domain can publish
+into it. On ``/command`` (read by the plant) and ``/rotor_speed`` (read by the controller)
+a second writer would steer the loop: the plant takes, per stamp, whichever command comes
+first. So the node that reads such a topic looks at its publishers in the ROS graph
+(``get_publishers_info_by_topic``) twice a second and, on a second one (a second
+controller left running, two runs on one domain, a replay left open), stops the run
+through the fault path with one line naming every writer (:func:`stray_writers`).
+Subscribers (the recorder, the live view, the clock) are never writers; a composed run's
+nodes publish through DDS endpoints of their own as well, one per topic, so the rule is the
+same there and across hosts (``--only``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+#: Wall seconds between two looks at a loop topic's publishers.
+WRITER_CHECK_S = 0.5
+
+
+def _qualified(namespace: str, name: str) -> str:
+    namespace = namespace or '/'
+    return f'{namespace.rstrip("/")}/{name}' if name else '?'
+
+
+def stray_writers(topic: str, writers: Iterable[tuple[bytes, str, str]],
+                  domain_id: str | None = None) -> str | None:
+    """Return the one line of a loop topic with more than one writer, else None.
+
+    Parameters
+    ----------
+    topic : str
+        The topic (``/command``, ``/rotor_speed``).
+    writers : iterable of (bytes, str, str)
+        ``(endpoint gid, node namespace, node name)`` of each publisher of the topic, as
+        ``get_publishers_info_by_topic`` lists them.
+    domain_id : str, optional
+        The run's ``ROS_DOMAIN_ID``, named in the fix.
+
+    Returns
+    -------
+    str or None
+        ``"/command has 2 writers, nodes '/swtc' and '/swtc_example': ..."``.
+    """
+    endpoints = {}
+    for gid, namespace, name in writers:
+        endpoints.setdefault(bytes(gid), _qualified(namespace, name))
+    if len(endpoints) <= 1:
+        return None
+    names = sorted(endpoints.values())
+    listed = ', '.join(f"'{n}'" for n in names[:-1]) + f" and '{names[-1]}'"
+    where = f'ROS_DOMAIN_ID {domain_id}' if domain_id else 'the run\'s ROS domain'
+    return (f'{topic} has {len(endpoints)} writers, nodes {listed}: a run takes it from one '
+            f'(a second controller, a second run or a replay on {where}?); stop the other '
+            f'node, or give each run a ROS domain of its own')
