@@ -21,10 +21,21 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PYTHONUNBUFFERED := 1
 export VENV
 
-.PHONY: setup lint test test-unit test-loaded demo bench clean distclean
+.PHONY: setup lock lint test test-unit test-loaded demo bench clean distclean
 
 setup:
 	@bash $(ROOT)/tools/setup_workspace.sh
+
+# The locks `make setup` installs: every transitive dependency of requirements*.txt pinned
+# with its hashes (Linux x86_64, Python 3.11), made by the locked uv of the venv. Run it
+# after changing a requirements file, then `make setup`.
+UV_COMPILE = $(VENV)/bin/uv pip compile --quiet --generate-hashes --python-version 3.11 \
+	--python-platform x86_64-manylinux_2_28 --custom-compile-command "make lock"
+lock:
+	@test -x $(VENV)/bin/uv || { echo "error: $(VENV)/bin/uv missing; run make setup first" >&2; exit 1; }
+	cd $(ROOT) && $(UV_COMPILE) -o requirements.lock requirements-build.txt requirements.txt \
+	  requirements-dev.txt
+	cd $(ROOT) && $(UV_COMPILE) --no-deps -o requirements-nodeps.lock requirements-nodeps.txt
 
 # ruff (style, imports, docstrings) and mypy (the ROS-free modules); both configured in
 # pyproject.toml.

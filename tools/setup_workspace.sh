@@ -4,8 +4,10 @@
 #   1. checks the system tools (python3.11, cmake, ninja, g++); installs them with
 #      apt-get when missing and running as root, else stops with the fix;
 #   2. creates .venv (python3.11 -m venv) if missing or broken;
-#   3. pip-installs requirements-build.txt + requirements.txt + requirements-dev.txt, then
-#      requirements-nodeps.txt with --no-deps (skipped when their hash matches the stamp);
+#   3. installs exactly the locks: uv (pinned and hashed in requirements.lock) with pip,
+#      then requirements.lock and, with --no-deps, requirements-nodeps.lock with uv, every
+#      file's hash checked (skipped when the locks' hash matches the stamp; `make lock`
+#      regenerates the locks from requirements*.txt);
 #   4. rewrites the ROS wheels' exported CMake files to this venv's Python and numpy
 #      include dirs (tools/fix_ament_cmake_paths.py, idempotent);
 #   5. builds every ament_cmake package in src/ (vswt_interfaces) with cmake + ninja in
@@ -99,14 +101,24 @@ VPY="$VENV/bin/python"
 export AMENT_PREFIX_PATH="$VENV"
 
 # ---------------------------------------------------------------- 3. requirements
-REQ_HASH="$(hash_files requirements-build.txt requirements.txt requirements-dev.txt requirements-nodeps.txt)-$("$VPY" -c 'import sys; print(sys.version.split()[0])')"
+# Exactly the locks (`make lock` makes them from requirements*.txt): every transitive
+# dependency pinned with its hashes. uv, itself locked in requirements.lock, is installed
+# first by pip with its hashes; it then installs requirements.lock and, without their
+# declared dependencies, requirements-nodeps.lock. It copies files into the venv (never
+# hard links into its cache: step 4 rewrites installed files in place).
+REQ_HASH="$(hash_files requirements.lock requirements-nodeps.lock)-$("$VPY" -c 'import sys; print(sys.version.split()[0])')"
 if ! stamp_ok requirements "$REQ_HASH"; then
-  say "installing Python requirements (pinned; the first run takes a minute or two)"
-  run_logged "$LOGS/pip-requirements.log" \
-    "pip install -r requirements-build.txt -r requirements.txt -r requirements-dev.txt" \
-    "$VPY" -m pip install -r requirements-build.txt -r requirements.txt -r requirements-dev.txt
-  run_logged "$LOGS/pip-requirements-nodeps.log" "pip install --no-deps -r requirements-nodeps.txt" \
-    "$VPY" -m pip install --no-deps -r requirements-nodeps.txt
+  say "installing the locked Python requirements (requirements.lock, hashes checked; the first run takes a minute or two)"
+  mkdir -p "$BUILD"
+  awk '/^uv==/ {p = 1} p {print} p && !/\\$/ {exit}' requirements.lock >"$BUILD/uv-requirement.txt"
+  grep -q '^uv==' "$BUILD/uv-requirement.txt" || die "requirements.lock does not lock uv; fix: make lock"
+  run_logged "$LOGS/pip-uv.log" "pip install uv (requirements.lock, --require-hashes)" \
+    "$VPY" -m pip install --no-deps --require-hashes -r "$BUILD/uv-requirement.txt"
+  UV=(env UV_LINK_MODE=copy "$VENV/bin/uv" pip install --python "$VPY" --require-hashes --compile-bytecode)
+  run_logged "$LOGS/pip-requirements.log" "uv pip install -r requirements.lock" \
+    "${UV[@]}" -r requirements.lock
+  run_logged "$LOGS/pip-requirements-nodeps.log" "uv pip install --no-deps -r requirements-nodeps.lock" \
+    "${UV[@]}" --no-deps -r requirements-nodeps.lock
   stamp_set requirements "$REQ_HASH"
 else
   say "Python requirements up to date"
