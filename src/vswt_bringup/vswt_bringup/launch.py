@@ -626,7 +626,8 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
             # the clock names a node that misses a step; nobody else names the clock or the
             # recorder: their progress files (no DDS) are watched here
             watch = None
-            if limits is not None:
+            if limits is not None and 'clock' in procs:   # a part without the clock
+                # (--only) cannot know when the run starts elsewhere: it waits for it
                 watch = ProgressWatch(limits)
                 for name in ('clock', 'recorder'):
                     if name in procs:
