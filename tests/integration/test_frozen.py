@@ -140,3 +140,68 @@ def test_frozen_recorder_stops_the_run(tmp_path):
     steps = _check_bag(out, at_freeze)
     recorded = min(len(s) for s in steps.values())
     assert recorded >= STEPS_BEFORE_FREEZE, recorded
+
+
+def _children_of(pid):
+    """Return the pids whose parent is ``pid``, with their command lines."""
+    found = {}
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f'/proc/{entry}/stat', 'rb') as f:
+                ppid = int(f.read().rsplit(b')', 1)[1].split()[1])
+            with open(f'/proc/{entry}/cmdline', 'rb') as f:
+                cmd = f.read().replace(b'\0', b' ').decode(errors='replace')
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == pid:
+            found[int(entry)] = cmd
+    return found
+
+
+def test_a_frozen_case_of_compare_fails_with_its_line(tmp_path):
+    out = tmp_path / 'compare'
+    proc = start_vswt(['compare', '--composed', '--region', '2', '--uncertainty', 'off',
+                       '--variant', 'corrected', '--controllers', 'swtc', '--horizon', '600',
+                       '--step-timeout', STEP_TIMEOUT, '--retries', '0', '--jobs', '1',
+                       '--no-plots', '--out', out])
+    child = None
+    try:
+        deadline = time.monotonic() + 180
+        while child is None:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, 'the case did not start stepping'
+            files = list(out.glob('**/progress/clock.txt'))
+            runs = [p for p, cmd in _children_of(proc.pid).items() if ' run --composed ' in cmd]
+            if files and runs and _progress(files[0].parent.parent, 'clock') >= 100:
+                child = runs[0]
+            time.sleep(0.1)
+        os.kill(child, signal.SIGSTOP)
+        stdout, stderr = proc.communicate(timeout=STEP_TIMEOUT + 5 + 90)
+        survivor = _alive(child)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+        if child is not None and _alive(child):
+            os.kill(child, signal.SIGKILL)
+    assert not survivor
+    assert proc.returncode == 1, stdout + stderr      # a run failed
+    cases = list(_records(json.loads((out / 'compare.json').read_text())))
+    assert len(cases) == 1, cases
+    assert cases[0]['status'] == 'failed', cases[0]
+    assert re.search(r'vswt run made no progress for \d+ s \(state T, stopped\); killed',
+                     cases[0]['reason']), cases[0]['reason']
+
+
+def _records(data):
+    """Yield every dict in ``data`` (nested) that holds a case's ``status`` and ``reason``."""
+    if isinstance(data, dict):
+        if 'status' in data and 'reason' in data:
+            yield data
+            return
+        data = list(data.values())
+    if isinstance(data, list):
+        for item in data:
+            yield from _records(item)

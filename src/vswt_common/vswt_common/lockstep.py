@@ -171,17 +171,23 @@ class LockstepMixin:
 
         from rclpy.clock import Clock, ClockType
 
-        from .writers import WRITER_CHECK_S, stray_writers
+        from .writers import WRITER_CHECK_S, WRITER_NAME_WAIT_S, names_known, stray_writers
         domain = os.environ.get('ROS_DOMAIN_ID')
+        unnamed_checks = [0]       # looks at a second writer whose name is not known yet
 
         def check() -> None:
             if self.faulted or self.finished:
                 return
-            problem = stray_writers(topic, ((i.endpoint_gid, i.node_namespace, i.node_name)
-                                            for i in self.get_publishers_info_by_topic(topic)),
-                                    domain)
-            if problem:
-                self.fault(self._sim_ns, problem)
+            writers = [(i.endpoint_gid, i.node_namespace, i.node_name)
+                       for i in self.get_publishers_info_by_topic(topic)]
+            problem = stray_writers(topic, writers, domain)
+            if not problem:
+                return
+            if not names_known(writers) and \
+                    unnamed_checks[0] * WRITER_CHECK_S < WRITER_NAME_WAIT_S:
+                unnamed_checks[0] += 1       # its node's name is on its way: name it
+                return
+            self.fault(self._sim_ns, problem)
 
         self.create_timer(WRITER_CHECK_S, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
 

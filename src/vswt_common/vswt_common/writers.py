@@ -19,10 +19,24 @@ from collections.abc import Iterable
 #: Wall seconds between two looks at a loop topic's publishers.
 WRITER_CHECK_S = 0.5
 
+#: Wall seconds a second writer whose node name the graph does not know yet is given
+#: before it is reported unnamed (DDS may show an endpoint before its node's name).
+WRITER_NAME_WAIT_S = 3.0
+
+#: What rmw reports for a node whose name has not been discovered yet.
+UNKNOWN_NAME = '_NODE_NAME_UNKNOWN_'
+
 
 def _qualified(namespace: str, name: str) -> str:
-    namespace = namespace or '/'
-    return f'{namespace.rstrip("/")}/{name}' if name else '?'
+    if not name or name == UNKNOWN_NAME:
+        return 'an unnamed node'
+    namespace = namespace if namespace and namespace.startswith('/') else '/'
+    return f'{namespace.rstrip("/")}/{name}'
+
+
+def names_known(writers: Iterable[tuple[bytes, str, str]]) -> bool:
+    """Return whether the graph knows the node name of every writer."""
+    return all(name and name != UNKNOWN_NAME for _gid, _ns, name in writers)
 
 
 def stray_writers(topic: str, writers: Iterable[tuple[bytes, str, str]],
@@ -50,7 +64,8 @@ def stray_writers(topic: str, writers: Iterable[tuple[bytes, str, str]],
     if len(endpoints) <= 1:
         return None
     names = sorted(endpoints.values())
-    listed = ', '.join(f"'{n}'" for n in names[:-1]) + f" and '{names[-1]}'"
+    quoted = [n if n == 'an unnamed node' else f"'{n}'" for n in names]
+    listed = ', '.join(quoted[:-1]) + f' and {quoted[-1]}'
     where = f'ROS_DOMAIN_ID {domain_id}' if domain_id else 'the run\'s ROS domain'
     return (f'{topic} has {len(endpoints)} writers, nodes {listed}: a run takes it from one '
             f'(a second controller, a second run or a replay on {where}?); stop the other '
