@@ -16,9 +16,10 @@ import pytest
 
 from conftest import scenario_copy, start_vswt
 
-#: The clock's step timeout and the launcher's margin (wall s): short, so the test is.
-STEP_TIMEOUT = 4.0
-MARGIN = 2.0
+#: The clock's step timeout and the launcher's margin (wall s): short, so the test is, but
+#: long enough for a node's first step on a busy machine (loading its compiled kernels).
+STEP_TIMEOUT = 10.0
+MARGIN = 3.0
 #: Steps completed before the freeze.
 STEPS_BEFORE_FREEZE = 150
 #: Exit code of a run stopped because a process of it froze.
