@@ -305,7 +305,7 @@ def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files
         clock = overrides.get('clock', {})
         limits = progress_limits(clock.get('step_timeout', 20.0),
                                  clock.get('discovery_timeout', 60.0),
-                                 _launcher_default('progress_margin'))
+                                 _launcher_default('progress_margin') + CHILD_STOP_GRACE_S)
         progress = ProgressWatch(limits)
         progress.add('vswt run', proc.pid, progress_path(case.out, 'clock'))
 
@@ -434,6 +434,11 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
 
 #: Exit codes of a run stopped by SIGINT, SIGTERM or SIGHUP (128 + signal number).
 _STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
+
+
+#: Wall time a child run gets beyond its own launcher's limits before it is killed [s]: a
+#: distributed child's launcher stops a frozen run itself, cleanly, within it.
+CHILD_STOP_GRACE_S = 30.0
 
 
 def _launcher_default(name: str):
