@@ -716,21 +716,21 @@ def _name_frozen(procs: dict, watch: ProgressWatch, code: int,
                  message: str) -> tuple[int, str]:
     """After the clock ended a run with ``code``: name the processes that froze.
 
-    Every node gets :data:`END_GRACE_S` to end by itself. A recorder still alive whose
-    progress stood still for a step timeout (the clock's "did not record") or in a stopped
-    state froze: exit code :data:`EXIT_FROZEN`. Another node in a stopped state is named
-    beside the clock's own reason (the clock named it already).
+    Every node gets :data:`END_GRACE_S` to end by itself. A recorder still alive in a
+    stopped state (``kill -STOP``) froze: it is named with how long its progress stood
+    still, exit code :data:`EXIT_FROZEN`. (One stuck otherwise, say in a deadlock, was
+    named by the clock's step timeout, "did not record", and is stopped like any node.)
+    Another node in a stopped state is named beside the clock's own reason (the clock
+    named it already).
     """
     _wait(list(procs.values()), END_GRACE_S)
     from .progress import STOPPED_STATES, process_state
     lines = []
     recorder = procs.get('recorder')
-    if recorder is not None and recorder.poll() is None:
-        letter, _word = process_state(recorder.pid)
-        if letter in STOPPED_STATES or \
-                watch.stalled_s('recorder') > watch.limits.step_timeout_s:
-            lines.append(watch.describe('recorder'))
-            code = EXIT_FROZEN
+    if recorder is not None and recorder.poll() is None \
+            and process_state(recorder.pid)[0] in STOPPED_STATES:
+        lines.append(watch.describe('recorder'))
+        code = EXIT_FROZEN
     lines += _stopped_processes(procs, skip=('clock', 'recorder'))
     if not lines:
         return code, message
