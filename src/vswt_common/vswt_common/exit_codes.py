@@ -31,9 +31,10 @@ class ExitCode(IntEnum):
     FROZEN = 7
 
 
-#: Exit codes of a run that say nothing about the law (the run is deterministic): a
+#: Exit codes of a run that say nothing about the law (the run is deterministic; a frozen
+#: process is the machine's, not the law's): a
 #: comparison or a campaign runs such a case again.
-RETRY_CODES = (ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT)
+RETRY_CODES = (ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT, ExitCode.FROZEN)
 
 
 def stopped_by(signum: int) -> int:

@@ -161,6 +161,37 @@ class LockstepMixin:
 
         return self.create_subscription(msg_type, topic, on_message, topics.input_qos())
 
+    def single_writer(self, topic: str) -> None:
+        """Stop the run (a fault) if ``topic`` ever has more than one publisher.
+
+        For the loop topics this node reads (the plant: ``/command``; a controller:
+        ``/rotor_speed``): the ROS graph is looked at every
+        :data:`vswt_common.writers.WRITER_CHECK_S` wall seconds (:mod:`vswt_common.writers`).
+        """
+        import os
+
+        from rclpy.clock import Clock, ClockType
+
+        from .writers import WRITER_CHECK_S, WRITER_NAME_WAIT_S, names_known, stray_writers
+        domain = os.environ.get('ROS_DOMAIN_ID')
+        unnamed_checks = [0]       # looks at a second writer whose name is not known yet
+
+        def check() -> None:
+            if self.faulted or self.finished:
+                return
+            writers = [(i.endpoint_gid, i.node_namespace, i.node_name)
+                       for i in self.get_publishers_info_by_topic(topic)]
+            problem = stray_writers(topic, writers, domain)
+            if not problem:
+                return
+            if not names_known(writers) and \
+                    unnamed_checks[0] * WRITER_CHECK_S < WRITER_NAME_WAIT_S:
+                unnamed_checks[0] += 1       # its node's name is on its way: name it
+                return
+            self.fault(self._sim_ns, problem)
+
+        self.create_timer(WRITER_CHECK_S, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
     def get_clock(self):
         """Return the node's clock; on sim time, first brought to the latest step's stamp."""
         if getattr(self, '_sim_clocks', None) and self._sim_ns > self._sim_set_ns:
