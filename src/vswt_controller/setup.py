@@ -18,8 +18,8 @@ setup(
     maintainer='vswt',
     maintainer_email='vswt@example.org',
     description=(
-        'Controllers of vswt, one node each on the same topics: SWTC (eq. 84), SMC, QSMC, PI, QFT '
-        'and NREL ROSCO.'
+        'Controllers of vswt, one node each on the same topics: SWTC (eq. 84), SMC, QSMC, PI, QFT, '
+        'their full-range pairs and NREL ROSCO.'
     ),
     license='Apache-2.0',
     entry_points={
@@ -31,6 +31,10 @@ setup(
             'vswt-qft = vswt_controller.qft_node:main',
             'vswt-openloop = vswt_controller.openloop_node:main',
             'vswt-rosco = vswt_controller.rosco_node:main',
+            'vswt-swtc_pi = vswt_controller.full_range_node:main_swtc_pi',
+            'vswt-qft_full = vswt_controller.full_range_node:main_qft_full',
+            'vswt-smc_full = vswt_controller.full_range_node:main_smc_full',
+            'vswt-qsmc_full = vswt_controller.full_range_node:main_qsmc_full',
         ],
     },
 )

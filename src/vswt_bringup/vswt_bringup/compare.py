@@ -134,16 +134,50 @@ def controller_availability(name: str) -> tuple[bool, str]:
 
 
 def variant_files(variant: str, nodes, region: int) -> list[str]:
-    """Return the parameter files of a variant for the given nodes (those that exist)."""
+    """Return the parameter files of a variant for the given nodes (those that exist).
+
+    A full-range law's file is composed from its sub-laws' files
+    (:func:`full_range_variant_file`).
+    """
+    from vswt_controller.full_range import FULL_RANGE_LAWS
+
     from .launch import find_config
     files = []
     for node in nodes:
+        if node in FULL_RANGE_LAWS:
+            files.append(full_range_variant_file(variant, node))
+            continue
         for name in (f'{node}.yaml', f'{node}_region{region}.yaml'):
             try:
                 files.append(find_config(os.path.join('variants', variant, name)))
             except ConfigError:
                 pass
     return files
+
+
+def full_range_variant_file(variant: str, law: str, directory: str | None = None) -> str:
+    """Write full-range ``law``'s parameters of ``variant`` as a parameter file; return it.
+
+    The file (``<directory>/<variant>/<law>.yaml``, by default under the temporary
+    directory) holds :func:`vswt_controller.full_range.variant_parameters`, written
+    atomically, so parallel runs may ask for it at once.
+    """
+    import tempfile
+
+    import yaml
+
+    from vswt_controller.full_range import variant_parameters
+    root = directory or os.path.join(tempfile.gettempdir(), f'vswt-variants-{os.getuid()}')
+    folder = os.path.join(root, variant)
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, f'{law}.yaml')
+    text = yaml.safe_dump({law: {'ros__parameters': variant_parameters(law, variant)}},
+                          sort_keys=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f'.{law}-', suffix='.yaml')
+    with os.fdopen(fd, 'w', encoding='utf-8') as f:
+        f.write(text)
+    os.replace(tmp, path)
+    return path
 
 
 def scenario_period(scenario: str) -> float:

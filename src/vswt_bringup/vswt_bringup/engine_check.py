@@ -25,9 +25,17 @@ import yaml
 
 from vswt_common.config import find_config
 
-#: (controller, regions) of the built-in laws; open loop runs the Table 1 test.
+#: (controller, regions) of the built-in laws; open loop runs the Table 1 test; region 0 is
+#: a full-range law's (both regions, config/scenarios/through_rated.yaml's wind compressed
+#: into the horizon: :data:`FULL_RANGE_WIND`).
 LAW_REGIONS = (('swtc', (2,)), ('pi', (3,)), ('qft', (2, 3)), ('smc', (2, 3)),
-               ('qsmc', (2, 3)), ('rosco', (2, 3)), ('openloop', (2,)))
+               ('qsmc', (2, 3)), ('rosco', (2, 3)), ('openloop', (2,)),
+               ('swtc_pi', (0,)), ('qft_full', (0,)), ('smc_full', (0,)),
+               ('qsmc_full', (0,)))
+#: (time s, wind m/s) of a full-range case: 9 -> 14 m/s at 2 s -> 9 m/s at 10 s, so that
+#: a 20 s case switches up (about 5 s) and back down (about 16 s).
+FULL_RANGE_WIND = ((0.0, 9.0), (2.0, 9.0), (2.01, 14.0), (10.0, 14.0), (10.01, 9.0),
+                   (600.0, 9.0))
 WINDS = ('true', 'anemometer', 'estimator')
 
 
@@ -42,8 +50,9 @@ class Case:
 
     @property
     def name(self) -> str:
-        """Return a short name (``qsmc-r3-unc-estimator``)."""
-        return (f'{self.controller}-r{self.region}-{"unc" if self.uncertainty else "nom"}-'
+        """Return a short name (``qsmc-r3-unc-estimator``, ``smc_full-full-nom-true``)."""
+        region = f'r{self.region}' if self.region else 'full'
+        return (f'{self.controller}-{region}-{"unc" if self.uncertainty else "nom"}-'
                 f'{self.wind_measurement}')
 
 
@@ -55,21 +64,27 @@ CASES = tuple(Case(c, r, u, w) for c, regions in LAW_REGIONS for r in regions
 def scenario_files(case: Case, horizon: float, directory: str) -> tuple[str, list[str]]:
     """Return the scenario and the extra parameter files of ``case`` (written in ``directory``).
 
-    The paper's scenario of the region (Table 1's for open loop), the corrected variant of
-    the law (``config/variants/corrected``) and a file setting the horizon and uncertainty.
+    The paper's scenario of the region (Table 1's for open loop; the through-rated step
+    for a full-range law, its wind :data:`FULL_RANGE_WIND`), the corrected variant of the
+    law (``config/variants/corrected``; a full-range law's composed from its sub-laws') and
+    a file setting the horizon and uncertainty.
     """
-    scenario = find_config('scenarios/table1.yaml' if case.controller == 'openloop'
-                           else f'scenarios/region{case.region}.yaml')
-    extra = []
-    for name in (f'{case.controller}.yaml', f'{case.controller}_region{case.region}.yaml'):
-        path = os.path.join(os.path.dirname(find_config('turbine.yaml')), 'variants',
-                            'corrected', name)
-        if os.path.isfile(path):
-            extra.append(path)
+    from .compare import variant_files
+    own_params: dict = {'/**': {'ros__parameters': {'uncertainty': case.uncertainty}},
+                        'clock': {'ros__parameters': {'horizon': float(horizon)}}}
+    if case.region == 0:
+        scenario = find_config('scenarios/through_rated.yaml')
+        wind = os.path.join(directory, f'{case.name}-wind.csv')
+        with open(wind, 'w', encoding='utf-8') as f:
+            f.write('time,wind_speed\n' + ''.join(f'{t},{v}\n' for t, v in FULL_RANGE_WIND))
+        own_params['wind'] = {'ros__parameters': {'csv': {'file': wind}}}
+    else:
+        scenario = find_config('scenarios/table1.yaml' if case.controller == 'openloop'
+                               else f'scenarios/region{case.region}.yaml')
+    extra = variant_files('corrected', [case.controller], case.region)
     own = os.path.join(directory, f'{case.name}.yaml')
     with open(own, 'w', encoding='utf-8') as f:
-        yaml.safe_dump({'/**': {'ros__parameters': {'uncertainty': case.uncertainty}},
-                        'clock': {'ros__parameters': {'horizon': float(horizon)}}}, f)
+        yaml.safe_dump(own_params, f)
     extra.append(own)
     return scenario, extra
 

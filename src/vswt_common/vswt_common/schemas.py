@@ -33,6 +33,10 @@ CONTROLLER_PARAMETERS = {
     'pi': 'vswt_controller.pi:PiParameters',
     'qft': 'vswt_controller.qft:QftParameters',
     'rosco': 'vswt_controller.discon:RoscoParameters',
+    'swtc_pi': 'vswt_controller.full_range:SwtcPiParameters',
+    'qft_full': 'vswt_controller.full_range:QftFullParameters',
+    'smc_full': 'vswt_controller.full_range:SmcFullParameters',
+    'qsmc_full': 'vswt_controller.full_range:QsmcFullParameters',
 }
 
 #: Observer node name -> ``module:Class`` of its settings dataclass, in pipeline order.

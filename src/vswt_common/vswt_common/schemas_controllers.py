@@ -2,4 +2,5 @@
 
 #: Observers a controller needs in the graph; the launcher adds them when a scenario
 #: does not name them.
-REQUIRED_OBSERVERS = {'qsmc': ('smo', 'nfdo'), 'smc': ('smo', 'nfdo')}
+REQUIRED_OBSERVERS = {'qsmc': ('smo', 'nfdo'), 'smc': ('smo', 'nfdo'),
+                      'qsmc_full': ('smo', 'nfdo'), 'smc_full': ('smo', 'nfdo')}

@@ -14,6 +14,7 @@ control side's v_w, m/s), ``state_estimate`` (x_hat, ndarray (8,)), ``disturbanc
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -22,10 +23,12 @@ from vswt_common.config import ConfigError, find_config
 from vswt_common.parameters import from_parameters
 from vswt_common.simtime import period_to_ns
 
+from .full_range import SUB_LAWS, hand_over_pi, hand_over_qft, hand_over_sliding, sub_values
 from .openloop import OpenLoopParameters
 from .pi import PiController, PiParameters
 from .qft import QftController, QftParameters
 from .qsmc import QsmcController, QsmcParameters
+from .region_switch import CommandTransfer, RegionSwitch, RegionSwitchParameters
 from .smc import SmcController, SmcParameters
 from .swtc import SwtcParameters, swtc_torque
 
@@ -170,6 +173,128 @@ class OpenLoopStep(LawStep):
     def compute(self, time_s, inputs):
         """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
         return self.pitch(time_s), self.torque(time_s)
+
+
+class FullRangeStep(LawStep):
+    """A Region II law below rated, a Region III law above, switched without a bump.
+
+    The sub-laws are the single-region steps above, built from the node's parameters
+    under their prefixes (:data:`.full_range.SUB_LAWS`); the region of each step comes
+    from :class:`.region_switch.RegionSwitch` on the control side's wind, the hand-over
+    from :meth:`hand_over` and :class:`.region_switch.CommandTransfer`
+    (:mod:`.full_range`). ``switches`` counts the switches so far.
+    """
+
+    #: The single-region steps below and above rated (set by the subclasses).
+    below_class: type = LawStep
+    above_class: type = LawStep
+
+    def __init__(self, setup, name: str, period_s: float):
+        super().__init__(setup, name, period_s)
+        (below_prefix, _, below_region), (above_prefix, _, above_region) = SUB_LAWS[name]
+        self.laws = {}
+        for region, prefix, cls in ((below_region, below_prefix, self.below_class),
+                                    (above_region, above_prefix, self.above_class)):
+            values = sub_values(self.params, prefix, region)
+            self.laws[region] = cls(SimpleNamespace(turbine=self.turbine, values=values),
+                                    name, period_s)
+        settings = from_parameters(RegionSwitchParameters, self.params, 'switch.')
+        try:
+            self.switch = RegionSwitch(settings, self.turbine, period_s)
+        except ValueError as exc:
+            raise ConfigError(f'{name}: {exc}') from None
+        self.transfer = CommandTransfer(period_s, settings.transfer_time)
+        self.region = 0
+        self.switches = 0
+        self.last = (0.0, 0.0)
+
+    def hand_over(self, law, inputs) -> None:
+        """Give the incoming ``law`` the state that continues ``self.last`` (no state here)."""
+
+    def idle(self, law, inputs) -> None:
+        """Keep the inactive ``law`` current (nothing by default)."""
+
+    def compute(self, time_s, inputs):
+        """Return ``(pitch_ref_deg, generator_torque_ref)`` for step ``time_s``."""
+        region = self.switch.update(inputs['wind'])
+        law = self.laws[region]
+        switched = self.region not in (0, region)
+        if switched:
+            self.hand_over(law, inputs)
+        command = saturate_output(self.turbine, *law.compute(time_s, inputs))
+        if switched:
+            self.switches += 1
+            self.transfer.start(self.last, command)
+        command = saturate_output(self.turbine, *self.transfer.apply(*command))
+        for r, other in self.laws.items():
+            if r != region:
+                self.idle(other, inputs)
+        self.region = region
+        self.last = command
+        return command
+
+    def close(self) -> None:
+        """Release both laws."""
+        for law in self.laws.values():
+            law.close()
+
+
+class SwtcPiStep(FullRangeStep):
+    """SWTC (84) below rated, PI (85) above; the PI integral back-calculated at a switch."""
+
+    inputs = ('rotor_speed', 'wind')
+    below_class = SwtcStep
+    above_class = PiStep
+
+    def hand_over(self, law, inputs):
+        """Start the PI integral from the pitch last commanded."""
+        if isinstance(law, PiStep):
+            hand_over_pi(law.law, self.last[0], inputs['rotor_speed'])
+
+
+class QftFullStep(FullRangeStep):
+    """QFT (86a) below rated, (86b) above; the incoming filter started from the command."""
+
+    inputs = ('rotor_speed', 'wind')
+    below_class = QftStep
+    above_class = QftStep
+
+    def hand_over(self, law, inputs):
+        """Set the incoming filter's states so that it continues the command."""
+        value = self.last[1] if law.law.region == 2 else self.last[0]
+        hand_over_qft(law.law, value, inputs['rotor_speed'], inputs['wind'])
+
+
+class SlidingFullStep(FullRangeStep):
+    """SMC or QSMC of each region; the incoming law's command started from the last one."""
+
+    inputs = SlidingStep.inputs
+
+    def hand_over(self, law, inputs):
+        """Start the incoming law's command vector from the command last sent."""
+        hand_over_sliding(law.law, *self.last)
+
+    def idle(self, law, inputs):
+        """Feed the inactive law's wind fit (its reference and wind derivatives)."""
+        law.law.wind_derivatives.update(inputs['wind'])
+
+    def describe(self) -> str:
+        """Return the one-line description the node logs at start."""
+        return '; '.join(law.describe() for law in self.laws.values())
+
+
+class SmcFullStep(SlidingFullStep):
+    """SMC (63) of Region II below rated, of Region III above."""
+
+    below_class = SmcStep
+    above_class = SmcStep
+
+
+class QsmcFullStep(SlidingFullStep):
+    """QSMC (68) of Region II below rated, of Region III above."""
+
+    below_class = QsmcStep
+    above_class = QsmcStep
 
 
 def resolve_discon_file(value: str) -> str:

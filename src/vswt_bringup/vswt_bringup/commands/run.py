@@ -54,6 +54,10 @@ def register(sub) -> None:
     p.add_argument('--params', action='append', default=[], metavar='FILE',
                    help='extra ROS 2 parameter file for every node, after the scenario '
                         '(later files win; repeatable)')
+    p.add_argument('--variant', choices=('literal', 'corrected'), default=None,
+                   help="parameter files of this variant of the paper's laws for the run's "
+                        'controller (config/variants/VARIANT; a full-range law\'s composed '
+                        'from its sub-laws\'), before the --params files')
     p.add_argument('--realtime', type=str, nargs='?', const='1.0', default=None,
                    metavar='FACTOR',
                    help='pace the run against the wall clock: step k starts no earlier than '
@@ -73,6 +77,21 @@ def register(sub) -> None:
     p.set_defaults(func=_cmd_run)
 
 
+def _variant_files(args) -> list[str]:
+    """Return the parameter files of ``--variant`` for the run's controller (none without it)."""
+    if not args.variant:
+        return []
+    from vswt_common.config import find_config, load_params_file
+    from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+
+    from ..compare import variant_files
+    sections = load_params_file(args.scenario or find_config('scenarios/region2.yaml')).sections
+    controller = args.controller or sections.get('vswt', {}).get('controller', 'swtc')
+    region = int(sections.get('/**', {}).get('region', 2))
+    nodes = [controller, *REQUIRED_OBSERVERS.get(controller, ())]
+    return variant_files(args.variant, nodes, region)
+
+
 def _cmd_run(args) -> int:
     from ..launch import RunOptions, run_scenario
     options = RunOptions(scenario=args.scenario, controller=args.controller,
@@ -85,7 +104,8 @@ def _cmd_run(args) -> int:
                          realtime=args.realtime, rt_priority=args.rt_priority,
                          live_port=args.live_port if args.live else None,
                          live_rate=args.live_rate,
-                         extra_files=[os.path.abspath(f) for f in args.params],
+                         extra_files=_variant_files(args)
+                         + [os.path.abspath(f) for f in args.params],
                          wind_measurement=args.wind_measurement,
                          series_out=os.path.abspath(args.series) if args.series else None,
                          engine=args.engine, bag=args.bag)
