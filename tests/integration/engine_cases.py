@@ -1,6 +1,6 @@
 """The covering cases of the engine-equality tests and their check (a helper module).
 
-The cases cover every built-in law in each of its regions, each control-side wind and
+The cases cover every built-in law in each of its regions (a full-range law in both), each control-side wind and
 both uncertainty settings; they are split over two test modules (with and without the
 observers) so that the suite's two workers share them.
 """
@@ -16,8 +16,12 @@ COVERING = [Case('swtc', 2, False, 'true'), Case('pi', 3, True, 'anemometer'),
             Case('smc', 2, False, 'estimator'), Case('smc', 3, True, 'true'),
             Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'anemometer'),
             Case('rosco', 2, False, 'anemometer'), Case('rosco', 3, True, 'estimator'),
-            Case('openloop', 2, True, 'true')]
-OBSERVED = ('smc', 'qsmc', 'openloop')       # the laws that run with the SMO and the NFDO
+            Case('openloop', 2, True, 'true'),
+            # the full-range laws (region 0): both regions, a switch up and one down
+            Case('swtc_pi', 0, False, 'anemometer'), Case('qft_full', 0, True, 'true'),
+            Case('smc_full', 0, True, 'anemometer'), Case('qsmc_full', 0, False, 'estimator')]
+#: the laws that run with the SMO and the NFDO
+OBSERVED = ('smc', 'qsmc', 'openloop', 'smc_full', 'qsmc_full')
 
 HORIZON = 20.0
 STEPS = int(HORIZON / 0.01)

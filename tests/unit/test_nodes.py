@@ -44,7 +44,8 @@ def test_the_steps_load_without_ros():
 
 
 def test_controllers_have_law_steps_with_inputs():
-    assert set(CONTROLLER_NODES) == {'swtc', 'qsmc', 'smc', 'pi', 'qft', 'openloop', 'rosco'}
+    assert set(CONTROLLER_NODES) == {'swtc', 'qsmc', 'smc', 'pi', 'qft', 'openloop', 'rosco',
+                                     'swtc_pi', 'qft_full', 'smc_full', 'qsmc_full'}
     for name in CONTROLLER_NODES:
         inputs = law_step_class(name).inputs
         assert inputs and set(inputs) <= {'rotor_speed', 'wind', 'state_estimate',
