@@ -1,7 +1,7 @@
 """The covering cases of the engine-equality tests and their check (a helper module).
 
-The cases cover every built-in law in each of its regions (a full-range law in both), each control-side wind and
-both uncertainty settings; they are split over two test modules (with and without the
+The cases cover every built-in law in each of its regions (a full-range law in both), each
+control-side wind and both uncertainty settings; they are split over two test modules (with and without the
 observers) so that the suite's two workers share them.
 """
 
