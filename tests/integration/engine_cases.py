@@ -1,8 +1,8 @@
 """The covering cases of the engine-equality tests and their check (a helper module).
 
 The cases cover every built-in law in each of its regions (a full-range law in both), each
-control-side wind and both uncertainty settings; they are split over two test modules (with and without the
-observers) so that the suite's two workers share them.
+control-side wind and both uncertainty settings; they are split over two test modules
+(with and without the observers) so that the suite's two workers share them.
 """
 
 from vswt_bringup.engine_check import Case, check_case
