@@ -61,12 +61,19 @@ CONTROL_SIDE_SUBSCRIBES = {
     'openloop': {'/rotor_speed', '/vswt/run_end'},
     'rosco': {'/rotor_speed', '/wind', '/vswt/run_end'},
     'wind_estimator': {'/rotor_speed', '/command', '/vswt/run_end'},
+    # the full-range laws: their sub-laws' inputs and /wind (the region switch)
+    'swtc_pi': {'/rotor_speed', '/wind', '/vswt/run_end'},
+    'qft_full': {'/rotor_speed', '/wind', '/vswt/run_end'},
+    'smc_full': {'/rotor_speed', '/wind', '/state_estimate', '/disturbance_estimate',
+                 '/vswt/run_end'},
+    'qsmc_full': {'/rotor_speed', '/wind', '/state_estimate', '/disturbance_estimate',
+                  '/vswt/run_end'},
 }
 
 #: every observer and controller node there is (all the launcher knows)
 CONTROL_SIDE = list(schemas.OBSERVERS) + list(schemas.CONTROLLERS) + ['wind_estimator']
 
-#: Wall time to discover the graph of eleven processes on a loaded machine [s].
+#: Wall time to discover the graph of seventeen processes on a loaded machine [s].
 DISCOVERY_TIMEOUT = 90.0
 
 
