@@ -22,6 +22,9 @@ class FullRangeNode(ControllerNode):
         s = self.core.switch
         self.get_logger().info(f'{name}: Region III above {s.up:g} m/s, Region II below '
                                f'{s.down:g} m/s of the filtered wind')
+        describe = getattr(self.core, 'describe', None)
+        if describe is not None:                   # the sliding pairs: each law's gains
+            self.get_logger().info(describe())
 
 
 class SwtcPiNode(FullRangeNode):
