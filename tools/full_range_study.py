@@ -6,14 +6,16 @@ turbulence seed given, for the four full-range laws and the laws the turbulent c
 (config/campaigns/turbulent.yaml) picks at 11 m/s: its Region III laws and ROSCO. The table
 gives, over the whole run and for t > 10 s:
 
-* the RMS of omega_r - omega_rated (the summary's figure: the scenario's region is 3, the
-  reference the campaign's 11 m/s cases are scored against) and of omega_r - min(lambda_opt
-  v / R, omega_rated) (the turbulent set's reference), v the true wind;
-* for a full-range law, the RMS for t > 10 s against its own switched reference (lambda_opt
+* the RMS of the summary's tracking error (the scenario's region's reference: with
+  turbulent_rated.yaml, region 3, omega_rated, which the campaign's 11 m/s cases are scored
+  against) and of omega_r - min(lambda_opt v / R, omega_rated) (the turbulent set's
+  reference), v the true wind;
+* for a full-range law, the RMS against its own switched reference (lambda_opt
   v / R while its switch is in Region II, omega_rated in Region III) and its switches;
 * the time at the torque limit, at the pitch limits, the largest omega_r, the mean power.
 
 Run from the repository root:  .venv/bin/python tools/full_range_study.py [--seeds 1 2 3]
+[--scenario config/scenarios/through_rated.yaml --controllers swtc_pi ...]
 (docs/controllers_full_range.md and the README quote it).
 """
 
@@ -30,14 +32,15 @@ FULL = ('swtc_pi', 'qft_full', 'smc_full', 'qsmc_full')
 SINGLE = ('pi', 'qft', 'smc', 'qsmc', 'rosco')
 
 
-def run_case(controller: str, seed: int, out: str) -> str:
+def run_case(controller: str, seed: int, out: str,
+             scenario: str = 'config/scenarios/turbulent_rated.yaml') -> str:
     """Run one case in the core engine; return its directory (summary.json, series.npz)."""
     seed_file = os.path.join(out, f'seed{seed}.yaml')
     with open(seed_file, 'w', encoding='utf-8') as f:
         f.write(f'wind:\n  ros__parameters:\n    turbulence:\n      seed: {seed}\n')
     run = os.path.join(out, f'{controller}-seed{seed}')
     subprocess.run([os.path.join(os.path.dirname(sys.executable), 'vswt'), 'run',
-                    '--engine', 'core', '--scenario', 'config/scenarios/turbulent_rated.yaml',
+                    '--engine', 'core', '--scenario', scenario,
                     '--controller', controller, '--variant', 'corrected', '--params',
                     seed_file, '--out', run, '--series', os.path.join(run, 'series.npz'),
                     '--no-progress'], stdout=subprocess.DEVNULL, check=False)
@@ -74,6 +77,7 @@ def figures(controller: str, run: str, turbine) -> dict:
         switch = RegionSwitch(RegionSwitchParameters(), turbine, 0.01)
         region = np.array([switch.update(v) for v in s[topics.WIND]['wind_speed']])
         ref = np.where(region == 2, w_opt, rated)
+        out['rms_switched'] = rms(w - ref)
         out['rms_switched_late'] = rms((w - ref)[late])
         out['switches'] = int(np.count_nonzero(np.diff(region)))
     return out
@@ -82,7 +86,11 @@ def figures(controller: str, run: str, turbine) -> dict:
 def main(argv=None) -> int:
     """Run the cases and print the table (Markdown) or, with --json, the figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--seeds', type=int, nargs='+', default=[1])
+    ap.add_argument('--seeds', type=int, nargs='+', default=[1],
+                    help='turbulence seeds (a scenario without turbulence ignores them)')
+    ap.add_argument('--scenario', default='config/scenarios/turbulent_rated.yaml',
+                    help='e.g. config/scenarios/through_rated.yaml (the wind step)')
+    ap.add_argument('--controllers', nargs='+', default=list(FULL + SINGLE))
     ap.add_argument('--out', default=None, help='directory of the runs (default: temporary)')
     ap.add_argument('--json', action='store_true')
     a = ap.parse_args(argv)
@@ -93,18 +101,19 @@ def main(argv=None) -> int:
         out = a.out or tmp
         os.makedirs(out, exist_ok=True)
         for seed in a.seeds:
-            for c in FULL + SINGLE:
+            for c in a.controllers:
                 rows.append({'seed': seed, 'controller': c,
-                             **figures(c, run_case(c, seed, out), turbine)})
+                             **figures(c, run_case(c, seed, out, a.scenario), turbine)})
     if a.json:
         print(json.dumps(rows, indent=2))
         return 0
-    print('| seed | controller | status | RMS vs rated, whole / t>10 s | RMS vs min(opt, rated),'
-          ' whole / t>10 s | RMS vs own reference t>10 s | switches | torque limit s | '
+    print('| seed | controller | status | RMS vs the scenario region\'s reference (summary), '
+          'whole / t>10 s | RMS vs min(opt, rated), whole / t>10 s | RMS vs own reference, whole / t>10 s | switches | torque limit s | '
           'max pitch s | min pitch s | max omega_r rad/s | mean P_e t>10 s MW |')
     print('|---|---|---|---|---|---|---:|---:|---:|---:|---:|---:|')
     for r in rows:
-        own = f'{r["rms_switched_late"]:.4f}' if 'switches' in r else ''
+        own = (f'{r["rms_switched"]:.4f} / {r["rms_switched_late"]:.4f}' if 'switches' in r
+               else '')
         print(f'| {r["seed"]} | {r["controller"]} | {r["status"].split(" (")[0]} | '
               f'{r["rms_rated"]:.4f} / {r["rms_rated_late"]:.4f} | {r["rms_capped"]:.4f} / '
               f'{r["rms_capped_late"]:.4f} | {own} | {r.get("switches", "")} | '
