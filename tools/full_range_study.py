@@ -109,7 +109,8 @@ def main(argv=None) -> int:
         return 0
     print('| seed | controller | status | RMS vs the scenario region\'s reference (summary), '
           'whole / t>10 s | RMS vs min(opt, rated), whole / t>10 s | RMS vs own reference, '
-          'whole / t>10 s | switches | torque limit s | max pitch s | min pitch s | max omega_r rad/s | mean P_e t>10 s MW |')
+          'whole / t>10 s | switches | torque limit s | max pitch s | min pitch s | '
+          'max omega_r rad/s | mean P_e t>10 s MW |')
     print('|---|---|---|---|---|---|---:|---:|---:|---:|---:|---:|')
     for r in rows:
         own = (f'{r["rms_switched"]:.4f} / {r["rms_switched_late"]:.4f}' if 'switches' in r
