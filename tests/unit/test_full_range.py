@@ -122,6 +122,7 @@ STEP = ((0.0, 9.0), (10.0, 9.0), (10.01, 14.0), (100.0, 14.0), (100.01, 9.0),
 STEP_HORIZON = 190.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('law', FULL_RANGE_LAWS)
 def test_a_wind_step_through_rated_switches_without_a_bump(tmp_path, law):
     code, message, s = _run(tmp_path, law, STEP, STEP_HORIZON)
