@@ -1,11 +1,11 @@
 """The core engine against the graph: the same case run both ways, compared bit for bit.
 
-A case is a built-in controller in one region, with the plant's uncertainty on or off and
-one control-side wind. :func:`check_case` runs it through the graph (``vswt run``,
-distributed and/or composed), records it in the core engine in this process, and compares
-every step topic both hold (``/command``, ``/rotor_speed``, ``/truth/plant_state``,
-``/truth/wind``, ``/wind``, ``/state_estimate``, ``/disturbance_estimate``) message by
-message, every float64 field bit for bit (:func:`vswt_bringup.engine.compare_to_bag`).
+A case is a built-in controller in one region (a full-range law in both: region 0), with
+the plant's uncertainty on or off and one control-side wind. :func:`check_case` runs it
+through the graph (``vswt run``, distributed and/or composed), records it in the core
+engine in this process, and compares every step topic both hold (``/command``,
+``/rotor_speed``, ``/truth/plant_state``, ``/truth/wind``, ``/wind``, ``/state_estimate``,
+``/disturbance_estimate``) message by message, every float64 field bit for bit (:func:`vswt_bringup.engine.compare_to_bag`).
 
 ``python -m vswt_bringup.engine_check [--horizon 20] [--modes distributed composed]``
 checks every case of :data:`CASES` (the tests check a subset that covers each law, each
@@ -41,7 +41,7 @@ WINDS = ('true', 'anemometer', 'estimator')
 
 @dataclass(frozen=True)
 class Case:
-    """One law, region, uncertainty setting and control-side wind."""
+    """One law, region (0: both, a full-range law), uncertainty setting and control-side wind."""
 
     controller: str
     region: int
