@@ -5,7 +5,8 @@ the plant's uncertainty on or off and one control-side wind. :func:`check_case` 
 through the graph (``vswt run``, distributed and/or composed), records it in the core
 engine in this process, and compares every step topic both hold (``/command``,
 ``/rotor_speed``, ``/truth/plant_state``, ``/truth/wind``, ``/wind``, ``/state_estimate``,
-``/disturbance_estimate``) message by message, every float64 field bit for bit (:func:`vswt_bringup.engine.compare_to_bag`).
+``/disturbance_estimate``) message by message, every float64 field bit for bit
+(:func:`vswt_bringup.engine.compare_to_bag`).
 
 ``python -m vswt_bringup.engine_check [--horizon 20] [--modes distributed composed]``
 checks every case of :data:`CASES` (the tests check a subset that covers each law, each
