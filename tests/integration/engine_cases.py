@@ -1,9 +1,9 @@
 """The covering cases of the engine-equality tests and their check (a helper module).
 
-The cases cover every built-in law in each of its regions, each control-side wind, both
-uncertainty settings and the rotor-effective wind of the turbulent scenario; they are split
-over two test modules (with and without the observers) so that the suite's two workers
-share them.
+The cases cover every built-in law in each of its regions (a full-range law in both),
+each control-side wind, both uncertainty settings and the rotor-effective wind of the
+turbulent scenario; they are split over two test modules (with and without the observers)
+so that the suite's two workers share them.
 """
 
 from helpers import ros_env
@@ -18,8 +18,12 @@ COVERING = [Case('swtc', 2, False, 'true'), Case('pi', 3, True, 'anemometer'),
             Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'anemometer'),
             Case('rosco', 2, False, 'anemometer'), Case('rosco', 3, True, 'estimator'),
             Case('openloop', 2, True, 'true'),
-            Case('rosco', 3, False, 'anemometer', 'turbulent')]   # rotor-effective wind
-OBSERVED = ('smc', 'qsmc', 'openloop')       # the laws that run with the SMO and the NFDO
+            Case('rosco', 3, False, 'anemometer', 'turbulent'),   # rotor-effective wind
+            # the full-range laws (region 0): both regions, a switch up and one down
+            Case('swtc_pi', 0, False, 'anemometer'), Case('qft_full', 0, True, 'true'),
+            Case('smc_full', 0, True, 'anemometer'), Case('qsmc_full', 0, False, 'estimator')]
+#: the laws that run with the SMO and the NFDO
+OBSERVED = ('smc', 'qsmc', 'openloop', 'smc_full', 'qsmc_full')
 
 HORIZON = 20.0
 STEPS = int(HORIZON / 0.01)

@@ -13,7 +13,6 @@ import signal
 import time
 
 import pytest
-
 from helpers import scenario_copy, start_vswt
 
 #: The clock's step timeout and the launcher's margin (wall s): short, so the test is, but

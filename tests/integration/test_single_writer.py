@@ -13,7 +13,6 @@ import subprocess
 import time
 
 import pytest
-
 from helpers import BIN, ROOT, ros_env, scenario_copy, start_vswt
 
 EXIT_FAULT = 3
