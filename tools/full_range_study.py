@@ -16,7 +16,7 @@ gives, over the whole run and for t > 10 s:
 
 Run from the repository root:  .venv/bin/python tools/full_range_study.py [--seeds 1 2 3]
 [--scenario config/scenarios/through_rated.yaml --controllers swtc_pi ...]
-(docs/controllers_full_range.md and the README quote it).
+(docs/controllers_full_range.md and docs/results.md quote it).
 """
 
 import argparse

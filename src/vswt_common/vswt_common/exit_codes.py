@@ -1,7 +1,7 @@
 """The exit codes of vswt's commands and nodes, defined once.
 
 Every process of a run and every ``vswt`` command ends with one of these (or ``128 + N``
-when signal N stopped it: :func:`stopped_by`). The README's reliability section lists
+when signal N stopped it: :func:`stopped_by`). docs/reliability.md and the README list
 them; ``vswt compare`` and ``vswt campaign`` read them back from their child runs.
 """
 
