@@ -57,6 +57,12 @@ def _result(out: str, horizon: float, wall: float, rc: int, text: str) -> dict:
             'horizon': horizon, 'error': '' if rc == 0 else text.strip().splitlines()[-3:]}
 
 
+def other_library_path(path: str, prefix: str) -> str:
+    """``LD_LIBRARY_PATH`` ``path`` with this venv's directories moved to venv ``prefix``."""
+    return os.pathsep.join(prefix + d[len(sys.prefix):] if d.startswith(sys.prefix) else d
+                           for d in path.split(os.pathsep) if d)
+
+
 def run_graph(horizon: float, composed: bool = False, scenario: str | None = None,
               controller: str | None = None, env: dict | None = None,
               keep: str | None = None, params: tuple = (), vswt: str | None = None) -> dict:
@@ -85,9 +91,7 @@ def run_graph(horizon: float, composed: bool = False, scenario: str | None = Non
         penv['AMENT_PREFIX_PATH'] = prefix
         # the ROS wheels of this process put their library directories on
         # LD_LIBRARY_PATH; the other install's processes must load their own (its messages)
-        penv['LD_LIBRARY_PATH'] = os.pathsep.join(
-            d for d in penv.get('LD_LIBRARY_PATH', '').split(os.pathsep)
-            if d and not d.startswith(sys.prefix))
+        penv['LD_LIBRARY_PATH'] = other_library_path(penv.get('LD_LIBRARY_PATH', ''), prefix)
         if os.path.isdir(os.path.join(os.path.dirname(prefix), 'config')):
             cwd = os.path.dirname(prefix)
     t0 = time.monotonic()

@@ -71,8 +71,8 @@ def start_times(python: str, cache: str) -> dict:
     # this process's ROS wheels put their library directories on LD_LIBRARY_PATH: another
     # install's process must load its own
     env['LD_LIBRARY_PATH'] = os.pathsep.join(
-        d for d in env.get('LD_LIBRARY_PATH', '').split(os.pathsep)
-        if d and (d.startswith(prefix) or not d.startswith(sys.prefix)))
+        prefix + d[len(sys.prefix):] if d.startswith(sys.prefix) else d
+        for d in env.get('LD_LIBRARY_PATH', '').split(os.pathsep) if d)
     env.pop('NUMBA_CACHE_DIR', None)
     out = children_of_bench.run([python, '-c', CHILD], env=env, capture_output=True, text=True,
                          timeout=300)
