@@ -304,7 +304,8 @@ def _csv_value(v):
     return repr(v) if isinstance(v, float) else v
 
 
-def _write_csv(path: str, head: list, rows: list) -> None:
+def write_csv(path: str, head: list, rows: list) -> None:
+    """Write a table atomically (a temporary file renamed): floats by repr, NaN/None empty."""
     tmp = f'{path}.tmp'
     with open(tmp, 'w', encoding='utf-8', newline='') as f:
         w = csv.writer(f)
@@ -346,14 +347,14 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
                     + [_get(m, k) for k, _ in CASE_COLUMNS]
                     + [(ch.get(name) or {}).get(stat) for name, _ in CHANNELS
                        for stat in ('mean', 'std', 'min', 'max')])
-    _write_csv(os.path.join(out, 'results', 'cases.csv'), head, rows)
+    write_csv(os.path.join(out, 'results', 'cases.csv'), head, rows)
     bhead = ['controller', 'wind_measurement', 'label', 'mean_speed_mps', 'region',
              'probability', 'runs', 'completed', 'failed', 'missing', 'tower_del_Nm',
              'shaft_del_Nm',
              'rms_error_capped_after_transient_rad_s', 'power_p05_W', 'power_p95_W'] + \
         [f'{k}_after_transient' for k in LIMIT_KEYS] + \
         [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
-    _write_csv(os.path.join(out, 'results', 'bins.csv'), bhead, [
+    write_csv(os.path.join(out, 'results', 'bins.csv'), bhead, [
         [b['controller'], b['wind_measurement'], b['label'], b['mean_speed'], b['region'],
          b['probability'], b['runs'],
          b['completed'], b['failed'], b['missing'], b['tower_del_Nm'], b['shaft_del_Nm'],
@@ -365,14 +366,14 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
     chead = ['controller', 'wind_measurement', 'label', 'bins_with_data', 'bins_in_campaign',
              'coverage', 'aep_MWh', 'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
     per_class = ['coverage', 'aep_MWh', 'lifetime_tower_del_Nm', 'lifetime_shaft_del_Nm']
-    _write_csv(os.path.join(out, 'results', 'controllers.csv'),
+    write_csv(os.path.join(out, 'results', 'controllers.csv'),
                chead + [f'class_{wc}_{k}' for wc in classes for k in per_class],
                [[e[k] for k in chead]
                 + [e.get('classes', {}).get(wc, {}).get(k) for wc in classes for k in per_class]
                 for e in summary['controllers']])
     ehead = ['label', 'channel', 'unit', 'max', 'max_case', 'max_speed_mps', 'max_seed', 'min',
              'min_case', 'min_speed_mps', 'min_seed']
-    _write_csv(os.path.join(out, 'results', 'extremes.csv'), ehead,
+    write_csv(os.path.join(out, 'results', 'extremes.csv'), ehead,
                [[x['label'], x['channel'], x['unit'], x['max'], x['max_case'], x['max_speed'],
                  x['max_seed'], x['min'], x['min_case'], x['min_speed'], x['min_seed']]
                 for x in summary.get('extremes', [])])

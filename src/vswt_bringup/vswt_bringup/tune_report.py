@@ -11,13 +11,14 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import os
 import shutil
 
 import yaml
+
+from vswt_analysis.campaign_report import write_csv
 
 from .tune_spec import CONSTRAINTS, OBJECTIVES, TuningSpec
 
@@ -85,10 +86,10 @@ def chosen_trial(spec: TuningSpec, front: list):
 def write_outputs(spec: TuningSpec, study, out: str, plots: bool = True) -> dict:
     """Write trials.csv, pareto.csv (+ pareto.png) and the chosen trial's variant file."""
     head, rows = trials_rows(spec, study)
-    _write_csv(os.path.join(out, 'trials.csv'), head, rows)
+    write_csv(os.path.join(out, 'trials.csv'), head, rows)
     front = pareto_front(spec, study)
     phead = ['number'] + [n for n, _ in spec.objectives] + [f'param_{p.name}' for p in spec.free]
-    _write_csv(os.path.join(out, 'pareto.csv'), phead,
+    write_csv(os.path.join(out, 'pareto.csv'), phead,
                [[t.number] + list(t.values) + [t.params.get(p.name) for p in spec.free]
                 for t in front])
     chosen = chosen_trial(spec, front)
@@ -172,16 +173,3 @@ def plot_front(spec: TuningSpec, study, front: list, chosen, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def _write_csv(path: str, head: list, rows: list) -> None:
-    tmp = f'{path}.tmp'
-    with open(tmp, 'w', encoding='utf-8', newline='') as f:
-        w = csv.writer(f)
-        w.writerow(head)
-        for r in rows:
-            w.writerow(['' if v is None or (isinstance(v, float) and not math.isfinite(v))
-                        else repr(v) if isinstance(v, float) else v for v in r])
-    os.replace(tmp, path)
-
-
