@@ -73,9 +73,14 @@ def _within(bias, spread, ref_bias, ref_spread):
 def test_the_measured_wind_is_as_good_as_the_study_says_and_a_constant_is_not(
         tmp_path, study, mode):
     out = tmp_path / mode
+    # the study's plant feels the hub point's wind (its loop predates the rotor-effective
+    # wind); the graph's plant is given the same, so both see one wind
+    hub = tmp_path / 'hub_point.yaml'
+    hub.write_text('wind:\n  ros__parameters:\n    plant_wind: hub_point\n')
     proc = run_cli(['run', '--scenario', ROOT / 'config' / 'scenarios' / 'turbulent.yaml',
                     '--controller', 'smc', '--params',
                     ROOT / 'config' / 'variants' / 'corrected' / 'smc_region3.yaml',
+                    '--params', hub,
                     '--horizon', HORIZON_S, '--wind-measurement', mode, '--out', out,
                     '--no-progress'], timeout=400)
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -20,11 +20,16 @@ ROOT = Path(__file__).resolve().parents[2]
 TURBULENT = ROOT / 'config' / 'scenarios' / 'turbulent.yaml'
 
 
-def recorded_wind(bag_dir, topic: str = '/truth/wind') -> tuple[np.ndarray, np.ndarray]:
-    """Return (header stamps [ns], wind speed [m/s]) of ``topic`` in the bag."""
+def recorded_wind(bag_dir, topic: str = '/truth/wind',
+                  field: str = 'hub_wind_speed') -> tuple[np.ndarray, np.ndarray]:
+    """Return (header stamps [ns], wind speed [m/s]) of ``topic``'s ``field`` in the bag.
+
+    ``/truth/wind``'s ``hub_wind_speed`` is the hub point's wind, the profile's own series;
+    its ``wind_speed`` the wind the plant feels (rotor-effective by default).
+    """
     from vswt_analysis.series import load_series
-    series = load_series(bag_dir, {topic: {'wind_speed': 1}})[topic]
-    return np.asarray(series.stamps, dtype=np.int64), np.asarray(series.values['wind_speed'])
+    series = load_series(bag_dir, {topic: {field: 1}})[topic]
+    return np.asarray(series.stamps, dtype=np.int64), np.asarray(series.values[field])
 
 
 def turbulent_profile(mean_speed: float, seed: int, turbulence_class: str = 'B'):
@@ -45,7 +50,7 @@ def expected_wind(stamps_ns, mean_speed: float, seed: int, turbulence_class: str
 
 def assert_seeded_turbulence(bag_dir, mean_speed: float, seed: int,
                              turbulence_class: str = 'B', what: str = '') -> np.ndarray:
-    """Assert the bag's ``/truth/wind`` is the NTM series of ``mean_speed`` and ``seed``.
+    """Assert the bag's ``/truth/wind`` hub point is the NTM series of ``mean_speed``, ``seed``.
 
     Returns the recorded speeds. Also checks that the regenerated record has the mean
     speed named (over its whole duration) and that the neighbouring seed's series would
