@@ -69,16 +69,25 @@ def _timing_records(bag_dir):
 LIVE_SPACING_NS = 50_000_000
 
 
+#: Decimated samples at the very end a client may miss: the run's end closes the server
+#: while the last sample can still be on its way (the view never holds the loop up).
+END_SAMPLES_MAY_MISS = 1
+
+
 def _assert_every_kept_stamp_from_the_first(stamps, last_ns, topic, context=''):
     """Assert the client got every decimated stamp (0, 50 ms, ...) from its first to the end.
 
     An order and a count instead of a wall-time window: when the client's subscription
-    took effect depends on the machine's load, what it gets after that does not.
+    took effect depends on the machine's load, what it gets after that does not. The
+    stream must reach the end of the run but for :data:`END_SAMPLES_MAY_MISS` samples.
     """
     assert stamps, f'{topic}: no message reached the client; {context}'
-    expected = list(range(0, last_ns + 1, LIVE_SPACING_NS))
-    expected = expected[expected.index(stamps[0]):] if stamps[0] in expected else None
-    assert stamps == expected, f'{topic}: got stamps {stamps}, not every 50 ms to the end'
+    kept = list(range(0, last_ns + 1, LIVE_SPACING_NS))
+    assert stamps[0] in kept and stamps[-1] in kept, f'{topic}: stamps off the grid {stamps}'
+    expected = kept[kept.index(stamps[0]):kept.index(stamps[-1]) + 1]
+    assert stamps == expected, f'{topic}: got stamps {stamps}, not every 50 ms'
+    assert kept.index(stamps[-1]) >= len(kept) - 1 - END_SAMPLES_MAY_MISS, (
+        f'{topic}: the stream stopped at {stamps[-1] * 1e-9:g} s of {kept[-1] * 1e-9:g} s')
 
 
 def test_a_paced_run_records_what_an_unpaced_run_records(tmp_path):
