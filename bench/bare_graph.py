@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -188,8 +189,11 @@ def run_bare(steps: int, env: dict | None = None) -> dict:
                 p.kill()
                 p.wait()
         reservation.release()
-    with open(result, encoding='utf-8') as f:
-        return json.load(f)
+    try:
+        with open(result, encoding='utf-8') as f:
+            return json.load(f)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def main(argv=None) -> int:
