@@ -131,6 +131,11 @@ def _num(value) -> float:
         else math.nan
 
 
+def metric_value(metrics: dict, key: str) -> float:
+    """Return the number at dotted ``key`` of a case's metrics (NaN if it is none)."""
+    return _num(_get(metrics, key))
+
+
 #: Times at the actuator limits after the transient, per case (``loads_after_transient``).
 LIMIT_KEYS = ('time_at_torque_limit_s', 'time_at_max_pitch_s', 'time_at_min_pitch_s')
 
@@ -248,10 +253,10 @@ def summarise(manifest: dict, results: dict) -> dict:
                                                m)
                 row[out_key.replace('_Nm', '_wohler_exponent')] = m
             row['rms_error_capped_reference_after_transient'] = (
-                _mean([_num(r['metrics'].get('rms_error_capped_reference_after_transient'))
+                finite_mean([_num(r['metrics'].get('rms_error_capped_reference_after_transient'))
                        for r in ok]))
             for key in LIMIT_KEYS:
-                row[key] = _mean([_num(_get(r['metrics'], f'loads_after_transient.{key}'))
+                row[key] = finite_mean([_num(_get(r['metrics'], f'loads_after_transient.{key}'))
                                   for r in ok])
             row['power_p05'], row['power_p95'] = _power_band(ok, float(group[0]['transient']))
             bins.append(row)
@@ -279,7 +284,8 @@ def _class_figure(entry: dict, wind_class: str, key: str) -> float:
     return entry.get('classes', {}).get(wind_class, entry).get(key, math.nan)
 
 
-def _mean(values) -> float:
+def finite_mean(values) -> float:
+    """Return the mean of the finite values (NaN if there is none)."""
     vals = [v for v in values if math.isfinite(v)]
     return sum(vals) / len(vals) if vals else math.nan
 

@@ -31,10 +31,11 @@ import time
 
 import yaml
 
+from vswt_analysis.campaign_report import finite_mean, metric_value
 from vswt_common.config import ConfigError, find_config
 
 from . import children
-from .tune_spec import TuningSpec, load_trial_campaign, number_ok
+from .tune_spec import TuningSpec, load_trial_campaign
 
 
 # ------------------------------------------------------------------------ a trial
@@ -87,23 +88,22 @@ def evaluate(spec: TuningSpec, manifest: dict, results: dict, turbine) -> dict:
     entry = summary['controllers'][0] if summary['controllers'] else {}
     bins = [b for b in summary['bins'] if b['completed']]
     weights = [b['probability'] for b in bins]
+    ok = [results[c['id']] for c in cases
+          if c['id'] in results and not _failed(results[c['id']])]
     values = {
         'tracking_rms': _weighted([b['rms_error_capped_reference_after_transient']
                                    for b in bins], weights),
         'aep': entry.get('aep_MWh', math.nan),
         'lifetime_tower_del': entry.get('lifetime_tower_del_Nm', math.nan),
         'lifetime_shaft_del': entry.get('lifetime_shaft_del_Nm', math.nan),
-        'pitch_travel': _mean([_metric(results[c['id']], 'loads_after_transient',
-                                       'pitch_travel_deg') for c in cases
-                               if c['id'] in results and not _failed(results[c['id']])]),
+        'pitch_travel': finite_mean([_metric(r, 'loads_after_transient.pitch_travel_deg')
+                                     for r in ok]),
     }
-    ok = [results[c['id']] for c in cases
-          if c['id'] in results and not _failed(results[c['id']])]
     measured = {
         'max_rotor_speed_ratio': max((_metric(r, 'max_rotor_speed') for r in ok),
                                      default=math.nan) / turbine.rated_rotor_speed,
-        'time_above_rated_power_s': max((_metric(r, 'loads_after_transient',
-                                                 'time_above_rated_power_s') for r in ok),
+        'time_above_rated_power_s': max((_metric(
+            r, 'loads_after_transient.time_above_rated_power_s') for r in ok),
                                         default=math.nan),
     }
     violations = {k: measured[k] - limit for k, limit in spec.constraints.items()}
@@ -122,16 +122,10 @@ def _failed(result: dict) -> bool:
     return result.get('status') != 'completed'
 
 
-def _metric(result: dict, *keys) -> float:
-    value = result.get('metrics') or {}
-    for k in keys:
-        value = value.get(k) if isinstance(value, dict) else None
-    return float(value) if number_ok(value) else math.nan
-
-
-def _mean(values) -> float:
-    good = [v for v in values if math.isfinite(v)]
-    return sum(good) / len(good) if good else math.nan
+def _metric(result: dict, key: str) -> float:
+    """Return the finite number at dotted ``key`` of a result's metrics, else NaN."""
+    value = metric_value(result.get('metrics') or {}, key)
+    return value if math.isfinite(value) else math.nan
 
 
 def _weighted(values, weights) -> float:

@@ -163,7 +163,7 @@ def load_tuning(path: str) -> TuningSpec:
     spec = TuningSpec(os.path.abspath(path), str(name), str(d['description']), ctrl,
                       int(d['region']), d['variant'], free, dict(cases), objectives,
                       dict(constraints), sampler, seed, trials)
-    load_trial_campaign(spec, os.path.dirname(spec.path), check_only=True)
+    load_trial_campaign(spec)
     return spec
 
 
@@ -248,21 +248,25 @@ def trial_campaign_data(spec: TuningSpec) -> dict:
     return data
 
 
-def load_trial_campaign(spec: TuningSpec, directory: str, check_only: bool = False):
-    """Write the trials' campaign file into ``directory`` and load it (its checks apply)."""
+def load_trial_campaign(spec: TuningSpec, directory: str | None = None):
+    """Write the trials' campaign file into ``directory`` and load it (its checks apply).
+
+    ``directory`` None checks the file only: it is written to a temporary directory (never
+    beside the tuning file, which may be an installed, read-only one).
+    """
+    import tempfile
+
     from .campaign import load_campaign
-    data = trial_campaign_data(spec)
-    path = os.path.join(directory, '.tune-campaign.yaml' if check_only else 'campaign.yaml')
-    os.makedirs(directory, exist_ok=True)
-    with open(path, 'w', encoding='utf-8') as f:
-        yaml.safe_dump(data, f, sort_keys=False)
-    try:
-        campaign = load_campaign(path, what='tuning cases')
-    except ConfigError as exc:
-        raise ConfigError(f'{spec.path}: cases: {str(exc).split(": ", 1)[-1]}') from None
-    finally:
-        if check_only:
-            os.unlink(path)
+    with tempfile.TemporaryDirectory(prefix='vswt-tune-') as tmp:
+        where = tmp if directory is None else directory
+        os.makedirs(where, exist_ok=True)
+        path = os.path.join(where, 'campaign.yaml')
+        with open(path, 'w', encoding='utf-8') as f:
+            yaml.safe_dump(trial_campaign_data(spec), f, sort_keys=False)
+        try:
+            campaign = load_campaign(path, what='tuning cases')
+        except ConfigError as exc:
+            raise ConfigError(f'{spec.path}: cases: {str(exc).split(": ", 1)[-1]}') from None
     if spec.controller in SINGLE_REGION_LAWS:
         from vswt_analysis.scenario_set import region_of
         from vswt_common.turbine import load_turbine_parameters
