@@ -217,9 +217,14 @@ def test_an_independent_client_sees_the_bags_values_during_a_distributed_run(tmp
         assert msg.rotor_speed == bag_values[stamp]
     assert got.times and max(got.times) <= 4_000_000_000
     live = json.loads(stdout)['live']
-    # every message streamed to the client arrived (a count, not a wall-time window)
-    assert live['streamed'] == sum(len(got.messages.get(t, [])) for t in
-                                   ('/rotor_speed', '/command')), (live, stdout)
+    # every message streamed to the client arrived (a count, not a wall-time window), but
+    # for the end samples the run's end may cut off, each of which the server counted
+    missed_at_end = 0
+    for topic in ('/rotor_speed', '/command'):
+        kept = list(range(0, max(dict(bag[topic])) + 1, LIVE_SPACING_NS))
+        missed_at_end += len(kept) - 1 - kept.index(got.messages[topic][-1][0])
+    received = sum(len(got.messages.get(t, [])) for t in ('/rotor_speed', '/command'))
+    assert live['streamed'] - received == missed_at_end, (live, received, missed_at_end)
 
 
 @pytest.mark.parametrize('args, text', [

@@ -40,6 +40,10 @@ DEFAULT_BACKLOG = 4096
 #: message: on two cores each wake-up delays some hop of the lockstep graph. Handed over in
 #: bursts, they wake both once per burst.
 DEFAULT_FLUSH_INTERVAL_S = 0.05
+#: Wall seconds the server stays up after its last burst when a client is watching, so the
+#: burst can reach the client before the connection closes. foxglove-sdk has no way to
+#: wait for a client's queue to drain; a client that is slower than this misses the end.
+DEFAULT_CLOSE_LINGER_S = 0.25
 _SDK_LOSSY_LOGGER = 'foxglove.websocket.connected_client.send_lossy'
 
 #: Channels the live view adds to the recorded ones (never recorded): topic -> type.
@@ -334,12 +338,23 @@ class LiveServer:
                 'streamed': self.streamed, 'decimated': self.decimated,
                 'unwatched': self.unwatched, 'overflows': self._overflows.count}
 
-    def close(self) -> None:
-        """Stop the server (clients see the connection close)."""
+    def close(self, linger: float = DEFAULT_CLOSE_LINGER_S) -> None:
+        """Stop the server (clients see the connection close).
+
+        Parameters
+        ----------
+        linger : float
+            Wall seconds to keep serving after the last burst, if a message was streamed
+            to a client since the last burst (:data:`DEFAULT_CLOSE_LINGER_S`); 0 to stop
+            at once.
+        """
         if self._closed:
             return
         try:
+            to_deliver = bool(self._pending) and self.streamed > 0
             self.flush()
+            if to_deliver and linger > 0:
+                time.sleep(linger)       # the SDK's sender has no drain to wait on
         finally:
             self._closed = True
         try:
