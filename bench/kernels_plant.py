@@ -100,9 +100,10 @@ def main(argv=None):
     params = load_turbine_parameters()
     model = TurbineModel(params)
     unc = Uncertainty()
-    rows = []
 
-    for region in ('II', 'III'):
+    def plant_rows(region):
+        """Return the plant rows of one region (its closures bind this call's values)."""
+        rows = []
         if region == 'II':
             wind = SinusoidWind(mean=7.0, amplitude=4.0, frequency=0.1, phase=0.0)
             control = SwtcController(params)
@@ -175,6 +176,11 @@ def main(argv=None):
         rows.append(('  uncertainty_term_into kernel alone', None,
                      per_call(lambda: [uncertainty_term_into(x, t, c, o8) for x, t in tx],
                               STEPS, repeats)))
+        return rows
+
+    rows = []
+    for region in ('II', 'III'):
+        rows += plant_rows(region)
 
     # wind profiles, 60,000 calls at the 10 ms steps of a 600 s run
     times = (np.arange(60000) * T).tolist()
@@ -187,17 +193,18 @@ def main(argv=None):
                  per_call(lambda: [turb(t) for t in times], len(times), repeats)))
     with tempfile.TemporaryDirectory() as tmp:
         rng = np.random.default_rng(0)
-        for n in (400, 12000):
+        def csv_row(n):
             sample_t = np.arange(n) * (620.0 / n)
             path = Path(tmp) / f'w{n}.csv'
             path.write_text('time,wind_speed\n' + ''.join(
                 f'{float(a)!r},{float(b)!r}\n'
-                for a, b in zip(sample_t, rng.uniform(3.0, 25.0, n))))
+                for a, b in zip(sample_t, rng.uniform(3.0, 25.0, n), strict=True)))
             csv = CsvWind(str(path))
-            rows.append((f'wind csv/hh/bts interpolation profile(t), {n} samples',
-                         per_call(lambda: [ref.ref_interpolate(csv.times, csv.speeds, t)
-                                           for t in times], len(times), repeats),
-                         per_call(lambda: [csv(t) for t in times], len(times), repeats)))
+            return (f'wind csv/hh/bts interpolation profile(t), {n} samples',
+                    per_call(lambda: [ref.ref_interpolate(csv.times, csv.speeds, t)
+                                      for t in times], len(times), repeats),
+                    per_call(lambda: [csv(t) for t in times], len(times), repeats))
+        rows += [csv_row(n) for n in (400, 12000)]
     sinus = SinusoidWind(mean=7.0, amplitude=4.0, frequency=0.1, phase=0.0)
     rows.append(('wind sinusoid profile(t) (unchanged formula)', None,
                  per_call(lambda: [sinus(t) for t in times], len(times), repeats)))

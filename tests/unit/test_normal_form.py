@@ -44,6 +44,21 @@ def central(fun, x, direction, h):
     return (fun(x + h * direction) - fun(x - h * direction)) / (2.0 * h)
 
 
+def z_component(nf, v, u, d, k):
+    """Return Z_k+1 of the normal form as a function of the state alone (v, u, d bound)."""
+    return lambda y: nf.evaluate(y, v, u, d, False).z[k]
+
+
+def z3_dot_of(nf, v, u, d):
+    """Return dZ3/dt of the normal form as a function of the state alone (v, u, d bound)."""
+    return lambda y: nf.evaluate(y, v, u, d, False).z3_dot()
+
+
+def first_component(fun):
+    """Return the first component of a vector field, as a function of the state."""
+    return lambda y: fun(y)[0]
+
+
 def rel(a, b):
     return abs(a - b) / max(abs(b), 1e-12)
 
@@ -61,8 +76,8 @@ def test_relative_degree_is_three_for_both_inputs(nf, points):
     e7, e8 = np.eye(8)[6], np.eye(8)[7]
     for region, v, x, u, d in points:
         for e in (e7, e8):
-            z1 = central(lambda y: nf.evaluate(y, v, u, d, False).z[0], x, e, 1e-3)
-            z2 = central(lambda y: nf.evaluate(y, v, u, d, False).z[1], x, e, 1e-3)
+            z1 = central(z_component(nf, v, u, d, 0), x, e, 1e-3)
+            z2 = central(z_component(nf, v, u, d, 1), x, e, 1e-3)
             assert z1 == 0.0 and abs(z2) < 1e-12
         t = nf.evaluate(x, v, u, d)
         assert t.a[0] < -1e-4 and t.a[1] < -1e-4     # both inputs act on Z3-dot
@@ -79,8 +94,9 @@ def test_z3_and_lf3h_against_finite_differences(nf, model, points):
     for region, v, x, u, d in points:
         F = model.nominal_dynamics(x, v) + d
         t = nf.evaluate(x, v, u, d)
-        z3 = central(lambda y: model.nominal_dynamics(y, v)[0] + d[0], x, F, 1e-4)
-        l3 = central(lambda y: nf.evaluate(y, v, u, d, False).z[2], x, F, 1e-4)
+        z3 = central(first_component(lambda y, v=v, d=d: model.nominal_dynamics(y, v) + d), x, F,
+                     1e-4)
+        l3 = central(z_component(nf, v, u, d, 2), x, F, 1e-4)
         assert rel(t.z[2], z3) < 1e-7
         assert rel(t.lf3h, l3) < 1e-7
 
@@ -89,8 +105,8 @@ def test_a_bar_against_finite_differences(nf, model, points):
     """ā = L_g L_F^2 h: pitch (Region III, per deg) and torque (Region II, per N m)."""
     for region, v, x, u, d in points:
         t = nf.evaluate(x, v, u, d)
-        a1 = central(lambda y: nf.evaluate(y, v, u, d, False).z[2], x, np.eye(8)[6], 1e-3)
-        a2 = central(lambda y: nf.evaluate(y, v, u, d, False).z[2], x, np.eye(8)[7], 1.0)
+        a1 = central(z_component(nf, v, u, d, 2), x, np.eye(8)[6], 1e-3)
+        a2 = central(z_component(nf, v, u, d, 2), x, np.eye(8)[7], 1.0)
         assert rel(t.a[0], a1 * model.g7) < 1e-7
         assert rel(t.a[1], a2 * model.g8) < 1e-7
         # eq. (53) prints A12 A28 g8 for Region II: a constant
@@ -103,7 +119,7 @@ def test_upsilon_c_against_finite_differences(nf, model, points):
     for region, v, x, u, d in points:
         t = nf.evaluate(x, v, u, d)
         field = model.derivatives(0.0, x, u, v) + d
-        y4 = central(lambda y: nf.evaluate(y, v, u, d, False).z3_dot(), x, field, 1e-4)
+        y4 = central(z3_dot_of(nf, v, u, d), x, field, 1e-4)
         assert rel(t.upsilon_c, y4) < 1e-7
         assert t.z3_dot() == pytest.approx(t.b_bar(region) + t.a_bar(region) * u[
             region_input_index(region)], rel=1e-12)
@@ -249,10 +265,10 @@ def test_printed_b_bar_misses_terms_and_printed_lf2h_is_right(nf, model, params)
             x[6] = 3.0
         field = absolute_wind_field(model, v)
         F = field(x)
-        z3 = central(lambda y: field(y)[0], x, F, 1e-4)
+        z3 = central(first_component(field), x, F, 1e-4)
 
-        def z3_of(y):
-            return central(lambda w: field(w)[0], y, field(y), 1e-4)
+        def z3_of(y, field=field):
+            return central(first_component(field), y, field(y), 1e-4)
         l3 = central(z3_of, x, F, 1e-3)
         de = derived_partials(nf, params, x[0], x[5], v)
         P = de['54'] + model.A11
