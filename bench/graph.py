@@ -128,7 +128,7 @@ def run_parallel_controllers(n_controllers: int, horizon: float,
         clock['subscribers'].append(f'{topic}=recorder')
     launch_file = os.path.join(out, 'launch.yaml')
     with open(launch_file, 'w', encoding='utf-8') as f:
-        yaml.dump(params, f, Dumper=L._NoAliasDumper, sort_keys=False)
+        yaml.dump(params, f, Dumper=L.NoAliasDumper, sort_keys=False)
     args = graph.param_args(launch_file)
     reservation = L.DomainReservation()
     env = L.ros_environment(reservation.domain_id)
@@ -136,11 +136,11 @@ def run_parallel_controllers(n_controllers: int, horizon: float,
     t0 = time.monotonic()
     rc = -1
     try:
-        commands = [(name, [L._program(name)] + args) for name in graph.control_nodes]
-        commands += [(name, [L._program(graph.controller)] + args +
+        commands = [(name, [L.program(name)] + args) for name in graph.control_nodes]
+        commands += [(name, [L.program(graph.controller)] + args +
                       ['-r', f'__node:={name}', '-r', f'/command:=/bench/command_{name}'])
                      for name in extra]
-        commands += [(name, [L._program(name)] + args) for name in ('recorder', 'clock')]
+        commands += [(name, [L.program(name)] + args) for name in ('recorder', 'clock')]
         for name, cmd in commands:
             with open(os.path.join(out, 'logs', f'{name}.log'), 'w', encoding='utf-8') as log:
                 procs[name] = children_of_bench.popen(cmd, stdout=log, stderr=subprocess.STDOUT,
@@ -152,7 +152,7 @@ def run_parallel_controllers(n_controllers: int, horizon: float,
         if rc is None:
             rc = -9
     finally:
-        L._stop(procs)
+        L.stop_processes(procs)
         reservation.release()
     with open(os.path.join(out, 'logs', 'clock.log'), encoding='utf-8', errors='replace') as f:
         text = f.read()

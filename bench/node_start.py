@@ -36,7 +36,7 @@ t0 = time.perf_counter()
 import yaml
 import rclpy
 from vswt_bringup.compare import variant_files
-from vswt_bringup.launch import Graph, RunOptions, _NoAliasDumper
+from vswt_bringup.launch import Graph, RunOptions, NoAliasDumper
 from vswt_common.runner import load_parameter_sources
 from vswt_common.lockstep import NodeSetup
 from vswt_controller.qsmc_node import QsmcNode
@@ -46,7 +46,7 @@ graph = Graph(RunOptions(controller='qsmc', extra_files=files))
 tmp = tempfile.mkdtemp(prefix='vswt-bench-start-')
 launch_file = os.path.join(tmp, 'launch.yaml')
 with open(launch_file, 'w', encoding='utf-8') as f:
-    yaml.dump(graph.launch_params(tmp, False, ''), f, Dumper=_NoAliasDumper, sort_keys=False)
+    yaml.dump(graph.launch_params(tmp, False, ''), f, Dumper=NoAliasDumper, sort_keys=False)
 setup = NodeSetup('qsmc', load_parameter_sources(graph.param_args(launch_file)))
 rclpy.init()
 node = QsmcNode(setup)

@@ -27,7 +27,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rcl_interfaces.srv import DescribeParameters
 from vswt_bringup.compare import variant_files
-from vswt_bringup.launch import Graph, RunOptions, _NoAliasDumper
+from vswt_bringup.launch import Graph, RunOptions, NoAliasDumper
 from vswt_common.lockstep import NodeSetup
 from vswt_common.nodes import node_class
 from vswt_common.runner import load_parameter_sources
@@ -37,7 +37,7 @@ tmp = tempfile.mkdtemp()
 launch = os.path.join(tmp, 'launch.yaml')
 with open(launch, 'w') as f:
     yaml.dump(g.launch_params(os.path.join(tmp, 'bag'), False, os.path.join(tmp, 's.json')),
-              f, Dumper=_NoAliasDumper)
+              f, Dumper=NoAliasDumper)
 sources = load_parameter_sources(g.param_args(launch))
 rclpy.init()
 asker = rclpy.create_node('asker')

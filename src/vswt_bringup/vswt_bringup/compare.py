@@ -130,7 +130,7 @@ def controller_availability(name: str) -> tuple[bool, str]:
     if not found:
         return False, f'module {module} is not installed'
     try:
-        launch._program(name)
+        launch.program(name)
     except ConfigError:
         return False, f'console script vswt-{name} is not installed'
     return True, ''
