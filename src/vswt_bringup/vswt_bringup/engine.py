@@ -68,7 +68,7 @@ class Recording:
         out = {}
         for topic, fields in wanted.items():
             rows = self.rows.get(topic, [])
-            names = _FIELDS_OF.get(topic)
+            names = FIELDS_OF.get(topic)
             stamps = np.arange(len(rows), dtype=np.int64) * period_ns
             values = {}
             for name, width in fields.items():
@@ -97,7 +97,8 @@ def _fields_of() -> dict[str, tuple[str, ...]]:
     }
 
 
-_FIELDS_OF = _fields_of()
+#: Step topic -> the names of its message fields the core engine records.
+FIELDS_OF = _fields_of()
 
 
 def check_core(graph, options) -> None:
@@ -172,7 +173,7 @@ class CoreLoop:
         from vswt_controller.steps import ControllerFault
         from vswt_observers.steps import estimate_fault
         rec = self.recording.rows
-        for topic in _FIELDS_OF:
+        for topic in FIELDS_OF:
             rec.setdefault(topic, [])
         true_wind, control_wind = rec[topics.TRUE_WIND], rec[topics.WIND]
         speed_rows, truth_rows = rec[topics.ROTOR_SPEED], rec[topics.PLANT_STATE]
@@ -273,7 +274,7 @@ def run_core(graph, setups: dict, progress: bool = False) -> tuple[int, str, dic
 def all_fields() -> dict[str, dict[str, int]]:
     """Every field of the step topics the engine produces (topic -> field -> width)."""
     return {topic: {name: (8 if name == 'disturbance' else 1) for name in names}
-            for topic, names in _FIELDS_OF.items()}
+            for topic, names in FIELDS_OF.items()}
 
 
 def compare_to_bag(recording: Recording, bag_dir, period_ns: int) -> dict:

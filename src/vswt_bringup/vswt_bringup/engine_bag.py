@@ -38,7 +38,7 @@ def write_bag(bag_dir: str, recording, setups: dict, controller: str,
     """Write ``recording`` (:class:`vswt_bringup.engine.Recording`) as a bag; return its count."""
     from vswt_bag import BagWriter, QosProfile, qos_profiles_yaml
 
-    from .engine import _FIELDS_OF
+    from .engine import FIELDS_OF
     qos = qos_profiles_yaml([QosProfile(depth=topics.STEP_HISTORY_DEPTH,
                                         durability='transient_local')])
     n_steps = max((len(r) for r in recording.rows.values()), default=0)
@@ -52,7 +52,7 @@ def write_bag(bag_dir: str, recording, setups: dict, controller: str,
                 continue
             text, encode = _encoder(type_name)
             channel = writer.add_topic(topic, type_name, text, qos)
-            names = _FIELDS_OF.get(topic, ())
+            names = FIELDS_OF.get(topic, ())
             for k, row in enumerate(rows[topic]):
                 stamp_ns = k * period_ns
                 stamp = {'sec': stamp_ns // NS_PER_S, 'nanosec': stamp_ns % NS_PER_S}
