@@ -54,3 +54,65 @@ def test_controllers_have_law_steps_with_inputs():
         law_step_class('plant')
     with pytest.raises(KeyError, match='no ROS-free step'):
         step_class('clock')
+
+
+def test_the_docs_node_table_is_the_one_generated_from_the_table():
+    proc = subprocess.run([sys.executable, str(ROOT / 'tools' / 'node_table.py'), '--check'],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    text = (ROOT / 'docs' / 'architecture.md').read_text()
+    from vswt_common.nodes import markdown_table
+    table = markdown_table()
+    assert table in text
+    for name in NODES:                        # a row per node
+        assert f'| `{name}` |' in table
+
+
+def test_node_table_check_fails_on_a_drifted_document(tmp_path, monkeypatch):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('node_table', ROOT / 'tools' / 'node_table.py')
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    doc = tmp_path / 'architecture.md'
+    text = (ROOT / 'docs' / 'architecture.md').read_text()
+    doc.write_text(text.replace('| `smo` | observer |', '| `smo` | controller |'))
+    monkeypatch.setattr(tool, 'DOC', doc)
+    assert tool.main(['--check']) == 1
+    assert tool.main([]) == 0                 # the generator writes it back
+    assert doc.read_text() == text
+
+
+def test_the_launchers_topology_comes_from_the_rows():
+    from vswt_common import topics
+    pubs, subs = NODES['wind'].endpoints({'publish_control_wind': False})
+    assert pubs == [topics.TRUE_WIND] and subs == [topics.CLOCK]
+    assert NODES['wind'].endpoints({})[0] == [topics.TRUE_WIND, topics.WIND]
+    assert topics.DISTURBANCE_ESTIMATE in NODES['smo'].endpoints(
+        {'disturbance_feedback': True})[1]
+    assert topics.DISTURBANCE_ESTIMATE not in NODES['smo'].endpoints({})[1]
+    from vswt_controller.steps import INPUT_TOPICS
+    for name in CONTROLLER_NODES:             # a controller: /command from its law's inputs
+        pubs, subs = NODES[name].endpoints({})
+        assert pubs == [topics.COMMAND]
+        assert subs == [INPUT_TOPICS[i] for i in law_step_class(name).inputs]
+
+
+def test_schemas_and_required_observers_are_derived_from_the_rows():
+    from vswt_common import schemas
+    from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+    assert schemas.CONTROLLERS == CONTROLLER_NODES
+    assert schemas.OBSERVERS == tuple(n for n, s in NODES.items() if s.kind == 'observer')
+    for name in schemas.CONTROLLERS + schemas.OBSERVERS:
+        assert schemas.settings_class(name).__name__ == NODES[name].settings.split(':')[1]
+    assert REQUIRED_OBSERVERS == {n: s.observers for n, s in NODES.items() if s.observers}
+    assert set(REQUIRED_OBSERVERS) == {'qsmc', 'smc', 'qsmc_full', 'smc_full'}
+
+
+def test_register_refuses_a_taken_name_and_a_late_call():
+    from vswt_common import nodes
+    with pytest.raises(ValueError, match='already in the node table'):
+        nodes.register(NODES['swtc'])
+    import vswt_common.schemas  # noqa: F401  (the tables are derived now)
+    with pytest.raises(RuntimeError, match='before importing vswt_common.schemas'):
+        nodes.register(nodes.controller('late', 'm:N', 'm:S', 'm:P'))
+    assert 'late' not in NODES

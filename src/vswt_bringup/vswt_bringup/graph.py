@@ -54,29 +54,12 @@ CONTROLLER_PROCESS = 'controller'
 def node_endpoints(name: str, values: dict) -> tuple[list[str], list[str]]:
     """Return the step topics vswt node ``name`` publishes and those it subscribes to.
 
-    From the node classes (a controller's ``inputs``) and its parameters (the SMO's
-    ``disturbance_feedback``): what the clock waits for in the ROS graph before step 0 and
-    what the recorder counts at every step.
+    From the node table (:meth:`vswt_common.nodes.NodeSpec.endpoints`: a controller's law
+    inputs, the wind's ``publish_control_wind``, the SMO's ``disturbance_feedback``): what
+    the clock waits for in the ROS graph before step 0 and what the recorder counts at
+    every step.
     """
-    if name == 'wind':      # /wind too only with wind_measurement "true"
-        return ([topics.TRUE_WIND] + ([topics.WIND] if values.get('publish_control_wind', True)
-                                      else [])), [topics.CLOCK]
-    if name == 'plant':
-        return [topics.ROTOR_SPEED, topics.PLANT_STATE], [topics.TRUE_WIND, topics.COMMAND]
-    if name == 'anemometer':
-        return [topics.WIND], [topics.TRUE_WIND, topics.PLANT_STATE]
-    if name == 'wind_estimator':
-        return [topics.WIND], [topics.ROTOR_SPEED, topics.COMMAND]
-    if name == 'smo':
-        subs = [topics.ROTOR_SPEED, topics.WIND, topics.COMMAND]
-        if values.get('disturbance_feedback'):
-            subs.append(topics.DISTURBANCE_ESTIMATE)
-        return [topics.STATE_ESTIMATE], subs
-    if name == 'nfdo':
-        return [topics.DISTURBANCE_ESTIMATE], [topics.STATE_ESTIMATE, topics.WIND,
-                                               topics.COMMAND]
-    from vswt_controller.steps import INPUT_TOPICS
-    return [topics.COMMAND], [INPUT_TOPICS[i] for i in nodes.step_class(name).inputs]
+    return NODES[name].endpoints(values)
 
 
 #: The engines a run can take: the node graph (the product) or the ROS-free core engine.

@@ -19,13 +19,15 @@ from typing import Iterator
 import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.exit_codes import ExitCode
+from vswt_common.nodes import NODES, names_of
 
 HANDSHAKE_PREFIX = '/vswt/'
 #: Control-side topics a re-run node may read (the measurement, the wind, the commands
 #: and the estimates): never ground truth.
 CONTROL_INPUTS = (topics.ROTOR_SPEED, topics.WIND, topics.COMMAND, topics.STATE_ESTIMATE,
                   topics.DISTURBANCE_ESTIMATE)
-OBSERVER_OUTPUTS = {'smo': (topics.STATE_ESTIMATE,), 'nfdo': (topics.DISTURBANCE_ESTIMATE,)}
+#: Observer -> the step topics it publishes (the node table's).
+OBSERVER_OUTPUTS = {n: tuple(NODES[n].endpoints()[0]) for n in names_of('observer')}
 RECORDER_NAME = 'recorder'
 EXIT_BAD_INPUT = ExitCode.BAD_INPUT
 

@@ -19,11 +19,11 @@ from pathlib import Path
 import vswt_bag as bagmod
 from vswt_common import topics
 from vswt_common.config import ConfigError
+from vswt_common.nodes import NODES, names_of
 
-from .graph import NODE_CLASSES, write_params_file
+from .graph import write_params_file
 from .launch import prepare_out
 from .replay_plan import (
-    OBSERVER_OUTPUTS,
     RECORDER_NAME,
     Plan,
     ReplayError,
@@ -109,20 +109,29 @@ def comparison_lines(cmp: dict) -> list[str]:
     return lines
 
 
+#: The kinds of nodes ``--rerun`` can step (the node table's ``kind``).
+RERUN_KINDS = ('observer', 'controller')
+
+
+def rerun_choices() -> list[str]:
+    """Return the nodes ``--rerun`` accepts: the observers, then the controllers."""
+    return [n for kind in RERUN_KINDS for n in names_of(kind)]
+
+
 def outputs_of(name: str) -> tuple[str, ...]:
-    """Return the step topics node ``name`` publishes when re-run (() if none)."""
-    from vswt_common import schemas
-    if name in OBSERVER_OUTPUTS:
-        return OBSERVER_OUTPUTS[name]
-    if name in schemas.CONTROLLERS:
-        return (topics.COMMAND,)
-    return ()
+    """Return the step topics node ``name`` publishes when re-run (() if none).
+
+    With the default parameters (:meth:`vswt_common.nodes.NodeSpec.endpoints`).
+    """
+    spec = NODES.get(name)
+    if spec is None or spec.kind not in RERUN_KINDS:
+        return ()
+    return tuple(spec.endpoints()[0])
 
 
 def _rerun_nodes(text: str) -> list[str]:
     names = [n for n in re.split(r'[,\s]+', text.strip()) if n]
-    from vswt_common import schemas
-    known = [n for n in list(schemas.OBSERVERS) + list(schemas.CONTROLLERS) if n in NODE_CLASSES]
+    known = rerun_choices()
     if not names:
         raise ReplayError('--rerun needs a node name, e.g. --rerun smo')
     for n in names:

@@ -20,30 +20,16 @@ from collections.abc import Iterator, Mapping
 from collections.abc import Set as AbstractSet
 
 from .config import Param
+from .nodes import settings_of
 from .parameters import schema_of
 from .schemas_wind_measurement import WIND_MEASUREMENT_PARAMETERS, WIND_MEASUREMENTS
 
 #: Controller node name (= console script ``vswt-<name>``) -> ``module:Class`` of the
-#: settings dataclass its parameters are generated from.
-CONTROLLER_PARAMETERS = {
-    'swtc': 'vswt_controller.swtc:SwtcParameters',
-    'openloop': 'vswt_controller.openloop:OpenLoopParameters',
-    'qsmc': 'vswt_controller.qsmc:QsmcParameters',
-    'smc': 'vswt_controller.smc:SmcParameters',
-    'pi': 'vswt_controller.pi:PiParameters',
-    'qft': 'vswt_controller.qft:QftParameters',
-    'rosco': 'vswt_controller.discon:RoscoParameters',
-    'swtc_pi': 'vswt_controller.full_range:SwtcPiParameters',
-    'qft_full': 'vswt_controller.full_range:QftFullParameters',
-    'smc_full': 'vswt_controller.full_range:SmcFullParameters',
-    'qsmc_full': 'vswt_controller.full_range:QsmcFullParameters',
-}
+#: settings dataclass its parameters are generated from (the node table's ``settings``).
+CONTROLLER_PARAMETERS = settings_of('controller')
 
 #: Observer node name -> ``module:Class`` of its settings dataclass, in pipeline order.
-OBSERVER_PARAMETERS = {
-    'smo': 'vswt_observers.smo:SmoParameters',
-    'nfdo': 'vswt_observers.nfdo:NfdoParameters',
-}
+OBSERVER_PARAMETERS = settings_of('observer')
 
 CONTROLLERS = tuple(CONTROLLER_PARAMETERS)
 """Controller nodes the launcher knows, by node name (= console script ``vswt-<name>``)."""

@@ -1,6 +1,8 @@
 """Which observers each controller needs (see :mod:`.schemas` for the parameters)."""
 
-#: Observers a controller needs in the graph; the launcher adds them when a scenario
-#: does not name them.
-REQUIRED_OBSERVERS = {'qsmc': ('smo', 'nfdo'), 'smc': ('smo', 'nfdo'),
-                      'qsmc_full': ('smo', 'nfdo'), 'smc_full': ('smo', 'nfdo')}
+from .nodes import NODES
+
+#: Observers a controller needs in the graph (the node table's ``observers``); the
+#: launcher adds them when a scenario does not name them.
+REQUIRED_OBSERVERS = {name: spec.observers for name, spec in NODES.items()
+                      if spec.kind == 'controller' and spec.observers}

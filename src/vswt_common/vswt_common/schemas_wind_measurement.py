@@ -10,6 +10,8 @@ value lives once, in config/wind_measurement.yaml, which the launcher passes to 
 before the scenario, so a scenario may override any of them (docs/wind_measurement.md).
 """
 
+from .nodes import settings_of
+
 #: The values of the scenario's ``wind_measurement`` (as :mod:`.wind_measurement`).
 WIND_MEASUREMENTS = ('true', 'anemometer', 'estimator')
 
@@ -19,7 +21,4 @@ WIND_MEASUREMENT_NODES = {'true': 'wind', 'anemometer': 'anemometer',
 
 #: Wind-measurement node -> ``module:Class`` of the settings dataclass its parameters are
 #: generated from (``PARAM_PREFIX`` = ``'<node>.'``).
-WIND_MEASUREMENT_PARAMETERS = {
-    'anemometer': 'vswt_plant.anemometer:AnemometerParameters',
-    'wind_estimator': 'vswt_observers.wind_estimator:WindEstimatorParameters',
-}
+WIND_MEASUREMENT_PARAMETERS = settings_of('measurement')
