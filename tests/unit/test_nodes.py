@@ -116,3 +116,16 @@ def test_register_refuses_a_taken_name_and_a_late_call():
     with pytest.raises(RuntimeError, match='before importing vswt_common.schemas'):
         nodes.register(nodes.controller('late', 'm:N', 'm:S', 'm:P'))
     assert 'late' not in NODES
+
+
+def test_replays_rerun_choices_and_outputs_come_from_the_rows():
+    from vswt_bringup.replay_rerun import outputs_of, rerun_choices
+    from vswt_common import topics
+    kinds = [NODES[n].kind for n in rerun_choices()]
+    assert kinds == sorted(kinds, key=('observer', 'controller').index)   # observers first
+    assert set(rerun_choices()) == {n for n, s in NODES.items()
+                                    if s.kind in ('observer', 'controller')}
+    assert outputs_of('smo') == (topics.STATE_ESTIMATE,)
+    assert outputs_of('nfdo') == (topics.DISTURBANCE_ESTIMATE,)
+    assert outputs_of('qsmc') == (topics.COMMAND,)
+    assert outputs_of('plant') == () and outputs_of('nonesuch') == ()
