@@ -130,9 +130,10 @@ def main() -> int:
     t0 = time.monotonic()
     seq = []
     for case in cases:
-        r = cp.run_case(case, seq_out)
+        r = cp.run_case(case, seq_out).to_dict()
         seq.append(r)
-        print(f'  sequential {cp.case_label(case)}: {r["status"]} in {r["wall_time_s"]:.1f} s',
+        print(f'  sequential {cp.case_label(case.to_dict())}: {r["status"]} in '
+              f'{r["wall_time_s"]:.1f} s',
               flush=True)
     seq_wall = time.monotonic() - t0
     load_mid = _load()
@@ -150,12 +151,12 @@ def main() -> int:
     busy: dict = {}
     walls = []
     for case in cases:
-        with open(os.path.join(out, case['dir'], 'result.json'), encoding='utf-8') as f:
+        with open(os.path.join(out, case.dir, 'result.json'), encoding='utf-8') as f:
             r = json.load(f)
         busy[r['pid']] = busy.get(r['pid'], 0.0) + r['wall_time_s']
         walls.append(r['wall_time_s'])
     same = all(
-        json.load(open(os.path.join(out, c['dir'], 'result.json'), encoding='utf-8'))['metrics']
+        json.load(open(os.path.join(out, c.dir, 'result.json'), encoding='utf-8'))['metrics']
         == json.loads(json.dumps(nan_to_none(s['metrics'])))
         for c, s in zip(cases, seq))
     busiest = max(busy.values())

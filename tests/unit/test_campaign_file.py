@@ -27,8 +27,13 @@ def _write(tmp_path, **changes):
     return path
 
 
+def _entries(campaign, turbine):
+    """Return the campaign's cases as their manifest entries (what the files rely on)."""
+    return [c.to_dict() for c in cp.expand(campaign, turbine)]
+
+
 def _expand(tmp_path, turbine, **changes):
-    return cp.expand(cp.load_campaign(str(_write(tmp_path, **changes))), turbine)
+    return _entries(cp.load_campaign(str(_write(tmp_path, **changes))), turbine)
 
 
 def test_expansion_is_deterministic_and_ordered(tmp_path, turbine, monkeypatch):
@@ -122,31 +127,31 @@ def test_explicit_seeds_are_those_of_every_speed_and_controller(tmp_path, turbin
     data = yaml.safe_load(SMOKE.read_text())
     del data['seeds_per_speed'], data['seed']
     data['seeds'] = [7, 3]
-    cases = cp.expand(cp.load_campaign(str(_write_data(tmp_path, data))), turbine)
+    cases = _entries(cp.load_campaign(str(_write_data(tmp_path, data))), turbine)
     assert [(c['mean_speed'], c['seed_index'], c['seed'], c['controller']) for c in cases] == [
         (v, i, s, ctrl) for v in (8.0, 14.0) for i, s in enumerate((7, 3))
         for ctrl in ('rosco', 'qft')]
     assert len({c['id'] for c in cases}) == 8
     # the turbulent campaign (the README's set) lists seeds 1, 2, 3
-    turbulent = cp.expand(cp.load_campaign('turbulent'), turbine)
+    turbulent = _entries(cp.load_campaign('turbulent'), turbine)
     assert sorted({c['seed'] for c in turbulent}) == [1, 2, 3] and len(turbulent) == 60
 
 
 def test_a_selection_of_seeds_and_winds_is_a_part_of_the_whole_campaign(turbine,
                                                                         monkeypatch):
-    from vswt_bringup.commands.campaign import select
+    from vswt_bringup.campaign import select
     monkeypatch.chdir(ROOT)
     modes = ['true', 'anemometer', 'estimator']
-    whole = cp.expand(select(cp.load_campaign('turbulent'), modes=modes), turbine)
-    part = cp.expand(select(cp.load_campaign('turbulent'), [1], modes), turbine)
-    plain = cp.expand(cp.load_campaign('turbulent'), turbine)
+    whole = _entries(select(cp.load_campaign('turbulent'), modes=modes), turbine)
+    part = _entries(select(cp.load_campaign('turbulent'), [1], modes), turbine)
+    plain = _entries(cp.load_campaign('turbulent'), turbine)
     assert len(whole) == 180 and len(part) == 60 and {c['seed'] for c in part} == {1}
     by_id = {c['id']: c for c in whole}
     assert all(c['id'] in by_id and by_id[c['id']]['dir'] == c['dir'] for c in part)
     assert {c['id'] for c in plain} <= set(by_id)          # the file's own cases too
     # seeds 2 and 3 alone: the same cases as in the whole, in the same directories and
     # under the same labels (named by the seed, not by its place in the selection)
-    rest = cp.expand(select(cp.load_campaign('turbulent'), [2, 3], modes), turbine)
+    rest = _entries(select(cp.load_campaign('turbulent'), [2, 3], modes), turbine)
     assert {c['id'] for c in rest} | {c['id'] for c in part} == set(by_id)
     assert all(by_id[c['id']]['dir'] == c['dir'] for c in rest)
     assert all(case_label(by_id[c['id']]) == case_label(c) for c in rest)
@@ -190,7 +195,7 @@ def test_wind_measurements_are_an_axis_of_the_cases(tmp_path, turbine, monkeypat
     # unquoted YAML true is the mode "true"
     path = tmp_path / 'w.yaml'
     path.write_text(SMOKE.read_text() + '\nwind_measurements: [true, estimator]\n')
-    cases = cp.expand(cp.load_campaign(str(path)), turbine)
+    cases = _entries(cp.load_campaign(str(path)), turbine)
     assert [(c['controller'], c['wind_measurement']) for c in cases[:4]] == [
         ('rosco', 'true'), ('rosco', 'estimator'), ('qft', 'true'), ('qft', 'estimator')]
     assert len(cases) == 8 and len({c['id'] for c in cases}) == 8
@@ -212,7 +217,7 @@ def test_a_user_controller_command_is_a_column(tmp_path, turbine, monkeypatch):
     data['controllers'] = {'region2': ['swtc', {'name': 'mine', 'cmd':
                                                  'python3 examples/swtc_controller.py'}],
                            'region3': ['pi']}
-    cases = cp.expand(cp.load_campaign(str(_write_data(tmp_path, data))), turbine)
+    cases = _entries(cp.load_campaign(str(_write_data(tmp_path, data))), turbine)
     mine = [c for c in cases if c['controller'] == 'mine']
     assert len(mine) == 1 and mine[0]['region'] == 2
     # relative to the directory vswt runs in, made absolute for the workers

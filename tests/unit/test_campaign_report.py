@@ -29,7 +29,8 @@ def _manifest(tmp_path, turbine, **changes):
     path = tmp_path / 'c.yaml'
     path.write_text(yaml.safe_dump(data))
     campaign = cp.load_campaign(str(path))
-    return {'name': 'test', 'campaign': campaign.data, 'cases': cp.expand(campaign, turbine)}
+    return {'name': 'test', 'campaign': campaign.data,
+            'cases': [c.to_dict() for c in cp.expand(campaign, turbine)]}
 
 
 def _channel(mean, lo, hi, n=100):

@@ -18,8 +18,13 @@ COLORS = {'swtc': 'tab:blue', 'pi': 'tab:brown', 'qft': 'tab:orange', 'smc': 'ta
            'qsmc': 'tab:red', 'rosco': 'tab:purple'}
 
 
-def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
-    """Figs 15-22 equivalents for every (uncertainty, variant) case; returns the files."""
+def make_plots(cases: list[Case], plot_dir: str, turbine, controllers=None) -> list[str]:
+    """Figs 15-22 equivalents for every (uncertainty, variant) case; returns the files.
+
+    ``controllers`` maps a region to its controllers (default:
+    :data:`vswt_analysis.table2.REGION_CONTROLLERS`).
+    """
+    columns = controllers or REGION_CONTROLLERS
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -63,11 +68,11 @@ def make_plots(cases: list[Case], plot_dir: str, turbine) -> list[str]:
             written.append(path)
 
         def region_runs(region):
-            return [(ctrl, runs[(region, ctrl)]) for ctrl in REGION_CONTROLLERS[region]
+            return [(ctrl, runs[(region, ctrl)]) for ctrl in columns[region]
                     if (region, ctrl) in runs]
 
         def note_missing(ax, region):
-            missing = [c.upper() for c in REGION_CONTROLLERS[region]
+            missing = [c.upper() for c in columns[region]
                        if (region, c) not in runs]
             if missing:
                 ax.text(0.01, 0.02, 'not run / not available: ' + ', '.join(missing),

@@ -131,13 +131,14 @@ def _cell(case: Case | None, key: str = 'rms_tracking_error', digits: int = 4) -
     return f'{value:.{digits}f}'
 
 
-def region_columns(region: int, modes=None) -> list[str]:
+def region_columns(region: int, modes=None, controllers=None) -> list[str]:
     """Return Table 2's columns of a region: its controllers (or per controller and wind).
 
     With several control-side winds (``modes``), one column per controller and wind,
-    ``controller/wind``.
+    ``controller/wind``. ``controllers`` maps a region to its controllers (default:
+    :data:`REGION_CONTROLLERS`; ``vswt compare`` adds a user's columns).
     """
-    names = list(REGION_CONTROLLERS[region])
+    names = list((controllers or REGION_CONTROLLERS)[region])
     if not modes or len(modes) < 2:
         return names
     return [f'{n}/{m}' for n in names for m in modes]
@@ -149,7 +150,7 @@ def _column_name(column: str) -> str:
 
 
 def table2_rows(cases: list[Case], regions, uncertainties, variants,
-                modes=None) -> list[tuple]:
+                modes=None, controllers=None) -> list[tuple]:
     """(block title, row label, [cells per region per column]) rows of Table 2."""
     index = {(c.region, c.uncertainty, c.variant, c.column): c
              for c in cases if not c.half}
@@ -158,7 +159,7 @@ def table2_rows(cases: list[Case], regions, uncertainties, variants,
         block = 'With uncertainty' if unc else 'Without uncertainty'
         paper = []
         for r in regions:
-            for col in region_columns(r, modes):
+            for col in region_columns(r, modes, controllers):
                 rms = paper_rms(r, unc, col.partition('/')[0])
                 paper.append(f'{rms:.4f}' if rms is not None else '-')
         rows.append((block, 'paper', paper))
@@ -167,20 +168,23 @@ def table2_rows(cases: list[Case], regions, uncertainties, variants,
             for r in regions:
                 cells += [_cell(index.get((r, unc, REFERENCE_VARIANT if c.partition('/')[0] in
                                            REFERENCE_CONTROLLERS else variant, c)))
-                          for c in region_columns(r, modes)]
+                          for c in region_columns(r, modes, controllers)]
             rows.append((block, f'ours, {variant}', cells))
     return rows
 
 
 def format_table2(cases, regions, uncertainties, variants, horizon, period,
-                  modes=None) -> str:
-    """Return the Table 2 layout of the rotor speed tracking errors as text."""
+                  modes=None, controllers=None) -> str:
+    """Return the Table 2 layout of the rotor speed tracking errors as text.
+
+    ``controllers``: the columns of each region (see :func:`region_columns`).
+    """
     width = 9 if not modes or len(modes) < 2 else 17
     label = 28
     head1 = ' ' * label
     head2 = f'{"Rotor speed tracking error":<{label}}'
     for r in regions:
-        names = region_columns(r, modes)
+        names = region_columns(r, modes, controllers)
         span = width * len(names) + 1
         head1 += '|' + f'{REGION_TITLE[r]:^{span}}'
         head2 += '|' + ''.join(f'{_column_name(n):>{width}}' for n in names) + ' '
@@ -188,14 +192,15 @@ def format_table2(cases, regions, uncertainties, variants, horizon, period,
              f'(horizon {horizon:g} s, control period {period:g} s)', head1.rstrip(),
              head2.rstrip()]
     last_block = None
-    for block, row, cells in table2_rows(cases, regions, uncertainties, variants, modes):
+    for block, row, cells in table2_rows(cases, regions, uncertainties, variants, modes,
+                                         controllers):
         if block != last_block:
             lines.append(block)
             last_block = block
         text = f'  {row:<{label - 2}}'
         i = 0
         for r in regions:
-            k = len(region_columns(r, modes))
+            k = len(region_columns(r, modes, controllers))
             text += '|' + ''.join(f'{c:>{width}}' for c in cells[i:i + k]) + ' '
             i += k
         lines.append(text.rstrip())
@@ -293,13 +298,17 @@ def convergence_rows(cases: list[Case]) -> tuple[list[str], list[list[str]]]:
     return head, rows
 
 
-def table2_markdown(cases, regions, uncertainties, variants, modes=None) -> str:
-    """Return the Table 2 layout of the rotor speed tracking errors as Markdown."""
+def table2_markdown(cases, regions, uncertainties, variants, modes=None,
+                    controllers=None) -> str:
+    """Return the Table 2 layout of the rotor speed tracking errors as Markdown.
+
+    ``controllers``: the columns of each region (see :func:`region_columns`).
+    """
     head = ['Rotor speed tracking error', '']
     for r in regions:
         head += [f'{_column_name(c)} (R{"II" if r == 2 else "III"})'
-                 for c in region_columns(r, modes)]
+                 for c in region_columns(r, modes, controllers)]
     rows = [[block, label] + cells
             for block, label, cells in table2_rows(cases, regions, uncertainties, variants,
-                                                   modes)]
+                                                   modes, controllers)]
     return md_table(head, rows)

@@ -36,7 +36,8 @@ gets a column too: ``--controller-cmd NAME=CMD`` (started by the run) or ``--con
 external`` (started by hand; each run waits for it). Several ``--wind-measurement`` values
 give one column per (controller, control-side wind). ``--set NAME`` runs a scenario set
 instead, a campaign file on the campaign engine (:mod:`vswt_bringup.compare_set`). This
-module starts the runs; the command line is :mod:`vswt_bringup.commands.compare`.
+module plans and starts the runs (:class:`CompareOptions`, built by the command line
+:mod:`vswt_bringup.commands.compare`); one run is :func:`vswt_bringup.compare_run.execute`.
 """
 
 from __future__ import annotations
@@ -44,66 +45,81 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
-import signal
 import sys
 import threading
 import time
+from collections.abc import Mapping
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor
 from concurrent.futures import wait as futures_wait
+from dataclasses import dataclass, field
 
 from vswt_analysis.cases import Case
-from vswt_analysis.series import load_series, read_series
 from vswt_analysis.table2 import (
     REFERENCE_CONTROLLERS,
     REFERENCE_VARIANT,
     REGION_CONTROLLERS,
-    case_metrics,
     nan_to_none,
 )
 from vswt_common.config import ConfigError, load_params_file
-from vswt_common.exit_codes import RETRY_CODES, ExitCode
 
 from . import children
-from .progress import EXIT_FROZEN
+from .compare_run import (  # noqa: F401  (the names of this module before the split)
+    _STOP_CODES,
+    CHILD_STOP_GRACE_S,
+    RETRY_EXIT_CODES,
+    _run_child,
+    execute,
+)
 
-#: Clock exit codes of a step timeout (4) and a discovery timeout (5), and a run whose
-#: process froze (7, :data:`ExitCode.FROZEN`): retried.
-RETRY_EXIT_CODES = RETRY_CODES
 DEFAULT_HORIZON = 100.0
 
-#: The user's own controllers of this invocation (``--controller-cmd NAME=CMD``): name ->
-#: command line. Each runs through ``vswt run --controller-cmd`` and gets a column.
-USER_CONTROLLERS: dict[str, str] = {}
 
-
-def add_user_controllers(specs) -> None:
-    """Register ``NAME=CMD`` controllers, each as a column of every region."""
+def parse_user_controllers(specs) -> dict[str, str]:
+    """``--controller-cmd NAME=CMD ...`` as ``{name: command}`` (each a column)."""
+    found: dict[str, str] = {}
     for spec in specs or ():
         name, sep, cmd = spec.partition('=')
         name = name.strip()
         if not sep or not name or not cmd.strip() or not name.isidentifier():
             raise ConfigError(f'--controller-cmd {spec!r}: write NAME="CMD ...", e.g. '
                               f'mine="python examples/swtc_controller.py"')
-        USER_CONTROLLERS[name] = cmd
-        for region, names in REGION_CONTROLLERS.items():
-            if name not in names:
-                REGION_CONTROLLERS[region] = names + (name,)
+        found[name] = cmd
+    return found
 
 
-def add_external_controller() -> None:
-    """Add the column ``external`` (``--controller external``) to every region.
+def region_controllers(user=(), external: bool = False) -> dict[int, tuple[str, ...]]:
+    """Return the columns of each region: :data:`REGION_CONTROLLERS`, then ``user``'s.
 
-    Its runs start every node but the controller and wait, within the discovery timeout,
-    for a node publishing ``/command`` that the user starts (like ``vswt run --controller
+    ``external`` adds the column ``external`` (``--controller external``): its runs start
+    every node but the controller and wait, within the discovery timeout, for a node
+    publishing ``/command`` that the user starts (like ``vswt run --controller
     external``; each run prints its ROS_DOMAIN_ID and parameter files on stderr).
     """
     from vswt_common.schemas import EXTERNAL
-    for region, names in REGION_CONTROLLERS.items():
-        if EXTERNAL not in names:
-            REGION_CONTROLLERS[region] = names + (EXTERNAL,)
+    extra = tuple(dict.fromkeys(list(user) + ([EXTERNAL] if external else [])))
+    return {region: names + tuple(n for n in extra if n not in names)
+            for region, names in REGION_CONTROLLERS.items()}
 
 
-# ----------------------------------------------------------------------------- command line
+@dataclass(frozen=True)
+class CompareOptions:
+    """What ``vswt compare`` (Table 2) runs, built by :mod:`vswt_bringup.commands.compare`.
+
+    ``columns`` maps a region to its controllers (:func:`region_controllers`),
+    ``user_controllers`` a user's controller to its command, ``controllers`` is the
+    ``--controllers`` subset (None: all), ``modes`` the control-side winds (None: the
+    scenario's).
+    """
+
+    regions: tuple[int, ...]
+    uncertainties: tuple[bool, ...]
+    variants: tuple[str, ...]
+    period: float                               # control period [s]
+    columns: Mapping[int, tuple[str, ...]] = field(default_factory=region_controllers)
+    user_controllers: Mapping[str, str] = field(default_factory=dict)
+    controllers: tuple[str, ...] | None = None
+    convergence: bool = False
+    modes: tuple[str, ...] | None = None
 
 
 # ----------------------------------------------------------------------------- the runs
@@ -114,7 +130,7 @@ def controller_availability(name: str) -> tuple[bool, str]:
     from vswt_common import schemas
 
     from . import launch
-    if name in USER_CONTROLLERS or name == schemas.EXTERNAL:
+    if name == schemas.EXTERNAL:
         return True, ''
     if name not in schemas.CONTROLLERS:
         return False, (f'no parameter schema declares node {name!r} '
@@ -193,224 +209,37 @@ def scenario_period(scenario: str) -> float:
     return next(p.default for p in schemas.COMMON if p.name == 'control_period')
 
 
-def _fault_reason(run_dir: str) -> str:
-    """Return the plant's (or any node's) last error line of a stopped run."""
-    logs = os.path.join(run_dir, 'logs')
-    best = ''
-    if not os.path.isdir(logs):
-        return best
-    for name in sorted(os.listdir(logs)):
-        try:
-            with open(os.path.join(logs, name), encoding='utf-8', errors='replace') as f:
-                lines = [ln.strip() for ln in f if 'ERROR' in ln or 'fault' in ln.lower()]
-        except OSError:
-            continue
-        if lines:
-            text = lines[-1]
-            text = text.split(']: ', 1)[-1] if ']: ' in text else text
-            if name.startswith('plant') or not best:
-                best = text
-    return best
-
-
-def execute(case: Case, scenario: str, horizon: float, extra_files: list,
-            turbine, transient: float, progress, step_timeout: float = 120.0,
-            retries: int = 1, composed: bool = False,
-            wind_measurement: str | None = None, child: bool = False,
-            engine: str = 'graph', bag: str = 'always') -> Case:
-    """Run one case through the graph, then decode its bag and compute its metrics.
-
-    ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's,
-    or the case's own). ``composed`` runs all nodes in one process, always a child
-    ``vswt run --composed``; ``child`` runs a distributed graph as a child ``vswt run``
-    too (a campaign's worker, whose thread cannot take signals). The controller is a
-    user's command when the case has one (``case.controller_cmd``, else the
-    ``--controller-cmd`` of this invocation). ``engine='core'`` runs it in the core engine
-    (:mod:`.engine`; the numbers come from its series, and it writes the graph's bag as
-    ``bag`` says: ``always``, ``failed`` (a run that did not complete) or ``never``), in
-    this process also for a campaign's worker: it has no ROS and no signal handler to
-    need, it stops at the next 1000 steps when :func:`children.request_stop` is called
-    (the campaign's stop file), and it saves the start of a process per case.
-    """
-    wind_measurement = wind_measurement or case.wind_measurement
-    if case.controller_cmd or USER_CONTROLLERS.get(case.controller):
-        engine = 'graph'              # a user's node joins a graph; the engine has no ROS
-    from .launch import RunOptions, run_scenario
-    t0 = time.monotonic()
-    overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
-                 'clock': {'step_timeout': step_timeout,
-                           'discovery_timeout': max(60.0, step_timeout)}}
-    if case.mean_speed is not None:
-        overrides['/**']['region'] = case.region
-        overrides['wind'] = {'turbulence.mean_speed': case.mean_speed,
-                             'turbulence.seed': case.seed}
-    result = None
-    try:
-        for attempt in range(retries + 1):
-            if (composed or child) and engine != 'core':
-                result = _run_child(case, scenario, horizon, overrides,
-                                    list(case.files) + list(extra_files), wind_measurement,
-                                    composed and engine == 'graph', engine, bag)
-            else:
-                user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
-                result = run_scenario(RunOptions(
-                    scenario=scenario, controller=None if user else case.controller,
-                    controller_cmd=user, controller_label=case.controller if user else None,
-                    out=case.out,
-                    horizon=horizon, progress=False, extra_params=overrides,
-                    extra_files=list(case.files) + list(extra_files),
-                    wind_measurement=wind_measurement, engine=engine, bag=bag))
-            if result.exit_code not in RETRY_EXIT_CODES or attempt == retries \
-                    or children.stop_requested():
-                break
-            # a step or discovery timeout, or a frozen process, says nothing about the
-            # law (runs are deterministic): keep the directory for inspection and run the case again
-            os.rename(case.out, f'{case.out}.timeout{attempt + 1}')
-            case.attempts.append(result.summary.get('status', ''))
-        case.exit_code = result.exit_code
-        case.status = 'completed' if result.exit_code == 0 else (
-            'stopped' if result.exit_code == ExitCode.FAULT else
-            'interrupted' if result.exit_code in _STOP_CODES else 'failed')
-        if result.exit_code == EXIT_FROZEN:     # a process froze: its line, not a log's
-            case.reason = result.summary.get('stop_reason', '')
-        elif result.exit_code != 0:
-            case.reason = _fault_reason(case.out) or result.summary.get('status', '')
-    except ConfigError as exc:
-        case.status, case.exit_code, case.reason = 'failed', 2, str(exc)
-    except Exception as exc:   # one broken run must not lose the others
-        case.status, case.exit_code, case.reason = 'failed', 1, f'{type(exc).__name__}: {exc}'
-    bag_dir = os.path.join(case.out, 'bag')
-    decoded = result.series if result is not None else None
-    if os.path.isdir(bag_dir) or decoded is not None:   # every number from the bag (or the
-        # core engine's series, the same values)
-        try:
-            case.series = decoded if decoded is not None else load_series(bag_dir)
-            case.metrics = case_metrics(case.series, turbine, case.region, transient)
-            simulated = case.metrics.get('horizon_s', 0.0)
-            if case.status == 'completed' and simulated < horizon - 0.5 * case.period:
-                case.status = 'failed'       # e.g. interrupted: the bag ends early
-                case.reason = (f'the bag ends at {simulated:g} s of the {horizon:g} s '
-                               f'horizon')
-        except Exception as exc:  # an unreadable bag leaves the case without numbers
-            case.reason = (case.reason + '; ' if case.reason else '') + \
-                f'bag not analysed: {exc}'
-            case.series = None
-    case.wall_time_s = time.monotonic() - t0
-    progress(case)
-    return case
-
-
-def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
-               wind_measurement: str | None = None, composed: bool = True,
-               engine: str = 'graph', bag: str = 'always'):
-    """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
-
-    rclpy allows one composed graph per process at a time, so parallel composed runs each
-    get their own process; the overrides go to a parameter file beside the run directory.
-    """
-    import subprocess
-
-    import yaml
-
-    from .launch import RunResult, summary_from_output
-    params = f'{case.out}.params.yaml'
-    with open(params, 'w', encoding='utf-8') as f:
-        yaml.safe_dump({section: {'ros__parameters': values}
-                        for section, values in overrides.items()}, f)
-    vswt = os.path.join(os.path.dirname(sys.executable), 'vswt')
-    user = case.controller_cmd or USER_CONTROLLERS.get(case.controller)
-    who = ['--controller-cmd', user, '--controller-name', case.controller] if user else \
-        ['--controller', case.controller]
-    series_file = f'{case.out}.series.npz'     # the child's decoded bag: decoded once
-    if os.path.exists(series_file):
-        os.unlink(series_file)
-    cmd = [vswt, 'run', *(['--composed'] if composed else []),
-           *(['--engine', 'core', '--bag', bag] if engine == 'core' else []),
-           '--scenario', scenario, *who,
-           '--out', case.out, '--horizon', repr(horizon), '--no-progress', '--json',
-           '--series', series_file]
-    if wind_measurement is not None:
-        cmd += ['--wind-measurement', wind_measurement]
-    for path in list(files) + [params]:
-        cmd += ['--params', path]
-    proc = children.popen(cmd, death_signal=signal.SIGTERM,    # it closes its own bag
-                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                          stdin=subprocess.DEVNULL)
-    watch = None
-    if engine != 'core':        # the child's clock, however its graph runs, keeps a
-        # progress file: a child that stands still (frozen, deadlocked) is killed and failed
-        from .progress import ProgressWatch, progress_limits, progress_path
-        clock = overrides.get('clock', {})
-        limits = progress_limits(clock.get('step_timeout', 20.0),
-                                 clock.get('discovery_timeout', 60.0),
-                                 _launcher_default('progress_margin') + CHILD_STOP_GRACE_S)
-        progress = ProgressWatch(limits)
-        progress.add('vswt run', proc.pid, progress_path(case.out, 'clock'))
-
-        def watch():
-            progress.poll()
-            return progress.frozen('vswt run')
-    stdout, stderr, frozen = children.communicate_until_stopped(proc, watch=watch)
-    os.makedirs(case.out, exist_ok=True)
-    with open(os.path.join(case.out, 'composed.log'), 'w', encoding='utf-8') as f:
-        f.write(stderr)
-    if frozen:
-        from .progress import EXIT_FROZEN
-        reason = f'{frozen}; killed'
-        return RunResult(EXIT_FROZEN, {'status': f'FAILED ({reason})', 'stop_reason': reason,
-                                       'exit_code': EXIT_FROZEN}, None)
-    summary = summary_from_output(stdout)
-    if not summary:
-        last = (stderr.strip().splitlines() or [''])[-1]
-        summary = {'status': f'vswt run exited {proc.returncode}: {last}'}
-    series = None
-    if os.path.exists(series_file):
-        try:
-            series = read_series(series_file)
-        except (OSError, ValueError):     # decoded again from the bag
-            pass
-        os.unlink(series_file)
-    return RunResult(proc.returncode, summary, series)
-
-
-# ----------------------------------------------------------------------------- analysis
-
-
-# ----------------------------------------------------------------------------- tables
-
-
-# ----------------------------------------------------------------------------- plots
-
-
 # ----------------------------------------------------------------------------- driver
-def plan_cases(regions, uncertainties, variants, controllers, period, convergence,
-               modes=None):
+def plan_cases(options: CompareOptions) -> tuple[list[Case], dict[str, str]]:
     """Every case to run, and the unavailable controllers with their reasons.
 
-    ``modes``: the control-side winds (None: the scenario's); with several, every case is
-    made once per wind, in the column ``controller/wind``.
+    ``options.modes``: the control-side winds (None: the scenario's); with several, every
+    case is made once per wind, in the column ``controller/wind``. A user's controller's
+    case carries its command (``controller_cmd``).
     """
     from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
+    o = options
     unavailable: dict[str, str] = {}
     cases = []
-    winds = list(modes) if modes else [None]
-    for region in regions:
-        for ctrl in REGION_CONTROLLERS[region]:
-            if controllers is not None and ctrl not in controllers:
+    winds = list(o.modes) if o.modes else [None]
+    for region in o.regions:
+        for ctrl in o.columns[region]:
+            if o.controllers is not None and ctrl not in o.controllers:
                 continue
-            if ctrl not in unavailable:
+            if ctrl not in unavailable and ctrl not in o.user_controllers:
                 ok, why = controller_availability(ctrl)
                 if not ok:
                     unavailable[ctrl] = why
             for wind in winds:
                 column = f'{ctrl}/{wind}' if len(winds) > 1 else ctrl
-                for unc in uncertainties:
+                for unc in o.uncertainties:
                     for variant in ([REFERENCE_VARIANT] if ctrl in REFERENCE_CONTROLLERS
-                                    else variants):
-                        for half in ((False, True) if convergence else (False,)):
+                                    else o.variants):
+                        for half in ((False, True) if o.convergence else (False,)):
                             c = Case(region, unc, variant, ctrl,
-                                     period / 2.0 if half else period, half=half,
-                                     wind_measurement=wind, column=column)
+                                     o.period / 2.0 if half else o.period, half=half,
+                                     wind_measurement=wind, column=column,
+                                     controller_cmd=o.user_controllers.get(ctrl))
                             if ctrl in unavailable:
                                 c.status, c.reason = 'not available', unavailable[ctrl]
                             else:
@@ -470,33 +299,20 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
     return time.monotonic() - t0
 
 
-#: Exit codes of a run stopped by SIGINT, SIGTERM or SIGHUP (128 + signal number).
-_STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
 
 
-#: Wall time a child run gets beyond its own launcher's limits before it is killed [s]: a
-#: distributed child's launcher stops a frozen run itself, cleanly, within it.
-CHILD_STOP_GRACE_S = 30.0
-
-
-def _launcher_default(name: str):
-    """Return the default of the launcher's parameter ``name`` (the ``vswt`` section)."""
-    from vswt_common import schemas
-    return next(p.default for p in schemas.LAUNCHER if p.name == name)
-
-
-def extra_params_files(args) -> list[str]:
+def extra_params_files(paths) -> list[str]:
     """Absolute paths of ``--params`` files, each checked now (not in every run)."""
     extra = []
-    for path in args.params:
+    for path in paths:
         load_params_file(path)
         extra.append(os.path.abspath(path))
     return extra
 
 
-def output_dir(args, name: str) -> str:
-    """``--out`` or ``runs/<name>-<time>``; refused when it exists and is not empty."""
-    out = args.out or os.path.join('runs', f'{name}-{time.strftime("%Y%m%d-%H%M%S")}')
+def output_dir(out: str | None, name: str) -> str:
+    """``out`` (``--out``) or ``runs/<name>-<time>``, created; refused when not empty."""
+    out = out or os.path.join('runs', f'{name}-{time.strftime("%Y%m%d-%H%M%S")}')
     if os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'output directory {out} exists and is not empty; choose another '
                           f'--out or remove it')

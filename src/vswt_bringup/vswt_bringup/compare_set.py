@@ -32,10 +32,12 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from vswt_analysis.campaign_report import label_of, write_report
+from vswt_analysis.campaign_report import write_report
 from vswt_analysis.cases import Case
 from vswt_analysis.plots import make_set_plots
 from vswt_analysis.scenario_set import rated_wind, seed_table, summarise, table, wind_table
@@ -43,11 +45,53 @@ from vswt_analysis.tables import md_table, text_table
 from vswt_common.config import ConfigError, find_config
 
 from . import children
-from .campaign import execute_campaign, expand, load_campaign, resolve_command
-from .compare import USER_CONTROLLERS, extra_params_files, write_outputs
+from .campaign import (
+    CaseResult,
+    CaseSpec,
+    EngineOptions,
+    execute_campaign,
+    expand,
+    load_campaign,
+    resolve_command,
+    select,
+)
+from .compare import extra_params_files, write_outputs
 
 #: The command's name in its progress lines.
 COMMAND = 'vswt compare --set'
+
+
+@dataclass(frozen=True)
+class SetOptions:
+    """What ``vswt compare --set`` runs, built by :mod:`vswt_bringup.commands.compare`.
+
+    None (``horizon``, ``period``, ``transient``, ``step_timeout``, ``retries``,
+    ``wind_measurements``, ``seeds``) keeps the set file's value. ``controllers`` is the
+    ``--controllers`` text (a comma-separated subset), ``user_controllers`` the
+    ``--controller-cmd`` names and commands (a column in every region), ``params`` the
+    ``--params`` files, ``jobs`` the local Dask workers.
+    """
+
+    set: str
+    horizon: float | None = None                # [s]
+    period: float | None = None                 # [s]
+    transient: float | None = None              # [s]
+    step_timeout: float | None = None           # [s]
+    retries: int | None = None
+    wind_measurements: tuple[str, ...] | None = None
+    seeds: tuple[int, ...] | None = None
+    controllers: str | None = None
+    user_controllers: Mapping[str, str] = field(default_factory=dict)
+    params: tuple[str, ...] = ()
+    composed: bool = False
+    engine: str = 'graph'
+    jobs: int = 2
+    scheduler: str | None = None
+    connect_timeout_s: float = 10.0
+    resume: bool = False
+    bags: str = 'all'
+    out: str | None = None
+    plots: bool = True
 
 
 def load_set(name: str):
@@ -55,98 +99,97 @@ def load_set(name: str):
     return load_campaign(name, what='scenario set')
 
 
-def _apply_options(campaign, args) -> None:
+def _apply_options(campaign, o: SetOptions) -> None:
     """Put the command line's choices into the campaign (they win over the file's)."""
-    from .commands.campaign import select, wind_measurement_arg
     d = campaign.data
-    if args.horizon_given:
-        d['horizon'] = float(args.horizon)
-    if args.period is not None:
-        d['control_period'] = float(args.period)
-    if getattr(args, 'transient', None) is not None:
-        d['transient'] = float(args.transient)
+    if o.horizon is not None:
+        d['horizon'] = float(o.horizon)
+    if o.period is not None:
+        d['control_period'] = float(o.period)
+    if o.transient is not None:
+        d['transient'] = float(o.transient)
     if not 0.0 <= d['transient'] < d['horizon']:
         raise ConfigError(f'transient {d["transient"]:g} s must be in [0, horizon = '
                           f'{d["horizon"]:g} s); give a shorter --transient or a longer '
                           f'--horizon')
-    if getattr(args, 'step_timeout', None) is not None:
-        d['step_timeout'] = float(args.step_timeout)
-    if getattr(args, 'retries', None) is not None:
-        d['retries'] = int(args.retries)
-    modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
-    select(campaign, getattr(args, 'seeds', None), modes)
-    for name, cmd in USER_CONTROLLERS.items():      # --controller-cmd: a column everywhere
+    if o.step_timeout is not None:
+        d['step_timeout'] = float(o.step_timeout)
+    if o.retries is not None:
+        d['retries'] = int(o.retries)
+    select(campaign, o.seeds, None if o.wind_measurements is None else
+           list(o.wind_measurements))
+    for name, cmd in o.user_controllers.items():    # --controller-cmd: a column everywhere
         campaign.commands[name] = resolve_command(name, cmd, '--controller-cmd')
         for names in campaign.controllers.values():
             if name not in names:
                 names.append(name)
 
 
-def _case_objects(cases: list, results: dict, out: str) -> list[Case]:
+def _case_objects(cases: list[CaseSpec], results: dict[str, CaseResult],
+                  out: str) -> list[Case]:
     """Every case as a :class:`Case` of the set table, with its stored result."""
     found = []
     for c in cases:
-        r = results.get(c['id']) or {}
-        case = Case(c['region'], c['uncertainty'], c['variant'], c['controller'],
-                    c['control_period'], files=list(c['params_files']),
-                    mean_speed=c['mean_speed'], seed=c['seed'],
-                    controller_cmd=c.get('controller_cmd'),
-                    wind_measurement=c.get('wind_measurement'), column=label_of(c))
-        case.status = r.get('status', 'not run')
-        case.exit_code = r.get('exit_code')
-        case.reason = r.get('reason', '') or ''
-        case.metrics = r.get('metrics') or {}
-        case.wall_time_s = r.get('wall_time_s') or 0.0
-        case.out = os.path.join(out, r.get('run_dir') or os.path.join(c['dir'], 'run'))
-        plot = r.get('plot')
-        case.plot = None if not plot else {k: np.asarray(v, dtype=float)
-                                           for k, v in plot.items()}
+        r = results.get(c.id) or CaseResult(c.id, c.dir, 'not run')
+        case = Case(c.region, c.uncertainty, c.variant, c.controller, c.control_period,
+                    files=list(c.params_files), mean_speed=c.mean_speed, seed=c.seed,
+                    controller_cmd=c.controller_cmd, wind_measurement=c.wind_measurement,
+                    column=c.label or c.controller)
+        case.status = r.status
+        case.exit_code = r.exit_code
+        case.reason = r.reason
+        case.metrics = r.metrics
+        case.wall_time_s = r.wall_time_s
+        case.out = os.path.join(out, r.run_dir or os.path.join(c.dir, 'run'))
+        case.plot = None if not r.plot else {k: np.asarray(v, dtype=float)
+                                             for k, v in r.plot.items()}
         found.append(case)
     return found
 
 
-def run_set(args) -> int:
+def run_set(o: SetOptions) -> int:
     """Run the ``--set`` branch of ``vswt compare`` on the campaign engine."""
     from vswt_common.turbine import load_turbine_parameters
 
-    campaign = load_set(args.set)
-    _apply_options(campaign, args)
+    campaign = load_set(o.set)
+    _apply_options(campaign, o)
     d = campaign.data
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
-    extra = extra_params_files(args)
-    cases = expand(campaign, turbine, extra_files=extra, composed=bool(args.composed),
-                   engine=args.engine)
-    if args.controllers is not None:
-        wanted = {c.strip() for c in args.controllers.split(',') if c.strip()}
-        known = {c['controller'] for c in cases} | {label_of(c) for c in cases}
+    extra = extra_params_files(o.params)
+    cases = expand(campaign, turbine, extra_files=extra, composed=o.composed,
+                   engine=o.engine)
+    if o.controllers is not None:
+        wanted = {c.strip() for c in o.controllers.split(',') if c.strip()}
+        known = {c.controller for c in cases} | {c.label for c in cases}
         if not wanted or wanted - known:
-            raise ConfigError(f'--controllers {args.controllers!r}: the set runs only '
+            raise ConfigError(f'--controllers {o.controllers!r}: the set runs only '
                               f'{", ".join(sorted(known))}')
-        cases = [c for c in cases if c['controller'] in wanted or label_of(c) in wanted]
-    out = args.out or os.path.join('runs', f'compare-{campaign.name}-'
+        cases = [c for c in cases if c.controller in wanted or c.label in wanted]
+    out = o.out or os.path.join('runs', f'compare-{campaign.name}-'
                                            f'{time.strftime("%Y%m%d-%H%M%S")}')
-    modes = list(dict.fromkeys(c['wind_measurement'] for c in cases))
+    modes = list(dict.fromkeys(c.wind_measurement for c in cases))
     n_seeds = len(d['seeds']) if d['seeds'] is not None else d['seeds_per_speed']
-    period = cases[0]['control_period']
-    print(f'{COMMAND} {args.set}: horizon {d["horizon"]:g} s, control period {period:g} s, '
+    period = cases[0].control_period
+    print(f'{COMMAND} {o.set}: horizon {d["horizon"]:g} s, control period {period:g} s, '
           f'mean speeds {", ".join(f"{v:g}" for v in d["mean_speeds"])} m/s, '
           f'{n_seeds} seeds per speed, control-side wind {", ".join(modes)}, '
-          + ('core engine' if cases and cases[0].get('engine') == 'core' else
-             'composed' if args.composed else 'distributed'), flush=True)
+          + ('core engine' if cases and cases[0].engine == 'core' else
+             'composed' if o.composed else 'distributed'), flush=True)
+    engine = EngineOptions(workers=o.jobs, scheduler=o.scheduler,
+                           connect_timeout_s=o.connect_timeout_s, resume=o.resume,
+                           bags=o.bags, retries=d['retries'], stop_grace_s=60.0,
+                           command=COMMAND)
     done = execute_campaign(
-        campaign.name, cases, out, scheduler=getattr(args, 'scheduler', None),
-        workers=args.jobs, connect_timeout_s=getattr(args, 'connect_timeout', 10.0),
-        resume=bool(getattr(args, 'resume', False)), bags=getattr(args, 'bags', 'all'),
-        retries=d['retries'], stop_grace_s=60.0, command=COMMAND,
+        campaign.name, cases, out, engine,
         manifest_extra={'name': campaign.name, 'file': campaign.path, 'campaign': d,
-                        'scenario': campaign.scenario, 'set': args.set})
+                        'scenario': campaign.scenario, 'set': o.set})
     if done.stopped:
         return children.stop_exit_code()
-    results, wall = done.results, done.wall_s
+    cases, results, wall = done.cases, done.results, done.wall_s
     objs = _case_objects(cases, results, out)
     rows = summarise(objs, turbine)
     head, body = table(rows, d['transient'])
-    title = (f'Set {args.set}: {n_seeds} seeds x {d["horizon"]:g} s per mean speed, '
+    title = (f'Set {o.set}: {n_seeds} seeds x {d["horizon"]:g} s per mean speed, '
              f'IEC NTM category {d["turbulence_class"]} from '
              f'{os.path.relpath(campaign.scenario)}, variant {d["variant"]} of the paper\'s '
              f'laws, uncertainty {"on" if d["uncertainty"] else "off"}, control-side wind '
@@ -185,32 +228,31 @@ def run_set(args) -> int:
         by_wind = ['', '## By control-side wind', '', wind_note + '.', '',
                    md_table(whead, wbody), '', '## Seed by seed', '', seed_note, '',
                    md_table(shead, sbody), '']
-    write_report(out, done.manifest, results, plots=False, wall_time_s=wall)
-    plots = [] if args.no_plots else make_set_plots(objs, rows, os.path.join(out, 'plots'),
+    write_report(out, done.manifest, done.result_dicts(), plots=False, wall_time_s=wall)
+    plots = [] if not o.plots else make_set_plots(objs, rows, os.path.join(out, 'plots'),
                                                     turbine)
     if plots:
         print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')
     report = {
-        'settings': {'set': args.set, 'set_file': campaign.path, 'set_content': d,
+        'settings': {'set': o.set, 'set_file': campaign.path, 'set_content': d,
                      'horizon_s': d['horizon'], 'control_period_s': period,
-                     'transient_s': d['transient'], 'jobs': args.jobs,
-                     'scheduler': getattr(args, 'scheduler', None),
-                     'composed': bool(args.composed),
-                     'engine': args.engine, 'wall_time_s': wall,
+                     'transient_s': d['transient'], 'jobs': o.jobs,
+                     'scheduler': o.scheduler, 'composed': o.composed,
+                     'engine': o.engine, 'wall_time_s': wall,
                      'wind_measurements': modes, 'extra_params_files': extra,
                      'command': 'vswt ' + ' '.join(sys.argv[1:]) if sys.argv else ''},
         'not_available': {},
         'table': rows,
-        'runs': [{'id': c['id'], 'mean_speed': c['mean_speed'], 'seed': c['seed'],
-                  'region': c['region'], 'controller': c['controller'],
-                  'controller_cmd': c.get('controller_cmd'),
-                  'wind_measurement': c['wind_measurement'], 'column': o.column,
-                  'variant': c['variant'], 'status': o.status, 'exit_code': o.exit_code,
-                  'reason': o.reason, 'run_dir': o.out, 'params_files': c['params_files'],
-                  'wall_time_s': o.wall_time_s, 'metrics': o.metrics}
-                 for c, o in zip(cases, objs)],
+        'runs': [{'id': c.id, 'mean_speed': c.mean_speed, 'seed': c.seed,
+                  'region': c.region, 'controller': c.controller,
+                  'controller_cmd': c.controller_cmd,
+                  'wind_measurement': c.wind_measurement, 'column': r.column,
+                  'variant': c.variant, 'status': r.status, 'exit_code': r.exit_code,
+                  'reason': r.reason, 'run_dir': r.out, 'params_files': list(c.params_files),
+                  'wall_time_s': r.wall_time_s, 'metrics': r.metrics}
+                 for c, r in zip(cases, objs)],
         'plots': plots,
     }
-    md = ['# vswt compare --set ' + str(args.set), '', title + '; every number from the bags.',
+    md = ['# vswt compare --set ' + str(o.set), '', title + '; every number from the bags.',
           '', md_table(head, body), ''] + [f'- {n}' for n in notes] + [''] + by_wind
     return write_outputs(out, report, md, plots, wall, objs)

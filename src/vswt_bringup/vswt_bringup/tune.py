@@ -232,7 +232,8 @@ def run_study(spec: TuningSpec, out: str, *, scheduler: str | None, workers: int
                     continue
                 campaign = load_trial_campaign(spec, tdir)
                 cases = expand(campaign, turbine, extra_files=[params])
-                manifest = {'name': campaign.name, 'campaign': campaign.data, 'cases': cases}
+                manifest = {'name': campaign.name, 'campaign': campaign.data,
+                            'cases': [c.to_dict() for c in cases]}
                 with open(os.path.join(tdir, 'manifest.json'), 'w', encoding='utf-8') as f:
                     json.dump(manifest, f)
                 progress = Progress(len(cases), workers, stream=_Quiet(),
@@ -244,7 +245,8 @@ def run_study(spec: TuningSpec, out: str, *, scheduler: str | None, workers: int
                     study.tell(trial, state=optuna.trial.TrialState.FAIL)
                     stopped = True
                     break
-                ev = evaluate(spec, manifest, results, turbine)
+                ev = evaluate(spec, manifest, {k: r.to_dict() for k, r in results.items()},
+                              turbine)
                 for key, value in constraint_values(spec, ev).items():
                     trial.set_constraint(key, value)     # feasible: every value <= 0
                 trial.set_user_attr('feasible', ev['feasible'])

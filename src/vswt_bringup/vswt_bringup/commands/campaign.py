@@ -14,7 +14,18 @@ from vswt_analysis.campaign_report import load_stored, write_report
 from vswt_common.config import ConfigError, find_config
 
 from .. import children
-from ..campaign import BAG_POLICIES, execute_campaign, expand, load_campaign
+from ..campaign import (
+    BAG_POLICIES,
+    EngineOptions,
+    check_seeds,
+    execute_campaign,
+    expand,
+    load_campaign,
+    select,
+    wind_measurement_arg,
+)
+
+__all__ = ['check_seeds', 'register', 'select', 'wind_measurement_arg']
 
 
 def register(subparsers) -> None:
@@ -101,17 +112,6 @@ def _check_args(args) -> None:
     check_seeds(args.seeds)
 
 
-def check_seeds(seeds) -> None:
-    """Check ``--seeds`` (None: not given); raise a one-line :class:`ConfigError`.
-
-    The rule is the campaign file's (:func:`vswt_bringup.campaign.seed_list_problem`).
-    """
-    from ..campaign import seed_list_problem
-    problem = None if seeds is None else seed_list_problem(list(seeds))
-    if problem:
-        raise ConfigError(f'--seeds {" ".join(map(str, seeds))}: {problem}')
-
-
 def _cmd_campaign(args) -> int:
     from vswt_common.turbine import load_turbine_parameters
     _check_args(args)
@@ -131,46 +131,18 @@ def _cmd_campaign(args) -> int:
     cases = expand(campaign, turbine, engine=args.engine)
     out = args.out or os.path.join(
         'runs', f'campaign-{campaign.name}-{time.strftime("%Y%m%d-%H%M%S")}')
+    engine = EngineOptions(
+        workers=args.workers or os.cpu_count() or 1, scheduler=args.scheduler,
+        connect_timeout_s=args.connect_timeout, resume=args.resume, bags=args.bags,
+        retries=campaign.data['retries'], stop_grace_s=args.stop_grace)
     done = execute_campaign(
-        campaign.name, cases, out, scheduler=args.scheduler,
-        workers=args.workers or os.cpu_count() or 1, connect_timeout_s=args.connect_timeout,
-        resume=args.resume, bags=args.bags, retries=campaign.data['retries'],
-        stop_grace_s=args.stop_grace,
+        campaign.name, cases, out, engine,
         manifest_extra={'name': campaign.name, 'file': campaign.path,
                         'campaign': campaign.data, 'scenario': campaign.scenario})
     if done.stopped:
         return children.stop_exit_code()
-    write_report(out, done.manifest, done.results, plots=not args.no_plots,
+    write_report(out, done.manifest, done.result_dicts(), plots=not args.no_plots,
                  wall_time_s=done.wall_s)
     print(f'wrote {os.path.join(out, "summary.md")}, {os.path.join(out, "results")}/*.csv',
           flush=True)
-    return 1 if any(r['status'] != 'completed' for r in done.results.values()) else 0
-
-
-def select(campaign, seeds=None, modes=None):
-    """Return ``campaign`` with the command line's seeds and winds instead of its file's.
-
-    ``seeds`` (``--seeds``) and ``modes`` (``--wind-measurement``) apply where given.
-
-    A case's id does not depend on the selection, so the results of a selection count for
-    the whole campaign in the same directory (``--resume``).
-    """
-    if modes is not None:
-        campaign.data['wind_measurements'] = modes
-    if seeds is not None:
-        campaign.data.update(seeds=list(seeds), seeds_per_speed=None)
-    return campaign
-
-
-def wind_measurement_arg(values) -> list[str] | None:
-    """``--wind-measurement A [B ...]`` (each may be comma-separated) as a checked list."""
-    from ..campaign import wind_measurement_list
-    if values is None:
-        return None
-    if isinstance(values, str):
-        values = [values]
-    items = [v.strip() for text in values for v in str(text).split(',') if v.strip()]
-    try:
-        return wind_measurement_list(items)
-    except ConfigError as exc:
-        raise ConfigError(f'--wind-measurement {" ".join(map(str, values))}: {exc}') from None
+    return 1 if any(r.status != 'completed' for r in done.results.values()) else 0

@@ -16,7 +16,6 @@ from vswt_analysis.table2 import (
     CONVERGENCE_TOLERANCE,
     PAPER_TABLE2,
     REFERENCE_CONTROLLERS,
-    REGION_CONTROLLERS,
     VARIANTS,
     convergence_rows,
     details_rows,
@@ -30,14 +29,16 @@ from vswt_common.config import ConfigError
 from vswt_plant.model import holdable_wind_range
 
 from .. import children
+from ..campaign_file import check_seeds, wind_measurement_arg
 from ..compare import (
     DEFAULT_HORIZON,
-    add_external_controller,
-    add_user_controllers,
+    CompareOptions,
     execute,
     extra_params_files,
     output_dir,
+    parse_user_controllers,
     plan_cases,
+    region_controllers,
     run_cases,
     scenario_period,
     start_cases,
@@ -149,7 +150,6 @@ def _cmd_compare(args) -> int:
     from vswt_common.turbine import load_turbine_parameters
 
     from ..launch import find_config
-    from .campaign import check_seeds, wind_measurement_arg
 
     external = getattr(args, 'controller', None) == 'external'
     modes = wind_measurement_arg(getattr(args, 'wind_measurement', None))
@@ -176,15 +176,13 @@ def _cmd_compare(args) -> int:
                               'set file')
         _check_run_options(args)
         check_seeds(getattr(args, 'seeds', None))
-        add_user_controllers(getattr(args, 'controller_cmd', ()))
         from ..compare_set import run_set
-        return run_set(args)
+        return run_set(_set_options(args, modes))
     if external and args.composed:
         raise ConfigError('--controller external runs through the distributed graph: drop '
                           '--composed (your node joins the run over DDS)')
-    add_user_controllers(getattr(args, 'controller_cmd', ()))
-    if external:
-        add_external_controller()
+    user = parse_user_controllers(getattr(args, 'controller_cmd', ()))
+    columns = region_controllers(user, external)
     if not args.horizon_given:
         args.horizon = DEFAULT_HORIZON
     transient = 10.0 if args.transient is None else args.transient
@@ -193,7 +191,7 @@ def _cmd_compare(args) -> int:
     regions = [2, 3] if args.region == 'both' else [int(args.region)]
     uncertainties = {'on': [True], 'off': [False], 'both': [True, False]}[args.uncertainty]
     variants = list(VARIANTS) if args.variant == 'both' else [args.variant]
-    allowed = tuple(dict.fromkeys(c for r in regions for c in REGION_CONTROLLERS[r]))
+    allowed = tuple(dict.fromkeys(c for r in regions for c in columns[r]))
     controllers = None if args.controllers is None else \
         _choice_list(args.controllers, allowed, 'controllers')
     _check_run_options(args)
@@ -201,12 +199,15 @@ def _cmd_compare(args) -> int:
     period = args.period if args.period is not None else scenario_period(scenarios[regions[0]])
     if not 0.0 < period <= 1.0:
         raise ConfigError(f'--period {period:g} must be in (0, 1] [s]')
-    extra = extra_params_files(args)
-    out = output_dir(args, 'compare')
+    extra = extra_params_files(args.params)
+    out = output_dir(args.out, 'compare')
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
 
-    cases, unavailable = plan_cases(regions, uncertainties, variants, controllers, period,
-                                    args.convergence, modes)
+    cases, unavailable = plan_cases(CompareOptions(
+        regions=tuple(regions), uncertainties=tuple(uncertainties), variants=tuple(variants),
+        period=period, columns=columns, user_controllers=user,
+        controllers=None if controllers is None else tuple(controllers),
+        convergence=bool(args.convergence), modes=None if modes is None else tuple(modes)))
     todo = start_cases(cases, out, unavailable, 'cells')
     print(f'vswt compare: {len(todo)} runs, {args.jobs} at a time, horizon {args.horizon:g} s, '
           f'control period {period:g} s' + (f' (and {period / 2:g} s)' if args.convergence
@@ -223,7 +224,8 @@ def _cmd_compare(args) -> int:
         c, scenarios[c.region], args.horizon, extra, turbine, transient, progress,
         step_timeout, retries, args.composed, engine=args.engine), describe)
 
-    text = format_table2(cases, regions, uncertainties, variants, args.horizon, period, modes)
+    text = format_table2(cases, regions, uncertainties, variants, args.horizon, period, modes,
+                         columns)
     notes = []
     if any(c.status == 'not available' for c in cases):
         notes.append('n/a: controller not available here: ' + '; '.join(
@@ -275,7 +277,7 @@ def _cmd_compare(args) -> int:
 
     plots = []
     if not args.no_plots and not children.stop_requested():
-        plots = make_plots(cases, os.path.join(out, 'plots'), turbine)
+        plots = make_plots(cases, os.path.join(out, 'plots'), turbine, columns)
         print(f'\n{len(plots)} plots in {os.path.join(out, "plots")}')
 
     settings = {'regions': regions, 'uncertainty': uncertainties, 'variants': variants,
@@ -307,7 +309,7 @@ def _cmd_compare(args) -> int:
           f'{len(todo)} runs through the {"composed" if args.composed else "distributed"} '
           f'graph; every number from the bags.', '',
           '## Table 2: RMS of omega_r - omega_ref [rad/s], whole run', '',
-          table2_markdown(cases, regions, uncertainties, variants, modes), '']
+          table2_markdown(cases, regions, uncertainties, variants, modes, columns), '']
     md += [f'- {n}' for n in notes] + ['', f'## Per run (t > {transient:g} s, times at the '
                                           f'actuator limits in s)', '', md_table(head, rows), '',
                                           '## Loads and actuators (whole run)', '',
@@ -316,3 +318,22 @@ def _cmd_compare(args) -> int:
         md += [f'## Control period convergence (T = {period:g} s vs T/2)', '',
                md_table(*conv), '']
     return write_outputs(out, report, md, plots, wall, todo)
+
+
+def _set_options(args, modes):
+    """Return the options of ``--set`` (a :class:`~vswt_bringup.compare_set.SetOptions`)."""
+    from ..compare_set import SetOptions
+    return SetOptions(
+        set=args.set, horizon=args.horizon if args.horizon_given else None,
+        period=args.period, transient=getattr(args, 'transient', None),
+        step_timeout=getattr(args, 'step_timeout', None),
+        retries=getattr(args, 'retries', None),
+        wind_measurements=None if modes is None else tuple(modes),
+        seeds=None if getattr(args, 'seeds', None) is None else tuple(args.seeds),
+        controllers=args.controllers,
+        user_controllers=parse_user_controllers(getattr(args, 'controller_cmd', ())),
+        params=tuple(args.params), composed=bool(args.composed),
+        engine=args.engine, jobs=args.jobs, scheduler=getattr(args, 'scheduler', None),
+        connect_timeout_s=getattr(args, 'connect_timeout', 10.0),
+        resume=bool(getattr(args, 'resume', False)), bags=getattr(args, 'bags', 'all'),
+        out=args.out, plots=not args.no_plots)
