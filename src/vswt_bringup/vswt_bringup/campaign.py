@@ -19,7 +19,7 @@ file is :mod:`vswt_bringup.campaign_file`, its cases (:class:`CaseSpec`,
   ``LocalCluster`` of N single-threaded worker processes (default: the number of cores,
   no dashboard);
   ``--scheduler ADDRESS`` uses an existing cluster. Each case runs in a worker as its own
-  ``vswt run --composed`` child process (:func:`vswt_bringup.compare.execute`, the case
+  ``vswt run --composed`` child process (:func:`vswt_bringup.compare_run.run_one`, the case
   runner of ``vswt compare``), in its own ROS domain and its own directory
   ``cases/<dir>/run`` under ``--out`` (on a cluster: a shared file system); the worker
   returns the summary, metrics and channel statistics, and the client writes

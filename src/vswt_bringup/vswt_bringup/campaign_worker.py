@@ -1,7 +1,7 @@
 """Running one case of a campaign in a (Dask worker) process: :func:`run_case`.
 
 A core-engine case runs in this process; a graph case as its own ``vswt run --composed``
-child (:func:`vswt_bringup.compare.execute`, the case runner of ``vswt compare``) in its
+child (:func:`vswt_bringup.compare_run.run_one`, the case runner of ``vswt compare``) in its
 own ROS domain and directory ``cases/<dir>/run`` under the campaign directory. The
 worker returns a :class:`~vswt_bringup.campaign_spec.CaseResult` with the summary, metrics
 and channel statistics; the client (:mod:`vswt_bringup.campaign`) writes it.
@@ -54,7 +54,7 @@ def run_case(case: CaseSpec | dict, out: str, bags: str = 'all',
     """Run one case in this (worker) process; return its result.
 
     ``case`` is a :class:`CaseSpec` (or its manifest entry). The run is
-    :func:`vswt_bringup.compare.execute`: a core-engine case in this process, a graph case
+    :func:`vswt_bringup.compare_run.run_one`: a core-engine case in this process, a graph case
     in a child process, ``vswt run --composed`` (or ``vswt run`` with the case's
     ``composed`` false; parent-death signal, own ROS domain), each writing into
     ``<out>/<case dir>/run``. A graph case's bag is decoded here; the result holds the
@@ -65,11 +65,10 @@ def run_case(case: CaseSpec | dict, out: str, bags: str = 'all',
     ``bags``: ``none`` deletes every bag after its analysis, ``failed`` keeps only those
     of cases not completed.
     """
-    from vswt_analysis.cases import Case
     from vswt_analysis.plots import plot_data
     from vswt_common.turbine import load_turbine_parameters
 
-    from .compare import execute
+    from .compare_run import RunCase, run_one
     if isinstance(case, dict):
         case = CaseSpec.from_dict(case)
     t0 = time.monotonic()
@@ -94,46 +93,42 @@ def run_case(case: CaseSpec | dict, out: str, bags: str = 'all',
         yaml.safe_dump({sec: {'ros__parameters': values} for sec, values in sections.items()},
                        f, sort_keys=True)
     turbine = load_turbine_parameters(find_config('turbine.yaml'))
-    # the run record of compare.execute, private to this function
-    c = Case(case.region, case.uncertainty, case.variant, case.controller,
-             case.control_period, files=list(case.params_files),
-             mean_speed=case.mean_speed, seed=case.seed,
-             controller_cmd=case.controller_cmd, wind_measurement=case.wind_measurement)
-    c.out = os.path.join(case_dir, 'run')
+    run = RunCase(case.region, case.uncertainty, case.controller, case.control_period,
+                  os.path.join(case_dir, 'run'), tuple(case.params_files), case.mean_speed,
+                  case.seed, case.controller_cmd, case.wind_measurement)
     finished = threading.Event()
     watcher = threading.Thread(target=_watch_stop, args=(stop_path, finished, stop_poll_s),
                                daemon=True)
     watcher.start()
     try:
-        execute(c, case.scenario, case.horizon, [params], turbine, case.transient,
-                lambda _case: None, case.step_timeout, case.retries,
-                composed=case.composed, child=True, wind_measurement=case.wind_measurement,
-                engine=case.engine,
-                bag={'all': 'always', 'failed': 'failed', 'none': 'never'}[bags])
+        o = run_one(run, case.scenario, case.horizon, [params], turbine, case.transient,
+                    case.step_timeout, case.retries, composed=case.composed, child=True,
+                    wind_measurement=case.wind_measurement, engine=case.engine,
+                    bag={'all': 'always', 'failed': 'failed', 'none': 'never'}[bags])
     finally:
         finished.set()
         watcher.join()
+    reason = o.reason
     channels = plot = None
-    if c.series is not None:
+    if o.series is not None:
         try:
-            channels = channel_stats(c.series, turbine, case.transient)
+            channels = channel_stats(o.series, turbine, case.transient)
         except Exception as exc:  # a bag without a channel leaves the case without them
-            c.reason = (c.reason + '; ' if c.reason else '') + f'channels not computed: {exc}'
-        points = plot_data(c)
+            reason = (reason + '; ' if reason else '') + f'channels not computed: {exc}'
+        points = plot_data(o)
         plot = None if points is None else {k: [float(x) for x in v]
                                             for k, v in points.items()}
-    c.series = None
-    bag = os.path.join(c.out, 'bag')
-    if os.path.isdir(bag) and (bags == 'none' or (bags == 'failed' and c.status == 'completed')):
+    bag = os.path.join(run.out, 'bag')
+    if os.path.isdir(bag) and (bags == 'none' or (bags == 'failed' and o.status == 'completed')):
         shutil.rmtree(bag, ignore_errors=True)
     summary = {}
     try:
-        with open(os.path.join(c.out, 'summary.json'), encoding='utf-8') as f:
+        with open(os.path.join(run.out, 'summary.json'), encoding='utf-8') as f:
             summary = json.load(f)
     except (OSError, ValueError):
         pass
-    return CaseResult(case.id, case.dir, c.status, c.reason, c.exit_code,
+    return CaseResult(case.id, case.dir, o.status, reason, o.exit_code,
                       time.monotonic() - t0, host=host, pid=pid,
-                      timed_out_attempts=tuple(c.attempts),
+                      timed_out_attempts=o.attempts,
                       run_dir=os.path.join(case.dir, 'run'), summary=summary,
-                      metrics=c.metrics, channels=channels, plot=plot)
+                      metrics=o.metrics, channels=channels, plot=plot)

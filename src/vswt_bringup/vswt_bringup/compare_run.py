@@ -12,6 +12,7 @@ import os
 import signal
 import sys
 import time
+from dataclasses import dataclass, field
 
 from vswt_analysis.cases import Case
 from vswt_analysis.series import load_series, read_series
@@ -58,11 +59,73 @@ def _fault_reason(run_dir: str) -> str:
     return best
 
 
+@dataclass(frozen=True)
+class RunCase:
+    """What one run needs of its case: a Table 2 :class:`Case` or a campaign's case.
+
+    ``out`` is the run directory; ``mean_speed`` and ``seed`` (a turbulent case) set the
+    turbulence and the region; ``controller_cmd`` is a user's controller's command.
+    """
+
+    region: int
+    uncertainty: bool
+    controller: str
+    period: float                               # control period [s]
+    out: str
+    files: tuple[str, ...] = ()
+    mean_speed: float | None = None             # [m/s]
+    seed: int | None = None
+    controller_cmd: str | None = None
+    wind_measurement: str | None = None
+
+    @classmethod
+    def of(cls, case: Case) -> RunCase:
+        """Return the run of a Table 2 (or set) case."""
+        return cls(case.region, case.uncertainty, case.controller, case.period, case.out,
+                   tuple(case.files), case.mean_speed, case.seed, case.controller_cmd,
+                   case.wind_measurement)
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What came of one run: status, exit code, reason, the decoded series and metrics.
+
+    ``attempts`` are the statuses of the timed-out attempts run again; ``metrics`` is
+    empty (and ``series`` None) when the run left no readable bag.
+    """
+
+    status: str
+    exit_code: int | None
+    reason: str
+    attempts: tuple[str, ...] = ()
+    series: dict | None = None
+    metrics: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+
+
 def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             turbine, transient: float, progress, step_timeout: float = 120.0,
             retries: int = 1, composed: bool = False,
             wind_measurement: str | None = None, child: bool = False,
             engine: str = 'graph', bag: str = 'always') -> Case:
+    """Run ``case`` (:func:`run_one`), put the outcome into it and call ``progress(case)``."""
+    o = run_one(RunCase.of(case), scenario, horizon, extra_files, turbine, transient,
+                step_timeout, retries, composed, wind_measurement, child, engine, bag)
+    case.status, case.exit_code, case.reason = o.status, o.exit_code, o.reason
+    case.attempts.extend(o.attempts)
+    case.series = o.series
+    if o.metrics:
+        case.metrics = o.metrics
+    case.wall_time_s = o.wall_time_s
+    progress(case)
+    return case
+
+
+def run_one(case: RunCase, scenario: str, horizon: float, extra_files: list,
+            turbine, transient: float, step_timeout: float = 120.0,
+            retries: int = 1, composed: bool = False,
+            wind_measurement: str | None = None, child: bool = False,
+            engine: str = 'graph', bag: str = 'always') -> RunOutcome:
     """Run one case through the graph, then decode its bag and compute its metrics.
 
     ``wind_measurement`` overrides the scenario's control-side wind (None: the scenario's,
@@ -91,6 +154,8 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
         overrides['wind'] = {'turbulence.mean_speed': case.mean_speed,
                              'turbulence.seed': case.seed}
     result = None
+    attempts: list[str] = []
+    status, exit_code, reason = 'not run', None, ''
     try:
         for attempt in range(retries + 1):
             if (composed or child) and engine != 'core':
@@ -112,41 +177,40 @@ def execute(case: Case, scenario: str, horizon: float, extra_files: list,
             # a step or discovery timeout, or a frozen process, says nothing about the
             # law (runs are deterministic): keep the directory for inspection and run the case again
             os.rename(case.out, f'{case.out}.timeout{attempt + 1}')
-            case.attempts.append(result.summary.get('status', ''))
-        case.exit_code = result.exit_code
-        case.status = 'completed' if result.exit_code == 0 else (
+            attempts.append(result.summary.get('status', ''))
+        exit_code = result.exit_code
+        status = 'completed' if result.exit_code == 0 else (
             'stopped' if result.exit_code == ExitCode.FAULT else
             'interrupted' if result.exit_code in _STOP_CODES else 'failed')
         if result.exit_code == EXIT_FROZEN:     # a process froze: its line, not a log's
-            case.reason = result.summary.get('stop_reason', '')
+            reason = result.summary.get('stop_reason', '')
         elif result.exit_code != 0:
-            case.reason = _fault_reason(case.out) or result.summary.get('status', '')
+            reason = _fault_reason(case.out) or result.summary.get('status', '')
     except ConfigError as exc:
-        case.status, case.exit_code, case.reason = 'failed', 2, str(exc)
+        status, exit_code, reason = 'failed', 2, str(exc)
     except Exception as exc:   # one broken run must not lose the others
-        case.status, case.exit_code, case.reason = 'failed', 1, f'{type(exc).__name__}: {exc}'
+        status, exit_code, reason = 'failed', 1, f'{type(exc).__name__}: {exc}'
     bag_dir = os.path.join(case.out, 'bag')
     decoded = result.series if result is not None else None
+    series, metrics = None, {}
     if os.path.isdir(bag_dir) or decoded is not None:   # every number from the bag (or the
         # core engine's series, the same values)
         try:
-            case.series = decoded if decoded is not None else load_series(bag_dir)
-            case.metrics = case_metrics(case.series, turbine, case.region, transient)
-            simulated = case.metrics.get('horizon_s', 0.0)
-            if case.status == 'completed' and simulated < horizon - 0.5 * case.period:
-                case.status = 'failed'       # e.g. interrupted: the bag ends early
-                case.reason = (f'the bag ends at {simulated:g} s of the {horizon:g} s '
-                               f'horizon')
+            series = decoded if decoded is not None else load_series(bag_dir)
+            metrics = case_metrics(series, turbine, case.region, transient)
+            simulated = metrics.get('horizon_s', 0.0)
+            if status == 'completed' and simulated < horizon - 0.5 * case.period:
+                status = 'failed'       # e.g. interrupted: the bag ends early
+                reason = (f'the bag ends at {simulated:g} s of the {horizon:g} s '
+                          f'horizon')
         except Exception as exc:  # an unreadable bag leaves the case without numbers
-            case.reason = (case.reason + '; ' if case.reason else '') + \
-                f'bag not analysed: {exc}'
-            case.series = None
-    case.wall_time_s = time.monotonic() - t0
-    progress(case)
-    return case
+            reason = (reason + '; ' if reason else '') + f'bag not analysed: {exc}'
+            series = None
+    return RunOutcome(status, exit_code, reason, tuple(attempts), series, metrics,
+                      time.monotonic() - t0)
 
 
-def _run_child(case: Case, scenario: str, horizon: float, overrides: dict, files: list,
+def _run_child(case: RunCase, scenario: str, horizon: float, overrides: dict, files: list,
                wind_measurement: str | None = None, composed: bool = True,
                engine: str = 'graph', bag: str = 'always'):
     """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
