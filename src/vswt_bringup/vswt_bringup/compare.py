@@ -64,11 +64,11 @@ from vswt_common.config import ConfigError, load_params_file
 
 from . import children
 from .compare_run import (  # noqa: F401  (the names of this module before the split)
-    _STOP_CODES,
     CHILD_STOP_GRACE_S,
     RETRY_EXIT_CODES,
-    _run_child,
+    STOP_CODES,
     execute,
+    run_child,
 )
 
 DEFAULT_HORIZON = 100.0
@@ -293,7 +293,7 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
             pool.shutdown(wait=True, cancel_futures=True)
     if children.stop_requested():
         for c in todo:
-            if c.status in ('not run',) or c.exit_code in _STOP_CODES:
+            if c.status in ('not run',) or c.exit_code in STOP_CODES:
                 c.status = 'interrupted'
                 c.reason = f'stopped by {children.signal_name(children.stop_signal())}'
     return time.monotonic() - t0

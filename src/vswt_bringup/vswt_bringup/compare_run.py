@@ -27,7 +27,7 @@ from .progress import EXIT_FROZEN
 #: process froze (7, :data:`ExitCode.FROZEN`): retried.
 RETRY_EXIT_CODES = RETRY_CODES
 #: Exit codes of a run stopped by SIGINT, SIGTERM or SIGHUP (128 + signal number).
-_STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
+STOP_CODES = tuple(128 + int(s) for s in children.STOP_SIGNALS)
 #: Wall time a child run gets beyond its own launcher's limits before it is killed [s]: a
 #: distributed child's launcher stops a frozen run itself, cleanly, within it.
 CHILD_STOP_GRACE_S = 30.0
@@ -159,7 +159,7 @@ def run_one(case: RunCase, scenario: str, horizon: float, extra_files: list,
     try:
         for attempt in range(retries + 1):
             if (composed or child) and engine != 'core':
-                result = _run_child(case, scenario, horizon, overrides,
+                result = run_child(case, scenario, horizon, overrides,
                                     list(case.files) + list(extra_files), wind_measurement,
                                     composed and engine == 'graph', engine, bag)
             else:
@@ -181,7 +181,7 @@ def run_one(case: RunCase, scenario: str, horizon: float, extra_files: list,
         exit_code = result.exit_code
         status = 'completed' if result.exit_code == 0 else (
             'stopped' if result.exit_code == ExitCode.FAULT else
-            'interrupted' if result.exit_code in _STOP_CODES else 'failed')
+            'interrupted' if result.exit_code in STOP_CODES else 'failed')
         if result.exit_code == EXIT_FROZEN:     # a process froze: its line, not a log's
             reason = result.summary.get('stop_reason', '')
         elif result.exit_code != 0:
@@ -210,7 +210,7 @@ def run_one(case: RunCase, scenario: str, horizon: float, extra_files: list,
                       time.monotonic() - t0)
 
 
-def _run_child(case: RunCase, scenario: str, horizon: float, overrides: dict, files: list,
+def run_child(case: RunCase, scenario: str, horizon: float, overrides: dict, files: list,
                wind_measurement: str | None = None, composed: bool = True,
                engine: str = 'graph', bag: str = 'always'):
     """One run as a child ``vswt run`` (``--composed``: all nodes in one process).
