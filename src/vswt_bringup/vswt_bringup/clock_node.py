@@ -23,13 +23,16 @@ and the ROS graph: ``get_publishers_info_by_topic``; a topic whose publisher is 
 "no node publishes it any more"). A FAULT on ``/vswt/events`` stops it with the node's
 reason once the recorder has it. Exit codes: 0 done, 3 fault, 4 step timeout, 5 discovery
 timeout, 128 + N stopped by signal N (SIGINT, SIGTERM or SIGHUP; the run end is still sent
-to every node).
+to every node). The account of the steps is ROS-free, in :mod:`.clock_lockstep`.
 """
+
+from __future__ import annotations
 
 import json
 import signal
 import sys
 import time
+from typing import TYPE_CHECKING, Any
 
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -43,25 +46,17 @@ from vswt_common.lockstep import NodeSetup, leading_stamp_ns, ns_to_stamp, perio
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, StepAck, StepTiming
 
+from .clock_lockstep import ANY_NODE, REOFFERED_STEPS, Move, StepLedger, parse_endpoints
 from .progress import FAULT_CONFIRM_S, ProgressFile
+from .progress_bar import ProgressBar
+
+__all__ = ['ANY_NODE', 'REOFFERED_STEPS', 'ClockNode', 'main', 'parse_endpoints']
+
+if TYPE_CHECKING:
+    from .pacing import Pacer
 
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = (
     ExitCode.OK, ExitCode.FAULT, ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT)
-
-#: A publisher entry naming no node in particular (an external node).
-ANY_NODE = '*'
-
-#: Steps the clock re-offers when the start makes no progress (lost at discovery).
-REOFFERED_STEPS = 2
-
-
-def parse_endpoints(entries) -> list[tuple[str, str]]:
-    """``["/wind=plant", ...]`` -> ``[("/wind", "plant"), ...]`` (node ``*``: any node)."""
-    out = []
-    for entry in entries:
-        topic, sep, node = entry.partition('=')
-        out.append((topic, node if sep and node else ANY_NODE))
-    return out
 
 
 class ClockNode(Node):
@@ -80,37 +75,34 @@ class ClockNode(Node):
         self.step_topics = [topic for topic, _every in self.step_periods]
         self.publishers_expected = parse_endpoints(v['publishers'])
         self.subscribers_expected = parse_endpoints(v['subscribers'])
-        self.gate = v['gate_topic']
-        self.recorder = v['recorder']
-        self.last_step_node = v['last_step_node']
-        self._last_step_said = False  # last_step_node said it finished the last step
+        self.gate: str = v['gate_topic']
+        self.recorder: str = v['recorder']
+        self.last_step_node: str = v['last_step_node']
         self.window = v['recorder_window']
+        #: the steps published and completed (ROS-free)
+        self.ledger = StepLedger(self.n_steps, gate=self.gate, recorder=self.recorder,
+                                 last_step_node=self.last_step_node, window=self.window,
+                                 step_periods=self.step_periods)
         self.finished = False
-        self.exit_code = EXIT_OK
+        self.exit_code: int = EXIT_OK
         self.message = ''
-        self._recorded = -1          # last step the recorder holds completely
-        self._status: dict[str, int] = {}   # recorder status: topic -> steps held (contiguous)
-        self._step = -1              # last step published
-        self._gate_done = -1         # last step whose gate topic arrived
         self._t_step = time.monotonic()
         self._t_moved = time.monotonic()    # last progress (gate or recorder)
         self._t_reoffer = 0.0
         self._t_status = time.monotonic()   # last word of the recorder
-        self._t_start = None
-        self._t_end = None
-        self._last_progress = 0.0
-        self._seen_publishers: dict[str, set] = {}   # topic -> nodes seen publishing it
-        self._tty = sys.stderr.isatty()
+        self._t_start: float | None = None
+        self._t_end: float | None = None
+        self._bar = ProgressBar(bool(v['progress']))
+        self._seen_publishers: dict[str, set[str]] = {}   # topic -> nodes seen publishing it
         #: the steps completed, for the launcher's watch on a frozen clock
         self._progress_file = ProgressFile(v['progress_file'])
         self._progress_file.update(0, force=True)
         self._pub = self.create_publisher(Clock, topics.CLOCK, topics.step_qos())
         self._end_pub = self.create_publisher(StepAck, topics.RUN_END, topics.event_qos())
-        self._fault = None           # (time, message) of a fault waiting to be recorded
+        self._fault: tuple[float, str] | None = None  # (time, message) waiting to be recorded
         self._fault_recorded = False  # the recorder confirmed a fault before it reached us
-        self._fault_step = self.n_steps   # the first step a node faulted at
         self._msg = Clock()
-        self._pacer = None            # real-time pacing (vswt run --realtime)
+        self._pacer: Pacer | None = None   # real-time pacing (vswt run --realtime)
         self._timed = -1              # last step whose timing was recorded
         if v['realtime_factor'] > 0.0:
             from .pacing import Pacer, set_timer_slack
@@ -131,6 +123,11 @@ class ClockNode(Node):
                 StepAck, topics.RECORDER_ACK, self._on_recorder, topics.event_qos())
         self._t_discovery = time.monotonic()
         self.create_timer(0.05, self._watchdog, clock=RclClock(clock_type=ClockType.STEADY_TIME))
+
+    @property
+    def _step(self) -> int:
+        """The last step published (-1 before step 0)."""
+        return self.ledger.step
 
     # -- readiness ------------------------------------------------------------------------
     def _waiting_for(self) -> list[str]:
@@ -163,6 +160,7 @@ class ClockNode(Node):
         if self._step < 0 and not self.finished and not self._waiting_for():
             self._t_start = time.monotonic()
             self._t_moved = self._t_start
+            self._bar.start()
             self._publish(0)
 
     # -- progress -------------------------------------------------------------------------
@@ -174,8 +172,7 @@ class ClockNode(Node):
 
     def _gate_reached(self, k: int) -> None:
         """Step ``k``'s gate message is in: at the clock, or (its status) at the recorder."""
-        if k > self._gate_done and k <= self._step:
-            self._gate_done = k
+        if self.ledger.gate_reached(k):
             self._t_moved = time.monotonic()
             if self._pacer is not None:
                 self._finished_upto(k)
@@ -188,14 +185,14 @@ class ClockNode(Node):
             # the word that the last step's work after its data (the plant's integration
             # of the last command) is over, without a fault
             if msg.node == self.last_step_node and int(msg.step) == self.n_steps - 1:
-                self._last_step_said = True
+                self.ledger.last_step_said = True
                 self._t_moved = time.monotonic()
                 self._try_advance()
             return
         if msg.kind != StepAck.FAULT:
             return
         # the faulted step is not completed, whatever the data of it that arrived
-        self._fault_step = min(self._fault_step, int(msg.step))
+        self.ledger.fault_at(int(msg.step))
         text = (f'run stopped at step {msg.step} (t = '
                 f'{msg.step * self.period_ns * 1e-9:.3f} s) by {msg.node}: {msg.error}')
         if self.recorder and self._fault is None and not self._fault_recorded:
@@ -217,46 +214,26 @@ class ClockNode(Node):
             return
         self._t_status = time.monotonic()
         if msg.topics:
-            self._status = dict(zip(msg.topics, msg.counts))
-            held = self._status.get(self.gate) if self.gate else None
+            self.ledger.status = dict(zip(msg.topics, msg.counts))
+            held = self.ledger.status.get(self.gate) if self.gate else None
             if held is not None:
                 # the recorder holds the gate message of a step the clock has not seen: a
                 # sample lost to the clock alone (its writer died before repairing it)
                 self._gate_reached(int(held) - 1)
         step = int(msg.step) - 1        # msg.step: steps recorded completely
-        if step > self._recorded:
-            self._recorded = step
+        if self.ledger.recorded_upto(step):
             self._t_moved = time.monotonic()
             if self._pacer is not None and not self.gate:
                 self._finished_upto(min(step, self._step))
             self._try_advance()
 
-    def _done(self) -> int:
-        """Return the last completed step: every expected message of it is in (or seen)."""
-        done = self._recorded if self.recorder else self._gate_done
-        if self._awaiting_last_word():
-            done = min(done, self.n_steps - 2)
-        return min(done, self._fault_step - 1)
-
-    def _awaiting_last_word(self) -> bool:
-        """Whether the run still needs ``last_step_node``'s word on the last step."""
-        return bool(self.last_step_node) and not self._last_step_said
-
     def _try_advance(self) -> None:
-        k = self._step
-        if k < 0 or self.finished or self._fault is not None:
+        if self.finished or self._fault is not None:
             return
-        if self.gate and self._gate_done < k:
-            return
-        if k + 1 < self.n_steps:
-            # the start-up steps in strict lockstep: a node on a side branch (an observer
-            # nothing downstream waits for) has received a sample on every input, so every
-            # match is complete, before anything can run ahead of it (and be lost to it)
-            window = self.window if k + 1 > REOFFERED_STEPS else 1
-            if self.recorder and self._recorded < k + 1 - window:
-                return
-            self._publish(k + 1)
-        elif (not self.recorder or self._recorded >= k) and not self._awaiting_last_word():
+        move = self.ledger.next_move()
+        if move is Move.NEXT:
+            self._publish(self._step + 1)
+        elif move is Move.FINISH:
             if self._pacer is not None:
                 self._pacer.wait(self.n_steps)     # a paced run lasts its horizon / factor
             self._t_end = time.monotonic()
@@ -266,6 +243,7 @@ class ClockNode(Node):
     def _finished_upto(self, k: int) -> None:
         """Record the end of every step up to ``k`` and publish its timing (paced runs)."""
         pacer, msg = self._pacer, self._timing
+        assert pacer is not None, 'a step timing without real-time pacing'
         while self._timed < k:
             self._timed += 1
             j = self._timed
@@ -282,7 +260,7 @@ class ClockNode(Node):
         if self._pacer is not None:
             self._pacer.wait(k)                 # never before t0 + k T / factor
             self._pacer.step_started(k)
-        self._step = k
+        self.ledger.step = k
         self._t_step = time.monotonic()
         ns_to_stamp(k * self.period_ns, self._msg.clock)
         self._pub.publish(self._msg)
@@ -300,7 +278,7 @@ class ClockNode(Node):
         if self.finished:
             return
         now = time.monotonic()
-        self._progress_file.update(self._done() + 1)
+        self._progress_file.update(self.ledger.done() + 1)
         if self._fault is not None:
             if now - self._fault[0] > FAULT_CONFIRM_S:
                 self._stop(EXIT_FAULT, self._fault[1] + ' (the recorder did not confirm it '
@@ -318,7 +296,7 @@ class ClockNode(Node):
                            f'ROS_DOMAIN_ID')
             return
         self._progress()
-        if self._done() < REOFFERED_STEPS - 1 and now - max(
+        if self.ledger.done() < REOFFERED_STEPS - 1 and now - max(
                 self._t_moved, self._t_reoffer) > self.params['reoffer_period']:
             self._reoffer()
         if now - max(self._t_step, self._t_moved) > self.params['step_timeout']:
@@ -326,67 +304,20 @@ class ClockNode(Node):
 
     def _step_timeout(self) -> None:
         """Stop the run: one line naming the step and who did not publish for it."""
-        done = self._done()
-        k = done + 1
         # a recorder that is gone, or silent although it reports twice a second (a killed
         # process stays in the graph until DDS notices its lease has expired)
         silent = time.monotonic() - self._t_status > min(5.0, self.params['step_timeout'] / 2)
-        recorder_gone = bool(self.recorder) and (
+        recorder_gone = self._recorder_sub is not None and (
             self._recorder_sub.get_publisher_count() == 0 or silent)
-        missing = self._missing_topics(k)
-        last_word = (k == self.n_steps - 1 and not missing and self._awaiting_last_word()
-                     and (not self.recorder or self._recorded >= k))
-        if last_word:
-            what = f'node {self.last_step_node!r} did not finish'
-            detail = ('every message of the step is in, but it did not say it finished its '
-                      'work after them (the plant: integrating the last command); ')
-        elif recorder_gone or (self.recorder and not missing and self._gate_done >= k):
-            what = f'recorder {self.recorder!r} did not record'
-            detail = ''
-        else:
-            late, detail = self._late_publishers(missing or [self.gate])
-            what = f'node(s) {", ".join(repr(n) for n in late) or "(none)"} did not finish'
-            detail = f'{detail}; '
-        self._stop(EXIT_STEP_TIMEOUT,
-                   f'{what} step {k} (t = {k * self.period_ns * 1e-9:.3f} s) within '
-                   f'{self.params["step_timeout"]:g} s; last completed step: {done}; '
-                   f'{detail}stopping the run')
 
-    def _missing_topics(self, k: int) -> list[str]:
-        """Return the step topics the recorder does not hold for step ``k``."""
-        missing = []
-        for topic, every in self.step_periods if self.recorder else ():
-            if k % every:
-                continue
-            held = self._status.get(topic)
-            if held is None or held <= k:
-                missing.append(topic)
-        if self.gate and self._gate_done < k and self.gate not in missing:
-            missing.append(self.gate)
-        return missing
+        def publishers_now(topic: str) -> list[str]:
+            return sorted({i.node_name for i in self.get_publishers_info_by_topic(topic)}
+                          - {self.get_name()})
 
-    def _late_publishers(self, missing: list[str]) -> tuple[list[str], str]:
-        """Return the nodes that publish the ``missing`` topics, and one clause saying so.
-
-        From the ROS graph (``get_publishers_info_by_topic``); a topic no node publishes any
-        more names the nodes that published it at the start.
-        """
-        late: list[str] = []
-        parts = []
-        for topic in missing:
-            if topic == topics.CLOCK:
-                continue
-            now = sorted({i.node_name for i in self.get_publishers_info_by_topic(topic)}
-                         - {self.get_name()})
-            if now:
-                parts.append(f'no {topic} (published by {", ".join(repr(n) for n in now)})')
-                late += now
-            else:
-                before = sorted(self._seen_publishers.get(topic, ()))
-                was = f' (it was {", ".join(repr(n) for n in before)})' if before else ''
-                parts.append(f'no node publishes {topic} any more{was}')
-                late += before
-        return list(dict.fromkeys(late)), '; '.join(parts)
+        self._stop(EXIT_STEP_TIMEOUT, self.ledger.stall_line(
+            recorder_gone=recorder_gone, publishers_now=publishers_now,
+            seen=self._seen_publishers, period_ns=self.period_ns,
+            step_timeout_s=self.params['step_timeout']))
 
     def interrupted(self, signum: int) -> None:
         """Handle a stop signal ending the clock's process: end the run, saying where it stopped.
@@ -404,52 +335,36 @@ class ClockNode(Node):
             where = 'before step 0'
         else:
             where = (f'at step {self._step} (t = {self._step * self.period_ns * 1e-9:.3f} s) '
-                     f'of {self.n_steps}; last completed step: {self._done()}')
+                     f'of {self.n_steps}; last completed step: {self.ledger.done()}')
         self._stop(128 + signum, f'stopped by {name} {where}')
 
     def _stop(self, code: int, message: str) -> None:
         self.finished = True
         self.exit_code = code
         self.message = message
-        self._progress_file.update(self._done() + 1, force=True)
+        self._progress_file.update(self.ledger.done() + 1, force=True)
         end = StepAck()
         end.kind = StepAck.RUN_END
         end.node = self.get_name()
-        end.step = max(self._done(), 0)
+        end.step = max(self.ledger.done(), 0)
         end.error = message
         self._end_pub.publish(end)
         if message:
-            if self._tty and self.params['progress']:
-                sys.stderr.write('\n')
+            self._bar.end_line()
             print(f'vswt-clock: {message}', file=sys.stderr, flush=True)
 
     def _progress(self, force: bool = False) -> None:
-        if not self.params['progress'] or self._t_start is None:
-            return
-        now = time.monotonic()
-        if not force and now - self._last_progress < (0.25 if self._tty else 10.0):
-            return
-        self._last_progress = now
-        done = self._done() + 1
-        frac = done / self.n_steps
-        elapsed = max(now - self._t_start, 1e-9)
-        rate = done / elapsed
-        bar = '#' * int(30 * frac) + '-' * (30 - int(30 * frac))
-        line = (f'[{bar}] {done * self.period_ns * 1e-9:8.2f}/'
-                f'{self.n_steps * self.period_ns * 1e-9:.2f} s sim  {rate:7.0f} steps/s')
-        if self._tty:
-            sys.stderr.write('\r' + line + ('\n' if force else ''))
-        else:
-            sys.stderr.write(line + '\n')
-        sys.stderr.flush()
+        done = self.ledger.done() + 1
+        self._bar.show(done / self.n_steps, done * self.period_ns * 1e-9,
+                       self.n_steps * self.period_ns * 1e-9, done, force=force)
 
-    def stats(self) -> dict:
+    def stats(self) -> dict[str, Any]:
         """Return the steps done and wall time of the stepping phase (after discovery)."""
         end = self._t_end or time.monotonic()
         wall = (end - self._t_start) if self._t_start else 0.0
-        done = self._done() + 1
-        stats = {'steps': done, 'wall_time': wall,
-                 'steps_per_second': done / wall if wall > 0 else 0.0}
+        done = self.ledger.done() + 1
+        stats: dict[str, Any] = {'steps': done, 'wall_time': wall,
+                                 'steps_per_second': done / wall if wall > 0 else 0.0}
         if self._pacer is not None:
             stats['realtime'] = self._pacer.summary().as_dict()
             from .pacing import scheduling
@@ -474,7 +389,7 @@ class ClockNode(Node):
                       f'(errno {exc.errno})', file=sys.stderr, flush=True)
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> None:
     """Run the clock node (console script)."""
     raise SystemExit(run_standalone('vswt-clock', 'clock', ClockNode, argv))
 
