@@ -34,6 +34,7 @@ import signal
 import subprocess
 import threading
 import time
+from typing import TypedDict
 
 from vswt_common import runner
 
@@ -47,7 +48,17 @@ NO_PDEATHSIG_ENV = 'VSWT_TEST_NO_PDEATHSIG'
 
 
 _stop = threading.Event()
-_state = {'signum': None, 'count': 0, 'supervising': 0}
+
+
+class _StopState(TypedDict):
+    """The stop request of this process: first signal, signals received, supervisors."""
+
+    signum: int | None
+    count: int
+    supervising: int
+
+
+_state: _StopState = {'signum': None, 'count': 0, 'supervising': 0}
 _lock = threading.Lock()
 
 

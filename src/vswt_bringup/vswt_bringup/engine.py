@@ -184,7 +184,9 @@ class CoreLoop:
         period_ns, controller = self.period_ns, self.controller
         publish_control = wind.publish_control_wind
         inputs: dict = {}
-        u_held = None
+        # the command held over the last period; none before step 0 (the observers start
+        # from the measurement there, start(), and read it from step 1 on)
+        u_held = np.full(2, np.nan)
         wind_prev = float('nan')
         disturbance = None
         t_report = time.monotonic() + 10.0
@@ -192,7 +194,9 @@ class CoreLoop:
             if k % 1000 == 0:
                 if children.stop_requested():
                     self.steps_done = k
-                    self.message = f'stopped by {children.signal_name(children.stop_signal())}'
+                    signum = children.stop_signal()
+                    self.message = (f'stopped by {children.signal_name(signum)}' if signum
+                                    else 'stopped')
                     return children.stop_exit_code()
                 if progress and time.monotonic() > t_report:
                     t_report += 10.0
@@ -209,6 +213,7 @@ class CoreLoop:
             elif anemometer is not None:
                 v_ctrl = v_hub = anemometer.step_hub(v_hub, truth[4], truth[0], truth[5])
             else:
+                assert estimator is not None, 'no source of the control-side wind'
                 est = estimator.start(y) if k == 0 else estimator.advance(y, u_held)
                 fault = estimate_fault(estimator.kind, stamp, period_ns, est)
                 if fault is not None:

@@ -9,6 +9,8 @@ recorder logs wall-clock receive times). ROS-free.
 
 from __future__ import annotations
 
+from typing import Any
+
 from vswt_common import topics
 from vswt_common.simtime import NS_PER_S
 
@@ -56,6 +58,7 @@ def write_bag(bag_dir: str, recording, setups: dict, controller: str,
             for k, row in enumerate(rows[topic]):
                 stamp_ns = k * period_ns
                 stamp = {'sec': stamp_ns // NS_PER_S, 'nanosec': stamp_ns % NS_PER_S}
+                msg: dict[str, Any]
                 if topic == topics.CLOCK:
                     msg = {'clock': stamp}
                 else:

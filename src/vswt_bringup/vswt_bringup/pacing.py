@@ -328,6 +328,7 @@ class Pacer:
         if n == 0:
             nan = float('nan')
             return TimingSummary(0, self.factor, nan, nan, nan, nan, nan, 0, 0.0)
+        assert self._t0 is not None, 'steps finished before the first started'
         late_ms = late * 1e-6
         p50, p95, p99 = np.percentile(late_ms, [50, 95, 99])
         # The run lasts until its last step finished, but no less than until the deadline

@@ -28,6 +28,7 @@ the recorder process exits with code 6 when the run ends.
 import json
 import os
 import sys
+from typing import Any
 
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -71,7 +72,7 @@ class RecorderNode(Node):
         self.period_ns = period_to_ns(v['control_period'])
         self.required = list(dict.fromkeys(v['topics']))
         self.exclude = set(v['exclude']) | {topics.RECORDER_ACK}
-        self.every = {}            # step topic -> expected every N steps
+        self.every: dict[str, int] = {}   # step topic -> expected every N steps
         for entry in v['step_topics']:
             topic, every = topics.step_topic_period(entry, 'recorder.step_topics')
             self.every[topic] = every
@@ -79,16 +80,18 @@ class RecorderNode(Node):
         self.n_steps = v['steps']
         self.finished = False
         self.exit_code = 0
-        self.write_error = None    # the BagError that ended the recording, if any
+        #: the BagError that ended the recording, if any
+        self.write_error: Exception | None = None
         self.writer = bag.BagWriter(v['bag_dir'], compression=v['compression'])
         prefixes = os.environ.get('AMENT_PREFIX_PATH', sys.prefix)
         self._search = [p for p in prefixes.split(os.pathsep) if p]
-        self._subs = {}            # topic -> (subscription, channel)
-        self._received = {}        # topic -> messages received
+        self._subs: dict[str, tuple[Any, int]] = {}   # topic -> (subscription, channel)
+        self._received: dict[str, int] = {}           # topic -> messages received
         self._clock_ns = 0
         # completeness bookkeeping, by stamp
         self._held = dict.fromkeys(self.every, 0)   # topic -> steps covered from step 0
-        self._ahead = {t: set() for t in self.every}  # topic -> steps held beyond that
+        #: topic -> steps held beyond that
+        self._ahead: dict[str, set[int]] = {t: set() for t in self.every}
         self._complete = 0         # steps every step topic covers
         self._last_flush_ns = 0
         #: the steps held completely, for the launcher's watch on a frozen recorder
@@ -164,7 +167,7 @@ class RecorderNode(Node):
         is_clock = topic == topics.CLOCK
         is_event = topic == topics.EVENTS
         every = self.every.get(topic) if stamped else None
-        held, ahead = self._held, self._ahead.get(topic)
+        held, ahead = self._held, self._ahead.get(topic, set())
         period = self.period_ns
         self._received[topic] = 0
 
@@ -200,7 +203,7 @@ class RecorderNode(Node):
                 live.offer(topic, log_ns, data)
                 if is_clock:
                     live.broadcast_time(log_ns)
-            if step is not None:
+            if step is not None and every is not None:
                 if step == held[topic]:
                     covered = step + every
                     while covered in ahead:
@@ -317,13 +320,11 @@ class RecorderNode(Node):
                 except OSError as exc:
                     print(f'vswt-recorder: cannot write {path}: {exc.strerror}',
                           file=sys.stderr, flush=True)
-        if self.writer is not None:
-            writer, self.writer = self.writer, None
-            try:
-                writer.close()
-            except bag.BagError as exc:
-                print(f'vswt-recorder: {exc}', file=sys.stderr, flush=True)
-                self.exit_code = 6
+        try:
+            self.writer.close()        # idempotent: a second call does nothing
+        except bag.BagError as exc:
+            print(f'vswt-recorder: {exc}', file=sys.stderr, flush=True)
+            self.exit_code = 6
 
 
 def _import_type(type_name: str):

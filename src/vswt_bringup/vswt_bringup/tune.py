@@ -154,6 +154,7 @@ def open_study(spec: TuningSpec, out: str, resume: bool):
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
+    from optuna.study import StudyDirection
     log = os.path.join(out, 'study.log')
     if resume and not os.path.isfile(log):
         raise ConfigError(f'--resume: {out} holds no study (no study.log); run without '
@@ -164,7 +165,7 @@ def open_study(spec: TuningSpec, out: str, resume: bool):
     os.makedirs(out, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = JournalStorage(JournalFileBackend(log))
-    directions = [d for _, d in spec.objectives]
+    directions = [StudyDirection[d.upper()] for _, d in spec.objectives]
     study = optuna.create_study(study_name=spec.name, storage=storage, directions=directions,
                                 sampler=make_sampler(spec, 0), load_if_exists=resume)
     if resume and list(study.directions) != [

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field
+from typing import Any, TypeGuard
 
 import yaml
 
@@ -20,8 +21,9 @@ from vswt_common.config import ConfigError, find_config
 
 #: Keys of a tuning file (required first).
 REQUIRED_KEYS = ('controller', 'parameters', 'cases', 'objectives')
-OPTIONAL_KEYS = {'name': None, 'description': '', 'region': 2, 'variant': 'corrected',
-                 'constraints': {}, 'sampler': None, 'seed': 0, 'trials': 50}
+OPTIONAL_KEYS: dict[str, Any] = {
+    'name': None, 'description': '', 'region': 2, 'variant': 'corrected', 'constraints': {},
+    'sampler': None, 'seed': 0, 'trials': 50}
 TUNING_KEYS = REQUIRED_KEYS + tuple(OPTIONAL_KEYS)
 
 #: Keys of ``cases`` (a reduced campaign file's; docs/campaigns.md).
@@ -91,7 +93,7 @@ def _fail(path: str, text: str) -> ConfigError:
     return ConfigError(f'{path}: {text}')
 
 
-def number_ok(value) -> bool:
+def number_ok(value: object) -> TypeGuard[float]:
     """Return True for a finite int or float (not a bool)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool) and \
         math.isfinite(value)

@@ -8,7 +8,12 @@ module that touches rclpy's privates; ``Subscription.raw`` is public).
 from __future__ import annotations
 
 import time
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
+
+#: A local subscription of a topic: (its callback, whether raw, the copier of a message).
+RouteEntry = tuple[Callable[[Any], None], bool, Callable[[Any], Any]]
+#: A step of a CDR walk (:func:`_cdr_plan`): a kind letter, then sizes, counts or plans.
+PlanStep = tuple[Any, ...]
 
 
 class LocalBus:
@@ -32,7 +37,7 @@ class LocalBus:
         from collections import deque
         self.nodes = list(nodes)
         self.names = {(n.get_namespace(), n.get_name()) for n in self.nodes}
-        self.queue = deque()
+        self.queue: deque[tuple[Callable[[Any], None], Any]] = deque()
         self.delivered = 0
         self._routes: dict = {}      # publisher -> (matched count, route or None)
         self._copiers: dict = {}
@@ -65,34 +70,34 @@ class LocalBus:
 
         pub.publish = publish
 
-    def _route(self, node, pub, matched: int):
+    def _route(self, node, pub, matched: int) -> list[RouteEntry] | None:
         """Return (callback, raw, copier) of every local subscription of pub's topic, or None."""
+        route = self._local_route(node, pub, matched)
+        self._routes[pub] = (matched, route)
+        return route
+
+    def _local_route(self, node, pub, matched: int) -> list[RouteEntry] | None:
+        """Return the route of pub's topic if every subscriber is local and routable."""
         from .rclpy_private import takes_message_only
         topic = pub.topic_name
-        route = []
+        route: list[RouteEntry] = []
         for n in self.nodes:
             for sub in n.subscriptions:
                 if sub.topic_name != topic:
                     continue
                 if not takes_message_only(sub):
-                    route = None
-                    break
+                    return None
                 if sub.raw:
                     cleaner = self._cleaner(pub.msg_type)
                     if cleaner is None:
-                        route = None
-                        break
+                        return None
                     route.append((sub.callback, True, cleaner))
                 else:
                     route.append((sub.callback, False, self._copier(pub.msg_type)))
-            if route is None:
-                break
-        if route is not None:
-            infos = node.get_subscriptions_info_by_topic(topic)
-            local = all((i.node_namespace, i.node_name) in self.names for i in infos)
-            if not (matched > 0 and local and len(infos) == matched == len(route)):
-                route = None
-        self._routes[pub] = (matched, route)
+        infos = node.get_subscriptions_info_by_topic(topic)
+        local = all((i.node_namespace, i.node_name) in self.names for i in infos)
+        if not (matched > 0 and local and len(infos) == matched == len(route)):
+            return None
         return route
 
     def _cleaner(self, msg_type):
@@ -174,7 +179,7 @@ _PRIMITIVE_SIZES = {
 }
 
 
-def _cdr_plan(msg_type):
+def _cdr_plan(msg_type) -> list[PlanStep] | None:
     """Return the field layout of ``msg_type`` as CDR walking steps, or None if not supported.
 
     Steps: ('p', size, count) primitives, ('s',) a string, ('S', size) a sequence of
@@ -193,7 +198,7 @@ def _cdr_plan(msg_type):
         module = __import__('.'.join(kind.namespaces), fromlist=[kind.name])
         return _cdr_plan(getattr(module, kind.name))
 
-    plan = []
+    plan: list[PlanStep] = []
     for kind in msg_type.SLOT_TYPES:
         count = 1
         if isinstance(kind, Array):

@@ -27,7 +27,7 @@ and :mod:`.local_bus` (delivery between the nodes of one process, composed runs)
 from __future__ import annotations
 
 import struct
-from typing import Any, Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 from . import schemas, topics
 from .config import (
@@ -103,7 +103,15 @@ def _with_origin(message: str, origin: dict[str, str]) -> str:
 REOFFERED_STEPS = 2
 
 
-class LockstepMixin:
+if TYPE_CHECKING:
+    # the mixin is always combined with an rclpy Node (``class X(LockstepMixin, Node)``);
+    # for the type checker it is one, so that its calls of the Node's methods are checked
+    from rclpy.node import Node as _NodeBase
+else:
+    _NodeBase = object
+
+
+class LockstepMixin(_NodeBase):
     """What the lockstep contract needs of an rclpy Node: stamped inputs, outputs, faults."""
 
     def init_lockstep(self, setup: NodeSetup):

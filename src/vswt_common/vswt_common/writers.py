@@ -58,7 +58,7 @@ def stray_writers(topic: str, writers: Iterable[tuple[bytes, str, str]],
     str or None
         ``"/command has 2 writers, nodes '/swtc' and '/swtc_example': ..."``.
     """
-    endpoints = {}
+    endpoints: dict[bytes, str] = {}
     for gid, namespace, name in writers:
         endpoints.setdefault(bytes(gid), _qualified(namespace, name))
     if len(endpoints) <= 1:
