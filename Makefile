@@ -37,8 +37,8 @@ lock:
 	  requirements-dev.txt
 	cd $(ROOT) && $(UV_COMPILE) --no-deps -o requirements-nodeps.lock requirements-nodeps.txt
 
-# ruff (style, imports, docstrings) and mypy (the ROS-free modules); both configured in
-# pyproject.toml.
+# ruff (style, imports, docstrings) and mypy (the ROS-free modules, every node module and
+# the bring-up package); both configured in pyproject.toml.
 lint: setup
 	@cd $(ROOT) && $(VENV)/bin/ruff check && $(VENV)/bin/mypy
 
