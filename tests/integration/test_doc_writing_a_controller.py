@@ -3,10 +3,11 @@
 Each ```sh / ```bash block is run by ``bash -e`` in a temporary directory that looks like
 the repository root (``config``, ``examples`` and ``.venv`` linked), with the venv's
 ``bin/`` first on PATH (the doc's ``. .venv/bin/activate``), loopback discovery, a
-reserved domain and no other ROS variable (no ``AMENT_PREFIX_PATH``: a by-hand command
-must set it, as the page says). A domain the block names itself (``--domain-id N``) is reserved by the
-launcher's own lock file (``/tmp/vswt-domains/N.lock``) while the block runs. What the
-page says a command leaves or prints is checked too.
+reserved domain and no other ROS variable (no ``AMENT_PREFIX_PATH``: what a command
+started by hand needs, the block sets). A domain the block names itself
+(``--domain-id N``) is reserved by the launcher's own lock file
+(``/tmp/vswt-domains/N.lock``) while the block runs. What the page says a command leaves
+or prints is checked too.
 """
 
 import fcntl
