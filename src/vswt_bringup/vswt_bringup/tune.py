@@ -168,9 +168,7 @@ def open_study(spec: TuningSpec, out: str, resume: bool):
     directions = [StudyDirection[d.upper()] for _, d in spec.objectives]
     study = optuna.create_study(study_name=spec.name, storage=storage, directions=directions,
                                 sampler=make_sampler(spec, 0), load_if_exists=resume)
-    if resume and list(study.directions) != [
-            optuna.study.StudyDirection.MINIMIZE if d == 'minimize'
-            else optuna.study.StudyDirection.MAXIMIZE for d in directions]:
+    if resume and list(study.directions) != directions:
         raise ConfigError(f'--resume: the study in {out} has other objectives than '
                           f'{spec.path}; use the file it was started with')
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
