@@ -154,6 +154,7 @@ def open_study(spec: TuningSpec, out: str, resume: bool):
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
+    from optuna.study import StudyDirection
     log = os.path.join(out, 'study.log')
     if resume and not os.path.isfile(log):
         raise ConfigError(f'--resume: {out} holds no study (no study.log); run without '
@@ -164,12 +165,10 @@ def open_study(spec: TuningSpec, out: str, resume: bool):
     os.makedirs(out, exist_ok=True)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = JournalStorage(JournalFileBackend(log))
-    directions = [d for _, d in spec.objectives]
+    directions = [StudyDirection[d.upper()] for _, d in spec.objectives]
     study = optuna.create_study(study_name=spec.name, storage=storage, directions=directions,
                                 sampler=make_sampler(spec, 0), load_if_exists=resume)
-    if resume and list(study.directions) != [
-            optuna.study.StudyDirection.MINIMIZE if d == 'minimize'
-            else optuna.study.StudyDirection.MAXIMIZE for d in directions]:
+    if resume and list(study.directions) != directions:
         raise ConfigError(f'--resume: the study in {out} has other objectives than '
                           f'{spec.path}; use the file it was started with')
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
