@@ -254,7 +254,7 @@ def run_campaign(todo: list[CaseSpec], out: str, client, bags: str, retries: int
         finished = [f for f in pending if f.done()]
         for fut in finished:
             pending.discard(fut)
-            case = by_key[fut.key]
+            case = by_key[str(fut.key)]     # submitted with the case's key
             try:
                 result = fut.result()
             except Exception as exc:  # the task raised or its workers kept dying

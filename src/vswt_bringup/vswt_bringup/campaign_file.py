@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import shutil
 from dataclasses import dataclass, field
+from typing import Any
 
 import yaml
 
@@ -25,7 +26,7 @@ from vswt_common.config import ConfigError, Param, find_config
 #: ``seeds_per_speed`` and ``seeds``.
 REQUIRED_KEYS = ('scenario', 'controllers', 'mean_speeds', 'horizon')
 SEED_KEYS = ('seeds_per_speed', 'seeds')
-OPTIONAL_KEYS = {
+OPTIONAL_KEYS: dict[str, Any] = {
     'seeds_per_speed': None, 'seeds': None,
     'name': None, 'description': '', 'seed': 0, 'turbulence_class': 'B', 'wind_class': 'I',
     'wind_classes': None,

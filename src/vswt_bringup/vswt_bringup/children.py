@@ -130,6 +130,12 @@ def stop_signal() -> int | None:
     return _state['signum']
 
 
+def stop_signum() -> int:
+    """Return the first stop signal received (SIGINT if none was, as :func:`stop_exit_code`)."""
+    signum = _state['signum']
+    return int(signal.SIGINT) if signum is None else int(signum)
+
+
 def stop_exit_code() -> int:
     """``128 + signal number`` of the first stop signal (130 if none was received)."""
     return 128 + (_state['signum'] or signal.SIGINT)

@@ -287,7 +287,7 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
                 for fut in finished:
                     fut.result()
             if children.stop_requested():
-                print(f'vswt compare: stopped by {children.signal_name(children.stop_signal())}'
+                print(f'vswt compare: stopped by {children.signal_name(children.stop_signum())}'
                       f': no further run starts; stopping the runs in flight', flush=True)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -295,7 +295,7 @@ def run_cases(todo: list, jobs: int, run_one, describe, before_print=None) -> fl
         for c in todo:
             if c.status in ('not run',) or c.exit_code in STOP_CODES:
                 c.status = 'interrupted'
-                c.reason = f'stopped by {children.signal_name(children.stop_signal())}'
+                c.reason = f'stopped by {children.signal_name(children.stop_signum())}'
     return time.monotonic() - t0
 
 
@@ -351,7 +351,7 @@ def write_outputs(out: str, report: dict, md: list, plots: list, wall: float,
           f'({wall:.0f} s of runs)')
     if children.stop_requested():
         left = sum(c.status == 'interrupted' for c in todo)
-        print(f'vswt compare: stopped by {children.signal_name(children.stop_signal())}; '
+        print(f'vswt compare: stopped by {children.signal_name(children.stop_signum())}; '
               f'{left} of {len(todo)} runs interrupted (status "interrupted" in compare.json)',
               file=sys.stderr, flush=True)
         return children.stop_exit_code()

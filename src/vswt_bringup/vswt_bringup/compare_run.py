@@ -13,6 +13,7 @@ import signal
 import sys
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from vswt_analysis.cases import Case
 from vswt_analysis.series import load_series, read_series
@@ -146,9 +147,9 @@ def run_one(case: RunCase, scenario: str, horizon: float, extra_files: list,
         engine = 'graph'              # a user's node joins a graph; the engine has no ROS
     from .launch import RunOptions, run_scenario
     t0 = time.monotonic()
-    overrides = {'/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
-                 'clock': {'step_timeout': step_timeout,
-                           'discovery_timeout': max(60.0, step_timeout)}}
+    overrides: dict[str, dict[str, Any]] = {
+        '/**': {'uncertainty': case.uncertainty, 'control_period': case.period},
+        'clock': {'step_timeout': step_timeout, 'discovery_timeout': max(60.0, step_timeout)}}
     if case.mean_speed is not None:
         overrides['/**']['region'] = case.region
         overrides['wind'] = {'turbulence.mean_speed': case.mean_speed,
@@ -178,6 +179,8 @@ def run_one(case: RunCase, scenario: str, horizon: float, extra_files: list,
             # law (runs are deterministic): keep the directory for inspection and run the case again
             os.rename(case.out, f'{case.out}.timeout{attempt + 1}')
             attempts.append(result.summary.get('status', ''))
+        if result is None:              # retries < 0: nothing was run
+            raise ConfigError(f'retries {retries} is out of range; give 0 or more')
         exit_code = result.exit_code
         status = 'completed' if result.exit_code == 0 else (
             'stopped' if result.exit_code == ExitCode.FAULT else

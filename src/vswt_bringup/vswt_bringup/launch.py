@@ -147,19 +147,21 @@ def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
             # without the clock here (it runs elsewhere), the nodes end with the run
             lead = 'clock' if 'clock' in procs else None
             dead: dict[str, int] = {}
+            code = 0
             while True:
                 if children.stop_requested():
                     sup.stop()
                     return (children.stop_exit_code(),
-                            f'stopped by {signal_name(children.stop_signal())}')
+                            f'stopped by {signal_name(children.stop_signum())}')
                 if lead is None:
-                    codes = [p.poll() for p in procs.values()]
-                    if all(c is not None for c in codes):
+                    codes = [c for p in procs.values() if (c := p.poll()) is not None]
+                    if len(codes) == len(procs):
                         code = max(codes, key=abs)
                         break
                 else:
-                    code = procs[lead].poll()
-                    if code is not None:
+                    lead_code = procs[lead].poll()
+                    if lead_code is not None:
+                        code = lead_code
                         break
                 for name, p in procs.items():
                     rc = p.poll()
@@ -265,7 +267,7 @@ def run_scenario(options: RunOptions) -> RunResult:
     period_ns = period_to_ns(clock['control_period'])
     steps_expected = max(1, int(round(clock['horizon'] * 1e9 / period_ns)))
     if children.stop_requested():           # a batch being stopped starts nothing more
-        raise children.Stopped(children.stop_signal())
+        raise children.Stopped(children.stop_signum())
     prepare_out(out)
     write_params_file(launch_file, launch)
     if core:
