@@ -37,6 +37,7 @@ from .replay_plan import (
     WIND_TYPE,
     Plan,
     ReplayError,
+    ReplayOptions,
     build_plan,
     detect_period_ns,
     finish,
@@ -51,9 +52,9 @@ from .replay_plan import (
 from .replay_rerun import compare_topics, comparison_lines, outputs_of, rerun, same_cdr
 
 __all__ = ['CONTROL_INPUTS', 'EXIT_BAD_INPUT', 'HANDSHAKE_PREFIX', 'OBSERVER_OUTPUTS',
-           'RECORDER_NAME', 'WIND_TYPE', 'Plan', 'ReplayError', 'build_plan', 'compare_topics',
-           'comparison_lines', 'detect_period_ns', 'older_wind_topics', 'play', 'rerun',
-           'resolve_bag', 'same_cdr', 'select_topics', 'upgrade_wind_payload']
+           'RECORDER_NAME', 'WIND_TYPE', 'Plan', 'ReplayError', 'ReplayOptions', 'build_plan',
+           'compare_topics', 'comparison_lines', 'detect_period_ns', 'older_wind_topics', 'play',
+           'rerun', 'resolve_bag', 'same_cdr', 'select_topics', 'upgrade_wind_payload']
 
 
 def _ros_env(domain_id: int) -> None:
@@ -61,16 +62,16 @@ def _ros_env(domain_id: int) -> None:
     os.environ.update(ros_environment(domain_id))
 
 
-def play(args) -> int:
+def play(options: ReplayOptions) -> int:
     """Play a bag back (``vswt replay``); return the exit code."""
     rerun_outputs = []
-    for name in args.expect:
+    for name in options.expect:
         rerun_outputs += list(outputs_of(name))
-    plan = build_plan(args, rerun_outputs=rerun_outputs)
-    if args.expect and args.loop:
+    plan = build_plan(options, rerun_outputs=rerun_outputs)
+    if options.expect and options.loop:
         raise ReplayError('--loop cannot be combined with --expect (lockstep steps once)')
     print_notes(plan)
-    domain = args.domain_id
+    domain = options.domain_id
     if domain is None:
         text = os.environ.get('ROS_DOMAIN_ID', '') or '0'
         if not text.isdigit():
@@ -80,16 +81,16 @@ def play(args) -> int:
     if not 0 <= domain <= 232:
         raise ReplayError(f'ROS domain {domain} is out of range; use 0..232')
     _ros_env(domain)
-    live = _start_live(plan, args)
+    live = _start_live(plan, options)
     rclpy = init_rclpy()
     player = None
     try:
-        player = make_player(plan, args, expect=args.expect, live=live)
-        mode = ('lockstep with ' + ', '.join(args.expect)) if args.expect else (
-            'as fast as acknowledged' if args.rate == 0 else f'rate {args.rate:g}')
+        player = make_player(plan, options, expect=options.expect, live=live)
+        mode = ('lockstep with ' + ', '.join(options.expect)) if options.expect else (
+            'as fast as acknowledged' if options.rate == 0 else f'rate {options.rate:g}')
         print(f'vswt replay: {len(plan.types)} topic(s) of {plan.bag_dir} ({mode}, '
               f'ROS_DOMAIN_ID {domain})', file=sys.stderr, flush=True)
-        result = player.play(plan.groups, loop=args.loop, delay=args.delay)
+        result = player.play(plan.groups, loop=options.loop, delay=options.delay)
         player.end_run()             # lockstep: the run is over for the nodes, as the clock says
     finally:
         if player is not None:
@@ -102,16 +103,16 @@ def play(args) -> int:
             print(f'vswt replay: live view {s["url"]}: {s["streamed"]} messages streamed, '
                   f'{s["decimated"]} decimated at {s["rate_hz"]:g} Hz, {s["unwatched"]} with '
                   f'no client', file=sys.stderr, flush=True)
-    return finish(result, args)
+    return finish(result)
 
 
-def _start_live(plan: Plan, args):
+def _start_live(plan: Plan, options: ReplayOptions):
     """Return the live Foxglove view of the replayed topics (``--live``), or None."""
-    if not getattr(args, 'live', False):
+    if options.live_port is None:
         return None
     from . import live as livemod
     try:
-        server = livemod.LiveServer(port=args.live_port, rate_hz=args.live_rate)
+        server = livemod.LiveServer(port=options.live_port, rate_hz=options.live_rate)
     except livemod.LiveError as exc:
         raise ReplayError(str(exc)) from None
     schemas = bagmod.topic_schemas(plan.bag_dir)

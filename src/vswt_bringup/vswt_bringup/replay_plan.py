@@ -36,6 +36,43 @@ class ReplayError(Exception):
     """Bad input for a replay: one line naming the problem and the fix."""
 
 
+@dataclass(frozen=True)
+class ReplayOptions:
+    """Options of one ``vswt replay`` (built by :mod:`.commands.replay` from its CLI).
+
+    Times are in seconds (``start_offset``, ``duration``, ``delay``: sim, sim, wall;
+    ``step_timeout``, ``discovery_timeout``: wall); ``rate`` is sim seconds per wall second
+    (0: as fast as acknowledged) and ``clock`` the ``/clock`` rate [Hz, wall] (None: no
+    ``/clock``; 0: at every recorded stamp).
+    """
+
+    bag: str
+    rate: float = 1.0
+    topics: tuple[str, ...] | None = None       # --topics (None: every topic)
+    exclude: tuple[str, ...] = ()
+    regex: str = ''
+    exclude_regex: str = ''
+    start_offset: float = 0.0
+    duration: float | None = None
+    loop: bool = False
+    clock: float | None = None
+    delay: float = 0.0
+    wait_for_subscribers: bool = False
+    expect: tuple[str, ...] = ()               # lockstep with these running nodes
+    rerun: str | None = None                   # NODE[,NODE] to re-run (None: playback)
+    scenario: str | None = None                # re-run: the nodes' scenario file
+    turbine: str | None = None                 # re-run: the turbine file
+    params_files: tuple[str, ...] = ()         # re-run: extra parameter files (later win)
+    out: str | None = None                     # re-run: run directory to create
+    check_identical: bool = False              # re-run: exit 1 unless reproduced
+    domain_id: int | None = None
+    step_timeout: float = 10.0
+    discovery_timeout: float = 60.0
+    progress: bool = True
+    live_port: int | None = None               # serve the live view here (None: no view)
+    live_rate: float = 20.0                    # its highest rate per topic [Hz, sim time]
+
+
 # ------------------------------------------------------------------------------- planning
 @dataclass
 class Plan:
@@ -191,35 +228,36 @@ def detect_period_ns(bag_dir: Path, summary, limit: int = 200) -> int | None:
     return None
 
 
-def build_plan(args, rerun_outputs=()) -> Plan:
+def build_plan(options: ReplayOptions, rerun_outputs=()) -> Plan:
     """Check the bag and the filters and decide what to play (ROS-free)."""
-    bag_dir = resolve_bag(args.bag)
+    bag_dir = resolve_bag(options.bag)
     summary = bagmod.read_bag_summary(bag_dir)
     warnings = []
     if summary.truncated:
         warnings.append('the bag is truncated; replaying the messages of its complete chunks '
                         f'({summary.message_count}): ' + '; '.join(summary.notes[:1]))
-    rerun = bool(getattr(args, 'rerun', None))
+    rerun = bool(options.rerun)
     clock_mode = None
-    if args.clock is not None or rerun or args.expect:
-        clock_mode = 'hz' if (args.clock or 0) > 0 and not (rerun or args.expect) else 'stamps'
-    chosen, notes = select_topics(summary, include=args.topics, exclude=args.exclude,
-                                  regex=args.regex, exclude_regex=args.exclude_regex,
+    if options.clock is not None or rerun or options.expect:
+        lockstep = rerun or bool(options.expect)
+        clock_mode = 'hz' if (options.clock or 0) > 0 and not lockstep else 'stamps'
+    chosen, notes = select_topics(summary, include=options.topics, exclude=options.exclude,
+                                  regex=options.regex, exclude_regex=options.exclude_regex,
                                   clock=clock_mode is not None, rerun_outputs=rerun_outputs,
                                   rerun=rerun)
     if not chosen:
         raise ReplayError(f'nothing to replay: no selected topic of {bag_dir} has messages')
-    for name, value in (('--start-offset', args.start_offset), ('--duration', args.duration),
-                        ('--delay', args.delay), ('--rate', args.rate)):
+    for name, value in (('--start-offset', options.start_offset), ('--duration', options.duration),
+                        ('--delay', options.delay), ('--rate', options.rate)):
         if value is not None and (not math.isfinite(value) or value < 0):
             raise ReplayError(f'{name} {value:g} is invalid; give a finite value >= 0')
-    if args.duration is not None and args.duration == 0:
+    if options.duration is not None and options.duration == 0:
         raise ReplayError('--duration 0 plays nothing; give a positive duration')
     begin = summary.start_ns or 0
-    start = begin + int(round(args.start_offset * 1e9))
-    end = start + int(round(args.duration * 1e9)) if args.duration is not None else None
+    start = begin + int(round(options.start_offset * 1e9))
+    end = start + int(round(options.duration * 1e9)) if options.duration is not None else None
     if summary.end_ns is not None and start > summary.end_ns:
-        raise ReplayError(f'--start-offset {args.start_offset:g} s is past the end of the bag '
+        raise ReplayError(f'--start-offset {options.start_offset:g} s is past the end of the bag '
                           f'({(summary.end_ns - begin) * 1e-9:.3f} s long)')
     clock_offers = []
     if topics.CLOCK in summary.topics:
@@ -237,19 +275,18 @@ def build_plan(args, rerun_outputs=()) -> Plan:
             offers[t] = []
     plan = Plan(bag_dir=bag_dir, summary=summary,
                 types={t: summary.topics[t].type for t in chosen}, offers=offers,
-                clock=clock_mode, clock_hz=float(args.clock or 0.0), clock_offers=clock_offers,
+                clock=clock_mode, clock_hz=float(options.clock or 0.0), clock_offers=clock_offers,
                 start_ns=start, end_ns=end, warnings=warnings, notes=notes)
     for t, typ in plan.types.items():
         if not typ:
             raise ReplayError(f'{t} has no message type in the bag; exclude it with '
                               f'--exclude {t}')
-    if rerun or args.expect:
+    if rerun or options.expect:
         plan.period_ns = detect_period_ns(bag_dir, summary)
         if not plan.period_ns:
             raise ReplayError(f'{bag_dir} has no step topic (/clock, /rotor_speed, ...) to '
                               'take the step period from; lockstep needs one')
     return plan
-
 
 
 def init_rclpy():
@@ -260,24 +297,24 @@ def init_rclpy():
     return rclpy
 
 
-def make_player(plan: Plan, args, *, expect=(), expect_topics=(), recorder='', watch=None,
-            live=None):
+def make_player(plan: Plan, options: ReplayOptions, *, expect=(), expect_topics=(),
+                recorder='', watch=None, live=None):
     """Return the player of ``plan`` (:class:`.replay_node.Player`) with the CLI's options."""
     from .replay_node import Player
     try:
         return Player(plan.types, plan.offers, clock=plan.clock, clock_hz=plan.clock_hz,
-                      clock_offers=plan.clock_offers, rate=args.rate, expect=expect,
+                      clock_offers=plan.clock_offers, rate=options.rate, expect=expect,
                       expect_topics=expect_topics, live=live,
                       recorder=recorder, period_ns=plan.period_ns,
-                      step_timeout=args.step_timeout, discovery_timeout=args.discovery_timeout,
-                      wait_for_subscribers=args.wait_for_subscribers,
-                      progress=not args.no_progress,
+                      step_timeout=options.step_timeout,
+                      discovery_timeout=options.discovery_timeout,
+                      wait_for_subscribers=options.wait_for_subscribers,
+                      progress=options.progress,
                       span_ns=(plan.start_ns, plan.end_ns if plan.end_ns is not None
                                else (plan.summary.end_ns or 0)), watch=watch)
     except (ImportError, AttributeError, ValueError) as exc:
         raise ReplayError(f'cannot create the publishers: {exc}; install the message '
                           'packages of the bag or exclude their topics') from None
-
 
 
 def print_notes(plan: Plan) -> None:
@@ -287,7 +324,8 @@ def print_notes(plan: Plan) -> None:
     for w in plan.warnings:
         print(f'vswt replay: warning: {w}', file=sys.stderr)
 
-def finish(result, args, extra_lines=()) -> int:
+
+def finish(result, extra_lines=()) -> int:
     """Print the player's result (and ``extra_lines``); return its exit code."""
     if result.exit_code != 0:
         print(f'vswt replay: {result.message}', file=sys.stderr, flush=True)

@@ -27,6 +27,7 @@ from .replay_plan import (
     RECORDER_NAME,
     Plan,
     ReplayError,
+    ReplayOptions,
     build_plan,
     finish,
     init_rclpy,
@@ -207,23 +208,24 @@ def _recorded_parameter_files(bag_dir: Path, recorded: dict) -> list[str]:
     return files
 
 
-def rerun(args) -> int:
+def rerun(options: ReplayOptions) -> int:
     """Re-run nodes on the recorded inputs (``vswt replay --rerun``); return the exit code."""
     from vswt_common.config import load_params_file, params_from_data
     from vswt_common.lockstep import NodeSetup, period_to_ns
 
 
-    nodes = _rerun_nodes(args.rerun)
-    if args.start_offset:
+    nodes = _rerun_nodes(options.rerun)
+    if options.start_offset:
         raise ReplayError('--start-offset cannot be combined with --rerun: a re-run starts '
                           'at the first step, where the node\'s initial state belongs')
-    if args.loop:
+    if options.loop:
         raise ReplayError('--loop cannot be combined with --rerun')
-    if args.clock is not None and args.clock > 0:
+    if options.clock is not None and options.clock > 0:
         raise ReplayError('--clock HZ cannot be combined with --rerun: a re-run publishes '
                           '/clock at every recorded step')
     outputs = [t for n in nodes for t in outputs_of(n)]
-    plan = build_plan(args, rerun_outputs=outputs)
+    plan = build_plan(options, rerun_outputs=outputs)
+    assert plan.period_ns is not None          # build_plan takes it from the bag for a re-run
     first = next(plan.groups(), None)
     if first is None:
         raise ReplayError(f'no input messages to re-run on in {plan.bag_dir}')
@@ -233,11 +235,11 @@ def rerun(args) -> int:
     print_notes(plan)
 
     recorded = _run_dir_summary(plan.bag_dir)
-    turbine_file = _find_file(args.turbine, recorded.get('turbine_file'), 'turbine file',
+    turbine_file = _find_file(options.turbine, recorded.get('turbine_file'), 'turbine file',
                               '--turbine', fallback='turbine.yaml')
-    scenario_file = _find_file(args.scenario, recorded.get('scenario_file'), 'scenario',
+    scenario_file = _find_file(options.scenario, recorded.get('scenario_file'), 'scenario',
                                '--scenario')
-    extra = [os.path.abspath(p) for p in (args.params_file or [])]
+    extra = [os.path.abspath(p) for p in options.params_files]
     for p in extra:
         if not os.path.isfile(p):
             raise ReplayError(f'--params-file {p}: no such file')
@@ -245,7 +247,7 @@ def rerun(args) -> int:
     # extra files and the launcher's overrides (launch.yaml: e.g. `/** uncertainty` of a
     # table1 case); the re-run's --params-file files come after them and win.
     recorded_files = _recorded_parameter_files(plan.bag_dir, recorded)
-    out = args.out or os.path.join('runs', f'rerun-{"-".join(nodes)}-'
+    out = options.out or os.path.join('runs', f'rerun-{"-".join(nodes)}-'
                                            f'{time.strftime("%Y%m%d-%H%M%S")}')
     out = os.path.abspath(out)
     bag_out = os.path.join(out, 'bag')
@@ -273,7 +275,7 @@ def rerun(args) -> int:
     prepare_out(out)
     write_params_file(launch_file, launch_params)
 
-    reservation = DomainReservation(args.domain_id)
+    reservation = DomainReservation(options.domain_id)
     domain = reservation.domain_id
     env = ros_environment(domain)
     os.environ.update(env)
@@ -288,7 +290,7 @@ def rerun(args) -> int:
             sup.start(name, ['--ros-args'] + [a for f in files for a in ('--params-file', f)])
         steps = _complete_steps(plan)          # while the nodes start
         rclpy = init_rclpy()
-        player = make_player(plan, args, expect=nodes, expect_topics=outputs,
+        player = make_player(plan, options, expect=nodes, expect_topics=outputs,
                              recorder=RECORDER_NAME, watch=sup.exited)
         print(f'vswt replay: re-running {", ".join(nodes)} on {len(steps)} steps of '
               f'{plan.bag_dir} (inputs {", ".join(plan.types)}; ROS_DOMAIN_ID {domain})',
@@ -331,8 +333,8 @@ def rerun(args) -> int:
         json.dump(summary, f, indent=2)
     lines.append(f'  bag {bag_out}   logs {os.path.join(out, "logs")}')
     lines.append(f'  compare with the ground truth: vswt report {out} --truth {plan.bag_dir}')
-    code = finish(result, args, lines)
-    if code == 0 and args.check_identical and not all(r['reproduced'] for r in cmp.values()):
+    code = finish(result, lines)
+    if code == 0 and options.check_identical and not all(r['reproduced'] for r in cmp.values()):
         print('vswt replay: the re-run outputs differ from the recorded ones', file=sys.stderr)
         code = 1
     return code

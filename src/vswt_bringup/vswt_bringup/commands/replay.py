@@ -8,7 +8,7 @@ import vswt_bag as bagmod
 from vswt_common.config import ConfigError
 
 from .. import children
-from ..replay import EXIT_BAD_INPUT, ReplayError, play, rerun
+from ..replay import EXIT_BAD_INPUT, ReplayError, ReplayOptions, play, rerun
 from . import add_live_arguments
 
 
@@ -83,18 +83,20 @@ def run(args) -> int:
     # is handled even when the program started with it ignored (a background job of a
     # non-interactive shell inherits SIG_IGN).
     children.install()
+    rate = args.rate
     if args.lockstep:
-        if args.rate not in (None, 0):
+        if rate not in (None, 0):
             print('vswt replay: --lockstep plays as fast as acknowledged; drop --rate '
-                  f'{args.rate:g} or --lockstep', file=sys.stderr)
+                  f'{rate:g} or --lockstep', file=sys.stderr)
             return EXIT_BAD_INPUT
-        args.rate = 0.0
-    if args.rate is None:
-        args.rate = 0.0 if (args.rerun or args.expect) else 1.0
+        rate = 0.0
+    if rate is None:
+        rate = 0.0 if (args.rerun or args.expect) else 1.0
+    options = _options(args, rate)
     try:
-        if args.rerun:
-            return rerun(args)
-        return play(args)
+        if options.rerun:
+            return rerun(options)
+        return play(options)
     except (ReplayError, bagmod.BagError, ConfigError) as exc:
         print(f'vswt replay: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -102,3 +104,19 @@ def run(args) -> int:
         print(f'vswt replay: stopped by {children.signal_name(children.stop_signal() or 2)}',
               file=sys.stderr)
         return children.stop_exit_code()
+
+
+def _options(args, rate: float) -> ReplayOptions:
+    """Return the :class:`ReplayOptions` of the parsed CLI ``args`` (``rate`` resolved)."""
+    return ReplayOptions(
+        bag=args.bag, rate=rate,
+        topics=tuple(args.topics) if args.topics is not None else None,
+        exclude=tuple(args.exclude), regex=args.regex, exclude_regex=args.exclude_regex,
+        start_offset=args.start_offset, duration=args.duration, loop=args.loop,
+        clock=args.clock, delay=args.delay, wait_for_subscribers=args.wait_for_subscribers,
+        expect=tuple(args.expect), rerun=args.rerun, scenario=args.scenario,
+        turbine=args.turbine, params_files=tuple(args.params_file or ()), out=args.out,
+        check_identical=args.check_identical, domain_id=args.domain_id,
+        step_timeout=args.step_timeout, discovery_timeout=args.discovery_timeout,
+        progress=not args.no_progress, live_port=args.live_port if args.live else None,
+        live_rate=args.live_rate)
