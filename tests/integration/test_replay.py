@@ -251,21 +251,43 @@ def _complete_chunk_messages(mcap_file):
     return count
 
 
+#: Uncompressed bytes per chunk of the truncated bag's source: the 150 recorded steps make
+#: a dozen chunks whatever the recorder's own chunking (time-based) was on a loaded machine.
+CHUNK_BYTES = 16 * 1024
+
+
+def _rechunked(src, dst, chunk_size):
+    """Write the messages of bag ``src`` to a new bag ``dst`` in chunks of ``chunk_size``."""
+    import vswt_bag as bagmod
+    summary = bagmod.read_bag_summary(src)
+    schemas = bagmod.topic_schemas(src)
+    with bagmod.BagWriter(dst, chunk_size=chunk_size, flush_interval_s=None) as w:
+        for name, t in summary.topics.items():
+            w.add_topic(name, t.type, schemas[name][1], t.offered_qos_profiles,
+                        t.type_description_hash)
+        for topic, _type, log_ns, data in bagmod.iter_messages(src, list(summary.topics)):
+            w.write(topic, log_ns, data)
+    return summary.message_count
+
+
 def test_truncated_bag_is_read_up_to_its_last_complete_chunk(recorded, tmp_path, domain):
     from mcap.reader import make_reader
-    src = recorded / 'bag'
+    src = tmp_path / 'src'
+    total = _rechunked(recorded / 'bag', src, CHUNK_BYTES)
     (mcap_file,) = src.glob('*.mcap')
     with open(mcap_file, 'rb') as f:
         chunks = sorted(make_reader(f).get_summary().chunk_indexes,
                         key=lambda c: c.chunk_start_offset)
-    big = chunks[-1]             # the last chunk: steps, with complete ones before it
-    assert big.chunk_length > 1000 and any(c.message_end_time > 0 for c in chunks[:-1])
+    assert len(chunks) >= 4, len(chunks)
+    big = chunks[-2]             # a full chunk, with complete ones before it and one after
     cut = tmp_path / 'bag'
     cut.mkdir()
     shutil.copy(src / 'metadata.yaml', cut / 'metadata.yaml')
     (cut / mcap_file.name).write_bytes(
         mcap_file.read_bytes()[:big.chunk_start_offset + big.chunk_length // 2])
     expected = _complete_chunk_messages(cut / mcap_file.name)
+    # the complete chunks hold some of the messages, the cut-off one and the last the rest
+    assert 0 < expected < total, (expected, total)
 
     proc = run_cli(['info', cut, '--json'], timeout=60)
     assert proc.returncode == 0, proc.stderr
