@@ -219,3 +219,44 @@ def test_a_user_controller_command_is_a_column(tmp_path, turbine, monkeypatch):
     assert mine[0]['controller_cmd'] == f'python3 {ROOT / "examples" / "swtc_controller.py"}'
     assert mine[0]['params_files'] == []                 # no variant files of ours
     assert all(c['controller_cmd'] is None for c in cases if c['controller'] != 'mine')
+
+
+def _user_entry(tmp_path, **keys):
+    data = yaml.safe_load(SMOKE.read_text())
+    data['controllers'] = {'region2': [{'name': 'mine', 'cmd': 'python3', **keys}],
+                           'region3': []}
+    return _write_data(tmp_path, data)
+
+
+@pytest.mark.parametrize('keys, expected', [
+    ({'node': 'my-node'}, "controller mine: node 'my-node' is not a ROS node name"),
+    ({'observers': ['kalman']}, "observers ['kalman']: give a list of smo, nfdo"),
+    ({'variants': ['a.yaml']}, 'variants must map a variant to its parameter file(s)'),
+    ({'variants': {'fancy': 'a.yaml'}}, "unknown variant 'fancy' in variants"),
+    ({'variants': {'corrected': 'no-such.yaml'}}, "variants.corrected: 'no-such.yaml' is not"),
+    ({'variants': {'literal': 'config/turbine.yaml'}},
+     "variants has no file of the campaign's variant corrected"),
+])
+def test_bad_user_controller_entries_are_one_line(tmp_path, monkeypatch, keys, expected):
+    monkeypatch.chdir(ROOT)
+    with pytest.raises(ConfigError) as err:
+        cp.load_campaign(str(_user_entry(tmp_path, **keys)))
+    assert expected in str(err.value) and '\n' not in str(err.value), str(err.value)
+
+
+def test_a_user_controller_entry_names_its_node_observers_and_variant_files(
+        tmp_path, turbine, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    mine = tmp_path / 'mine_corrected.yaml'
+    mine.write_text(yaml.safe_dump({'my_swtc': {'ros__parameters': {'gain': 2.0}}}))
+    plain = cp.expand(cp.load_campaign(str(_user_entry(tmp_path))), turbine)[0]
+    case = cp.expand(cp.load_campaign(str(_user_entry(
+        tmp_path, node='my_swtc', observers=['smo', 'nfdo'],
+        variants={'corrected': str(mine), 'literal': [str(mine)]}))), turbine)[0]
+    # the node name and the observers reach the run's launcher section; the variant's file
+    # comes before the campaign's own files, like a built-in law's
+    assert case['overrides']['vswt'] == {'controller_node': 'my_swtc',
+                                         'observers': ['smo', 'nfdo']}
+    assert case['params_files'] == [str(mine)]
+    assert 'vswt' not in plain['overrides'] and plain['params_files'] == []
+    assert case['id'] != plain['id']          # they decide the result: part of the id

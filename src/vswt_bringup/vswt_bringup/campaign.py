@@ -59,6 +59,9 @@ from vswt_common.config import ConfigError, Param, find_config
 
 from . import children
 
+#: The variants of the paper's laws (config/variants/VARIANT).
+VARIANTS = ('literal', 'corrected')
+
 #: Keys of a campaign file: required ones first. The turbulence seeds are either derived
 #: (``seeds_per_speed`` and the campaign ``seed``) or listed (``seeds``): exactly one of
 #: ``seeds_per_speed`` and ``seeds``.
@@ -130,6 +133,8 @@ class Campaign:
     scenario: str                               # absolute path of the base scenario
     controllers: dict = field(default_factory=dict)   # region -> [names]
     commands: dict = field(default_factory=dict)      # a user's controller: name -> command
+    #: a user's controller: name -> its entry's node, observers and variant files
+    user_options: dict = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -239,7 +244,12 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     except ValueError as exc:
         raise _fail(path, f'{exc}; fix cut_in / cut_out') from None
 
-    by_region, commands = _controllers(path, full['controllers'])
+    by_region, commands, user_options = _controllers(path, full['controllers'])
+    for name, opts in user_options.items():
+        if opts['variants'] and full['variant'] not in opts['variants']:
+            raise _fail(path, f'controller {name}: variants has no file of the campaign\'s '
+                              f'variant {full["variant"]}; add variants: {{{full["variant"]}: '
+                              f'FILE}}')
     try:
         scenario = find_config(full['scenario'])
     except ConfigError:
@@ -253,7 +263,7 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
                           f'scenarios/turbulent.yaml)')
     return Campaign(path=os.path.abspath(path), data=full, scenario=os.path.abspath(scenario),
                     controllers={2: by_region['region2'], 3: by_region['region3']},
-                    commands=commands)
+                    commands=commands, user_options=user_options)
 
 
 def wind_measurement_list(values) -> list[str] | None:
@@ -309,8 +319,55 @@ def resolve_command(name: str, cmd, where: str) -> str:
     return shlex.join(words)
 
 
-def _controllers(path: str, ctrls) -> tuple[dict, dict]:
-    """``({region2: [names], region3: [names]}, {name: command})`` of ``controllers``."""
+#: The keys of a user's controller entry: its name, command, node name (its section of the
+#: parameter files), the observers it needs and its files per variant of the paper's laws.
+USER_ENTRY_KEYS = ('name', 'cmd', 'node', 'observers', 'variants')
+
+
+def _user_options(path: str, name: str, entry: dict) -> dict:
+    """Check the ``node``, ``observers`` and ``variants`` of a user's controller entry."""
+    where = f'{path}: controller {name}'
+    node = entry.get('node')
+    if node is not None and not (isinstance(node, str) and node.isidentifier()):
+        raise ConfigError(f'{where}: node {node!r} is not a ROS node name; give the name '
+                          f'your node has (e.g. node: swtc_example)')
+    observers = entry.get('observers') or []
+    if not isinstance(observers, list) or any(o not in schemas.OBSERVERS for o in observers):
+        raise ConfigError(f'{where}: observers {observers!r}: give a list of '
+                          f'{", ".join(schemas.OBSERVERS)}')
+    variants = entry.get('variants') or {}
+    if not isinstance(variants, dict):
+        raise ConfigError(f'{where}: variants must map a variant to its parameter file(s), '
+                          f'e.g. {{corrected: mine_corrected.yaml}}')
+    files: dict[str, list[str]] = {}
+    for variant, given in variants.items():
+        if variant not in VARIANTS:
+            raise ConfigError(f'{where}: unknown variant {variant!r} in variants; choose '
+                              f'from {", ".join(VARIANTS)}')
+        listed = given if isinstance(given, list) else [given]
+        for f in listed:
+            if not isinstance(f, str) or not os.path.isfile(f):
+                raise ConfigError(f'{where}: variants.{variant}: {f!r} is not a file (a path '
+                                  f'relative to where vswt runs)')
+        files[variant] = [os.path.abspath(f) for f in listed]
+    return {'node': node, 'observers': list(dict.fromkeys(observers)), 'variants': files}
+
+
+def _user_overrides(overrides: dict, opts: dict) -> dict:
+    """Return the campaign's ``overrides`` with a user controller's node and observers."""
+    vswt: dict = {}
+    if opts.get('node'):
+        vswt['controller_node'] = opts['node']
+    if opts.get('observers'):
+        given = list(overrides.get('vswt', {}).get('observers', []))
+        vswt['observers'] = list(dict.fromkeys(given + opts['observers']))
+    if not vswt:
+        return overrides
+    return {**overrides, 'vswt': {**overrides.get('vswt', {}), **vswt}}
+
+
+def _controllers(path: str, ctrls) -> tuple[dict, dict, dict]:
+    """``({region2: [names], ...}, {name: command}, {name: options})`` of ``controllers``."""
     from vswt_common import schemas
     if isinstance(ctrls, list):
         by_region = {'region2': list(ctrls), 'region3': list(ctrls)}
@@ -321,21 +378,27 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict]:
         raise _fail(path, 'controllers must be a list of controller names, or map region2 '
                           'and region3 to lists')
     commands: dict[str, str] = {}
+    options: dict[str, dict] = {}
     for region, entries in by_region.items():
         names = []
         for entry in entries:
             if isinstance(entry, dict):
                 name = entry.get('name')
-                extra = sorted(set(entry) - {'name', 'cmd'})
+                extra = sorted(set(entry) - set(USER_ENTRY_KEYS))
                 if not isinstance(name, str) or not name.isidentifier() or extra:
                     raise _fail(path, f'controllers.{region}: {entry!r}: a user controller '
-                                      f'is {{name: NAME, cmd: "COMMAND"}} (NAME a plain word)')
+                                      f'is {{name: NAME, cmd: "COMMAND"}} (NAME a plain word; '
+                                      f'optional: node, observers, variants)')
                 if name in schemas.CONTROLLERS or name == schemas.EXTERNAL:
                     raise _fail(path, f'controllers.{region}: {name} is a built-in name; '
                                       f'give your controller another name')
                 cmd = resolve_command(name, entry.get('cmd'), path)
                 if commands.setdefault(name, cmd) != cmd:
                     raise _fail(path, f'controller {name} is given two commands; give one')
+                opts = _user_options(path, name, entry)
+                if options.setdefault(name, opts) != opts:
+                    raise _fail(path, f'controller {name} is given twice, differently; give '
+                                      f'one entry')
                 entry = name
             names.append(entry)
         by_region[region] = names
@@ -357,7 +420,7 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict]:
         ok, why = controller_availability(c)
         if not ok:
             raise _fail(path, f'controller {c} cannot run here: {why}')
-    return by_region, commands
+    return by_region, commands, options
 
 
 def turbulence_seed(campaign_seed: int, mean_speed: float, index: int) -> int:
@@ -414,15 +477,20 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
             for ctrl in campaign.controllers[region]:
                 cmd = campaign.commands.get(ctrl)
                 variant = REFERENCE_VARIANT if ctrl in REFERENCE_CONTROLLERS else d['variant']
-                nodes = [] if cmd else [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
-                files = variant_files(variant, nodes, region) + list(extra_files)
+                # a user's controller: the observers and variant files its entry asks for
+                user = campaign.user_options.get(ctrl, {}) if cmd else {}
+                nodes = list(user.get('observers', ())) if cmd else \
+                    [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
+                files = variant_files(variant, nodes, region) + \
+                    list(user.get('variants', {}).get(variant, ())) + list(extra_files)
+                overrides = _user_overrides(d['overrides'], user)
                 for mode in modes:
                     identity = {
                         'controller': ctrl, 'region': region, 'variant': variant,
                         'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed': seed,
                         'turbulence_class': d['turbulence_class'], 'horizon': d['horizon'],
                         'control_period': period, 'transient': d['transient'],
-                        'overrides': d['overrides'], 'scenario': scenario_digest,
+                        'overrides': overrides, 'scenario': scenario_digest,
                         'params_files': [_file_digest(f) for f in files],
                         'wind_measurement': mode, 'controller_cmd': cmd,
                         # the plant's wind when the files do not say (results stored
@@ -439,7 +507,7 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
                         'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed_index': index,
                         'seed': seed, 'turbulence_class': d['turbulence_class'],
                         'horizon': d['horizon'], 'control_period': period,
-                        'transient': d['transient'], 'overrides': d['overrides'],
+                        'transient': d['transient'], 'overrides': overrides,
                         'scenario': campaign.scenario, 'params_files': files,
                         'step_timeout': d['step_timeout'], 'retries': d['retries'],
                         'composed': composed, 'engine': 'graph' if cmd else engine})

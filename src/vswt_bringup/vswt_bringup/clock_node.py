@@ -47,6 +47,7 @@ from .progress import FAULT_CONFIRM_S, ProgressFile
 
 EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = (
     ExitCode.OK, ExitCode.FAULT, ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT)
+EXIT_BAD_INPUT = ExitCode.BAD_INPUT
 
 #: A publisher entry naming no node in particular (an external node).
 ANY_NODE = '*'
@@ -129,6 +130,13 @@ class ClockNode(Node):
         if self.recorder:
             self._recorder_sub = self.create_subscription(
                 StepAck, topics.RECORDER_ACK, self._on_recorder, topics.event_qos())
+        #: the user's controller section, checked against its node before step 0
+        self._param_check = None
+        if v['check_node'] and v['check_parameters']:
+            from .param_check import ParameterCheck, parse_sets
+            self._param_check = ParameterCheck(self, v['check_node'],
+                                               parse_sets(v['check_parameters']),
+                                               v['parameter_check_timeout'])
         self._t_discovery = time.monotonic()
         self.create_timer(0.05, self._watchdog, clock=RclClock(clock_type=ClockType.STEADY_TIME))
 
@@ -159,8 +167,24 @@ class ClockNode(Node):
             waiting.append(f'{topics.RECORDER_ACK} publisher matched')
         return waiting
 
+    def _parameters_checked(self) -> bool:
+        """Check the user's node's section once the graph is up (False: not yet, or refused)."""
+        check = self._param_check
+        if check is None:
+            return True
+        if check.poll():
+            return False
+        self._param_check = None
+        if check.warning:
+            print(f'vswt-clock: warning: {check.warning}', file=sys.stderr, flush=True)
+        if check.error:
+            self._stop(EXIT_BAD_INPUT, check.error)
+            return False
+        return True
+
     def _maybe_start(self) -> None:
-        if self._step < 0 and not self.finished and not self._waiting_for():
+        if self._step < 0 and not self.finished and not self._waiting_for() \
+                and self._parameters_checked():
             self._t_start = time.monotonic()
             self._t_moved = self._t_start
             self._publish(0)
@@ -308,10 +332,11 @@ class ClockNode(Node):
             return
         if self._step < 0:
             self._maybe_start()
-            if self._step >= 0:
+            if self._step >= 0 or self.finished:
                 return
             if now - self._t_discovery > self.params['discovery_timeout']:
-                missing = ', '.join(self._waiting_for())
+                missing = ', '.join(self._waiting_for() or [
+                    self._param_check.waiting() if self._param_check else 'nothing'])
                 self._stop(EXIT_DISCOVERY_TIMEOUT,
                            f'not ready within {self.params["discovery_timeout"]:g} s: waiting '
                            f'for {missing}; check that they started (their logs) and share '
@@ -418,7 +443,7 @@ class ClockNode(Node):
         end.step = max(self._done(), 0)
         end.error = message
         self._end_pub.publish(end)
-        if message:
+        if message and code != EXIT_BAD_INPUT:   # bad input: the launcher's one line says it
             if self._tty and self.params['progress']:
                 sys.stderr.write('\n')
             print(f'vswt-clock: {message}', file=sys.stderr, flush=True)

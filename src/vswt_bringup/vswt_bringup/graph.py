@@ -143,11 +143,22 @@ class Graph:
         self.overrides = overrides
         self.sources = sources
         self._check_scenario(sources[2])
-        user = options.controller_cmd is not None or options.controller == schemas.EXTERNAL
-        self._check_sections(options.controller_label if user else None)
         self.launcher = validate_node_parameters(
             'vswt', sources, schemas.COMMON + schemas.LAUNCHER,
             known_elsewhere=schemas.all_parameter_names(), prefixes_elsewhere=('turbine.',))
+        user = options.controller_cmd is not None or (
+            options.controller or self.launcher['controller']) == schemas.EXTERNAL
+        #: the user's controller node, whose section the files may hold (None: no such node)
+        self.user_node = (self.launcher['controller_node'] or options.controller_label or None) \
+            if user else None
+        self._check_sections(self.user_node)
+        #: parameter name -> the file whose user_node section sets it (later files win);
+        #: the clock checks them against what the node declares before step 0
+        self.user_sets: dict[str, str] = {}
+        for source in sources if self.user_node else ():
+            for section, values in source.sections.items():
+                if section.lstrip('/') == self.user_node:
+                    self.user_sets.update(dict.fromkeys(values, source.path))
         controller = options.controller or self.launcher['controller']
         self.controller_cmd = None
         if options.controller_cmd is not None:
@@ -210,9 +221,10 @@ class Graph:
     def _check_sections(self, user_node: str | None = None):
         """Refuse a section no node of the run reads (rcl would ignore it silently).
 
-        ``user_node``: the node name of a user's controller (``--controller-name``); its
-        section is passed to it with the run's files, unchecked here (its node declares
-        what it reads).
+        ``user_node``: the node name of a user's controller (``--controller-name`` or
+        ``vswt.controller_node``); its section is passed to it with the run's files and
+        checked by the clock against what the node declares once it is up
+        (:mod:`.param_check`).
         """
         known = set(schemas.NODE_SCHEMAS) | {'vswt'}
         for source in self.sources:
@@ -234,6 +246,10 @@ class Graph:
                     for name, values in self.overrides.items()}
         sections.setdefault('wind', {'ros__parameters': {}})['ros__parameters'].update(
             publish_control_wind=self.wind_measurement == 'true')
+        if self.user_sets:
+            from .param_check import sets_entries
+            sections.setdefault('clock', {'ros__parameters': {}})['ros__parameters'].update(
+                check_node=self.user_node, check_parameters=sets_entries(self.user_sets))
         given = params_from_data(sections, '<launcher>')
         clock = NodeSetup('clock', self.sources + [given]).values
         step_topics, publishers, subscribers = self.endpoints(given)

@@ -134,11 +134,15 @@ def summarise(options, graph, setups, out, code, message, stats, wall, domain_id
     if steps_done is None and metrics is not None:
         steps_done = metrics['steps']            # the clock died: what the bag holds
     judged = steps_done if not options.only or 'clock' in options.only else None
-    if code == 3 and stats.get('message'):
-        message = stats['message']      # the fault itself, whichever process ended first
+    if code in (3, 2) and stats.get('message'):
+        message = stats['message']      # the fault itself, whichever process ended first;
+        #                                 or the clock's refusal of the user node's section
+    bad_input = code == 2 and bool(message) and not steps_done
     code, status, reason = run_status(code, message, judged, steps_expected)
     if code != 0:
-        if steps_done is None:
+        if bad_input:
+            pass                        # refused before step 0: the one line says it all
+        elif steps_done is None:
             if stats.get('message'):
                 reason += f'; {stats["message"]}'
         elif steps_done == 0:

@@ -63,6 +63,10 @@ LAUNCHER = [
           'publishes, each every step (or "/topic@N": every N steps); expected and recorded'),
     Param('observers', 'str_list', [], 'observer nodes of the run, in pipeline order '
           '(smo, nfdo)', choices=OBSERVERS),
+    Param('controller_node', 'str', '', "node name of the user's controller (external or "
+          '--controller-cmd; default: --controller-name): its section of the parameter '
+          'files (NODE: ros__parameters: ...) is passed to it and checked against what it '
+          'declares before step 0'),
     Param('description', 'str', '', 'one line shown in the run summary'),
     Param('wind_measurement', 'str', 'true', 'the control side\'s /wind: "true" the free '
           'wind (the paper\'s idealisation), "anemometer" a nacelle anemometer, "estimator" '
@@ -109,6 +113,14 @@ CLOCK = [
           minimum=0.0, maximum=10000.0),
     Param('timing_topic', 'str', '/vswt/step_timing', 'topic of the per-step timings of a '
           'paced run (lateness, overrun), recorded in the bag'),
+    Param('check_node', 'str', '', "the user's controller node whose parameters the clock "
+          'checks before step 0 (its list_parameters service; empty: none)'),
+    Param('check_parameters', 'str_list', [], 'the names its section sets, each "name=file" '
+          '(the parameter file that sets it)'),
+    Param('parameter_check_timeout', 'float', 5.0, "wall time the user's node has, once the "
+          'rest of the graph is ready, to appear and answer list_parameters; a node that '
+          'does not answer (no parameter services) is a warning and the run goes on', 's',
+          minimum=0.0, exclusive_minimum=True),
 ]
 
 RECORDER = [

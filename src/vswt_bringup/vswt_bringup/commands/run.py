@@ -27,7 +27,7 @@ def register(sub) -> None:
                    help='name of that controller in the summary (default: external); name '
                         'it after its ROS node to give it a section of its own in the '
                         'parameter files (NAME: ros__parameters: ...), passed to it with the '
-                        "run's files")
+                        "run's files and checked against what it declares before step 0")
     p.add_argument('--out', default=None,
                    help='run directory to create (default: runs/<scenario>-<time>)')
     p.add_argument('--composed', action='store_true',
