@@ -82,6 +82,19 @@ def test_a_name_the_node_does_not_declare_stops_the_run_before_step_0(tmp_path):
     assert _torques(tmp_path / 'typo' / 'bag') == []           # no step was run
 
 
+def test_a_section_for_a_node_not_in_the_graph_stops_the_run_before_step_0(tmp_path):
+    """--controller-name mine, but the node is swtc_example: rcl would ignore the section."""
+    proc = _run(tmp_path, 'other', {'mine': {'ros__parameters': {'efficiency': 0.5}}},
+                label='mine', clock={'parameter_check_timeout': 1.0})
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    lines = _stderr_lines(proc)
+    assert len(lines) == 1 and lines[0].startswith(
+        f"vswt run: {tmp_path / 'other.yaml'}: section 'mine' is for node mine, which is not "
+        f"in the ROS graph (its nodes: "), proc.stderr
+    assert f'{NODE}, wind); name the section and --controller-name' in lines[0]
+    assert _torques(tmp_path / 'other' / 'bag') == []
+
+
 #: The example with its parameter services off (a plain node may run without them).
 NO_SERVICES = f"""
 import runpy
