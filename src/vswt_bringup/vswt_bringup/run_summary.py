@@ -134,7 +134,7 @@ def summarise(options, graph, setups, out, code, message, stats, wall, domain_id
     if steps_done is None and metrics is not None:
         steps_done = metrics['steps']            # the clock died: what the bag holds
     judged = steps_done if not options.only or 'clock' in options.only else None
-    if code in (3, 2) and stats.get('message'):
+    if (code == 3 or code == 2 and stats.get('exit_code') == 2) and stats.get('message'):
         message = stats['message']      # the fault itself, whichever process ended first;
         #                                 or the clock's refusal of the user node's section
     bad_input = code == 2 and bool(message) and not steps_done
