@@ -21,6 +21,8 @@ import yaml
 from vswt_analysis import campaign_stats as cs
 from vswt_common.config import ConfigError, Param, find_config
 
+from .campaign_user import USER_ENTRY_KEYS, check_variant, user_options
+
 #: Keys of a campaign file: required ones first. The turbulence seeds are either derived
 #: (``seeds_per_speed`` and the campaign ``seed``) or listed (``seeds``): exactly one of
 #: ``seeds_per_speed`` and ``seeds``.
@@ -85,6 +87,8 @@ class Campaign:
     scenario: str                               # absolute path of the base scenario
     controllers: dict = field(default_factory=dict)   # region -> [names]
     commands: dict = field(default_factory=dict)      # a user's controller: name -> command
+    #: a user's controller: name -> its entry's node, observers and variant files
+    user_options: dict = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -194,7 +198,8 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     except ValueError as exc:
         raise _fail(path, f'{exc}; fix cut_in / cut_out') from None
 
-    by_region, commands = _controllers(path, full['controllers'])
+    by_region, commands, user = _controllers(path, full['controllers'])
+    check_variant(path, user, full['variant'])
     try:
         scenario = find_config(full['scenario'])
     except ConfigError:
@@ -208,7 +213,7 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
                           f'scenarios/turbulent.yaml)')
     return Campaign(path=os.path.abspath(path), data=full, scenario=os.path.abspath(scenario),
                     controllers={2: by_region['region2'], 3: by_region['region3']},
-                    commands=commands)
+                    commands=commands, user_options=user)
 
 
 def wind_measurement_list(values) -> list[str] | None:
@@ -264,8 +269,8 @@ def resolve_command(name: str, cmd, where: str) -> str:
     return shlex.join(words)
 
 
-def _controllers(path: str, ctrls) -> tuple[dict, dict]:
-    """``({region2: [names], region3: [names]}, {name: command})`` of ``controllers``."""
+def _controllers(path: str, ctrls) -> tuple[dict, dict, dict]:
+    """``({region2: [names], ...}, {name: command}, {name: options})`` of ``controllers``."""
     from vswt_common import schemas
     if isinstance(ctrls, list):
         by_region = {'region2': list(ctrls), 'region3': list(ctrls)}
@@ -276,21 +281,27 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict]:
         raise _fail(path, 'controllers must be a list of controller names, or map region2 '
                           'and region3 to lists')
     commands: dict[str, str] = {}
+    options: dict[str, dict] = {}
     for region, entries in by_region.items():
         names = []
         for entry in entries:
             if isinstance(entry, dict):
                 name = entry.get('name')
-                extra = sorted(set(entry) - {'name', 'cmd'})
+                extra = sorted(set(entry) - set(USER_ENTRY_KEYS))
                 if not isinstance(name, str) or not name.isidentifier() or extra:
                     raise _fail(path, f'controllers.{region}: {entry!r}: a user controller '
-                                      f'is {{name: NAME, cmd: "COMMAND"}} (NAME a plain word)')
+                                      f'is {{name: NAME, cmd: "COMMAND"}} (NAME a plain word; '
+                                      f'optional: node, observers, variants)')
                 if name in schemas.CONTROLLERS or name == schemas.EXTERNAL:
                     raise _fail(path, f'controllers.{region}: {name} is a built-in name; '
                                       f'give your controller another name')
                 cmd = resolve_command(name, entry.get('cmd'), path)
                 if commands.setdefault(name, cmd) != cmd:
                     raise _fail(path, f'controller {name} is given two commands; give one')
+                opts = user_options(path, name, entry)
+                if options.setdefault(name, opts) != opts:
+                    raise _fail(path, f'controller {name} is given twice, differently; give '
+                                      f'one entry')
                 entry = name
             names.append(entry)
         by_region[region] = names
@@ -312,7 +323,7 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict]:
         ok, why = controller_availability(c)
         if not ok:
             raise _fail(path, f'controller {c} cannot run here: {why}')
-    return by_region, commands
+    return by_region, commands, options
 
 
 

@@ -22,6 +22,7 @@ from vswt_common import schemas
 from vswt_common.config import ConfigError
 
 from .campaign_file import Campaign, scenario_wind_measurement
+from .campaign_user import user_overrides
 
 #: Statuses of a case that are its final result (``--resume`` does not run it again):
 #: ``completed``, and ``stopped`` (the plant stopped the run with a recorded fault, which a
@@ -187,15 +188,20 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
             for ctrl in campaign.controllers[region]:
                 cmd = campaign.commands.get(ctrl)
                 variant = REFERENCE_VARIANT if ctrl in REFERENCE_CONTROLLERS else d['variant']
-                nodes = [] if cmd else [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
-                files = variant_files(variant, nodes, region) + list(extra_files)
+                # a user's controller: the observers and variant files its entry asks for
+                user = campaign.user_options.get(ctrl, {}) if cmd else {}
+                nodes = list(user.get('observers', ())) if cmd else \
+                    [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
+                files = variant_files(variant, nodes, region) + \
+                    list(user.get('variants', {}).get(variant, ())) + list(extra_files)
+                overrides = user_overrides(d['overrides'], user)
                 for mode in modes:
                     identity = {
                         'controller': ctrl, 'region': region, 'variant': variant,
                         'uncertainty': d['uncertainty'], 'mean_speed': v, 'seed': seed,
                         'turbulence_class': d['turbulence_class'], 'horizon': d['horizon'],
                         'control_period': period, 'transient': d['transient'],
-                        'overrides': d['overrides'], 'scenario': scenario_digest,
+                        'overrides': overrides, 'scenario': scenario_digest,
                         'params_files': [_file_digest(f) for f in files],
                         'wind_measurement': mode, 'controller_cmd': cmd,
                         # the plant's wind when the files do not say (results stored
@@ -211,7 +217,7 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
                         uncertainty=d['uncertainty'], mean_speed=v, seed_index=index,
                         seed=seed, turbulence_class=d['turbulence_class'],
                         horizon=d['horizon'], control_period=period,
-                        transient=d['transient'], overrides=d['overrides'],
+                        transient=d['transient'], overrides=overrides,
                         scenario=campaign.scenario, params_files=tuple(files),
                         step_timeout=d['step_timeout'], retries=d['retries'],
                         composed=composed, engine='graph' if cmd else engine))
