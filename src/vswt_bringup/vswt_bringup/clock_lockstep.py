@@ -6,11 +6,20 @@ is the last completed one (:meth:`StepLedger.done`), whether the next ``/clock``
 published (:meth:`StepLedger.next_move`) and which step topics a step still lacks
 (:meth:`StepLedger.missing_topics`). :class:`vswt_bringup.clock_node.ClockNode` feeds it
 from its subscriptions and publishes what it decides.
+
+Start-up: a volatile reader gets nothing published before its writer's side of the match
+completes, and a graph view does not prove that it has. If step 0 or 1 makes no progress
+for ``reoffer_period``, the clock publishes ``/clock`` of those steps again
+(:data:`REOFFERED_STEPS`); vswt nodes answer a repeated stamp by sending their outputs of it
+again, plain nodes compute again, and the recorder and every vswt input drop what they
+already have (by stamp).
 """
 
 from __future__ import annotations
 
 import enum
+import json
+import sys
 from dataclasses import dataclass, field
 from typing import Callable, Iterable, Mapping
 
@@ -81,6 +90,13 @@ class StepLedger:
     def awaiting_last_word(self) -> bool:
         """Whether the run still needs ``last_step_node``'s word on the last step."""
         return bool(self.last_step_node) and not self.last_step_said
+
+    def position(self, step: int, period_ns: int) -> str:
+        """Where the run is: ``'before step 0'`` or ``'at step k (t = ...) of N; ...'``."""
+        if step < 0:
+            return 'before step 0'
+        return (f'at step {step} (t = {step * period_ns * 1e-9:.3f} s) of {self.n_steps}; '
+                f'last completed step: {self.done()}')
 
     def done(self) -> int:
         """Return the last completed step: every expected message of it is in (or seen)."""
@@ -199,3 +215,15 @@ def late_publishers(missing: Iterable[str], publishers_now: Callable[[str], list
             parts.append(f'no node publishes {topic} any more{was}')
             late += before
     return list(dict.fromkeys(late)), '; '.join(parts)
+
+
+def write_stats_file(path: str, stats: dict) -> bool:
+    """Write the clock's stats file (JSON); on an OS error print one line and return False."""
+    try:
+        with open(path, 'w', encoding='utf-8') as f:
+            json.dump(stats, f)
+    except OSError as exc:
+        print(f'vswt-clock: cannot write {path}: {exc.strerror} (errno {exc.errno})',
+              file=sys.stderr, flush=True)
+        return False
+    return True

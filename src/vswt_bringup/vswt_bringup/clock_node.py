@@ -11,28 +11,22 @@ recorder's status (2 Hz) counts too: a gate message it holds but the clock lost 
 writer died before DDS repaired the loss) still lets the next step start, so the step
 that times out is the one a node did not finish.
 
-Start-up: a volatile reader gets nothing published before its writer's side of the match
-completes, and a graph view does not prove that it has. If step 0 or 1 makes no progress
-for ``reoffer_period``, the clock publishes ``/clock`` of those steps again; vswt nodes
-answer a repeated stamp by sending their outputs of it again, plain nodes compute again,
-and the recorder and every vswt input drop what they already have (by stamp).
+Start-up: if step 0 or 1 makes no progress for ``reoffer_period``, the clock publishes
+``/clock`` of those steps again (:mod:`.clock_lockstep` says why).
 
 Failure: a step that does not complete within ``step_timeout`` (wall seconds) stops the
 run with one line naming the publishers of the missing topics (from the recorder's status
 and the ROS graph: ``get_publishers_info_by_topic``; a topic whose publisher is gone is
 "no node publishes it any more"). A FAULT on ``/vswt/events`` stops it with the node's
-reason once the recorder has it. Exit codes: 0 done, 3 fault, 4 step timeout, 5 discovery
-timeout, 128 + N stopped by signal N (SIGINT, SIGTERM or SIGHUP; the run end is still sent
-to every node). The account of the steps is ROS-free, in :mod:`.clock_lockstep`.
+reason once the recorder has it. Exit codes: ``vswt_common.exit_codes.ExitCode`` (128 + N:
+stopped by signal N, the run end still sent). Its account of the steps: :mod:`.clock_lockstep`.
 """
 
 from __future__ import annotations
 
-import json
-import signal
 import sys
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from rclpy.clock import Clock as RclClock
 from rclpy.clock import ClockType
@@ -46,18 +40,24 @@ from vswt_common.lockstep import NodeSetup, leading_stamp_ns, ns_to_stamp, perio
 from vswt_common.runner import run_standalone
 from vswt_interfaces.msg import Command, StepAck, StepTiming
 
-from .clock_lockstep import ANY_NODE, REOFFERED_STEPS, Move, StepLedger, parse_endpoints
+from .children import signal_name
+from .clock_lockstep import (
+    ANY_NODE,
+    REOFFERED_STEPS,
+    Move,
+    StepLedger,
+    parse_endpoints,
+    write_stats_file,
+)
+from .pacing import Pacer, scheduling, set_timer_slack
 from .progress import FAULT_CONFIRM_S, ProgressFile
 from .progress_bar import ProgressBar
 
 __all__ = ['ANY_NODE', 'REOFFERED_STEPS', 'ClockNode', 'main', 'parse_endpoints']
 
-if TYPE_CHECKING:
-    from .pacing import Pacer
-
-EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT = (
-    ExitCode.OK, ExitCode.FAULT, ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT)
-EXIT_BAD_INPUT = ExitCode.BAD_INPUT
+EXIT_OK, EXIT_FAULT, EXIT_STEP_TIMEOUT, EXIT_DISCOVERY_TIMEOUT, EXIT_BAD_INPUT = (
+    ExitCode.OK, ExitCode.FAULT, ExitCode.STEP_TIMEOUT, ExitCode.DISCOVERY_TIMEOUT,
+    ExitCode.BAD_INPUT)
 
 
 class ClockNode(Node):
@@ -87,10 +87,9 @@ class ClockNode(Node):
         self.finished = False
         self.exit_code: int = EXIT_OK
         self.message = ''
-        self._t_step = time.monotonic()
-        self._t_moved = time.monotonic()    # last progress (gate or recorder)
+        # the last step, the last progress (gate or recorder), the recorder's last word
+        self._t_step = self._t_moved = self._t_status = time.monotonic()
         self._t_reoffer = 0.0
-        self._t_status = time.monotonic()   # last word of the recorder
         self._t_start: float | None = None
         self._t_end: float | None = None
         self._bar = ProgressBar(bool(v['progress']))
@@ -106,7 +105,6 @@ class ClockNode(Node):
         self._pacer: Pacer | None = None   # real-time pacing (vswt run --realtime)
         self._timed = -1              # last step whose timing was recorded
         if v['realtime_factor'] > 0.0:
-            from .pacing import Pacer, set_timer_slack
             set_timer_slack(1)       # wake up on time, not up to 50 us after it
             self._pacer = Pacer(self.period_ns, v['realtime_factor'], capacity=self.n_steps,
                                 spin_ns=int(round(v['realtime_spin_us'] * 1e3)))
@@ -118,17 +116,12 @@ class ClockNode(Node):
             self._gate_sub = self.create_subscription(Command, self.gate, self._on_gate,
                                                       topics.input_qos(), raw=True)
         self.create_subscription(StepAck, topics.EVENTS, self._on_event, topics.event_qos())
-        self._recorder_sub = None
-        if self.recorder:
-            self._recorder_sub = self.create_subscription(
-                StepAck, topics.RECORDER_ACK, self._on_recorder, topics.event_qos())
+        self._recorder_sub = self.create_subscription(
+            StepAck, topics.RECORDER_ACK, self._on_recorder, topics.event_qos()) \
+            if self.recorder else None
         #: the user's controller section, checked against its node before step 0
-        self._param_check = None
-        if v['check_node'] and v['check_parameters']:
-            from .param_check import ParameterCheck, parse_sets
-            self._param_check = ParameterCheck(self, v['check_node'],
-                                               parse_sets(v['check_parameters']),
-                                               v['parameter_check_timeout'])
+        from .param_check import check_of
+        self._param_check = check_of(self, v)
         self._t_discovery = time.monotonic()
         self.create_timer(0.05, self._watchdog, clock=RclClock(clock_type=ClockType.STEADY_TIME))
 
@@ -167,17 +160,14 @@ class ClockNode(Node):
     def _parameters_checked(self) -> bool:
         """Check the user's node's section once the graph is up (False: not yet, or refused)."""
         check = self._param_check
-        if check is None:
-            return True
-        if check.poll():
-            return False
+        if check is None or check.poll():
+            return check is None
         self._param_check = None
         if check.warning:
             print(f'vswt-clock: warning: {check.warning}', file=sys.stderr, flush=True)
         if check.error:
             self._stop(EXIT_BAD_INPUT, check.error)
-            return False
-        return True
+        return check.error is None
 
     def _maybe_start(self) -> None:
         if self._step < 0 and not self.finished and not self._waiting_for() \
@@ -350,18 +340,9 @@ class ClockNode(Node):
         The run end reaches every node (they finish and the recorder closes the bag); the
         exit code is ``128 + signum``, never "done".
         """
-        if self.finished:
-            return
-        try:
-            name = signal.Signals(signum).name
-        except ValueError:
-            name = f'signal {signum}'
-        if self._step < 0:
-            where = 'before step 0'
-        else:
-            where = (f'at step {self._step} (t = {self._step * self.period_ns * 1e-9:.3f} s) '
-                     f'of {self.n_steps}; last completed step: {self.ledger.done()}')
-        self._stop(128 + signum, f'stopped by {name} {where}')
+        if not self.finished:
+            self._stop(128 + signum, f'stopped by {signal_name(signum)} '
+                                     f'{self.ledger.position(self._step, self.period_ns)}')
 
     def _stop(self, code: int, message: str) -> None:
         self.finished = True
@@ -392,7 +373,6 @@ class ClockNode(Node):
                                  'steps_per_second': done / wall if wall > 0 else 0.0}
         if self._pacer is not None:
             stats['realtime'] = self._pacer.summary().as_dict()
-            from .pacing import scheduling
             stats['scheduling'] = scheduling()      # as the kernel has it, not as asked
         return stats
 
@@ -403,15 +383,9 @@ class ClockNode(Node):
             self._end_pub.wait_for_all_acked(Duration(seconds=2.0))
         except Exception:  # context already shut down (Ctrl-C): nothing more to deliver
             pass
-        path = self.params['stats_file']
-        if path:
-            try:
-                with open(path, 'w', encoding='utf-8') as f:
-                    json.dump({**self.stats(), 'exit_code': self.exit_code,
-                               'message': self.message}, f)
-            except OSError as exc:   # a full disk: the launcher then judges from the bag
-                print(f'vswt-clock: cannot write {path}: {exc.strerror} '
-                      f'(errno {exc.errno})', file=sys.stderr, flush=True)
+        if self.params['stats_file']:   # a full disk: one line; the launcher judges the bag
+            write_stats_file(self.params['stats_file'], {
+                **self.stats(), 'exit_code': self.exit_code, 'message': self.message})
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -166,3 +166,11 @@ class ParameterCheck:
         if self._client is not None:
             self.node.destroy_client(self._client)
             self._client = None
+
+
+def check_of(node, values: dict) -> ParameterCheck | None:
+    """Return the check the clock's ``check_node`` / ``check_parameters`` ask for, or None."""
+    if not (values['check_node'] and values['check_parameters']):
+        return None
+    return ParameterCheck(node, values['check_node'], parse_sets(values['check_parameters']),
+                          values['parameter_check_timeout'])
