@@ -21,7 +21,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PYTHONUNBUFFERED := 1
 export VENV
 
-.PHONY: setup lock lint test test-unit test-loaded demo bench clean distclean
+.PHONY: setup lock lint test test-unit test-loaded chaos demo bench clean distclean
 
 setup:
 	@bash $(ROOT)/tools/setup_workspace.sh
@@ -61,6 +61,15 @@ test-unit: setup
 # The suite while two CPU-bound processes compete for the cores (tools/with_cpu_hogs.sh).
 test-loaded: setup
 	@cd $(ROOT) && tools/with_cpu_hogs.sh -n 2 $(MAKE) --no-print-directory test
+
+# N seeded-random faults (SIGKILL, SIGTERM, SIGSTOP of a node, the clock, the recorder or
+# the launcher) on running graphs, each checked (tools/chaos.py, docs/reliability.md).
+# One failure re-runs alone with `tools/chaos.py --one SEED`. CHAOS_ARGS: further options.
+N ?= 100
+SEED ?= 1
+CHAOS_ARGS ?=
+chaos: setup
+	@cd $(ROOT) && $(PY) tools/chaos.py -n $(N) --seed $(SEED) $(CHAOS_ARGS)
 
 # An earlier runs/demo is kept, renamed with its time, never overwritten.
 demo: setup

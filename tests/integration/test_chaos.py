@@ -1,0 +1,85 @@
+"""The chaos test's smoke: a few seeded faults pass, and its checks catch what they must.
+
+``tools/chaos.py`` (``make chaos N=100``) hits running graphs with random signals and
+checks each run against docs/reliability.md. Here: three faults of a fixed seed, all of
+which must pass, and one fault against a launcher built without the parent-death signal
+(``VSWT_TEST_NO_PDEATHSIG=1``), whose orphans the driver must report as a failure.
+"""
+
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+from helpers import ROOT, ros_env
+
+#: The smoke's sequence: fault seeds SEED * 1000 + 0, 1, 2.
+SEED = 5
+
+
+def _chaos(args, env=None, timeout=900):
+    proc = subprocess.run([sys.executable, str(ROOT / 'tools' / 'chaos.py'), *map(str, args)],
+                          cwd=ROOT, env=env or ros_env(), capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, timeout=timeout)
+    return proc
+
+
+def _plans(seeds):
+    sys.path.insert(0, str(ROOT / 'tools'))
+    try:
+        import chaos
+    finally:
+        sys.path.pop(0)
+    return [chaos.plan_fault(s, 8.0, 6.0) for s in seeds]
+
+
+def test_plans_are_reproducible_and_cover_every_target_kind():
+    seeds = range(SEED * 1000, SEED * 1000 + 40)
+    first, again = _plans(seeds), _plans(seeds)
+    assert first == again
+    assert {p.kind for p in first} == {'node', 'clock', 'recorder', 'launcher'}
+    assert {p.signal for p in first} == {'SIGKILL', 'SIGTERM', 'SIGSTOP'}
+    assert all(0.0 <= p.delay_s <= 6.0 for p in first)
+
+
+def test_three_seeded_faults_pass(tmp_path):
+    out = tmp_path / 'chaos.json'
+    proc = _chaos(['-n', 3, '--seed', SEED, '--out', tmp_path / 'runs', '--json', out])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    outcomes = json.loads(out.read_text())
+    assert [o['plan']['seed'] for o in outcomes] == [SEED * 1000 + i for i in range(3)]
+    assert all(not o['failures'] for o in outcomes), outcomes
+    assert all(o['exit_code'] is not None for o in outcomes), outcomes
+    table = proc.stdout[proc.stdout.index('target'):]
+    assert re.search(r'^all\s+3\s+3$', table, re.M), table
+
+
+def test_the_driver_reports_orphans_of_a_launcher_without_parent_death_signal(tmp_path):
+    env = ros_env()
+    env['VSWT_TEST_NO_PDEATHSIG'] = '1'
+    out = tmp_path / 'chaos.json'
+    proc = _chaos(['-n', 1, '--seed', SEED, '--targets', 'launcher', '--signals', 'SIGKILL',
+                   '--horizon', 600, '--delay-max', 0,
+                   '--graphs', 'region2-swtc', '--out', tmp_path / 'runs', '--json', out],
+                  env=env)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    (outcome,) = json.loads(out.read_text())
+    assert outcome['plan']['target'] == 'launcher'
+    left = [f for f in outcome['failures'] if f.startswith('left running:')]
+    assert left, outcome['failures']
+    for name in ('vswt-clock', 'vswt-plant', 'vswt-recorder'):
+        assert name in left[0], left
+    assert str(SEED * 1000) in proc.stdout[proc.stdout.index('target'):]
+
+
+@pytest.mark.parametrize('args, text', [
+    (['-n', 0], '-n 0: give at least 1 fault'),
+    (['--targets', 'disk'], '--targets: unknown disk'),
+    (['--horizon', '-1'], '--horizon -1.0: give a positive'),
+])
+def test_bad_arguments_are_one_line(args, text):
+    proc = _chaos(args, timeout=60)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert text in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
