@@ -90,3 +90,47 @@ def test_a_frozen_child_is_killed_with_its_line():
     assert frozen == 'vswt run made no progress for 9 s (state T, stopped)'
     assert proc.returncode == -signal.SIGKILL
     assert time.monotonic() - t0 < 10
+
+
+def test_a_forced_write_of_the_same_count_is_progress(tmp_path):
+    """The clock's run end (a forced write, count unchanged) restarts its stall."""
+    path = str(tmp_path / 'clock.txt')
+    watch = ProgressWatch(progress_limits(3.0, 10.0, 1.0), now=100.0)   # 6 s per step
+    watch.add('clock', os.getpid(), path)
+    pf = ProgressFile(path)
+    pf.update(4, force=True)
+    watch.poll(now=101.0)
+    pf.update(4)                                   # unchanged, not forced: no write
+    watch.poll(now=106.0)
+    assert watch.frozen('clock', now=107.5) is not None
+    pf.update(4, force=True)                       # the run end: rewritten
+    watch.poll(now=107.6)
+    assert watch.frozen('clock', now=113.0) is None
+    assert watch.frozen('clock', now=113.7) is not None
+
+
+def test_the_recorder_stalls_only_as_long_as_the_clock_does(tmp_path):
+    """A node that dies stalls both files; the clock's step timeout, not a freeze, follows.
+
+    The recorder's last progress lags the clock's; its stall counts from the later of
+    the two, and a clock beyond its own limit is the one named.
+    """
+    clock, recorder = str(tmp_path / 'clock.txt'), str(tmp_path / 'recorder.txt')
+    watch = ProgressWatch(progress_limits(3.0, 10.0, 1.0), now=100.0)   # 6 s per step
+    watch.add('clock', os.getpid(), clock)
+    watch.add('recorder', os.getpid(), recorder)
+    pf_clock, pf_recorder = ProgressFile(clock), ProgressFile(recorder)
+    pf_recorder.update(40, force=True)
+    watch.poll(now=101.0)
+    pf_clock.update(50, force=True)
+    watch.poll(now=102.0)
+    assert watch.frozen('recorder', now=107.5) is None      # 6.5 s its own, 5.5 s the clock's
+    pf_clock.update(50, force=True)                          # the clock ends the run
+    watch.poll(now=105.0)
+    assert watch.frozen('recorder', now=110.5) is None
+    assert watch.frozen('clock', now=110.5) is None
+    # a frozen clock: the clock is named, never the recorder beside it
+    assert watch.frozen('clock', now=111.5) is not None
+    assert watch.frozen('recorder', now=111.5) is None
+    # describe() still gives the recorder's own stall
+    assert watch.describe('recorder', now=111.5).startswith('recorder made no progress for 10 s')

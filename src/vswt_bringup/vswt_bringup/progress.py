@@ -62,8 +62,13 @@ class ProgressFile:
             os.makedirs(os.path.dirname(path) or '.', exist_ok=True)
 
     def update(self, steps: int, force: bool = False) -> None:
-        """Write ``steps`` if it changed and the last write is old enough (or ``force``)."""
-        if not self.path or steps == self._written:
+        """Write ``steps`` if it changed and the last write is old enough (or ``force``).
+
+        A forced write rewrites the file even with the count unchanged: a sign of life the
+        watch counts as progress (the clock forces one when it ends the run, so that its
+        orderly stop after a step timeout is not taken for a freeze).
+        """
+        if not self.path or (steps == self._written and not force):
             return
         now = time.monotonic()
         if not force and now - self._t_written < WRITE_EVERY_S:
@@ -77,6 +82,15 @@ class ProgressFile:
             return
         self._written = steps
         self._t_written = now
+
+
+def _file_version(path: str) -> tuple[int, int] | None:
+    """Return (inode, mtime ns) of ``path``: every write renames a new file over it."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_ino, st.st_mtime_ns
 
 
 def read_progress(path: str) -> int | None:
@@ -151,6 +165,7 @@ class _Watched:
     pid: int
     path: str
     value: int | None = None
+    version: tuple[int, int] | None = None
     t_moved: float = field(default_factory=time.monotonic)
 
 
@@ -176,12 +191,13 @@ class ProgressWatch:
         self._watched[name] = _Watched(name, pid, path, t_moved=self._t0)
 
     def poll(self, now: float | None = None) -> None:
-        """Read every progress file and note the ones that moved."""
+        """Read every progress file and note the ones that moved (or were rewritten)."""
         now = time.monotonic() if now is None else now
         for w in self._watched.values():
+            version = _file_version(w.path)
             value = read_progress(w.path)
-            if value is not None and value != w.value:
-                w.value, w.t_moved = value, now
+            if value is not None and (value != w.value or version != w.version):
+                w.value, w.version, w.t_moved = value, version, now
 
     def stalled_s(self, name: str, now: float | None = None) -> float:
         """Return how long ``name``'s progress file has stood still [s]."""
@@ -194,14 +210,26 @@ class ProgressWatch:
         return self.before_step0_s if value is None or value <= 0 else self.per_step_s
 
     def frozen(self, name: str, now: float | None = None) -> str | None:
-        """Return the one line naming ``name`` if it has stood still beyond its limit."""
+        """Return the one line naming ``name`` if it has stood still beyond its limit.
+
+        The recorder can record only what the clock steps: while the clock is watched,
+        the recorder's stall counts from the later of its own progress and the clock's,
+        and a clock beyond its own limit explains the recorder's stall (the clock is
+        named, not the recorder). A recorder that froze is named by the clock's step
+        timeout and, once the clock has ended the run, by the launcher.
+        """
         w = self._watched.get(name)
         if w is None:
             return None
         stalled = self.stalled_s(name, now)
+        clock = self._watched.get('clock')
+        if name == 'recorder' and clock is not None:
+            if self.frozen('clock', now) is not None:
+                return None
+            stalled = min(stalled, self.stalled_s('clock', now))
         if stalled <= self.limit_s(name):
             return None
-        return frozen_line(name, w.pid, stalled)
+        return frozen_line(name, w.pid, self.stalled_s(name, now))
 
     def describe(self, name: str, now: float | None = None) -> str | None:
         """Return the one line naming ``name`` with its stall and state, whatever its limit."""
