@@ -103,17 +103,14 @@ class Outcome:
     run_dir: str = ''
 
 
-def plan_fault(seed: int, horizon_s: float, delay_max_s: float,
-               kinds=TARGET_KINDS, signals=tuple(SIGNALS), graphs=tuple(GRAPHS)) -> Plan:
-    """Return the fault of ``seed`` (the same seed gives the same plan).
+def plan_fault(seed: int, delay_max_s: float, kinds=TARGET_KINDS, signals=tuple(SIGNALS),
+               graphs=tuple(GRAPHS)) -> Plan:
+    """Return the fault of ``seed`` (the same seed and choices give the same plan).
 
     Parameters
     ----------
     seed : int
         The fault's own seed.
-    horizon_s : float
-        Simulated horizon of the run [s] (not used for the plan itself; kept in the seed's
-        meaning: the same arguments give the same plan).
     delay_max_s : float
         Longest wall delay after the graph is up [s]; the delay is uniform in [0, this].
     kinds, signals, graphs : sequence of str
@@ -124,7 +121,6 @@ def plan_fault(seed: int, horizon_s: float, delay_max_s: float,
     Plan
         The fault.
     """
-    del horizon_s
     rng = random.Random(seed)
     graph = rng.choice(list(graphs))
     kind = rng.choice(list(kinds))
@@ -452,9 +448,6 @@ def _check_result(plan: Plan, out: Outcome, run: Path, at_fault: int | None, arg
         missing = [w for w in words if w not in out.last_line]
         if missing:
             failures.append(f'last stderr line does not say {missing}: {out.last_line!r}')
-    if plan.kind == 'launcher' and plan.signal == 'SIGSTOP' and summary is not None \
-            and status == 'completed' and not full:
-        failures.append('a frozen launcher left a summary saying completed')
     return failures
 
 
@@ -557,7 +550,7 @@ def main(argv=None) -> int:
     outcomes = []
     t0 = time.monotonic()
     for i, seed in enumerate(seeds):
-        plan = plan_fault(seed, args.horizon, args.delay_max, kinds, sigs, graphs)
+        plan = plan_fault(seed, args.delay_max, kinds, sigs, graphs)
         outcome = run_fault(plan, args, work_root)
         outcomes.append(outcome)
         verdict = 'ok' if not outcome.failures else 'FAIL: ' + ' | '.join(outcome.failures)

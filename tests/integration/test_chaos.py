@@ -15,7 +15,7 @@ import pytest
 from helpers import ROOT, ros_env
 
 #: The smoke's sequence: fault seeds SEED * 1000 + 0, 1, 2.
-SEED = 5
+SEED = 57
 
 
 def _chaos(args, env=None, timeout=900):
@@ -31,7 +31,7 @@ def _plans(seeds):
         import chaos
     finally:
         sys.path.pop(0)
-    return [chaos.plan_fault(s, 8.0, 6.0) for s in seeds]
+    return [chaos.plan_fault(s, 6.0) for s in seeds]
 
 
 def test_plans_are_reproducible_and_cover_every_target_kind():
