@@ -476,11 +476,36 @@ def table(outcomes: list[Outcome]) -> str:
     return '\n'.join(rows)
 
 
+def _report(paths: list[Path]) -> int:
+    """Print the table of the outcomes in ``paths`` (``--json`` files); return 1 on a failure."""
+    outcomes = []
+    for path in paths:
+        try:
+            records = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            _usage(f'--report {path}: cannot read it ({exc}); give a file written by --json')
+        for r in records:
+            outcomes.append(Outcome(**{**r, 'plan': Plan(**r['plan'])}))
+    outcomes.sort(key=lambda o: o.plan.seed)
+    for o in outcomes:
+        if o.failures:
+            print(f'seed {o.plan.seed} {o.plan.graph} {o.plan.target} {o.plan.signal} '
+                  f'+{o.plan.delay_s:.2f} s: ' + ' | '.join(o.failures))
+    print(table(outcomes))
+    return 1 if any(o.failures for o in outcomes) else 0
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split('\n', 1)[0])
     p.add_argument('-n', type=int, default=100, help='faults to run (default 100)')
     p.add_argument('--seed', type=int, default=1, help='seed of the sequence (fault i: '
                    'seed * 1000 + i)')
+    p.add_argument('--first', type=int, default=0, metavar='I',
+                   help='start at fault I of the sequence (default 0): two drivers can '
+                        'share one sequence')
+    p.add_argument('--report', type=Path, nargs='+', default=None, metavar='JSON',
+                   help='print the table of outcomes written by --json (one or more '
+                        'files) and run nothing')
     p.add_argument('--one', type=int, default=None, metavar='FAULT_SEED',
                    help='run the fault of this seed alone (as printed for a failure)')
     p.add_argument('--horizon', type=float, default=8.0,
@@ -527,6 +552,8 @@ def _usage(message: str):
 def main(argv=None) -> int:
     """Run the faults, print one line each and the table; return the exit code."""
     args = _parser().parse_args(argv)
+    if args.report:
+        return _report(args.report)
     if args.n < 1:
         _usage(f'-n {args.n}: give at least 1 fault')
     for name in ('horizon', 'step_timeout', 'margin', 'end_slack', 'start_timeout'):
@@ -538,8 +565,10 @@ def main(argv=None) -> int:
     kinds = _choices(args.targets, TARGET_KINDS, 'targets')
     sigs = _choices(args.signals, tuple(SIGNALS), 'signals')
     graphs = _choices(args.graphs, tuple(GRAPHS), 'graphs')
+    if not 0 <= args.first < args.n:
+        _usage(f'--first {args.first}: give 0 .. {args.n - 1} (a fault of the -n sequence)')
     seeds = [args.one] if args.one is not None else \
-        [args.seed * 1000 + i for i in range(args.n)]
+        [args.seed * 1000 + i for i in range(args.first, args.n)]
     own_tmp = args.out is None
     work_root = Path(tempfile.mkdtemp(prefix='vswt-chaos-')) if own_tmp else args.out
     work_root.mkdir(parents=True, exist_ok=True)
@@ -553,6 +582,9 @@ def main(argv=None) -> int:
         plan = plan_fault(seed, args.delay_max, kinds, sigs, graphs)
         outcome = run_fault(plan, args, work_root)
         outcomes.append(outcome)
+        if args.json:                  # after each fault: a driver stopped keeps its record
+            args.json.write_text(json.dumps([dataclasses.asdict(o) for o in outcomes],
+                                            indent=1))
         verdict = 'ok' if not outcome.failures else 'FAIL: ' + ' | '.join(outcome.failures)
         print(f'[{i + 1}/{len(seeds)}] seed {seed} {plan.graph} {plan.target} {plan.signal} '
               f'+{plan.delay_s:.2f} s: exit {outcome.exit_code}, ended {outcome.ended_s} s, '
@@ -567,8 +599,6 @@ def main(argv=None) -> int:
     failed = [o for o in outcomes if o.failures]
     if failed:
         print('re-run one alone: python tools/chaos.py --one SEED (same other arguments)')
-    if args.json:
-        args.json.write_text(json.dumps([dataclasses.asdict(o) for o in outcomes], indent=1))
     if own_tmp and not failed:
         shutil.rmtree(work_root, ignore_errors=True)
     return 1 if failed else 0
