@@ -3,16 +3,21 @@
 ``tools/chaos.py`` (``make chaos N=100``) hits running graphs with random signals and
 checks each run against docs/reliability.md. Here: three faults of a fixed seed, all of
 which must pass, and one fault against a launcher built without the parent-death signal
-(``VSWT_TEST_NO_PDEATHSIG=1``), whose orphans the driver must report as a failure.
+(``VSWT_TEST_NO_PDEATHSIG=1``), whose orphans the driver must report as a failure; and
+the rule for a frozen launcher: its run goes on without it.
 """
 
 import json
+import os
 import re
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
-from helpers import ROOT, ros_env
+from bag_checks import closed_bag_counts
+from helpers import ROOT, ros_env, scenario_copy, start_vswt
 
 #: The smoke's sequence: fault seeds SEED * 1000 + 0, 1, 2.
 SEED = 57
@@ -83,3 +88,48 @@ def test_bad_arguments_are_one_line(args, text):
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert text in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+
+
+def test_a_frozen_launcher_misses_nothing_once_continued(tmp_path):
+    """SIGSTOP of ``vswt run`` freezes only itself (docs/reliability.md, a frozen launcher).
+
+    Its children run the graph to the horizon and end; continued, the launcher reaps them
+    and reports the run as it ended: completed, every step in the bag.
+    """
+    out = tmp_path / 'run'
+    proc = start_vswt(['run', '--scenario', scenario_copy(tmp_path, clock={'horizon': 4.0}),
+                       '--out', out, '--no-progress'])
+    try:
+        deadline = time.monotonic() + 120
+        while not ((out / 'processes.json').exists()
+                   and (out / 'progress' / 'clock.txt').exists()
+                   and int((out / 'progress' / 'clock.txt').read_text() or -1) >= 1):
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.05)
+        pids = json.loads((out / 'processes.json').read_text())
+        os.kill(proc.pid, signal.SIGSTOP)
+        deadline = time.monotonic() + 120
+        while any(_alive(p) for p in pids.values()):
+            assert time.monotonic() < deadline, 'the children did not end without the launcher'
+            time.sleep(0.1)
+        assert proc.poll() is None              # stopped: it has not reported anything
+        assert not (out / 'summary.json').exists()
+        os.kill(proc.pid, signal.SIGCONT)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    assert proc.returncode == 0, stdout + stderr
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['status'] == 'completed'
+    assert summary['steps_completed'] == summary['steps_expected'] == 400
+    assert closed_bag_counts(out / 'bag')['/clock'] == 400
+
+
+def _alive(pid):
+    try:
+        with open(f'/proc/{pid}/stat', 'rb') as f:
+            return f.read().rsplit(b')', 1)[1].split()[0] not in (b'Z', b'X')
+    except OSError:
+        return False
