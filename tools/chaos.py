@@ -71,8 +71,9 @@ SIGNALS = {'SIGKILL': signal.SIGKILL, 'SIGTERM': signal.SIGTERM, 'SIGSTOP': sign
 FAULT_CONFIRM_S = 5.0
 #: Wall seconds the processes of an ended run may take to be gone.
 GONE_WITHIN_S = 10.0
-#: Topics that are not one message per step.
-NON_STEP_TOPICS = ('/vswt/events', '/rosout', '/parameter_events')
+#: Topics that are not one message per step (and every topic under /vswt/: events, the
+#: run end, acknowledgements).
+NON_STEP_TOPICS = ('/rosout', '/parameter_events')
 #: Name of the environment variable that marks every process of one fault's run.
 MARK_ENV = 'VSWT_CHAOS_MARK'
 
@@ -237,7 +238,7 @@ def bag_steps(bag_dir: Path, period_ns: int) -> tuple[dict[str, list[int]], bool
     summary = read_bag_summary(bag_dir)
     steps: dict[str, list[int]] = {}
     for topic, _type, log_ns, _data in iter_messages(bag_dir):
-        if topic in NON_STEP_TOPICS:
+        if topic in NON_STEP_TOPICS or topic.startswith('/vswt/'):
             continue
         steps.setdefault(topic, []).append(log_ns // period_ns)
     return steps, bool(summary.truncated)
