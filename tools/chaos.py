@@ -298,12 +298,16 @@ def run_fault(plan: Plan, args, work_root: Path) -> Outcome:
                                 preexec_fn=_default_stop_signals)
     pids: dict[str, int] = {}
     try:
-        pids = _wait_up(proc, run, args.start_timeout)
-        if pids is None:
-            out.failures.append(f'the graph did not come up within {args.start_timeout:g} s '
-                                f'(exit code {proc.poll()}): {_last_line(stderr_path)}')
+        up = _wait_up(proc, run, args.start_timeout)
+        if up is None:
+            code = proc.poll()
+            what = (f'the run ended by itself before its first step (exit code {code})'
+                    if code is not None else
+                    f'the graph did not come up within {args.start_timeout:g} s')
+            out.failures.append(f'{what}: {_last_line(stderr_path)}')
+            out.exit_code, out.phase = code, 'no fault'
             return out
-        pids = {**pids, 'launcher': proc.pid}
+        pids = {**up, 'launcher': proc.pid}
         before = marked_pids(mark)            # every process of the run, before the fault
         time.sleep(plan.delay_s)
         at_fault = _progress(run, 'clock')

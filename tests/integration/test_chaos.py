@@ -78,6 +78,19 @@ def test_the_driver_reports_orphans_of_a_launcher_without_parent_death_signal(tm
     assert str(SEED * 1000) in proc.stdout[proc.stdout.index('target'):]
 
 
+def test_a_run_that_fails_before_its_first_step_is_a_failure_not_a_crash(tmp_path):
+    """A step timeout too short for step 0 ends the run before any fault (seed 1086)."""
+    out = tmp_path / 'chaos.json'
+    proc = _chaos(['-n', 1, '--seed', SEED, '--graphs', 'region2-swtc', '--step-timeout',
+                   0.001, '--out', tmp_path / 'runs', '--json', out])
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert 'Traceback' not in proc.stderr, proc.stderr
+    (outcome,) = json.loads(out.read_text())
+    assert outcome['phase'] == 'no fault', outcome
+    assert outcome['failures'][0].startswith(
+        'the run ended by itself before its first step (exit code 4)'), outcome['failures']
+
+
 @pytest.mark.parametrize('args, text', [
     (['-n', 0], '-n 0: give at least 1 fault'),
     (['--targets', 'disk'], '--targets: unknown disk'),
