@@ -21,7 +21,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PYTHONUNBUFFERED := 1
 export VENV
 
-.PHONY: setup lock lint test test-unit test-loaded demo bench clean distclean
+.PHONY: setup lock lint test test-unit test-loaded fuzz demo bench clean distclean
 
 setup:
 	@bash $(ROOT)/tools/setup_workspace.sh
@@ -56,6 +56,21 @@ test: setup lint
 test-unit: setup
 	@cd $(ROOT) && $(PY) -m pytest -q -rs --timeout=$(TEST_TIMEOUT) --durations=5 tests/unit \
 	  -n $(UNIT_WORKERS) -m 'not slow' $(PYTEST_ARGS); rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
+
+# The fuzz of every reader of outside input (tests/fuzz, docs/reliability.md): FUZZ_EXAMPLES
+# generated inputs a reader, each ending in success or one line with exit 2 (never a
+# traceback, a hang past FUZZ_DEADLINE_S or a peak RSS growth past FUZZ_RSS_MB). `make test`
+# runs the same tests as a smoke of a few inputs each. The counts: $(FUZZ_COUNTS).
+FUZZ_EXAMPLES ?= 10000
+FUZZ_DEADLINE_S ?= 30
+FUZZ_RSS_MB ?= 1024
+FUZZ_COUNTS ?= $(ROOT)/build/fuzz-counts.json
+fuzz: setup
+	@mkdir -p $(dir $(FUZZ_COUNTS)) && cd $(ROOT) && VSWT_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) \
+	  VSWT_FUZZ_DEADLINE_S=$(FUZZ_DEADLINE_S) VSWT_FUZZ_RSS_MB=$(FUZZ_RSS_MB) \
+	  VSWT_FUZZ_COUNTS=$(FUZZ_COUNTS) $(PY) -m pytest -q -rs --timeout=0 \
+	  --durations=0 tests/fuzz $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "error: pytest collected no tests" >&2; fi; exit $$rc
 
 # The suite while two CPU-bound processes compete for the cores (tools/with_cpu_hogs.sh).

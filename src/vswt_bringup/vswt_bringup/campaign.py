@@ -55,7 +55,7 @@ import yaml
 from vswt_analysis import campaign_stats as cs
 from vswt_analysis.campaign_report import case_label, channel_stats, write_json_atomic
 from vswt_common import schemas
-from vswt_common.config import ConfigError, Param, find_config
+from vswt_common.config import ConfigError, Param, find_config, read_yaml
 
 from . import children
 
@@ -170,14 +170,7 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
             raise ConfigError(f'unknown {what} {path!r}: no such file and no '
                               f'config/campaigns/{path}.yaml; choose one of: '
                               f'{", ".join(available_campaigns()) or "(none)"}') from None
-    try:
-        with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise ConfigError(f'cannot read campaign file {path}: {exc.strerror or exc}') from None
-    except yaml.YAMLError as exc:
-        raise _fail(path, f'not valid YAML ({str(exc).splitlines()[0]}); fix the file') \
-            from None
+    data = read_yaml(path, 'campaign file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
     unknown = sorted(set(data) - set(CAMPAIGN_KEYS))

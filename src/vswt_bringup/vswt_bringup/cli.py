@@ -19,10 +19,27 @@ SUBCOMMAND_MODULES = ('table1', 'compare', 'campaign', 'tune', 'info', 'report',
                       'rosco_tune')
 
 
+def one_line(text: str) -> str:
+    """``text`` on one line: line breaks written as ``\\n`` (a value may hold one)."""
+    return text.strip().replace('\r', '\\r').replace('\n', '\\n')
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line with exit code 2, like all bad input.
+
+    argparse prints the usage before the error; here the line names the problem and
+    points at ``--help`` for the usage. The subcommands' parsers are of this class too.
+    """
+
+    def error(self, message: str):
+        """Print ``PROG: MESSAGE; see PROG --help`` on one line and exit with code 2."""
+        self.exit(2, f'{self.prog}: {one_line(message)}; see {self.prog} --help\n')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``vswt`` argument parser with every subcommand."""
     import importlib
-    parser = argparse.ArgumentParser(prog='vswt', description=__doc__.splitlines()[0])
+    parser = Parser(prog='vswt', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
     from .commands import run
@@ -55,7 +72,7 @@ def main(argv=None) -> int:
         if children.stop_requested() and code == 0:   # after the work was done
             code, say_stop = children.stop_exit_code(), True
     except ConfigError as exc:
-        print(f'vswt {args.command}: {exc}', file=sys.stderr)
+        print(one_line(f'vswt {args.command}: {exc}'), file=sys.stderr)
         code = 2
     except KeyboardInterrupt:
         code, say_stop = children.stop_exit_code(), True

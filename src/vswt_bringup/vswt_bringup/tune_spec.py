@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import yaml
 
-from vswt_common.config import ConfigError, find_config
+from vswt_common.config import ConfigError, find_config, read_yaml
 
 #: Keys of a tuning file (required first).
 REQUIRED_KEYS = ('controller', 'parameters', 'cases', 'objectives')
@@ -111,12 +111,7 @@ def load_tuning(path: str) -> TuningSpec:
         except ConfigError:
             raise ConfigError(f'tuning file {path!r} not found: give a path or a name in '
                               f'config/tuning (e.g. qsmc)') from None
-    try:
-        with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
-    except (OSError, yaml.YAMLError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise _fail(path, f'not a readable YAML file ({first}); fix its syntax') from None
+    data = read_yaml(path, 'tuning file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
     unknown = sorted(set(data) - set(TUNING_KEYS))

@@ -145,28 +145,96 @@ def _flatten(mapping: Mapping, prefix: str, where: str) -> dict[str, Any]:
     return flat
 
 
+#: Deepest nesting of lists and mappings a YAML file of vswt may have (its files need 4).
+MAX_YAML_DEPTH = 64
+
+#: Most values (scalars, lists, mappings) a YAML file of vswt may hold, an alias counted at
+#: every use: a file of a few lines may otherwise expand to billions ("billion laughs").
+MAX_YAML_VALUES = 200_000
+
+
+def yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line of a YAML error: its problem and the line it is on (the rest is context)."""
+    mark = getattr(exc, 'problem_mark', None)
+    at = f' at line {mark.line + 1}' if mark is not None else ''
+    problem = getattr(exc, 'problem', None) or str(exc) or type(exc).__name__
+    return one_line(f'{problem}{at}')
+
+
+def one_line(text: str) -> str:
+    """``text`` on one line: line breaks written as ``\\n``."""
+    return str(text).strip().replace('\r', '\\r').replace('\n', '\\n')
+
+
+def check_yaml_size(data: Any, path: str) -> None:
+    """Raise ConfigError if ``data`` nests deeper than :data:`MAX_YAML_DEPTH` or holds more
+    than :data:`MAX_YAML_VALUES` values (aliases counted at every use)."""
+    stack = [(data, 1)]
+    count = 0
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_YAML_VALUES:
+            raise ConfigError(f'{path}: more than {MAX_YAML_VALUES} values (anchors and '
+                              f'aliases counted at every use); a vswt file is far smaller')
+        if isinstance(node, (list, tuple, dict)):
+            if depth > MAX_YAML_DEPTH:
+                raise ConfigError(f'{path}: lists or mappings nested deeper than '
+                                  f'{MAX_YAML_DEPTH} levels; a vswt file needs a few')
+            items = list(node.items()) if isinstance(node, dict) else node
+            if isinstance(node, dict):
+                stack.extend((k, depth + 1) for k, _v in items)
+                stack.extend((v, depth + 1) for _k, v in items)
+            else:
+                stack.extend((v, depth + 1) for v in items)
+
+
+def read_yaml(path: str | os.PathLike, what: str = 'file') -> Any:
+    """Return the YAML data of the file ``path`` (safe types only).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file (``what`` it is): it cannot be read, is not UTF-8, is not
+        YAML, or nests too deeply or holds too many values (:func:`check_yaml_size`).
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, 'rb') as stream:
+            raw = stream.read()
+    except OSError as exc:
+        raise ConfigError(f'cannot read {what} {path}: {exc.strerror or exc}') from None
+    try:
+        text = raw.decode('utf-8')
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f'{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset '
+                          f'{exc.start}); save the {what} as UTF-8') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f'{path}: not valid YAML ({yaml_problem(exc)}); fix the '
+                          f'syntax') from None
+    except RecursionError:
+        raise ConfigError(f'{path}: lists or mappings nested deeper than YAML can read; a '
+                          f'vswt file needs a few levels') from None
+    check_yaml_size(data, path)
+    return data
+
+
 def load_params_file(path: str | os.PathLike) -> ParamsFile:
     """Parse a ROS 2 parameter file.
 
     Raises
     ------
     ConfigError
-        The file is missing, is not YAML, or does not have the
+        The file is missing, is not YAML (:func:`read_yaml`), or does not have the
         ``node: {ros__parameters: {...}}`` layout.
     """
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise ConfigError(f'parameter file {path} does not exist; give the path of a '
                           f'.yaml file in the --ros-args --params-file layout')
-    try:
-        with open(path, encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        at = f' at line {mark.line + 1}' if mark is not None else ''
-        raise ConfigError(f'{path}: not valid YAML{at}; fix the syntax '
-                          f'({getattr(exc, "problem", exc)})') from None
-    return params_from_data(data, path)
+    return params_from_data(read_yaml(path, 'parameter file'), path)
 
 
 def params_from_data(data, path: str = '<memory>') -> ParamsFile:

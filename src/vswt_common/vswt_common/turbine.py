@@ -315,36 +315,34 @@ def load_turbine_parameters(path=None):
 
     Raises
     ------
-    ValueError
-        If the file is missing, is not YAML, lacks the
+    ConfigError
+        (a ValueError) If the file is missing, is not YAML, lacks the
         ``/**`` -> ``ros__parameters`` -> ``turbine`` section, or holds an
-        invalid parameter.  Every message names the file.
+        invalid parameter.  Every message is one line and names the file.
 
     """
-    import yaml
+    from .config import ConfigError, read_yaml
 
     path = Path(default_turbine_file() if path is None else path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except OSError as exc:
-        raise ValueError(f'{path}: cannot read turbine parameter file: '
-                         f'{exc.strerror or exc}') from exc
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ValueError(f'{path}: not a valid YAML file: {exc}') from exc
+    document = read_yaml(path, 'turbine parameter file')
     node = document
     trail: list[str] = []
     for key in ('/**', 'ros__parameters', SECTION):
         if not isinstance(node, dict) or key not in node:
-            found = ', '.join(map(str, node)) if isinstance(node, dict) else type(node).__name__
-            raise ValueError(
+            found = ', '.join(map(repr, node)) if isinstance(node, dict) else \
+                type(node).__name__
+            raise ConfigError(
                 f"{path}: no '{key}' section under "
                 f"{' -> '.join(trail) or 'the top level'} (found: {found or 'nothing'}); "
                 f"expected the layout /** -> ros__parameters -> {SECTION}")
         trail.append(key)
         node = node[key]
-    return TurbineParameters.from_mapping(node, source=str(path))
+    try:
+        return TurbineParameters.from_mapping(node, source=str(path))
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def default_turbine_file():

@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import os
 
-import yaml
-
-from vswt_common.config import ConfigError, find_config
+from vswt_common.config import ConfigError, find_config, read_yaml
 
 
 def register(subparsers) -> None:
@@ -34,13 +32,7 @@ def register(subparsers) -> None:
 
 def load_tuning(path: str) -> dict:
     """Read the tuning choices of ``path``; raise ConfigError if unreadable."""
-    try:
-        with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise ConfigError(f'cannot read {path}: {exc.strerror}') from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f'{path} is not valid YAML ({exc}); fix the file') from None
+    data = read_yaml(path, 'ROSCO tuning file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict) or not set(data) <= {'turbine_params', 'controller_params'}:
         raise ConfigError(f'{path}: expected the sections turbine_params and '
                           f'controller_params only (ROSCO tuning file layout)')
