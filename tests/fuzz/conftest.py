@@ -15,9 +15,30 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from fuzzlib import COUNTS, EXAMPLES, RSS_BOUND_MB, peak_rss_mb
 
 ROOT = Path(__file__).resolve().parents[2]
+
+
+def _address_space_mb() -> float:
+    with open('/proc/self/statm') as f:
+        return int(f.read().split()[0]) * os.sysconf('SC_PAGE_SIZE') / 2 ** 20
+
+
+@pytest.fixture(scope='session', autouse=True)
+def address_space_cap():
+    """Cap this process's address space at its size now plus 4 x the RSS bound.
+
+    An input that asks for more gets a MemoryError (a failure naming it) instead of the
+    machine's OOM killer ending the run -- and other processes with it.
+    """
+    import resource
+    old = resource.getrlimit(resource.RLIMIT_AS)
+    cap = int((_address_space_mb() + 4 * RSS_BOUND_MB) * 2 ** 20)
+    resource.setrlimit(resource.RLIMIT_AS, (cap, old[1]))
+    yield
+    resource.setrlimit(resource.RLIMIT_AS, old)
 
 
 @pytest.fixture(autouse=True)

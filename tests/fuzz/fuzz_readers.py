@@ -71,7 +71,7 @@ def campaign_cases(path: Path):
 def tuning_cases(path: Path):
     """``vswt tune FILE`` up to its first trial: the file loaded, a trial's cases expanded."""
     from vswt_bringup.campaign import expand
-    from vswt_bringup.tune_spec import load_tuning, load_trial_campaign
+    from vswt_bringup.tune_spec import load_trial_campaign, load_tuning
     from vswt_common.config import find_config
     from vswt_common.turbine import load_turbine_parameters
     spec = load_tuning(str(path))

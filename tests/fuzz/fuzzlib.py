@@ -287,6 +287,7 @@ def _deep_text(depth: int, kind: str) -> bytes:
         return b'a: ' + b'[' * depth + b']' * depth + b'\n'
     if kind == 'map':
         return b'a: ' + b'{b: ' * depth + b'1' + b'}' * depth + b'\n'
+    depth = min(depth, 1000)        # block nesting: the text grows as depth^2
     return b''.join(b'  ' * i + b'k:\n' for i in range(depth)) + b'  ' * depth + b'v\n'
 
 

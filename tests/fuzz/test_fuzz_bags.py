@@ -13,15 +13,16 @@ from __future__ import annotations
 import argparse
 
 import yaml
-from fuzzlib import FUZZ, check_command, check_outcome, damaged_mcap, hostile_yaml, reset_dir
 from hypothesis import given
 from hypothesis import strategies as st
-from fuzz_readers import replay_args, replay_plan
 
 import vswt_bag as bagmod
 from vswt_bringup.commands import info, report
 from vswt_bringup.replay import ReplayError
 from vswt_common.config import ConfigError
+
+from fuzz_readers import replay_args, replay_plan
+from fuzzlib import FUZZ, check_command, check_outcome, damaged_mcap, hostile_yaml, reset_dir
 
 
 @st.composite

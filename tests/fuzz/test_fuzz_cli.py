@@ -16,10 +16,11 @@ import contextlib
 import signal
 from unittest import mock
 
-from fuzzlib import EXAMPLES, FUZZ, HOSTILE_STRINGS, check_command
 from hypothesis import given
 from hypothesis import strategies as st
+
 from fuzz_readers import CONFIG, Ready, _core_ready, cli_parser, in_dir
+from fuzzlib import EXAMPLES, FUZZ, HOSTILE_STRINGS, check_command
 
 #: The subcommands fuzzed (rosco-tune runs ROSCO's tuning: minutes of scipy, left out).
 COMMANDS = ('run', 'info', 'report', 'replay', 'campaign', 'tune', 'compare', 'table1')

@@ -12,12 +12,13 @@ from pathlib import Path
 
 import pytest
 import yaml
-from fuzzlib import FUZZ, check_outcome, hostile_yaml
 from hypothesis import given
 from hypothesis import strategies as st
-from fuzz_readers import CONFIG, campaign_cases, load_turbine, prepare_run, tuning_cases
 
 from vswt_common.config import ConfigError
+
+from fuzz_readers import CONFIG, campaign_cases, load_turbine, prepare_run, tuning_cases
+from fuzzlib import FUZZ, check_outcome, hostile_yaml
 
 
 def _bases(paths):

@@ -11,13 +11,14 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from fuzzlib import FUZZ, HOSTILE_STRINGS, check_outcome, damaged_bytes
 from hypothesis import given
 from hypothesis import strategies as st
-from fuzz_readers import CONFIG, wind_profile
-from wind_files import smooth_field, write_bts, write_hh
 
 from vswt_common.config import ConfigError
+
+from fuzz_readers import CONFIG, wind_profile
+from fuzzlib import FUZZ, HOSTILE_STRINGS, check_outcome, damaged_bytes
+from wind_files import smooth_field, write_bts, write_hh
 
 CSV = (CONFIG / 'scenarios' / 'through_rated.csv').read_bytes()
 ROTOR_RADIUS_M = 63.0

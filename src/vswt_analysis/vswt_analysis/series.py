@@ -129,12 +129,18 @@ def load_run(bag_dir: str | os.PathLike, wanted: dict[str, dict[str, int]] | Non
                 v = getattr(msg, name, None)
                 if v is None and name in FALLBACK_FIELDS:
                     v = getattr(msg, FALLBACK_FIELDS[name], None)
-                if width == 1:
-                    row.append(float(v) if v is not None else math.nan)
-                else:
-                    items = list(v) if v is not None else []
-                    items = (items + [math.nan] * width)[:width]
-                    row.extend(float(x) for x in items)
+                try:
+                    if width == 1:
+                        row.append(float(v) if v is not None else math.nan)
+                    else:
+                        items = list(v) if v is not None else []
+                        items = (items + [math.nan] * width)[:width]
+                        row.extend(float(x) for x in items)
+                except (TypeError, ValueError, OverflowError):
+                    raise bagmod.BagError(
+                        f'{topic}: field {name} is {type(v).__name__}, not numbers, in the '
+                        f"bag's schema; not a vswt bag of this version: record it again"
+                    ) from None
             rows[topic][stamp] = row
             if topic == topics.COMMAND:
                 name = getattr(msg, 'controller', '')

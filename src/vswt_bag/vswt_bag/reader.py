@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import heapq
+import io
 import os
 from pathlib import Path
 from typing import Any, Iterable, Iterator
@@ -29,12 +31,19 @@ def _file_records(
     summary = file_summary(path)
     if summary is not None and summary.chunk_indexes:
         with open(path, 'rb') as f:
-            reader = make_reader(f)
-            for schema, channel, message in reader.iter_messages(
+            # CRCs checked: a damaged chunk is refused, never decoded into wrong values
+            reader = make_reader(f, validate_crcs=True)
+            records = reader.iter_messages(
                 topics=sorted(wanted) if wanted is not None else None, log_time_order=ordered
-            ):
+            )
+            while True:
+                try:
+                    schema, channel, message = next(records)
+                except StopIteration:
+                    return
+                except Exception as exc:  # noqa: BLE001 -- any fault of a damaged file
+                    raise damaged_file_error(path, exc) from None
                 yield message.log_time, schema, channel, message
-        return
     # No index (killed writer, or an unchunked file): scan, then sort (holds the file's
     # messages in memory).
     records = [
@@ -45,6 +54,16 @@ def _file_records(
     if ordered:
         records.sort(key=lambda r: r[0])
     yield from records
+
+
+def damaged_file_error(path: Path, exc: BaseException) -> BagError:
+    """The one-line error of an MCAP file whose index holds but whose data does not."""
+    what = ' '.join(str(exc).split())[:160]
+    return BagError(
+        f'{path}: damaged MCAP data behind a valid index ({type(exc).__name__}'
+        f'{": " + what if what else ""}); `vswt info` shows what the file still holds; '
+        'record the run again or use an intact copy'
+    )
 
 
 def _iter_records(
@@ -99,7 +118,18 @@ def iter_decoded(
         decoder = decoders.get(key)
         if decoder is None:
             factory = factories.setdefault(file_index, DecoderFactory())
-            decoder = factory.decoder_for(channel.message_encoding, schema)
+            try:   # the vendored msg parser prints its complaint: kept off the output
+                with contextlib.redirect_stdout(io.StringIO()), \
+                        contextlib.redirect_stderr(io.StringIO()):
+                    decoder = factory.decoder_for(channel.message_encoding, schema)
+            except Exception as exc:  # noqa: BLE001 -- a schema that does not parse
+                name = schema.name if schema is not None else '(no schema)'
+                raise BagError(
+                    f'cannot decode topic {channel.topic}: its schema {name} is not a valid '
+                    f'ros2msg definition ({type(exc).__name__}: '
+                    f'{" ".join(str(exc).split())[:160]}); the bag is damaged: record it '
+                    'again or exclude the topic'
+                ) from None
             if decoder is None:
                 enc = schema.encoding if schema is not None else '(no schema)'
                 raise BagError(
@@ -108,7 +138,15 @@ def iter_decoded(
                     f'schema encoding {enc!r}; only cdr with ros2msg schemas is supported'
                 )
             decoders[key] = decoder
-        yield channel.topic, log_time, decoder(message.data)
+        try:
+            value = decoder(message.data)
+        except Exception as exc:  # noqa: BLE001 -- a payload that does not fit its schema
+            raise BagError(
+                f'cannot decode a message of {channel.topic} at log time {log_time} ns '
+                f'({type(exc).__name__}: {" ".join(str(exc).split())[:160]}); the bag is '
+                'damaged: record it again or exclude the topic'
+            ) from None
+        yield channel.topic, log_time, value
 
 
 

@@ -148,7 +148,7 @@ def resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str,
             loaded = yaml.safe_load(md_path.read_text(encoding='utf-8'))
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
             raise BagError(
-                f'{md_path} is not readable YAML ({exc}); '
+                f'{md_path} is not readable YAML ({" ".join(str(exc).split())[:200]}); '
                 'restore it or delete it to read the .mcap files alone'
             ) from None
         info = loaded.get('rosbag2_bagfile_information') if isinstance(loaded, dict) else None
@@ -286,7 +286,9 @@ def read_bag_summary(bag_dir: str | os.PathLike) -> BagSummary:
             try:
                 md = entry['topic_metadata']
                 name, typ, count = md['name'], md['type'], int(entry.get('message_count', 0))
-            except (KeyError, TypeError, ValueError):
+                if not isinstance(name, str) or not isinstance(typ, str):
+                    raise TypeError('a topic name and type are strings')
+            except (KeyError, TypeError, ValueError, OverflowError):
                 notes.append('metadata.yaml has a malformed topics_with_message_count entry')
                 continue
             known = topics.get(name)

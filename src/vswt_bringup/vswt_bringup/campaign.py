@@ -117,6 +117,8 @@ STOP_FILE = '.stop'
 #: every case's id.
 PLANT_WIND_DEFAULT = next(p.default for p in schemas.WIND if p.name == 'plant_wind')
 BAG_POLICIES = ('all', 'failed', 'none')
+#: Most cases a campaign may expand to (DLC 1.1 has 990).
+MAX_CASES = 20_000
 
 
 
@@ -173,7 +175,7 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     data = read_yaml(path, 'campaign file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    unknown = sorted(set(data) - set(CAMPAIGN_KEYS))
+    unknown = sorted(map(str, set(data) - set(CAMPAIGN_KEYS)))
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if unknown or missing:
         raise _fail(path, '; '.join(
@@ -330,6 +332,8 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict]:
                 if commands.setdefault(name, cmd) != cmd:
                     raise _fail(path, f'controller {name} is given two commands; give one')
                 entry = name
+            elif not isinstance(entry, str):
+                raise _fail(path, f'controllers.{region}: {entry!r} is not a controller name')
             names.append(entry)
         by_region[region] = names
     names = [c for r in by_region.values() for c in r]
@@ -391,9 +395,16 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
     d = campaign.data
     period = d['control_period'] or scenario_period(campaign.scenario)
     modes = d['wind_measurements'] or [scenario_wind_measurement(campaign.scenario)]
+    count = len(d['seeds']) if d['seeds'] is not None else d['seeds_per_speed']
+    most = len(d['mean_speeds']) * count * len(modes) * \
+        max(map(len, campaign.controllers.values()))
+    if most > MAX_CASES:
+        raise ConfigError(f'{campaign.path}: up to {most} cases (speeds x seeds x controllers x '
+                          f'control-side winds), more than {MAX_CASES}; split the campaign')
     scenario_digest = _file_digest(campaign.scenario)
     engine = engine or d['engine']
     cases = []
+    files_of: dict = {}                      # (variant, nodes, region) -> parameter files
     for v in [float(x) for x in d['mean_speeds']]:
         region = region_of(v, turbine)
         seeds: dict = {}
@@ -408,7 +419,10 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
                 cmd = campaign.commands.get(ctrl)
                 variant = REFERENCE_VARIANT if ctrl in REFERENCE_CONTROLLERS else d['variant']
                 nodes = [] if cmd else [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
-                files = variant_files(variant, nodes, region) + list(extra_files)
+                key = (variant, tuple(nodes), region)
+                if key not in files_of:      # a full-range law's file is written each call
+                    files_of[key] = variant_files(variant, nodes, region)
+                files = files_of[key] + list(extra_files)
                 for mode in modes:
                     identity = {
                         'controller': ctrl, 'region': region, 'variant': variant,

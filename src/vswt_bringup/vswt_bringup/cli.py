@@ -10,18 +10,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from vswt_common.config import ConfigError
+from vswt_common.config import ConfigError, one_line
 
 #: Modules of :mod:`.commands` that add a subcommand after ``run``: each has
 #: ``register(subparsers)`` which adds its parser and sets ``func`` (taking the parsed args,
 #: returning the exit code).
 SUBCOMMAND_MODULES = ('table1', 'compare', 'campaign', 'tune', 'info', 'report', 'replay',
                       'rosco_tune')
-
-
-def one_line(text: str) -> str:
-    """``text`` on one line: line breaks written as ``\\n`` (a value may hold one)."""
-    return text.strip().replace('\r', '\\r').replace('\n', '\\n')
 
 
 class Parser(argparse.ArgumentParser):

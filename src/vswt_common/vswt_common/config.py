@@ -162,13 +162,16 @@ def yaml_problem(exc: yaml.YAMLError) -> str:
 
 
 def one_line(text: str) -> str:
-    """``text`` on one line: line breaks written as ``\\n``."""
+    r"""``text`` on one line: line breaks written as ``\n`` (a value may hold one)."""
     return str(text).strip().replace('\r', '\\r').replace('\n', '\\n')
 
 
 def check_yaml_size(data: Any, path: str) -> None:
-    """Raise ConfigError if ``data`` nests deeper than :data:`MAX_YAML_DEPTH` or holds more
-    than :data:`MAX_YAML_VALUES` values (aliases counted at every use)."""
+    """Raise ConfigError if ``data`` is too deep or too large for a vswt file.
+
+    Too deep: lists or mappings nested deeper than :data:`MAX_YAML_DEPTH`; too large: more
+    than :data:`MAX_YAML_VALUES` values, an alias counted at every use.
+    """
     stack = [(data, 1)]
     count = 0
     while stack:
@@ -187,6 +190,26 @@ def check_yaml_size(data: Any, path: str) -> None:
                 stack.extend((v, depth + 1) for _k, v in items)
             else:
                 stack.extend((v, depth + 1) for v in items)
+
+
+def flow_depth(text: str) -> int:
+    """Deepest nesting of YAML flow brackets (``[`` ``{``) in ``text``, outside quotes."""
+    if text.count('[') + text.count('{') <= MAX_YAML_DEPTH:
+        return 0
+    depth = deepest = 0
+    quote = ''
+    for char in text:
+        if quote:
+            if char == quote or char == '\n':
+                quote = ''
+        elif char in '\'"':
+            quote = char
+        elif char in '[{':
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in ']}':
+            depth = max(0, depth - 1)
+    return deepest
 
 
 def read_yaml(path: str | os.PathLike, what: str = 'file') -> Any:
@@ -209,6 +232,9 @@ def read_yaml(path: str | os.PathLike, what: str = 'file') -> Any:
     except UnicodeDecodeError as exc:
         raise ConfigError(f'{path}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset '
                           f'{exc.start}); save the {what} as UTF-8') from None
+    if flow_depth(text) > MAX_YAML_DEPTH:     # PyYAML would take seconds to find out
+        raise ConfigError(f'{path}: lists or mappings nested deeper than {MAX_YAML_DEPTH} '
+                          f'levels; a vswt file needs a few')
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:

@@ -1,0 +1,183 @@
+"""The crashes the fuzz found, each with its minimal input: now one line, exit code 2.
+
+Plain tests (no hypothesis): each input is the smallest the fuzz shrank it to, or the
+pattern of it, and each test checks the reader's error type, its one line and what it
+names.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import struct
+import time
+
+import pytest
+from fuzz_readers import (
+    CONFIG,
+    campaign_cases,
+    load_turbine,
+    prepare_run,
+    replay_args,
+    replay_plan,
+    tuning_cases,
+)
+from fuzzlib import mcap_records, one_line
+
+import vswt_bag as bagmod
+from vswt_bringup.commands import report
+from vswt_common.config import MAX_YAML_DEPTH, ConfigError, load_params_file
+
+
+def _refused(call, *needles):
+    with pytest.raises(ConfigError) as info:
+        call()
+    text = str(info.value)
+    assert one_line(text), text
+    for needle in needles:
+        assert needle in text, text
+    return text
+
+
+# ------------------------------------------------------------------- YAML files
+@pytest.mark.parametrize('reader', [campaign_cases, tuning_cases, load_turbine,
+                                    load_params_file])
+def test_a_file_that_is_not_utf8_is_one_line(tmp_path, reader):
+    # fuzz: b'\xa3 `vswt tune qsmc`: ...' (a flipped first byte) -> UnicodeDecodeError
+    path = tmp_path / 'file.yaml'
+    path.write_bytes(b'\xa3 comment\nname: x\n')
+    _refused(lambda: reader(path), str(path), 'not UTF-8', '0xa3', 'offset 0')
+
+
+def test_deep_nesting_is_one_line(tmp_path):
+    # fuzz: 5000 nested flow lists -> RecursionError inside PyYAML
+    path = tmp_path / 'deep.yaml'
+    path.write_bytes(b'a: ' + b'[' * 5000 + b']' * 5000 + b'\n')
+    _refused(lambda: load_params_file(path), str(path), 'nested')
+    path.write_bytes(b'/**:\n  ros__parameters:\n    a: ' + b'[' * (MAX_YAML_DEPTH + 1)
+                     + b']' * (MAX_YAML_DEPTH + 1) + b'\n')
+    _refused(lambda: prepare_run(tmp_path / 'run', scenario=str(path)), str(path),
+             f'deeper than {MAX_YAML_DEPTH}')
+
+
+def test_an_alias_bomb_is_refused_quickly(tmp_path):
+    # fuzz: 8 levels of 10 aliases each (10^8 values when walked) grew the RSS by 7 GB
+    lines = ['a0: &a0 [x, x, x, x, x, x, x, x, x, x]']
+    lines += [f'a{i}: &a{i} [' + ', '.join([f'*a{i - 1}'] * 10) + ']' for i in range(1, 9)]
+    path = tmp_path / 'bomb.yaml'
+    path.write_text('\n'.join(lines) + '\n')
+    t0 = time.monotonic()
+    for reader in (load_params_file, campaign_cases, load_turbine):
+        _refused(lambda: reader(path), str(path), 'values')
+    assert time.monotonic() - t0 < 5.0
+
+
+def test_a_bad_turbine_value_is_a_config_error(tmp_path):
+    # fuzz: turbine.air_density = -1.225 -> ValueError (a traceback in vswt rosco-tune)
+    text = (CONFIG / 'turbine.yaml').read_text().replace('air_density: 1.225',
+                                                         'air_density: -1.225')
+    path = tmp_path / 'turbine.yaml'
+    path.write_text(text)
+    _refused(lambda: load_turbine(path), str(path), 'air_density', '> 0')
+    path.write_text('/**:\n  ros__parameters:\n    turbine:\n')
+    _refused(lambda: load_turbine(path), str(path), 'mapping')
+
+
+def test_campaign_keys_and_controllers_of_other_types(tmp_path):
+    # fuzz: b"? ''\n: null\n0.0: null\n" -> sorted() of str and float keys (TypeError)
+    path = tmp_path / 'campaign.yaml'
+    path.write_bytes(b"? ''\n: null\n0.0: null\n")
+    _refused(lambda: campaign_cases(path), 'unknown key(s)', '0.0')
+    # fuzz: a list among the controllers -> unhashable type: 'list'
+    text = (CONFIG / 'campaigns' / 'smoke.yaml').read_text().replace(
+        'controllers: [rosco, qft]', 'controllers: [rosco, [qft]]')
+    path.write_text(text)
+    _refused(lambda: campaign_cases(path), "['qft']", 'not a controller name')
+
+
+def test_a_campaign_too_large_to_expand(tmp_path):
+    # fuzz: dlc11 with seeds_per_speed raised: expanding it outlived the deadline
+    text = (CONFIG / 'campaigns' / 'smoke.yaml').read_text().replace(
+        'seeds_per_speed: 1', 'seeds_per_speed: 1000000')
+    path = tmp_path / 'campaign.yaml'
+    path.write_text(text)
+    t0 = time.monotonic()
+    _refused(lambda: campaign_cases(path), 'cases', 'split the campaign')
+    assert time.monotonic() - t0 < 5.0
+
+
+# ------------------------------------------------------------------- command line
+def _main(argv):
+    from vswt_bringup.cli import main
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), \
+            pytest.raises(SystemExit) as info:
+        main(argv)
+    return info.value.code, err.getvalue()
+
+
+@pytest.mark.parametrize('argv, needle', [
+    (['run', '--horizon', 'x'], "invalid float value: 'x'"),
+    (['info'], 'the following arguments are required: bag'),
+    (['nope'], "invalid choice: 'nope'"),
+    (['info', 'a', 'b\nc'], 'unrecognized arguments: b\\nc'),
+])
+def test_a_usage_error_is_one_line(argv, needle):
+    # fuzz: argparse printed its usage and the error on two or more lines
+    code, err = _main(argv)
+    assert code == 2
+    assert one_line(err), err
+    assert needle in err and '--help' in err, err
+
+
+# ------------------------------------------------------------------- bags
+def _copy_bag(core_run, tmp_path, edit):
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    for p in (core_run / 'bag').iterdir():
+        data = p.read_bytes()
+        (bag / p.name).write_bytes(edit(data) if p.suffix == '.mcap' else data)
+    return bag
+
+
+def _flip_in_first_chunk(data: bytes) -> bytes:
+    offset, _op, length = next(r for r in mcap_records(data) if r[1] == 0x06)
+    out = bytearray(data)
+    out[offset + 9 + length - 20] ^= 0xFF      # inside the chunk's records
+    return bytes(out)
+
+
+def test_a_damaged_chunk_behind_a_valid_index_is_one_line(core_run, tmp_path):
+    # fuzz: bit flips in a chunk -> KeyError / ZstdError / MemoryError from the mcap reader
+    bag = _copy_bag(core_run, tmp_path, _flip_in_first_chunk)
+    with pytest.raises(bagmod.BagError) as info:
+        replay_plan(replay_args(str(bag)))
+    assert one_line(str(info.value)) and 'damaged MCAP data' in str(info.value)
+
+
+def test_a_huge_declared_chunk_length_is_one_line(core_run, tmp_path):
+    def huge(data):
+        offset, _op, _length = next(r for r in mcap_records(data) if r[1] == 0x06)
+        out = bytearray(data)
+        out[offset + 1:offset + 9] = struct.pack('<Q', 2 ** 63)
+        return bytes(out)
+    bag = _copy_bag(core_run, tmp_path, huge)
+    try:
+        assert replay_plan(replay_args(str(bag))) >= 0
+    except bagmod.BagError as exc:
+        assert one_line(str(exc))
+
+
+def test_a_schema_that_does_not_parse_is_one_line(core_run, tmp_path):
+    # fuzz: 'float64 wind_speed' turned into 'string<=wind_speed' -> InvalidFieldDefinition
+    bag = _copy_bag(core_run, tmp_path,
+                    lambda d: d.replace(b'float64 wind_speed', b'string<=wind_speed'))
+    args = argparse.Namespace(bag=str(bag), out=str(tmp_path / 'report'), region=None,
+                              transient=0.5, truth=None, turbine=None, no_plots=True,
+                              json=True)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        code = report.run(args)
+    assert code == 2 and one_line(err.getvalue()), err.getvalue()
+    assert 'not a valid ros2msg definition' in err.getvalue()
