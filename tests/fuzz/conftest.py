@@ -53,7 +53,7 @@ def rss_bound():
 
 @pytest.fixture(scope='session')
 def core_run(tmp_path_factory) -> Path:
-    """A real run directory with its bag: 2 s of Region II in the core engine (no ROS)."""
+    """Return a real run directory with its bag: 2 s of Region II in the core engine (no ROS)."""
     out = tmp_path_factory.mktemp('fuzz_run') / 'run'
     vswt = Path(sys.executable).with_name('vswt')
     proc = subprocess.run(
@@ -68,13 +68,13 @@ def core_run(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope='session')
 def bag_files(core_run) -> dict[str, bytes]:
-    """The bag of :func:`core_run`: file name -> bytes (metadata.yaml and the .mcap)."""
+    """Return the bag of :func:`core_run`: file name -> bytes (metadata.yaml, the .mcap)."""
     return {p.name: p.read_bytes() for p in sorted((core_run / 'bag').iterdir())}
 
 
 @pytest.fixture
 def scratch(tmp_path) -> Path:
-    """A directory the fuzz test rewrites for every input."""
+    """Return a directory the fuzz test rewrites for every input."""
     return tmp_path
 
 

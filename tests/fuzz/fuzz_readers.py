@@ -79,7 +79,7 @@ def tuning_cases(path: Path):
 
 
 def wind_profile(kind: str, path: Path, rotor_radius: float | None = None):
-    """The wind node's profile of a ``kind`` (csv, hh, bts) file, sampled over its span."""
+    """Return the wind node's profile of a ``kind`` (csv, hh, bts) file, sampled."""
     import numpy as np
 
     from vswt_wind.steps import profile_from_setup
@@ -100,7 +100,7 @@ def cli_parser():
 
 
 def replay_args(bag: str, *extra: str) -> argparse.Namespace:
-    """The parsed ``vswt replay BAG ...`` arguments, as the command gets them."""
+    """Return the parsed ``vswt replay BAG ...`` arguments, as the command gets them."""
     args = cli_parser().parse_args(['replay', bag, *extra])
     if args.rate is None:
         args.rate = 0.0 if (args.rerun or args.expect) else 1.0

@@ -229,7 +229,7 @@ def _nearby_number(value):
 
 @st.composite
 def mutated_data(draw, base):
-    """``base`` (loaded YAML) with one to four mutations: values, keys, types, nesting."""
+    """Draw ``base`` (loaded YAML) with one to four mutations: values, keys, types, nesting."""
     import copy
     data = copy.deepcopy(base)
     for _ in range(draw(st.integers(1, 4))):
@@ -293,7 +293,7 @@ def _deep_text(depth: int, kind: str) -> bytes:
 
 @st.composite
 def damaged_bytes(draw, base: bytes, max_ops: int = 4):
-    """``base`` with one to ``max_ops`` byte-level mutations (flips, cuts, inserts, fields)."""
+    """Draw ``base`` with one to ``max_ops`` byte-level mutations (flips, cuts, fields...)."""
     data = bytearray(base)
     for _ in range(draw(st.integers(1, max_ops))):
         n = len(data)
@@ -325,7 +325,7 @@ def damaged_bytes(draw, base: bytes, max_ops: int = 4):
 
 @st.composite
 def hostile_yaml(draw, base_data, base_text: bytes):
-    """A YAML file made from a real one: mutated data, damaged text, or pathological text."""
+    """Draw a YAML file made from a real one: mutated data, damaged or pathological text."""
     kind = draw(st.sampled_from(['data'] * 6 + ['text', 'data+text', 'pathological']))
     if kind == 'pathological':
         which = draw(st.sampled_from(['deep', 'anchors', 'binary', 'bom', 'tags', 'empty',
@@ -390,7 +390,7 @@ EMPTY_CHUNK = bytes([OP_CHUNK]) + struct.pack('<Q', 40) + bytes(8 + 8 + 8 + 4) +
 
 @st.composite
 def damaged_mcap(draw, base: bytes):
-    """A damaged MCAP file: cut, bit flips, a huge declared length, an empty chunk, ..."""
+    """Draw a damaged MCAP file: cut, bit flips, a huge declared length, an empty chunk..."""
     records = mcap_records(base)
     op = draw(st.sampled_from(['bytes', 'bytes', 'cut_record', 'huge_length', 'empty_chunk',
                                'encoding', 'schema', 'drop_record', 'zero_length']))

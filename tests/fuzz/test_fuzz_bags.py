@@ -63,7 +63,7 @@ def _what(files, original):
 
 
 def _target(bag, form):
-    """The BAG argument: the directory, or the .mcap file in it."""
+    """Return the BAG argument: the directory, or the .mcap file in it."""
     if form == 'mcap':
         found = sorted(bag.glob('*.mcap'))
         if found:

@@ -70,7 +70,7 @@ def test_turbine_files(scratch, case, through_run):
 
 
 def _controller_of(params_file: Path) -> tuple[str | None, str]:
-    """The controller and scenario a variant's file is for (None: any)."""
+    """Return the controller and scenario a variant's file is for (None: any)."""
     stem = params_file.stem
     if params_file.parent.parent.name != 'variants':
         return None, 'region2.yaml'

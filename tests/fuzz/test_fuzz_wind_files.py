@@ -29,7 +29,7 @@ NUMBER_TEXT = st.one_of(st.sampled_from(HOSTILE_STRINGS),
 
 
 def _cells_mutation(base: bytes, sep: str):
-    """A line of ``base`` whose cells are replaced, dropped or added."""
+    """Draw ``base`` with cells of its lines replaced, dropped or added."""
     lines = base.decode('utf-8').splitlines()
 
     @st.composite

@@ -14,6 +14,11 @@ import struct
 import time
 
 import pytest
+
+import vswt_bag as bagmod
+from vswt_bringup.commands import report
+from vswt_common.config import MAX_YAML_DEPTH, ConfigError, load_params_file
+
 from fuzz_readers import (
     CONFIG,
     campaign_cases,
@@ -24,10 +29,6 @@ from fuzz_readers import (
     tuning_cases,
 )
 from fuzzlib import mcap_records, one_line
-
-import vswt_bag as bagmod
-from vswt_bringup.commands import report
-from vswt_common.config import MAX_YAML_DEPTH, ConfigError, load_params_file
 
 
 def _refused(call, *needles):

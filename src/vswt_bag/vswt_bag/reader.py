@@ -33,12 +33,12 @@ def _file_records(
         with open(path, 'rb') as f:
             # CRCs checked: a damaged chunk is refused, never decoded into wrong values
             reader = make_reader(f, validate_crcs=True)
-            records = reader.iter_messages(
+            indexed = reader.iter_messages(
                 topics=sorted(wanted) if wanted is not None else None, log_time_order=ordered
             )
             while True:
                 try:
-                    schema, channel, message = next(records)
+                    schema, channel, message = next(indexed)
                 except StopIteration:
                     return
                 except Exception as exc:  # noqa: BLE001 -- any fault of a damaged file
@@ -57,7 +57,7 @@ def _file_records(
 
 
 def damaged_file_error(path: Path, exc: BaseException) -> BagError:
-    """The one-line error of an MCAP file whose index holds but whose data does not."""
+    """Return the one-line error of an MCAP file whose index holds but whose data does not."""
     what = ' '.join(str(exc).split())[:160]
     return BagError(
         f'{path}: damaged MCAP data behind a valid index ({type(exc).__name__}'
