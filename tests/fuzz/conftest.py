@@ -26,12 +26,13 @@ def _address_space_mb() -> float:
         return int(f.read().split()[0]) * os.sysconf('SC_PAGE_SIZE') / 2 ** 20
 
 
-@pytest.fixture(scope='session', autouse=True)
+@pytest.fixture(autouse=True)
 def address_space_cap():
-    """Cap this process's address space at its size now plus 4 x the RSS bound.
+    """Cap this process's address space, during each fuzz test, at its size plus 4 x the bound.
 
     An input that asks for more gets a MemoryError (a failure naming it) instead of the
-    machine's OOM killer ending the run -- and other processes with it.
+    machine's OOM killer ending the run -- and other processes with it. The cap is lifted
+    after the test: the other tests of a ``make test`` worker start ROS graphs.
     """
     import resource
     old = resource.getrlimit(resource.RLIMIT_AS)

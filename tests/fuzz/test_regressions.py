@@ -118,6 +118,14 @@ def _main(argv):
     return info.value.code, err.getvalue()
 
 
+@pytest.mark.parametrize('command', ['info', 'report'])
+def test_a_bag_that_cannot_be_read_is_one_line(command):
+    # fuzz: vswt report /proc/self/mem -> OSError (EIO) from the first read
+    code, err = _main([command, '/proc/self/mem'])
+    assert code == 2 and one_line(err), err
+    assert '/proc/self/mem' in err, err
+
+
 @pytest.mark.parametrize('argv, needle', [
     (['run', '--horizon', 'x'], "invalid float value: 'x'"),
     (['info'], 'the following arguments are required: bag'),

@@ -98,6 +98,9 @@ def run(args) -> int:
     except (ReplayError, bagmod.BagError, ConfigError) as exc:
         print(f'vswt replay: {exc}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as exc:                   # e.g. /proc/self/mem: EIO on the first read
+        print(f'vswt replay: cannot read {args.bag}: {exc.strerror or exc}', file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f'vswt replay: stopped by {children.signal_name(children.stop_signal() or 2)}',
               file=sys.stderr)

@@ -48,6 +48,9 @@ def run(args) -> int:
     except (bagmod.BagError, ReportError) as exc:
         print(f'vswt report: {exc}', file=sys.stderr)
         return 2
+    except OSError as exc:                   # e.g. /proc/self/mem: EIO on the first read
+        print(f'vswt report: cannot read {args.bag}: {exc.strerror or exc}', file=sys.stderr)
+        return 2
     for w in warnings:
         print(f'vswt report: warning: {w}', file=sys.stderr)
     if args.json:
