@@ -19,7 +19,7 @@ from typing import Any
 import yaml
 
 from vswt_analysis import campaign_stats as cs
-from vswt_common.config import ConfigError, Param, find_config
+from vswt_common.config import ConfigError, Param, find_config, read_yaml
 
 from .campaign_user import USER_ENTRY_KEYS, check_variant, user_options
 
@@ -129,17 +129,10 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
             raise ConfigError(f'unknown {what} {path!r}: no such file and no '
                               f'config/campaigns/{path}.yaml; choose one of: '
                               f'{", ".join(available_campaigns()) or "(none)"}') from None
-    try:
-        with open(path, encoding='utf-8') as f:
-            data = yaml.safe_load(f)
-    except OSError as exc:
-        raise ConfigError(f'cannot read campaign file {path}: {exc.strerror or exc}') from None
-    except yaml.YAMLError as exc:
-        raise _fail(path, f'not valid YAML ({str(exc).splitlines()[0]}); fix the file') \
-            from None
+    data = read_yaml(path, 'campaign file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    unknown = sorted(set(data) - set(CAMPAIGN_KEYS))
+    unknown = sorted(map(str, set(data) - set(CAMPAIGN_KEYS)))
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if unknown or missing:
         raise _fail(path, '; '.join(
@@ -303,6 +296,8 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict, dict]:
                     raise _fail(path, f'controller {name} is given twice, differently; give '
                                       f'one entry')
                 entry = name
+            elif not isinstance(entry, str):
+                raise _fail(path, f'controllers.{region}: {entry!r} is not a controller name')
             names.append(entry)
         by_region[region] = names
     names = [c for r in by_region.values() for c in r]

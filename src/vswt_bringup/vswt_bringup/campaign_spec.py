@@ -24,6 +24,9 @@ from vswt_common.config import ConfigError
 from .campaign_file import Campaign, scenario_wind_measurement
 from .campaign_user import user_overrides
 
+#: Most cases a campaign may expand to (DLC 1.1 has 990).
+MAX_CASES = 20_000
+
 #: Statuses of a case that are its final result (``--resume`` does not run it again):
 #: ``completed``, and ``stopped`` (the plant stopped the run with a recorded fault, which a
 #: rerun repeats step for step).
@@ -172,9 +175,16 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
     d = campaign.data
     period = d['control_period'] or scenario_period(campaign.scenario)
     modes = d['wind_measurements'] or [scenario_wind_measurement(campaign.scenario)]
+    count = len(d['seeds']) if d['seeds'] is not None else d['seeds_per_speed']
+    most = len(d['mean_speeds']) * count * len(modes) * \
+        max(map(len, campaign.controllers.values()))
+    if most > MAX_CASES:
+        raise ConfigError(f'{campaign.path}: up to {most} cases (speeds x seeds x controllers x '
+                          f'control-side winds), more than {MAX_CASES}; split the campaign')
     scenario_digest = _file_digest(campaign.scenario)
     engine = engine or d['engine']
     cases = []
+    files_of: dict = {}                      # (variant, nodes, region) -> parameter files
     for v in [float(x) for x in d['mean_speeds']]:
         region = region_of(v, turbine)
         seeds: dict = {}
@@ -192,8 +202,11 @@ def expand(campaign: Campaign, turbine, extra_files=(), composed: bool = True,
                 user = campaign.user_options.get(ctrl, {}) if cmd else {}
                 nodes = list(user.get('observers', ())) if cmd else \
                     [ctrl] + list(REQUIRED_OBSERVERS.get(ctrl, ()))
-                files = variant_files(variant, nodes, region) + \
-                    list(user.get('variants', {}).get(variant, ())) + list(extra_files)
+                key = (variant, tuple(nodes), region)
+                if key not in files_of:      # a full-range law's file is written each call
+                    files_of[key] = variant_files(variant, nodes, region)
+                files = files_of[key] + list(user.get('variants', {}).get(variant, ())) + \
+                    list(extra_files)
                 overrides = user_overrides(d['overrides'], user)
                 for mode in modes:
                     identity = {

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from vswt_common.config import ConfigError
+from vswt_common.config import ConfigError, one_line
 
 #: Modules of :mod:`.commands` that add a subcommand after ``run``: each has
 #: ``register(subparsers)`` which adds its parser and sets ``func`` (taking the parsed args,
@@ -19,10 +19,22 @@ SUBCOMMAND_MODULES = ('table1', 'compare', 'campaign', 'tune', 'info', 'report',
                       'rosco_tune')
 
 
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line with exit code 2, like all bad input.
+
+    argparse prints the usage before the error; here the line names the problem and
+    points at ``--help`` for the usage. The subcommands' parsers are of this class too.
+    """
+
+    def error(self, message: str):
+        """Print ``PROG: MESSAGE; see PROG --help`` on one line and exit with code 2."""
+        self.exit(2, f'{self.prog}: {one_line(message)}; see {self.prog} --help\n')
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``vswt`` argument parser with every subcommand."""
     import importlib
-    parser = argparse.ArgumentParser(prog='vswt', description=__doc__.splitlines()[0])
+    parser = Parser(prog='vswt', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     sub.required = True
     from .commands import run
@@ -55,7 +67,7 @@ def main(argv=None) -> int:
         if children.stop_requested() and code == 0:   # after the work was done
             code, say_stop = children.stop_exit_code(), True
     except ConfigError as exc:
-        print(f'vswt {args.command}: {exc}', file=sys.stderr)
+        print(one_line(f'vswt {args.command}: {exc}'), file=sys.stderr)
         code = 2
     except KeyboardInterrupt:
         code, say_stop = children.stop_exit_code(), True
