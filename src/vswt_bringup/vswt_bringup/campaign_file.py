@@ -16,8 +16,6 @@ import shutil
 from dataclasses import dataclass, field
 from typing import Any
 
-import yaml
-
 from vswt_analysis import campaign_stats as cs
 from vswt_common.config import ConfigError, Param, find_config, read_yaml
 
