@@ -8,7 +8,6 @@ it) -- and no further: :class:`Ready` stands for the start.
 
 from __future__ import annotations
 
-import argparse
 import os
 from pathlib import Path
 from types import SimpleNamespace
@@ -99,12 +98,14 @@ def cli_parser():
     return build_parser()
 
 
-def replay_args(bag: str, *extra: str) -> argparse.Namespace:
-    """Return the parsed ``vswt replay BAG ...`` arguments, as the command gets them."""
+def replay_args(bag: str, *extra: str):
+    """Return the options of ``vswt replay BAG ...``, as the command builds them."""
+    from vswt_bringup.commands.replay import replay_options
     args = cli_parser().parse_args(['replay', bag, *extra])
-    if args.rate is None:
-        args.rate = 0.0 if (args.rerun or args.expect) else 1.0
-    return args
+    rate = args.rate
+    if rate is None:
+        rate = 0.0 if (args.rerun or args.expect) else 1.0
+    return replay_options(args, rate)
 
 
 def replay_plan(args) -> int:

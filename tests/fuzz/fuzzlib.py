@@ -221,8 +221,9 @@ def _nearby_number(value):
         return st.one_of(st.sampled_from([-value, value + 1, value - 1, value * 10 ** 6]),
                          st.floats(allow_nan=True, allow_infinity=True),
                          st.sampled_from(HOSTILE_INTS))
+    whole = [float(int(value))] if math.isfinite(value) else []   # a value already mutated
     return st.one_of(st.sampled_from([-value, value * 1e6, value * 1e-6, value + 1e-12,
-                                      float(int(value)), str(value)]),
+                                      *whole, str(value)]),
                      st.sampled_from(HOSTILE_FLOATS), st.floats(allow_nan=True,
                                                                 allow_infinity=True))
 

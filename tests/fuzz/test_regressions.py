@@ -190,3 +190,35 @@ def test_a_schema_that_does_not_parse_is_one_line(core_run, tmp_path):
         code = report.run(args)
     assert code == 2 and one_line(err.getvalue()), err.getvalue()
     assert 'not a valid ros2msg definition' in err.getvalue()
+
+
+def test_none_keys_beside_text_keys_are_one_line(tmp_path):
+    # fuzz: b"? ''\n: null\nnull: null\n" -> sorted() of str and None keys (TypeError), in a
+    # tuning file and in a campaign's user-controller entry
+    path = tmp_path / 'tuning.yaml'
+    path.write_bytes(b"? ''\n: null\nnull: null\n")
+    _refused(lambda: tuning_cases(path), 'None')
+    text = (CONFIG / 'campaigns' / 'smoke.yaml').read_text().replace(
+        'controllers: [rosco, qft]', "controllers: [rosco, {'': null, null: null}]")
+    path = tmp_path / 'campaign.yaml'
+    path.write_text(text)
+    _refused(lambda: campaign_cases(path), 'a user controller is')
+
+
+def test_an_empty_qft_polynomial_is_a_config_error(tmp_path):
+    # fuzz: region2.numerator: [] in a --params file -> a ValueError from the law's step
+    path = tmp_path / 'qft.yaml'
+    path.write_text('qft:\n  ros__parameters:\n    region2.numerator: []\n')
+    _refused(lambda: prepare_run(tmp_path / 'run', scenario=str(CONFIG / 'scenarios' /
+                                                              'region2.yaml'),
+                                 controller='qft', extra_files=[str(path)], horizon=0.1),
+             'region2.numerator', 'coefficients')
+
+
+def test_a_schema_that_is_not_utf8_is_one_line(core_run, tmp_path):
+    # fuzz: b'\nfloat64 wind_speed' turned into b'\n\xfflo...' -> UnicodeDecodeError in replay
+    bag = _copy_bag(core_run, tmp_path, lambda d: d.replace(b'\nfloat64 wind_speed',
+                                                            b'\n\xffloat64 wind_speed', 1))
+    with pytest.raises(bagmod.BagError) as info:
+        replay_plan(replay_args(str(bag)))
+    assert one_line(str(info.value)) and 'not UTF-8' in str(info.value), info.value

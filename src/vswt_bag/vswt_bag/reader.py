@@ -163,9 +163,18 @@ def topic_schemas(bag_dir: str | os.PathLike) -> dict[str, tuple[str, str]]:
             for channel in summary.channels.values():
                 schema = summary.schemas.get(channel.schema_id)
                 if schema is not None and channel.topic not in out:
-                    out[channel.topic] = (schema.name, schema.data.decode())
+                    out[channel.topic] = (schema.name, _schema_text(path, schema))
             continue
         for schema, channel, _m in ChunkScan(path).messages():
             if schema is not None and channel.topic not in out:
-                out[channel.topic] = (schema.name, schema.data.decode())
+                out[channel.topic] = (schema.name, _schema_text(path, schema))
     return out
+
+
+def _schema_text(path, schema: Schema) -> str:
+    """Return the ``ros2msg`` text of a schema; a BagError if it is not UTF-8 (damaged)."""
+    try:
+        return schema.data.decode()
+    except UnicodeDecodeError as exc:
+        raise BagError(f'{path}: the schema of {schema.name} is not UTF-8 text (byte '
+                       f'{exc.start}): a damaged file; record the run again') from None

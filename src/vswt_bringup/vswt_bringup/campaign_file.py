@@ -278,7 +278,7 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict, dict]:
         for entry in entries:
             if isinstance(entry, dict):
                 name = entry.get('name')
-                extra = sorted(set(entry) - set(USER_ENTRY_KEYS))
+                extra = sorted(map(str, set(entry) - set(USER_ENTRY_KEYS)))
                 if not isinstance(name, str) or not name.isidentifier() or extra:
                     raise _fail(path, f'controllers.{region}: {entry!r}: a user controller '
                                       f'is {{name: NAME, cmd: "COMMAND"}} (NAME a plain word; '

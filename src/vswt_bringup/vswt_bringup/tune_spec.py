@@ -116,7 +116,7 @@ def load_tuning(path: str) -> TuningSpec:
     data = read_yaml(path, 'tuning file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    unknown = sorted(set(data) - set(TUNING_KEYS))
+    unknown = sorted(map(str, set(data) - set(TUNING_KEYS)))
     missing = [k for k in REQUIRED_KEYS if k not in data]
     if unknown or missing:
         raise _fail(path, '; '.join(
@@ -152,7 +152,7 @@ def load_tuning(path: str) -> TuningSpec:
     if not isinstance(cases, dict) or 'seeds' not in cases or 'mean_speeds' not in cases:
         raise _fail(path, 'cases must be a mapping with at least mean_speeds and seeds '
                           '(and horizon, transient, scenario: a campaign file\'s keys)')
-    bad = sorted(set(cases) - set(CASE_KEYS))
+    bad = sorted(map(str, set(cases) - set(CASE_KEYS)))
     if bad:
         raise _fail(path, f'cases: unknown key(s) {", ".join(map(str, bad))} (cases may have '
                           f'{", ".join(CASE_KEYS)})')

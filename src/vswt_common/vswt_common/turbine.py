@@ -226,7 +226,7 @@ class TurbineParameters:
 
         """
         values = self.to_mapping()
-        unknown = sorted(set(changes) - set(values))
+        unknown = sorted(map(str, set(changes) - set(values)))
         if unknown:
             raise ValueError(
                 f"unknown turbine parameter(s) {', '.join(unknown)}; "

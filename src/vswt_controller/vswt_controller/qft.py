@@ -60,6 +60,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from vswt_common.config import ConfigError
 from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, param
 
@@ -368,8 +369,8 @@ class QftParameters:
         for f in ('region2_numerator', 'region2_denominator', 'region3_numerator',
                   'region3_denominator'):
             if not getattr(self, f):
-                raise ValueError(f'qft: {f.replace("_", ".")} = () is invalid: give the '
-                                 f'polynomial\'s coefficients, descending powers of s')
+                raise ConfigError(f'qft: {f.replace("_", ".")} = () is invalid: give the '
+                                  f'polynomial\'s coefficients, descending powers of s')
 
     @classmethod
     def from_mapping(cls, mapping):

@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vswt_common.config import ConfigError
 from vswt_common.jit import kernel
 from vswt_common.parameters import check_fields, param
 
@@ -165,8 +166,8 @@ class RbfSettings:
     def __post_init__(self):
         check_fields(self, 'sliding-mode law', prefix='rbfnn.')
         if not self.initial_weights:
-            raise ValueError('sliding-mode law: rbfnn.initial_weights = () is invalid: give '
-                             'one or more values, e.g. [0.1, 0.2]')
+            raise ConfigError('sliding-mode law: rbfnn.initial_weights = () is invalid: give '
+                              'one or more values, e.g. [0.1, 0.2]')
 
 
 class RbfNetwork:

@@ -92,7 +92,7 @@ def run(args) -> int:
         rate = 0.0
     if rate is None:
         rate = 0.0 if (args.rerun or args.expect) else 1.0
-    options = _options(args, rate)
+    options = replay_options(args, rate)
     try:
         if options.rerun:
             return rerun(options)
@@ -109,7 +109,7 @@ def run(args) -> int:
         return children.stop_exit_code()
 
 
-def _options(args, rate: float) -> ReplayOptions:
+def replay_options(args, rate: float) -> ReplayOptions:
     """Return the :class:`ReplayOptions` of the parsed CLI ``args`` (``rate`` resolved)."""
     return ReplayOptions(
         bag=args.bag, rate=rate,
