@@ -37,7 +37,7 @@ lock:
 	  requirements-dev.txt
 	cd $(ROOT) && $(UV_COMPILE) --no-deps -o requirements-nodeps.lock requirements-nodeps.txt
 
-# ruff (style, imports, docstrings) and mypy (the ROS-free modules, every node module and
+# ruff (style, imports, docstrings, bugbear, pyupgrade, simplify) and mypy (the ROS-free modules, every node module and
 # the bring-up package); both configured in pyproject.toml.
 lint: setup
 	@cd $(ROOT) && $(VENV)/bin/ruff check && $(VENV)/bin/mypy

@@ -37,6 +37,7 @@ import shutil
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import proc as children_of_bench  # bench/proc.py: children die with the bench
 
@@ -156,9 +157,9 @@ def main() -> int:
         busy[r['pid']] = busy.get(r['pid'], 0.0) + r['wall_time_s']
         walls.append(r['wall_time_s'])
     same = all(
-        json.load(open(os.path.join(out, c.dir, 'result.json'), encoding='utf-8'))['metrics']
+        json.loads(Path(out, c.dir, 'result.json').read_text(encoding='utf-8'))['metrics']
         == json.loads(json.dumps(nan_to_none(s['metrics'])))
-        for c, s in zip(cases, seq))
+        for c, s in zip(cases, seq, strict=False))
     busiest = max(busy.values())
     seq_sum = sum(r['wall_time_s'] for r in seq)
     print(f'sequential: {seq_wall:.1f} s wall, {seq_sum:.1f} s of cases, mean case '

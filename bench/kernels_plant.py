@@ -130,12 +130,12 @@ def main(argv=None):
 
         def old_plant():
             s = ref.RefPlantSimulator(model, x0, unc)
-            for u, v in zip(cmd_list, v_list):
+            for u, v in zip(cmd_list, v_list, strict=False):
                 s.advance(u, v, T)
 
         def new_plant(saturate=True):
             s = PlantSimulator(model, x0, uncertainty=unc)
-            for u, v in zip(cmd_list, v_list):
+            for u, v in zip(cmd_list, v_list, strict=False):
                 s.advance(u, v, T, saturate=saturate)
 
         def bare_kernel():
@@ -143,7 +143,7 @@ def main(argv=None):
             c = model.kernel_constants(unc)
             work, applied, out = np.empty((5, 8)), np.empty(2), np.empty(8)
             t = 0.0
-            for u, v in zip(cmd_list, v_list):
+            for u, v in zip(cmd_list, v_list, strict=False):
                 advance_period(x, u, v, t, T, 4, True, c, work, applied, out)
                 t += T
 
@@ -156,7 +156,7 @@ def main(argv=None):
                      per_call(bare_kernel, STEPS, repeats)))
 
         xs = list(states)
-        pairs = list(zip(xs, v_list))
+        pairs = list(zip(xs, v_list, strict=False))
         rows.append((f'TurbineModel.outputs (1 state), region {region}',
                      per_call(lambda: [ref.ref_outputs(model, x, v, unc) for x, v in pairs],
                               STEPS, repeats),

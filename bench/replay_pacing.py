@@ -101,7 +101,7 @@ def fit(samples: list[tuple[float, int]]) -> tuple[float, float]:
     wall = [w for w, _ in samples]
     sim = [s * 1e-9 for _, s in samples]
     mw, ms = statistics.fmean(wall), statistics.fmean(sim)
-    slope = sum((w - mw) * (s - ms) for w, s in zip(wall, sim)) / \
+    slope = sum((w - mw) * (s - ms) for w, s in zip(wall, sim, strict=False)) / \
         sum((w - mw) ** 2 for w in wall)
     return slope, (wall[-1] - wall[0]) / (sim[-1] - sim[0])
 

@@ -50,7 +50,8 @@ def allowed_patterns(path: Path | None = None) -> list[str]:
         text = path.read_text(encoding='utf-8')
     except OSError as exc:
         raise pytest.UsageError(f'{path}: cannot read the allow-list of skips ({exc.strerror});'
-                                f' create it (it may be empty) or set {ALLOWED_SKIPS_ENV}')
+                                f' create it (it may be empty) or set {ALLOWED_SKIPS_ENV}') \
+            from None
     return [ln.strip() for ln in text.splitlines() if ln.strip() and not ln.startswith('#')]
 
 

@@ -126,10 +126,7 @@ def plan_fault(seed: int, delay_max_s: float, kinds=TARGET_KINDS, signals=tuple(
     graph = rng.choice(list(graphs))
     kind = rng.choice(list(kinds))
     _scenario, controller, observers, _params = GRAPHS[graph]
-    if kind == 'node':
-        target = rng.choice(['wind', 'plant', controller, *observers])
-    else:
-        target = kind
+    target = rng.choice(['wind', 'plant', controller, *observers]) if kind == 'node' else kind
     sig = rng.choice(list(signals))
     return Plan(seed, graph, kind, target, sig, round(rng.uniform(0.0, delay_max_s), 3))
 

@@ -48,7 +48,7 @@ def main(argv=None) -> int:
         pa, pb = a.get(topic, []), b.get(topic, [])
         equal = pa == pb
         same &= equal
-        first = next((i for i, (x, y) in enumerate(zip(pa, pb)) if x != y), None)
+        first = next((i for i, (x, y) in enumerate(zip(pa, pb, strict=False)) if x != y), None)
         print(f'{topic:24s} {len(pa):7d} {len(pb):7d} '
               + ('equal' if equal else f'DIFFERENT (first at message {first})'))
     return 0 if same else 1

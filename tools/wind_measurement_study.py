@@ -178,7 +178,7 @@ def main(argv=None):
         for speed in a.speeds:
             sel = [r for r in rows if r.get('speed') == speed and not r.get('stalled')]
             if sel:
-                def mean(key):
+                def mean(key, sel=sel):
                     return sum(r[key] for r in sel) / len(sel)
                 print(f'mean of {len(sel)} seeds at {speed:g} m/s: est RMS {mean("est_rms"):.3f}'
                       f', t>10 {mean("est_rms_late"):.3f}; anemometer RMS '

@@ -55,7 +55,8 @@ def _what(files, original):
         if data is None:
             parts.append(f'{name}: missing')
         elif data != original[name]:
-            diff = next((i for i, (a, b) in enumerate(zip(data, original[name])) if a != b),
+            diff = next((i for i, (a, b) in enumerate(zip(data, original[name],
+                                                          strict=False)) if a != b),
                         min(len(data), len(original[name])))
             parts.append(f'{name}: {len(data)} bytes (original {len(original[name])}), first '
                          f'difference at {diff}: {data[max(0, diff - 16):diff + 48]!r}')

@@ -32,7 +32,9 @@ def _ready(*_args, **_kwargs):
 
 #: Where each command would start processes or a long computation.
 STARTS = ['vswt_bringup.launch.DomainReservation',            # run (graph), replay --rerun
-          'vswt_bringup.replay._init_rclpy',                   # replay
+          'vswt_bringup.replay.init_rclpy',                   # replay
+          'vswt_bringup.replay_rerun.DomainReservation',  # replay --rerun
+          'vswt_bringup.replay_rerun.init_rclpy',
           'vswt_bringup.commands.campaign.execute_campaign',   # campaign
           'vswt_bringup.compare_set.execute_campaign',         # compare --set
           'vswt_bringup.commands.compare.run_cases',           # compare

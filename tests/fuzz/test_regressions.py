@@ -70,7 +70,7 @@ def test_an_alias_bomb_is_refused_quickly(tmp_path):
     path.write_text('\n'.join(lines) + '\n')
     t0 = time.monotonic()
     for reader in (load_params_file, campaign_cases, load_turbine):
-        _refused(lambda: reader(path), str(path), 'values')
+        _refused(lambda reader=reader: reader(path), str(path), 'values')
     assert time.monotonic() - t0 < 5.0
 
 

@@ -120,7 +120,7 @@ class Arrivals:
         while not self._stop.is_set():
             self._executor.spin_once(timeout_sec=0.05)
 
-    def start(self) -> 'Arrivals':
+    def start(self) -> Arrivals:
         self._thread.start()
         return self
 

@@ -130,7 +130,7 @@ def test_runs_are_bit_identical(distributed_run):
         assert len(a[topic]) == N_STEPS
         assert a[topic] == b[topic], f'{topic}: distributed runs differ'
         assert len(c[topic]) == N_STEPS
-        assert all(_same_cdr(x, y) for x, y in zip(a[topic], c[topic])), \
+        assert all(_same_cdr(x, y) for x, y in zip(a[topic], c[topic], strict=False)), \
             f'{topic}: composed run differs from distributed'
     # no step messages besides the data: the data is the acknowledgement
     for run in (a, b, c):

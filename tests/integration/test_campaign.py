@@ -227,7 +227,7 @@ def test_ctrl_c_then_resume_runs_only_the_rest_with_the_same_numbers(two_workers
 
 
 def _start(args, tmp_path, name):
-    log = open(tmp_path / f'{name}.log', 'w')
+    log = open(tmp_path / f'{name}.log', 'w')  # noqa: SIM115 (the child's log, kept open)
     return subprocess.Popen([str(BIN / 'dask')] + args, cwd=ROOT, env=ros_env(),
                             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                             start_new_session=True)

@@ -49,7 +49,7 @@ def _hold_domain(domain: int):
     """Open and flock the launcher's lock file of ``domain`` (waiting for another holder)."""
     lock_dir = Path(tempfile.gettempdir()) / 'vswt-domains'
     lock_dir.mkdir(exist_ok=True)
-    handle = open(lock_dir / f'{domain}.lock', 'w')
+    handle = open(lock_dir / f'{domain}.lock', 'w')  # noqa: SIM115 (held while the block runs)
     deadline = time.monotonic() + LOCK_TIMEOUT_S
     while True:
         try:
@@ -126,13 +126,13 @@ def test_a_shell_block_of_the_page_runs_as_written(index, tmp_path):
         # "Its output goes to RUN/logs/controller.log"; --controller-name: its name in the
         # summary
         label = re.search(r'--controller-name (\S+)', block).group(1)
-        (mine,) = [run for run, s in zip(runs, summaries) if s['controller'] == label]
+        (mine,) = [run for run, s in zip(runs, summaries, strict=False) if s['controller'] == label]
         assert (mine / 'logs' / 'controller.log').is_file()
     for domain in named:
         # "The launcher prints the domain and the parameter files to use"
         said = [line for line in done.stderr.splitlines()
                 if f'ROS_DOMAIN_ID {domain}' in line]
         assert said and '--params-file' in said[0], done.stderr[-3000:]
-    for run, summary in zip(runs, summaries):
+    for run, summary in zip(runs, summaries, strict=False):
         assert (summary['exit_code'], summary['status']) == (0, 'completed'), run
         assert summary['steps_completed'] == summary['steps_expected'] > 0, run

@@ -61,7 +61,7 @@ def _timing_records(bag_dir):
     import vswt_bag as bag
     rows = sorted((m.step, m.lateness_ms, m.duration_ms, m.overrun)
                   for _t, _ns, m in bag.iter_decoded(bag_dir, topics=[TIMING]))
-    steps, late, duration, overrun = (np.array(c) for c in zip(*rows))
+    steps, late, duration, overrun = (np.array(c) for c in zip(*rows, strict=False))
     return steps, late, duration, overrun
 
 

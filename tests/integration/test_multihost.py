@@ -36,7 +36,7 @@ def two_hosts():
         _ip('netns', 'add', hosts[1])
         veth = [f'va{tag}', f'vb{tag}']
         _ip('link', 'add', veth[0], 'type', 'veth', 'peer', 'name', veth[1])
-        for i, (host, dev) in enumerate(zip(hosts, veth)):
+        for i, (host, dev) in enumerate(zip(hosts, veth, strict=False)):
             _ip('link', 'set', dev, 'netns', host)
             _ip('-n', host, 'addr', 'add', SUBNET.format(i + 1) + '/24', 'dev', dev)
             _ip('-n', host, 'link', 'set', dev, 'up')
@@ -81,7 +81,7 @@ def test_split_run_equals_single_host_run(tmp_path, two_hosts):
         for p in procs:
             if p.poll() is None:
                 kill_group(p)
-    for p, (out, err) in zip(procs, outputs):
+    for p, (out, err) in zip(procs, outputs, strict=False):
         assert p.returncode == 0, out + err
 
     expected = payloads(tmp_path / 'single' / 'bag')

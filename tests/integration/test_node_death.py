@@ -141,7 +141,7 @@ def test_killed_node_stops_the_run(tmp_path, victim, graph):
     late = set(re.findall(r"'([^']+)'", late.group(1)))
     assert victim in late, clock
     # every other process is gone
-    for name, pid in json.loads((out / 'processes.json').read_text()).items():
+    for _name, pid in json.loads((out / 'processes.json').read_text()).items():
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
     # the bag was closed cleanly; every topic holds each step 0 .. last once, and at most

@@ -93,7 +93,7 @@ def test_controller_rerun_of_a_composed_run_differs_only_by_padding(tmp_path):
     old, new = timed_payloads(run / 'bag'), timed_payloads(out / 'bag')
     assert len(new['/command']) == len(old['/command']) == N_STEPS
     padded = 0
-    for (t_old, x), (t_new, y) in zip(old['/command'], new['/command']):
+    for (t_old, x), (t_new, y) in zip(old['/command'], new['/command'], strict=False):
         assert t_old == t_new
         tail = y[len(x):]
         assert y.startswith(x) and len(tail) <= 3 and not any(tail)   # content identical

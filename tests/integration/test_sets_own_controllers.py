@@ -179,7 +179,7 @@ def test_compare_several_winds_gives_a_column_per_controller_and_wind(tmp_path):
     columns = head.split('|')[1].split()
     assert columns[:2] == ['SWTC/true', 'SWTC/anemometer'] and len(columns) == 10
     row = next(ln for ln in proc.stdout.splitlines() if ln.strip().startswith('ours, corrected'))
-    cells = dict(zip(columns, row.split('|')[1].split()))
+    cells = dict(zip(columns, row.split('|')[1].split(), strict=False))
     for c in runs:
         name, wind = c.split('/')
         assert cells[f'{name.upper()}/{wind}'] == \

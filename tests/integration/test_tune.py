@@ -10,6 +10,7 @@ import os
 import signal
 import subprocess
 import time
+from pathlib import Path
 
 import pytest
 import yaml
@@ -43,7 +44,7 @@ def _trials(out):
 
 
 def _start_dask(args, tmp_path, name):
-    log = open(tmp_path / f'{name}.log', 'w')
+    log = open(tmp_path / f'{name}.log', 'w')  # noqa: SIM115 (the child's log, kept open)
     return subprocess.Popen([str(BIN / 'dask')] + args, cwd=ROOT, env=ros_env(),
                             stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                             start_new_session=True)
@@ -77,7 +78,7 @@ def test_a_study_writes_its_trials_front_and_variant(local_study):
     info = json.loads((out / 'tuning.json').read_text())
     assert info['trials'] == 3 and info['feasible'] == 3
     assert info['chosen'] in info['pareto']
-    variant = yaml.safe_load(open(info['variant_file'], encoding='utf-8'))
+    variant = yaml.safe_load(Path(info['variant_file']).read_text(encoding='utf-8'))
     section = variant['swtc']['ros__parameters']
     chosen = rows[info['chosen']]
     assert section['efficiency'] == float(chosen['param_efficiency'])

@@ -112,7 +112,7 @@ def in_process_measurements(mean_speed: float, seed: int, horizon_s: float,
         u = tuple(float(c) for c in law.step(float(x[0])))
         out[k] = t, v, v_hat, reading
         sim.advance(u, v, period_s)
-    return dict(zip(('time', 'v', 'estimator', 'anemometer'), out.T))
+    return dict(zip(('time', 'v', 'estimator', 'anemometer'), out.T, strict=False))
 
 
 def assert_wind_is_the_anemometers(bag_dir, period_s: float = 0.01,

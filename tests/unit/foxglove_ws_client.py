@@ -79,7 +79,7 @@ class FoxgloveClient:
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
-    def start(self) -> 'FoxgloveClient':
+    def start(self) -> FoxgloveClient:
         """Start the client thread."""
         self._thread.start()
         return self

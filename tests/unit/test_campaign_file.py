@@ -260,6 +260,7 @@ def test_a_user_controller_entry_names_its_node_observers_and_variant_files(
         variants={'corrected': str(mine), 'literal': [str(mine)]}))), turbine)[0]
     # the node name and the observers reach the run's launcher section; the variant's file
     # comes before the campaign's own files, like a built-in law's
+    case, plain = case.to_dict(), plain.to_dict()    # as the manifest stores them
     assert case['overrides']['vswt'] == {'controller_node': 'my_swtc',
                                          'observers': ['smo', 'nfdo']}
     assert case['params_files'] == [str(mine)]

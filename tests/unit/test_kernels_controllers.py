@@ -431,7 +431,7 @@ def test_sliding_step_py_func_equals_compiled():
                          c._scratch, c._out))
         smc.sliding_step(*args[0])
         python_function(smc.sliding_step)(*args[1])
-        for a, b in zip(args[0], args[1]):
+        for a, b in zip(args[0], args[1], strict=False):
             if isinstance(a, np.ndarray):
                 assert same(a, b)
 

@@ -106,19 +106,19 @@ class RefSMO:
         if held:
             sigma = y0 - self._x[0]
             s = ref_switching_function(sigma, kind, phi)
-            inj = [a * sigma + kk * s for a, kk in zip(alpha, k)]
+            inj = [a * sigma + kk * s for a, kk in zip(alpha, k, strict=False)]
             if dist is not None:
-                inj = [a + b for a, b in zip(inj, dist)]
+                inj = [a + b for a, b in zip(inj, dist, strict=False)]
 
         def f(tau, x):
             d = rhs(tau, x, u0, u1, v + x[4] if free else v)
             if held:
-                return [a + b for a, b in zip(d, inj)]
+                return [a + b for a, b in zip(d, inj, strict=False)]
             sigma_t = y0 + (y1 - y0) * (tau / period) - x[0]
             s_t = ref_switching_function(sigma_t, kind, phi)
-            out = [a + al * sigma_t + kk * s_t for a, al, kk in zip(d, alpha, k)]
+            out = [a + al * sigma_t + kk * s_t for a, al, kk in zip(d, alpha, k, strict=False)]
             if dist is not None:
-                out = [a + b for a, b in zip(out, dist)]
+                out = [a + b for a, b in zip(out, dist, strict=False)]
             return out
 
         n = self.substeps
@@ -128,11 +128,11 @@ class RefSMO:
         for i in range(n):
             tau = i * h
             k1 = f(tau, x)
-            k2 = f(tau + hh, [a + hh * b for a, b in zip(x, k1)])
-            k3 = f(tau + hh, [a + hh * b for a, b in zip(x, k2)])
-            k4 = f(tau + h, [a + h * b for a, b in zip(x, k3)])
+            k2 = f(tau + hh, [a + hh * b for a, b in zip(x, k1, strict=False)])
+            k3 = f(tau + hh, [a + hh * b for a, b in zip(x, k2, strict=False)])
+            k4 = f(tau + h, [a + h * b for a, b in zip(x, k3, strict=False)])
             x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=False)]
         self._x = x
         self._y = y1
         self.time += period
@@ -161,7 +161,7 @@ class RefNFDO:
     @property
     def estimate(self):
         c, b = self.gamma_gain, self.gamma_offset
-        return np.array([X + c * x + b for X, x in zip(self._X, self._x)])
+        return np.array([X + c * x + b for X, x in zip(self._X, self._x, strict=False)])
 
     def start(self, x0):
         x0 = np.asarray(x0, dtype=float).reshape(-1)
@@ -173,7 +173,7 @@ class RefNFDO:
         period = float(period)
         x1 = [float(v) for v in np.asarray(x_next, dtype=float).reshape(-1)]
         x0 = self._x
-        dx = [b - a for a, b in zip(x0, x1)]
+        dx = [b - a for a, b in zip(x0, x1, strict=False)]
         rhs = self._rhs
         u0, u1 = float(u[0]), float(u[1])
         v = float(wind_speed)
@@ -182,9 +182,9 @@ class RefNFDO:
 
         def f(tau, X):
             r = tau / period
-            x = [a + r * d for a, d in zip(x0, dx)]
+            x = [a + r * d for a, d in zip(x0, dx, strict=False)]
             fx = rhs(tau, x, u0, u1, v + x[4] if free else v)
-            return [-c * (Xi + c * xi + b + fi) for Xi, xi, fi in zip(X, x, fx)]
+            return [-c * (Xi + c * xi + b + fi) for Xi, xi, fi in zip(X, x, fx, strict=False)]
 
         n = self.substeps
         h = period / n
@@ -193,11 +193,11 @@ class RefNFDO:
         for i in range(n):
             tau = i * h
             k1 = f(tau, X)
-            k2 = f(tau + hh, [a + hh * q for a, q in zip(X, k1)])
-            k3 = f(tau + hh, [a + hh * q for a, q in zip(X, k2)])
-            k4 = f(tau + h, [a + h * q for a, q in zip(X, k3)])
+            k2 = f(tau + hh, [a + hh * q for a, q in zip(X, k1, strict=False)])
+            k3 = f(tau + hh, [a + hh * q for a, q in zip(X, k2, strict=False)])
+            k4 = f(tau + h, [a + h * q for a, q in zip(X, k3, strict=False)])
             X = [a + h6 * (q1 + 2.0 * (q2 + q3) + q4)
-                 for a, q1, q2, q3, q4 in zip(X, k1, k2, k3, k4)]
+                 for a, q1, q2, q3, q4 in zip(X, k1, k2, k3, k4, strict=False)]
         self._X = X
         self._x = x1
         return self.estimate
@@ -423,8 +423,8 @@ def test_nominal_rhs_is_the_models_scalar_rhs(model, wind_input):
 def test_rk4_pieces_and_fma_match_python():
     rng = np.random.default_rng(3)
     a, b, c = rng.normal(size=(3, N_RANDOM)) * rng.choice([1e-3, 1.0, 1e5], (3, N_RANDOM))
-    exact = [integration.fma(x, y, z) for x, y, z in zip(a, b, c)]
-    compiled = [_fma_kernel(x, y, z) for x, y, z in zip(a, b, c)]
+    exact = [integration.fma(x, y, z) for x, y, z in zip(a, b, c, strict=False)]
+    compiled = [_fma_kernel(x, y, z) for x, y, z in zip(a, b, c, strict=False)]
     assert_bits(compiled, exact)
     zeros = [(1.0, -0.0, 0.0), (-0.0, 1.0, -0.0), (1.0, 0.0, -0.0), (2.0, 3.0, -6.0)]
     assert_bits([_fma_kernel(*z) for z in zeros], [integration.fma(*z) for z in zeros])
@@ -435,12 +435,12 @@ def test_rk4_pieces_and_fma_match_python():
     x, k1, k2, k3, k4 = rng.normal(size=(5, 8))
     out = np.empty(8)
     integration.rk4_stage(x, k1, 0.00125, out)
-    assert_bits(out, [p + 0.00125 * q for p, q in zip(x, k1)])
+    assert_bits(out, [p + 0.00125 * q for p, q in zip(x, k1, strict=False)])
     y = x.copy()
     integration.rk4_update(y, k1, k2, k3, k4, 0.0025 / 6.0)
     h6 = 0.0025 / 6.0
     assert_bits(y, [p + h6 * (q1 + 2.0 * (q2 + q3) + q4)
-                    for p, q1, q2, q3, q4 in zip(x, k1, k2, k3, k4)])
+                    for p, q1, q2, q3, q4 in zip(x, k1, k2, k3, k4, strict=False)])
 
 
 @jit.kernel
@@ -567,7 +567,7 @@ def test_estimator_step_from_random_states(params, actuator_model):
     rng = np.random.default_rng(8)
     settings = load_wind_estimator_parameters(overrides={'actuator_model': actuator_model})
     n = 1500
-    for i in range(n):
+    for _i in range(n):
         new = WindSpeedEstimator(settings, params, PERIOD)
         old = RefEstimator(settings, params, PERIOD)
         y = rng.uniform(0.0, 3.0)
@@ -595,17 +595,17 @@ def test_estimator_step_from_random_states(params, actuator_model):
 def test_estimator_pieces_and_py_funcs(params):
     rng = np.random.default_rng(9)
     lam, pitch = rng.uniform(-1.0, 25.0, N_RANDOM), rng.uniform(-5.0, 35.0, N_RANDOM)
-    old = [ref_power_coefficient_and_slope(a, b) for a, b in zip(lam, pitch)]
+    old = [ref_power_coefficient_and_slope(a, b) for a, b in zip(lam, pitch, strict=False)]
     assert_bits([wind_estimator.power_coefficient_and_slope(a, b)
-                 for a, b in zip(lam, pitch)], old)
+                 for a, b in zip(lam, pitch, strict=False)], old)
     assert_bits([aero.power_coefficient_and_slope_scalar.py_func(a, b)
-                 for a, b in zip(lam[:500], pitch[:500])], old[:500])
+                 for a, b in zip(lam[:500], pitch[:500], strict=False)], old[:500])
     settings = estimator_settings()
     new, ref = WindSpeedEstimator(settings, params, PERIOD), RefEstimator(settings, params,
                                                                            PERIOD)
     w, v = rng.uniform(-0.5, 3.5, N_RANDOM), rng.uniform(-2.0, 35.0, N_RANDOM)
-    assert_bits([new.aerodynamic_torque(a, b, c) for a, b, c in zip(w, v, pitch)],
-                [ref.aerodynamic_torque(a, b, c) for a, b, c in zip(w, v, pitch)])
+    assert_bits([new.aerodynamic_torque(a, b, c) for a, b, c in zip(w, v, pitch, strict=False)],
+                [ref.aerodynamic_torque(a, b, c) for a, b, c in zip(w, v, pitch, strict=False)])
     # 3x3 products: numpy's matmul (OpenBLAS) and the kernel's fma emulation
     out = np.empty((3, 3))
     for i in range(N_RANDOM // 4):
@@ -650,13 +650,13 @@ def test_anemometer_pieces_from_random_arguments(params):
         settings = load_anemometer_parameters(overrides={'induction_from': source})
         new = NacelleAnemometer(settings, params, PERIOD)
         old = RefAnemometer(settings, params, PERIOD)
-        assert_bits([new.induction(*a) for a in zip(v, w, pitch)],
-                    [old.induction(*a) for a in zip(v, w, pitch)])
-        assert_bits([new.waked_wind(*a) for a in zip(v, w, pitch)],
-                    [old.waked_wind(*a) for a in zip(v, w, pitch)])
+        assert_bits([new.induction(*a) for a in zip(v, w, pitch, strict=False)],
+                    [old.induction(*a) for a in zip(v, w, pitch, strict=False)])
+        assert_bits([new.waked_wind(*a) for a in zip(v, w, pitch, strict=False)],
+                    [old.waked_wind(*a) for a in zip(v, w, pitch, strict=False)])
         assert_bits([anemometer._waked_wind.py_func(new._params, *a)
-                     for a in zip(v[:300], w[:300], pitch[:300])],
-                    [old.waked_wind(*a) for a in zip(v[:300], w[:300], pitch[:300])])
+                     for a in zip(v[:300], w[:300], pitch[:300], strict=False)],
+                    [old.waked_wind(*a) for a in zip(v[:300], w[:300], pitch[:300], strict=False)])
         assert_bits([new.time_constant(a) for a in v], [old.time_constant(a) for a in v])
 
 

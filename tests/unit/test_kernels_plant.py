@@ -223,11 +223,11 @@ class RefPlantSimulator:
         for i in range(n):
             t = t0 + i * h
             k1 = rhs(t, x, u0, u1, v)
-            k2 = rhs(t + hh, [a + hh * b for a, b in zip(x, k1)], u0, u1, v)
-            k3 = rhs(t + hh, [a + hh * b for a, b in zip(x, k2)], u0, u1, v)
-            k4 = rhs(t + h, [a + h * b for a, b in zip(x, k3)], u0, u1, v)
+            k2 = rhs(t + hh, [a + hh * b for a, b in zip(x, k1, strict=False)], u0, u1, v)
+            k3 = rhs(t + hh, [a + hh * b for a, b in zip(x, k2, strict=False)], u0, u1, v)
+            k4 = rhs(t + h, [a + h * b for a, b in zip(x, k3, strict=False)], u0, u1, v)
             x = [a + h6 * (b1 + 2.0 * (b2 + b3) + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4, strict=False)]
         self._x = x
         self.time = t0 + float(period)
         return np.array(x)
@@ -333,12 +333,14 @@ def test_power_coefficient_random(seed):
     pitch = rng.uniform(-5.0, 45.0, N_RANDOM)
     expected = ref_power_coefficient(lam, pitch)
     assert_bits(power_coefficient(lam, pitch), expected)
-    assert_bits([power_coefficient_scalar(a, b) for a, b in zip(lam, pitch)], expected)
-    assert_bits([float(power_coefficient(a, b)) for a, b in zip(lam[:500], pitch[:500])],
+    assert_bits([power_coefficient_scalar(a, b) for a, b in zip(lam, pitch,
+                                                                strict=False)], expected)
+    assert_bits([float(power_coefficient(a, b)) for a, b in zip(lam[:500], pitch[:500],
+                                                                strict=False)],
                 expected[:500])
     # the wind estimator's copy and the slope kernel
-    pairs = [power_coefficient_and_slope_scalar(a, b) for a, b in zip(lam, pitch)]
-    refs = [ref_power_coefficient_and_slope(a, b) for a, b in zip(lam, pitch)]
+    pairs = [power_coefficient_and_slope_scalar(a, b) for a, b in zip(lam, pitch, strict=False)]
+    refs = [ref_power_coefficient_and_slope(a, b) for a, b in zip(lam, pitch, strict=False)]
     assert_bits(np.array(pairs), np.array(refs))
     # broadcasting and shapes
     grid = power_coefficient(lam[:40].reshape(8, 5), pitch[:5])
@@ -376,14 +378,16 @@ def test_aerodynamics_random(params, aero_c, seed):
     for actual, expected in cases:
         assert_bits(actual, expected)
     # the scalar kernels, one call per point
-    assert_bits([tip_speed_ratio_scalar(a, b, R) for a, b in zip(w, v)],
+    assert_bits([tip_speed_ratio_scalar(a, b, R) for a, b in zip(w, v, strict=False)],
                 ref_tip_speed_ratio(w, v, R))
-    assert_bits([aerodynamic_power_scalar(a, b, c, aero_c) for a, b, c in zip(w, v, pitch)],
+    assert_bits([aerodynamic_power_scalar(a, b, c, aero_c) for a, b, c in zip(w, v, pitch,
+                                                                              strict=False)],
                 ref_aerodynamic_power(w, v, pitch, R, rho))
-    assert_bits([aerodynamic_torque_scalar(a, b, c, aero_c) for a, b, c in zip(w, v, pitch)],
+    assert_bits([aerodynamic_torque_scalar(a, b, c, aero_c) for a, b, c in zip(w, v, pitch,
+                                                                               strict=False)],
                 ref_aerodynamic_torque(w, v, pitch, R, rho, guard))
     # numpy scalars in, numpy scalars out, as before
-    for a, b, c in zip(w[:300], v[:300], pitch[:300]):
+    for a, b, c in zip(w[:300], v[:300], pitch[:300], strict=False):
         got = aerodynamic_torque(a, b, c, R, rho, guard)
         assert type(got) is np.float64
         assert_bits(got, ref_aerodynamic_torque(a, b, c, R, rho, guard))
@@ -398,7 +402,7 @@ def test_aero_outputs_and_node_outputs_random(model, name):
     v = random_winds(N_RANDOM // 5, seed=4)
     c = model.kernel_constants(unc)
     out = np.empty(9)
-    for xi, vi in zip(x, v):
+    for xi, vi in zip(x, v, strict=False):
         expected = [ref_outputs(model, xi, vi, unc)[k] for k in OUTPUT_NAMES]
         plant_outputs(xi, vi, c, out)
         assert_bits(out, expected)
@@ -455,7 +459,7 @@ def test_uncertainty_and_disturbance_random(model, name):
     t = np.random.default_rng(8).uniform(-10.0, 700.0, x.shape[0])
     c = model.kernel_constants(unc)
     out = np.empty(NSTATES)
-    for xi, ti in zip(x, t):
+    for xi, ti in zip(x, t, strict=False):
         expected = ref_uncertainty_term(model, xi, ti, unc)
         uncertainty_term_into(xi, ti, c, out)
         assert_bits(out, expected)
@@ -482,7 +486,7 @@ def test_rhs_random(model, name):
     new = model._scalar_rhs(unc)
     c = model.kernel_constants(unc)
     out = np.empty(NSTATES)
-    for xi, vi, ui, ti in zip(x, v, u, t):
+    for xi, vi, ui, ti in zip(x, v, u, t, strict=False):
         expected = ref(ti, xi.tolist(), ui[0], ui[1], vi)
         plant_rhs(ti, xi, ui[0], ui[1], vi, c, out)
         assert_bits(out, expected)
@@ -503,7 +507,7 @@ def test_advance_random(model, name, substeps):
     t = rng.uniform(0.0, 700.0, 300)
     period = rng.choice([0.01, 0.005, 0.02, 0.0125], 300)
     for saturate in (True, False):
-        for xi, vi, ui, ti, pi in zip(x, v, u, t, period):
+        for xi, vi, ui, ti, pi in zip(x, v, u, t, period, strict=False):
             ref = RefPlantSimulator(model, xi, unc, substeps=substeps, t0=ti)
             new = PlantSimulator(model, xi, uncertainty=unc, substeps=substeps, t0=ti)
             expected = ref.advance(ui, vi, pi, saturate=saturate)
@@ -620,7 +624,7 @@ def test_csv_interpolation(tmp_path):
     speeds = rng.uniform(0.0, 25.0, 400)
     path = tmp_path / 'w.csv'
     path.write_text('time,wind_speed\n' + ''.join(f'{float(a)!r},{float(b)!r}\n'
-                                                  for a, b in zip(times, speeds)))
+                                                  for a, b in zip(times, speeds, strict=False)))
     wind = CsvWind(str(path))
     t = np.concatenate([rng.uniform(times[0] - 5, times[-1] + 5, N_RANDOM), times,
                         [times[0], times[-1], -1e300, 1e300]])

@@ -49,7 +49,7 @@ def test_del_scales_with_the_number_of_equivalent_cycles(m, n_eq):
 def test_rainflow_counts_of_the_astm_e1049_example():
     ranges, counts = loads.rainflow_cycles([-2, 1, -3, 5, -1, 3, -4, 4, -2])
     total = {}
-    for r, c in zip(ranges, counts):
+    for r, c in zip(ranges, counts, strict=False):
         total[float(r)] = total.get(float(r), 0.0) + float(c)
     assert total == {3.0: 0.5, 4.0: 1.5, 6.0: 0.5, 8.0: 1.0, 9.0: 0.5}
 

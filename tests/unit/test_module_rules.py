@@ -27,10 +27,10 @@ def _imports_commands(tree: ast.Module, package: str) -> list[int]:
                 lines.append(node.lineno)
             elif module == package and any(a.name == 'commands' for a in node.names):
                 lines.append(node.lineno)
-        elif isinstance(node, ast.Import):
-            if any(a.name == f'{package}.commands' or a.name.startswith(f'{package}.commands.')
-                   for a in node.names):
-                lines.append(node.lineno)
+        elif isinstance(node, ast.Import) and any(
+                a.name == f'{package}.commands' or a.name.startswith(f'{package}.commands.')
+                for a in node.names):
+            lines.append(node.lineno)
     return lines
 
 

@@ -95,7 +95,7 @@ def test_start_and_gain_matrix(model):
     np.testing.assert_allclose(nfdo.internal_state, 1.0 - (2.0 * x0 + 0.5))
     np.testing.assert_allclose(nfdo.gain_matrix, 2.0 * np.eye(8))
     with pytest.raises(RuntimeError):
-        FrictionDisturbanceObserver(model).estimate
+        _ = FrictionDisturbanceObserver(model).estimate
     with pytest.raises(ValueError, match='0.5'):
         theorem1_bound(1.0, 0.5, 0.1, 0.0)
     with pytest.raises(ValueError):

@@ -101,10 +101,10 @@ def test_schemas_and_required_observers_are_derived_from_the_rows():
     from vswt_common import schemas
     from vswt_common.schemas_controllers import REQUIRED_OBSERVERS
     assert schemas.CONTROLLERS == CONTROLLER_NODES
-    assert schemas.OBSERVERS == tuple(n for n, s in NODES.items() if s.kind == 'observer')
+    assert tuple(n for n, s in NODES.items() if s.kind == 'observer') == schemas.OBSERVERS
     for name in schemas.CONTROLLERS + schemas.OBSERVERS:
         assert schemas.settings_class(name).__name__ == NODES[name].settings.split(':')[1]
-    assert REQUIRED_OBSERVERS == {n: s.observers for n, s in NODES.items() if s.observers}
+    assert {n: s.observers for n, s in NODES.items() if s.observers} == REQUIRED_OBSERVERS
     assert set(REQUIRED_OBSERVERS) == {'qsmc', 'smc', 'qsmc_full', 'smc_full'}
 
 

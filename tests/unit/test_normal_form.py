@@ -74,7 +74,7 @@ def points(model):
 def test_relative_degree_is_three_for_both_inputs(nf, points):
     """L_g h = L_g L_f h = 0 (Z1, Z2 do not depend on x7, x8) and L_g L_f^2 h != 0."""
     e7, e8 = np.eye(8)[6], np.eye(8)[7]
-    for region, v, x, u, d in points:
+    for _region, v, x, u, d in points:
         for e in (e7, e8):
             z1 = central(z_component(nf, v, u, d, 0), x, e, 1e-3)
             z2 = central(z_component(nf, v, u, d, 1), x, e, 1e-3)
@@ -84,14 +84,14 @@ def test_relative_degree_is_three_for_both_inputs(nf, points):
 
 
 def test_z2_is_the_model_rotor_acceleration(nf, model, points):
-    for region, v, x, u, d in points:
+    for _region, v, x, u, d in points:
         f1 = model.derivatives(0.0, x, u, v)[0] + d[0]
         assert nf.evaluate(x, v, u, d).z[1] == pytest.approx(f1, rel=1e-12, abs=1e-14)
 
 
 def test_z3_and_lf3h_against_finite_differences(nf, model, points):
     """Z3 = L_F Z2 (Z2 from the model itself) and L_F^3 h = L_F Z3, F = f + d."""
-    for region, v, x, u, d in points:
+    for _region, v, x, u, d in points:
         F = model.nominal_dynamics(x, v) + d
         t = nf.evaluate(x, v, u, d)
         z3 = central(first_component(lambda y, v=v, d=d: model.nominal_dynamics(y, v) + d), x, F,
@@ -128,7 +128,7 @@ def test_upsilon_c_against_finite_differences(nf, model, points):
 def test_terms_are_the_time_derivatives_of_a_model_trajectory(nf, model, params, points):
     """Integrate the model (RK4, 0.1 ms) with u held; differentiate omega_r(t) in time."""
     h = 1e-3
-    for region, v, x, u, d in points[::3]:
+    for _region, v, x, u, _d in points[::3]:
         t = nf.evaluate(x, v, u)
         sim = PlantSimulator(model, x, substeps=10)
         w = [x[0]]
@@ -189,7 +189,7 @@ def printed_partials(params, x1, theta, v):
 
 def derived_partials(nf, params, x1, theta, v):
     x = np.array([x1, 0, 0, 0, 0.0, theta, 0, 0])     # x5 = 0: v_w^r = v_w
-    g = dict(zip(nf.partial_orders, nf.aero_partials(x, v)))
+    g = dict(zip(nf.partial_orders, nf.aero_partials(x, v), strict=False))
     J = params.rotor_inertia
     return {'f1': g[(0, 0, 0)] / J, '54': g[(1, 0, 0)] / J, '55': g[(2, 0, 0)] / J,
             '56': g[(0, 0, 1)] / J, '57': g[(0, 0, 2)] / J, '16': g[(1, 0, 1)] / J}

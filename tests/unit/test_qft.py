@@ -102,7 +102,7 @@ def test_zoh_step_response_is_exact_at_the_samples(name):
     r, p, _k = signal.residue(num, den)
     D = num[0]
     analytic = D + sum(np.real(ri) * (t if abs(pi) < 1e-12 else (np.exp(np.real(pi) * t) - 1.0)
-                                      / np.real(pi)) for ri, pi in zip(r, p))
+                                      / np.real(pi)) for ri, pi in zip(r, p, strict=False))
     np.testing.assert_allclose(y, analytic, rtol=1e-9, atol=1e-9 * abs(D))
     np.testing.assert_allclose(y[1:], ys[1:], rtol=1e-6)
 

@@ -139,7 +139,7 @@ def test_region_three_tracks_where_rated_speed_is_reachable(params):
     assert run.metrics['rms_late'] < 1e-3
     assert within_limits(params, run.command)
     pitch = run.command[run.time > 10.0, 0]
-    assert 0.0 < pitch.min() and pitch.max() < 25.0     # off the limits once settled
+    assert pitch.min() > 0.0 and pitch.max() < 25.0     # off the limits once settled
 
 
 @pytest.mark.slow

@@ -72,7 +72,7 @@ def test_the_distance_density_is_that_of_random_pairs_of_points():
     edges = np.linspace(0.0, 2.0 * RADIUS, 9)
     counts, _ = np.histogram(d, edges)
     expected = np.array([integrate.quad(distance_density, lo, hi)[0]
-                         for lo, hi in zip(edges[:-1], edges[1:])]) * n
+                         for lo, hi in zip(edges[:-1], edges[1:], strict=False)]) * n
     assert integrate.quad(distance_density, 0.0, 2.0 * RADIUS)[0] == pytest.approx(1.0)
     np.testing.assert_allclose(counts, expected, rtol=5.0 / np.sqrt(expected.min()))
 

@@ -76,7 +76,7 @@ def test_torque_and_partials_match_the_plant_aerodynamics(params):
     for w, v, pitch in ((1.2, 8.0, 0.0), (1.26, 14.0, 8.0), (1.3, 20.0, 16.0)):
         torque, d_omega, d_wind = est.aerodynamic_torque(w, v, pitch)
 
-        def plant(w_, v_):
+        def plant(w_, v_, pitch=pitch):
             return float(aerodynamic_torque(w_, v_, pitch, params.rotor_radius,
                                             params.air_density))
         assert torque == pytest.approx(plant(w, v), rel=1e-12)

@@ -163,7 +163,8 @@ def _power_band(ok: list, transient: float) -> tuple[float, float]:
 def _lifetime(rows: list, speeds: list, edges, d: dict, wind_class: str) -> dict:
     """AEP and lifetime DELs of one controller's bin rows for one wind class."""
     v_ave = cs.CLASS_MEAN_SPEED_MPS[wind_class]
-    probs = dict(zip(speeds, cs.bin_probabilities(edges, v_ave, d['weibull_shape']).tolist()))
+    probs = dict(zip(speeds, cs.bin_probabilities(edges, v_ave, d['weibull_shape']).tolist(),
+                     strict=False))
     p = [probs[b['mean_speed']] for b in rows]
     power = [b['electrical_power']['mean'] for b in rows]
     covered = [probs[b['mean_speed']] for b in rows
@@ -223,7 +224,7 @@ def summarise(manifest: dict, results: dict) -> dict:
     classes = wind_classes(d)
     v_ave = cs.CLASS_MEAN_SPEED_MPS[classes[0]]
     probs = cs.bin_probabilities(edges, v_ave, d['weibull_shape'])
-    prob = dict(zip(speeds, probs.tolist()))
+    prob = dict(zip(speeds, probs.tolist(), strict=False))
     cases = manifest['cases']
     ctrls = list(dict.fromkeys(label_of(c) for c in cases))
     bins = []
@@ -540,7 +541,7 @@ def make_plots(out: str, summary: dict) -> list[str]:
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for ax, key, title in zip(axes, LIMIT_KEYS, ('at the torque limit', 'at the maximum pitch',
-                                                 'at the minimum pitch')):
+                                                 'at the minimum pitch'), strict=False):
         for ctrl in ctrls:
             x, y = per_speed(ctrl, key)
             ax.plot(x, y, 'o-', ms=4, color=_COLORS.get(ctrl.partition('/')[0]),

@@ -60,18 +60,18 @@ def make_plots(cases: list[Case], plot_dir: str, turbine, controllers=None) -> l
             s = c.series[topic]
             return s.time, s[name]
 
-        def save(fig, name):
+        def save(fig, name, sub=sub):
             path = os.path.join(sub, name)
             fig.tight_layout()
             fig.savefig(path, dpi=110)
             plt.close(fig)
             written.append(path)
 
-        def region_runs(region):
+        def region_runs(region, runs=runs):
             return [(ctrl, runs[(region, ctrl)]) for ctrl in columns[region]
                     if (region, ctrl) in runs]
 
-        def note_missing(ax, region):
+        def note_missing(ax, region, runs=runs):
             missing = [c.upper() for c in columns[region]
                        if (region, c) not in runs]
             if missing:

@@ -467,7 +467,7 @@ def format_metrics(m: dict) -> list[str]:
     if 'rms_state_estimation_error' in m:
         e = m['rms_state_estimation_error']
         lines.append('  RMS state estimation error ' + '  '.join(
-            f'{sym} {e[name]:.3g}' for sym, name in zip(STATE_SYMBOLS, STATE_FIELDS)
+            f'{sym} {e[name]:.3g}' for sym, name in zip(STATE_SYMBOLS, STATE_FIELDS, strict=False)
             if e.get(name) is not None and math.isfinite(e[name])))
     if 'rms_disturbance_estimation_error' in m:
         lines.append('  RMS disturbance est. error ' + '  '.join(

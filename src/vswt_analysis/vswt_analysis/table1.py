@@ -186,7 +186,7 @@ def render_text(metrics: dict, transient: float) -> str:
         lines.append(f'{CASE_TITLE[case]}:')
         for r in rows:
             lines.append('  ' + '  '.join(c.ljust(w) if j == 0 else c.rjust(w)
-                                          for j, (c, w) in enumerate(zip(r, widths))))
+                                          for j, (c, w) in enumerate(zip(r, widths, strict=False))))
     lines.append('(the paper gives no number for the NFDO error; its Fig. 12 shows it)')
     return '\n'.join(lines)
 
@@ -240,7 +240,7 @@ def write_plots(all_series: dict, out_dir: str) -> list[str]:
     paths = []
     for index, (filename, title, ylabel) in enumerate(FIGURES):
         fig, axes = plt.subplots(len(CASES), 1, figsize=(8, 6), sharex=True, squeeze=False)
-        for ax, (case, _unc) in zip(axes[:, 0], CASES):
+        for ax, (case, _unc) in zip(axes[:, 0], CASES, strict=False):
             s = all_series[case]
             t = s['time']
             err = errors(s)

@@ -221,7 +221,7 @@ def details_rows(cases: list[Case], transient: float) -> tuple[list[str], list[l
             continue
         m = c.metrics
 
-        def f(key, digits=4):
+        def f(key, digits=4, m=m):
             v = m.get(key)
             if v is None or (isinstance(v, float) and not math.isfinite(v)):
                 return '-'

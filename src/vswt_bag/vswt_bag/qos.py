@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import yaml
 
@@ -134,7 +135,7 @@ class QosProfile:
             )
 
     @classmethod
-    def from_any(cls, obj: Any) -> 'QosProfile':
+    def from_any(cls, obj: Any) -> QosProfile:
         """Build a profile from a QosProfile, a mapping, or an rclpy-like QoSProfile.
 
         The mapping holds (a subset of) the nine keys; an rclpy-QoSProfile-like object is

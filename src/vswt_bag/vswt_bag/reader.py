@@ -6,8 +6,9 @@ import contextlib
 import heapq
 import io
 import os
+from collections.abc import Iterable, Iterator
 from pathlib import Path
-from typing import Any, Iterable, Iterator
+from typing import Any
 
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema

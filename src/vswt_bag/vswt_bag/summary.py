@@ -6,8 +6,9 @@ import dataclasses
 import io
 import os
 import struct
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import yaml
 from mcap.data_stream import ReadDataStream

@@ -8,8 +8,9 @@ import os
 import re
 import threading
 import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import yaml
 from mcap.data_stream import RecordBuilder
@@ -542,7 +543,7 @@ class BagWriter:
                 raise BagWriteError(self.metadata_path, exc, self._message_count, 'summary',
                                     False) from None
 
-    def __enter__(self) -> 'BagWriter':
+    def __enter__(self) -> BagWriter:
         return self
 
     def __exit__(self, *exc: Any) -> None:

@@ -19,6 +19,13 @@ from typing import Any
 from vswt_analysis import campaign_stats as cs
 from vswt_common.config import ConfigError, Param, find_config, read_yaml
 
+from .campaign_select import (  # noqa: F401  (the selection, importable from here too)
+    check_seeds,
+    seed_list_problem,
+    select,
+    wind_measurement_arg,
+    wind_measurement_list,
+)
 from .campaign_user import USER_ENTRY_KEYS, check_variant, user_options
 
 #: Keys of a campaign file: required ones first. The turbulence seeds are either derived
@@ -207,29 +214,6 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
                     commands=commands, user_options=user)
 
 
-def wind_measurement_list(values) -> list[str] | None:
-    """``values`` (a list, or None: the scenario's) as control-side wind names, checked.
-
-    YAML reads an unquoted ``true`` as a boolean: it is the mode ``true``.
-
-    Raises
-    ------
-    ConfigError
-        For an empty list or an unknown name (the message names the choices).
-    """
-    from vswt_common.schemas import WIND_MEASUREMENTS
-    if values is None:
-        return None
-    if not isinstance(values, list) or not values:
-        raise ConfigError(f'give a non-empty list of {", ".join(WIND_MEASUREMENTS)}, '
-                          f'got {values!r}')
-    names = ['true' if v is True else str(v) for v in values]
-    bad = [n for n in names if n not in WIND_MEASUREMENTS]
-    if bad:
-        raise ConfigError(f'unknown {", ".join(bad)}; choose from {", ".join(WIND_MEASUREMENTS)}')
-    return list(dict.fromkeys(names))
-
-
 def resolve_command(name: str, cmd, where: str) -> str:
     """Check a user controller's command line; make its relative file paths absolute.
 
@@ -319,20 +303,6 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict, dict]:
     return by_region, commands, options
 
 
-def seed_list_problem(seeds) -> str | None:
-    """Return what is wrong with a list of turbulence seeds, or None if nothing is.
-
-    The one rule of a campaign file's ``seeds:`` and of ``--seeds``: a non-empty list of
-    distinct integers >= 0.
-    """
-    if not isinstance(seeds, (list, tuple)) or not seeds or not all(
-            isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in seeds):
-        return 'seeds must be a non-empty list of integers >= 0'
-    if len(set(seeds)) != len(seeds):
-        return 'seeds must differ from each other'
-    return None
-
-
 def scenario_profile(scenario: str) -> str:
     """Return the wind profile of a scenario (its ``wind`` section, else the default)."""
     from vswt_common import schemas
@@ -355,7 +325,3 @@ def scenario_wind_measurement(scenario: str) -> str:
         if value is not None:
             return 'true' if value is True else str(value)
     return next(p.default for p in schemas.LAUNCHER if p.name == 'wind_measurement')
-
-
-# the command line's selection of a campaign's cases (campaign_select.py), importable here
-from .campaign_select import check_seeds, select, wind_measurement_arg  # noqa: E402, F401

@@ -20,8 +20,8 @@ from __future__ import annotations
 import enum
 import json
 import sys
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Mapping
 
 from vswt_common import topics
 

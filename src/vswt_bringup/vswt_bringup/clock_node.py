@@ -228,7 +228,7 @@ class ClockNode(Node):
             return
         self._t_status = time.monotonic()
         if msg.topics:
-            self.ledger.status = dict(zip(msg.topics, msg.counts))
+            self.ledger.status = dict(zip(msg.topics, msg.counts, strict=False))
             held = self.ledger.status.get(self.gate) if self.gate else None
             if held is not None:
                 # the recorder holds the gate message of a step the clock has not seen: a

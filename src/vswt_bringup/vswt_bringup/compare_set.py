@@ -250,7 +250,7 @@ def run_set(o: SetOptions) -> int:
                   'variant': c.variant, 'status': r.status, 'exit_code': r.exit_code,
                   'reason': r.reason, 'run_dir': r.out, 'params_files': list(c.params_files),
                   'wall_time_s': r.wall_time_s, 'metrics': r.metrics}
-                 for c, r in zip(cases, objs)],
+                 for c, r in zip(cases, objs, strict=False)],
         'plots': plots,
     }
     md = ['# vswt compare --set ' + str(o.set), '', title + '; every number from the bags.',

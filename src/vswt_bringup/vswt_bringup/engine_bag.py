@@ -62,7 +62,8 @@ def write_bag(bag_dir: str, recording, setups: dict, controller: str,
                 if topic == topics.CLOCK:
                     msg = {'clock': stamp}
                 else:
-                    msg = {'header': {'stamp': stamp, 'frame_id': ''}, **dict(zip(names, row))}
+                    msg = {'header': {'stamp': stamp, 'frame_id': ''}, **dict(zip(names, row,
+                                                                                  strict=False))}
                     if topic == topics.COMMAND:
                         msg['controller'] = controller
                 data = bytes(encode(msg))

@@ -96,8 +96,8 @@ def make_output_dir(path: str, named: str | None = None) -> None:
     named = named or path
     try:
         os.makedirs(path, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=path, prefix='.vswt-write-test-')
-        probe.close()
+        with tempfile.NamedTemporaryFile(dir=path, prefix='.vswt-write-test-'):
+            pass                        # created and removed: the directory is writable
     except OSError as exc:
         raise ConfigError(f'cannot write to {named}: {exc.strerror or exc}; choose another '
                           f'--out') from None

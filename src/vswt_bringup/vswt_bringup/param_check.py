@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import difflib
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 #: Parameters every rclpy node declares: accepted in a section, not listed in the line.
 ROS_BUILTINS = ('use_sim_time', 'start_type_description_service')

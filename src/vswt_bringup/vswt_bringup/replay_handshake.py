@@ -12,7 +12,8 @@ publishes.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 from rclpy.duration import Duration
 from rclpy.node import Node

@@ -12,9 +12,9 @@ from __future__ import annotations
 import math
 import re
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
 
 import vswt_bag as bagmod
 from vswt_common import topics
@@ -79,7 +79,7 @@ class Plan:
     """What to play: the topics (from the bag), the time window and the clock."""
 
     bag_dir: Path
-    summary: 'bagmod.BagSummary'
+    summary: bagmod.BagSummary
     types: dict[str, str]
     offers: dict[str, list]
     clock: str | None = None           # None, 'stamps', 'hz'
@@ -223,7 +223,7 @@ def detect_period_ns(bag_dir: Path, summary, limit: int = 200) -> int | None:
                 stamps.append(log_ns)
             if len(stamps) >= limit:
                 break
-        diffs = sorted(b - a for a, b in zip(stamps, stamps[1:]) if b > a)
+        diffs = sorted(b - a for a, b in zip(stamps, stamps[1:], strict=False) if b > a)
         if diffs:
             return diffs[len(diffs) // 2]
     return None

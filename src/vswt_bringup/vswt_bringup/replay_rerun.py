@@ -76,7 +76,7 @@ def compare_topics(new_bag, old_bag, names, end_ns=None) -> dict:
         first_difference_s: float | None = None
         for stamp in sorted(set(a) | set(b)):
             xs, ys = a.get(stamp, []), b.get(stamp, [])
-            for x, y in zip(xs, ys):
+            for x, y in zip(xs, ys, strict=False):
                 if x == y:
                     r['identical'] += 1
                 elif same_cdr(x, y):

@@ -66,7 +66,7 @@ class DomainReservation:
         start = os.getpid() % len(DOMAIN_RANGE)
         candidates = list(DOMAIN_RANGE)[start:] + list(DOMAIN_RANGE)[:start]
         for domain in candidates:
-            handle = open(os.path.join(lock_dir, f'{domain}.lock'), 'w')
+            handle = open(os.path.join(lock_dir, f'{domain}.lock'), 'w')  # noqa: SIM115 (held)
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError:

@@ -113,7 +113,7 @@ def evaluate(spec: TuningSpec, manifest: dict, results: dict, turbine) -> dict:
     objective_values = [values[n] for n, _ in spec.objectives]
     if not all(math.isfinite(v) for v in objective_values):
         reasons.append('an objective could not be computed (no completed case)')
-    return {'values': dict(zip([n for n, _ in spec.objectives], objective_values)),
+    return {'values': dict(zip([n for n, _ in spec.objectives], objective_values, strict=False)),
             'not_completed': len(bad), 'all_values': values, 'measured': measured,
             'violations': violations, 'feasible': not reasons, 'reason': '; '.join(reasons)}
 
@@ -129,7 +129,7 @@ def _metric(result: dict, key: str) -> float:
 
 
 def _weighted(values, weights) -> float:
-    pairs = [(v, w) for v, w in zip(values, weights) if math.isfinite(v) and w > 0]
+    pairs = [(v, w) for v, w in zip(values, weights, strict=False) if math.isfinite(v) and w > 0]
     total = sum(w for _, w in pairs)
     return sum(v * w for v, w in pairs) / total if total > 0 else math.nan
 

@@ -49,12 +49,13 @@ def pareto_front(spec: TuningSpec, study) -> list:
     sign = [1.0 if d == 'minimize' else -1.0 for _, d in spec.objectives]
 
     def key(t):
-        return [s * v for s, v in zip(sign, t.values)]
+        return [s * v for s, v in zip(sign, t.values, strict=False)]
 
     front = []
     for t in done:
         a = key(t)
-        if not any(all(x <= y for x, y in zip(key(u), a)) and key(u) != a for u in done):
+        if not any(all(x <= y for x, y in zip(key(u), a,
+                                              strict=False)) and key(u) != a for u in done):
             front.append(t)
     return sorted(front, key=lambda t: t.number)
 
@@ -73,13 +74,14 @@ def chosen_trial(spec: TuningSpec, front: list):
         return better(front, key=lambda t: (t.values[0], t.number)
                       if better is min else (t.values[0], -t.number))
     sign = [1.0 if d == 'minimize' else -1.0 for _, d in spec.objectives]
-    cols = list(zip(*[[s * v for s, v in zip(sign, t.values)] for t in front]))
+    cols = list(zip(*[[s * v for s, v in zip(sign, t.values, strict=False)] for t in front],
+                                             strict=False))
     lo = [min(c) for c in cols]
     span = [(max(c) - min(c)) or 1.0 for c in cols]
 
     def distance(t):
         return math.sqrt(sum(((s * v - lo[i]) / span[i]) ** 2
-                             for i, (s, v) in enumerate(zip(sign, t.values))))
+                             for i, (s, v) in enumerate(zip(sign, t.values, strict=False))))
     return min(front, key=lambda t: (distance(t), t.number))
 
 
@@ -103,7 +105,7 @@ def write_outputs(spec: TuningSpec, study, out: str, plots: bool = True) -> dict
             'feasible': sum(1 for r in rows if r[2]), 'pareto': [t.number for t in front],
             'chosen': None if chosen is None else chosen.number,
             'chosen_values': None if chosen is None else dict(
-                zip([n for n, _ in spec.objectives], chosen.values)),
+                zip([n for n, _ in spec.objectives], chosen.values, strict=False)),
             'chosen_params': None if chosen is None else dict(chosen.params),
             'variant_file': variant}
     with open(os.path.join(out, 'tuning.json'), 'w', encoding='utf-8') as f:
@@ -139,7 +141,8 @@ def write_variant(spec: TuningSpec, trial, out: str) -> str:
     with open(path, 'w', encoding='utf-8') as f:
         f.write(f'# vswt tune {spec.name}: trial {trial.number} of {spec.path}\n'
                 f'# objectives: ' + ', '.join(f'{n} = {v:.6g}' for (n, _), v in
-                                             zip(spec.objectives, trial.values)) + '\n')
+                                             zip(spec.objectives, trial.values,
+                                                 strict=False)) + '\n')
         yaml.safe_dump({spec.controller: {'ros__parameters': section}}, f, sort_keys=True)
     return path
 

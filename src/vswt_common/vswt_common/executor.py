@@ -8,7 +8,7 @@ here and ignored SIGTERM); several nodes of one process also get a
 from __future__ import annotations
 
 import os
-from typing import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 from .config import ConfigError
 from .local_bus import LocalBus

@@ -23,7 +23,8 @@ for debugging and for checking that compiled and interpreted kernels agree.
 from __future__ import annotations
 
 import os
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 
 def cache_dir() -> str:

@@ -8,7 +8,8 @@ module that touches rclpy's privates; ``Subscription.raw`` is public).
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 #: A local subscription of a topic: (its callback, whether raw, the copier of a message).
 RouteEntry = tuple[Callable[[Any], None], bool, Callable[[Any], Any]]
@@ -138,7 +139,7 @@ def message_copier(msg_type) -> Callable:
     from rosidl_parser.definition import AbstractNestedType, NamespacedType
     slots = [s for s in msg_type.__slots__ if s != '_check_fields']
     plain, nested, arrays = [], [], []
-    for slot, kind in zip(slots, msg_type.SLOT_TYPES):
+    for slot, kind in zip(slots, msg_type.SLOT_TYPES, strict=False):
         if isinstance(kind, NamespacedType):
             module = __import__('.'.join(kind.namespaces), fromlist=[kind.name])
             nested.append((slot, message_copier(getattr(module, kind.name))))

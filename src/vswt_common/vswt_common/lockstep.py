@@ -27,7 +27,8 @@ and :mod:`.local_bus` (delivery between the nodes of one process, composed runs)
 from __future__ import annotations
 
 import struct
-from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from . import schemas, topics
 from .config import (

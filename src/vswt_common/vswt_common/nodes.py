@@ -24,12 +24,11 @@ import importlib
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Union
 
 from . import topics
 
 #: Step topics of a node: a tuple, or a function of the node's parameter values.
-Topics = Union[tuple[str, ...], Callable[[Mapping], tuple[str, ...]]]
+Topics = tuple[str, ...] | Callable[[Mapping], tuple[str, ...]]
 
 #: The kinds of nodes, in pipeline order.
 KINDS = ('infrastructure', 'wind', 'plant', 'measurement', 'observer', 'controller')

@@ -37,8 +37,9 @@ Gains(kp=2.0)
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from .config import Param
 
@@ -194,7 +195,7 @@ def from_parameters(cls: type, values: Mapping[str, Any], prefix: str | None = N
     :func:`schema_of`.
     """
     kwargs: dict[str, Any] = {}
-    for f, name, spec, sub in _items(cls, _prefix(cls, prefix)):
+    for f, name, _spec, sub in _items(cls, _prefix(cls, prefix)):
         if sub is not None:
             kwargs[f.name] = from_parameters(sub.cls, values, name)
         elif name in values:

@@ -181,7 +181,7 @@ class TurbineParameters:
             raise ValueError(f"{where}the '{SECTION}' parameters must be a mapping "
                              f"of name to number, got {type(mapping).__name__}")
         known = cls.keys()
-        unknown = sorted(str(k) for k in mapping.keys() if k not in known)
+        unknown = sorted(str(k) for k in mapping if k not in known)
         if unknown:
             raise ValueError(
                 f"{where}unknown turbine parameter(s) {', '.join(unknown)}; "

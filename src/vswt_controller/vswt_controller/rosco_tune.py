@@ -234,7 +234,7 @@ def rated_wind_speed(params) -> float:
             - params.nominal_power
     grid = np.linspace(3.0, 40.0, 371)
     values = [excess(v) for v in grid]
-    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:]):
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:], strict=False):
         if fa < 0.0 <= fb:
             return float(optimize.brentq(excess, a, b, xtol=1e-10))
     raise ValueError('eq. (3) never reaches the rated power at rated speed and minimum pitch '

@@ -216,7 +216,7 @@ def _waked_wind(prm, relative_wind, rotor_speed, pitch_deg):
     """v_w^r (1 - k a), floored at 0 (NacelleAnemometer.waked_wind)."""
     a = _induction(prm, relative_wind, rotor_speed, pitch_deg)
     u = relative_wind * (1.0 - prm[_WAKE] * a)
-    return 0.0 if 0.0 > u else u         # max(u, 0.0), as Python's max
+    return 0.0 if u < 0.0 else u         # max(u, 0.0), as Python's max
 
 
 @kernel(inline='always')
@@ -239,7 +239,7 @@ def _anemometer_step(buf, relative_wind, rotor_speed, pitch_deg, sample, noise):
         buf[_STARTED] = 1.0
     if sample:
         r = buf[_LAGGED] + noise
-        buf[_READING] = 0.0 if 0.0 > r else r
+        buf[_READING] = 0.0 if r < 0.0 else r
     decay = math.exp(-buf[_PERIOD] / _time_constant(buf[:_PARAMS_SIZE], u))
     buf[_LAGGED] = u + (buf[_LAGGED] - u) * decay
     return buf[_READING]

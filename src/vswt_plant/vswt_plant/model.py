@@ -591,7 +591,7 @@ class TurbineModel:
         if x.shape == (NSTATES,) and np.ndim(wind_speed) == 0:
             values = np.empty(len(OUTPUT_NAMES))
             plant_outputs(x, float(wind_speed), self._constants_of(uncertainty), values)
-            return dict(zip(OUTPUT_NAMES, values.tolist()))
+            return dict(zip(OUTPUT_NAMES, values.tolist(), strict=False))
         vr = np.subtract(wind_speed, x[4])
         friction = None if uncertainty is None else uncertainty.friction
         zero = np.zeros(np.shape(x[0]))
@@ -846,7 +846,7 @@ def holdable_wind_range(turbine) -> tuple[float, float]:
     def root(pitch):
         grid = np.linspace(1.0, 60.0, 591)
         vals = [excess(v, pitch) for v in grid]
-        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+        for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=False):
             if fa < 0.0 <= fb:
                 return optimize.brentq(excess, a, b, args=(pitch,), xtol=1e-10)
         return math.nan

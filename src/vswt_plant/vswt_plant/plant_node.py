@@ -98,7 +98,7 @@ class PlantNode(LockstepMixin, Node):
         self.publish_step(self._speed_pub, speed, stamp_ns)
         truth = self._truth_msg
         truth.header.stamp = speed.header.stamp
-        for name, value in zip(TRUTH_FIELDS, truth_values):
+        for name, value in zip(TRUTH_FIELDS, truth_values, strict=False):
             setattr(truth, name, value)
         self.publish_step(self._truth_pub, truth, stamp_ns)
 

@@ -55,7 +55,7 @@ def bag_size(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob('*') if p.is_file())
 
 
-def summary_dict(summary: 'bagmod.BagSummary') -> dict:
+def summary_dict(summary: bagmod.BagSummary) -> dict:
     """Return the summary as JSON-ready data (``vswt info --json``)."""
     return {
         'path': str(summary.path),
@@ -79,7 +79,7 @@ def summary_dict(summary: 'bagmod.BagSummary') -> dict:
     }
 
 
-def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
+def format_info(summary: bagmod.BagSummary, sort: str = 'name') -> str:
     """Return the ``ros2 bag info`` text of a summary (plus a compression and a status line)."""
     pad = ' ' * _INDENT
     start = summary.start_ns or 0
@@ -121,7 +121,7 @@ def format_info(summary: 'bagmod.BagSummary', sort: str = 'name') -> str:
     return '\n'.join(lines)
 
 
-def warning_notes(summary: 'bagmod.BagSummary') -> list[str]:
+def warning_notes(summary: bagmod.BagSummary) -> list[str]:
     """Return the summary's notes as warnings.
 
     For a truncated bag the per-topic disagreements with metadata.yaml (expected: the lost chunk)
