@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vswt_analysis import campaign_stats as cs
-from vswt_common.config import ConfigError, Param, find_config, read_yaml
+from vswt_common.config import ConfigError, Param, find_config, key_problem, read_yaml
 
 from .campaign_select import (  # noqa: F401  (the selection, importable from here too)
     check_seeds,
@@ -137,13 +137,9 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
     data = read_yaml(path, 'campaign file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    unknown = sorted(map(str, set(data) - set(CAMPAIGN_KEYS)))
-    missing = [k for k in REQUIRED_KEYS if k not in data]
-    if unknown or missing:
-        raise _fail(path, '; '.join(
-            ([f'unknown key(s) {", ".join(unknown)}'] if unknown else [])
-            + ([f'missing key(s) {", ".join(missing)}'] if missing else []))
-            + f' (a campaign has {", ".join(CAMPAIGN_KEYS)})')
+    problem = key_problem(data, REQUIRED_KEYS, CAMPAIGN_KEYS)
+    if problem:
+        raise _fail(path, f'{problem} (a campaign has {", ".join(CAMPAIGN_KEYS)})')
     full = {**OPTIONAL_KEYS, **data}
     # the values of a campaign file are checked as a parameter file's (config.Param): one
     # validation style, one error form ("FILE: key = value is invalid: must be ...")

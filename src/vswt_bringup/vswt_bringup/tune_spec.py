@@ -17,7 +17,7 @@ from typing import Any, TypeGuard
 
 import yaml
 
-from vswt_common.config import ConfigError, find_config, read_yaml
+from vswt_common.config import ConfigError, find_config, key_problem, read_yaml
 
 #: Keys of a tuning file (required first).
 REQUIRED_KEYS = ('controller', 'parameters', 'cases', 'objectives')
@@ -116,13 +116,9 @@ def load_tuning(path: str) -> TuningSpec:
     data = read_yaml(path, 'tuning file')   # one line: unreadable, not UTF-8, not YAML
     if not isinstance(data, dict):
         raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    unknown = sorted(map(str, set(data) - set(TUNING_KEYS)))
-    missing = [k for k in REQUIRED_KEYS if k not in data]
-    if unknown or missing:
-        raise _fail(path, '; '.join(
-            ([f'unknown key(s) {", ".join(map(str, unknown))}'] if unknown else [])
-            + ([f'missing key(s) {", ".join(missing)}'] if missing else []))
-            + f' (a tuning file has {", ".join(TUNING_KEYS)})')
+    problem = key_problem(data, REQUIRED_KEYS, TUNING_KEYS)
+    if problem:
+        raise _fail(path, f'{problem} (a tuning file has {", ".join(TUNING_KEYS)})')
     d = {**OPTIONAL_KEYS, **data}
     from vswt_common import schemas
     ctrl = d['controller']

@@ -212,6 +212,19 @@ def flow_depth(text: str) -> int:
     return deepest
 
 
+def key_problem(data: dict, required, known) -> str | None:
+    """Return what is wrong with the keys of a mapping read from a file, or None.
+
+    ``"unknown key(s) a, b; missing key(s) c"``: keys not in ``known`` (of any type: YAML
+    keys may be numbers or null) and ``required`` keys that are absent.
+    """
+    unknown = sorted(map(str, set(data) - set(known)))
+    missing = [k for k in required if k not in data]
+    parts = ([f'unknown key(s) {", ".join(unknown)}'] if unknown else []) + \
+        ([f'missing key(s) {", ".join(missing)}'] if missing else [])
+    return '; '.join(parts) or None
+
+
 def read_yaml(path: str | os.PathLike, what: str = 'file') -> Any:
     """Return the YAML data of the file ``path`` (safe types only).
 
