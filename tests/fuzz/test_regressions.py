@@ -140,6 +140,16 @@ def test_a_usage_error_is_one_line(argv, needle):
     assert needle in err and '--help' in err, err
 
 
+def test_a_file_as_the_run_directory_is_one_line(tmp_path):
+    # fuzz: vswt run --out=config/scenarios/region2.yaml -> NotADirectoryError from listdir
+    target = tmp_path / 'a_file.yaml'
+    target.write_text('x: 1\n')
+    code, err = _main(['run', '--engine', 'core', '--horizon', '0.1', f'--out={target}'])
+    assert code == 2 and one_line(err), err
+    assert 'is a file, not a directory' in err, err
+    assert target.read_text() == 'x: 1\n'          # nothing written over it
+
+
 # ------------------------------------------------------------------- bags
 def _copy_bag(core_run, tmp_path, edit):
     bag = tmp_path / 'bag'

@@ -78,6 +78,8 @@ def default_out(name: str) -> str:
 
 def prepare_out(out: str) -> None:
     """Create the run directory ``out`` and its ``logs``; it must not hold anything yet."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ConfigError(f'--out {out} is a file, not a directory; choose another --out')
     if os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'run directory {out} exists and is not empty; choose another --out '
                           f'or remove it')
