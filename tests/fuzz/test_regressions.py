@@ -140,11 +140,17 @@ def test_a_usage_error_is_one_line(argv, needle):
     assert needle in err and '--help' in err, err
 
 
-def test_a_file_as_the_run_directory_is_one_line(tmp_path):
-    # fuzz: vswt run --out=config/scenarios/region2.yaml -> NotADirectoryError from listdir
+@pytest.mark.parametrize('argv', [
+    ['run', '--engine', 'core', '--horizon', '0.1'],
+    ['table1', '--horizon', '0.1'],
+    ['compare', '--horizon', '0.1'],
+    ['tune', 'qsmc', '--trials', '1'],
+])
+def test_a_file_as_the_output_directory_is_one_line(tmp_path, argv):
+    # fuzz: vswt run / table1 --out=config/scenarios/region2.yaml -> NotADirectoryError
     target = tmp_path / 'a_file.yaml'
     target.write_text('x: 1\n')
-    code, err = _main(['run', '--engine', 'core', '--horizon', '0.1', f'--out={target}'])
+    code, err = _main([*argv, f'--out={target}'])
     assert code == 2 and one_line(err), err
     assert 'is a file, not a directory' in err, err
     assert target.read_text() == 'x: 1\n'          # nothing written over it

@@ -117,7 +117,7 @@ def test_unknown_key_is_named_and_known_keys_listed(mapping):
         TurbineParameters.from_mapping(mapping)
     message = str(info.value)
     assert 'rotor_radus' in message
-    assert all(key in message for key in TurbineParameters)
+    assert all(key in message for key in TurbineParameters.keys())  # noqa: SIM118 (a classmethod)
 
 
 def test_missing_key_is_named(mapping):

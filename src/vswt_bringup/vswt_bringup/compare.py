@@ -313,10 +313,11 @@ def extra_params_files(paths) -> list[str]:
 def output_dir(out: str | None, name: str) -> str:
     """``out`` (``--out``) or ``runs/<name>-<time>``, created; refused when not empty."""
     out = out or os.path.join('runs', f'{name}-{time.strftime("%Y%m%d-%H%M%S")}')
+    from .launch import check_not_a_file, make_output_dir
+    check_not_a_file(out)
     if os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'output directory {out} exists and is not empty; choose another '
                           f'--out or remove it')
-    from .launch import make_output_dir
     make_output_dir(out)
     return out
 

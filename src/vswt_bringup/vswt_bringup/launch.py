@@ -78,12 +78,17 @@ def default_out(name: str) -> str:
 
 def prepare_out(out: str) -> None:
     """Create the run directory ``out`` and its ``logs``; it must not hold anything yet."""
-    if os.path.exists(out) and not os.path.isdir(out):
-        raise ConfigError(f'--out {out} is a file, not a directory; choose another --out')
+    check_not_a_file(out)
     if os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'run directory {out} exists and is not empty; choose another --out '
                           f'or remove it')
     make_output_dir(os.path.join(out, 'logs'), out)
+
+
+def check_not_a_file(out: str) -> None:
+    """Refuse an ``--out`` that names a file (one line; the file is left as it is)."""
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise ConfigError(f'--out {out} is a file, not a directory; choose another --out')
 
 
 def make_output_dir(path: str, named: str | None = None) -> None:

@@ -159,6 +159,8 @@ def open_study(spec: TuningSpec, out: str, resume: bool):
     if resume and not os.path.isfile(log):
         raise ConfigError(f'--resume: {out} holds no study (no study.log); run without '
                           f'--resume to start it')
+    from .launch import check_not_a_file
+    check_not_a_file(out)
     if not resume and os.path.exists(out) and os.listdir(out):
         raise ConfigError(f'output directory {out} exists and is not empty; choose another '
                           f'--out, remove it, or add --resume to continue its study')

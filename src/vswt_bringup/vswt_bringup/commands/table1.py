@@ -21,6 +21,8 @@ def _cmd_table1(args) -> int:
                           '--composed' if args.composed else '',
                           *(f'--set {s}' for s in args.set or ()),
                           '--analyze-only' if args.analyze_only else '') if part)
+    from ..launch import check_not_a_file
+    check_not_a_file(out_dir)
     if not args.analyze_only:
         if os.path.exists(out_dir) and os.listdir(out_dir):
             raise ConfigError(f'{out_dir} exists and is not empty; choose another --out, or '
