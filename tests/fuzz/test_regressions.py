@@ -156,6 +156,13 @@ def test_a_file_as_the_output_directory_is_one_line(tmp_path, argv):
     assert target.read_text() == 'x: 1\n'          # nothing written over it
 
 
+def test_a_nul_byte_in_the_output_directory_is_one_line():
+    # fuzz: vswt run --out='\x00' -> ValueError: embedded null byte from os.makedirs
+    code, err = _main(['run', '--engine', 'core', '--horizon', '0.1', '--out=\x00'])
+    assert code == 2 and one_line(err), err
+    assert 'NUL byte' in err, err
+
+
 # ------------------------------------------------------------------- bags
 def _copy_bag(core_run, tmp_path, edit):
     bag = tmp_path / 'bag'

@@ -108,6 +108,9 @@ def make_output_dir(path: str, named: str | None = None) -> None:
     except OSError as exc:
         raise ConfigError(f'cannot write to {named}: {exc.strerror or exc}; choose another '
                           f'--out') from None
+    except ValueError:                  # a NUL byte in the path
+        raise ConfigError(f'cannot write to {named!r}: the path holds a NUL byte; choose '
+                          f'another --out') from None
 
 
 _prepare_out = prepare_out
