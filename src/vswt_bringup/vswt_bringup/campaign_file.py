@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vswt_analysis import campaign_stats as cs
-from vswt_common.config import ConfigError, Param, find_config, key_problem, read_yaml
+from vswt_common.config import ConfigError, Param, find_config, read_mapping
 
 from .campaign_select import (  # noqa: F401  (the selection, importable from here too)
     check_seeds,
@@ -134,12 +134,7 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
             raise ConfigError(f'unknown {what} {path!r}: no such file and no '
                               f'config/campaigns/{path}.yaml; choose one of: '
                               f'{", ".join(available_campaigns()) or "(none)"}') from None
-    data = read_yaml(path, 'campaign file')   # one line: unreadable, not UTF-8, not YAML
-    if not isinstance(data, dict):
-        raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    problem = key_problem(data, REQUIRED_KEYS, CAMPAIGN_KEYS)
-    if problem:
-        raise _fail(path, f'{problem} (a campaign has {", ".join(CAMPAIGN_KEYS)})')
+    data = read_mapping(path, 'campaign file', REQUIRED_KEYS, CAMPAIGN_KEYS, 'a campaign')
     full = {**OPTIONAL_KEYS, **data}
     # the values of a campaign file are checked as a parameter file's (config.Param): one
     # validation style, one error form ("FILE: key = value is invalid: must be ...")

@@ -17,7 +17,7 @@ from typing import Any, TypeGuard
 
 import yaml
 
-from vswt_common.config import ConfigError, find_config, key_problem, read_yaml
+from vswt_common.config import ConfigError, find_config, read_mapping
 
 #: Keys of a tuning file (required first).
 REQUIRED_KEYS = ('controller', 'parameters', 'cases', 'objectives')
@@ -113,12 +113,7 @@ def load_tuning(path: str) -> TuningSpec:
         except ConfigError:
             raise ConfigError(f'tuning file {path!r} not found: give a path or a name in '
                               f'config/tuning (e.g. qsmc)') from None
-    data = read_yaml(path, 'tuning file')   # one line: unreadable, not UTF-8, not YAML
-    if not isinstance(data, dict):
-        raise _fail(path, f'expected a mapping with {", ".join(REQUIRED_KEYS)}')
-    problem = key_problem(data, REQUIRED_KEYS, TUNING_KEYS)
-    if problem:
-        raise _fail(path, f'{problem} (a tuning file has {", ".join(TUNING_KEYS)})')
+    data = read_mapping(path, 'tuning file', REQUIRED_KEYS, TUNING_KEYS, 'a tuning file')
     d = {**OPTIONAL_KEYS, **data}
     from vswt_common import schemas
     ctrl = d['controller']

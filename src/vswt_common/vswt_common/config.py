@@ -225,6 +225,26 @@ def key_problem(data: dict, required, known) -> str | None:
     return '; '.join(parts) or None
 
 
+def read_mapping(path: str | os.PathLike, what: str, required, known, noun: str) -> dict:
+    """Read a YAML file that must be a mapping with ``required`` keys among ``known`` ones.
+
+    ``what`` names the file in :func:`read_yaml`'s errors (``'campaign file'``); ``noun``
+    in the key error (``'a campaign'``: "... (a campaign has scenario, ...)").
+
+    Raises
+    ------
+    ConfigError
+        One line: unreadable, not YAML, not a mapping, or unknown and missing keys.
+    """
+    data = read_yaml(path, what)   # one line: unreadable, not UTF-8, not YAML
+    if not isinstance(data, dict):
+        raise ConfigError(f'{path}: expected a mapping with {", ".join(required)}')
+    problem = key_problem(data, required, known)
+    if problem:
+        raise ConfigError(f'{path}: {problem} ({noun} has {", ".join(known)})')
+    return data
+
+
 def read_yaml(path: str | os.PathLike, what: str = 'file') -> Any:
     """Return the YAML data of the file ``path`` (safe types only).
 
