@@ -63,13 +63,6 @@ __all__ = ['BAG_CHOICES', 'CONTROLLER_PROCESS', 'DOMAIN_RANGE', 'DomainReservati
            'prepare_out', 'program', 'ros_environment', 'run_scenario', 'run_status',
            'stop_processes', 'summary_from_output', 'topic_of', 'write_params_file']
 
-# The names these had before the split, for code written against them.
-_NoAliasDumper = NoAliasDumper
-_program = program
-_stop = stop_processes
-_exit_text = exit_text
-_last_line = last_line
-
 
 def default_out(name: str) -> str:
     """Return the default run directory of scenario ``name``: ``runs/<name>-<time>``."""
@@ -111,10 +104,6 @@ def make_output_dir(path: str, named: str | None = None) -> None:
     except ValueError:                  # a NUL byte in the path
         raise ConfigError(f'cannot write to {named!r}: the path holds a NUL byte; choose '
                           f'another --out') from None
-
-
-_prepare_out = prepare_out
-_default_out = default_out
 
 
 def _run_distributed(graph: Graph, launch_file: str, out: str, env: dict,
