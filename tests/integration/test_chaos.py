@@ -1,8 +1,8 @@
 """The chaos test's smoke: a few seeded faults pass, and its checks catch what they must.
 
 ``tools/chaos.py`` (``make chaos N=100``) hits running graphs with random signals and
-checks each run against docs/reliability.md. Here: three faults of a fixed seed, all of
-which must pass, and one fault against a launcher built without the parent-death signal
+checks each run against docs/reliability.md. Here: one fault of a fixed seed, which must
+pass (``make chaos`` runs the hundred), and one fault against a launcher built without the parent-death signal
 (``VSWT_TEST_NO_PDEATHSIG=1``), whose orphans the driver must report as a failure; and
 the rule for a frozen launcher: its run goes on without it.
 """
@@ -19,7 +19,7 @@ import pytest
 from bag_checks import closed_bag_counts
 from helpers import ROOT, ros_env, scenario_copy, start_vswt
 
-#: The smoke's sequence: fault seeds SEED * 1000 + 0, 1, 2.
+#: The smoke's sequence: fault seed SEED * 1000.
 SEED = 57
 
 
@@ -48,16 +48,16 @@ def test_plans_are_reproducible_and_cover_every_target_kind():
     assert all(0.0 <= p.delay_s <= 6.0 for p in first)
 
 
-def test_three_seeded_faults_pass(tmp_path):
+def test_a_seeded_fault_passes(tmp_path):
     out = tmp_path / 'chaos.json'
-    proc = _chaos(['-n', 3, '--seed', SEED, '--out', tmp_path / 'runs', '--json', out])
+    proc = _chaos(['-n', 1, '--seed', SEED, '--out', tmp_path / 'runs', '--json', out])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     outcomes = json.loads(out.read_text())
-    assert [o['plan']['seed'] for o in outcomes] == [SEED * 1000 + i for i in range(3)]
+    assert [o['plan']['seed'] for o in outcomes] == [SEED * 1000]
     assert all(not o['failures'] for o in outcomes), outcomes
     assert all(o['exit_code'] is not None for o in outcomes), outcomes
     table = proc.stdout[proc.stdout.index('target'):]
-    assert re.search(r'^all\s+3\s+3$', table, re.M), table
+    assert re.search(r'^all\s+1\s+1$', table, re.M), table
 
 
 def test_the_driver_reports_orphans_of_a_launcher_without_parent_death_signal(tmp_path):
