@@ -125,8 +125,46 @@ def test_a_scheduler_with_two_workers_gives_the_same_trials(local_study, tmp_pat
     assert _trials(cluster_out) == _trials(out)
 
 
+def test_your_own_controller_is_tuned_through_its_node_parameters(local_study, tmp_path):
+    """The examples/ SWTC node, tuned on the graph: its trials equal the built-in SWTC's.
+
+    The same file with ``controller: {name, cmd, node}`` and the same seed asks for the same
+    values; the example computes eq. (84) as the built-in law does, so each trial's
+    figures match the built-in study's. They could not if the values did not reach the
+    node: the two trials' figures differ from each other.
+    """
+    _path, _out, two, _first, _resumed = local_study
+    path = _file(tmp_path, controller={'name': 'mine', 'node': 'swtc_example',
+                                       'cmd': 'python3 examples/swtc_controller.py'})
+    out = tmp_path / 'mine'
+    proc = run_cli(['tune', str(path), '--workers', '1', '--trials', '2', '--out', out,
+                    '--no-plots'], timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = _trials(out)
+    assert [r['state'] for r in rows] == ['COMPLETE', 'COMPLETE']
+    for mine, builtin in zip(rows, two, strict=True):
+        for key in ('param_efficiency', 'param_drivetrain_damping'):
+            assert mine[key] == builtin[key]
+        for key in ('tracking_rms', 'aep'):
+            assert float(mine[key]) == pytest.approx(float(builtin[key]), rel=1e-6), key
+    assert rows[0]['tracking_rms'] != rows[1]['tracking_rms']
+    trial = yaml.safe_load((out / 'trials' / '0000' / 'params.yaml').read_text())
+    assert set(trial) == {'swtc_example'}
+    assert trial['swtc_example']['ros__parameters']['efficiency'] == \
+        float(rows[0]['param_efficiency'])
+    info = json.loads((out / 'tuning.json').read_text())
+    variant = yaml.safe_load(Path(info['variant_file']).read_text(encoding='utf-8'))
+    assert Path(info['variant_file']).name == 'mine.yaml'
+    assert variant['swtc_example']['ros__parameters']['drivetrain_damping'] == \
+        float(rows[info['chosen']]['param_drivetrain_damping'])
+    manifest = json.loads((out / 'trials' / '0001' / 'manifest.json').read_text())
+    assert [c['engine'] for c in manifest['cases']] == ['graph']
+
+
 @pytest.mark.parametrize('changes, expected', [
     ({'controller': 'nosuch'}, "controller 'nosuch': tune one of"),
+    ({'controller': {'name': 'mine', 'cmd': 'python3 examples/swtc_controller.py'}},
+     'your own controller is {name: NAME, cmd: "COMMAND", node: NODE}'),
     ({'parameters': {'kp': {'low': 0, 'high': 1}}},
      'parameters.kp: not a numeric parameter of swtc'),
     ({'parameters': {'drivetrain_damping': {}}},

@@ -253,9 +253,9 @@ def summarise(manifest: dict, results: dict) -> dict:
                 row[out_key] = cs.combine_dels([_num(_get(r['metrics'], key)) for r in ok],
                                                m)
                 row[out_key.replace('_Nm', '_wohler_exponent')] = m
-            row['rms_error_capped_reference_after_transient'] = (
-                finite_mean([_num(r['metrics'].get('rms_error_capped_reference_after_transient'))
-                       for r in ok]))
+            for key in ('rms_error_capped_reference_after_transient',
+                        'rms_error_capped_reference'):
+                row[key] = finite_mean([_num(r['metrics'].get(key)) for r in ok])
             for key in LIMIT_KEYS:
                 row[key] = finite_mean([_num(_get(r['metrics'], f'loads_after_transient.{key}'))
                                   for r in ok])
@@ -358,14 +358,16 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
     bhead = ['controller', 'wind_measurement', 'label', 'mean_speed_mps', 'region',
              'probability', 'runs', 'completed', 'failed', 'missing', 'tower_del_Nm',
              'shaft_del_Nm',
-             'rms_error_capped_after_transient_rad_s', 'power_p05_W', 'power_p95_W'] + \
+             'rms_error_capped_after_transient_rad_s', 'rms_error_capped_whole_run_rad_s',
+             'power_p05_W', 'power_p95_W'] + \
         [f'{k}_after_transient' for k in LIMIT_KEYS] + \
         [f'{name}_{stat}' for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
     write_csv(os.path.join(out, 'results', 'bins.csv'), bhead, [
         [b['controller'], b['wind_measurement'], b['label'], b['mean_speed'], b['region'],
          b['probability'], b['runs'],
          b['completed'], b['failed'], b['missing'], b['tower_del_Nm'], b['shaft_del_Nm'],
-         b['rms_error_capped_reference_after_transient'], b.get('power_p05'),
+         b['rms_error_capped_reference_after_transient'],
+         b.get('rms_error_capped_reference', math.nan), b.get('power_p05'),
          b.get('power_p95')] + [b.get(k) for k in LIMIT_KEYS]
         + [b[name][stat] for name, _ in CHANNELS for stat in ('mean', 'std', 'min', 'max')]
         for b in summary['bins']])
@@ -443,16 +445,23 @@ def write_report(out: str, manifest: dict, results: dict, plots: bool = True,
                      for b in summary['bins']]), '',
           '- Channel statistics pool every completed seed of the bin; DELs are combined by '
           'damage, (mean DEL^m)^(1/m), m = 4, 1 Hz equivalent cycles.', '',
-          '## Power band and time at the actuator limits, per bin (after the transient)', '',
-          _md_table(['controller', 'V m/s', 'P_e 5 % / 95 % MW (1-s means)',
+          '## Tracking, power band and time at the actuator limits, per bin', '',
+          _md_table(['controller', 'V m/s', f'RMS e t>{d["transient"]:g}s rad/s',
+                     'RMS e whole run rad/s', 'P_e 5 % / 95 % MW (1-s means)',
                      'torque limit s', 'max pitch s', 'min pitch s'],
                     [[display(b['label']), f'{b["mean_speed"]:g}',
+                      _f(b['rms_error_capped_reference_after_transient'], 4),
+                      _f(b.get('rms_error_capped_reference', math.nan), 4),
                       f'{_f(b.get("power_p05", math.nan), 2, 1e-6)} / '
                       f'{_f(b.get("power_p95", math.nan), 2, 1e-6)}']
                      + [_f(b.get(k, math.nan), 1) for k in LIMIT_KEYS]
                      for b in summary['bins']]), '',
-          '- Times are the mean over the completed seeds of the time each command spent at '
-          'the limit (docs/loads.md).', '']
+          '- e = omega_r - omega_ref, omega_ref = min(lambda_opt v / R, omega_rated) in a '
+          'Region II bin (v: the wind the plant feels) and omega_rated in a Region III bin; the '
+          'mean RMS over the completed seeds, after the transient and over the whole run (the '
+          'transient included). Power band and times after the transient; a time is '
+          'the mean over the completed seeds of the time each command spent at the limit '
+          '(docs/loads.md).', '']
     if summary.get('extremes'):
         md += ['## Extremes (largest and smallest value per channel, after the transient)', '',
                _md_table(['controller', 'channel', 'max', 'case of the max', 'min',

@@ -55,7 +55,8 @@ def write_trial_params(spec: TuningSpec, values: dict, directory: str, turbine) 
     """Write the parameter file that gives the law ``values``; return its path.
 
     For ROSCO the values are ROSCO's tuning inputs: its own tuning writes a DISCON.IN into
-    ``directory`` and the file points the ``rosco`` node at it.
+    ``directory`` and the file points the ``rosco`` node at it. For a user's controller
+    the section is its node's (``node:``), which the graph passes to it.
     """
     os.makedirs(directory, exist_ok=True)
     if spec.controller == 'rosco':
@@ -71,7 +72,7 @@ def write_trial_params(spec: TuningSpec, values: dict, directory: str, turbine) 
         section = dict(values)
     path = os.path.join(directory, 'params.yaml')
     with open(path, 'w', encoding='utf-8') as f:
-        yaml.safe_dump({spec.controller: {'ros__parameters': section}}, f, sort_keys=True)
+        yaml.safe_dump({spec.section: {'ros__parameters': section}}, f, sort_keys=True)
     return path
 
 

@@ -131,11 +131,13 @@ def write_variant(spec: TuningSpec, trial, out: str) -> str:
             shutil.rmtree(dst)
         shutil.copytree(src, dst, ignore=shutil.ignore_patterns('cases', '*.json', '*.yaml'))
         section['discon_file'] = os.path.abspath(os.path.join(dst, 'DISCON.IN'))
+    elif spec.user:                  # a user's node: its own defaults, the tuned values
+        section.update(trial.params)
     else:
+        # flat (dotted) names, as the trial's values: a full-range law's file nests them
+        from vswt_common.config import load_params_file
         for path in variant_files(spec.variant, [spec.controller], spec.region):
-            with open(path, encoding='utf-8') as f:
-                data = yaml.safe_load(f) or {}
-            section.update((data.get(spec.controller) or {}).get('ros__parameters') or {})
+            section.update(load_params_file(path).sections.get(spec.controller, {}))
         section.update(trial.params)
     path = os.path.join(tuned_dir, f'{spec.controller}.yaml')
     with open(path, 'w', encoding='utf-8') as f:
@@ -143,7 +145,7 @@ def write_variant(spec: TuningSpec, trial, out: str) -> str:
                 f'# objectives: ' + ', '.join(f'{n} = {v:.6g}' for (n, _), v in
                                              zip(spec.objectives, trial.values,
                                                  strict=False)) + '\n')
-        yaml.safe_dump({spec.controller: {'ros__parameters': section}}, f, sort_keys=True)
+        yaml.safe_dump({spec.section: {'ros__parameters': section}}, f, sort_keys=True)
     return path
 
 

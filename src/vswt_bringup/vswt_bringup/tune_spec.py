@@ -1,8 +1,10 @@
 """A ``vswt tune`` file: the law, its free parameters, the training cases and the goals.
 
 A tuning file (``config/tuning/<name>.yaml``, keys in :data:`TUNING_KEYS`, docs/tuning.md)
-names a built-in controller, which of its parameters are free and over which ranges (from
-their ``param()`` declarations unless the file narrows them), the training cases (a
+names a built-in controller (or a user's, ``{name, cmd, node}``: its gains are ROS
+parameters of its node; it runs on the graph), which of its parameters are free and
+over which ranges (from their ``param()`` declarations unless the file narrows them; a
+user's node: the file's), the training cases (a
 reduced campaign file: mean speeds, seeds, horizon, transient, control-side wind), the
 objectives (:data:`OBJECTIVES`), the constraints (:data:`CONSTRAINTS`), the sampler and
 its seed. :func:`load_tuning` checks all of it; each problem is one line.
@@ -54,6 +56,10 @@ SAMPLERS = ('tpe', 'nsga2', 'random')
 #: The paper's laws that are one region's law (the region set by the file's ``region``).
 SINGLE_REGION_LAWS = ('swtc', 'pi', 'qft', 'smc', 'qsmc')
 
+#: The keys of a user's controller in a tuning file: a campaign's user entry
+#: (docs/campaigns.md) whose ``node`` is required (the section its gains are written to).
+USER_KEYS = ('name', 'cmd', 'node', 'observers')
+
 #: ROSCO's tuning inputs a ROSCO study may free (config/rosco/tuning.yaml's
 #: ``controller_params``): the pitch and torque loops' natural frequency and damping.
 ROSCO_KNOBS = ('omega_pc', 'zeta_pc', 'omega_vs', 'zeta_vs')
@@ -87,6 +93,14 @@ class TuningSpec:
     sampler: str = 'tpe'
     seed: int = 0
     trials: int = 50
+    #: A user's controller: its campaign entry ``{name, cmd, node, observers}``; None for
+    #: a built-in law or ROSCO.
+    user: dict | None = None
+
+    @property
+    def section(self) -> str:
+        """Return the node section the trial's values are written to."""
+        return self.user['node'] if self.user else self.controller
 
 
 def _fail(path: str, text: str) -> ConfigError:
@@ -117,14 +131,19 @@ def load_tuning(path: str) -> TuningSpec:
     d = {**OPTIONAL_KEYS, **data}
     from vswt_common import schemas
     ctrl = d['controller']
-    if ctrl not in schemas.CONTROLLERS or ctrl in ('openloop', schemas.EXTERNAL):
+    user = None
+    if isinstance(ctrl, dict):
+        user = _user_controller(path, ctrl)
+        ctrl = user['name']
+    elif ctrl not in schemas.CONTROLLERS or ctrl in ('openloop', schemas.EXTERNAL):
         raise _fail(path, f'controller {ctrl!r}: tune one of '
-                          f'{", ".join(c for c in schemas.CONTROLLERS if c != "openloop")}')
+                          f'{", ".join(c for c in schemas.CONTROLLERS if c != "openloop")}, '
+                          f'or your own as {{name: NAME, cmd: "COMMAND", node: NODE}}')
     if d['region'] not in (2, 3):
         raise _fail(path, f'region must be 2 or 3, got {d["region"]!r}')
     if d['variant'] not in ('literal', 'corrected'):
         raise _fail(path, f'variant must be literal or corrected, got {d["variant"]!r}')
-    free = _free_parameters(path, ctrl, d['parameters'])
+    free = _free_parameters(path, None if user else ctrl, d['parameters'])
     objectives = _objectives(path, d['objectives'])
     constraints = d['constraints'] or {}
     if not isinstance(constraints, dict) or any(
@@ -150,19 +169,41 @@ def load_tuning(path: str) -> TuningSpec:
     name = d['name'] or os.path.splitext(os.path.basename(path))[0]
     spec = TuningSpec(os.path.abspath(path), str(name), str(d['description']), ctrl,
                       int(d['region']), d['variant'], free, dict(cases), objectives,
-                      dict(constraints), sampler, seed, trials)
+                      dict(constraints), sampler, seed, trials, user)
     load_trial_campaign(spec)
     return spec
 
 
-def _free_parameters(path: str, controller: str, given) -> tuple[FreeParameter, ...]:
-    """Return the free parameters, ranges from ``param()`` unless the file narrows them."""
+def _user_controller(path: str, entry: dict) -> dict:
+    """Check a user's controller entry ``{name, cmd, node[, observers]}``; return it."""
+    from vswt_common import schemas
+    bad = sorted(map(str, set(entry) - set(USER_KEYS)))
+    name, node = entry.get('name'), entry.get('node')
+    if bad or not (isinstance(name, str) and name.isidentifier()) or not (
+            isinstance(node, str) and node.isidentifier()) or not entry.get('cmd'):
+        raise _fail(path, f'controller {entry!r}: your own controller is {{name: NAME, cmd: '
+                          f'"COMMAND", node: NODE}} (NODE: its node\'s name, whose parameters '
+                          f'are tuned; optional: observers)')
+    if name in schemas.CONTROLLERS or name == schemas.EXTERNAL:
+        raise _fail(path, f'controller name {name} is a built-in name; give yours another')
+    out = {'name': name, 'cmd': str(entry['cmd']), 'node': node}
+    if entry.get('observers'):
+        out['observers'] = entry['observers']
+    return out
+
+
+def _free_parameters(path: str, controller: str | None, given) -> tuple[FreeParameter, ...]:
+    """Return the free parameters, ranges from ``param()`` unless the file narrows them.
+
+    ``controller`` None: a user's node, whose declarations are not known before it runs:
+    every range is the file's (a name the node does not declare fails its cases).
+    """
     from vswt_common import schemas
     if not isinstance(given, dict) or not given:
         raise _fail(path, 'parameters must map the free parameters to their ranges, e.g. '
                           '{switching_gain: {low: 5, high: 50, log: true}}')
-    declared = {} if controller == 'rosco' else {p.name: p for p in
-                                                 schemas.schema_for(controller)}
+    declared = {} if controller in ('rosco', None) else {p.name: p for p in
+                                                         schemas.schema_for(controller)}
     out = []
     for name, rng in given.items():
         rng = rng or {}
@@ -172,6 +213,10 @@ def _free_parameters(path: str, controller: str, given) -> tuple[FreeParameter, 
             if name not in ROSCO_KNOBS:
                 raise _fail(path, f'parameters.{name}: ROSCO is tuned through its loops: '
                                   f'{", ".join(ROSCO_KNOBS)}')
+            low, high, integer = rng.get('low'), rng.get('high'), False
+        elif controller is None:
+            if not (isinstance(name, str) and all(w.isidentifier() for w in name.split('.'))):
+                raise _fail(path, f'parameters.{name}: not a ROS parameter name')
             low, high, integer = rng.get('low'), rng.get('high'), False
         else:
             p = declared.get(name)
@@ -226,7 +271,8 @@ def trial_campaign_data(spec: TuningSpec) -> dict:
     c = spec.cases
     data = {'name': f'tune-{spec.name}',
             'scenario': c.get('scenario', 'scenarios/turbulent.yaml'),
-            'controllers': [spec.controller], 'mean_speeds': list(c['mean_speeds']),
+            'controllers': [dict(spec.user) if spec.user else spec.controller],
+            'mean_speeds': list(c['mean_speeds']),
             'seeds': list(c['seeds']), 'horizon': c.get('horizon', 600.0),
             'variant': spec.variant, 'engine': 'core'}
     for key in CASE_KEYS:
