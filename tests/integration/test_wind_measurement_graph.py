@@ -1,7 +1,8 @@
 """The wind-measurement nodes in a running graph: how well /wind knows /truth/wind.
 
 A short turbulent run (IEC NTM class B, 14 m/s, the turbulent scenario's seed, 30 s) under
-SMC, which reads the control side's /wind, once with ``wind_measurement: estimator`` and
+SMC through the composed graph (every node, one process; the distributed graph's messages,
+bit for bit: test_engine_equality), which reads the control side's /wind, once with ``wind_measurement: estimator`` and
 once with ``anemometer``. From the bag, the error /wind - /truth/wind after the start-up
 transient (t > 10 s) is split into its mean (bias) and its RMS about that mean; both are
 judged against the same figures of the in-process study of docs/wind_measurement.md
@@ -82,7 +83,7 @@ def test_the_measured_wind_is_as_good_as_the_study_says_and_a_constant_is_not(
                     ROOT / 'config' / 'variants' / 'corrected' / 'smc_region3.yaml',
                     '--params', hub,
                     '--horizon', HORIZON_S, '--wind-measurement', mode, '--out', out,
-                    '--no-progress'], timeout=400)
+                    '--composed', '--no-progress'], timeout=400)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     summary = json.loads((out / 'summary.json').read_text())
     assert summary['wind_measurement'] == mode and summary['controller'] == 'smc'
