@@ -125,6 +125,27 @@ def test_a_scheduler_with_two_workers_gives_the_same_trials(local_study, tmp_pat
     assert _trials(cluster_out) == _trials(out)
 
 
+def test_report_trial_writes_the_variant_of_the_trial_asked_for(local_study, tmp_path):
+    import shutil
+    _path, out, _two, _first, _resumed = local_study
+    copy = tmp_path / 'study'
+    shutil.copytree(out, copy)
+    rows = _trials(copy)
+    chosen = json.loads((copy / 'tuning.json').read_text())['chosen']
+    other = next(int(r['number']) for r in rows if int(r['number']) != chosen)
+    proc = run_cli(['tune', '--report', copy, '--trial', other, '--no-plots'], timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert f'trial {other} (--trial; the chosen one: {chosen})' in proc.stdout
+    info = json.loads((copy / 'tuning.json').read_text())
+    assert info['variant_trial'] == other and info['chosen'] == chosen
+    section = yaml.safe_load(Path(info['variant_file']).read_text())['swtc']['ros__parameters']
+    assert section['efficiency'] == float(rows[other]['param_efficiency'])
+    assert_one_line_error(run_cli(['tune', '--report', copy, '--trial', 99], timeout=120),
+                          '--trial 99: not a completed trial')
+    assert_one_line_error(run_cli(['tune', 'qsmc', '--trial', 1], timeout=120),
+                          '--trial N picks the trial whose variant --report DIR writes')
+
+
 def test_your_own_controller_is_tuned_through_its_node_parameters(local_study, tmp_path):
     """The examples/ SWTC node, tuned on the graph: its trials equal the built-in SWTC's.
 

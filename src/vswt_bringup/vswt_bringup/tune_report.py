@@ -19,6 +19,7 @@ import shutil
 import yaml
 
 from vswt_analysis.campaign_report import write_csv
+from vswt_common.config import ConfigError
 
 from .tune_spec import CONSTRAINTS, OBJECTIVES, TuningSpec
 
@@ -85,8 +86,19 @@ def chosen_trial(spec: TuningSpec, front: list):
     return min(front, key=lambda t: (distance(t), t.number))
 
 
-def write_outputs(spec: TuningSpec, study, out: str, plots: bool = True) -> dict:
-    """Write trials.csv, pareto.csv (+ pareto.png) and the chosen trial's variant file."""
+def write_outputs(spec: TuningSpec, study, out: str, plots: bool = True,
+                  trial: int | None = None) -> dict:
+    """Write trials.csv, pareto.csv (+ pareto.png) and the chosen trial's variant file.
+
+    ``trial`` N writes trial N's variant instead of the chosen one's (a completed trial,
+    feasible or not: a point of the front picked by hand, or the one nearest to feasible
+    when no trial is); ``tuning.json`` records which (``variant_trial``).
+
+    Raises
+    ------
+    ConfigError
+        ``trial`` is not a completed trial of the study.
+    """
     head, rows = trials_rows(spec, study)
     write_csv(os.path.join(out, 'trials.csv'), head, rows)
     front = pareto_front(spec, study)
@@ -96,8 +108,17 @@ def write_outputs(spec: TuningSpec, study, out: str, plots: bool = True) -> dict
                 for t in front])
     chosen = chosen_trial(spec, front)
     variant = None
-    if chosen is not None:
-        variant = write_variant(spec, chosen, out)
+    picked = chosen
+    if trial is not None:
+        import optuna
+        done = {t.number: t for t in study.get_trials(
+            deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))}
+        if trial not in done:
+            raise ConfigError(f'--trial {trial}: not a completed trial of the study in {out} '
+                              f'(completed: {len(done)}; see trials.csv)')
+        picked = done[trial]
+    if picked is not None:
+        variant = write_variant(spec, picked, out)
     if plots and len(spec.objectives) >= 2:
         plot_front(spec, study, front, chosen, os.path.join(out, 'pareto.png'))
     info = {'name': spec.name, 'controller': spec.controller, 'trials': len(rows),
@@ -107,7 +128,8 @@ def write_outputs(spec: TuningSpec, study, out: str, plots: bool = True) -> dict
             'chosen_values': None if chosen is None else dict(
                 zip([n for n, _ in spec.objectives], chosen.values, strict=False)),
             'chosen_params': None if chosen is None else dict(chosen.params),
-            'variant_file': variant}
+            'variant_file': variant,
+            'variant_trial': None if picked is None else picked.number}
     with open(os.path.join(out, 'tuning.json'), 'w', encoding='utf-8') as f:
         json.dump(info, f, indent=1)
     return info

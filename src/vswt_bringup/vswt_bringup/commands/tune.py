@@ -43,11 +43,18 @@ def register(subparsers) -> None:
     p.add_argument('--report', default=None, metavar='DIR',
                    help='rewrite the tables, front and variant of a study directory (runs '
                         'nothing)')
+    p.add_argument('--trial', type=int, default=None, metavar='N',
+                   help='with --report: write the variant of trial N instead of the chosen '
+                        'one (another point of the front, or the nearest to feasible when no '
+                        'trial is)')
     p.add_argument('--no-plots', action='store_true', help='skip the Pareto plot')
     p.set_defaults(func=_cmd_tune)
 
 
 def _check_args(args) -> None:
+    if args.trial is not None and args.report is None:
+        raise ConfigError('--trial N picks the trial whose variant --report DIR writes; give '
+                          'it with --report')
     if args.report is not None:
         if args.file or args.resume or args.trials is not None:
             raise ConfigError('--report DIR rewrites the outputs of a study: give it alone '
@@ -77,7 +84,7 @@ def _cmd_tune(args) -> int:
                               f'directory of a `vswt tune` run')
         spec = load_tuning(tuning)
         info = write_outputs(spec, open_study(spec, args.report, resume=True), args.report,
-                             plots=not args.no_plots)
+                             plots=not args.no_plots, trial=args.trial)
         _say(info, args.report)
         return 0
     spec = load_tuning(args.file)
@@ -102,7 +109,11 @@ def _say(info: dict, out: str) -> None:
     print(f'vswt tune: {info["trials"]} trials ({info["complete"]} complete, '
           f'{info["feasible"]} feasible), Pareto front {info["pareto"]}; wrote '
           f'{os.path.join(out, "trials.csv")}', flush=True)
-    if info['chosen'] is None:
+    picked = info.get('variant_trial')
+    if picked is not None and picked != info['chosen']:
+        print(f'vswt tune: trial {picked} (--trial; the chosen one: {info["chosen"]}): '
+              f'{info["variant_file"]} (vswt run --params {info["variant_file"]})', flush=True)
+    elif info['chosen'] is None:
         print('vswt tune: no feasible trial yet: no variant written', flush=True)
     else:
         vals = ', '.join(f'{k} = {v:.6g}' for k, v in info['chosen_values'].items())
