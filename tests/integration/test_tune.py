@@ -9,6 +9,7 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -155,8 +156,9 @@ def test_your_own_controller_is_tuned_through_its_node_parameters(local_study, t
     node: the two trials' figures differ from each other.
     """
     _path, _out, two, _first, _resumed = local_study
+    example = ROOT / 'examples' / 'swtc_controller.py'
     path = _file(tmp_path, controller={'name': 'mine', 'node': 'swtc_example',
-                                       'cmd': 'python3 examples/swtc_controller.py'})
+                                       'cmd': f'{sys.executable} {example}'})
     out = tmp_path / 'mine'
     proc = run_cli(['tune', str(path), '--workers', '1', '--trials', '2', '--out', out,
                     '--no-plots'], timeout=900)
