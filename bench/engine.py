@@ -3,7 +3,10 @@
 Each law runs its paper scenario (Region II: SWTC, QFT, SMC, QSMC, ROSCO; Region III: PI)
 with the corrected variant, through :func:`vswt_bringup.engine.run_core` (what
 ``vswt run --engine core`` runs), and the wall time of one 600 s QSMC case is measured
-the same way. The numbers are those of the graph, bit for bit (docs/engine.md).
+the same way. The numbers are those of the graph, bit for bit (docs/engine.md). Its bag
+(``--bag``) is then written twice, side by side: each topic's messages serialized at once
+(:class:`vswt_bag.fixed_cdr.FixedLayout`, what the engine does) and one message at a time
+through mcap-ros2-support's encoder (what it did before); both bags hold the same payloads.
 
     python bench/engine.py [--horizon 60] [--repeats 3] [--json]
 """
@@ -24,7 +27,31 @@ LAWS = (('swtc', 2), ('pi', 3), ('qft', 2), ('smc', 2), ('qsmc', 2), ('rosco', 2
         ('qsmc', 3))
 
 
-def _core_run(controller: str, region: int, horizon: float) -> dict:
+def _bag_writes(recording, period_ns: int) -> dict:
+    """Write the recording's bag in bulk and one message at a time; return both wall times."""
+    from types import SimpleNamespace
+    from unittest import mock
+
+    from vswt_bag import iter_messages
+    from vswt_bringup import engine_bag
+    setups = {'clock': SimpleNamespace(values={'control_period': period_ns * 1e-9})}
+    out: dict = {}
+    payloads = {}
+    with tempfile.TemporaryDirectory(prefix='vswt-bench-bag-') as tmp:
+        for how in ('bulk', 'one_by_one'):
+            bag = os.path.join(tmp, how)
+            patch = (mock.patch.object(engine_bag, '_payloads', engine_bag._payloads_one_by_one)
+                     if how == 'one_by_one' else contextlib.nullcontext())
+            with patch:
+                t0 = time.perf_counter()
+                out['messages'] = engine_bag.write_bag(bag, recording, setups, 'qsmc')
+                out[f'{how}_s'] = time.perf_counter() - t0
+            payloads[how] = [(topic, t, bytes(d)) for topic, _type, t, d in iter_messages(bag)]
+    out['same_payloads'] = payloads['bulk'] == payloads['one_by_one']
+    return out
+
+
+def _core_run(controller: str, region: int, horizon: float, bag: bool = False) -> dict:
     from vswt_bringup.engine_check import Case, record_core, scenario_files
     case = Case(controller, region, False, 'true')
     with tempfile.TemporaryDirectory(prefix='vswt-bench-engine-') as tmp:
@@ -32,11 +59,12 @@ def _core_run(controller: str, region: int, horizon: float) -> dict:
         stats: dict = {}
         t0 = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()):        # ROSCO's banner
-            code, message, recording, _ = record_core(scenario, controller, extra, 'true',
-                                                      stats)
+            code, message, recording, period_ns = record_core(scenario, controller, extra,
+                                                              'true', stats)
         wall = time.perf_counter() - t0
     steps = len(recording.rows.get('/command', ()))
-    return {'rc': code, 'message': message, 'wall_s': wall, 'steps': steps,
+    bag_writes = _bag_writes(recording, period_ns) if bag else None
+    return {'rc': code, 'message': message, 'wall_s': wall, 'steps': steps, 'bag': bag_writes,
             'stepping_s': stats['wall_time'],       # the loop alone, setup left out
             'steps_per_second': steps / stats['wall_time'] if stats['wall_time'] > 0 else 0.0}
 
@@ -49,7 +77,7 @@ def measure(horizon: float = 60.0, repeats: int = 3) -> dict:
         runs = [_core_run(controller, region, horizon) for _ in range(repeats)]
         out[label] = {'steps_per_second': [r['steps_per_second'] for r in runs],
                       'rc': [r['rc'] for r in runs]}
-    out['qsmc_600s'] = _core_run('qsmc', 2, 600.0)
+    out['qsmc_600s'] = _core_run('qsmc', 2, 600.0, bag=True)
     return out
 
 
@@ -65,6 +93,11 @@ def lines(figures: dict) -> list[str]:
     q = figures['qsmc_600s']
     rows.append(f'(6) core engine, one 600 s QSMC case (Region II): {q["wall_s"]:.1f} s wall '
                 f'({q["stepping_s"]:.1f} s stepping), {q["steps_per_second"]:.0f} steps/s')
+    b = q.get('bag')
+    if b:
+        rows.append(f'(6) its bag ({b["messages"]} messages): {b["bulk_s"]:.2f} s serialized per '
+                    f'topic, {b["one_by_one_s"]:.2f} s one message at a time; same payloads: '
+                    f'{"yes" if b["same_payloads"] else "NO"}')
     return rows
 
 
