@@ -1,10 +1,10 @@
-"""The chaos test's smoke: a few seeded faults pass, and its checks catch what they must.
+"""The chaos test's smoke: a seeded fault passes, and its checks catch what they must.
 
 ``tools/chaos.py`` (``make chaos N=100``) hits running graphs with random signals and
 checks each run against docs/reliability.md. Here: one fault of a fixed seed, which must
-pass (``make chaos`` runs the hundred), and one fault against a launcher built without the parent-death signal
-(``VSWT_TEST_NO_PDEATHSIG=1``), whose orphans the driver must report as a failure; and
-the rule for a frozen launcher: its run goes on without it.
+pass (``make chaos`` runs the hundred), and one fault against a launcher built without the
+parent-death signal (``VSWT_TEST_NO_PDEATHSIG=1``), whose orphans the driver must report as
+a failure; and the rule for a frozen launcher: its run goes on without it.
 """
 
 import json

@@ -2,9 +2,10 @@
 
 A short turbulent run (IEC NTM class B, 14 m/s, the turbulent scenario's seed, 30 s) under
 SMC through the composed graph (every node, one process; the distributed graph's messages,
-bit for bit: test_engine_equality), which reads the control side's /wind, once with ``wind_measurement: estimator`` and
-once with ``anemometer``. From the bag, the error /wind - /truth/wind after the start-up
-transient (t > 10 s) is split into its mean (bias) and its RMS about that mean; both are
+bit for bit: test_engine_equality), which reads the control side's /wind, once with
+``wind_measurement: estimator`` and once with ``anemometer``. From the bag, the error
+/wind - /truth/wind after the start-up transient (t > 10 s) is split into its mean (bias) and
+its RMS about that mean; both are
 judged against the same figures of the in-process study of docs/wind_measurement.md
 (tools/wind_measurement_study.py's loop, run here on the same wind and horizon by
 :func:`wind_checks.in_process_measurements`), never against copied numbers:
