@@ -40,7 +40,7 @@ def _bag_writes(recording, period_ns: int) -> dict:
     with tempfile.TemporaryDirectory(prefix='vswt-bench-bag-') as tmp:
         for how in ('bulk', 'one_by_one'):
             bag = os.path.join(tmp, how)
-            patch = (mock.patch.object(engine_bag, '_payloads', engine_bag._payloads_one_by_one)
+            patch = (mock.patch.object(engine_bag, 'payloads', engine_bag.payloads_one_by_one)
                      if how == 'one_by_one' else contextlib.nullcontext())
             with patch:
                 t0 = time.perf_counter()

@@ -114,7 +114,7 @@ def test_a_type_of_variable_size_is_refused(type_name, field):
 def test_the_engine_bag_payloads_equal_the_message_by_message_encoder():
     """Every topic of a core-engine recording, in bulk and one by one: the same bytes."""
     from vswt_bringup.engine import FIELDS_OF
-    from vswt_bringup.engine_bag import TYPES, _payloads, _payloads_one_by_one
+    from vswt_bringup.engine_bag import TYPES, payloads, payloads_one_by_one
     from vswt_common import topics
     rng = np.random.default_rng(7)
     n, period_ns = 250, 10_000_000
@@ -133,8 +133,8 @@ def test_the_engine_bag_payloads_equal_the_message_by_message_encoder():
                                else float(rng.standard_normal()))
             rows.append(tuple(row))
         text = message_definition(type_name)
-        bulk = list(_payloads(topic, type_name, text, rows, 'smc_full', period_ns))
-        one = list(_payloads_one_by_one(topic, type_name, text, rows, 'smc_full', period_ns))
+        bulk = list(payloads(topic, type_name, text, rows, 'smc_full', period_ns))
+        one = list(payloads_one_by_one(topic, type_name, text, rows, 'smc_full', period_ns))
         assert len(bulk) == n
         assert bulk == one, topic
         if topic == topics.COMMAND:

@@ -48,14 +48,14 @@ def write_bag(bag_dir: str, recording, setups: dict, controller: str,
                 continue
             text = message_definition(type_name)
             channel = writer.add_topic(topic, type_name, text, qos)
-            payloads = _payloads(topic, type_name, text, rows[topic], controller, period_ns)
-            for k, data in enumerate(payloads):
+            encoded = payloads(topic, type_name, text, rows[topic], controller, period_ns)
+            for k, data in enumerate(encoded):
                 writer.write(channel, k * period_ns, data)
                 count += 1
     return count
 
 
-def _payloads(topic: str, type_name: str, text: str, rows: list, controller: str,
+def payloads(topic: str, type_name: str, text: str, rows: list, controller: str,
               period_ns: int):
     """Yield the CDR payload of each message of ``topic`` (padded to 4 bytes, as rmw sends it)."""
     from vswt_bag.fixed_cdr import FixedLayout
@@ -68,7 +68,7 @@ def _payloads(topic: str, type_name: str, text: str, rows: list, controller: str
     try:
         layout = FixedLayout(type_name, text, strings)
     except ValueError:
-        return _payloads_one_by_one(topic, type_name, text, rows, controller, period_ns)
+        return payloads_one_by_one(topic, type_name, text, rows, controller, period_ns)
     n = len(rows)
     stamps = np.arange(n, dtype=np.int64) * period_ns
     prefix = 'clock.' if topic == topics.CLOCK else 'header.stamp.'
@@ -80,9 +80,9 @@ def _payloads(topic: str, type_name: str, text: str, rows: list, controller: str
     return (row.tobytes() for row in buf)
 
 
-def _payloads_one_by_one(topic: str, type_name: str, text: str, rows: list, controller: str,
+def payloads_one_by_one(topic: str, type_name: str, text: str, rows: list, controller: str,
                          period_ns: int):
-    """As :func:`_payloads`, one message at a time through mcap-ros2-support's encoder."""
+    """As :func:`payloads`, one message at a time through mcap-ros2-support's encoder."""
     from mcap_ros2._dynamic import serialize_dynamic
 
     from .engine import FIELDS_OF
