@@ -1,7 +1,7 @@
 # `vswt campaign dlc11_tuned`: the tuned laws judged on DLC 1.1's seeds, which no trial of
 # their studies saw (the studies trained on seeds 201 and 202): the full-range QSMC of
-# config/variants/tuned/qsmc_full.yaml (config/tuning/qsmc_full.yaml, trial 193) and ROSCO
-# with the loops of config/variants/tuned/rosco/DISCON.IN (config/tuning/rosco_full.yaml),
+# config/tuned/qsmc_full.yaml (config/tuning/qsmc_full.yaml, trial 193) and ROSCO
+# with the loops of config/tuned/rosco/DISCON.IN (config/tuning/rosco_full.yaml),
 # under the true control-side wind. Everything else is config/campaigns/dlc11.yaml's: the
 # same bins, seeds (campaign seed 611), horizon and transient, so each case pairs with the
 # corrected QSMC's and the default ROSCO's case of dlc11 (docs/results.md). Not a ROS
@@ -27,7 +27,7 @@ wind_measurements: [true]
 engine: core
 overrides:
   wind: {turbulence.duration: 720.0}
-  qsmc_full:                           # config/variants/tuned/qsmc_full.yaml's tuned values
+  qsmc_full:                           # config/tuned/qsmc_full.yaml's tuned values
     region2.lambda: 66.90466514012542
     region2.lambda_bar: 23.60216796264478
     region2.switching_gain: 0.21879117582329893
@@ -38,4 +38,4 @@ overrides:
     region3.reaching_gain: 12.799980793034797
     switch.rated_wind: 9.003145047664619
   rosco:
-    discon_file: config/variants/tuned/rosco/DISCON.IN
+    discon_file: config/tuned/rosco/DISCON.IN
