@@ -20,7 +20,7 @@ import argparse
 import math
 import sys
 
-from vswt_analysis.campaign_report import load_stored, metric_value, summarise
+from vswt_analysis.campaign_report import finite_mean, load_stored, metric_value, summarise
 from vswt_common.config import find_config
 from vswt_common.turbine import load_turbine_parameters
 
@@ -30,11 +30,6 @@ def _weighted(rows, key):
              if math.isfinite(r.get(key, math.nan)) and r['probability'] > 0]
     total = sum(w for _, w in pairs)
     return sum(v * w for v, w in pairs) / total if total else math.nan
-
-
-def _mean(values):
-    vals = [v for v in values if math.isfinite(v)]
-    return sum(vals) / len(vals) if vals else math.nan
 
 
 def columns(spec: str, rated_speed: float):
@@ -62,10 +57,10 @@ def columns(spec: str, rated_speed: float):
             'rms_whole': _weighted(bins, 'rms_error_capped_reference'),
             'max_speed': max((metric_value(m, 'max_rotor_speed') for m in metric),
                              default=math.nan) / rated_speed,
-            'above_rated': _mean([metric_value(m, 'loads_after_transient.'
+            'above_rated': finite_mean([metric_value(m, 'loads_after_transient.'
                                                   'time_above_rated_power_s')
                                   for m in metric]),
-            'torque_limit': _mean([metric_value(m, 'loads_after_transient.'
+            'torque_limit': finite_mean([metric_value(m, 'loads_after_transient.'
                                                    'time_at_torque_limit_s')
                                    for m in metric]),
             'completed': f'{len(done)}/{len(cases)}',
