@@ -62,7 +62,7 @@ def _core_run(controller: str, region: int, horizon: float, bag: bool = False) -
             code, message, recording, period_ns = record_core(scenario, controller, extra,
                                                               'true', stats)
         wall = time.perf_counter() - t0
-    steps = len(recording.rows.get('/command', ()))
+    steps = recording.count('/command')
     bag_writes = _bag_writes(recording, period_ns) if bag else None
     return {'rc': code, 'message': message, 'wall_s': wall, 'steps': steps, 'bag': bag_writes,
             'stepping_s': stats['wall_time'],       # the loop alone, setup left out

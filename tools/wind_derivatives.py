@@ -60,8 +60,9 @@ def run_case(args):
     code, message, _, recording = engine.run_core(graph, setups)
     if code != 0:
         raise SystemExit(f'wind_derivatives: the case stopped: {message}')
-    truth = np.array(recording.rows[topics.TRUE_WIND])
-    estimate = np.array(recording.rows[topics.WIND])[:, 0]
+    truth = np.column_stack([recording.column(topics.TRUE_WIND, name)
+                             for name in ('wind_speed', 'hub_wind_speed')])
+    estimate = recording.column(topics.WIND, 'wind_speed')
     period = period_to_ns(setups['clock'].values['control_period']) * 1e-9
     return period, {'hub point': truth[:, 1],
                     f'the plant\'s wind ({args.plant_wind.replace("_", "-")})': truth[:, 0],

@@ -15,7 +15,7 @@ from vswt_bringup.engine_check import Case, check_case
 COVERING = [Case('swtc', 2, False, 'true'), Case('pi', 3, True, 'anemometer'),
             Case('qft', 2, True, 'estimator'), Case('qft', 3, False, 'anemometer'),
             Case('smc', 2, False, 'estimator'), Case('smc', 3, True, 'true'),
-            Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'anemometer'),
+            Case('qsmc', 2, True, 'estimator'), Case('qsmc', 3, False, 'true'),
             Case('rosco', 2, False, 'anemometer'), Case('rosco', 3, True, 'estimator'),
             Case('openloop', 2, True, 'true'),
             Case('rosco', 3, False, 'anemometer', 'turbulent'),   # rotor-effective wind

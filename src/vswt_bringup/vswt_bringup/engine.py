@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -47,14 +48,46 @@ COMMAND_FIELDS = ('pitch_ref_deg', 'generator_torque_ref')
 
 
 class Recording:
-    """What the engine's run produced, topic by topic, as rows of floats by step."""
+    """What the engine's run produced, topic by topic: rows of floats, or arrays, by step.
+
+    The Python loop appends each message's values to :attr:`rows` (a tuple a message, the
+    disturbance vector as a list); the compiled loop (:mod:`.engine_kernel`) writes them into
+    :attr:`arrays` (a row a message, the vector flattened, :func:`column_slices`). Read
+    either through :meth:`count`, :meth:`column` and :meth:`series`.
+    """
 
     def __init__(self):
         self.rows: dict[str, list] = {}
+        self.arrays: dict[str, np.ndarray] = {}
 
     def add(self, topic: str, row) -> None:
         """Append the values of one message of ``topic`` (the next step's)."""
         self.rows.setdefault(topic, []).append(row)
+
+    def topics(self) -> list[str]:
+        """Return the topics that hold at least one message."""
+        return [t for t in FIELDS_OF if self.count(t)]
+
+    def count(self, topic: str) -> int:
+        """Return the number of messages of ``topic``."""
+        if topic in self.arrays:
+            return len(self.arrays[topic])
+        return len(self.rows.get(topic, ()))
+
+    def column(self, topic: str, name: str) -> np.ndarray:
+        """Return the values of field ``name`` of every message of ``topic``.
+
+        float64, shape (n,); (n, 8) for the disturbance vector.
+        """
+        i = FIELDS_OF[topic].index(name)
+        if topic in self.arrays:
+            start, width = column_slices(topic)[i]
+            table = self.arrays[topic]
+            return table[:, start] if width == 1 else table[:, start:start + width]
+        col = [r[i] for r in self.rows.get(topic, ())]
+        width = FIELD_WIDTHS.get(name, 1)
+        return (np.array(col, dtype=float) if width == 1
+                else np.array(col, dtype=float).reshape(-1, width))
 
     def series(self, wanted: dict[str, dict[str, int]] | None = None, period_ns: int = 0):
         """Return topic -> :class:`vswt_analysis.series.Series`, as :func:`load_series` would.
@@ -67,17 +100,15 @@ class Recording:
         wanted = RUN_FIELDS if wanted is None else wanted
         out = {}
         for topic, fields in wanted.items():
-            rows = self.rows.get(topic, [])
+            n = self.count(topic) if topic in FIELDS_OF else 0
             names = FIELDS_OF.get(topic)
-            stamps = np.arange(len(rows), dtype=np.int64) * period_ns
+            stamps = np.arange(n, dtype=np.int64) * period_ns
             values = {}
             for name, width in fields.items():
                 if names is None or name not in names:
-                    values[name] = np.full((len(rows),) if width == 1 else (len(rows), width),
-                                           np.nan)
+                    values[name] = np.full((n,) if width == 1 else (n, width), np.nan)
                     continue
-                i = names.index(name)
-                col = [r[i] for r in rows]
+                col = self.column(topic, name)
                 values[name] = (np.array(col, dtype=float) if width == 1
                                 else np.array(col, dtype=float).reshape(-1, width))
             s = Series(stamps, values)
@@ -99,6 +130,19 @@ def _fields_of() -> dict[str, tuple[str, ...]]:
 
 #: Step topic -> the names of its message fields the core engine records.
 FIELDS_OF = _fields_of()
+
+#: Fields of more than one value (a fixed array of the message): their width.
+FIELD_WIDTHS = {'disturbance': 8}
+
+
+def column_slices(topic: str) -> list[tuple[int, int]]:
+    """``(first column, width)`` of each field of ``topic`` in a row of :attr:`Recording.arrays`."""
+    out, start = [], 0
+    for name in FIELDS_OF[topic]:
+        width = FIELD_WIDTHS.get(name, 1)
+        out.append((start, width))
+        start += width
+    return out
 
 
 def check_core(graph, options) -> None:
@@ -156,6 +200,8 @@ class CoreLoop:
         self.steps_done = 0
         self.message = ''
         self.fault: tuple[str, str] | None = None     # (node, reason) of a fault
+        #: Why the steps after step 0 ran in Python (None: in the compiled loop).
+        self.fused_reason: str | None = 'a run of one step'
 
     def close(self) -> None:
         """Release the law's resources (ROSCO's library)."""
@@ -169,12 +215,65 @@ class CoreLoop:
         return EXIT_FAULT
 
     def run(self, progress: bool = False) -> int:
-        """Step the whole horizon; return the exit code (0, 3 on a fault, 128 + N stopped)."""
-        from vswt_controller.steps import ControllerFault
-        from vswt_observers.steps import estimate_fault
+        """Step the whole horizon; return the exit code (0, 3 on a fault, 128 + N stopped).
+
+        Step 0 runs in Python (it starts the observers and the law); the steps after it run
+        in the compiled loop of :mod:`.engine_kernel` when the run is one it covers
+        (:func:`.engine_kernel.unsupported` names why not), else in Python too.
+        """
+        self._t_report = time.monotonic() + 10.0
+        self._carry_init()
+        code = self._python_steps(0, min(1, self.steps), progress)
+        if code is not None:
+            return code
+        if self.steps > 1:
+            from . import engine_kernel
+            self.fused_reason = engine_kernel.unsupported(self)
+            if self.fused_reason is None:
+                code = engine_kernel.FusedRun(self).run(1, progress)
+            else:
+                code = self._python_steps(1, self.steps, progress)
+            if code is not None:
+                return code
+        self.steps_done = self.steps
+        return 0
+
+    def _carry_init(self) -> None:
+        """Set the state that passes from one step to the next, before step 0."""
         rec = self.recording.rows
         for topic in FIELDS_OF:
             rec.setdefault(topic, [])
+        self._inputs: dict = {}
+        # the command held over the last period; none before step 0 (the observers start
+        # from the measurement there, start(), and read it from step 1 on)
+        self.u_held = np.full(2, np.nan)
+        self.wind_prev = float('nan')
+        self.disturbance: np.ndarray | None = None
+        self.x_hat: np.ndarray | None = None
+
+    def check_stop(self, k: int, progress: bool) -> int | None:
+        """Return the exit code of a stop request (None: go on); print the progress line."""
+        if children.stop_requested():
+            self.steps_done = k
+            signum = children.stop_signal()
+            self.message = (f'stopped by {children.signal_name(signum)}' if signum
+                            else 'stopped')
+            return children.stop_exit_code()
+        if progress and time.monotonic() > self._t_report:
+            self._t_report += 10.0
+            print(f'vswt run: core engine, step {k} of {self.steps}', file=sys.stderr,
+                  flush=True)
+        return None
+
+    def stop(self, k: int, node: str, reason: str) -> int:
+        """Stop the run at step ``k`` on ``node``'s fault; return the fault's exit code."""
+        return self._stop(k, node, reason)
+
+    def _python_steps(self, k_start: int, k_end: int, progress: bool) -> int | None:
+        """Step ``k_start`` .. ``k_end - 1`` in Python; an exit code if the run ended."""
+        from vswt_controller.steps import ControllerFault
+        from vswt_observers.steps import estimate_fault
+        rec = self.recording.rows
         true_wind, control_wind = rec[topics.TRUE_WIND], rec[topics.WIND]
         speed_rows, truth_rows = rec[topics.ROTOR_SPEED], rec[topics.PLANT_STATE]
         command_rows = rec[topics.COMMAND]
@@ -184,25 +283,15 @@ class CoreLoop:
         saturate, held, turbine = self._saturate, self._held, self.turbine
         period_ns, controller = self.period_ns, self.controller
         publish_control = wind.publish_control_wind
-        inputs: dict = {}
-        # the command held over the last period; none before step 0 (the observers start
-        # from the measurement there, start(), and read it from step 1 on)
-        u_held = np.full(2, np.nan)
-        wind_prev = float('nan')
-        disturbance = None
-        t_report = time.monotonic() + 10.0
-        for k in range(self.steps):
+        inputs = self._inputs
+        u_held, wind_prev = self.u_held, self.wind_prev
+        disturbance: Any = self.disturbance
+        x_hat: Any = self.x_hat
+        for k in range(k_start, k_end):
             if k % 1000 == 0:
-                if children.stop_requested():
-                    self.steps_done = k
-                    signum = children.stop_signal()
-                    self.message = (f'stopped by {children.signal_name(signum)}' if signum
-                                    else 'stopped')
-                    return children.stop_exit_code()
-                if progress and time.monotonic() > t_report:
-                    t_report += 10.0
-                    print(f'vswt run: core engine, step {k} of {self.steps}', file=sys.stderr,
-                          flush=True)
+                code = self.check_stop(k, progress)
+                if code is not None:
+                    return code
             stamp = k * period_ns
             v, v_hub = wind.speeds(stamp)
             true_wind.append((v, v_hub))
@@ -252,8 +341,9 @@ class CoreLoop:
                 return self._stop(k, 'plant', fault)
             u_held = held(turbine, pitch, torque)
             wind_prev = v_ctrl
-        self.steps_done = self.steps
-        return 0
+        self.u_held, self.wind_prev = u_held, wind_prev
+        self.disturbance, self.x_hat = disturbance, x_hat
+        return None
 
 
 def run_core(graph, setups: dict, progress: bool = False) -> tuple[int, str, dict, Recording]:
@@ -272,7 +362,9 @@ def run_core(graph, setups: dict, progress: bool = False) -> tuple[int, str, dic
         print(f'vswt-engine: {loop.message}', file=sys.stderr, flush=True)
     stats = {'steps': loop.steps_done, 'wall_time': wall,
              'steps_per_second': loop.steps_done / wall if wall > 0 else 0.0,
-             'message': loop.message, 'exit_code': code, 'fault': loop.fault}
+             'message': loop.message, 'exit_code': code, 'fault': loop.fault,
+             'loop': ('compiled' if loop.fused_reason is None
+                      else f'python ({loop.fused_reason})')}
     return code, loop.message, stats, loop.recording
 
 

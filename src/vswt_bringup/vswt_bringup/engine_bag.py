@@ -31,33 +31,39 @@ TYPES = {
 }
 
 
+#: The fields of the engine's messages that are bools (recorded as 0.0 / 1.0).
+BOOL_FIELDS = frozenset({'command_saturated'})
+
+
 def write_bag(bag_dir: str, recording, setups: dict, controller: str,
               compression: str = 'zstd') -> int:
     """Write ``recording`` (:class:`vswt_bringup.engine.Recording`) as a bag; return its count."""
     from vswt_bag import BagWriter, QosProfile, message_definition, qos_profiles_yaml
     qos = qos_profiles_yaml([QosProfile(depth=topics.STEP_HISTORY_DEPTH,
                                         durability='transient_local')])
-    n_steps = max((len(r) for r in recording.rows.values()), default=0)
+    n_steps = max((recording.count(t) for t in recording.topics()), default=0)
     period_ns = round(setups['clock'].values['control_period'] * NS_PER_S)
     count = 0
     with BagWriter(bag_dir, compression=compression) as writer:
-        rows = dict(recording.rows)
-        rows[topics.CLOCK] = [()] * n_steps
         for topic, type_name in TYPES.items():
-            if not rows.get(topic):
+            n = n_steps if topic == topics.CLOCK else recording.count(topic)
+            if not n:
                 continue
             text = message_definition(type_name)
             channel = writer.add_topic(topic, type_name, text, qos)
-            encoded = payloads(topic, type_name, text, rows[topic], controller, period_ns)
+            encoded = payloads(topic, type_name, text, recording, controller, period_ns, n)
             for k, data in enumerate(encoded):
                 writer.write(channel, k * period_ns, data)
                 count += 1
     return count
 
 
-def payloads(topic: str, type_name: str, text: str, rows: list, controller: str,
-              period_ns: int):
-    """Yield the CDR payload of each message of ``topic`` (padded to 4 bytes, as rmw sends it)."""
+def payloads(topic: str, type_name: str, text: str, recording, controller: str,
+             period_ns: int, count: int):
+    """Yield the CDR payload of each of the ``count`` messages of ``topic`` in ``recording``.
+
+    Each payload is padded to 4 bytes, as rmw sends it; ``/clock`` has a message a step.
+    """
     from vswt_bag.fixed_cdr import FixedLayout
 
     from .engine import FIELDS_OF
@@ -68,27 +74,32 @@ def payloads(topic: str, type_name: str, text: str, rows: list, controller: str,
     try:
         layout = FixedLayout(type_name, text, strings)
     except ValueError:
-        return payloads_one_by_one(topic, type_name, text, rows, controller, period_ns)
-    n = len(rows)
+        return payloads_one_by_one(topic, type_name, text, recording, controller, period_ns,
+                                   count)
+    n = count
     stamps = np.arange(n, dtype=np.int64) * period_ns
     prefix = 'clock.' if topic == topics.CLOCK else 'header.stamp.'
     columns: dict[str, Any] = {prefix + 'sec': stamps // NS_PER_S,
                                prefix + 'nanosec': stamps % NS_PER_S}
-    for i, name in enumerate(names):
-        columns[name] = [r[i] for r in rows]
+    for name in names:
+        columns[name] = recording.column(topic, name)
     buf = layout.encode(n, columns)
     return (row.tobytes() for row in buf)
 
 
-def payloads_one_by_one(topic: str, type_name: str, text: str, rows: list, controller: str,
-                         period_ns: int):
+def payloads_one_by_one(topic: str, type_name: str, text: str, recording, controller: str,
+                        period_ns: int, count: int):
     """As :func:`payloads`, one message at a time through mcap-ros2-support's encoder."""
     from mcap_ros2._dynamic import serialize_dynamic
 
     from .engine import FIELDS_OF
     encode = serialize_dynamic(type_name, text)[type_name]
     names = FIELDS_OF.get(topic, ())
-    for k, row in enumerate(rows):
+    columns = [recording.column(topic, name).tolist() for name in names]
+    for name, col in zip(names, columns, strict=True):
+        if name in BOOL_FIELDS:
+            col[:] = [bool(v) for v in col]
+    for k in range(count):
         stamp_ns = k * period_ns
         stamp = {'sec': stamp_ns // NS_PER_S, 'nanosec': stamp_ns % NS_PER_S}
         msg: dict[str, Any]
@@ -96,7 +107,7 @@ def payloads_one_by_one(topic: str, type_name: str, text: str, rows: list, contr
             msg = {'clock': stamp}
         else:
             msg = {'header': {'stamp': stamp, 'frame_id': ''},
-                   **dict(zip(names, row, strict=False))}
+                   **{name: col[k] for name, col in zip(names, columns, strict=True)}}
             if topic == topics.COMMAND:
                 msg['controller'] = controller
         data = bytes(encode(msg))

@@ -103,12 +103,27 @@ def scenario_files(case: Case, horizon: float, directory: str) -> tuple[str, lis
     return scenario, extra
 
 
+def core_loop(scenario: str, controller: str, extra: list[str], wind_measurement: str):
+    """Build the core engine's loop of a case (:class:`.engine.CoreLoop`), not yet run."""
+    from vswt_common.config import params_from_data
+
+    from .engine import CoreLoop
+    from .launch import Graph, RunOptions
+    graph = Graph(RunOptions(scenario=scenario, controller=controller, extra_files=extra,
+                             wind_measurement=wind_measurement))
+    with tempfile.TemporaryDirectory(prefix='vswt-engine-') as tmp:
+        launch = graph.launch_params(os.path.join(tmp, 'bag'), False,
+                                     os.path.join(tmp, 'stats.json'))
+    return CoreLoop(graph, graph.setups(params_from_data(launch, '<launcher>')))
+
+
 def record_core(scenario: str, controller: str, extra: list[str], wind_measurement: str,
                 stats: dict | None = None):
     """Run a case in the core engine in this process; return (code, message, recording, ns).
 
     ``ns`` is the control period in ns (the recording's step grid); ``stats``, when given,
-    receives the engine's (``wall_time`` of the stepping alone, ``steps_per_second``).
+    receives the engine's (``wall_time`` of the stepping alone, ``steps_per_second``,
+    ``loop``: ``compiled`` or ``python (why)``).
     """
     from vswt_common.config import params_from_data
     from vswt_common.simtime import period_to_ns

@@ -613,6 +613,18 @@ class SlidingBase:
         """``e, ė, ë`` with e measured and ė, ë from the normal form of the estimate."""
         return y - r[0], terms.z[1] - r[1], terms.z[2] - r[2]
 
+    def kernel_arguments(self) -> tuple:
+        """Return the law's arrays :func:`sliding_step` takes after ``(y, v, xhat, d)``."""
+        return self._kernel_arguments()
+
+    @property
+    def disturbance_input(self) -> np.ndarray | None:
+        """Zeros :meth:`law_step` passes as T_hat_Fd when the NFDO's estimate is not used.
+
+        None when the law uses it (``use_disturbance_estimate: true``).
+        """
+        return None if self._use_disturbance else self._zeros
+
     def _kernel_arguments(self) -> tuple:
         """Return the arrays :func:`sliding_step` takes after ``(y, v, xhat, d)``."""
         a, b, c = self._weights

@@ -221,6 +221,12 @@ def _nfdo_advance(buf, x1, u0, u1, v, period):
     return True
 
 
+#: The kernel of :meth:`FrictionDisturbanceObserver.advance` on
+#: :attr:`FrictionDisturbanceObserver.buffer`, and the row of T_hat_Fd in that buffer.
+nfdo_advance = _nfdo_advance
+ESTIMATE_ROW = _EST
+
+
 class FrictionDisturbanceObserver:
     """The NFDO of eqs (41)-(42) on a sampled state, advanced one control period at a time.
 
@@ -297,6 +303,14 @@ class FrictionDisturbanceObserver:
         """X of eq. (42)."""
         self._require_started()
         return np.array(self._X)
+
+    @property
+    def buffer(self) -> np.ndarray:
+        """Buffer :func:`nfdo_advance` integrates in place: the observer's own, not a copy.
+
+        T_hat_Fd is in row :data:`ESTIMATE_ROW`.
+        """
+        return self._buf
 
     @property
     def estimate(self) -> np.ndarray:

@@ -327,6 +327,13 @@ def _smo_advance(buf, u0, u1, v, y0, y1, period, has_dist):
     return y1 - x[0]
 
 
+#: The kernel of :meth:`SlidingModeObserver.advance` on :attr:`SlidingModeObserver.buffer`,
+#: and the rows of x_hat and of T_hat_Fd in that buffer (the core engine's compiled loop
+#: calls it as the observer does).
+smo_advance = _smo_advance
+STATE_ROW, DISTURBANCE_ROW = _X, _DIST
+
+
 class SlidingModeObserver:
     """The SMO of eq. (25), advanced one control period at a time.
 
@@ -412,6 +419,23 @@ class SlidingModeObserver:
     def state(self) -> np.ndarray:
         """x_hat at :attr:`time`, a new array of shape (8,)."""
         return self._x.copy()
+
+    @property
+    def buffer(self) -> np.ndarray:
+        """Buffer :func:`smo_advance` integrates in place: the observer's own, not a copy.
+
+        x_hat is in row :data:`STATE_ROW`, T_hat_Fd in :data:`DISTURBANCE_ROW`.
+        """
+        return self._buf
+
+    @property
+    def last_measurement(self) -> float:
+        """y(t_k) of the last sample (NaN before :meth:`start`)."""
+        return self._y
+
+    @last_measurement.setter
+    def last_measurement(self, value: float) -> None:
+        self._y = float(value)
 
     def check_period(self, period: float) -> None:
         """Raise ValueError if the saturation layer is discrete-time unstable at ``period``.

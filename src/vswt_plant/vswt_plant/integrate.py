@@ -199,6 +199,13 @@ class PlantSimulator:
         """Current state, a new ``ndarray`` of shape (8,)."""
         return self._x.copy()
 
+    def kernel_buffers(self) -> tuple:
+        """Return ``(x, constants, work)``, the arrays :func:`advance_period` takes.
+
+        They are the simulator's own: x is advanced in place.
+        """
+        return self._x, self._constants, self._work
+
     def reset(self, x0, t0=0.0):
         """Set the state and time."""
         x0 = np.asarray(x0, dtype=float).reshape(-1)

@@ -89,6 +89,11 @@ class PlantStep:
                               f'max_rotor_speed {self.max_speed:g} [rad/s]')
         self.limits_fault = params['command_limits'] == 'fault'
 
+    @property
+    def output_constants(self) -> np.ndarray:
+        """Constants :meth:`measure` gives ``plant_outputs`` and ``uncertainty_term_into``."""
+        return self._output_constants
+
     def measure(self, stamp_ns: int, wind_speed: float) -> tuple[float, tuple]:
         """Return ``(rotor_speed, truth)`` of step ``stamp_ns`` with the true wind given.
 
@@ -114,32 +119,53 @@ class PlantStep:
 
         Returns None when the step was sound.
         """
-        k = stamp_ns // self.period_ns
-        when = f'step {k} (t = {stamp_ns * 1e-9:.3f} s)'
         p0, p1 = float(pitch_ref_deg), float(generator_torque_ref)
         if not (math.isfinite(p0) and math.isfinite(p1)):
-            return (f'plant: the command of {when} from {controller!r} is not '
-                    f'finite: pitch_ref_deg = {p0!r}, generator_torque_ref = {p1!r}')
+            return self.command_fault(stamp_ns, p0, p1, controller, False)
         u, saturated = self._saturate(p0, p1)
         if saturated and self.limits_fault:
-            t = self.turbine
-            return (f'plant: the command of {when} from {controller!r} is '
-                    f'outside the actuator limits: pitch_ref_deg = {p0:g} (limits '
-                    f'{t.min_pitch_deg:g}..{t.max_pitch_deg:g} deg), '
-                    f'generator_torque_ref = {p1:g} (limit '
-                    f'+-{t.max_generator_torque:g} N m); controllers saturate '
-                    f'their own output (plant.command_limits: saturate clips it)')
+            return self.command_fault(stamp_ns, p0, p1, controller, True)
         self.applied = u
         self.saturated = saturated
         x = self.sim.advance(u, self.wind_speed, self.period_s, saturate=False)
+        return self.state_fault(stamp_ns, x)
+
+    def _when(self, stamp_ns: int) -> str:
+        return f'step {stamp_ns // self.period_ns} (t = {stamp_ns * 1e-9:.3f} s)'
+
+    def command_fault(self, stamp_ns: int, p0: float, p1: float, controller: str,
+                      outside: bool) -> str:
+        """Return the reason of a command of ``stamp_ns`` the plant refuses.
+
+        Not finite, or (``outside``) outside the actuator limits with
+        ``command_limits: fault``.
+        """
+        when = self._when(stamp_ns)
+        if not outside:
+            return (f'plant: the command of {when} from {controller!r} is not '
+                    f'finite: pitch_ref_deg = {p0!r}, generator_torque_ref = {p1!r}')
+        t = self.turbine
+        return (f'plant: the command of {when} from {controller!r} is '
+                f'outside the actuator limits: pitch_ref_deg = {p0:g} (limits '
+                f'{t.min_pitch_deg:g}..{t.max_pitch_deg:g} deg), '
+                f'generator_torque_ref = {p1:g} (limit '
+                f'+-{t.max_generator_torque:g} N m); controllers saturate '
+                f'their own output (plant.command_limits: saturate clips it)')
+
+    def state_fault(self, stamp_ns: int, x) -> str | None:
+        """Return the reason of a state ``x`` after the period of ``stamp_ns`` that is unsound.
+
+        Not finite, an overspeed or a stall; None when it is sound.
+        """
         if not all(map(math.isfinite, x.tolist())):
-            return f'plant: state is not finite after {when}: {self.sim.state.tolist()}'
+            return (f'plant: state is not finite after {self._when(stamp_ns)}: '
+                    f'{self.sim.state.tolist()}')
         if x[0] > self.max_speed:
-            return (f'plant: rotor overspeed after {when}: omega_r = {x[0]:.4f} '
-                    f'rad/s > max_rotor_speed = {self.max_speed:g} rad/s')
+            return (f'plant: rotor overspeed after {self._when(stamp_ns)}: omega_r = '
+                    f'{x[0]:.4f} rad/s > max_rotor_speed = {self.max_speed:g} rad/s')
         if x[0] < self.min_speed:
-            return (f'plant: rotor stalled after {when}: omega_r = {x[0]:.4f} '
-                    f'rad/s < min_rotor_speed = {self.min_speed:g} rad/s (the '
+            return (f'plant: rotor stalled after {self._when(stamp_ns)}: omega_r = '
+                    f'{x[0]:.4f} rad/s < min_rotor_speed = {self.min_speed:g} rad/s (the '
                     f'generator torque exceeds what the wind gives)')
         return None
 

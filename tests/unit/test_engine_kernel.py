@@ -1,0 +1,110 @@
+"""The core engine's compiled loop gives the Python loop's numbers bit for bit (no ROS).
+
+The Python loop of :class:`vswt_bringup.engine.CoreLoop` is proven equal to both graphs
+(tests/integration/test_engine_equality*.py). Here the same cases run twice in the core
+engine, with the compiled loop (:mod:`vswt_bringup.engine_kernel`) and without it
+(``VSWT_ENGINE_KERNEL=0``), and every recorded float64 is compared bit for bit, with the
+exit code, the fault's message and step, and the count of every topic's messages. The
+horizons cross the kernel's 1,000-step chunks.
+"""
+
+import numpy as np
+import pytest
+
+from vswt_bringup import engine, engine_kernel
+from vswt_bringup.engine_check import Case, record_core, scenario_files
+
+CASES = [
+    Case('swtc', 2, False, 'true'),
+    Case('swtc', 2, True, 'true'),
+    Case('qsmc', 2, True, 'true'),
+    Case('qsmc', 3, False, 'true'),
+    Case('smc', 2, False, 'true'),
+    Case('smc', 3, True, 'true'),
+    Case('qsmc', 3, True, 'true', 'turbulent'),     # the rotor-effective wind
+    Case('swtc', 3, False, 'true'),                 # no pitch in Region III: an overspeed
+]
+
+
+def _run(case, tmp_path, monkeypatch, compiled: bool, horizon: float = 12.0):
+    monkeypatch.setenv('VSWT_ENGINE_KERNEL', '1' if compiled else '0')
+    scenario, extra = scenario_files(case, horizon, str(tmp_path))
+    stats: dict = {}
+    code, message, recording, _ = record_core(scenario, case.controller, extra,
+                                              case.wind_measurement, stats)
+    return code, message, recording, stats
+
+
+def _differences(a, b) -> tuple[int, list[str]]:
+    """Compare two recordings value by value: (values compared, what differs)."""
+    compared, differ = 0, []
+    for topic, names in engine.FIELDS_OF.items():
+        if a.count(topic) != b.count(topic):
+            differ.append(f'{topic}: {a.count(topic)} against {b.count(topic)} messages')
+            continue
+        for name in names:
+            x = np.ascontiguousarray(a.column(topic, name), dtype=np.float64)
+            y = np.ascontiguousarray(b.column(topic, name), dtype=np.float64)
+            compared += x.size
+            same = x.view(np.int64) == y.view(np.int64)
+            if not same.all():
+                differ.append(f'{topic}.{name}: {int((~same).sum())} values')
+    return compared, differ
+
+
+@pytest.mark.parametrize('case', CASES, ids=lambda c: c.name)
+def test_the_compiled_loop_equals_the_python_loop(case, tmp_path, monkeypatch):
+    code, message, compiled, stats = _run(case, tmp_path, monkeypatch, True)
+    code_py, message_py, python, stats_py = _run(case, tmp_path, monkeypatch, False)
+    assert stats['loop'] == 'compiled'
+    assert stats_py['loop'] == 'python (VSWT_ENGINE_KERNEL=0)'
+    assert (code, message, stats['steps']) == (code_py, message_py, stats_py['steps'])
+    compared, differ = _differences(compiled, python)
+    assert differ == []
+    steps = python.count('/command')
+    assert compared >= steps * 36     # 36 values a step without the observers, 54 with
+    if case.region == 3 and case.controller == 'swtc':
+        assert code == engine.EXIT_FAULT and 'rotor overspeed' in message, message
+        assert python.count('/truth/plant_state') == stats['steps'] + 1
+    else:
+        assert code == 0 and steps == 1200
+
+
+def test_a_compiled_run_carries_its_state_into_the_objects(tmp_path, monkeypatch):
+    """After the kernel, the step objects hold the state the Python loop would leave."""
+    case = Case('qsmc', 2, True, 'true')
+    scenario, extra = scenario_files(case, 3.0, str(tmp_path))
+    from vswt_bringup.engine_check import core_loop
+    loops = {}
+    for compiled in (True, False):
+        monkeypatch.setenv('VSWT_ENGINE_KERNEL', '1' if compiled else '0')
+        loop = core_loop(scenario, case.controller, extra, case.wind_measurement)
+        assert loop.run() == 0
+        loops[compiled] = loop
+    a, b = loops[True], loops[False]
+    assert a.plant.sim.time == b.plant.sim.time
+    assert a.plant.sim.state.tobytes() == b.plant.sim.state.tobytes()
+    assert a.plant.applied.tobytes() == b.plant.applied.tobytes()
+    assert a.smo.observer.time == b.smo.observer.time
+    assert a.smo.innovation == b.smo.innovation
+    assert a.nfdo.observer.time == b.nfdo.observer.time
+    assert a.law.law.command() == b.law.law.command()
+    assert a.u_held.tobytes() == b.u_held.tobytes() and a.wind_prev == b.wind_prev
+
+
+@pytest.mark.parametrize('case, reason', [
+    (Case('swtc', 2, False, 'anemometer'), 'anemometer'),
+    (Case('pi', 3, False, 'true'), "the law 'pi' has no compiled loop"),
+], ids=['anemometer', 'pi'])
+def test_what_the_compiled_loop_does_not_cover_runs_in_python(case, reason, tmp_path,
+                                                              monkeypatch):
+    code, _, recording, stats = _run(case, tmp_path, monkeypatch, True, horizon=2.0)
+    assert code == 0 and recording.count('/command') == 200
+    assert stats['loop'].startswith('python (') and reason in stats['loop'], stats['loop']
+
+
+def test_the_kernel_records_every_topic_it_is_given():
+    assert set(engine_kernel.COLUMNS) == set(engine.FIELDS_OF)
+    for topic, width in engine_kernel.COLUMNS.items():
+        start, last = engine.column_slices(topic)[-1]
+        assert start + last == width, topic
