@@ -8,6 +8,9 @@ exit code, the fault's message and step, and the count of every topic's messages
 horizons cross the kernel's 1,000-step chunks.
 """
 
+import contextlib
+import io
+
 import numpy as np
 import pytest
 
@@ -22,6 +25,13 @@ CASES = [
     Case('smc', 2, False, 'true'),
     Case('smc', 3, True, 'true'),
     Case('qsmc', 3, True, 'true', 'turbulent'),     # the rotor-effective wind
+    Case('pi', 3, True, 'true'),
+    Case('pi', 3, False, 'anemometer'),             # its seeded noise
+    Case('swtc', 2, True, 'anemometer'),
+    Case('smc', 3, False, 'anemometer', 'turbulent'),
+    Case('qsmc', 2, False, 'estimator'),
+    Case('swtc', 2, False, 'estimator'),
+    Case('pi', 3, True, 'estimator', 'turbulent'),
     Case('swtc', 3, False, 'true'),                 # no pitch in Region III: an overspeed
 ]
 
@@ -93,12 +103,13 @@ def test_a_compiled_run_carries_its_state_into_the_objects(tmp_path, monkeypatch
 
 
 @pytest.mark.parametrize('case, reason', [
-    (Case('swtc', 2, False, 'anemometer'), 'anemometer'),
-    (Case('pi', 3, False, 'true'), "the law 'pi' has no compiled loop"),
-], ids=['anemometer', 'pi'])
+    (Case('rosco', 2, False, 'true'), "the law 'rosco' has no compiled loop"),
+    (Case('openloop', 2, False, 'true'), "the law 'openloop' has no compiled loop"),
+], ids=['rosco', 'openloop'])
 def test_what_the_compiled_loop_does_not_cover_runs_in_python(case, reason, tmp_path,
                                                               monkeypatch):
-    code, _, recording, stats = _run(case, tmp_path, monkeypatch, True, horizon=2.0)
+    with contextlib.redirect_stdout(io.StringIO()):       # ROSCO's banner
+        code, _, recording, stats = _run(case, tmp_path, monkeypatch, True, horizon=2.0)
     assert code == 0 and recording.count('/command') == 200
     assert stats['loop'].startswith('python (') and reason in stats['loop'], stats['loop']
 

@@ -27,19 +27,26 @@ import numpy as np
 from vswt_common import topics
 from vswt_common.jit import kernel
 from vswt_controller._blas import dot
+from vswt_controller.pi import pi_law
 from vswt_controller.smc import D_OK, sliding_step
 from vswt_controller.swtc import swtc_law
 from vswt_observers.nfdo import ESTIMATE_ROW, nfdo_advance
 from vswt_observers.smo import DISTURBANCE_ROW, STATE_ROW, smo_advance
+from vswt_observers.wind_estimator import ekf_step
+from vswt_plant.anemometer import anemometer_step
 from vswt_plant.integrate import advance_period
 from vswt_plant.model import plant_outputs, uncertainty_term_into
 
 #: Law kinds of the kernel.
-LAW_SWTC, LAW_SLIDING = 0, 1
+LAW_SWTC, LAW_SLIDING, LAW_PI = 0, 1, 2
+
+#: Sources of the control side's wind: the true wind, the anemometer, the wind estimator.
+WIND_TRUE, WIND_ANEMOMETER, WIND_ESTIMATOR = 0, 1, 2
 
 #: Fault codes the kernel ends with (0: the chunk ran to its end).
 (OK, FAULT_SMO, FAULT_NFDO_INPUT, FAULT_NFDO, FAULT_LAW, FAULT_COMMAND, FAULT_LIMITS,
- FAULT_WIND, FAULT_STATE, FAULT_OVERSPEED, FAULT_STALL) = range(11)
+ FAULT_WIND, FAULT_STATE, FAULT_OVERSPEED, FAULT_STALL, FAULT_ESTIMATE, FAULT_EKF,
+ FAULT_LAW_INPUT) = range(14)
 
 #: Columns of the arrays the kernel writes, by topic (the disturbance vector flattened).
 COLUMNS = {topics.TRUE_WIND: 2, topics.WIND: 2, topics.ROTOR_SPEED: 1, topics.COMMAND: 2,
@@ -47,18 +54,26 @@ COLUMNS = {topics.TRUE_WIND: 2, topics.WIND: 2, topics.ROTOR_SPEED: 1, topics.CO
 
 # scalar slots of the kernel's ``carry`` (the state that passes from step to step)
 (K_U0, K_U1, K_WIND_PREV, K_APPLIED0, K_APPLIED1, K_SATURATED, K_SIM_TIME, K_SMO_Y,
- K_SMO_TIME, K_INNOVATION, K_NFDO_TIME) = range(11)
-CARRY_SIZE = 11
+ K_SMO_TIME, K_INNOVATION, K_NFDO_TIME, K_INTEGRAL) = range(12)
+CARRY_SIZE = 12
+# integer slots of ``icarry``: the anemometer's steps, the next noise sample of the chunk
+I_ANEMOMETER_STEPS, I_NOISE = range(2)
+ICARRY_SIZE = 2
 
 # slots of ``limits``
 (L_MIN_PITCH, L_MAX_PITCH, L_MAX_TORQUE, L_MAX_SPEED, L_MIN_SPEED, L_PERIOD, L_K_OPT,
  L_DAMPING, L_EFFICIENCY, L_RATIO) = range(10)
 LIMITS_SIZE = 10
 
+# slots of ``law_prm`` (PI, eq. 85)
+(P_KP, P_KI, P_SCALE, P_LOWER, P_UPPER, P_CLAMP, P_RATED_TORQUE, P_REFERENCE, P_CONVENTION,
+ P_GENERATOR_SIDE, P_GEAR_RATIO) = range(11)
+LAW_PRM_SIZE = 11
+
 # flags of ``flags``
 (F_LAW, F_SMO, F_NFDO, F_FEEDBACK, F_LAW_DISTURBANCE, F_UNCERTAINTY, F_LIMITS_FAULT,
- F_SUBSTEPS) = range(8)
-FLAGS_SIZE = 8
+ F_SUBSTEPS, F_WIND, F_EVERY) = range(10)
+FLAGS_SIZE = 10
 
 
 @kernel(inline='always')
@@ -76,24 +91,39 @@ def _all_finite(x):
     return True
 
 
+@kernel(inline='always')
+def _speed_error(y, reference, convention, generator_side, gear_ratio):
+    """Return ``speed_error`` of :mod:`vswt_controller.qft` (the comparators' error).
+
+    omega_r - omega_ref (``convention`` > 0) or omega_ref - omega_r, times N_g on the
+    generator side.
+    """
+    e = y - reference if convention > 0.0 else reference - y
+    return gear_ratio * e if generator_side != 0.0 else e
+
+
 @kernel
-def fused_steps(k0, k1, period_ns, flags, limits, carry, plant_wind, hub_wind, x, sim_c,
-                out_c, work, outputs, dist, applied, new_state,
+def fused_steps(k0, k1, period_ns, flags, limits, carry, icarry, plant_wind, hub_wind, noise,
+                x, sim_c, out_c, work, outputs, dist, applied, new_state,
+                anemometer_buf, estimator_buf, estimator_x,
                 smo_buf, nfdo_buf, x_hat, d_prev, zeros,
                 u, lower, upper, cfg, prm, powers, samples, count, offsets, matrices,
-                net_a, w_a, net_b, w_b, net_c, w_c, scratch, law_out,
+                net_a, w_a, net_b, w_b, net_c, w_c, scratch, law_out, law_prm,
                 true_wind, control_wind, speed, command, truth, state_estimate,
                 disturbance_estimate, counts):
-    """Run steps ``k0`` .. ``k1 - 1`` of the core engine's loop (the true wind to control).
+    """Run steps ``k0`` .. ``k1 - 1`` of the core engine's loop, in its order.
 
     The order of :meth:`vswt_bringup.engine.CoreLoop.run`: the wind of t_k; the plant's
-    measurement and truth of t_k; the SMO, then the NFDO, on the command and wind of
+    measurement and truth of t_k; the control side's wind of t_k (true, the anemometer's
+    reading or the estimator's v_hat); the SMO, then the NFDO, on the command and wind of
     t_{k-1}; the law; the command clipped; the plant's checks and its RK4 over the period.
     Row k of each recorded array receives what the Python loop appends at step k;
     ``counts`` (per topic, :data:`COLUMNS` order) the rows written. Returns
     ``(fault code, step)``: ``(OK, k1)`` when every step ran.
     """
     law = flags[F_LAW]
+    source = flags[F_WIND]
+    every = flags[F_EVERY]
     has_smo = flags[F_SMO] != 0
     has_nfdo = flags[F_NFDO] != 0
     has_dist = flags[F_FEEDBACK] != 0 and has_nfdo
@@ -134,7 +164,29 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, plant_wind, hub_wind, x
         speed[k, 0] = y
         counts[2] = k + 1
         counts[4] = k + 1
-        control_wind[k, 0] = v
+        # the control side's wind of t_k
+        if source == WIND_TRUE:
+            v_ctrl = v
+        elif source == WIND_ANEMOMETER:
+            # AnemometerStep.step_hub: the cups see v_hub - d(xi)/dt
+            n = icarry[I_ANEMOMETER_STEPS]
+            sample = n % every == 0
+            draw = 0.0
+            if sample:
+                draw = noise[icarry[I_NOISE]]
+                icarry[I_NOISE] += 1
+            v_ctrl = anemometer_step(anemometer_buf, v_hub - x[4], x[0], x[5], sample, draw)
+            icarry[I_ANEMOMETER_STEPS] = n + 1
+            v_hub = v_ctrl
+        else:
+            # WindEstimatorStep.advance: omega_r(t_k) and the held command of t_{k-1}
+            if not ekf_step(estimator_buf, y, u0, u1, True):
+                return FAULT_EKF, k
+            v_ctrl = estimator_x[1] + estimator_x[2]
+            if not math.isfinite(v_ctrl):
+                return FAULT_ESTIMATE, k
+            v_hub = v_ctrl
+        control_wind[k, 0] = v_ctrl
         control_wind[k, 1] = v_hub
         counts[1] = k + 1
         if has_smo:
@@ -142,7 +194,7 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, plant_wind, hub_wind, x
                 for j in range(8):
                     smo_buf[DISTURBANCE_ROW, j] = d_prev[j]
             innovation = smo_advance(smo_buf, u0, u1, wind_prev, carry[K_SMO_Y], y,
-                                      period_s, has_dist)
+                                     period_s, has_dist)
             carry[K_INNOVATION] = innovation
             carry[K_SMO_Y] = y
             carry[K_SMO_TIME] += period_s
@@ -171,10 +223,20 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, plant_wind, hub_wind, x
             pitch = 0.0
             torque = swtc_law(y, limits[L_K_OPT], limits[L_DAMPING], limits[L_EFFICIENCY],
                               limits[L_RATIO], True, tmax)
+        elif law == LAW_PI:
+            e = _speed_error(y, law_prm[P_REFERENCE], law_prm[P_CONVENTION],
+                             law_prm[P_GENERATOR_SIDE], law_prm[P_GEAR_RATIO])
+            if not math.isfinite(e):
+                return FAULT_LAW_INPUT, k
+            pitch, _, integral = pi_law(e, carry[K_INTEGRAL], law_prm[P_SCALE],
+                                        law_prm[P_KP], law_prm[P_KI], law_prm[P_LOWER],
+                                        law_prm[P_UPPER], period_s, law_prm[P_CLAMP] != 0.0)
+            carry[K_INTEGRAL] = integral
+            torque = law_prm[P_RATED_TORQUE]
         else:
-            sliding_step(y, v, x_hat, d_prev if law_dist else zeros, u, lower, upper, cfg,
-                         prm, powers, samples, count, offsets, matrices, net_a, w_a, net_b,
-                         w_b, net_c, w_c, scratch, law_out)
+            sliding_step(y, v_ctrl, x_hat, d_prev if law_dist else zeros, u, lower, upper,
+                         cfg, prm, powers, samples, count, offsets, matrices, net_a, w_a,
+                         net_b, w_b, net_c, w_c, scratch, law_out)
             if law_out[D_OK] == 0.0:
                 return FAULT_LAW, k
             pitch = u[0]
@@ -208,12 +270,12 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, plant_wind, hub_wind, x
             return FAULT_OVERSPEED, k
         if new_state[0] < limits[L_MIN_SPEED]:
             return FAULT_STALL, k
-        # the command of t_k as the plant held it (held_command), the wind of t_k
+        # the command of t_k as the plant held it (held_command), the control wind of t_k
         u0 = s0
         u1 = s1
         carry[K_U0] = u0
         carry[K_U1] = u1
-        wind_prev = v
+        wind_prev = v_ctrl
         carry[K_WIND_PREV] = wind_prev
     return OK, k1
 
@@ -233,18 +295,20 @@ def unsupported(loop) -> str | None:
     """
     import os
 
-    from vswt_controller.steps import QsmcStep, SmcStep, SwtcStep
+    from vswt_controller.steps import PiStep, QsmcStep, SmcStep, SwtcStep
     if os.environ.get('VSWT_ENGINE_KERNEL', '1').strip() in ('0', 'false', 'no', 'off'):
         return 'VSWT_ENGINE_KERNEL=0'
-    if not loop.wind.publish_control_wind:
-        return 'the control side reads the anemometer or the wind estimator'
+    if not (loop.wind.publish_control_wind or loop.anemometer is not None
+            or loop.estimator is not None):
+        return 'no source of the control-side wind'
     kind = type(loop.law)
-    if kind not in (SwtcStep, SmcStep, QsmcStep):
+    if kind not in (SwtcStep, PiStep, SmcStep, QsmcStep):
         return f'the law {loop.controller!r} has no compiled loop'
-    if kind is not SwtcStep and (loop.smo is None or loop.nfdo is None):
+    sliding = kind in (SmcStep, QsmcStep)
+    if sliding and (loop.smo is None or loop.nfdo is None):
         return f'{loop.controller!r} runs without the SMO and the NFDO'
-    if kind is SwtcStep and (loop.smo is not None or loop.nfdo is not None):
-        return 'SWTC with observers in the graph'
+    if not sliding and (loop.smo is not None or loop.nfdo is not None):
+        return f'{loop.controller!r} with observers in the graph'
     periods = [loop.plant.period_s] + [s.period_s for s in (loop.smo, loop.nfdo)
                                        if s is not None]
     if any(p != loop.period_s for p in periods):
@@ -263,8 +327,8 @@ _SLIDING_TEMPLATE: tuple | None = None
 def _sliding_arrays(loop) -> tuple:
     """Return the law's arrays of :func:`sliding_step` after ``(y, v, xhat, d)``, its zeros."""
     global _SLIDING_TEMPLATE
-    from vswt_controller.steps import SwtcStep
-    if type(loop.law) is not SwtcStep:
+    from vswt_controller.steps import QsmcStep, SmcStep
+    if type(loop.law) in (SmcStep, QsmcStep):
         law = loop.law.law
         args = law.kernel_arguments()
         _SLIDING_TEMPLATE = tuple(_like(a) for a in args)
@@ -287,7 +351,7 @@ class FusedRun:
     """
 
     def __init__(self, loop):
-        from vswt_controller.steps import SwtcStep
+        from vswt_controller.steps import PiStep, SwtcStep
         self.loop = loop
         plant, turbine = loop.plant, loop.turbine
         n = loop.steps
@@ -299,9 +363,11 @@ class FusedRun:
                 table[i] = _flatten(row)
             self.tables[topic] = table
         self.counts = np.array([len(rows.get(t, ())) for t in TOPIC_ORDER], dtype=np.int64)
-        sliding = type(loop.law) is not SwtcStep
+        kind = type(loop.law)
+        sliding = kind not in (SwtcStep, PiStep)
         self.flags = np.zeros(FLAGS_SIZE, dtype=np.int64)
-        self.flags[F_LAW] = LAW_SLIDING if sliding else LAW_SWTC
+        self.flags[F_LAW] = (LAW_SWTC if kind is SwtcStep else LAW_PI if kind is PiStep
+                             else LAW_SLIDING)
         self.flags[F_SMO] = loop.smo is not None
         self.flags[F_NFDO] = loop.nfdo is not None
         self.flags[F_FEEDBACK] = loop.smo is not None and bool(loop.smo.feedback)
@@ -316,7 +382,12 @@ class FusedRun:
         self.limits[L_MAX_SPEED] = plant.max_speed
         self.limits[L_MIN_SPEED] = plant.min_speed
         self.limits[L_PERIOD] = loop.period_s
-        if not sliding:                 # the arguments of swtc_torque's kernel call
+        self.law_prm = np.zeros(LAW_PRM_SIZE)
+        self.carry = np.zeros(CARRY_SIZE)
+        self.icarry = np.zeros(ICARRY_SIZE, dtype=np.int64)
+        if kind is PiStep:
+            self._pi_arguments(loop.law.law)
+        if kind is SwtcStep:            # the arguments of swtc_torque's kernel call
             from vswt_controller.swtc import optimal_gain
             law = loop.law.law
             self.limits[L_K_OPT] = float(optimal_gain(turbine, law))
@@ -324,7 +395,6 @@ class FusedRun:
             self.limits[L_EFFICIENCY] = float(law.efficiency)
             self.limits[L_RATIO] = float(turbine.gear_ratio if law.torque_side == 'generator'
                                          else 1.0)
-        self.carry = np.zeros(CARRY_SIZE)
         self.carry[K_U0], self.carry[K_U1] = (float(c) for c in loop.u_held)
         self.carry[K_WIND_PREV] = loop.wind_prev
         self.carry[K_APPLIED0], self.carry[K_APPLIED1] = (float(a) for a in plant.applied)
@@ -351,6 +421,42 @@ class FusedRun:
         self.plant_buffers = (x, sim_constants, plant.output_constants, work, np.empty(9),
                               np.empty(8), np.empty(2), np.empty(8))
         self.winds = (np.empty(CHUNK), np.empty(CHUNK))
+        self.flags[F_WIND] = (WIND_TRUE if loop.wind.publish_control_wind
+                              else WIND_ANEMOMETER if loop.anemometer is not None
+                              else WIND_ESTIMATOR)
+        self.sensor = loop.anemometer.sensor if loop.anemometer is not None else None
+        if self.sensor is not None:
+            self.flags[F_EVERY] = self.sensor.every
+            self.icarry[I_ANEMOMETER_STEPS] = self.sensor.steps_taken
+            self.anemometer_buf = self.sensor.buffer
+        else:
+            self.flags[F_EVERY] = 1
+            self.anemometer_buf = np.zeros(1)
+        if loop.estimator is not None and self.flags[F_WIND] == WIND_ESTIMATOR:
+            est = loop.estimator.estimator
+            self.estimator_buf, self.estimator_x = est.buffer, est.state
+        else:
+            self.estimator_buf, self.estimator_x = np.zeros(1), np.zeros(3)
+        self.no_noise = np.zeros(0)
+
+    def _pi_arguments(self, law) -> None:
+        """Fill :attr:`law_prm` and the integral as ``PiController.pitch_demand`` calls it."""
+        from vswt_controller.qft import ERROR_CONVENTIONS, ERROR_SIDES
+        settings, turbine = law.pi, self.loop.turbine
+        if settings.error not in ERROR_CONVENTIONS or settings.error_side not in ERROR_SIDES:
+            raise ValueError(f'pi: error {settings.error!r} on side {settings.error_side!r}')
+        prm = self.law_prm
+        prm[P_KP], prm[P_KI], prm[P_SCALE] = settings.kp, settings.ki, law.scale
+        prm[P_LOWER], prm[P_UPPER] = turbine.min_pitch_deg, turbine.max_pitch_deg
+        prm[P_CLAMP] = settings.anti_windup == 'clamp'
+        prm[P_RATED_TORQUE] = float(turbine.rated_generator_torque)
+        prm[P_REFERENCE] = turbine.rated_rotor_speed
+        prm[P_CONVENTION] = 1.0 if settings.error == 'measured_minus_reference' else -1.0
+        prm[P_GENERATOR_SIDE] = settings.error_side == 'generator'
+        prm[P_GEAR_RATIO] = turbine.gear_ratio
+        self.carry[K_INTEGRAL] = float(law.integral)
+        if law.period != self.loop.period_s:
+            raise ValueError('pi: its period is not the loop\'s')
 
     def run(self, k_start: int, progress: bool) -> int | None:
         """Run steps ``k_start`` .. N-1; an exit code if the run ended early, else None."""
@@ -369,16 +475,28 @@ class FusedRun:
             k_end = min(n, (k // CHUNK + 1) * CHUNK)
             for i, kk in enumerate(range(k, k_end)):
                 plant_wind[i], hub_wind[i] = speeds(kk * period_ns)
+            noise = self._noise(k, k_end)
             fault, at = fused_steps(k, k_end, period_ns, self.flags, self.limits, self.carry,
-                                    plant_wind, hub_wind, *self.plant_buffers, self.smo_buf,
+                                    self.icarry, plant_wind, hub_wind, noise,
+                                    *self.plant_buffers, self.anemometer_buf,
+                                    self.estimator_buf, self.estimator_x, self.smo_buf,
                                     self.nfdo_buf, self.x_hat, self.d_prev, self.zeros,
-                                    *self.law_arrays, *tables, self.counts)
+                                    *self.law_arrays, self.law_prm, *tables, self.counts)
             if fault != OK:
                 self._hand_back(at + 1, speeds(at * period_ns)[0])
                 return self._fault(fault, at)
             k = k_end
         self._hand_back(n, plant_wind[(n - 1) % CHUNK] if n > k_start else None)
         return None
+
+    def _noise(self, k: int, k_end: int) -> np.ndarray:
+        """Draw the anemometer's noise of its samples among steps ``k`` .. ``k_end - 1``."""
+        self.icarry[I_NOISE] = 0
+        if self.sensor is None:
+            return self.no_noise
+        every, first = self.sensor.every, int(self.icarry[I_ANEMOMETER_STEPS])
+        samples = sum(1 for i in range(k_end - k) if (first + i) % every == 0)
+        return self.sensor.noise_of_samples(samples)
 
     def _hand_back(self, k: int, last_wind: float | None = None) -> None:
         """Hand the step objects and the loop the state and the rows the kernel holds."""
@@ -395,6 +513,10 @@ class FusedRun:
             obs.innovation = float(c[K_INNOVATION])
         if loop.nfdo is not None:
             loop.nfdo.observer.time = float(c[K_NFDO_TIME])
+        if self.sensor is not None:
+            self.sensor.steps_taken = int(self.icarry[I_ANEMOMETER_STEPS])
+        if self.flags[F_LAW] == LAW_PI:
+            loop.law.law.integral = float(c[K_INTEGRAL])
         loop.u_held = np.array([c[K_U0], c[K_U1]])
         loop.wind_prev = float(c[K_WIND_PREV])
         if loop.nfdo is not None:
@@ -424,6 +546,15 @@ class FusedRun:
             return loop.stop(k, 'nfdo', reason or 'estimate is not finite')
         if fault == FAULT_NFDO_INPUT:
             raise ValueError(f'x_next must be 8 finite numbers, got {self.x_hat.tolist()}')
+        if fault == FAULT_ESTIMATE:
+            state = loop.estimator.estimator.state
+            reason = estimate_fault('wind_estimator', stamp, loop.period_ns,
+                                    np.array([float(state[1] + state[2])]))
+            return loop.stop(k, 'wind_estimator', reason or 'estimate is not finite')
+        if fault == FAULT_EKF:
+            raise ValueError(loop.estimator.estimator.divergence_message())
+        if fault == FAULT_LAW_INPUT:
+            raise ValueError(f'rotor speed {loop.plant.sim.state[0]!r} must be finite')
         if fault == FAULT_LAW:
             from vswt_controller.smc import D_S_BAR
             law = loop.law.law

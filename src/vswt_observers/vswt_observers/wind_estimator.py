@@ -288,6 +288,10 @@ def _ekf_step(buf, y, pitch_ref, torque_ref, predict):
     return True
 
 
+#: The kernel of :meth:`WindSpeedEstimator.step` on :attr:`WindSpeedEstimator.buffer`.
+ekf_step = _ekf_step
+
+
 class WindSpeedEstimator:
     """The EKF of the module notes, stepped once per control period.
 
@@ -350,6 +354,15 @@ class WindSpeedEstimator:
         P[:] = np.diag(np.asarray(estimator.initial_variances, dtype=float))
         self._state, self._covariance = x, P
         self._started = False
+
+    def divergence_message(self) -> str:
+        """Return the error of a step whose state is no longer finite."""
+        return f'wind estimator state is no longer finite: {self._work[3, 0].tolist()}'
+
+    @property
+    def buffer(self) -> np.ndarray:
+        """Buffer :func:`ekf_step` advances in place (:attr:`state` is a view of it)."""
+        return self._buf
 
     @property
     def state(self):
@@ -422,6 +435,5 @@ class WindSpeedEstimator:
             predict = True
             pitch_ref, torque_ref = float(pitch_ref_deg), float(generator_torque_ref)
         if not _ekf_step(self._buf, y, pitch_ref, torque_ref, predict):
-            raise ValueError('wind estimator state is no longer finite: '
-                             f'{self._work[3, 0].tolist()}')
+            raise ValueError(self.divergence_message())
         return float(x[1] + x[2])

@@ -265,6 +265,11 @@ def wake_factor(distance_downstream, rotor_radius):
     return 1.0 + x / math.hypot(rotor_radius, x)
 
 
+#: The kernel of :meth:`NacelleAnemometer.step` on :attr:`NacelleAnemometer.buffer` (the
+#: core engine's compiled loop calls it as the sensor does).
+anemometer_step = _anemometer_step
+
+
 class NacelleAnemometer:
     """The nacelle anemometer, stepped once per control period.
 
@@ -314,6 +319,29 @@ class NacelleAnemometer:
         prm[_MIN_SPEED], prm[_PERIOD] = anemometer.min_speed, self.period
         prm[_MIN_WIND], prm[_EXPONENT] = MIN_RELATIVE_WIND, _SQUARE
         self._steps = 0
+
+    @property
+    def buffer(self) -> np.ndarray:
+        """Buffer :func:`anemometer_step` advances in place: the sensor's own, not a copy."""
+        return self._buf
+
+    @property
+    def steps_taken(self) -> int:
+        """Steps taken so far (a step whose count is a multiple of :attr:`every` samples)."""
+        return self._steps
+
+    @steps_taken.setter
+    def steps_taken(self, value: int) -> None:
+        self._steps = int(value)
+
+    def noise_of_samples(self, count: int) -> np.ndarray:
+        """Draw the noise of the next ``count`` samples, as :meth:`step` draws it one by one.
+
+        Zeros, and nothing drawn, without noise (``noise_std: 0``).
+        """
+        if self._noise_std > 0.0:
+            return np.asarray(self._rng.normal(0.0, self._noise_std, size=count), dtype=float)
+        return np.zeros(count)
 
     @property
     def lagged(self):
