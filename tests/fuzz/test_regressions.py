@@ -245,3 +245,18 @@ def test_a_schema_that_is_not_utf8_is_one_line(core_run, tmp_path):
     with pytest.raises(bagmod.BagError) as info:
         replay_plan(replay_args(str(bag)))
     assert one_line(str(info.value)) and 'not UTF-8' in str(info.value), info.value
+
+
+@pytest.mark.parametrize('key, value', [('gear_ratio', '5.0e-324'), ('gear_ratio', '1.0e+308'),
+                                        ('rotor_radius', '1.0e+308')])
+def test_a_turbine_value_beyond_physical_size_is_a_config_error(tmp_path, key, value):
+    # fuzz: turbine.gear_ratio = 5e-324 -> ZeroDivisionError, = 1e308 or rotor_radius = 1e308
+    # -> OverflowError (34, 'Numerical result out of range') when the plant was built
+    text = (CONFIG / 'turbine.yaml').read_text()
+    line = next(ln for ln in text.splitlines() if ln.strip().startswith(f'{key}:'))
+    path = tmp_path / 'turbine.yaml'
+    path.write_text(text.replace(line, f'      {key}: {value}'))
+    for reader in (lambda: load_turbine(path),
+                   lambda: prepare_run(tmp_path / 'run', turbine=str(path))):
+        _refused(reader, str(path), f'turbine.{key}', 'must be between 1e-06 and 1e+12',
+                 'physical size')

@@ -51,6 +51,14 @@ PARAMETER_UNITS = {
 # Betz limit: no rotor extracts more than 16/27 of the wind power.
 _BETZ_LIMIT = 16.0 / 27.0
 
+#: Magnitudes a parameter may have, in its SI unit (or degrees): every value of a real
+#: turbine lies far inside, and within them the model's products and quotients of up to a
+#: few parameters (J_g N_g^2, D_s / (J_g N_g^2), rho pi R^5 / lambda^3, ...) stay finite
+#: and non-zero in floating point. A positive parameter must be at least ``MIN_MAGNITUDE``
+#: (a pitch limit may be 0), every parameter at most ``MAX_MAGNITUDE``.
+MIN_MAGNITUDE = 1e-6
+MAX_MAGNITUDE = 1e12
+
 
 @dataclass(frozen=True)
 class TurbineParameters:
@@ -172,8 +180,9 @@ class TurbineParameters:
         ------
         ValueError
             If a key is unknown or missing, a value is not a finite number,
-            or a value is outside its physical range.  The message names the
-            key (as ``turbine.<key>``), the value and the allowed range.
+            or a value is outside its physical range (or the magnitudes
+            :data:`MIN_MAGNITUDE` to :data:`MAX_MAGNITUDE`).  The message names
+            the key (as ``turbine.<key>``), the value and the allowed range.
 
         """
         where = f'{source}: ' if source else ''
@@ -270,7 +279,11 @@ class TurbineParameters:
 
 
 def _check_range(key, value, values, where):
-    """Raise ValueError if ``value`` is outside the range allowed for ``key``."""
+    """Raise ValueError if ``value`` is outside the range allowed for ``key``.
+
+    Besides its own range (> 0, the pitch and speed orderings, the Betz limit) every value
+    lies within :data:`MIN_MAGNITUDE` and :data:`MAX_MAGNITUDE`.
+    """
     unit = PARAMETER_UNITS[key]
     name = f'{where}{SECTION}.{key} = {value:g} is invalid'
     if key == 'min_pitch_deg':
@@ -291,6 +304,12 @@ def _check_range(key, value, values, where):
                              f'rated_generator_speed ({high:g}) [{unit}]')
     elif not value > 0.0:
         raise ValueError(f'{name}: must be > 0 [{unit}]')
+    positive = key not in ('min_pitch_deg', 'max_pitch_deg')
+    if value > MAX_MAGNITUDE or (positive and value < MIN_MAGNITUDE):
+        low = f'{MIN_MAGNITUDE:g}' if positive else '0'
+        raise ValueError(f'{name}: must be between {low} and {MAX_MAGNITUDE:g} [{unit}] '
+                         f'(beyond, the model\'s products and quotients of parameters '
+                         f'overflow or vanish); give a value of physical size')
 
 
 def load_turbine_parameters(path=None):
