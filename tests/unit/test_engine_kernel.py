@@ -32,6 +32,9 @@ CASES = [
     Case('qsmc', 2, False, 'estimator'),
     Case('swtc', 2, False, 'estimator'),
     Case('pi', 3, True, 'estimator', 'turbulent'),
+    Case('qft', 2, True, 'true'),
+    Case('qft', 3, False, 'anemometer'),
+    Case('qft', 2, False, 'estimator', 'turbulent'),
     Case('swtc', 3, False, 'true'),                 # no pitch in Region III: an overspeed
 ]
 

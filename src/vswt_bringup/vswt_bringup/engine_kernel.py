@@ -28,6 +28,7 @@ from vswt_common import topics
 from vswt_common.jit import kernel
 from vswt_controller._blas import dot
 from vswt_controller.pi import pi_law
+from vswt_controller.qft import lti_step
 from vswt_controller.smc import D_OK, sliding_step
 from vswt_controller.swtc import swtc_law
 from vswt_observers.nfdo import ESTIMATE_ROW, nfdo_advance
@@ -38,7 +39,7 @@ from vswt_plant.integrate import advance_period
 from vswt_plant.model import plant_outputs, uncertainty_term_into
 
 #: Law kinds of the kernel.
-LAW_SWTC, LAW_SLIDING, LAW_PI = 0, 1, 2
+LAW_SWTC, LAW_SLIDING, LAW_PI, LAW_QFT = 0, 1, 2, 3
 
 #: Sources of the control side's wind: the true wind, the anemometer, the wind estimator.
 WIND_TRUE, WIND_ANEMOMETER, WIND_ESTIMATOR = 0, 1, 2
@@ -65,10 +66,10 @@ ICARRY_SIZE = 2
  L_DAMPING, L_EFFICIENCY, L_RATIO) = range(10)
 LIMITS_SIZE = 10
 
-# slots of ``law_prm`` (PI, eq. 85)
+# slots of ``law_prm`` (PI, eq. 85, and QFT, eq. 86)
 (P_KP, P_KI, P_SCALE, P_LOWER, P_UPPER, P_CLAMP, P_RATED_TORQUE, P_REFERENCE, P_CONVENTION,
- P_GENERATOR_SIDE, P_GEAR_RATIO) = range(11)
-LAW_PRM_SIZE = 11
+ P_GENERATOR_SIDE, P_GEAR_RATIO, Q_REGION, Q_TSR, Q_RADIUS, Q_MIN_PITCH, Q_D) = range(16)
+LAW_PRM_SIZE = 16
 
 # flags of ``flags``
 (F_LAW, F_SMO, F_NFDO, F_FEEDBACK, F_LAW_DISTURBANCE, F_UNCERTAINTY, F_LIMITS_FAULT,
@@ -109,6 +110,7 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, icarry, plant_wind, hub
                 smo_buf, nfdo_buf, x_hat, d_prev, zeros,
                 u, lower, upper, cfg, prm, powers, samples, count, offsets, matrices,
                 net_a, w_a, net_b, w_b, net_c, w_c, scratch, law_out, law_prm,
+                qft_a, qft_b, qft_c, qft_modes, qft_state, qft_new, qft_scratch, qft_out,
                 true_wind, control_wind, speed, command, truth, state_estimate,
                 disturbance_estimate, counts):
     """Run steps ``k0`` .. ``k1 - 1`` of the core engine's loop, in its order.
@@ -233,6 +235,24 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, icarry, plant_wind, hub
                                         law_prm[P_UPPER], period_s, law_prm[P_CLAMP] != 0.0)
             carry[K_INTEGRAL] = integral
             torque = law_prm[P_RATED_TORQUE]
+        elif law == LAW_QFT:
+            region2 = law_prm[Q_REGION] == 2.0
+            # QftController.reference: eq. (24) in Region II, the rated speed in Region III
+            reference = (law_prm[Q_TSR] * v_ctrl / law_prm[Q_RADIUS] if region2
+                         else law_prm[P_REFERENCE])
+            e = _speed_error(y, reference, law_prm[P_CONVENTION], law_prm[P_GENERATOR_SIDE],
+                             law_prm[P_GEAR_RATIO])
+            if not math.isfinite(e):
+                return FAULT_LAW_INPUT, k
+            lti_step(e, qft_a, qft_b, qft_c, law_prm[Q_D], law_prm[P_LOWER], law_prm[P_UPPER],
+                     law_prm[P_CLAMP] != 0.0, qft_modes, qft_state, qft_new, qft_scratch,
+                     qft_out)
+            if region2:
+                pitch = law_prm[Q_MIN_PITCH]
+                torque = qft_out[0]
+            else:
+                pitch = qft_out[0] * law_prm[P_SCALE]
+                torque = law_prm[P_RATED_TORQUE]
         else:
             sliding_step(y, v_ctrl, x_hat, d_prev if law_dist else zeros, u, lower, upper,
                          cfg, prm, powers, samples, count, offsets, matrices, net_a, w_a,
@@ -295,14 +315,14 @@ def unsupported(loop) -> str | None:
     """
     import os
 
-    from vswt_controller.steps import PiStep, QsmcStep, SmcStep, SwtcStep
+    from vswt_controller.steps import PiStep, QftStep, QsmcStep, SmcStep, SwtcStep
     if os.environ.get('VSWT_ENGINE_KERNEL', '1').strip() in ('0', 'false', 'no', 'off'):
         return 'VSWT_ENGINE_KERNEL=0'
     if not (loop.wind.publish_control_wind or loop.anemometer is not None
             or loop.estimator is not None):
         return 'no source of the control-side wind'
     kind = type(loop.law)
-    if kind not in (SwtcStep, PiStep, SmcStep, QsmcStep):
+    if kind not in (SwtcStep, PiStep, QftStep, SmcStep, QsmcStep):
         return f'the law {loop.controller!r} has no compiled loop'
     sliding = kind in (SmcStep, QsmcStep)
     if sliding and (loop.smo is None or loop.nfdo is None):
@@ -314,6 +334,11 @@ def unsupported(loop) -> str | None:
     if any(p != loop.period_s for p in periods):
         return 'a node with another control period'
     return None
+
+
+#: What the kernel is given for the QFT's arrays when the law is another (never read).
+_QFT_DUMMIES = (np.zeros((1, 1)), np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64),
+                np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(2))
 
 
 def _like(a) -> np.ndarray:
@@ -351,7 +376,7 @@ class FusedRun:
     """
 
     def __init__(self, loop):
-        from vswt_controller.steps import PiStep, SwtcStep
+        from vswt_controller.steps import PiStep, QftStep, SwtcStep
         self.loop = loop
         plant, turbine = loop.plant, loop.turbine
         n = loop.steps
@@ -364,10 +389,10 @@ class FusedRun:
             self.tables[topic] = table
         self.counts = np.array([len(rows.get(t, ())) for t in TOPIC_ORDER], dtype=np.int64)
         kind = type(loop.law)
-        sliding = kind not in (SwtcStep, PiStep)
+        sliding = kind not in (SwtcStep, PiStep, QftStep)
         self.flags = np.zeros(FLAGS_SIZE, dtype=np.int64)
-        self.flags[F_LAW] = (LAW_SWTC if kind is SwtcStep else LAW_PI if kind is PiStep
-                             else LAW_SLIDING)
+        self.flags[F_LAW] = {SwtcStep: LAW_SWTC, PiStep: LAW_PI,
+                             QftStep: LAW_QFT}.get(kind, LAW_SLIDING)
         self.flags[F_SMO] = loop.smo is not None
         self.flags[F_NFDO] = loop.nfdo is not None
         self.flags[F_FEEDBACK] = loop.smo is not None and bool(loop.smo.feedback)
@@ -385,8 +410,11 @@ class FusedRun:
         self.law_prm = np.zeros(LAW_PRM_SIZE)
         self.carry = np.zeros(CARRY_SIZE)
         self.icarry = np.zeros(ICARRY_SIZE, dtype=np.int64)
+        self.qft_arrays = _QFT_DUMMIES
         if kind is PiStep:
             self._pi_arguments(loop.law.law)
+        if kind is QftStep:
+            self._qft_arguments(loop.law.law)
         if kind is SwtcStep:            # the arguments of swtc_torque's kernel call
             from vswt_controller.swtc import optimal_gain
             law = loop.law.law
@@ -481,13 +509,35 @@ class FusedRun:
                                     *self.plant_buffers, self.anemometer_buf,
                                     self.estimator_buf, self.estimator_x, self.smo_buf,
                                     self.nfdo_buf, self.x_hat, self.d_prev, self.zeros,
-                                    *self.law_arrays, self.law_prm, *tables, self.counts)
+                                    *self.law_arrays, self.law_prm, *self.qft_arrays,
+                                    *tables, self.counts)
             if fault != OK:
                 self._hand_back(at + 1, speeds(at * period_ns)[0])
                 return self._fault(fault, at)
             k = k_end
         self._hand_back(n, plant_wind[(n - 1) % CHUNK] if n > k_start else None)
         return None
+
+    def _qft_arguments(self, law) -> None:
+        """Fill :attr:`law_prm` and :attr:`qft_arrays` as ``QftController.step`` does."""
+        from vswt_controller.qft import ERROR_CONVENTIONS, ERROR_SIDES
+        settings, turbine = law.qft, self.loop.turbine
+        if settings.error not in ERROR_CONVENTIONS or settings.error_side not in ERROR_SIDES:
+            raise ValueError(f'qft: error {settings.error!r} on side {settings.error_side!r}')
+        (Ad, Bd, Cd, Dd, lower, upper, clamp, modes, state, new, scratch,
+         out) = law.filter.kernel_arguments()
+        prm = self.law_prm
+        prm[Q_REGION], prm[Q_D] = law.region, Dd
+        prm[P_LOWER], prm[P_UPPER], prm[P_CLAMP] = lower, upper, clamp
+        prm[P_SCALE] = law.scale
+        prm[P_RATED_TORQUE] = float(turbine.rated_generator_torque)
+        prm[P_REFERENCE] = float(turbine.rated_rotor_speed)
+        prm[Q_TSR], prm[Q_RADIUS] = turbine.optimal_tip_speed_ratio, turbine.rotor_radius
+        prm[Q_MIN_PITCH] = float(turbine.min_pitch_deg)
+        prm[P_CONVENTION] = 1.0 if settings.error == 'measured_minus_reference' else -1.0
+        prm[P_GENERATOR_SIDE] = settings.error_side == 'generator'
+        prm[P_GEAR_RATIO] = turbine.gear_ratio
+        self.qft_arrays = (Ad, Bd, Cd, modes, state, new, scratch, out)
 
     def _noise(self, k: int, k_end: int) -> np.ndarray:
         """Draw the anemometer's noise of its samples among steps ``k`` .. ``k_end - 1``."""
@@ -553,8 +603,9 @@ class FusedRun:
             return loop.stop(k, 'wind_estimator', reason or 'estimate is not finite')
         if fault == FAULT_EKF:
             raise ValueError(loop.estimator.estimator.divergence_message())
-        if fault == FAULT_LAW_INPUT:
-            raise ValueError(f'rotor speed {loop.plant.sim.state[0]!r} must be finite')
+        if fault == FAULT_LAW_INPUT:            # the error of the comparator's input
+            raise ValueError(f'{loop.controller}: the speed error of step {k} is not finite '
+                             f'(control-side wind {self.tables[topics.WIND][k, 0]!r})')
         if fault == FAULT_LAW:
             from vswt_controller.smc import D_S_BAR
             law = loop.law.law

@@ -272,6 +272,18 @@ class LtiFilter:
         self.state = np.zeros_like(self.state) if state is None else \
             np.asarray(state, dtype=float).reshape(self.state.shape).copy()
 
+    def kernel_arguments(self) -> tuple:
+        """Return the arguments of :func:`lti_step` after ``e``: the filter's own arrays.
+
+        ``(Ad, Bd, Cd, Dd, lower, upper, clamp, modes, state, new, scratch, out)``; the state
+        is advanced in place (made a contiguous float64 array first, as :meth:`step` does).
+        """
+        if self.state.dtype != np.float64 or not self.state.flags.c_contiguous:
+            self.state = np.ascontiguousarray(self.state, dtype=float)
+        Ad, Bd, Cd, Dd = self.discrete
+        return (Ad, Bd, Cd, Dd, self.lower, self.upper, self.anti_windup == 'clamp',
+                self._modes, self.state, self._new, self._scratch, self._out)
+
     def output(self, error):
         """Unsaturated output ``C x + D e`` for the current state (no update)."""
         _, _, Cd, Dd = self.discrete
