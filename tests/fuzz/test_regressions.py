@@ -260,3 +260,22 @@ def test_a_turbine_value_beyond_physical_size_is_a_config_error(tmp_path, key, v
                    lambda: prepare_run(tmp_path / 'run', turbine=str(path))):
         _refused(reader, str(path), f'turbine.{key}', 'must be between 1e-06 and 1e+12',
                  'physical size')
+
+
+@pytest.mark.parametrize('params, needles', [
+    # fuzz: region2.numerator left out (the default, degree 2) over a denominator of degree 1
+    # -> ValueError "the transfer function must be proper" from the law's filter
+    ('region2.denominator: [1.468, 0.0]',
+     ('region2.numerator', 'region2.denominator', 'must be proper', 'degree <= 1')),
+    ('region2.denominator: [0.0, 0.0]', ('region2.denominator', 'denominator is zero')),
+    ('region2.denominator: [5.0e-324, 1.0, 0.0]', ('region2.denominator', 'overflow')),
+])
+def test_a_qft_transfer_function_that_is_not_proper_is_a_config_error(tmp_path, params,
+                                                                       needles):
+    path = tmp_path / 'qft.yaml'
+    path.write_text(f'qft:\n  ros__parameters:\n    {params}\n')
+    _refused(lambda: prepare_run(tmp_path / 'run', scenario=str(CONFIG / 'scenarios' /
+                                                              'region2.yaml'),
+                                 controller='qft', extra_files=[str(path)], horizon=0.1),
+             *needles)
+

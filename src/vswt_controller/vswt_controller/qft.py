@@ -66,8 +66,8 @@ from vswt_common.parameters import check_fields, param
 
 from ._blas import dot, gemv
 
-__all__ = ['LtiFilter', 'QftParameters', 'QftController', 'REGION2_NUMERATOR',
-           'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
+__all__ = ['LtiFilter', 'QftParameters', 'QftController', 'transfer_function_problem',
+           'REGION2_NUMERATOR', 'REGION2_DENOMINATOR', 'REGION3_NUMERATOR', 'REGION3_DENOMINATOR',
            'ERROR_CONVENTIONS', 'ERROR_SIDES', 'PITCH_UNITS', 'speed_error']
 
 #: Eq. (86a): T_g,ref(s) / e(s), Region II [N m per rad/s].
@@ -124,6 +124,35 @@ def speed_error(rotor_speed, reference, convention, side='rotor', gear_ratio=1.0
     if side == 'generator':
         return float(gear_ratio) * e
     raise ValueError(f'error side {side!r} is invalid: must be one of {", ".join(ERROR_SIDES)}')
+
+
+def transfer_function_problem(numerator, denominator) -> str | None:
+    """Return why ``numerator / denominator`` is no proper transfer function, or None.
+
+    The coefficients are in descending powers of s, leading zeros ignored. The reason ends
+    with the fix: a zero denominator, a numerator of higher degree than the denominator
+    (not proper: no state-space realisation), or coefficients that overflow when divided
+    by the leading coefficient of the denominator.
+    """
+    num = np.atleast_1d(np.asarray(numerator, dtype=float))
+    den = np.atleast_1d(np.asarray(denominator, dtype=float))
+    if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
+        return 'the coefficients must be finite; give finite numbers'
+    den = np.trim_zeros(den, 'f')
+    num = np.trim_zeros(num, 'f') if np.any(num) else np.zeros(1)
+    if den.size == 0:
+        return 'the denominator is zero; give a polynomial with a non-zero coefficient'
+    if num.size > den.size:
+        return (f'the transfer function must be proper: numerator degree {num.size - 1} > '
+                f'denominator degree {den.size - 1}; give a numerator of degree <= '
+                f'{den.size - 1} or a denominator of degree >= {num.size - 1} (descending '
+                f'powers of s)')
+    with np.errstate(all='ignore'):
+        scaled = np.concatenate([num, den]) / den[0]
+    if not np.all(np.isfinite(scaled)):
+        return (f'the coefficients divided by the leading one of the denominator '
+                f'({den[0]:g}) overflow; scale them to a common range')
+    return None
 
 
 def _modal_form(A, B, C, rtol=1e-9):
@@ -219,17 +248,12 @@ class LtiFilter:
 
     def __init__(self, numerator, denominator, period, method='zoh', lower=-math.inf,
                  upper=math.inf, anti_windup='clamp'):
+        problem = transfer_function_problem(numerator, denominator)
+        if problem:
+            raise ValueError(problem)
         num = np.atleast_1d(np.asarray(numerator, dtype=float))
-        den = np.atleast_1d(np.asarray(denominator, dtype=float))
-        if not (np.all(np.isfinite(num)) and np.all(np.isfinite(den))):
-            raise ValueError('transfer function coefficients must be finite')
-        den = np.trim_zeros(den, 'f')
+        den = np.trim_zeros(np.atleast_1d(np.asarray(denominator, dtype=float)), 'f')
         num = np.trim_zeros(num, 'f') if np.any(num) else np.zeros(1)
-        if den.size == 0:
-            raise ValueError('the denominator must not be zero')
-        if num.size > den.size:
-            raise ValueError(f'the transfer function must be proper: numerator degree '
-                             f'{num.size - 1} > denominator degree {den.size - 1}')
         if not period > 0.0:
             raise ValueError(f'period = {period!r} must be > 0 [s]')
         if method not in DISCRETIZATIONS:
@@ -249,7 +273,13 @@ class LtiFilter:
         A, B, C, D = signal.tf2ss(num, den)
         A, B, C, self.modal = _modal_form(A, B, C)
         self.continuous = (A, B, C, D)
-        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), self.period, method=method)
+        with np.errstate(all='ignore'):
+            Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), self.period,
+                                                     method=method)
+        if not all(np.all(np.isfinite(m)) for m in (Ad, Bd, Cd, Dd)):
+            raise ValueError(f'the filter discretised at the period {self.period:g} s is '
+                             f'not finite (its poles are too fast for the period); give '
+                             f'slower poles or a shorter period')
         self.discrete = (Ad, Bd.reshape(-1), Cd.reshape(-1), float(Dd.reshape(-1)[0]))
         poles = np.linalg.eigvals(A) if A.size else np.zeros(0)
         scale = max(1.0, float(np.max(np.abs(poles)))) if poles.size else 1.0
@@ -383,6 +413,14 @@ class QftParameters:
             if not getattr(self, f):
                 raise ConfigError(f'qft: {f.replace("_", ".")} = () is invalid: give the '
                                   f'polynomial\'s coefficients, descending powers of s')
+        for region in ('region2', 'region3'):
+            num = getattr(self, f'{region}_numerator')
+            den = getattr(self, f'{region}_denominator')
+            problem = transfer_function_problem(num, den)
+            if problem:
+                raise ConfigError(f'qft: {region}.numerator = {list(num)!r} over '
+                                  f'{region}.denominator = {list(den)!r} is invalid: '
+                                  f'{problem}')
 
     @classmethod
     def from_mapping(cls, mapping):
@@ -431,8 +469,13 @@ class QftController:
             num, den = q.region3_numerator, q.region3_denominator
             self.scale = 180.0 / math.pi if q.pitch_units == 'rad' else 1.0
             lower, upper = params.min_pitch_deg / self.scale, params.max_pitch_deg / self.scale
-        self.filter = LtiFilter(num, den, period, method=q.discretization, lower=lower,
-                                upper=upper, anti_windup=q.anti_windup)
+        try:
+            self.filter = LtiFilter(num, den, period, method=q.discretization, lower=lower,
+                                    upper=upper, anti_windup=q.anti_windup)
+        except ValueError as exc:
+            raise ConfigError(f'qft: region{self.region}.numerator = {list(num)!r} over '
+                              f'region{self.region}.denominator = {list(den)!r}: '
+                              f'{exc}') from None
 
     def reference(self, wind_speed):
         """omega_ref [rad/s]: eq. (24) in Region II, the rated speed in Region III."""
