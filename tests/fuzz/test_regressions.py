@@ -279,3 +279,32 @@ def test_a_qft_transfer_function_that_is_not_proper_is_a_config_error(tmp_path, 
                                  controller='qft', extra_files=[str(path)], horizon=0.1),
              *needles)
 
+
+def _at_stack_depth(depth, call):
+    """Return ``call()`` made ``depth`` frames deeper than here."""
+    return call() if depth <= 0 else _at_stack_depth(depth - 1, call)
+
+
+@pytest.mark.parametrize('text', [b'a: ' + b'{b: ' * 50000 + b'1' + b'}' * 50000 + b'\n',
+                                  b'a: ' + b'[' * 5000 + b']' * 5000 + b'\n',
+                                  b''.join(b'  ' * i + b'k:\n' for i in range(1000)) + b'v\n'])
+def test_a_deeply_nested_metadata_yaml_is_the_same_bag_error_at_any_stack_depth(
+        core_run, tmp_path, text):
+    # fuzz: metadata.yaml b'a: {b: {b: ...' 50000 deep (and 5000 nested lists) -> PyYAML's
+    # RecursionError in vswt info, report and replay, at a depth that depended on the stack
+    bag = _copy_bag(core_run, tmp_path, lambda d: d)
+    (bag / 'metadata.yaml').write_bytes(text)
+    messages = set()
+    for depth in (0, 600):
+        with pytest.raises(bagmod.BagError) as info:
+            _at_stack_depth(depth, lambda: bagmod.read_bag_summary(bag))
+        messages.add(str(info.value))
+        with pytest.raises(bagmod.BagError) as info:
+            _at_stack_depth(depth, lambda: replay_plan(replay_args(str(bag))))
+        messages.add(str(info.value))
+    (message,) = messages
+    assert one_line(message) and 'nested deeper than 64 levels' in message, message
+    assert 'metadata.yaml' in message and 'restore it or delete it' in message, message
+    for command in ('info', 'report'):
+        code, err = _main([command, str(bag)])
+        assert code == 2 and one_line(err) and 'nested deeper than 64 levels' in err, err

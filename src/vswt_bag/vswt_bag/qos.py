@@ -9,6 +9,8 @@ from typing import Any
 
 import yaml
 
+from .metadata import load_yaml_text
+
 # --------------------------------------------------------------------------------------------
 # QoS profiles (rosbag2_storage qos.cpp, metadata version 9)
 # --------------------------------------------------------------------------------------------
@@ -224,7 +226,7 @@ def parse_qos_profiles_yaml(text: str | Sequence[Any]) -> list[QosProfile]:
         if not text.strip():
             return []
         try:
-            data = yaml.safe_load(text)
+            data = load_yaml_text(text)
         except yaml.YAMLError as exc:
             raise ValueError(f'offered_qos_profiles is not valid YAML: {exc}') from None
     else:

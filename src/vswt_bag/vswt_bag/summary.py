@@ -18,7 +18,13 @@ from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import breakup_chunk
 
 from .errors import BagError
-from .metadata import MCAP_MAGIC, MESSAGE_ENCODING, METADATA_FILENAME, STORAGE_ID
+from .metadata import (
+    MCAP_MAGIC,
+    MESSAGE_ENCODING,
+    METADATA_FILENAME,
+    STORAGE_ID,
+    load_yaml_text,
+)
 
 # --------------------------------------------------------------------------------------------
 # Reading
@@ -146,7 +152,7 @@ def resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str,
     md_path = root / METADATA_FILENAME
     if md_path.is_file():
         try:
-            loaded = yaml.safe_load(md_path.read_text(encoding='utf-8'))
+            loaded = load_yaml_text(md_path.read_text(encoding='utf-8'))
         except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
             raise BagError(
                 f'{md_path} is not readable YAML ({" ".join(str(exc).split())[:200]}); '
