@@ -308,3 +308,42 @@ def test_a_deeply_nested_metadata_yaml_is_the_same_bag_error_at_any_stack_depth(
     for command in ('info', 'report'):
         code, err = _main([command, str(bag)])
         assert code == 2 and one_line(err) and 'nested deeper than 64 levels' in err, err
+
+
+@pytest.mark.parametrize('line, value, needles', [
+    # fuzz: scenario: null -> TypeError from os.path.join in find_config
+    ('scenario', 'null', ('scenario is null', 'give scenario')),
+    # fuzz: horizon: null -> TypeError: '>=' not supported between 'float' and 'NoneType'
+    ('horizon', 'null', ('horizon is null', 'give horizon')),
+])
+def test_a_required_campaign_key_given_as_null_is_a_config_error(tmp_path, line, value,
+                                                                  needles):
+    text = (CONFIG / 'campaigns' / 'smoke.yaml').read_text()
+    old = next(ln for ln in text.splitlines() if ln.startswith(f'{line}:'))
+    path = tmp_path / 'campaign.yaml'
+    path.write_text(text.replace(old, f'{line}: {value}'))
+    _refused(lambda: campaign_cases(path), str(path), *needles)
+
+
+def test_an_optional_campaign_key_given_as_null_takes_its_default(tmp_path):
+    text = (CONFIG / 'campaigns' / 'smoke.yaml').read_text()
+    old = next(ln for ln in text.splitlines() if ln.startswith('transient:'))
+    path = tmp_path / 'campaign.yaml'
+    path.write_text(text.replace(old, 'transient: null'))
+    assert {case.transient for case in campaign_cases(path)} == {10.0}
+
+
+@pytest.mark.parametrize('wind, needles', [
+    # fuzz: overrides: {wind: {'': null, null: null}} -> TypeError: '<' not supported
+    # between 'NoneType' and 'str' (json.dumps(sort_keys=True) of the case's identity)
+    ("\n    ? ''\n    : null\n    null: null", ('overrides.wind', 'None is not a string')),
+    ('\n    a: 2001-12-14', ('overrides.wind.a', 'date is no parameter value')),
+    ('\n    a: [[1.0]]', ('overrides.wind.a', "a parameter's list holds")),
+])
+def test_campaign_overrides_of_other_types_are_a_config_error(tmp_path, wind, needles):
+    text = (CONFIG / 'campaigns' / 'dlc11.yaml').read_text()
+    path = tmp_path / 'campaign.yaml'
+    path.write_text(text.replace('  wind: {turbulence.duration: 720.0}', f'  wind:{wind}'))
+    assert path.read_text() != text
+    _refused(lambda: campaign_cases(path), str(path), *needles)
+

@@ -101,8 +101,49 @@ class Campaign:
         return self.data['name'] or os.path.splitext(os.path.basename(self.path))[0]
 
 
+#: What a required key gives, for the error of one left out or null.
+_REQUIRED_TEXT = {
+    'scenario': 'scenario, the base scenario (a path, or one under config/, e.g. '
+                'scenarios/turbulent.yaml)',
+    'controllers': 'controllers, a list of controller names (e.g. [rosco, qft])',
+    'mean_speeds': 'mean_speeds, the bin centres [m/s] (e.g. [8.0, 14.0])',
+    'horizon': 'horizon, the simulated time of each case [s] (e.g. 600.0)',
+}
+
+
 def _fail(path: str, text: str) -> ConfigError:
     return ConfigError(f'{path}: {text}')
+
+
+def _overrides_problem(value: Any, where: str) -> str | None:
+    """Return what is wrong in ``overrides`` (or a mapping or value in it), or None.
+
+    Node sections and parameter names are strings (nested mappings are dotted names, as
+    in a parameter file); values are what a parameter file holds: numbers, booleans,
+    strings and lists of them.
+    """
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if not isinstance(key, str):
+                return (f'{where}: the name {key!r} is not a string; name a node section or '
+                        f'a parameter (quote it)')
+            problem = _overrides_problem(item, f'{where}.{key}')
+            if problem:
+                return problem
+        return None
+    if isinstance(value, list):
+        for item in value:
+            if isinstance(item, (dict, list)):
+                return (f'{where} = {value!r} is invalid: a parameter\'s list holds numbers, '
+                        f'booleans or strings')
+            problem = _overrides_problem(item, where)
+            if problem:
+                return problem
+        return None
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return None
+    return (f'{where} = {value!r} is invalid: give a number, boolean, string or list '
+            f'(a {type(value).__name__} is no parameter value)')
 
 
 def available_campaigns() -> list[str]:
@@ -135,6 +176,13 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
                               f'config/campaigns/{path}.yaml; choose one of: '
                               f'{", ".join(available_campaigns()) or "(none)"}') from None
     data = read_mapping(path, 'campaign file', REQUIRED_KEYS, CAMPAIGN_KEYS, 'a campaign')
+    # a key given as null is a key left out: an optional one takes its default, a required
+    # one is missing
+    data = {k: v for k, v in data.items() if v is not None}
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if missing:
+        raise _fail(path, f'{", ".join(missing)} {"is" if len(missing) == 1 else "are"} '
+                          f'null; give {"; ".join(_REQUIRED_TEXT[k] for k in missing)}')
     full = {**OPTIONAL_KEYS, **data}
     # the values of a campaign file are checked as a parameter file's (config.Param): one
     # validation style, one error form ("FILE: key = value is invalid: must be ...")
@@ -182,6 +230,9 @@ def load_campaign(path: str, what: str = 'campaign') -> Campaign:
             isinstance(v, dict) for v in full['overrides'].values()):
         raise _fail(path, 'overrides must map node sections to parameters, e.g. '
                           '{plant: {substeps: 4}}')
+    problem = _overrides_problem(full['overrides'], 'overrides')
+    if problem:
+        raise _fail(path, problem)
     try:
         cs.bin_edges([float(v) for v in speeds], full['cut_in'], full['cut_out'])
     except ValueError as exc:
