@@ -347,3 +347,12 @@ def test_campaign_overrides_of_other_types_are_a_config_error(tmp_path, wind, ne
     assert path.read_text() != text
     _refused(lambda: campaign_cases(path), str(path), *needles)
 
+
+def test_tuning_cases_that_are_not_lists_are_a_config_error(tmp_path):
+    # fuzz: cases.seeds: null in a tuning file -> TypeError: 'NoneType' object is not iterable
+    text = (CONFIG / 'tuning' / 'qsmc.yaml').read_text()
+    path = tmp_path / 'tuning.yaml'
+    for line, value in (('seeds', 'null'), ('seeds', '3'), ('mean_speeds', 'null')):
+        old = next(ln for ln in text.splitlines() if ln.strip().startswith(f'{line}:'))
+        path.write_text(text.replace(old, f'  {line}: {value}'))
+        _refused(lambda: tuning_cases(path), str(path), f'cases.{line} = ', 'must be a list')

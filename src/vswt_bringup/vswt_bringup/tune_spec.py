@@ -166,6 +166,10 @@ def load_tuning(path: str) -> TuningSpec:
     if bad:
         raise _fail(path, f'cases: unknown key(s) {", ".join(map(str, bad))} (cases may have '
                           f'{", ".join(CASE_KEYS)})')
+    for key, example in (('mean_speeds', '[6.0, 8.0, 10.0]'), ('seeds', '[101, 102]')):
+        if not isinstance(cases[key], list):
+            raise _fail(path, f'cases.{key} = {cases[key]!r} is invalid: must be a list '
+                              f'(e.g. {key}: {example})')
     name = d['name'] or os.path.splitext(os.path.basename(path))[0]
     spec = TuningSpec(os.path.abspath(path), str(name), str(d['description']), ctrl,
                       int(d['region']), d['variant'], free, dict(cases), objectives,
