@@ -35,6 +35,14 @@ CASES = [
     Case('qft', 2, True, 'true'),
     Case('qft', 3, False, 'anemometer'),
     Case('qft', 2, False, 'estimator', 'turbulent'),
+    # the full-range laws on the through-rated step: a switch up and one down
+    Case('swtc_pi', 0, False, 'true'),
+    Case('swtc_pi', 0, True, 'estimator'),
+    Case('qft_full', 0, True, 'anemometer'),
+    Case('qft_full', 0, False, 'true'),
+    Case('smc_full', 0, True, 'estimator'),
+    Case('qsmc_full', 0, False, 'true'),
+    Case('qsmc_full', 0, True, 'anemometer'),
     Case('swtc', 3, False, 'true'),                 # no pitch in Region III: an overspeed
 ]
 
@@ -67,8 +75,9 @@ def _differences(a, b) -> tuple[int, list[str]]:
 
 @pytest.mark.parametrize('case', CASES, ids=lambda c: c.name)
 def test_the_compiled_loop_equals_the_python_loop(case, tmp_path, monkeypatch):
-    code, message, compiled, stats = _run(case, tmp_path, monkeypatch, True)
-    code_py, message_py, python, stats_py = _run(case, tmp_path, monkeypatch, False)
+    horizon = 20.0 if case.region == 0 else 12.0     # the through-rated step's two switches
+    code, message, compiled, stats = _run(case, tmp_path, monkeypatch, True, horizon)
+    code_py, message_py, python, stats_py = _run(case, tmp_path, monkeypatch, False, horizon)
     assert stats['loop'] == 'compiled'
     assert stats_py['loop'] == 'python (VSWT_ENGINE_KERNEL=0)'
     assert (code, message, stats['steps']) == (code_py, message_py, stats_py['steps'])
@@ -80,7 +89,13 @@ def test_the_compiled_loop_equals_the_python_loop(case, tmp_path, monkeypatch):
         assert code == engine.EXIT_FAULT and 'rotor overspeed' in message, message
         assert python.count('/truth/plant_state') == stats['steps'] + 1
     else:
-        assert code == 0 and steps == 1200
+        assert code == 0 and steps == round(horizon / 0.01)
+    # a full-range law's switches of region: the law's step of each runs in Python (the
+    # anemometer, in the rotor's wake, may read too little wind to switch up)
+    if case.region != 0:
+        assert stats['python_law_steps'] == 0
+    elif case.wind_measurement != 'anemometer':
+        assert stats['python_law_steps'] >= 2, stats['python_law_steps']
 
 
 def test_a_compiled_run_carries_its_state_into_the_objects(tmp_path, monkeypatch):

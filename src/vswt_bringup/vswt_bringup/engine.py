@@ -202,6 +202,8 @@ class CoreLoop:
         self.fault: tuple[str, str] | None = None     # (node, reason) of a fault
         #: Why the steps after step 0 ran in Python (None: in the compiled loop).
         self.fused_reason: str | None = 'a run of one step'
+        #: Steps of the compiled loop whose law ran in Python (a full-range law's switches).
+        self.python_law_steps = 0
 
     def close(self) -> None:
         """Release the law's resources (ROSCO's library)."""
@@ -230,7 +232,9 @@ class CoreLoop:
             from . import engine_kernel
             self.fused_reason = engine_kernel.unsupported(self)
             if self.fused_reason is None:
-                code = engine_kernel.FusedRun(self).run(1, progress)
+                fused = engine_kernel.FusedRun(self)
+                code = fused.run(1, progress)
+                self.python_law_steps = fused.python_steps
             else:
                 code = self._python_steps(1, self.steps, progress)
             if code is not None:
@@ -243,7 +247,7 @@ class CoreLoop:
         rec = self.recording.rows
         for topic in FIELDS_OF:
             rec.setdefault(topic, [])
-        self._inputs: dict = {}
+        self.inputs: dict = {}
         # the command held over the last period; none before step 0 (the observers start
         # from the measurement there, start(), and read it from step 1 on)
         self.u_held = np.full(2, np.nan)
@@ -283,7 +287,7 @@ class CoreLoop:
         saturate, held, turbine = self._saturate, self._held, self.turbine
         period_ns, controller = self.period_ns, self.controller
         publish_control = wind.publish_control_wind
-        inputs = self._inputs
+        inputs = self.inputs
         u_held, wind_prev = self.u_held, self.wind_prev
         disturbance: Any = self.disturbance
         x_hat: Any = self.x_hat
@@ -364,7 +368,8 @@ def run_core(graph, setups: dict, progress: bool = False) -> tuple[int, str, dic
              'steps_per_second': loop.steps_done / wall if wall > 0 else 0.0,
              'message': loop.message, 'exit_code': code, 'fault': loop.fault,
              'loop': ('compiled' if loop.fused_reason is None
-                      else f'python ({loop.fused_reason})')}
+                      else f'python ({loop.fused_reason})'),
+             'python_law_steps': loop.python_law_steps}
     return code, loop.message, stats, loop.recording
 
 

@@ -1,21 +1,28 @@
 """The core engine's whole loop as one compiled kernel: the same steps, without Python per step.
 
 :class:`vswt_bringup.engine.CoreLoop` steps a run's node steps one after the other, in
-Python: about ten calls, the truth and the conversions of every step. For the runs that
-campaigns and studies make most -- the control side reading the true wind, the plant under
-SWTC (eq. 84), or under SMC (63) / QSMC (68) on the SMO (25) and the NFDO (41)-(42) --
-:func:`fused_steps` runs those same steps in one numba kernel: it calls the very kernels
-the steps call (``advance_period``, ``plant_outputs``, ``uncertainty_term_into``,
-``smo_advance``, ``nfdo_advance``, ``sliding_step``, ``swtc_law``), on the very buffers the
-step objects hold, with the same float64 values in the same order, so the numbers are the
-graph's bit for bit (``tests/integration/test_engine_equality.py``). What the Python loop
-appends to lists, the kernel writes into preallocated arrays (:class:`FusedRecording`).
+Python: about ten calls, the truth and the conversions of every step. :func:`fused_steps`
+runs those same steps in one numba kernel for the laws of the paper -- SWTC (eq. 84), PI
+(85), QFT (86), SMC (63) and QSMC (68) on the SMO (25) and the NFDO (41)-(42), and the
+full-range laws made of them (``swtc_pi``, ``qft_full``, ``smc_full``, ``qsmc_full``) --
+under each control-side wind (true, the nacelle anemometer, the wind estimator). It calls
+the very kernels the steps call (``advance_period``, ``plant_outputs``,
+``uncertainty_term_into``, ``anemometer_step``, ``ekf_step``, ``smo_advance``,
+``nfdo_advance``, ``swtc_law``, ``pi_law``, ``lti_step``, ``sliding_step``,
+``differentiate``), on the very buffers the step objects hold, with the same float64 values
+in the same order, so the numbers are the graph's bit for bit
+(``tests/unit/test_engine_kernel.py`` against the Python loop,
+``tests/integration/test_engine_equality*.py`` against both graphs). What the Python loop
+appends to lists, the kernel writes into preallocated arrays
+(:attr:`vswt_bringup.engine.Recording.arrays`).
 
 Step 0 runs through the Python loop (it starts the observers and the law); the kernel takes
 steps 1 to N-1 in chunks, so that a stop signal and the progress line are seen between
-chunks as they are every 1,000 steps in the Python loop. A fault ends the kernel at its step
-with a code; :class:`FusedLoop` then gives the message the step objects would have given.
-ROS-free.
+chunks as they are every 1,000 steps in the Python loop. A full-range law's switch of
+region (a hand-over, rare) is one step of the law in Python: the kernel stops before the
+law, :class:`FusedRun` runs the law's step and the plant's, then the kernel goes on. A
+fault ends the kernel at its step with a code; :class:`FusedRun` then gives the message the
+step objects would have given. ROS-free: nothing here imports rclpy.
 """
 
 from __future__ import annotations
@@ -29,7 +36,7 @@ from vswt_common.jit import kernel
 from vswt_controller._blas import dot
 from vswt_controller.pi import pi_law
 from vswt_controller.qft import lti_step
-from vswt_controller.smc import D_OK, sliding_step
+from vswt_controller.smc import D_OK, differentiate, sliding_step
 from vswt_controller.swtc import swtc_law
 from vswt_observers.nfdo import ESTIMATE_ROW, nfdo_advance
 from vswt_observers.smo import DISTURBANCE_ROW, STATE_ROW, smo_advance
@@ -38,16 +45,17 @@ from vswt_plant.anemometer import anemometer_step
 from vswt_plant.integrate import advance_period
 from vswt_plant.model import plant_outputs, uncertainty_term_into
 
-#: Law kinds of the kernel.
+#: Law kinds of the kernel (of each of its two law slots).
 LAW_SWTC, LAW_SLIDING, LAW_PI, LAW_QFT = 0, 1, 2, 3
 
 #: Sources of the control side's wind: the true wind, the anemometer, the wind estimator.
 WIND_TRUE, WIND_ANEMOMETER, WIND_ESTIMATOR = 0, 1, 2
 
-#: Fault codes the kernel ends with (0: the chunk ran to its end).
+#: Codes the kernel ends with (OK: the chunk ran to its end; PYTHON_STEP: the law's step
+#: of this step is a full-range law's switch, to run in Python).
 (OK, FAULT_SMO, FAULT_NFDO_INPUT, FAULT_NFDO, FAULT_LAW, FAULT_COMMAND, FAULT_LIMITS,
  FAULT_WIND, FAULT_STATE, FAULT_OVERSPEED, FAULT_STALL, FAULT_ESTIMATE, FAULT_EKF,
- FAULT_LAW_INPUT) = range(14)
+ FAULT_LAW_INPUT, FAULT_SWITCH_WIND, PYTHON_STEP) = range(16)
 
 #: Columns of the arrays the kernel writes, by topic (the disturbance vector flattened).
 COLUMNS = {topics.TRUE_WIND: 2, topics.WIND: 2, topics.ROTOR_SPEED: 1, topics.COMMAND: 2,
@@ -55,31 +63,35 @@ COLUMNS = {topics.TRUE_WIND: 2, topics.WIND: 2, topics.ROTOR_SPEED: 1, topics.CO
 
 # scalar slots of the kernel's ``carry`` (the state that passes from step to step)
 (K_U0, K_U1, K_WIND_PREV, K_APPLIED0, K_APPLIED1, K_SATURATED, K_SIM_TIME, K_SMO_Y,
- K_SMO_TIME, K_INNOVATION, K_NFDO_TIME, K_INTEGRAL) = range(12)
-CARRY_SIZE = 12
-# integer slots of ``icarry``: the anemometer's steps, the next noise sample of the chunk
-I_ANEMOMETER_STEPS, I_NOISE = range(2)
-ICARRY_SIZE = 2
+ K_SMO_TIME, K_INNOVATION, K_NFDO_TIME, K_INTEGRAL, K_INTEGRAL2, K_FILTERED, K_REGION,
+ K_OFFSET0, K_OFFSET1, K_LAST0, K_LAST1) = range(19)
+CARRY_SIZE = 19
+# integer slots of ``icarry``: the anemometer's steps, the next noise sample of the chunk,
+# the steps left of a full-range law's command transfer
+I_ANEMOMETER_STEPS, I_NOISE, I_LEFT = range(3)
+ICARRY_SIZE = 3
 
 # slots of ``limits``
-(L_MIN_PITCH, L_MAX_PITCH, L_MAX_TORQUE, L_MAX_SPEED, L_MIN_SPEED, L_PERIOD, L_K_OPT,
- L_DAMPING, L_EFFICIENCY, L_RATIO) = range(10)
-LIMITS_SIZE = 10
+L_MIN_PITCH, L_MAX_PITCH, L_MAX_TORQUE, L_MAX_SPEED, L_MIN_SPEED, L_PERIOD = range(6)
+# the region switch of a full-range law (RegionSwitch)
+L_UP, L_DOWN, L_ALPHA = range(6, 9)
+LIMITS_SIZE = 9
 
-# slots of ``law_prm`` (PI, eq. 85, and QFT, eq. 86)
+# slots of a row of ``law_prm`` (a row per law slot): PI (85), QFT (86), SWTC (84), SMC/QSMC
 (P_KP, P_KI, P_SCALE, P_LOWER, P_UPPER, P_CLAMP, P_RATED_TORQUE, P_REFERENCE, P_CONVENTION,
- P_GENERATOR_SIDE, P_GEAR_RATIO, Q_REGION, Q_TSR, Q_RADIUS, Q_MIN_PITCH, Q_D) = range(16)
-LAW_PRM_SIZE = 16
+ P_GENERATOR_SIDE, P_GEAR_RATIO, Q_REGION, Q_TSR, Q_RADIUS, Q_MIN_PITCH, Q_D, W_K_OPT,
+ W_DAMPING, W_EFFICIENCY, W_RATIO, S_USE_DISTURBANCE) = range(21)
+LAW_PRM_SIZE = 21
 
 # flags of ``flags``
-(F_LAW, F_SMO, F_NFDO, F_FEEDBACK, F_LAW_DISTURBANCE, F_UNCERTAINTY, F_LIMITS_FAULT,
- F_SUBSTEPS, F_WIND, F_EVERY) = range(10)
-FLAGS_SIZE = 10
+(F_LAW, F_LAW2, F_FULL, F_TRANSFER_STEPS, F_IDLE_FIT, F_SMO, F_NFDO, F_FEEDBACK,
+ F_UNCERTAINTY, F_LIMITS_FAULT, F_SUBSTEPS, F_WIND, F_EVERY) = range(13)
+FLAGS_SIZE = 13
 
 
 @kernel(inline='always')
 def _clip(value, low, high):
-    """``min(max(value, low), high)`` as Python's: the first argument wins ties."""
+    """Return ``min(max(value, low), high)`` as Python's: the first argument wins ties."""
     m = low if low > value else value
     return high if high < m else m
 
@@ -103,33 +115,74 @@ def _speed_error(y, reference, convention, generator_side, gear_ratio):
     return gear_ratio * e if generator_side != 0.0 else e
 
 
+@kernel(inline='always')
+def _law_command(kind, y, v_ctrl, x_hat, d_prev, has_nfdo, zeros, prm, tmax, period_s,
+                 carry, integral_slot, sl, q):
+    """Return ``(code, pitch_ref_deg, generator_torque_ref)`` of one law slot's step.
+
+    The law step's ``compute`` (:mod:`vswt_controller.steps`): SWTC, PI, QFT on their
+    kernels with the arguments their objects give them; SMC/QSMC on ``sliding_step`` with
+    its arrays ``sl`` (``SlidingBase.kernel_arguments``). ``code`` is OK or a fault.
+    """
+    if kind == LAW_SWTC:
+        return OK, 0.0, swtc_law(y, prm[W_K_OPT], prm[W_DAMPING], prm[W_EFFICIENCY],
+                                 prm[W_RATIO], True, tmax)
+    if kind == LAW_PI:
+        e = _speed_error(y, prm[P_REFERENCE], prm[P_CONVENTION], prm[P_GENERATOR_SIDE],
+                         prm[P_GEAR_RATIO])
+        if not math.isfinite(e):
+            return FAULT_LAW_INPUT, 0.0, 0.0
+        pitch, _, integral = pi_law(e, carry[integral_slot], prm[P_SCALE], prm[P_KP],
+                                    prm[P_KI], prm[P_LOWER], prm[P_UPPER], period_s,
+                                    prm[P_CLAMP] != 0.0)
+        carry[integral_slot] = integral
+        return OK, pitch, prm[P_RATED_TORQUE]
+    if kind == LAW_QFT:
+        region2 = prm[Q_REGION] == 2.0
+        # QftController.reference: eq. (24) in Region II, the rated speed in Region III
+        reference = prm[Q_TSR] * v_ctrl / prm[Q_RADIUS] if region2 else prm[P_REFERENCE]
+        e = _speed_error(y, reference, prm[P_CONVENTION], prm[P_GENERATOR_SIDE],
+                         prm[P_GEAR_RATIO])
+        if not math.isfinite(e):
+            return FAULT_LAW_INPUT, 0.0, 0.0
+        lti_step(e, q[0], q[1], q[2], prm[Q_D], prm[P_LOWER], prm[P_UPPER],
+                 prm[P_CLAMP] != 0.0, q[3], q[4], q[5], q[6], q[7])
+        if region2:
+            return OK, prm[Q_MIN_PITCH], q[7][0]
+        return OK, q[7][0] * prm[P_SCALE], prm[P_RATED_TORQUE]
+    d = d_prev if (has_nfdo and prm[S_USE_DISTURBANCE] != 0.0) else zeros
+    sliding_step(y, v_ctrl, x_hat, d, sl[0], sl[1], sl[2], sl[3], sl[4], sl[5], sl[6], sl[7],
+                 sl[8], sl[9], sl[10], sl[11], sl[12], sl[13], sl[14], sl[15], sl[16], sl[17])
+    if sl[17][D_OK] == 0.0:
+        return FAULT_LAW, 0.0, 0.0
+    return OK, sl[0][0], sl[0][1]
+
+
 @kernel
-def fused_steps(k0, k1, period_ns, flags, limits, carry, icarry, plant_wind, hub_wind, noise,
-                x, sim_c, out_c, work, outputs, dist, applied, new_state,
+def fused_steps(k0, k1, base, period_ns, flags, limits, carry, icarry, plant_wind, hub_wind,
+                noise, x, sim_c, out_c, work, outputs, dist, applied, new_state,
                 anemometer_buf, estimator_buf, estimator_x,
-                smo_buf, nfdo_buf, x_hat, d_prev, zeros,
-                u, lower, upper, cfg, prm, powers, samples, count, offsets, matrices,
-                net_a, w_a, net_b, w_b, net_c, w_c, scratch, law_out, law_prm,
-                qft_a, qft_b, qft_c, qft_modes, qft_state, qft_new, qft_scratch, qft_out,
-                true_wind, control_wind, speed, command, truth, state_estimate,
+                smo_buf, nfdo_buf, x_hat, d_prev, law_prm, sl1, sl2, q1, q2, zeros1, zeros2,
+                fit1, fit2, true_wind, control_wind, speed, command, truth, state_estimate,
                 disturbance_estimate, counts):
     """Run steps ``k0`` .. ``k1 - 1`` of the core engine's loop, in its order.
 
-    The order of :meth:`vswt_bringup.engine.CoreLoop.run`: the wind of t_k; the plant's
-    measurement and truth of t_k; the control side's wind of t_k (true, the anemometer's
-    reading or the estimator's v_hat); the SMO, then the NFDO, on the command and wind of
-    t_{k-1}; the law; the command clipped; the plant's checks and its RK4 over the period.
-    Row k of each recorded array receives what the Python loop appends at step k;
-    ``counts`` (per topic, :data:`COLUMNS` order) the rows written. Returns
-    ``(fault code, step)``: ``(OK, k1)`` when every step ran.
+    The order of :meth:`vswt_bringup.engine.CoreLoop.run`: the wind of t_k (``plant_wind``
+    and ``hub_wind`` hold the chunk's from step ``base`` on); the plant's measurement and
+    truth of t_k; the control side's wind of t_k (true, the anemometer's reading or the
+    estimator's v_hat); the SMO, then the NFDO, on the command and wind of t_{k-1}; the law
+    (a full-range law: its region switch, the sub-law of the region, the command transfer,
+    the idle sliding law's wind fit); the command clipped; the plant's checks and its RK4
+    over the period. Row k of each recorded array receives what the Python loop appends at
+    step k; ``counts`` (per topic, :data:`COLUMNS` order) the rows written. Returns
+    ``(code, step)``: ``(OK, k1)`` when every step ran.
     """
-    law = flags[F_LAW]
     source = flags[F_WIND]
     every = flags[F_EVERY]
+    full = flags[F_FULL] != 0
     has_smo = flags[F_SMO] != 0
     has_nfdo = flags[F_NFDO] != 0
     has_dist = flags[F_FEEDBACK] != 0 and has_nfdo
-    law_dist = flags[F_LAW_DISTURBANCE] != 0 and has_nfdo
     uncertain = flags[F_UNCERTAINTY] != 0
     limits_fault = flags[F_LIMITS_FAULT] != 0
     substeps = flags[F_SUBSTEPS]
@@ -140,8 +193,8 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, icarry, plant_wind, hub
     wind_prev = carry[K_WIND_PREV]
     for k in range(k0, k1):
         stamp = k * period_ns
-        v = plant_wind[k - k0]
-        v_hub = hub_wind[k - k0]
+        v = plant_wind[k - base]
+        v_hub = hub_wind[k - base]
         true_wind[k, 0] = v
         true_wind[k, 1] = v_hub
         counts[0] = k + 1
@@ -220,47 +273,51 @@ def fused_steps(k0, k1, period_ns, flags, limits, carry, icarry, plant_wind, hub
                 disturbance_estimate[k, j] = d_prev[j]
             disturbance_estimate[k, 8] = math.sqrt(dot(d_prev, d_prev))
             counts[6] = k + 1
-        # the law on its inputs of t_k, clipped (saturate_output)
-        if law == LAW_SWTC:
-            pitch = 0.0
-            torque = swtc_law(y, limits[L_K_OPT], limits[L_DAMPING], limits[L_EFFICIENCY],
-                              limits[L_RATIO], True, tmax)
-        elif law == LAW_PI:
-            e = _speed_error(y, law_prm[P_REFERENCE], law_prm[P_CONVENTION],
-                             law_prm[P_GENERATOR_SIDE], law_prm[P_GEAR_RATIO])
-            if not math.isfinite(e):
-                return FAULT_LAW_INPUT, k
-            pitch, _, integral = pi_law(e, carry[K_INTEGRAL], law_prm[P_SCALE],
-                                        law_prm[P_KP], law_prm[P_KI], law_prm[P_LOWER],
-                                        law_prm[P_UPPER], period_s, law_prm[P_CLAMP] != 0.0)
-            carry[K_INTEGRAL] = integral
-            torque = law_prm[P_RATED_TORQUE]
-        elif law == LAW_QFT:
-            region2 = law_prm[Q_REGION] == 2.0
-            # QftController.reference: eq. (24) in Region II, the rated speed in Region III
-            reference = (law_prm[Q_TSR] * v_ctrl / law_prm[Q_RADIUS] if region2
-                         else law_prm[P_REFERENCE])
-            e = _speed_error(y, reference, law_prm[P_CONVENTION], law_prm[P_GENERATOR_SIDE],
-                             law_prm[P_GEAR_RATIO])
-            if not math.isfinite(e):
-                return FAULT_LAW_INPUT, k
-            lti_step(e, qft_a, qft_b, qft_c, law_prm[Q_D], law_prm[P_LOWER], law_prm[P_UPPER],
-                     law_prm[P_CLAMP] != 0.0, qft_modes, qft_state, qft_new, qft_scratch,
-                     qft_out)
-            if region2:
-                pitch = law_prm[Q_MIN_PITCH]
-                torque = qft_out[0]
-            else:
-                pitch = qft_out[0] * law_prm[P_SCALE]
-                torque = law_prm[P_RATED_TORQUE]
+        # the law on its inputs of t_k
+        if not full:
+            code, pitch, torque = _law_command(flags[F_LAW], y, v_ctrl, x_hat, d_prev,
+                                               has_nfdo, zeros1, law_prm[0], tmax, period_s,
+                                               carry, K_INTEGRAL, sl1, q1)
+            if code != OK:
+                return code, k
         else:
-            sliding_step(y, v_ctrl, x_hat, d_prev if law_dist else zeros, u, lower, upper,
-                         cfg, prm, powers, samples, count, offsets, matrices, net_a, w_a,
-                         net_b, w_b, net_c, w_c, scratch, law_out)
-            if law_out[D_OK] == 0.0:
-                return FAULT_LAW, k
-            pitch = u[0]
-            torque = u[1]
+            # FullRangeStep.compute: RegionSwitch.update on the control-side wind
+            if not math.isfinite(v_ctrl):
+                return FAULT_SWITCH_WIND, k
+            filtered = carry[K_FILTERED]
+            f = filtered + limits[L_ALPHA] * (v_ctrl - filtered)
+            region = carry[K_REGION]
+            if (region == 2.0 and f > limits[L_UP]) or (region == 3.0 and f < limits[L_DOWN]):
+                return PYTHON_STEP, k       # a switch: its hand-over runs in Python
+            carry[K_FILTERED] = f
+            if region == 2.0:
+                code, pitch, torque = _law_command(flags[F_LAW], y, v_ctrl, x_hat, d_prev,
+                                                   has_nfdo, zeros1, law_prm[0], tmax,
+                                                   period_s, carry, K_INTEGRAL, sl1, q1)
+            else:
+                code, pitch, torque = _law_command(flags[F_LAW2], y, v_ctrl, x_hat, d_prev,
+                                                   has_nfdo, zeros2, law_prm[1], tmax,
+                                                   period_s, carry, K_INTEGRAL2, sl2, q2)
+            if code != OK:
+                return code, k
+            pitch = _clip(pitch, min_pitch, max_pitch)
+            torque = _clip(torque, -tmax, tmax)
+            left = icarry[I_LEFT]                           # CommandTransfer.apply
+            if left > 0:
+                w = left / flags[F_TRANSFER_STEPS]
+                icarry[I_LEFT] = left - 1
+                pitch = pitch + w * carry[K_OFFSET0]
+                torque = torque + w * carry[K_OFFSET1]
+            pitch = _clip(pitch, min_pitch, max_pitch)
+            torque = _clip(torque, -tmax, tmax)
+            if flags[F_IDLE_FIT] != 0:      # SlidingFullStep.idle: the other law's wind fit
+                if region == 2.0:
+                    differentiate(v_ctrl, sl2[6], sl2[7], sl2[8], sl2[9], fit2)
+                else:
+                    differentiate(v_ctrl, sl1[6], sl1[7], sl1[8], sl1[9], fit1)
+            carry[K_LAST0] = pitch
+            carry[K_LAST1] = torque
+        # the command clipped (saturate_output)
         pitch = _clip(pitch, min_pitch, max_pitch)
         torque = _clip(torque, -tmax, tmax)
         command[k, 0] = pitch
@@ -308,23 +365,46 @@ TOPIC_ORDER = tuple(COLUMNS)
 CHUNK = 1000
 
 
+def _kinds():
+    """Return law step class -> kernel kind, and the full-range step classes."""
+    from vswt_controller.steps import (
+        PiStep,
+        QftFullStep,
+        QftStep,
+        QsmcFullStep,
+        QsmcStep,
+        SmcFullStep,
+        SmcStep,
+        SwtcPiStep,
+        SwtcStep,
+    )
+    kinds = {SwtcStep: LAW_SWTC, PiStep: LAW_PI, QftStep: LAW_QFT, SmcStep: LAW_SLIDING,
+             QsmcStep: LAW_SLIDING}
+    return kinds, (SwtcPiStep, QftFullStep, SmcFullStep, QsmcFullStep)
+
+
 def unsupported(loop) -> str | None:
-    """Why the compiled loop cannot run the steps of ``loop`` (a CoreLoop); None if it can.
+    """Return why the compiled loop cannot run the steps of ``loop`` (a CoreLoop), or None.
 
     ``VSWT_ENGINE_KERNEL=0`` in the environment keeps every step in Python.
     """
     import os
-
-    from vswt_controller.steps import PiStep, QftStep, QsmcStep, SmcStep, SwtcStep
     if os.environ.get('VSWT_ENGINE_KERNEL', '1').strip() in ('0', 'false', 'no', 'off'):
         return 'VSWT_ENGINE_KERNEL=0'
     if not (loop.wind.publish_control_wind or loop.anemometer is not None
             or loop.estimator is not None):
         return 'no source of the control-side wind'
+    kinds, full_range = _kinds()
     kind = type(loop.law)
-    if kind not in (SwtcStep, PiStep, QftStep, SmcStep, QsmcStep):
+    if kind in full_range:
+        subs = [type(sub) for sub in loop.law.laws.values()]
+    elif kind in kinds:
+        subs = [kind]
+    else:
         return f'the law {loop.controller!r} has no compiled loop'
-    sliding = kind in (SmcStep, QsmcStep)
+    if any(sub not in kinds for sub in subs):
+        return f'a sub-law of {loop.controller!r} has no compiled loop'
+    sliding = any(kinds[sub] == LAW_SLIDING for sub in subs)
     if sliding and (loop.smo is None or loop.nfdo is None):
         return f'{loop.controller!r} runs without the SMO and the NFDO'
     if not sliding and (loop.smo is not None or loop.nfdo is not None):
@@ -336,35 +416,25 @@ def unsupported(loop) -> str | None:
     return None
 
 
-#: What the kernel is given for the QFT's arrays when the law is another (never read).
-_QFT_DUMMIES = (np.zeros((1, 1)), np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64),
-                np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(2))
-
-
 def _like(a) -> np.ndarray:
-    """Return a small array of ``a``'s type for numba (a law's array the SWTC never reads)."""
+    """Return a small array of ``a``'s type for numba (a law's array the kernel never reads)."""
     return np.zeros((1,) * a.ndim, dtype=a.dtype)
 
 
-_SLIDING_TEMPLATE: tuple | None = None
+#: What the kernel is given for a slot's QFT arrays when its law is another (never read).
+_QFT_DUMMIES = (np.zeros((1, 1)), np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64),
+                np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(2))
+_SLIDING_DUMMIES: tuple | None = None
 
 
-def _sliding_arrays(loop) -> tuple:
-    """Return the law's arrays of :func:`sliding_step` after ``(y, v, xhat, d)``, its zeros."""
-    global _SLIDING_TEMPLATE
-    from vswt_controller.steps import QsmcStep, SmcStep
-    if type(loop.law) in (SmcStep, QsmcStep):
-        law = loop.law.law
-        args = law.kernel_arguments()
-        _SLIDING_TEMPLATE = tuple(_like(a) for a in args)
-        zeros = law.disturbance_input
-        return args, (np.zeros(8) if zeros is None else zeros)
-    if _SLIDING_TEMPLATE is None:    # the types of a sliding law's arrays, for one compile
+def _sliding_dummies(loop) -> tuple:
+    """Return arrays of the types of a sliding law's, for a slot whose law is another."""
+    global _SLIDING_DUMMIES
+    if _SLIDING_DUMMIES is None:
         from vswt_controller.qsmc import QsmcController
-        from vswt_plant.model import TurbineModel  # noqa: F401  (the law needs its model)
         law = QsmcController(loop.turbine, 2, None, loop.period_s)
-        _SLIDING_TEMPLATE = tuple(_like(a) for a in law.kernel_arguments())
-    return _SLIDING_TEMPLATE, np.zeros(8)
+        _SLIDING_DUMMIES = tuple(_like(a) for a in law.kernel_arguments())
+    return _SLIDING_DUMMIES
 
 
 class FusedRun:
@@ -376,7 +446,6 @@ class FusedRun:
     """
 
     def __init__(self, loop):
-        from vswt_controller.steps import PiStep, QftStep, SwtcStep
         self.loop = loop
         plant, turbine = loop.plant, loop.turbine
         n = loop.steps
@@ -388,15 +457,18 @@ class FusedRun:
                 table[i] = _flatten(row)
             self.tables[topic] = table
         self.counts = np.array([len(rows.get(t, ())) for t in TOPIC_ORDER], dtype=np.int64)
-        kind = type(loop.law)
-        sliding = kind not in (SwtcStep, PiStep, QftStep)
+        kinds, full_range = _kinds()
+        law = loop.law
+        self.full = type(law) in full_range
+        self.subs = [law.laws[2], law.laws[3]] if self.full else [law]
         self.flags = np.zeros(FLAGS_SIZE, dtype=np.int64)
-        self.flags[F_LAW] = {SwtcStep: LAW_SWTC, PiStep: LAW_PI,
-                             QftStep: LAW_QFT}.get(kind, LAW_SLIDING)
+        self.flags[F_LAW] = kinds[type(self.subs[0])]
+        self.flags[F_LAW2] = kinds[type(self.subs[-1])]
+        self.flags[F_FULL] = self.full
+        self.flags[F_IDLE_FIT] = self.full and kinds[type(self.subs[0])] == LAW_SLIDING
         self.flags[F_SMO] = loop.smo is not None
         self.flags[F_NFDO] = loop.nfdo is not None
         self.flags[F_FEEDBACK] = loop.smo is not None and bool(loop.smo.feedback)
-        self.flags[F_LAW_DISTURBANCE] = sliding and loop.law.law.disturbance_input is None
         self.flags[F_UNCERTAINTY] = plant.uncertainty is not None
         self.flags[F_LIMITS_FAULT] = plant.limits_fault
         self.flags[F_SUBSTEPS] = plant.sim.substeps
@@ -407,47 +479,14 @@ class FusedRun:
         self.limits[L_MAX_SPEED] = plant.max_speed
         self.limits[L_MIN_SPEED] = plant.min_speed
         self.limits[L_PERIOD] = loop.period_s
-        self.law_prm = np.zeros(LAW_PRM_SIZE)
+        if self.full:
+            switch = law.switch
+            self.limits[L_UP], self.limits[L_DOWN] = switch.up, switch.down
+            self.limits[L_ALPHA] = switch.alpha
+            self.flags[F_TRANSFER_STEPS] = law.transfer.steps
         self.carry = np.zeros(CARRY_SIZE)
         self.icarry = np.zeros(ICARRY_SIZE, dtype=np.int64)
-        self.qft_arrays = _QFT_DUMMIES
-        if kind is PiStep:
-            self._pi_arguments(loop.law.law)
-        if kind is QftStep:
-            self._qft_arguments(loop.law.law)
-        if kind is SwtcStep:            # the arguments of swtc_torque's kernel call
-            from vswt_controller.swtc import optimal_gain
-            law = loop.law.law
-            self.limits[L_K_OPT] = float(optimal_gain(turbine, law))
-            self.limits[L_DAMPING] = float(law.drivetrain_damping)
-            self.limits[L_EFFICIENCY] = float(law.efficiency)
-            self.limits[L_RATIO] = float(turbine.gear_ratio if law.torque_side == 'generator'
-                                         else 1.0)
-        self.carry[K_U0], self.carry[K_U1] = (float(c) for c in loop.u_held)
-        self.carry[K_WIND_PREV] = loop.wind_prev
-        self.carry[K_APPLIED0], self.carry[K_APPLIED1] = (float(a) for a in plant.applied)
-        self.carry[K_SATURATED] = 1.0 if plant.saturated else 0.0
-        self.carry[K_SIM_TIME] = plant.sim.time
-        if loop.smo is not None:
-            obs = loop.smo.observer
-            self.carry[K_SMO_Y], self.carry[K_SMO_TIME] = obs.last_measurement, obs.time
-            self.carry[K_INNOVATION] = obs.innovation
-            self.smo_buf = obs.buffer
-        else:
-            self.smo_buf = np.zeros((9, 1))
-        if loop.nfdo is not None:
-            self.carry[K_NFDO_TIME] = loop.nfdo.observer.time
-            self.nfdo_buf = loop.nfdo.observer.buffer
-        else:
-            self.nfdo_buf = np.zeros((12, 1))
-        self.x_hat = (np.array(loop.x_hat, dtype=float) if loop.x_hat is not None
-                      else np.zeros(8))
-        self.d_prev = (np.array(loop.disturbance, dtype=float) if loop.disturbance is not None
-                       else np.zeros(8))
-        self.law_arrays, self.zeros = _sliding_arrays(loop)
-        x, sim_constants, work = plant.sim.kernel_buffers()
-        self.plant_buffers = (x, sim_constants, plant.output_constants, work, np.empty(9),
-                              np.empty(8), np.empty(2), np.empty(8))
+        self.law_prm = np.zeros((2, LAW_PRM_SIZE))
         self.winds = (np.empty(CHUNK), np.empty(CHUNK))
         self.flags[F_WIND] = (WIND_TRUE if loop.wind.publish_control_wind
                               else WIND_ANEMOMETER if loop.anemometer is not None
@@ -455,7 +494,6 @@ class FusedRun:
         self.sensor = loop.anemometer.sensor if loop.anemometer is not None else None
         if self.sensor is not None:
             self.flags[F_EVERY] = self.sensor.every
-            self.icarry[I_ANEMOMETER_STEPS] = self.sensor.steps_taken
             self.anemometer_buf = self.sensor.buffer
         else:
             self.flags[F_EVERY] = 1
@@ -465,68 +503,110 @@ class FusedRun:
             self.estimator_buf, self.estimator_x = est.buffer, est.state
         else:
             self.estimator_buf, self.estimator_x = np.zeros(1), np.zeros(3)
+        self.smo_buf = loop.smo.observer.buffer if loop.smo is not None else np.zeros((9, 1))
+        self.nfdo_buf = (loop.nfdo.observer.buffer if loop.nfdo is not None
+                         else np.zeros((12, 1)))
+        x, sim_constants, work = plant.sim.kernel_buffers()
+        self.plant_buffers = (x, sim_constants, plant.output_constants, work, np.empty(9),
+                              np.empty(8), np.empty(2), np.empty(8))
+        self.x_hat, self.d_prev = np.zeros(8), np.zeros(8)
         self.no_noise = np.zeros(0)
+        #: Steps whose law ran in Python (a full-range law's switches of region).
+        self.python_steps = 0
+        self._load()
 
-    def _pi_arguments(self, law) -> None:
-        """Fill :attr:`law_prm` and the integral as ``PiController.pitch_demand`` calls it."""
+    # -- the state, from the objects and back ----------------------------------------------
+    def _load(self) -> None:
+        """Take the state the step objects and the loop hold (after step 0, or a Python step)."""
+        loop, c = self.loop, self.carry
+        plant = loop.plant
+        c[K_U0], c[K_U1] = (float(v) for v in loop.u_held)
+        c[K_WIND_PREV] = loop.wind_prev
+        c[K_APPLIED0], c[K_APPLIED1] = (float(a) for a in plant.applied)
+        c[K_SATURATED] = 1.0 if plant.saturated else 0.0
+        c[K_SIM_TIME] = plant.sim.time
+        if loop.smo is not None:
+            obs = loop.smo.observer
+            c[K_SMO_Y], c[K_SMO_TIME] = obs.last_measurement, obs.time
+            c[K_INNOVATION] = obs.innovation
+        if loop.nfdo is not None:
+            c[K_NFDO_TIME] = loop.nfdo.observer.time
+        if self.sensor is not None:
+            self.icarry[I_ANEMOMETER_STEPS] = self.sensor.steps_taken
+        if loop.x_hat is not None:
+            self.x_hat[:] = loop.x_hat
+        if loop.disturbance is not None:
+            self.d_prev[:] = loop.disturbance
+        slots = []
+        for i, sub in enumerate(self.subs):
+            slots.append(self._slot(i, sub))
+        if len(slots) == 1:
+            slots.append((_sliding_dummies(loop), _QFT_DUMMIES, np.zeros(8), np.zeros(1)))
+        (self.sl1, self.q1, self.zeros1, self.fit1), (self.sl2, self.q2, self.zeros2,
+                                                      self.fit2) = slots
+        if self.full:
+            law = loop.law
+            c[K_FILTERED], c[K_REGION] = law.switch.filtered_wind, law.switch.region
+            c[K_OFFSET0], c[K_OFFSET1] = law.transfer.offset
+            c[K_LAST0], c[K_LAST1] = law.last
+            self.icarry[I_LEFT] = law.transfer.left
+
+    def _slot(self, i: int, sub) -> tuple:
+        """Fill row ``i`` of :attr:`law_prm` from law step ``sub``; return its arrays.
+
+        ``(sliding arrays, QFT arrays, zeros, wind-fit output)`` of :func:`_law_command`.
+        """
+        from vswt_controller.steps import PiStep, QftStep, SwtcStep
+        loop = self.loop
+        if isinstance(sub, SwtcStep):
+            self._swtc_arguments(i, sub.law)
+        elif isinstance(sub, PiStep):
+            self._pi_arguments(i, sub.law)
+        elif isinstance(sub, QftStep):
+            return (_sliding_dummies(loop), self._qft_arguments(i, sub.law), np.zeros(8),
+                    np.zeros(1))
+        else:
+            law = sub.law
+            zeros = law.disturbance_input
+            self.law_prm[i, S_USE_DISTURBANCE] = zeros is None
+            return (law.kernel_arguments(), _QFT_DUMMIES,
+                    np.zeros(8) if zeros is None else zeros,
+                    np.empty(law.wind_derivatives.order + 1))
+        return _sliding_dummies(loop), _QFT_DUMMIES, np.zeros(8), np.zeros(1)
+
+    def _swtc_arguments(self, i: int, law) -> None:
+        """Fill row ``i`` of :attr:`law_prm` as ``swtc_torque`` calls ``swtc_law``."""
+        from vswt_controller.swtc import optimal_gain
+        turbine, prm = self.loop.turbine, self.law_prm[i]
+        prm[W_K_OPT] = float(optimal_gain(turbine, law))
+        prm[W_DAMPING] = float(law.drivetrain_damping)
+        prm[W_EFFICIENCY] = float(law.efficiency)
+        prm[W_RATIO] = float(turbine.gear_ratio if law.torque_side == 'generator' else 1.0)
+
+    def _pi_arguments(self, i: int, law) -> None:
+        """Fill row ``i`` of :attr:`law_prm` and its integral as ``pitch_demand`` does."""
         from vswt_controller.qft import ERROR_CONVENTIONS, ERROR_SIDES
-        settings, turbine = law.pi, self.loop.turbine
+        settings, turbine, prm = law.pi, self.loop.turbine, self.law_prm[i]
         if settings.error not in ERROR_CONVENTIONS or settings.error_side not in ERROR_SIDES:
             raise ValueError(f'pi: error {settings.error!r} on side {settings.error_side!r}')
-        prm = self.law_prm
+        if law.period != self.loop.period_s:
+            raise ValueError('pi: its period is not the loop\'s')
         prm[P_KP], prm[P_KI], prm[P_SCALE] = settings.kp, settings.ki, law.scale
         prm[P_LOWER], prm[P_UPPER] = turbine.min_pitch_deg, turbine.max_pitch_deg
         prm[P_CLAMP] = settings.anti_windup == 'clamp'
         prm[P_RATED_TORQUE] = float(turbine.rated_generator_torque)
         prm[P_REFERENCE] = turbine.rated_rotor_speed
-        prm[P_CONVENTION] = 1.0 if settings.error == 'measured_minus_reference' else -1.0
-        prm[P_GENERATOR_SIDE] = settings.error_side == 'generator'
-        prm[P_GEAR_RATIO] = turbine.gear_ratio
-        self.carry[K_INTEGRAL] = float(law.integral)
-        if law.period != self.loop.period_s:
-            raise ValueError('pi: its period is not the loop\'s')
+        self._error_convention(prm, settings)
+        self.carry[K_INTEGRAL if i == 0 else K_INTEGRAL2] = float(law.integral)
 
-    def run(self, k_start: int, progress: bool) -> int | None:
-        """Run steps ``k_start`` .. N-1; an exit code if the run ended early, else None."""
-        loop = self.loop
-        n, period_ns = loop.steps, loop.period_ns
-        plant_wind, hub_wind = self.winds
-        speeds = loop.wind.speeds
-        tables = [self.tables[t] for t in TOPIC_ORDER]
-        k = k_start
-        while k < n:
-            if k % CHUNK == 0:
-                code = loop.check_stop(k, progress)
-                if code is not None:
-                    self._hand_back(k)
-                    return code
-            k_end = min(n, (k // CHUNK + 1) * CHUNK)
-            for i, kk in enumerate(range(k, k_end)):
-                plant_wind[i], hub_wind[i] = speeds(kk * period_ns)
-            noise = self._noise(k, k_end)
-            fault, at = fused_steps(k, k_end, period_ns, self.flags, self.limits, self.carry,
-                                    self.icarry, plant_wind, hub_wind, noise,
-                                    *self.plant_buffers, self.anemometer_buf,
-                                    self.estimator_buf, self.estimator_x, self.smo_buf,
-                                    self.nfdo_buf, self.x_hat, self.d_prev, self.zeros,
-                                    *self.law_arrays, self.law_prm, *self.qft_arrays,
-                                    *tables, self.counts)
-            if fault != OK:
-                self._hand_back(at + 1, speeds(at * period_ns)[0])
-                return self._fault(fault, at)
-            k = k_end
-        self._hand_back(n, plant_wind[(n - 1) % CHUNK] if n > k_start else None)
-        return None
-
-    def _qft_arguments(self, law) -> None:
-        """Fill :attr:`law_prm` and :attr:`qft_arrays` as ``QftController.step`` does."""
+    def _qft_arguments(self, i: int, law) -> tuple:
+        """Fill row ``i`` of :attr:`law_prm` as ``QftController.step`` does; its arrays."""
         from vswt_controller.qft import ERROR_CONVENTIONS, ERROR_SIDES
-        settings, turbine = law.qft, self.loop.turbine
+        settings, turbine, prm = law.qft, self.loop.turbine, self.law_prm[i]
         if settings.error not in ERROR_CONVENTIONS or settings.error_side not in ERROR_SIDES:
             raise ValueError(f'qft: error {settings.error!r} on side {settings.error_side!r}')
         (Ad, Bd, Cd, Dd, lower, upper, clamp, modes, state, new, scratch,
          out) = law.filter.kernel_arguments()
-        prm = self.law_prm
         prm[Q_REGION], prm[Q_D] = law.region, Dd
         prm[P_LOWER], prm[P_UPPER], prm[P_CLAMP] = lower, upper, clamp
         prm[P_SCALE] = law.scale
@@ -534,22 +614,17 @@ class FusedRun:
         prm[P_REFERENCE] = float(turbine.rated_rotor_speed)
         prm[Q_TSR], prm[Q_RADIUS] = turbine.optimal_tip_speed_ratio, turbine.rotor_radius
         prm[Q_MIN_PITCH] = float(turbine.min_pitch_deg)
+        self._error_convention(prm, settings)
+        return Ad, Bd, Cd, modes, state, new, scratch, out
+
+    def _error_convention(self, prm: np.ndarray, settings) -> None:
         prm[P_CONVENTION] = 1.0 if settings.error == 'measured_minus_reference' else -1.0
         prm[P_GENERATOR_SIDE] = settings.error_side == 'generator'
-        prm[P_GEAR_RATIO] = turbine.gear_ratio
-        self.qft_arrays = (Ad, Bd, Cd, modes, state, new, scratch, out)
+        prm[P_GEAR_RATIO] = self.loop.turbine.gear_ratio
 
-    def _noise(self, k: int, k_end: int) -> np.ndarray:
-        """Draw the anemometer's noise of its samples among steps ``k`` .. ``k_end - 1``."""
-        self.icarry[I_NOISE] = 0
-        if self.sensor is None:
-            return self.no_noise
-        every, first = self.sensor.every, int(self.icarry[I_ANEMOMETER_STEPS])
-        samples = sum(1 for i in range(k_end - k) if (first + i) % every == 0)
-        return self.sensor.noise_of_samples(samples)
-
-    def _hand_back(self, k: int, last_wind: float | None = None) -> None:
+    def _hand_back(self, last_wind: float | None = None) -> None:
         """Hand the step objects and the loop the state and the rows the kernel holds."""
+        from vswt_controller.steps import PiStep
         loop, c = self.loop, self.carry
         plant = loop.plant
         plant.sim.time = float(c[K_SIM_TIME])
@@ -565,8 +640,14 @@ class FusedRun:
             loop.nfdo.observer.time = float(c[K_NFDO_TIME])
         if self.sensor is not None:
             self.sensor.steps_taken = int(self.icarry[I_ANEMOMETER_STEPS])
-        if self.flags[F_LAW] == LAW_PI:
-            loop.law.law.integral = float(c[K_INTEGRAL])
+        for i, sub in enumerate(self.subs):
+            if isinstance(sub, PiStep):
+                sub.law.integral = float(c[K_INTEGRAL if i == 0 else K_INTEGRAL2])
+        if self.full:
+            law = loop.law
+            law.switch.filtered_wind = float(c[K_FILTERED])
+            law.last = (float(c[K_LAST0]), float(c[K_LAST1]))
+            law.transfer.left = int(self.icarry[I_LEFT])
         loop.u_held = np.array([c[K_U0], c[K_U1]])
         loop.wind_prev = float(c[K_WIND_PREV])
         if loop.nfdo is not None:
@@ -579,6 +660,91 @@ class FusedRun:
             if count:
                 rec.arrays[topic] = self.tables[topic][:count]
                 rec.rows[topic] = []
+
+    # -- the run ---------------------------------------------------------------------------
+    def run(self, k_start: int, progress: bool) -> int | None:
+        """Run steps ``k_start`` .. N-1; return an exit code if the run ended early, else None."""
+        loop = self.loop
+        n, period_ns = loop.steps, loop.period_ns
+        plant_wind, hub_wind = self.winds
+        speeds = loop.wind.speeds
+        tables = [self.tables[t] for t in TOPIC_ORDER]
+        k = k_start
+        while k < n:
+            if k % CHUNK == 0:
+                code = loop.check_stop(k, progress)
+                if code is not None:
+                    self._hand_back()
+                    return code
+            base = k
+            k_end = min(n, (k // CHUNK + 1) * CHUNK)
+            for i, kk in enumerate(range(k, k_end)):
+                plant_wind[i], hub_wind[i] = speeds(kk * period_ns)
+            noise = self._noise(k, k_end)
+            while k < k_end:
+                code, at = fused_steps(
+                    k, k_end, base, period_ns, self.flags, self.limits, self.carry,
+                    self.icarry, plant_wind, hub_wind, noise, *self.plant_buffers,
+                    self.anemometer_buf, self.estimator_buf, self.estimator_x, self.smo_buf,
+                    self.nfdo_buf, self.x_hat, self.d_prev, self.law_prm, self.sl1,
+                    self.sl2, self.q1, self.q2, self.zeros1, self.zeros2, self.fit1,
+                    self.fit2, *tables, self.counts)
+                if code == OK:
+                    k = k_end
+                    break
+                self._hand_back(float(plant_wind[at - base]))
+                if code != PYTHON_STEP:
+                    return self._fault(code, at)
+                self.python_steps += 1
+                fault = self._python_law_step(at)
+                if fault is not None:
+                    self._hand_back()
+                    return fault
+                self._load()
+                k = at + 1
+        self._hand_back(float(plant_wind[(n - 1) - base]) if n > k_start else None)
+        return None
+
+    def _python_law_step(self, k: int) -> int | None:
+        """Run the law's and the plant's part of step ``k`` in Python (a region switch).
+
+        What the Python loop does after the observers: the law on its inputs of t_k, the
+        command clipped and recorded, the plant's checks and integration, the held command.
+        Returns the exit code of a fault, or None.
+        """
+        from vswt_controller.steps import ControllerFault, saturate_output
+        from vswt_observers.steps import held_command
+        loop = self.loop
+        stamp = k * loop.period_ns
+        inputs = loop.inputs
+        inputs['rotor_speed'] = float(self.tables[topics.ROTOR_SPEED][k, 0])
+        inputs['wind'] = v_ctrl = float(self.tables[topics.WIND][k, 0])
+        if loop.smo is not None:
+            inputs['state_estimate'] = self.x_hat.copy()
+        if loop.nfdo is not None:
+            inputs['disturbance_estimate'] = self.d_prev.copy()
+        try:
+            pitch, torque = loop.law.compute(stamp * 1e-9, inputs)
+        except ControllerFault as exc:
+            return loop.stop(k, loop.controller, f'{loop.controller}: {exc}')
+        pitch, torque = saturate_output(loop.turbine, pitch, torque)
+        self.tables[topics.COMMAND][k] = pitch, torque
+        self.counts[TOPIC_ORDER.index(topics.COMMAND)] = k + 1
+        fault = loop.plant.apply(stamp, pitch, torque, loop.controller)
+        if fault is not None:
+            return loop.stop(k, 'plant', fault)
+        loop.u_held = held_command(loop.turbine, pitch, torque)
+        loop.wind_prev = v_ctrl
+        return None
+
+    def _noise(self, k: int, k_end: int) -> np.ndarray:
+        """Draw the anemometer's noise of its samples among steps ``k`` .. ``k_end - 1``."""
+        self.icarry[I_NOISE] = 0
+        if self.sensor is None:
+            return self.no_noise
+        every, first = self.sensor.every, int(self.icarry[I_ANEMOMETER_STEPS])
+        samples = sum(1 for i in range(k_end - k) if (first + i) % every == 0)
+        return self.sensor.noise_of_samples(samples)
 
     def _fault(self, fault: int, k: int) -> int:
         """Return the exit code of the kernel's fault at step ``k``.
@@ -594,8 +760,6 @@ class FusedRun:
         if fault == FAULT_NFDO:
             reason = estimate_fault('nfdo', stamp, loop.period_ns, self.d_prev)
             return loop.stop(k, 'nfdo', reason or 'estimate is not finite')
-        if fault == FAULT_NFDO_INPUT:
-            raise ValueError(f'x_next must be 8 finite numbers, got {self.x_hat.tolist()}')
         if fault == FAULT_ESTIMATE:
             state = loop.estimator.estimator.state
             reason = estimate_fault('wind_estimator', stamp, loop.period_ns,
@@ -603,12 +767,18 @@ class FusedRun:
             return loop.stop(k, 'wind_estimator', reason or 'estimate is not finite')
         if fault == FAULT_EKF:
             raise ValueError(loop.estimator.estimator.divergence_message())
+        if fault == FAULT_NFDO_INPUT:
+            raise ValueError(f'x_next must be 8 finite numbers, got {self.x_hat.tolist()}')
+        if fault == FAULT_SWITCH_WIND:
+            wind = float(self.tables[topics.WIND][k, 0])
+            raise ValueError(f'the control-side wind {wind!r} must be finite')
         if fault == FAULT_LAW_INPUT:            # the error of the comparator's input
             raise ValueError(f'{loop.controller}: the speed error of step {k} is not finite '
                              f'(control-side wind {self.tables[topics.WIND][k, 0]!r})')
         if fault == FAULT_LAW:
             from vswt_controller.smc import D_S_BAR
-            law = loop.law.law
+            region = int(self.carry[K_REGION]) if self.full else 0
+            law = (self.subs[0] if region != 3 else self.subs[-1]).law
             raise ValueError(f'{law.networks["a"].name}: sliding variable is not finite '
                              f'({law.kernel_arguments()[-1][D_S_BAR]})')
         plant = loop.plant
@@ -623,7 +793,7 @@ class FusedRun:
 
 
 def _flatten(row) -> list:
-    """One recorded row (a tuple, the disturbance vector a list in it) as a flat list."""
+    """Return one recorded row (a tuple, the disturbance vector a list in it) as a flat list."""
     out: list = []
     for value in row:
         if isinstance(value, list):
