@@ -356,3 +356,29 @@ def test_tuning_cases_that_are_not_lists_are_a_config_error(tmp_path):
         old = next(ln for ln in text.splitlines() if ln.strip().startswith(f'{line}:'))
         path.write_text(text.replace(old, f'  {line}: {value}'))
         _refused(lambda: tuning_cases(path), str(path), f'cases.{line} = ', 'must be a list')
+
+
+def test_null_keys_beside_ros_parameters_are_one_line(tmp_path):
+    # fuzz: b'pi:\n  ros__parameters: {...}\n  null: null\n  unknown: null\n' (a --params
+    # file) -> sorted() of None and str keys (TypeError) in the section's key check
+    path = tmp_path / 'pi.yaml'
+    path.write_bytes(b'pi:\n  ros__parameters:\n    kp: 1.0\n  null: null\n  unknown: null\n')
+    _refused(lambda: load_params_file(path), str(path), "unexpected key(s) ['None', 'unknown']",
+             'ros__parameters')
+
+
+def test_unknown_qos_keys_of_other_types_are_one_line():
+    # the same sort in a bag's offered QoS profiles: {null: 1, x: 2} (replay warns, no crash)
+    with pytest.raises(ValueError, match=r"unknown QoS keys \['None', 'x'\]"):
+        bagmod.parse_qos_profiles_yaml('- {null: 1, x: 2}')
+
+
+def test_a_qft_realisation_that_overflows_is_a_config_error(tmp_path):
+    # the coefficients pass the normalisation but scipy's tf2ss overflows (1e300 * 1e300)
+    path = tmp_path / 'qft.yaml'
+    path.write_text('qft:\n  ros__parameters:\n    region2.numerator: [1.0e+300, 1.0, 1.0]\n'
+                    '    region2.denominator: [1.0, 1.0e+300, 0.0]\n')
+    _refused(lambda: prepare_run(tmp_path / 'run', scenario=str(CONFIG / 'scenarios' /
+                                                              'region2.yaml'),
+                                 controller='qft', extra_files=[str(path)], horizon=0.1),
+             'region2.numerator', 'region2.denominator', 'scale them')

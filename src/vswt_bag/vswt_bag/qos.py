@@ -148,7 +148,8 @@ class QosProfile:
         if isinstance(obj, Mapping):
             unknown = set(obj) - set(_QOS_KEYS)
             if unknown:
-                raise ValueError(f'unknown QoS keys {sorted(unknown)}; known: {list(_QOS_KEYS)}')
+                raise ValueError(f'unknown QoS keys {sorted(map(str, unknown))}; '
+                                 f'known: {list(_QOS_KEYS)}')
             return cls(**dict(obj))
         return qos_profile_from_rclpy(obj)
 

@@ -310,7 +310,7 @@ def params_from_data(data, path: str = '<memory>') -> ParamsFile:
             raise ConfigError(f'{where}: a node section needs a "{ROS_PARAMETERS}:" mapping')
         extra = set(body) - {ROS_PARAMETERS}
         if extra:
-            raise ConfigError(f'{where}: unexpected key(s) {sorted(extra)} beside '
+            raise ConfigError(f'{where}: unexpected key(s) {sorted(map(str, extra))} beside '
                               f'"{ROS_PARAMETERS}"; put parameters under it')
         params = body[ROS_PARAMETERS] or {}
         if not isinstance(params, Mapping):

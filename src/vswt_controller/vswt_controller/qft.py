@@ -270,7 +270,11 @@ class LtiFilter:
         self.lower, self.upper = float(lower), float(upper)
         self.anti_windup = anti_windup
         from scipy import signal  # here: importing it costs a node 1.5 s at start-up
-        A, B, C, D = signal.tf2ss(num, den)
+        with np.errstate(all='ignore'):
+            A, B, C, D = signal.tf2ss(num, den)
+        if not all(np.all(np.isfinite(m)) for m in (A, B, C, D)):
+            raise ValueError('the state-space realisation overflows (coefficients of too '
+                             'different magnitudes); scale them to a common range')
         A, B, C, self.modal = _modal_form(A, B, C)
         self.continuous = (A, B, C, D)
         with np.errstate(all='ignore'):
