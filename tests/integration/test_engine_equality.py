@@ -49,6 +49,7 @@ def test_core_run_writes_the_graph_summary_and_series(tmp_path):
     core = _summary(run_cli(common + ['--engine', 'core', '--out', tmp_path / 'core',
                                       '--series', tmp_path / 'core.npz', '--bag', 'failed']))
     assert core['mode'] == 'core' and graph['mode'] == 'distributed'
+    assert core['core_loop'] == 'compiled' and 'core_loop' not in graph
     assert core['status'] == graph['status'] == 'completed'
     assert core['metrics'] == graph['metrics']          # every figure, to the last bit
     assert core['steps_completed'] == graph['steps_completed'] == 1200

@@ -173,6 +173,9 @@ def summarise(options, graph, setups, out, code, message, stats, wall, domain_id
             summary['stopped_at_s'] = (steps_done - 1) * period
     if metrics is not None:
         summary['metrics'] = metrics
+    if stats.get('loop'):           # the core engine: compiled loop, or Python and why
+        summary['core_loop'] = stats['loop']
+        summary['core_python_law_steps'] = stats.get('python_law_steps', 0)
     if stats.get('realtime'):
         summary['realtime'] = stats['realtime']
     if graph.rt_priority:
