@@ -43,6 +43,9 @@ CASES = [
     Case('smc_full', 0, True, 'estimator'),
     Case('qsmc_full', 0, False, 'true'),
     Case('qsmc_full', 0, True, 'anemometer'),
+    Case('rosco', 2, False, 'true'),                # NREL's ROSCO, its DISCON library
+    Case('rosco', 3, True, 'anemometer'),
+    Case('rosco', 3, False, 'estimator', 'turbulent'),
     Case('swtc', 3, False, 'true'),                 # no pitch in Region III: an overspeed
 ]
 
@@ -121,9 +124,8 @@ def test_a_compiled_run_carries_its_state_into_the_objects(tmp_path, monkeypatch
 
 
 @pytest.mark.parametrize('case, reason', [
-    (Case('rosco', 2, False, 'true'), "the law 'rosco' has no compiled loop"),
     (Case('openloop', 2, False, 'true'), "the law 'openloop' has no compiled loop"),
-], ids=['rosco', 'openloop'])
+], ids=['openloop'])
 def test_what_the_compiled_loop_does_not_cover_runs_in_python(case, reason, tmp_path,
                                                               monkeypatch):
     with contextlib.redirect_stdout(io.StringIO()):       # ROSCO's banner
@@ -137,3 +139,23 @@ def test_the_kernel_records_every_topic_it_is_given():
     for topic, width in engine_kernel.COLUMNS.items():
         start, last = engine.column_slices(topic)[-1]
         assert start + last == width, topic
+
+
+def test_a_compiled_rosco_run_hands_rosco_its_calls_and_held_commands(tmp_path, monkeypatch):
+    """ROSCO's last call (status -1 at close) needs the calls and steps the kernel made."""
+    case = Case('rosco', 2, False, 'true')
+    scenario, extra = scenario_files(case, 3.0, str(tmp_path))
+    from vswt_bringup.engine_check import core_loop
+    seen = {}
+    for compiled in (True, False):
+        monkeypatch.setenv('VSWT_ENGINE_KERNEL', '1' if compiled else '0')
+        loop = core_loop(scenario, case.controller, extra, case.wind_measurement)
+        try:
+            assert loop.run() == 0
+            rosco = loop.law.rosco
+            seen[compiled] = (loop.law.held_state(), rosco.calls, rosco.failed,
+                              rosco.swap.tobytes())
+        finally:
+            loop.close()
+    assert seen[True] == seen[False]
+    assert seen[True][1] == 300 and seen[True][0][2] == 300     # a call every step

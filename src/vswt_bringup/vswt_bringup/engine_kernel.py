@@ -27,6 +27,7 @@ step objects would have given. ROS-free: nothing here imports rclpy.
 
 from __future__ import annotations
 
+import ctypes
 import math
 
 import numpy as np
@@ -46,7 +47,7 @@ from vswt_plant.integrate import advance_period
 from vswt_plant.model import plant_outputs, uncertainty_term_into
 
 #: Law kinds of the kernel (of each of its two law slots).
-LAW_SWTC, LAW_SLIDING, LAW_PI, LAW_QFT = 0, 1, 2, 3
+LAW_SWTC, LAW_SLIDING, LAW_PI, LAW_QFT, LAW_ROSCO = 0, 1, 2, 3, 4
 
 #: Sources of the control side's wind: the true wind, the anemometer, the wind estimator.
 WIND_TRUE, WIND_ANEMOMETER, WIND_ESTIMATOR = 0, 1, 2
@@ -55,7 +56,7 @@ WIND_TRUE, WIND_ANEMOMETER, WIND_ESTIMATOR = 0, 1, 2
 #: of this step is a full-range law's switch, to run in Python).
 (OK, FAULT_SMO, FAULT_NFDO_INPUT, FAULT_NFDO, FAULT_LAW, FAULT_COMMAND, FAULT_LIMITS,
  FAULT_WIND, FAULT_STATE, FAULT_OVERSPEED, FAULT_STALL, FAULT_ESTIMATE, FAULT_EKF,
- FAULT_LAW_INPUT, FAULT_SWITCH_WIND, PYTHON_STEP) = range(16)
+ FAULT_LAW_INPUT, FAULT_SWITCH_WIND, PYTHON_STEP, FAULT_ROSCO, FAULT_ROSCO_VALUE) = range(18)
 
 #: Columns of the arrays the kernel writes, by topic (the disturbance vector flattened).
 COLUMNS = {topics.TRUE_WIND: 2, topics.WIND: 2, topics.ROTOR_SPEED: 1, topics.COMMAND: 2,
@@ -64,12 +65,12 @@ COLUMNS = {topics.TRUE_WIND: 2, topics.WIND: 2, topics.ROTOR_SPEED: 1, topics.CO
 # scalar slots of the kernel's ``carry`` (the state that passes from step to step)
 (K_U0, K_U1, K_WIND_PREV, K_APPLIED0, K_APPLIED1, K_SATURATED, K_SIM_TIME, K_SMO_Y,
  K_SMO_TIME, K_INNOVATION, K_NFDO_TIME, K_INTEGRAL, K_INTEGRAL2, K_FILTERED, K_REGION,
- K_OFFSET0, K_OFFSET1, K_LAST0, K_LAST1) = range(19)
-CARRY_SIZE = 19
+ K_OFFSET0, K_OFFSET1, K_LAST0, K_LAST1, K_ROSCO_PITCH, K_ROSCO_TORQUE) = range(21)
+CARRY_SIZE = 21
 # integer slots of ``icarry``: the anemometer's steps, the next noise sample of the chunk,
-# the steps left of a full-range law's command transfer
-I_ANEMOMETER_STEPS, I_NOISE, I_LEFT = range(3)
-ICARRY_SIZE = 3
+# the steps left of a full-range law's command transfer, ROSCO's steps and DISCON calls
+I_ANEMOMETER_STEPS, I_NOISE, I_LEFT, I_ROSCO_STEPS, I_ROSCO_CALLS = range(5)
+ICARRY_SIZE = 5
 
 # slots of ``limits``
 L_MIN_PITCH, L_MAX_PITCH, L_MAX_TORQUE, L_MAX_SPEED, L_MIN_SPEED, L_PERIOD = range(6)
@@ -80,8 +81,12 @@ LIMITS_SIZE = 9
 # slots of a row of ``law_prm`` (a row per law slot): PI (85), QFT (86), SWTC (84), SMC/QSMC
 (P_KP, P_KI, P_SCALE, P_LOWER, P_UPPER, P_CLAMP, P_RATED_TORQUE, P_REFERENCE, P_CONVENTION,
  P_GENERATOR_SIDE, P_GEAR_RATIO, Q_REGION, Q_TSR, Q_RADIUS, Q_MIN_PITCH, Q_D, W_K_OPT,
- W_DAMPING, W_EFFICIENCY, W_RATIO, S_USE_DISTURBANCE) = range(21)
-LAW_PRM_SIZE = 21
+ W_DAMPING, W_EFFICIENCY, W_RATIO, S_USE_DISTURBANCE, R_EVERY, R_DT, R_MESSAGE_LENGTH,
+ R_INFILE_LENGTH, R_OUTNAME_LENGTH, R_BLADES) = range(27)
+LAW_PRM_SIZE = 27
+
+#: ``math.degrees``: x * (180 / pi), CPython's constant.
+RAD_TO_DEG = 180.0 / math.pi
 
 # flags of ``flags``
 (F_LAW, F_LAW2, F_FULL, F_TRANSFER_STEPS, F_IDLE_FIT, F_SMO, F_NFDO, F_FEEDBACK,
@@ -113,6 +118,53 @@ def _speed_error(y, reference, convention, generator_side, gear_ratio):
     """
     e = y - reference if convention > 0.0 else reference - y
     return gear_ratio * e if generator_side != 0.0 else e
+
+
+@kernel(inline='always')
+def _rosco_command(time_s, y, v_ctrl, prm, carry, icarry, discon, ro):
+    """Return ``(code, pitch_ref_deg, generator_torque_ref)`` of ROSCO's step.
+
+    ``RoscoStep.compute``: every ``R_EVERY`` steps a DISCON call with avrSWAP filled as
+    ``RoscoController._fill`` fills it from ``RoscoStep.measurements`` (the commands of the
+    last call as the measured pitch and torque), its commands held in between.
+    """
+    n = icarry[I_ROSCO_STEPS]
+    if n % int(prm[R_EVERY]) == 0:
+        swap, fail = ro[0], ro[1]
+        generator_speed = prm[P_GEAR_RATIO] * y
+        pitch_rad = carry[K_ROSCO_PITCH]
+        torque = carry[K_ROSCO_TORQUE]
+        swap[0] = 0.0 if icarry[I_ROSCO_CALLS] == 0 else 1.0
+        swap[1] = time_s
+        swap[2] = prm[R_DT]
+        swap[3] = pitch_rad
+        swap[32] = pitch_rad
+        swap[33] = pitch_rad
+        swap[9] = 0.0
+        swap[13] = torque * generator_speed
+        swap[14] = torque * generator_speed
+        swap[19] = generator_speed
+        swap[20] = y
+        swap[22] = torque
+        swap[26] = v_ctrl
+        swap[27] = 0.0
+        swap[48] = prm[R_MESSAGE_LENGTH]
+        swap[49] = prm[R_INFILE_LENGTH]
+        swap[50] = prm[R_OUTNAME_LENGTH]
+        swap[52] = 0.0
+        swap[60] = prm[R_BLADES]
+        discon(swap.ctypes, fail.ctypes, ro[2].ctypes, ro[3].ctypes, ro[4].ctypes)
+        icarry[I_ROSCO_CALLS] += 1
+        if fail[0] < 0:
+            return FAULT_ROSCO, 0.0, 0.0
+        pitch_rad = float(swap[44])
+        torque = float(swap[46])
+        carry[K_ROSCO_PITCH] = pitch_rad
+        carry[K_ROSCO_TORQUE] = torque
+        if not (math.isfinite(pitch_rad) and math.isfinite(torque)):
+            return FAULT_ROSCO_VALUE, 0.0, 0.0
+    icarry[I_ROSCO_STEPS] = n + 1
+    return OK, carry[K_ROSCO_PITCH] * RAD_TO_DEG, carry[K_ROSCO_TORQUE]
 
 
 @kernel(inline='always')
@@ -163,8 +215,8 @@ def fused_steps(k0, k1, base, period_ns, flags, limits, carry, icarry, plant_win
                 noise, x, sim_c, out_c, work, outputs, dist, applied, new_state,
                 anemometer_buf, estimator_buf, estimator_x,
                 smo_buf, nfdo_buf, x_hat, d_prev, law_prm, sl1, sl2, q1, q2, zeros1, zeros2,
-                fit1, fit2, true_wind, control_wind, speed, command, truth, state_estimate,
-                disturbance_estimate, counts):
+                fit1, fit2, discon, ro, true_wind, control_wind, speed, command, truth,
+                state_estimate, disturbance_estimate, counts):
     """Run steps ``k0`` .. ``k1 - 1`` of the core engine's loop, in its order.
 
     The order of :meth:`vswt_bringup.engine.CoreLoop.run`: the wind of t_k (``plant_wind``
@@ -274,7 +326,12 @@ def fused_steps(k0, k1, base, period_ns, flags, limits, carry, icarry, plant_win
             disturbance_estimate[k, 8] = math.sqrt(dot(d_prev, d_prev))
             counts[6] = k + 1
         # the law on its inputs of t_k
-        if not full:
+        if flags[F_LAW] == LAW_ROSCO:
+            code, pitch, torque = _rosco_command(stamp * 1e-9, y, v_ctrl, law_prm[0], carry,
+                                                 icarry, discon, ro)
+            if code != OK:
+                return code, k
+        elif not full:
             code, pitch, torque = _law_command(flags[F_LAW], y, v_ctrl, x_hat, d_prev,
                                                has_nfdo, zeros1, law_prm[0], tmax, period_s,
                                                carry, K_INTEGRAL, sl1, q1)
@@ -373,13 +430,14 @@ def _kinds():
         QftStep,
         QsmcFullStep,
         QsmcStep,
+        RoscoStep,
         SmcFullStep,
         SmcStep,
         SwtcPiStep,
         SwtcStep,
     )
     kinds = {SwtcStep: LAW_SWTC, PiStep: LAW_PI, QftStep: LAW_QFT, SmcStep: LAW_SLIDING,
-             QsmcStep: LAW_SLIDING}
+             QsmcStep: LAW_SLIDING, RoscoStep: LAW_ROSCO}
     return kinds, (SwtcPiStep, QftFullStep, SmcFullStep, QsmcFullStep)
 
 
@@ -413,6 +471,8 @@ def unsupported(loop) -> str | None:
                                        if s is not None]
     if any(p != loop.period_s for p in periods):
         return 'a node with another control period'
+    if kinds.get(kind) == LAW_ROSCO and loop.law.held_state()[3]:
+        return 'ROSCO failed'
     return None
 
 
@@ -420,6 +480,18 @@ def _like(a) -> np.ndarray:
     """Return a small array of ``a``'s type for numba (a law's array the kernel never reads)."""
     return np.zeros((1,) * a.ndim, dtype=a.dtype)
 
+
+def _no_discon(*args) -> None:
+    """Stand in for DISCON when the law is another (never called)."""
+    raise AssertionError('DISCON called without ROSCO')
+
+
+#: DISCON's type for the kernel, and what it is given when the law is not ROSCO: a
+#: function of the same type that is never called, and arrays of ROSCO's types.
+_DISCON_TYPE = ctypes.CFUNCTYPE(None, *([ctypes.c_void_p] * 5))
+_NO_DISCON = _DISCON_TYPE(_no_discon)
+_NO_ROSCO = (np.zeros(1, dtype=np.float32), np.zeros(1, dtype=np.int32),
+             np.zeros(1, dtype=np.uint8), np.zeros(1, dtype=np.uint8), np.zeros(1, dtype=np.uint8))
 
 #: What the kernel is given for a slot's QFT arrays when its law is another (never read).
 _QFT_DUMMIES = (np.zeros((1, 1)), np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64),
@@ -511,6 +583,7 @@ class FusedRun:
                               np.empty(8), np.empty(2), np.empty(8))
         self.x_hat, self.d_prev = np.zeros(8), np.zeros(8)
         self.no_noise = np.zeros(0)
+        self.discon, self.ro = _NO_DISCON, _NO_ROSCO
         #: Steps whose law ran in Python (a full-range law's switches of region).
         self.python_steps = 0
         self._load()
@@ -556,9 +629,11 @@ class FusedRun:
 
         ``(sliding arrays, QFT arrays, zeros, wind-fit output)`` of :func:`_law_command`.
         """
-        from vswt_controller.steps import PiStep, QftStep, SwtcStep
+        from vswt_controller.steps import PiStep, QftStep, RoscoStep, SwtcStep
         loop = self.loop
-        if isinstance(sub, SwtcStep):
+        if isinstance(sub, RoscoStep):
+            self._rosco_arguments(i, sub)
+        elif isinstance(sub, SwtcStep):
             self._swtc_arguments(i, sub.law)
         elif isinstance(sub, PiStep):
             self._pi_arguments(i, sub.law)
@@ -573,6 +648,20 @@ class FusedRun:
                     np.zeros(8) if zeros is None else zeros,
                     np.empty(law.wind_derivatives.order + 1))
         return _sliding_dummies(loop), _QFT_DUMMIES, np.zeros(8), np.zeros(1)
+
+    def _rosco_arguments(self, i: int, step) -> None:
+        """Fill row ``i`` of :attr:`law_prm`, the carry and DISCON's arguments from ``step``."""
+        rosco = step.rosco
+        self.discon, swap, fail, infile, outname, message, constants = rosco.kernel_arguments()
+        self.ro = (swap, fail, infile, outname, message)
+        prm = self.law_prm[i]
+        prm[R_EVERY] = step.call_every
+        prm[R_DT], prm[R_MESSAGE_LENGTH], prm[R_INFILE_LENGTH] = constants[:3]
+        prm[R_OUTNAME_LENGTH], prm[R_BLADES] = constants[3:]
+        prm[P_GEAR_RATIO] = self.loop.turbine.gear_ratio
+        pitch_rad, torque, steps, _ = step.held_state()
+        self.carry[K_ROSCO_PITCH], self.carry[K_ROSCO_TORQUE] = pitch_rad, torque
+        self.icarry[I_ROSCO_STEPS], self.icarry[I_ROSCO_CALLS] = steps, rosco.calls
 
     def _swtc_arguments(self, i: int, law) -> None:
         """Fill row ``i`` of :attr:`law_prm` as ``swtc_torque`` calls ``swtc_law``."""
@@ -643,6 +732,13 @@ class FusedRun:
         for i, sub in enumerate(self.subs):
             if isinstance(sub, PiStep):
                 sub.law.integral = float(c[K_INTEGRAL if i == 0 else K_INTEGRAL2])
+        if self.flags[F_LAW] == LAW_ROSCO:
+            step = loop.law
+            failed = int(self.ro[1][0]) < 0 or not (math.isfinite(c[K_ROSCO_PITCH])
+                                                    and math.isfinite(c[K_ROSCO_TORQUE]))
+            step.set_held_state(c[K_ROSCO_PITCH], c[K_ROSCO_TORQUE],
+                                int(self.icarry[I_ROSCO_STEPS]), failed)
+            step.rosco.after_kernel(int(self.icarry[I_ROSCO_CALLS]), self.ro[1], self.ro[4])
         if self.full:
             law = loop.law
             law.switch.filtered_wind = float(c[K_FILTERED])
@@ -688,7 +784,7 @@ class FusedRun:
                     self.anemometer_buf, self.estimator_buf, self.estimator_x, self.smo_buf,
                     self.nfdo_buf, self.x_hat, self.d_prev, self.law_prm, self.sl1,
                     self.sl2, self.q1, self.q2, self.zeros1, self.zeros2, self.fit1,
-                    self.fit2, *tables, self.counts)
+                    self.fit2, self.discon, self.ro, *tables, self.counts)
                 if code == OK:
                     k = k_end
                     break
@@ -769,6 +865,14 @@ class FusedRun:
             raise ValueError(loop.estimator.estimator.divergence_message())
         if fault == FAULT_NFDO_INPUT:
             raise ValueError(f'x_next must be 8 finite numbers, got {self.x_hat.tolist()}')
+        if fault == FAULT_ROSCO:             # RoscoStep.compute: ROSCO's error, a fault
+            exc = loop.law.rosco.failure(stamp * 1e-9)
+            return loop.stop(k, loop.controller, f'{loop.controller}: {exc}')
+        if fault == FAULT_ROSCO_VALUE:
+            pitch_rad, torque, _, _ = loop.law.held_state()
+            return loop.stop(k, loop.controller,
+                             f'{loop.controller}: ROSCO returned a non-finite command at t = '
+                             f'{stamp * 1e-9:g} s (pitch {pitch_rad}, torque {torque})')
         if fault == FAULT_SWITCH_WIND:
             wind = float(self.tables[topics.WIND][k, 0])
             raise ValueError(f'the control-side wind {wind!r} must be finite')

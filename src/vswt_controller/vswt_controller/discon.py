@@ -215,6 +215,43 @@ class RoscoController:
         s[52] = m.tower_top_acceleration
         s[60] = self.num_blades
 
+    def kernel_arguments(self) -> tuple:
+        """Return what a compiled caller of DISCON needs, with :meth:`_fill`'s constants.
+
+        ``(function, swap, fail, infile, outname, message, constants)``: DISCON as a ctypes
+        function of five ``void *`` (the same library copy), the swap array (this
+        controller's), a one-element int32 array for aviFAIL, the file names and the
+        message buffer as NUL-terminated uint8 arrays, and ``[dt, message length, infile
+        length, outname length, blades]`` as :meth:`_fill` puts them in avrSWAP. A caller
+        hands the calls, aviFAIL and the message back with :meth:`after_kernel`.
+        """
+        proto = ctypes.CFUNCTYPE(None, *([ctypes.c_void_p] * 5))
+        address = ctypes.cast(self.library.function, ctypes.c_void_p).value
+        if not address:
+            raise DisconError('DISCON has no address in its library')
+        function = proto(address)
+        fail = np.array([self.fail.value], dtype=np.int32)
+        infile = np.frombuffer(self.infile + b'\0', dtype=np.uint8).copy()
+        outname = np.frombuffer(self.outname + b'\0', dtype=np.uint8).copy()
+        message = np.frombuffer(self.message.raw, dtype=np.uint8).copy()
+        constants = np.array([self.dt, _MSG_LEN, len(self.infile), len(self.outname),
+                              self.num_blades], dtype=float)
+        return function, self.swap, fail, infile, outname, message, constants
+
+    def after_kernel(self, calls: int, fail, message) -> None:
+        """Take the calls made, aviFAIL and the message buffer of a compiled caller."""
+        self.calls = int(calls)
+        self.fail.value = int(fail[0])
+        ctypes.memmove(self.message, bytes(message), len(self.message.raw))
+        self.last_message = self.message.value.decode(errors='replace').strip()
+        if self.fail.value < 0:
+            self.failed = True
+
+    def failure(self, time_s: float) -> DisconError:
+        """Return the error of a call at ``time_s`` that set aviFAIL < 0."""
+        return DisconError(f'ROSCO returned aviFAIL = {self.fail.value} at t = '
+                           f'{time_s:g} s: {self.last_message or "(no message)"}')
+
     def call(self, status: int, time_s: float, m: Measurements) -> None:
         """One DISCON call with avrSWAP filled from ``m``; raises DisconError on failure."""
         if self.failed:
@@ -227,8 +264,7 @@ class RoscoController:
         self.last_message = self.message.value.decode(errors='replace').strip()
         if self.fail.value < 0:
             self.failed = True
-            raise DisconError(f'ROSCO returned aviFAIL = {self.fail.value} at t = '
-                              f'{time_s:g} s: {self.last_message or "(no message)"}')
+            raise self.failure(time_s)
 
     # ------------------------------------------------------------------ controller
     def step(self, time_s: float, m: Measurements) -> tuple[float, float]:

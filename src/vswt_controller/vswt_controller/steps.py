@@ -339,6 +339,25 @@ class RoscoStep(LawStep):
         self._torque = 0.0
         self._faulted = False
 
+    @property
+    def call_every(self) -> int:
+        """Control periods per ROSCO call (``rosco_period / control_period``)."""
+        return self._every
+
+    def held_state(self) -> tuple[float, float, int, bool]:
+        """Return ``(pitch_rad, torque, steps, faulted)``: ROSCO's last commands, held.
+
+        The steps counted so far and whether ROSCO failed; :meth:`set_held_state` sets them
+        (the core engine's compiled loop steps them on in its kernel).
+        """
+        return self._pitch_rad, self._torque, self._steps, self._faulted
+
+    def set_held_state(self, pitch_rad: float, torque: float, steps: int,
+                       faulted: bool = False) -> None:
+        """Set ROSCO's held commands, the step count and its fault (see :meth:`held_state`)."""
+        self._pitch_rad, self._torque, self._steps = float(pitch_rad), float(torque), int(steps)
+        self._faulted = bool(faulted)
+
     def measurements(self, rotor_speed: float, wind_speed: float):
         """Return what ROSCO is given at this call (see :mod:`.rosco_node`)."""
         from .discon import Measurements
