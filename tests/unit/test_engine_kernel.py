@@ -8,9 +8,6 @@ exit code, the fault's message and step, and the count of every topic's messages
 horizons cross the kernel's 1,000-step chunks.
 """
 
-import contextlib
-import io
-
 import numpy as np
 import pytest
 
@@ -46,6 +43,8 @@ CASES = [
     Case('rosco', 2, False, 'true'),                # NREL's ROSCO, its DISCON library
     Case('rosco', 3, True, 'anemometer'),
     Case('rosco', 3, False, 'estimator', 'turbulent'),
+    Case('openloop', 2, True, 'true'),              # the SMO test input: pitch(t), torque(t)
+    Case('openloop', 2, False, 'anemometer'),
     Case('swtc', 3, False, 'true'),                 # no pitch in Region III: an overspeed
 ]
 
@@ -123,15 +122,32 @@ def test_a_compiled_run_carries_its_state_into_the_objects(tmp_path, monkeypatch
     assert a.u_held.tobytes() == b.u_held.tobytes() and a.wind_prev == b.wind_prev
 
 
-@pytest.mark.parametrize('case, reason', [
-    (Case('openloop', 2, False, 'true'), "the law 'openloop' has no compiled loop"),
-], ids=['openloop'])
-def test_what_the_compiled_loop_does_not_cover_runs_in_python(case, reason, tmp_path,
-                                                              monkeypatch):
-    with contextlib.redirect_stdout(io.StringIO()):       # ROSCO's banner
-        code, _, recording, stats = _run(case, tmp_path, monkeypatch, True, horizon=2.0)
+def test_a_law_without_a_compiled_step_runs_in_python():
+    """A law step class the kernel does not know (e.g. one registered in the node table)."""
+    from types import SimpleNamespace
+
+    from vswt_controller.steps import LawStep, SwtcStep
+
+    class ConstantTorque(LawStep):
+        def compute(self, time_s, inputs):
+            return 0.0, 1.0e4
+
+    def loop(law):
+        return SimpleNamespace(wind=SimpleNamespace(publish_control_wind=True),
+                               anemometer=None, estimator=None, law=law, controller='mine',
+                               smo=None, nfdo=None, plant=SimpleNamespace(period_s=0.01),
+                               period_s=0.01)
+    law = object.__new__(ConstantTorque)
+    assert engine_kernel.unsupported(loop(law)) == "the law 'mine' has no compiled loop"
+    assert engine_kernel.unsupported(loop(object.__new__(SwtcStep))) is None
+
+
+def test_the_python_loop_is_kept_on_request(tmp_path, monkeypatch):
+    code, _, recording, stats = _run(Case('openloop', 2, False, 'true'), tmp_path,
+                                     monkeypatch, False, horizon=2.0)
     assert code == 0 and recording.count('/command') == 200
-    assert stats['loop'].startswith('python (') and reason in stats['loop'], stats['loop']
+    assert stats['loop'] == 'python (VSWT_ENGINE_KERNEL=0)'
+    assert recording.arrays == {}                   # the Python loop's rows
 
 
 def test_the_kernel_records_every_topic_it_is_given():

@@ -47,7 +47,7 @@ from vswt_plant.integrate import advance_period
 from vswt_plant.model import plant_outputs, uncertainty_term_into
 
 #: Law kinds of the kernel (of each of its two law slots).
-LAW_SWTC, LAW_SLIDING, LAW_PI, LAW_QFT, LAW_ROSCO = 0, 1, 2, 3, 4
+LAW_SWTC, LAW_SLIDING, LAW_PI, LAW_QFT, LAW_ROSCO, LAW_OPEN = 0, 1, 2, 3, 4, 5
 
 #: Sources of the control side's wind: the true wind, the anemometer, the wind estimator.
 WIND_TRUE, WIND_ANEMOMETER, WIND_ESTIMATOR = 0, 1, 2
@@ -215,8 +215,8 @@ def fused_steps(k0, k1, base, period_ns, flags, limits, carry, icarry, plant_win
                 noise, x, sim_c, out_c, work, outputs, dist, applied, new_state,
                 anemometer_buf, estimator_buf, estimator_x,
                 smo_buf, nfdo_buf, x_hat, d_prev, law_prm, sl1, sl2, q1, q2, zeros1, zeros2,
-                fit1, fit2, discon, ro, true_wind, control_wind, speed, command, truth,
-                state_estimate, disturbance_estimate, counts):
+                fit1, fit2, discon, ro, open_pitch, open_torque, true_wind, control_wind,
+                speed, command, truth, state_estimate, disturbance_estimate, counts):
     """Run steps ``k0`` .. ``k1 - 1`` of the core engine's loop, in its order.
 
     The order of :meth:`vswt_bringup.engine.CoreLoop.run`: the wind of t_k (``plant_wind``
@@ -326,7 +326,11 @@ def fused_steps(k0, k1, base, period_ns, flags, limits, carry, icarry, plant_win
             disturbance_estimate[k, 8] = math.sqrt(dot(d_prev, d_prev))
             counts[6] = k + 1
         # the law on its inputs of t_k
-        if flags[F_LAW] == LAW_ROSCO:
+        if flags[F_LAW] == LAW_OPEN:
+            # OpenLoopStep.compute: pitch(t), torque(t) of the chunk, computed by its step
+            pitch = open_pitch[k - base]
+            torque = open_torque[k - base]
+        elif flags[F_LAW] == LAW_ROSCO:
             code, pitch, torque = _rosco_command(stamp * 1e-9, y, v_ctrl, law_prm[0], carry,
                                                  icarry, discon, ro)
             if code != OK:
@@ -425,6 +429,7 @@ CHUNK = 1000
 def _kinds():
     """Return law step class -> kernel kind, and the full-range step classes."""
     from vswt_controller.steps import (
+        OpenLoopStep,
         PiStep,
         QftFullStep,
         QftStep,
@@ -437,7 +442,7 @@ def _kinds():
         SwtcStep,
     )
     kinds = {SwtcStep: LAW_SWTC, PiStep: LAW_PI, QftStep: LAW_QFT, SmcStep: LAW_SLIDING,
-             QsmcStep: LAW_SLIDING, RoscoStep: LAW_ROSCO}
+             QsmcStep: LAW_SLIDING, RoscoStep: LAW_ROSCO, OpenLoopStep: LAW_OPEN}
     return kinds, (SwtcPiStep, QftFullStep, SmcFullStep, QsmcFullStep)
 
 
@@ -465,7 +470,9 @@ def unsupported(loop) -> str | None:
     sliding = any(kinds[sub] == LAW_SLIDING for sub in subs)
     if sliding and (loop.smo is None or loop.nfdo is None):
         return f'{loop.controller!r} runs without the SMO and the NFDO'
-    if not sliding and (loop.smo is not None or loop.nfdo is not None):
+    if loop.nfdo is not None and loop.smo is None:
+        return 'the NFDO without the SMO'
+    if not (sliding or kinds.get(kind) == LAW_OPEN) and (loop.smo or loop.nfdo) is not None:
         return f'{loop.controller!r} with observers in the graph'
     periods = [loop.plant.period_s] + [s.period_s for s in (loop.smo, loop.nfdo)
                                        if s is not None]
@@ -584,6 +591,7 @@ class FusedRun:
         self.x_hat, self.d_prev = np.zeros(8), np.zeros(8)
         self.no_noise = np.zeros(0)
         self.discon, self.ro = _NO_DISCON, _NO_ROSCO
+        self.open_loop = (np.zeros(CHUNK), np.zeros(CHUNK))
         #: Steps whose law ran in Python (a full-range law's switches of region).
         self.python_steps = 0
         self._load()
@@ -629,9 +637,11 @@ class FusedRun:
 
         ``(sliding arrays, QFT arrays, zeros, wind-fit output)`` of :func:`_law_command`.
         """
-        from vswt_controller.steps import PiStep, QftStep, RoscoStep, SwtcStep
+        from vswt_controller.steps import OpenLoopStep, PiStep, QftStep, RoscoStep, SwtcStep
         loop = self.loop
-        if isinstance(sub, RoscoStep):
+        if isinstance(sub, OpenLoopStep):
+            pass                        # its commands are computed chunk by chunk (run)
+        elif isinstance(sub, RoscoStep):
             self._rosco_arguments(i, sub)
         elif isinstance(sub, SwtcStep):
             self._swtc_arguments(i, sub.law)
@@ -777,6 +787,12 @@ class FusedRun:
             for i, kk in enumerate(range(k, k_end)):
                 plant_wind[i], hub_wind[i] = speeds(kk * period_ns)
             noise = self._noise(k, k_end)
+            if self.flags[F_LAW] == LAW_OPEN:      # OpenLoopStep.compute's pitch(t), torque(t)
+                pitch_of, torque_of = loop.law.pitch, loop.law.torque
+                open_pitch, open_torque = self.open_loop
+                for i, kk in enumerate(range(k, k_end)):
+                    t = kk * period_ns * 1e-9
+                    open_pitch[i], open_torque[i] = pitch_of(t), torque_of(t)
             while k < k_end:
                 code, at = fused_steps(
                     k, k_end, base, period_ns, self.flags, self.limits, self.carry,
@@ -784,7 +800,7 @@ class FusedRun:
                     self.anemometer_buf, self.estimator_buf, self.estimator_x, self.smo_buf,
                     self.nfdo_buf, self.x_hat, self.d_prev, self.law_prm, self.sl1,
                     self.sl2, self.q1, self.q2, self.zeros1, self.zeros2, self.fit1,
-                    self.fit2, self.discon, self.ro, *tables, self.counts)
+                    self.fit2, self.discon, self.ro, *self.open_loop, *tables, self.counts)
                 if code == OK:
                     k = k_end
                     break
