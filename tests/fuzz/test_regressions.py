@@ -382,3 +382,31 @@ def test_a_qft_realisation_that_overflows_is_a_config_error(tmp_path):
                                                               'region2.yaml'),
                                  controller='qft', extra_files=[str(path)], horizon=0.1),
              'region2.numerator', 'region2.denominator', 'scale them')
+
+
+@pytest.mark.parametrize('reader, text, needle', [
+    # fuzz: b"? '\n\n  '\n: null\n" (a campaign: the key is a line break) -> "unknown key(s)"
+    # and the rest of the message on the next line
+    (campaign_cases, b"? '\n\n  '\n: null\n", "unknown key(s) '\\n'"),
+    (tuning_cases, b"? '\n\n  '\n: null\n", "unknown key(s) '\\n'"),
+    (load_turbine, b"/**:\n  ros__parameters:\n    turbine:\n      ? 'a\n\n  b'\n      : 1.0\n",
+     "unknown turbine parameter(s) 'a\\nb'"),
+])
+def test_a_key_with_a_line_break_is_named_on_one_line(tmp_path, reader, text, needle):
+    path = tmp_path / 'file.yaml'
+    path.write_bytes(text)
+    _refused(lambda: reader(path), str(path), needle)
+
+
+def test_names_with_a_line_break_in_campaign_and_tuning_entries_are_one_line(tmp_path):
+    text = (CONFIG / 'campaigns' / 'smoke.yaml').read_text()
+    path = tmp_path / 'campaign.yaml'
+    path.write_text(text.replace('controllers: [rosco, qft]', 'controllers: [rosco, "a\\nb"]'))
+    _refused(lambda: campaign_cases(path), "unknown controller(s) 'a\\nb'")
+    path.write_text(text + 'wind_measurements: [true, "a\\nb"]\n')
+    _refused(lambda: campaign_cases(path), "unknown 'a\\nb'")
+    text = (CONFIG / 'tuning' / 'qsmc.yaml').read_text()
+    path = tmp_path / 'tuning.yaml'
+    old = next(ln for ln in text.splitlines() if ln.startswith('parameters:'))
+    path.write_text(text.replace(old, 'parameters:\n  "a\\nb": {low: 1, high: 2}'))
+    _refused(lambda: tuning_cases(path), "parameters.'a\\nb': not a numeric parameter")

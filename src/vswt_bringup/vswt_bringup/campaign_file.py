@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vswt_analysis import campaign_stats as cs
-from vswt_common.config import ConfigError, Param, find_config, read_mapping
+from vswt_common.config import ConfigError, Param, find_config, key_text, read_mapping
 
 from .campaign_select import (  # noqa: F401  (the selection, importable from here too)
     check_seeds,
@@ -330,7 +330,8 @@ def _controllers(path: str, ctrls) -> tuple[dict, dict, dict]:
     if schemas.EXTERNAL in names:
         raise _fail(path, 'controller external waits for a node started by hand, which a '
                           'campaign cannot do; name its command: {name: mine, cmd: "..."}')
-    bad = sorted({str(c) for c in names if c not in schemas.CONTROLLERS and c not in commands})
+    bad = sorted({key_text(c) for c in names
+                  if c not in schemas.CONTROLLERS and c not in commands})
     if bad:
         raise _fail(path, f'unknown controller(s) {", ".join(bad)}; choose from '
                           f'{", ".join(schemas.CONTROLLERS)}, or give your own as '

@@ -6,7 +6,7 @@ campaign file's ``seeds:`` and ``wind_measurements:`` are these too.
 
 from __future__ import annotations
 
-from vswt_common.config import ConfigError
+from vswt_common.config import ConfigError, key_text
 
 
 def select(campaign, seeds=None, modes=None):
@@ -64,7 +64,7 @@ def wind_measurement_list(values) -> list[str] | None:
         raise ConfigError(f'give a non-empty list of {", ".join(WIND_MEASUREMENTS)}, '
                           f'got {values!r}')
     names = ['true' if v is True else str(v) for v in values]
-    bad = [n for n in names if n not in WIND_MEASUREMENTS]
+    bad = [key_text(n) for n in names if n not in WIND_MEASUREMENTS]
     if bad:
         raise ConfigError(f'unknown {", ".join(bad)}; choose from {", ".join(WIND_MEASUREMENTS)}')
     return list(dict.fromkeys(names))

@@ -19,7 +19,7 @@ from typing import Any, TypeGuard
 
 import yaml
 
-from vswt_common.config import ConfigError, find_config, read_mapping
+from vswt_common.config import ConfigError, find_config, key_text, read_mapping
 
 #: Keys of a tuning file (required first).
 REQUIRED_KEYS = ('controller', 'parameters', 'cases', 'objectives')
@@ -162,9 +162,9 @@ def load_tuning(path: str) -> TuningSpec:
     if not isinstance(cases, dict) or 'seeds' not in cases or 'mean_speeds' not in cases:
         raise _fail(path, 'cases must be a mapping with at least mean_speeds and seeds '
                           '(and horizon, transient, scenario: a campaign file\'s keys)')
-    bad = sorted(map(str, set(cases) - set(CASE_KEYS)))
+    bad = sorted(map(key_text, set(cases) - set(CASE_KEYS)))
     if bad:
-        raise _fail(path, f'cases: unknown key(s) {", ".join(map(str, bad))} (cases may have '
+        raise _fail(path, f'cases: unknown key(s) {", ".join(bad)} (cases may have '
                           f'{", ".join(CASE_KEYS)})')
     for key, example in (('mean_speeds', '[6.0, 8.0, 10.0]'), ('seeds', '[101, 102]')):
         if not isinstance(cases[key], list):
@@ -210,42 +210,43 @@ def _free_parameters(path: str, controller: str | None, given) -> tuple[FreePara
                                                          schemas.schema_for(controller)}
     out = []
     for name, rng in given.items():
+        label = key_text(name)        # the name as the messages print it (one line)
         rng = rng or {}
         if not isinstance(rng, dict) or set(rng) - {'low', 'high', 'log'}:
-            raise _fail(path, f'parameters.{name}: give {{low: L, high: H, log: true|false}}')
+            raise _fail(path, f'parameters.{label}: give {{low: L, high: H, log: true|false}}')
         if controller == 'rosco':
             if name not in ROSCO_KNOBS:
-                raise _fail(path, f'parameters.{name}: ROSCO is tuned through its loops: '
+                raise _fail(path, f'parameters.{label}: ROSCO is tuned through its loops: '
                                   f'{", ".join(ROSCO_KNOBS)}')
             low, high, integer = rng.get('low'), rng.get('high'), False
         elif controller is None:
             if not (isinstance(name, str) and all(w.isidentifier() for w in name.split('.'))):
-                raise _fail(path, f'parameters.{name}: not a ROS parameter name')
+                raise _fail(path, f'parameters.{label}: not a ROS parameter name')
             low, high, integer = rng.get('low'), rng.get('high'), False
         else:
             p = declared.get(name)
             if p is None or p.kind not in ('float', 'int'):
                 numeric = sorted(n for n, q in declared.items() if q.kind in ('float', 'int'))
-                raise _fail(path, f'parameters.{name}: not a numeric parameter of '
+                raise _fail(path, f'parameters.{label}: not a numeric parameter of '
                                   f'{controller} (it has {", ".join(numeric)})')
             integer = p.kind == 'int'
             low = rng.get('low', p.minimum)
             high = rng.get('high', p.maximum)
             if p.minimum is not None and number_ok(low) and (
                     low < p.minimum or (p.exclusive_minimum and low <= p.minimum)):
-                raise _fail(path, f'parameters.{name}: low {low} is outside its range '
+                raise _fail(path, f'parameters.{label}: low {low} is outside its range '
                                   f'(> {p.minimum:g}' if p.exclusive_minimum else
-                                  f'parameters.{name}: low {low} is below its minimum '
+                                  f'parameters.{label}: low {low} is below its minimum '
                                   f'{p.minimum:g}')
             if p.maximum is not None and number_ok(high) and high > p.maximum:
-                raise _fail(path, f'parameters.{name}: high {high} is above its maximum '
+                raise _fail(path, f'parameters.{label}: high {high} is above its maximum '
                                   f'{p.maximum:g}')
         if not (number_ok(low) and number_ok(high)) or not low < high:
-            raise _fail(path, f'parameters.{name}: needs a finite range low < high (its '
+            raise _fail(path, f'parameters.{label}: needs a finite range low < high (its '
                               f'declaration gives none); add low: and high:')
         log = bool(rng.get('log', False))
         if log and low <= 0:
-            raise _fail(path, f'parameters.{name}: a log range needs low > 0, got {low}')
+            raise _fail(path, f'parameters.{label}: a log range needs low > 0, got {low}')
         out.append(FreeParameter(str(name), float(low), float(high), log, integer))
     return tuple(out)
 

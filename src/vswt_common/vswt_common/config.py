@@ -212,13 +212,23 @@ def flow_depth(text: str) -> int:
     return deepest
 
 
+def key_text(key: Any) -> str:
+    r"""Return a key read from a file as text for a one-line message.
+
+    The key itself, or its ``repr`` when it is blank or holds a line break (a YAML key may
+    be any string: ``? "\n"``).
+    """
+    text = str(key)
+    return repr(key) if text.splitlines() != [text] or not text.strip() else text
+
+
 def key_problem(data: dict, required, known) -> str | None:
     """Return what is wrong with the keys of a mapping read from a file, or None.
 
     ``"unknown key(s) a, b; missing key(s) c"``: keys not in ``known`` (of any type: YAML
     keys may be numbers or null) and ``required`` keys that are absent.
     """
-    unknown = sorted(map(str, set(data) - set(known)))
+    unknown = sorted(map(key_text, set(data) - set(known)))
     missing = [k for k in required if k not in data]
     parts = ([f'unknown key(s) {", ".join(unknown)}'] if unknown else []) + \
         ([f'missing key(s) {", ".join(missing)}'] if missing else [])
@@ -310,7 +320,7 @@ def params_from_data(data, path: str = '<memory>') -> ParamsFile:
             raise ConfigError(f'{where}: a node section needs a "{ROS_PARAMETERS}:" mapping')
         extra = set(body) - {ROS_PARAMETERS}
         if extra:
-            raise ConfigError(f'{where}: unexpected key(s) {sorted(map(str, extra))} beside '
+            raise ConfigError(f'{where}: unexpected key(s) {sorted(map(key_text, extra))} beside '
                               f'"{ROS_PARAMETERS}"; put parameters under it')
         params = body[ROS_PARAMETERS] or {}
         if not isinstance(params, Mapping):

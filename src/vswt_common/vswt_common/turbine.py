@@ -185,12 +185,13 @@ class TurbineParameters:
             the key (as ``turbine.<key>``), the value and the allowed range.
 
         """
+        from .config import key_text
         where = f'{source}: ' if source else ''
         if not hasattr(mapping, 'keys'):
             raise ValueError(f"{where}the '{SECTION}' parameters must be a mapping "
                              f"of name to number, got {type(mapping).__name__}")
         known = cls.keys()
-        unknown = sorted(str(k) for k in mapping if k not in known)
+        unknown = sorted(key_text(k) for k in mapping if k not in known)
         if unknown:
             raise ValueError(
                 f"{where}unknown turbine parameter(s) {', '.join(unknown)}; "
