@@ -112,9 +112,14 @@ def test_a_type_of_variable_size_is_refused(type_name, field):
 
 
 def test_the_engine_bag_payloads_equal_the_message_by_message_encoder():
-    """Every topic of a core-engine recording, in bulk and one by one: the same bytes."""
-    from vswt_bringup.engine import FIELDS_OF
+    """Every topic of a core-engine recording, in bulk and one by one: the same bytes.
+
+    The recording holds the rows of the Python loop, then the same values as the arrays of
+    the compiled loop (a row a message, the disturbance vector flattened).
+    """
+    from vswt_bringup.engine import FIELDS_OF, Recording
     from vswt_bringup.engine_bag import TYPES, payloads, payloads_one_by_one
+    from vswt_bringup.engine_kernel import COLUMNS
     from vswt_common import topics
     rng = np.random.default_rng(7)
     n, period_ns = 250, 10_000_000
@@ -133,9 +138,18 @@ def test_the_engine_bag_payloads_equal_the_message_by_message_encoder():
                                else float(rng.standard_normal()))
             rows.append(tuple(row))
         text = message_definition(type_name)
-        bulk = list(payloads(topic, type_name, text, rows, 'smc_full', period_ns))
-        one = list(payloads_one_by_one(topic, type_name, text, rows, 'smc_full', period_ns))
+        rec = Recording()
+        rec.rows[topic] = rows
+        bulk = list(payloads(topic, type_name, text, rec, 'smc_full', period_ns, n))
+        one = list(payloads_one_by_one(topic, type_name, text, rec, 'smc_full', period_ns, n))
         assert len(bulk) == n
         assert bulk == one, topic
+        if topic in COLUMNS:
+            arrays = Recording()
+            arrays.arrays[topic] = np.array([[v for x in row for v in (
+                x if isinstance(x, list) else [x])] for row in rows], dtype=float)
+            assert arrays.arrays[topic].shape == (n, COLUMNS[topic])
+            assert list(payloads(topic, type_name, text, arrays, 'smc_full', period_ns,
+                                 n)) == bulk, topic
         if topic == topics.COMMAND:
             assert bulk[0].rstrip(b'\0').endswith(b'smc_full')
