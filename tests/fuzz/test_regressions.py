@@ -410,3 +410,16 @@ def test_names_with_a_line_break_in_campaign_and_tuning_entries_are_one_line(tmp
     old = next(ln for ln in text.splitlines() if ln.startswith('parameters:'))
     path.write_text(text.replace(old, 'parameters:\n  "a\\nb": {low: 1, high: 2}'))
     _refused(lambda: tuning_cases(path), "parameters.'a\\nb': not a numeric parameter")
+
+
+def test_relative_file_paths_that_are_not_a_list_are_one_line(core_run, tmp_path):
+    # fuzz: metadata.yaml's relative_file_paths turned into a number -> TypeError: 'int'
+    # object is not iterable in vswt report
+    bag = _copy_bag(core_run, tmp_path, lambda d: d)
+    text = (bag / 'metadata.yaml').read_text()
+    start = text.index('relative_file_paths:')
+    end = text.index('\n', text.index('.mcap', start))
+    (bag / 'metadata.yaml').write_text(text[:start] + 'relative_file_paths: 7' + text[end:])
+    with pytest.raises(bagmod.BagError) as info:
+        bagmod.read_bag_summary(bag)
+    assert one_line(str(info.value)) and 'not a list of file names' in str(info.value)

@@ -172,6 +172,11 @@ def resolve_bag(bag_dir: str | os.PathLike) -> tuple[Path, list[Path], dict[str,
             )
     files: list[Path] = []
     if info is not None and info.get('relative_file_paths'):
+        if not isinstance(info['relative_file_paths'], list):
+            raise BagError(
+                f'{md_path}: relative_file_paths is {info["relative_file_paths"]!r}, not a '
+                'list of file names; restore it or delete metadata.yaml'
+            )
         for rel in info['relative_file_paths']:
             p = root / Path(str(rel)).name
             if not p.is_file():
