@@ -45,8 +45,10 @@ def one_line_error(proc, *needles):
 # ----------------------------------------------------------------------------- re-run
 def test_observer_rerun_reproduces_the_recorded_estimates(recorded, tmp_path):
     out = tmp_path / 'rerun'
+    # what is checked is the values, not the pace: a loaded machine (the suite's own
+    # workers beside it) must not fail it on the default 10 s a step
     proc = run_cli(['replay', recorded, '--rerun', 'smo,nfdo', '--out', out,
-                    '--check-identical', '--no-progress'])
+                    '--check-identical', '--no-progress', '--step-timeout', '60'])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'Traceback' not in proc.stderr
     for topic in ESTIMATES:
